@@ -1,0 +1,203 @@
+//! Calibrate: `stage_from_sensor`, from the floor plane the sensor reports (tilt and height
+//! removed) or a fixed sensor height, plus the operator's yaw, offset and mirror.
+
+use std::f32::consts::PI;
+
+use glam::{Quat, Vec3, Vec4};
+use shared::JointId;
+
+use crate::source::{RawBody, RawJoint};
+
+/// The operator's calibration settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Calibration {
+    /// Sensor height above the floor, used when the sensor gives no floor plane, metres.
+    pub sensor_height_m: f32,
+    /// Turn of the whole scene about +Y after levelling, radians.
+    pub yaw_rad: f32,
+    /// Shift of the whole scene after turning, metres in stage space.
+    pub offset_m: Vec3,
+    /// Show the performers as in a mirror (left and right swapped).
+    pub mirror: bool,
+}
+
+impl Default for Calibration {
+    fn default() -> Self {
+        Self {
+            sensor_height_m: 1.0,
+            yaw_rad: 0.0,
+            offset_m: Vec3::ZERO,
+            mirror: false,
+        }
+    }
+}
+
+/// The rigid transform from sensor camera space to stage space, with an optional mirror.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StageFromSensor {
+    rotation: Quat,
+    translation: Vec3,
+    mirror: bool,
+}
+
+impl StageFromSensor {
+    /// Builds the transform for a frame. A floor plane is used when it looks like one (a unit
+    /// normal pointing roughly up, a finite height); otherwise the fixed height, no tilt.
+    pub fn new(floor_plane: Option<Vec4>, calibration: &Calibration) -> Self {
+        let (level, height_m) = match floor_plane.and_then(usable_floor) {
+            Some((normal, height_m)) => (Quat::from_rotation_arc(normal, Vec3::Y), height_m),
+            None => (Quat::IDENTITY, calibration.sensor_height_m),
+        };
+        // The sensor looks upstage: its +Z is the stage's −Z and its +X (its own left) is the
+        // stage's −X. That is a half turn about Y, not a mirror.
+        let rotation =
+            Quat::from_rotation_y(calibration.yaw_rad) * Quat::from_rotation_y(PI) * level;
+        Self {
+            rotation,
+            translation: Vec3::new(0.0, height_m, 0.0) + calibration.offset_m,
+            mirror: calibration.mirror,
+        }
+    }
+
+    /// Maps a point from sensor space to stage space.
+    pub fn transform_point(&self, point_in_sensor: Vec3) -> Vec3 {
+        let point_in_stage = self.rotation * point_in_sensor + self.translation;
+        if self.mirror {
+            point_in_stage * Vec3::new(-1.0, 1.0, 1.0)
+        } else {
+            point_in_stage
+        }
+    }
+
+    /// Maps a whole body; in mirror mode left and right joints also swap roles, so the mirrored
+    /// body is a proper body again (its left arm is on its left).
+    pub fn transform_body(&self, body: &RawBody) -> [RawJoint; JointId::COUNT] {
+        let mut out = body.joints;
+        for joint in JointId::ALL {
+            let source = if self.mirror {
+                mirrored(joint)
+            } else {
+                joint
+            };
+            let raw = body.joints[source.index()];
+            out[joint.index()] = RawJoint {
+                position_m: self.transform_point(raw.position_m),
+                // Orientations are not used downstream yet; the pose solver will take them.
+                orientation: None,
+                state: raw.state,
+            };
+        }
+        out
+    }
+}
+
+fn usable_floor(plane: Vec4) -> Option<(Vec3, f32)> {
+    let normal = plane.truncate();
+    let length = normal.length();
+    let looks_like_a_floor = (0.9..1.1).contains(&length)
+        && normal.y / length > 0.5
+        && plane.w.is_finite()
+        && (0.0..10.0).contains(&plane.w);
+    looks_like_a_floor.then(|| (normal / length, plane.w))
+}
+
+/// The joint on the other side of the body.
+pub fn mirrored(joint: JointId) -> JointId {
+    use JointId::*;
+    match joint {
+        ShoulderLeft => ShoulderRight,
+        ElbowLeft => ElbowRight,
+        WristLeft => WristRight,
+        HandLeft => HandRight,
+        HipLeft => HipRight,
+        KneeLeft => KneeRight,
+        AnkleLeft => AnkleRight,
+        FootLeft => FootRight,
+        HandTipLeft => HandTipRight,
+        ThumbLeft => ThumbRight,
+        ShoulderRight => ShoulderLeft,
+        ElbowRight => ElbowLeft,
+        WristRight => WristLeft,
+        HandRight => HandLeft,
+        HipRight => HipLeft,
+        KneeRight => KneeLeft,
+        AnkleRight => AnkleLeft,
+        FootRight => FootLeft,
+        HandTipRight => HandTipLeft,
+        ThumbRight => ThumbLeft,
+        SpineBase | SpineMid | Neck | Head | SpineShoulder => joint,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::source::demo::{DEMO_MOUNT, DemoScene, SensorMount};
+
+    #[test]
+    fn the_floor_plane_undoes_the_sensor_tilt_and_height() {
+        let mount = SensorMount {
+            height_m: 1.3,
+            pitch_down_rad: 12f32.to_radians(),
+        };
+        let transform = StageFromSensor::new(
+            Some(mount.floor_plane_in_camera()),
+            &Calibration::default(),
+        );
+        for point_in_stage in [Vec3::new(0.5, 0.0, -2.0), Vec3::new(-1.2, 1.7, -4.0)] {
+            let back = transform.transform_point(mount.camera_from_stage(point_in_stage));
+            assert!(back.distance(point_in_stage) < 1e-5, "{back} vs {point_in_stage}");
+        }
+    }
+
+    #[test]
+    fn without_a_floor_plane_the_fixed_height_is_used() {
+        let calibration = Calibration {
+            sensor_height_m: 0.8,
+            ..Calibration::default()
+        };
+        let transform = StageFromSensor::new(None, &calibration);
+        // A point 2 m in front of the sensor at its own height: upstage, 0.8 m up.
+        let p = transform.transform_point(Vec3::new(0.0, 0.0, 2.0));
+        assert!(p.distance(Vec3::new(0.0, 0.8, -2.0)) < 1e-6, "{p}");
+        // The sensor's left (+X) is the stage's −X: a half turn, not a mirror.
+        let p = transform.transform_point(Vec3::new(1.0, 0.0, 2.0));
+        assert!(p.distance(Vec3::new(-1.0, 0.8, -2.0)) < 1e-6, "{p}");
+        // A broken plane (zero, as a Kinect sends before it finds the floor) is ignored too.
+        assert_eq!(StageFromSensor::new(Some(Vec4::ZERO), &calibration), transform);
+    }
+
+    #[test]
+    fn demo_bodies_come_back_to_their_true_stage_positions() {
+        let scene = DemoScene::new(3);
+        let raw = scene.frame_at(45);
+        let truth = scene.truth_at(45);
+        let transform = StageFromSensor::new(raw.floor_plane, &Calibration::default());
+        for (body, (id, joints)) in raw.bodies.iter().zip(truth) {
+            assert_eq!(body.tracking_id, id);
+            for (raw_joint, true_position) in transform.transform_body(body).iter().zip(joints) {
+                // Only the demo's centimetre noise remains.
+                assert!(raw_joint.position_m.distance(true_position) < 0.015);
+            }
+        }
+        assert_eq!(DEMO_MOUNT.height_m, 0.9);
+    }
+
+    #[test]
+    fn yaw_offset_and_mirror_apply_in_stage_space() {
+        let calibration = Calibration {
+            sensor_height_m: 1.0,
+            yaw_rad: PI / 2.0,
+            offset_m: Vec3::new(0.0, 0.0, 1.0),
+            mirror: true,
+        };
+        let transform = StageFromSensor::new(None, &calibration);
+        // 2 m in front of the sensor → (0, 1, −2) → turned a quarter → (−2, 1, 0) → shifted
+        // (−2, 1, 1) → mirrored (2, 1, 1).
+        let p = transform.transform_point(Vec3::new(0.0, 0.0, 2.0));
+        assert!(p.distance(Vec3::new(2.0, 1.0, 1.0)) < 1e-5, "{p}");
+        for joint in JointId::ALL {
+            assert_eq!(mirrored(mirrored(joint)), joint);
+        }
+    }
+}

@@ -1,0 +1,117 @@
+//! The Kehastus bridge: reads a body-tracking source, runs every frame through the pipeline
+//! (calibrate → track), and streams the result to the stage, the operator dashboards and any
+//! preview over WebSocket, next to the HTTP server for the pages.
+//!
+//! [`start`] runs it in-process (tests use `127.0.0.1:0`); the `kehastus` binary wraps it.
+
+pub mod calibrate;
+pub mod clients;
+pub mod config;
+pub mod hub;
+pub mod pipeline;
+pub mod server;
+pub mod source;
+pub mod track;
+
+use std::net::SocketAddr;
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
+use anyhow::Context as _;
+use tokio::sync::oneshot;
+use tokio::task::JoinHandle;
+
+use crate::config::{Config, SourceConfig};
+use crate::pipeline::Pipeline;
+use crate::source::demo::{DEMO_RATE_HZ, DemoSource};
+
+/// A running bridge.
+#[derive(Debug)]
+pub struct Bridge {
+    local_addr: SocketAddr,
+    shutdown: Option<oneshot::Sender<()>>,
+    server: JoinHandle<std::io::Result<()>>,
+    pipeline: JoinHandle<()>,
+}
+
+impl Bridge {
+    /// The address the HTTP server listens on (with the real port when 0 was asked for).
+    pub fn local_addr(&self) -> SocketAddr {
+        self.local_addr
+    }
+
+    /// Stops accepting connections, ends the pipeline and waits for both.
+    pub async fn shutdown(mut self) -> anyhow::Result<()> {
+        if let Some(tx) = self.shutdown.take() {
+            tx.send(()).ok();
+        }
+        self.pipeline.abort();
+        self.server.await.context("the server task failed")??;
+        Ok(())
+    }
+
+    /// Runs until the server stops by itself (it does not, unless it fails).
+    pub async fn wait(mut self) -> anyhow::Result<()> {
+        (&mut self.server)
+            .await
+            .context("the server task failed")?
+            .context("the server stopped")
+    }
+}
+
+/// Starts the source, the pipeline and the server; returns once the server listens.
+pub async fn start(config: Config) -> anyhow::Result<Bridge> {
+    let (source_name, frames) = match config.source {
+        SourceConfig::Demo { seed } => (
+            "demo".to_owned(),
+            source::spawn(DemoSource::new(seed)).context("could not start the demo source")?,
+        ),
+    };
+
+    let hub = hub::Hub::new();
+    let pipeline = tokio::spawn(run_pipeline(frames, Pipeline::default(), hub.clone()));
+
+    let state = server::AppState {
+        hub,
+        clients: clients::Clients::default(),
+        source_name,
+        frame_rate_hz: DEMO_RATE_HZ as f32,
+        started_at: Instant::now(),
+    };
+    let listener = tokio::net::TcpListener::bind(config.listen)
+        .await
+        .with_context(|| format!("could not listen on {}", config.listen))?;
+    let local_addr = listener.local_addr()?;
+    let app = server::router(state, config.www_dir);
+    let (shutdown_tx, shutdown_rx) = oneshot::channel::<()>();
+    let server = tokio::spawn(async move {
+        axum::serve(listener, app)
+            .with_graceful_shutdown(async move {
+                shutdown_rx.await.ok();
+            })
+            .await
+    });
+    Ok(Bridge {
+        local_addr,
+        shutdown: Some(shutdown_tx),
+        server,
+        pipeline,
+    })
+}
+
+async fn run_pipeline(
+    mut frames: tokio::sync::mpsc::Receiver<source::RawFrame>,
+    mut pipeline: Pipeline,
+    hub: hub::Hub,
+) {
+    while let Some(raw) = frames.recv().await {
+        let frame = pipeline.process(&raw, unix_time_micros());
+        hub.publish(frame);
+    }
+    tracing::warn!("the source ended; no more frames");
+}
+
+fn unix_time_micros() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_micros() as u64)
+}

@@ -1,0 +1,65 @@
+//! `kehastus`: runs the bridge and tells the user where to point the projector and the tablet.
+
+use std::net::IpAddr;
+
+use anyhow::Context as _;
+use clap::Parser as _;
+
+#[tokio::main]
+async fn main() {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .init();
+    if let Err(err) = run().await {
+        eprintln!("kehastus: {err:#}");
+        std::process::exit(1);
+    }
+}
+
+async fn run() -> anyhow::Result<()> {
+    let config = bridge::config::Cli::parse().into_config();
+    if !config.www_dir.join("pkg").is_dir() {
+        tracing::warn!(
+            "{} has no pkg/ folder: the pages will not load. Build them with `cargo xtask web`.",
+            config.www_dir.display()
+        );
+    }
+    let bridge = bridge::start(config.clone()).await?;
+    let addr = bridge.local_addr();
+    print_urls(addr.ip(), addr.port());
+    tokio::select! {
+        result = bridge.wait() => result,
+        signal = tokio::signal::ctrl_c() => {
+            signal.context("could not wait for Ctrl-C")?;
+            println!("Stopping.");
+            Ok(())
+        }
+    }
+}
+
+fn print_urls(ip: IpAddr, port: u16) {
+    let mut hosts: Vec<String> = Vec::new();
+    if ip.is_unspecified() {
+        println!("Kehastus is listening on all interfaces, port {port} (anyone on this network can watch).");
+        hosts.push("localhost".to_owned());
+        for iface in if_addrs::get_if_addrs().unwrap_or_default() {
+            let addr = iface.ip();
+            if !addr.is_loopback() && addr.is_ipv4() {
+                hosts.push(addr.to_string());
+            }
+        }
+    } else {
+        println!("Kehastus is listening on {ip}, port {port}.");
+        hosts.push(match ip {
+            IpAddr::V6(v6) => format!("[{v6}]"),
+            IpAddr::V4(v4) => v4.to_string(),
+        });
+    }
+    for host in &hosts {
+        println!("  stage:    http://{host}:{port}/");
+        println!("  operator: http://{host}:{port}/operator");
+    }
+}

@@ -1,0 +1,516 @@
+//! The messages between the bridge and its clients, and their two encodings.
+//!
+//! Binary (the default): `MAGIC` (4 bytes), `PROTOCOL_VERSION` (u16, little endian), then the
+//! message in postcard. JSON (`/ws?format=json`, for third-party clients): one text message per
+//! message, `{"magic":"KHST","version":1,"msg":{…}}` with serde's externally tagged enums.
+//!
+//! A connection starts with a Hello from each side. The bridge answers a client whose magic or
+//! version is wrong with [`ServerMsg::Refused`] and closes the socket.
+
+use serde::{Deserialize, Serialize, de::DeserializeOwned};
+
+use crate::frame::{SLOT_COUNT, StageFrame};
+
+/// The first four bytes of every binary message.
+pub const MAGIC: [u8; 4] = *b"KHST";
+
+/// Bumped whenever a message changes shape; both sides must speak the same version.
+pub const PROTOCOL_VERSION: u16 = 1;
+
+const HEADER_LEN: usize = MAGIC.len() + 2;
+
+/// What kind of client is connecting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Role {
+    /// The projector's stage page.
+    Stage,
+    /// An operator dashboard.
+    Operator,
+    /// A read-only preview of the stage.
+    Preview,
+    /// Anything else (third-party clients, tests).
+    Other,
+}
+
+impl Role {
+    /// A short lowercase name, for logs and URLs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Stage => "stage",
+            Self::Operator => "operator",
+            Self::Preview => "preview",
+            Self::Other => "other",
+        }
+    }
+}
+
+/// The client's first message.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClientHello {
+    /// The protocol version the client speaks.
+    pub protocol_version: u16,
+    /// What the client is.
+    pub role: Role,
+    /// A free-form name for the dashboard's client list ("Projector", "iPad 2").
+    pub name: String,
+}
+
+/// Figures a client reports now and then, so the operator sees every client's health.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ClientStats {
+    /// Frames drawn per second on the client.
+    pub frames_drawn_per_s: f32,
+    /// Frames received from the bridge per second.
+    pub frames_received_per_s: f32,
+    /// How old the newest frame was when it was drawn, milliseconds.
+    pub newest_frame_age_ms: f32,
+    /// How often the client has reconnected since it started.
+    pub reconnects: u32,
+    /// The graphics backend in use ("WebGPU", "WebGL2"), if the client draws.
+    pub backend: Option<String>,
+}
+
+/// Messages from a client to the bridge.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ClientMsg {
+    /// The first message on every connection.
+    Hello(ClientHello),
+    /// Health figures.
+    Stats(ClientStats),
+}
+
+/// The bridge's first message.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ServerHello {
+    /// The protocol version the bridge speaks.
+    pub protocol_version: u16,
+    /// The bridge's version (its crate version).
+    pub bridge_version: String,
+    /// The rate at which frames are produced, Hz.
+    pub frame_rate_hz: f32,
+}
+
+/// Messages from the bridge to a client.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ServerMsg {
+    /// The answer to a client's Hello.
+    Hello(ServerHello),
+    /// The latest stage frame.
+    Frame(StageFrame),
+    /// The bridge will not talk to this client; the socket closes after this.
+    Refused {
+        /// Why, in words for a person.
+        reason: String,
+    },
+}
+
+/// Why bytes could not be read as a message. Every variant reads as a sentence.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DecodeError {
+    /// Fewer bytes than the header.
+    #[error("message too short: {len} bytes, a header alone is {HEADER_LEN}")]
+    TooShort {
+        /// Bytes received.
+        len: usize,
+    },
+    /// Not a Kehastus message.
+    #[error("not a Kehastus message: it starts with {found:?}, expected {MAGIC:?}")]
+    WrongMagic {
+        /// The first four bytes received.
+        found: [u8; 4],
+    },
+    /// A Kehastus message of another protocol version.
+    #[error(
+        "protocol version {found} is not supported (this side speaks version {PROTOCOL_VERSION}): \
+         run the bridge and the pages from the same release"
+    )]
+    UnsupportedVersion {
+        /// The version received.
+        found: u16,
+    },
+    /// The body is not a valid message.
+    #[error("malformed message: {0}")]
+    Malformed(String),
+    /// Decoded, but something after the message.
+    #[error("malformed message: {count} unexpected bytes after the message")]
+    TrailingBytes {
+        /// How many bytes were left over.
+        count: usize,
+    },
+    /// Decoded, but its content breaks a rule of the protocol.
+    #[error("invalid message: {0}")]
+    Invalid(String),
+}
+
+/// A message of the protocol: encodes and decodes itself in both forms.
+pub trait Message: Serialize + DeserializeOwned {
+    /// Checks rules the types alone cannot express.
+    fn validate(&self) -> Result<(), DecodeError> {
+        Ok(())
+    }
+
+    /// The binary form: header, then postcard.
+    fn encode(&self) -> Vec<u8> {
+        let mut bytes = Vec::with_capacity(256);
+        bytes.extend_from_slice(&MAGIC);
+        bytes.extend_from_slice(&PROTOCOL_VERSION.to_le_bytes());
+        // Serializing plain data into a Vec cannot fail: postcard's only errors are for
+        // unsupported serde features (none used here) and full buffers (a Vec grows).
+        match postcard::to_extend(self, bytes) {
+            Ok(bytes) => bytes,
+            Err(_) => Vec::new(),
+        }
+    }
+
+    /// Reads the binary form, checking magic, version and content.
+    fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
+        let body = check_header(bytes)?;
+        let (msg, rest) = postcard::take_from_bytes::<Self>(body)
+            .map_err(|err| DecodeError::Malformed(err.to_string()))?;
+        if !rest.is_empty() {
+            return Err(DecodeError::TrailingBytes { count: rest.len() });
+        }
+        msg.validate()?;
+        Ok(msg)
+    }
+
+    /// The JSON form.
+    fn to_json(&self) -> String {
+        let envelope = JsonEnvelope {
+            magic: MAGIC_STR.to_owned(),
+            version: PROTOCOL_VERSION,
+            msg: self,
+        };
+        serde_json::to_string(&envelope).unwrap_or_default()
+    }
+
+    /// Reads the JSON form, checking magic, version and content.
+    fn from_json(text: &str) -> Result<Self, DecodeError> {
+        // The header first, so that a client of another version gets the version error and not
+        // a confusing one about a field.
+        let header: JsonHeader = serde_json::from_str(text)
+            .map_err(|err| DecodeError::Malformed(err.to_string()))?;
+        if header.magic != MAGIC_STR {
+            let mut found = [0u8; 4];
+            for (slot, byte) in found.iter_mut().zip(header.magic.bytes()) {
+                *slot = byte;
+            }
+            return Err(DecodeError::WrongMagic { found });
+        }
+        if header.version != PROTOCOL_VERSION {
+            return Err(DecodeError::UnsupportedVersion {
+                found: header.version,
+            });
+        }
+        let envelope: JsonEnvelope<Self> = serde_json::from_str(text)
+            .map_err(|err| DecodeError::Malformed(err.to_string()))?;
+        envelope.msg.validate()?;
+        Ok(envelope.msg)
+    }
+}
+
+const MAGIC_STR: &str = "KHST";
+
+#[derive(Serialize, Deserialize)]
+struct JsonEnvelope<M> {
+    magic: String,
+    version: u16,
+    msg: M,
+}
+
+#[derive(Deserialize)]
+struct JsonHeader {
+    magic: String,
+    version: u16,
+}
+
+fn check_header(bytes: &[u8]) -> Result<&[u8], DecodeError> {
+    let (Some(magic), Some(version)) = (bytes.get(..4), bytes.get(4..HEADER_LEN)) else {
+        return Err(DecodeError::TooShort { len: bytes.len() });
+    };
+    if magic != MAGIC {
+        let mut found = [0u8; 4];
+        found.copy_from_slice(magic);
+        return Err(DecodeError::WrongMagic { found });
+    }
+    let found = u16::from_le_bytes([version[0], version[1]]);
+    if found != PROTOCOL_VERSION {
+        return Err(DecodeError::UnsupportedVersion { found });
+    }
+    Ok(&bytes[HEADER_LEN..])
+}
+
+impl Message for ClientMsg {
+    fn validate(&self) -> Result<(), DecodeError> {
+        match self {
+            Self::Hello(hello) if hello.name.len() > 200 => Err(DecodeError::Invalid(format!(
+                "client name is {} bytes long, at most 200 are allowed",
+                hello.name.len()
+            ))),
+            Self::Stats(stats)
+                if ![
+                    stats.frames_drawn_per_s,
+                    stats.frames_received_per_s,
+                    stats.newest_frame_age_ms,
+                ]
+                .iter()
+                .all(|v| v.is_finite() && *v >= 0.0) =>
+            {
+                Err(DecodeError::Invalid(
+                    "client stats must be finite and not negative".to_owned(),
+                ))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+impl Message for ServerMsg {
+    fn validate(&self) -> Result<(), DecodeError> {
+        let Self::Frame(frame) = self else {
+            return Ok(());
+        };
+        if frame.slots.len() != SLOT_COUNT {
+            return Err(DecodeError::Invalid(format!(
+                "a frame has {SLOT_COUNT} slots, this one has {}",
+                frame.slots.len()
+            )));
+        }
+        for (i, slot) in frame.slots.iter().enumerate() {
+            if usize::from(slot.index) != i {
+                return Err(DecodeError::Invalid(format!(
+                    "slot {i} says it is slot {}",
+                    slot.index
+                )));
+            }
+            if !(0.0..=1.0).contains(&slot.visibility) {
+                return Err(DecodeError::Invalid(format!(
+                    "slot {i} has visibility {}, outside 0..1",
+                    slot.visibility
+                )));
+            }
+            let finite = slot
+                .joints
+                .iter()
+                .flatten()
+                .all(|joint| joint.position_m.is_finite());
+            if !finite {
+                return Err(DecodeError::Invalid(format!(
+                    "slot {i} has a joint position that is not a finite number"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::body::{JointId, TrackingState};
+    use crate::frame::{SlotFrame, SlotState, StageJoint};
+
+    fn sample_frame() -> StageFrame {
+        let mut frame = StageFrame::empty(42);
+        frame.sensor_time_micros = 1_234_567;
+        frame.bridge_time_micros = 1_700_000_000_000_000;
+        let mut joints = [StageJoint::default(); JointId::COUNT];
+        for (i, joint) in joints.iter_mut().enumerate() {
+            joint.position_m = Vec3::new(i as f32 * 0.1, 1.0 + i as f32 * 0.01, -2.5);
+            joint.state = match i % 3 {
+                0 => TrackingState::Tracked,
+                1 => TrackingState::Inferred,
+                _ => TrackingState::NotTracked,
+            };
+        }
+        frame.slots[2] = SlotFrame {
+            index: 2,
+            state: SlotState::Tracked,
+            visibility: 0.75,
+            tracking_id: Some(u64::MAX - 7), // Kinect ids exceed 2^53: JSON must keep them exact.
+            joints: Some(joints),
+        };
+        frame
+    }
+
+    fn all_server_msgs() -> Vec<ServerMsg> {
+        vec![
+            ServerMsg::Hello(ServerHello {
+                protocol_version: PROTOCOL_VERSION,
+                bridge_version: "0.1.0".to_owned(),
+                frame_rate_hz: 30.0,
+            }),
+            ServerMsg::Frame(sample_frame()),
+            ServerMsg::Frame(StageFrame::empty(0)),
+            ServerMsg::Refused {
+                reason: "wrong version".to_owned(),
+            },
+        ]
+    }
+
+    fn all_client_msgs() -> Vec<ClientMsg> {
+        let roles = [Role::Stage, Role::Operator, Role::Preview, Role::Other];
+        let mut msgs: Vec<ClientMsg> = roles
+            .into_iter()
+            .map(|role| {
+                ClientMsg::Hello(ClientHello {
+                    protocol_version: PROTOCOL_VERSION,
+                    role,
+                    name: format!("{} ünïcode", role.name()),
+                })
+            })
+            .collect();
+        msgs.push(ClientMsg::Stats(ClientStats {
+            frames_drawn_per_s: 59.5,
+            frames_received_per_s: 30.0,
+            newest_frame_age_ms: 12.5,
+            reconnects: 3,
+            backend: Some("WebGPU".to_owned()),
+        }));
+        msgs.push(ClientMsg::Stats(ClientStats::default()));
+        msgs
+    }
+
+    #[test]
+    fn every_message_round_trips_in_both_forms() {
+        for msg in all_server_msgs() {
+            assert_eq!(ServerMsg::decode(&msg.encode()), Ok(msg.clone()));
+            assert_eq!(ServerMsg::from_json(&msg.to_json()), Ok(msg));
+        }
+        for msg in all_client_msgs() {
+            assert_eq!(ClientMsg::decode(&msg.encode()), Ok(msg.clone()));
+            assert_eq!(ClientMsg::from_json(&msg.to_json()), Ok(msg));
+        }
+    }
+
+    #[test]
+    fn every_truncation_is_an_error() {
+        for msg in all_server_msgs() {
+            let bytes = msg.encode();
+            for len in 0..bytes.len() {
+                assert!(ServerMsg::decode(&bytes[..len]).is_err(), "cut at {len}");
+            }
+        }
+        for msg in all_client_msgs() {
+            let bytes = msg.encode();
+            for len in 0..bytes.len() {
+                assert!(ClientMsg::decode(&bytes[..len]).is_err(), "cut at {len}");
+            }
+        }
+    }
+
+    #[test]
+    fn trailing_bytes_are_refused() {
+        let mut bytes = ServerMsg::Frame(sample_frame()).encode();
+        bytes.push(0);
+        assert_eq!(
+            ServerMsg::decode(&bytes),
+            Err(DecodeError::TrailingBytes { count: 1 })
+        );
+    }
+
+    #[test]
+    fn random_bytes_never_panic() {
+        // A small deterministic generator: the test must not depend on a crate or a clock.
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let valid = ServerMsg::Frame(sample_frame()).encode();
+        for round in 0..20_000 {
+            let len = (next() % 600) as usize;
+            let mut bytes: Vec<u8> = (0..len).map(|_| next() as u8).collect();
+            if round % 2 == 0 && bytes.len() >= HEADER_LEN {
+                // Half the time keep a valid header, so the body decoder is exercised too.
+                bytes[..HEADER_LEN].copy_from_slice(&valid[..HEADER_LEN]);
+            }
+            if round % 4 == 1 {
+                // And flip a few bytes of a real frame.
+                bytes = valid.clone();
+                for _ in 0..3 {
+                    let at = (next() as usize) % bytes.len();
+                    bytes[at] ^= next() as u8 | 1;
+                }
+            }
+            ServerMsg::decode(&bytes).ok();
+            ClientMsg::decode(&bytes).ok();
+            ServerMsg::from_json(&String::from_utf8_lossy(&bytes)).ok();
+        }
+    }
+
+    #[test]
+    fn wrong_magic_is_refused_with_a_reason() {
+        let mut bytes = ClientMsg::Stats(ClientStats::default()).encode();
+        bytes[..4].copy_from_slice(b"GET ");
+        let err = ClientMsg::decode(&bytes).unwrap_err();
+        assert_eq!(err, DecodeError::WrongMagic { found: *b"GET " });
+        assert!(err.to_string().contains("not a Kehastus message"), "{err}");
+
+        let json = r#"{"magic":"XXXX","version":1,"msg":{"Stats":{}}}"#;
+        assert!(matches!(
+            ClientMsg::from_json(json),
+            Err(DecodeError::WrongMagic { .. })
+        ));
+    }
+
+    #[test]
+    fn wrong_version_is_refused_with_a_reason() {
+        let mut bytes = ClientMsg::Stats(ClientStats::default()).encode();
+        bytes[4..6].copy_from_slice(&(PROTOCOL_VERSION + 1).to_le_bytes());
+        let err = ClientMsg::decode(&bytes).unwrap_err();
+        assert_eq!(
+            err,
+            DecodeError::UnsupportedVersion {
+                found: PROTOCOL_VERSION + 1
+            }
+        );
+        let text = err.to_string();
+        assert!(text.contains("protocol version 2 is not supported"), "{text}");
+        assert!(text.contains("speaks version 1"), "{text}");
+
+        // JSON of another version is refused on the version, even if its body is unknown.
+        let json = r#"{"magic":"KHST","version":9,"msg":{"SomethingNew":{}}}"#;
+        assert_eq!(
+            ClientMsg::from_json(json),
+            Err(DecodeError::UnsupportedVersion { found: 9 })
+        );
+    }
+
+    #[test]
+    fn frames_breaking_the_rules_are_refused() {
+        let mut frame = sample_frame();
+        frame.slots.pop();
+        let bytes = ServerMsg::Frame(frame).encode();
+        assert!(matches!(
+            ServerMsg::decode(&bytes),
+            Err(DecodeError::Invalid(_))
+        ));
+
+        let mut frame = sample_frame();
+        frame.slots[2].visibility = f32::NAN;
+        assert!(matches!(
+            ServerMsg::from_json(&ServerMsg::Frame(frame).to_json()),
+            Err(DecodeError::Malformed(_) | DecodeError::Invalid(_))
+        ));
+
+        let mut frame = sample_frame();
+        if let Some(joints) = frame.slots[2].joints.as_mut() {
+            joints[3].position_m.x = f32::INFINITY;
+        }
+        assert!(matches!(
+            ServerMsg::decode(&ServerMsg::Frame(frame).encode()),
+            Err(DecodeError::Invalid(_))
+        ));
+    }
+
+    #[test]
+    fn json_keeps_64_bit_tracking_ids_exact() {
+        let json = ServerMsg::Frame(sample_frame()).to_json();
+        assert!(json.contains(&(u64::MAX - 7).to_string()), "{json}");
+    }
+}
