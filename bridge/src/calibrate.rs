@@ -74,11 +74,7 @@ impl StageFromSensor {
     pub fn transform_body(&self, body: &RawBody) -> [RawJoint; JointId::COUNT] {
         let mut out = body.joints;
         for joint in JointId::ALL {
-            let source = if self.mirror {
-                mirrored(joint)
-            } else {
-                joint
-            };
+            let source = if self.mirror { mirrored(joint) } else { joint };
             let raw = body.joints[source.index()];
             out[joint.index()] = RawJoint {
                 position_m: self.transform_point(raw.position_m),
@@ -140,13 +136,14 @@ mod tests {
             height_m: 1.3,
             pitch_down_rad: 12f32.to_radians(),
         };
-        let transform = StageFromSensor::new(
-            Some(mount.floor_plane_in_camera()),
-            &Calibration::default(),
-        );
+        let transform =
+            StageFromSensor::new(Some(mount.floor_plane_in_camera()), &Calibration::default());
         for point_in_stage in [Vec3::new(0.5, 0.0, -2.0), Vec3::new(-1.2, 1.7, -4.0)] {
             let back = transform.transform_point(mount.camera_from_stage(point_in_stage));
-            assert!(back.distance(point_in_stage) < 1e-5, "{back} vs {point_in_stage}");
+            assert!(
+                back.distance(point_in_stage) < 1e-5,
+                "{back} vs {point_in_stage}"
+            );
         }
     }
 
@@ -164,7 +161,10 @@ mod tests {
         let p = transform.transform_point(Vec3::new(1.0, 0.0, 2.0));
         assert!(p.distance(Vec3::new(-1.0, 0.8, -2.0)) < 1e-6, "{p}");
         // A broken plane (zero, as a Kinect sends before it finds the floor) is ignored too.
-        assert_eq!(StageFromSensor::new(Some(Vec4::ZERO), &calibration), transform);
+        assert_eq!(
+            StageFromSensor::new(Some(Vec4::ZERO), &calibration),
+            transform
+        );
     }
 
     #[test]

@@ -43,7 +43,9 @@ async fn run() -> anyhow::Result<()> {
 fn print_urls(ip: IpAddr, port: u16) {
     let mut hosts: Vec<String> = Vec::new();
     if ip.is_unspecified() {
-        println!("Kehastus is listening on all interfaces, port {port} (anyone on this network can watch).");
+        println!(
+            "Kehastus is listening on all interfaces, port {port} (anyone on this network can watch)."
+        );
         hosts.push("localhost".to_owned());
         for iface in if_addrs::get_if_addrs().unwrap_or_default() {
             let addr = iface.ip();

@@ -36,10 +36,12 @@ impl Pipeline {
                 let Some(body) = assignment[index].and_then(|i| raw.bodies.get(i)) else {
                     return SlotFrame::empty(slot_index);
                 };
-                let joints = stage_from_sensor.transform_body(body).map(|joint| StageJoint {
-                    position_m: joint.position_m,
-                    state: joint.state,
-                });
+                let joints = stage_from_sensor
+                    .transform_body(body)
+                    .map(|joint| StageJoint {
+                        position_m: joint.position_m,
+                        state: joint.state,
+                    });
                 SlotFrame {
                     index: slot_index,
                     state: SlotState::Tracked,

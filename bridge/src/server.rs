@@ -5,11 +5,11 @@ use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
+use axum::Json;
 use axum::Router;
 use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade, close_code};
 use axum::extract::{Query, State};
 use axum::http::StatusCode;
-use axum::Json;
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use serde::Deserialize;
@@ -202,7 +202,11 @@ impl Session {
     async fn run(&mut self, state: &AppState) -> Result<(), String> {
         let hello = self.hello(state).await?;
         let id = state.clients.add(hello.role, hello.name.clone());
-        tracing::info!("client {id} connected: {} {:?}", hello.role.name(), hello.name);
+        tracing::info!(
+            "client {id} connected: {} {:?}",
+            hello.role.name(),
+            hello.name
+        );
         let result = self.stream(state, id, hello.role).await;
         state.clients.remove(id);
         tracing::info!("client {id} left");

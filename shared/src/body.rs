@@ -5,7 +5,10 @@ use serde::{Deserialize, Serialize};
 /// A joint of the Kinect v2 skeleton, numbered as the SDK's `JointType`.
 #[repr(u8)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[expect(missing_docs, reason = "The names are the SDK's own and say what they are.")]
+#[expect(
+    missing_docs,
+    reason = "The names are the SDK's own and say what they are."
+)]
 pub enum JointId {
     SpineBase = 0,
     SpineMid = 1,

@@ -156,10 +156,7 @@ pub trait Message: Serialize + DeserializeOwned {
         bytes.extend_from_slice(&PROTOCOL_VERSION.to_le_bytes());
         // Serializing plain data into a Vec cannot fail: postcard's only errors are for
         // unsupported serde features (none used here) and full buffers (a Vec grows).
-        match postcard::to_extend(self, bytes) {
-            Ok(bytes) => bytes,
-            Err(_) => Vec::new(),
-        }
+        postcard::to_extend(self, bytes).unwrap_or_default()
     }
 
     /// Reads the binary form, checking magic, version and content.
@@ -188,8 +185,8 @@ pub trait Message: Serialize + DeserializeOwned {
     fn from_json(text: &str) -> Result<Self, DecodeError> {
         // The header first, so that a client of another version gets the version error and not
         // a confusing one about a field.
-        let header: JsonHeader = serde_json::from_str(text)
-            .map_err(|err| DecodeError::Malformed(err.to_string()))?;
+        let header: JsonHeader =
+            serde_json::from_str(text).map_err(|err| DecodeError::Malformed(err.to_string()))?;
         if header.magic != MAGIC_STR {
             let mut found = [0u8; 4];
             for (slot, byte) in found.iter_mut().zip(header.magic.bytes()) {
@@ -202,8 +199,8 @@ pub trait Message: Serialize + DeserializeOwned {
                 found: header.version,
             });
         }
-        let envelope: JsonEnvelope<Self> = serde_json::from_str(text)
-            .map_err(|err| DecodeError::Malformed(err.to_string()))?;
+        let envelope: JsonEnvelope<Self> =
+            serde_json::from_str(text).map_err(|err| DecodeError::Malformed(err.to_string()))?;
         envelope.msg.validate()?;
         Ok(envelope.msg)
     }
@@ -470,7 +467,10 @@ mod tests {
             }
         );
         let text = err.to_string();
-        assert!(text.contains("protocol version 2 is not supported"), "{text}");
+        assert!(
+            text.contains("protocol version 2 is not supported"),
+            "{text}"
+        );
         assert!(text.contains("speaks version 1"), "{text}");
 
         // JSON of another version is refused on the version, even if its body is unknown.

@@ -1,1 +1,6 @@
+//! End-to-end tests: the real bridge on a loopback port, real WebSocket clients, and the pages in
+//! headless Chromium.
 
+mod browser;
+mod handshake;
+mod stream;

@@ -1,1 +1,20 @@
-//! placeholder
+//! The Kehastus pages, built to wasm: the **stage** (wgpu, on the projector) and the **operator**
+//! dashboard (egui, on a tablet).
+//!
+//! Everything but [`wasm`] is plain Rust that builds and is tested natively:
+//! - [`camera`]: the stage camera, `clip_from_world`, projection of points to the screen;
+//! - [`scene`]: a [`shared::StageFrame`] turned into what the GPU draws (cubes, lines, labels);
+//! - [`reconnect`]: when to try the bridge again after a lost connection;
+//! - [`operator`]: the dashboard's panels as `_ui` functions on plain state.
+//!
+//! [`wasm`] (wasm32 only) holds the browser shell: entry points, the WebSocket client, the
+//! animation loop and the wgpu renderer. Which parts are in a bundle is chosen by features:
+//! `stage-webgpu`, `stage-webgl`, `operator`.
+
+pub mod camera;
+pub mod operator;
+pub mod reconnect;
+pub mod scene;
+
+#[cfg(target_arch = "wasm32")]
+pub mod wasm;

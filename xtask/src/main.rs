@@ -1,1 +1,95 @@
-fn main(){}
+//! `cargo xtask`: the project's build tool.
+//!
+//! - `cargo xtask show [ARGS…]`: set up, build the pages, run the bridge on the demo performers.
+//! - `cargo xtask test`: set up (system packages, wasm toolchain) and run every check and test.
+//! - `cargo xtask web [--dev]`: build the three web bundles into `www/pkg`.
+//! - `cargo xtask setup`: only install what the build needs.
+
+mod system;
+mod test;
+mod toolchain;
+mod web;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context as _, bail};
+
+fn main() {
+    if let Err(err) = run() {
+        eprintln!("xtask: {err:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> anyhow::Result<()> {
+    let mut args = std::env::args().skip(1);
+    let command = args.next().unwrap_or_default();
+    let rest: Vec<String> = args.collect();
+    let root = workspace_root()?;
+    match command.as_str() {
+        "setup" => {
+            toolchain::ensure_wasm(&root)?;
+            Ok(())
+        }
+        "web" => {
+            let wasm = toolchain::ensure_wasm(&root)?;
+            let profile = if rest.iter().any(|a| a == "--dev") {
+                web::Profile::Dev
+            } else {
+                web::Profile::Release
+            };
+            web::build_all(&root, &wasm, profile)?;
+            Ok(())
+        }
+        "show" => {
+            let wasm = toolchain::ensure_wasm(&root)?;
+            web::build_all(&root, &wasm, web::Profile::Release)?;
+            let mut cargo = Command::new(cargo());
+            cargo
+                .current_dir(&root)
+                .args([
+                    "run",
+                    "--release",
+                    "--package",
+                    "bridge",
+                    "--bin",
+                    "kehastus",
+                    "--",
+                ])
+                .args(&rest);
+            run_command(&mut cargo)
+        }
+        "test" => test::run_all(&root),
+        _ => bail!(
+            "unknown command {command:?}; one of: show [bridge args], test, web [--dev], setup"
+        ),
+    }
+}
+
+/// The workspace root: the parent of this crate's folder.
+fn workspace_root() -> anyhow::Result<PathBuf> {
+    let manifest_dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    manifest_dir
+        .parent()
+        .map(Path::to_path_buf)
+        .context("xtask is not inside a workspace")
+}
+
+/// The cargo that runs us (so `cargo +toolchain xtask` stays on that toolchain).
+fn cargo() -> String {
+    std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned())
+}
+
+/// Runs a command, failing with its command line if it fails.
+fn run_command(command: &mut Command) -> anyhow::Result<()> {
+    let line = format!("{command:?}");
+    eprintln!("xtask: running {line}");
+    let status = command
+        .status()
+        .with_context(|| format!("could not start {line}"))?;
+    if !status.success() {
+        bail!("{line} failed ({status})");
+    }
+    Ok(())
+}

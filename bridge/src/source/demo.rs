@@ -210,7 +210,12 @@ impl DemoScene {
         let axis = |axis: u64| {
             // Sum of two uniforms: a triangular distribution, close enough to sensor noise.
             let a = unit_hash(self.seed, frame_index, tracking_id, joint as u64 * 8 + axis);
-            let b = unit_hash(self.seed, frame_index, tracking_id, joint as u64 * 8 + axis + 4);
+            let b = unit_hash(
+                self.seed,
+                frame_index,
+                tracking_id,
+                joint as u64 * 8 + axis + 4,
+            );
             (a + b - 1.0) * 0.007
         };
         Vec3::new(axis(0), axis(1), axis(2))
@@ -479,7 +484,11 @@ mod tests {
     fn the_floor_plane_gives_height_above_the_floor() {
         let mount = DEMO_MOUNT;
         let plane = mount.floor_plane_in_camera();
-        for point_in_stage in [Vec3::ZERO, Vec3::new(1.0, 1.5, -3.0), Vec3::new(-2.0, 0.3, -1.0)] {
+        for point_in_stage in [
+            Vec3::ZERO,
+            Vec3::new(1.0, 1.5, -3.0),
+            Vec3::new(-2.0, 0.3, -1.0),
+        ] {
             let p = mount.camera_from_stage(point_in_stage);
             let height = plane.truncate().dot(p) + plane.w;
             assert!((height - point_in_stage.y).abs() < 1e-5);

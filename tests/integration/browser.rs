@@ -1,0 +1,192 @@
+//! The pages in headless Chromium: the stage draws the demo skeletons on WebGPU and on forced
+//! WebGL2 (checked on the pixels of a screenshot, not only on the page's word), and the operator
+//! page shows the demo performers' slots as Tracking. Screenshots and figures go to
+//! `target/test-output/`.
+
+use std::time::Duration;
+
+use image::RgbaImage;
+use integration_tests::chromium::{Chromium, find_chromium};
+use integration_tests::{repo_root, spawn_bridge, test_output_dir};
+use serde_json::{Value, json};
+
+/// Skips (with a message) when Chromium or the built pages are missing, unless the test command
+/// says they must be there (`KEHASTUS_REQUIRE_BROWSER=1`, set by `cargo xtask test`).
+fn prerequisites() -> anyhow::Result<Option<std::path::PathBuf>> {
+    let required = std::env::var("KEHASTUS_REQUIRE_BROWSER").is_ok_and(|v| v == "1");
+    let pkg = repo_root().join("www/pkg");
+    let missing = match find_chromium() {
+        None => Some("Chromium is not installed (apt-get install chromium)".to_owned()),
+        Some(_) if !pkg.join("stage_webgl.js").is_file() || !pkg.join("operator.js").is_file() => {
+            Some(format!(
+                "{} has no bundles (cargo xtask web)",
+                pkg.display()
+            ))
+        }
+        Some(_) => None,
+    };
+    match (missing, required) {
+        (None, _) => Ok(find_chromium()),
+        (Some(why), true) => anyhow::bail!("the browser tests must run, but {why}"),
+        (Some(why), false) => {
+            eprintln!("skipping the browser tests: {why}");
+            Ok(None)
+        }
+    }
+}
+
+fn is_skeleton_green(p: &image::Rgba<u8>) -> bool {
+    let [r, g, b, _] = p.0;
+    g >= 80 && i32::from(g) > i32::from(r) + 40 && i32::from(g) > i32::from(b) + 40
+}
+
+fn is_label_white(p: &image::Rgba<u8>) -> bool {
+    p.0[..3].iter().all(|&c| c >= 225)
+}
+
+fn count(image: &RgbaImage, predicate: impl Fn(&image::Rgba<u8>) -> bool) -> usize {
+    image.pixels().filter(|p| predicate(p)).count()
+}
+
+fn decode(png: &[u8]) -> anyhow::Result<RgbaImage> {
+    Ok(image::load_from_memory_with_format(png, image::ImageFormat::Png)?.to_rgba8())
+}
+
+/// Loads the stage with `query`, checks that it draws moving skeletons with labels, and returns
+/// its figures.
+async fn check_stage(
+    chromium: &mut Chromium,
+    base: &str,
+    query: &str,
+    expected_backend: &str,
+) -> anyhow::Result<Value> {
+    chromium.navigate(&format!("{base}/{query}")).await?;
+    let ready = "window.kehastusStage && kehastusStage.framesDrawn > 30 \
+                 && kehastusStage.occupiedSlots >= 2 && kehastusStage.cubes > 40 \
+                 && kehastusStage.backend";
+    let backend = chromium
+        .wait_for(ready, Duration::from_secs(60))
+        .await
+        .map_err(|err| {
+            anyhow::anyhow!(
+                "the stage ({expected_backend}) never drew: {err:#}\npage console:\n{}",
+                chromium.console()
+            )
+        })?;
+    assert_eq!(backend, json!(expected_backend));
+
+    let sample = "({drawn: kehastusStage.framesDrawn, received: kehastusStage.framesReceived, \
+                  t: performance.now(), seq: kehastusStage.lastSeq})";
+    let before = chromium.eval(sample).await?;
+    let first = decode(&chromium.screenshot().await?)?;
+    tokio::time::sleep(Duration::from_secs(3)).await;
+    let after = chromium.eval(sample).await?;
+    let second = decode(&chromium.screenshot().await?)?;
+    let name = expected_backend.to_lowercase();
+    first.save(test_output_dir().join(format!("stage-{name}-1.png")))?;
+    second.save(test_output_dir().join(format!("stage-{name}-2.png")))?;
+
+    let seconds = (after["t"].as_f64().unwrap_or(0.0) - before["t"].as_f64().unwrap_or(0.0)) / 1e3;
+    let rate = |key: &str| {
+        (after[key].as_f64().unwrap_or(0.0) - before[key].as_f64().unwrap_or(0.0)) / seconds
+    };
+    let drawn_per_s = rate("drawn");
+    let received_per_s = rate("received");
+    assert!(
+        received_per_s > 20.0,
+        "{expected_backend}: {received_per_s:.1} frames/s received"
+    );
+    assert!(
+        drawn_per_s > 5.0,
+        "{expected_backend}: {drawn_per_s:.1} frames/s drawn"
+    );
+    assert!(after["seq"].as_f64() > before["seq"].as_f64());
+
+    // The pixels: green skeletons, white slot labels, and movement between the two shots.
+    for (shot, image) in [("first", &first), ("second", &second)] {
+        let green = count(image, is_skeleton_green);
+        let white = count(image, is_label_white);
+        assert!(
+            green > 300,
+            "{expected_backend} {shot} shot: only {green} skeleton pixels"
+        );
+        assert!(
+            white > 300,
+            "{expected_backend} {shot} shot: only {white} label pixels"
+        );
+    }
+    let moved = first
+        .pixels()
+        .zip(second.pixels())
+        .filter(|(a, b)| is_skeleton_green(a) != is_skeleton_green(b))
+        .count();
+    assert!(
+        moved > 100,
+        "{expected_backend}: the skeletons did not move ({moved} px)"
+    );
+    Ok(json!({
+        "backend": expected_backend,
+        "frames_drawn_per_s": (drawn_per_s * 10.0).round() / 10.0,
+        "frames_received_per_s": (received_per_s * 10.0).round() / 10.0,
+        "skeleton_pixels": count(&second, is_skeleton_green),
+    }))
+}
+
+async fn check_operator(chromium: &mut Chromium, base: &str) -> anyhow::Result<Value> {
+    chromium.navigate(&format!("{base}/operator")).await?;
+    let ready = "window.kehastusOperator && kehastusOperator.status === 'connected' \
+                 && kehastusOperator.slots";
+    let slots = chromium.wait_for(ready, Duration::from_secs(60)).await?;
+    let slots = slots.as_str().unwrap_or_default().to_owned();
+    let tracking: Vec<&str> = slots.split(',').collect();
+    assert_eq!(tracking.len(), 6, "{slots}");
+    assert_eq!(&tracking[..2], ["Tracking", "Tracking"], "{slots}");
+    // The dashboard keeps up with the stream (it counts every frame, not every repaint).
+    let operator_rate = chromium
+        .wait_for(
+            "kehastusOperator.framesPerS > 20 && kehastusOperator.framesPerS",
+            Duration::from_secs(15),
+        )
+        .await?;
+    tokio::time::sleep(Duration::from_millis(1200)).await;
+    let shot = decode(&chromium.screenshot().await?)?;
+    shot.save(test_output_dir().join("operator.png"))?;
+    // egui draws into a canvas: the seed's green and red must be on screen.
+    let green = count(&shot, |p| {
+        let [r, g, b, _] = p.0;
+        (30..=55).contains(&r) && (170..=210).contains(&g) && (60..=100).contains(&b)
+    });
+    let red = count(&shot, |p| {
+        let [r, g, b, _] = p.0;
+        (195..=235).contains(&r) && g <= 70 && b <= 70
+    });
+    assert!(green > 200, "only {green} Tracking-green pixels");
+    assert!(red > 200, "only {red} Not-Tracking-red pixels");
+    Ok(json!({
+        "slots": slots,
+        "frames_received_per_s": operator_rate,
+        "green_pixels": green,
+        "red_pixels": red,
+    }))
+}
+
+#[tokio::test]
+async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
+    let Some(binary) = prerequisites()? else {
+        return Ok(());
+    };
+    let bridge = spawn_bridge().await?;
+    let base = format!("http://{}", bridge.local_addr());
+    let mut chromium = Chromium::launch(&binary).await?;
+
+    let webgpu = check_stage(&mut chromium, &base, "", "WebGPU").await?;
+    let webgl = check_stage(&mut chromium, &base, "?backend=webgl2", "WebGL2").await?;
+    let operator = check_operator(&mut chromium, &base).await?;
+
+    let figures = json!({"stage": [webgpu, webgl], "operator": operator});
+    let path = test_output_dir().join("browser-figures.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&figures)?)?;
+    println!("browser figures: {figures}");
+    chromium.close().await;
+    bridge.shutdown().await
+}

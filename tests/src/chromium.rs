@@ -1,0 +1,289 @@
+//! Headless Chromium, driven over the DevTools protocol (JSON over a WebSocket).
+//!
+//! A few dozen lines of protocol instead of a CDP crate: the crates generate thousands of types
+//! and cost minutes of build time on a two-core CI for the five calls used here.
+
+use std::path::PathBuf;
+use std::process::Stdio;
+use std::time::Duration;
+
+use anyhow::{Context as _, bail};
+use base64::Engine as _;
+use futures_util::{SinkExt as _, StreamExt as _};
+use serde_json::{Value, json};
+use tokio::io::{AsyncBufReadExt as _, BufReader};
+use tokio::process::{Child, Command};
+use tokio_tungstenite::tungstenite::Message;
+
+use crate::Ws;
+
+/// Flags under which SwiftShader renders both WebGPU and WebGL2 headless
+/// (../shared/notes/toolchain.md).
+const FLAGS: &[&str] = &[
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu-sandbox",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-quic",
+    "--enable-unsafe-webgpu",
+    "--enable-features=Vulkan",
+    "--use-vulkan=swiftshader",
+    "--use-webgpu-adapter=swiftshader",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--enable-gpu",
+    "--ignore-gpu-blocklist",
+    "--window-size=1280,720",
+    "--remote-debugging-port=0",
+];
+
+/// A running headless Chromium with one page.
+pub struct Chromium {
+    child: Child,
+    ws: Ws,
+    session_id: String,
+    next_id: u64,
+    profile_dir: PathBuf,
+    console: Vec<String>,
+}
+
+/// Where Chromium is, if it is installed.
+pub fn find_chromium() -> Option<PathBuf> {
+    [
+        "/usr/bin/chromium",
+        "/usr/bin/chromium-browser",
+        "/usr/bin/google-chrome",
+    ]
+    .into_iter()
+    .map(PathBuf::from)
+    .find(|path| path.is_file())
+}
+
+impl Chromium {
+    /// Starts Chromium with a fresh profile and opens a blank page.
+    pub async fn launch(binary: &std::path::Path) -> anyhow::Result<Self> {
+        let profile_dir = std::env::temp_dir().join(format!(
+            "kehastus-chromium-{}-{}",
+            std::process::id(),
+            rand_suffix()
+        ));
+        std::fs::create_dir_all(&profile_dir)?;
+        let mut child = Command::new(binary)
+            .args(FLAGS)
+            .arg(format!("--user-data-dir={}", profile_dir.display()))
+            .arg("about:blank")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .kill_on_drop(true)
+            .spawn()
+            .with_context(|| format!("could not start {}", binary.display()))?;
+        let stderr = child.stderr.take().context("no stderr")?;
+        let mut lines = BufReader::new(stderr).lines();
+        let url = tokio::time::timeout(Duration::from_secs(30), async {
+            while let Some(line) = lines.next_line().await? {
+                if let Some(url) = line.strip_prefix("DevTools listening on ") {
+                    return Ok(url.trim().to_owned());
+                }
+            }
+            bail!("Chromium exited before it listened")
+        })
+        .await
+        .context("Chromium did not start within 30 s")??;
+        // Keep draining stderr so Chromium never blocks on a full pipe.
+        tokio::spawn(async move { while let Ok(Some(_)) = lines.next_line().await {} });
+
+        let (ws, _) = tokio_tungstenite::connect_async(&url).await?;
+        let mut chromium = Self {
+            child,
+            ws,
+            session_id: String::new(),
+            next_id: 1,
+            profile_dir,
+            console: Vec::new(),
+        };
+        let target = chromium
+            .call_browser("Target.createTarget", json!({"url": "about:blank"}))
+            .await?;
+        let target_id = target["targetId"]
+            .as_str()
+            .context("no targetId")?
+            .to_owned();
+        let attached = chromium
+            .call_browser(
+                "Target.attachToTarget",
+                json!({"targetId": target_id, "flatten": true}),
+            )
+            .await?;
+        chromium.session_id = attached["sessionId"]
+            .as_str()
+            .context("no sessionId")?
+            .to_owned();
+        chromium.call("Page.enable", json!({})).await?;
+        chromium.call("Runtime.enable", json!({})).await?;
+        chromium.call("Log.enable", json!({})).await?;
+        Ok(chromium)
+    }
+
+    async fn send(
+        &mut self,
+        session: Option<String>,
+        method: &str,
+        params: Value,
+    ) -> anyhow::Result<Value> {
+        let id = self.next_id;
+        self.next_id += 1;
+        let mut request = json!({"id": id, "method": method, "params": params});
+        if let Some(session) = session {
+            request["sessionId"] = Value::String(session);
+        }
+        self.ws
+            .send(Message::Text(request.to_string().into()))
+            .await?;
+        tokio::time::timeout(Duration::from_secs(30), async {
+            while let Some(message) = self.ws.next().await {
+                let Message::Text(text) = message? else {
+                    continue;
+                };
+                let value: Value = serde_json::from_str(&text)?;
+                if value["id"].as_u64() != Some(id) {
+                    // An event, or another call's answer; keep what the page said.
+                    if let Some(line) = console_line(&value) {
+                        self.console.push(line);
+                    }
+                    continue;
+                }
+                if let Some(error) = value.get("error") {
+                    bail!("{method} failed: {error}");
+                }
+                return Ok(value["result"].clone());
+            }
+            bail!("Chromium closed the DevTools connection")
+        })
+        .await
+        .with_context(|| format!("{method} got no answer within 30 s"))?
+    }
+
+    async fn call_browser(&mut self, method: &str, params: Value) -> anyhow::Result<Value> {
+        self.send(None, method, params).await
+    }
+
+    /// Calls a method on the page.
+    pub async fn call(&mut self, method: &str, params: Value) -> anyhow::Result<Value> {
+        let session = Some(self.session_id.clone());
+        self.send(session, method, params).await
+    }
+
+    /// Opens `url` in the page.
+    pub async fn navigate(&mut self, url: &str) -> anyhow::Result<()> {
+        let result = self.call("Page.navigate", json!({"url": url})).await?;
+        if let Some(error) = result.get("errorText") {
+            bail!("navigating to {url} failed: {error}");
+        }
+        Ok(())
+    }
+
+    /// Evaluates a JavaScript expression in the page and returns its value as JSON.
+    pub async fn eval(&mut self, expression: &str) -> anyhow::Result<Value> {
+        let result = self
+            .call(
+                "Runtime.evaluate",
+                json!({"expression": expression, "returnByValue": true, "awaitPromise": true}),
+            )
+            .await?;
+        if let Some(exception) = result.get("exceptionDetails") {
+            bail!("{expression} threw: {exception}");
+        }
+        Ok(result["result"]["value"].clone())
+    }
+
+    /// Polls `expression` until it is truthy; returns its last value.
+    pub async fn wait_for(&mut self, expression: &str, timeout: Duration) -> anyhow::Result<Value> {
+        let deadline = tokio::time::Instant::now() + timeout;
+        loop {
+            let value = self.eval(expression).await?;
+            let truthy = !matches!(value, Value::Null | Value::Bool(false))
+                && value != json!(0)
+                && value != json!("");
+            if truthy {
+                return Ok(value);
+            }
+            if tokio::time::Instant::now() >= deadline {
+                bail!("{expression} was still {value} after {timeout:?}");
+            }
+            tokio::time::sleep(Duration::from_millis(200)).await;
+        }
+    }
+
+    /// Everything the page wrote to its console so far, and its uncaught exceptions.
+    pub fn console(&self) -> String {
+        self.console.join("\n")
+    }
+
+    /// A PNG screenshot of the page.
+    pub async fn screenshot(&mut self) -> anyhow::Result<Vec<u8>> {
+        let result = self
+            .call("Page.captureScreenshot", json!({"format": "png"}))
+            .await?;
+        let data = result["data"].as_str().context("no screenshot data")?;
+        Ok(base64::engine::general_purpose::STANDARD.decode(data)?)
+    }
+
+    /// Closes the browser.
+    pub async fn close(mut self) {
+        self.call_browser("Browser.close", json!({})).await.ok();
+        tokio::time::timeout(Duration::from_secs(5), self.child.wait())
+            .await
+            .ok();
+    }
+}
+
+impl Drop for Chromium {
+    fn drop(&mut self) {
+        self.child.start_kill().ok();
+        std::fs::remove_dir_all(&self.profile_dir).ok();
+    }
+}
+
+fn console_line(event: &Value) -> Option<String> {
+    let params = &event["params"];
+    match event["method"].as_str()? {
+        "Runtime.consoleAPICalled" => {
+            let args: Vec<String> = params["args"]
+                .as_array()?
+                .iter()
+                .map(|arg| match &arg["value"] {
+                    Value::String(text) => text.clone(),
+                    Value::Null => arg["description"].as_str().unwrap_or("").to_owned(),
+                    other => other.to_string(),
+                })
+                .collect();
+            Some(format!(
+                "console.{}: {}",
+                params["type"].as_str()?,
+                args.join(" ")
+            ))
+        }
+        "Runtime.exceptionThrown" => Some(format!(
+            "exception: {}",
+            params["exceptionDetails"]["exception"]["description"]
+                .as_str()
+                .or(params["exceptionDetails"]["text"].as_str())?
+        )),
+        "Log.entryAdded" => Some(format!(
+            "log.{}: {}",
+            params["entry"]["level"].as_str()?,
+            params["entry"]["text"].as_str()?
+        )),
+        _ => None,
+    }
+}
+
+fn rand_suffix() -> u128 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos())
+}

@@ -1,0 +1,55 @@
+// The seed's skeleton view: lit cubes at the joints (instanced) and lines along the bones.
+// One uniform block, no storage buffers: the same shader runs on WebGPU and WebGL2.
+
+struct Globals {
+    clip_from_world: mat4x4<f32>,
+    // xyz: direction toward the light, stage space.
+    light_dir: vec4<f32>,
+    // x: 1 when the target is not sRGB and the shader must encode, else 0.
+    params: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) color: vec4<f32>,
+};
+
+@vertex
+fn vs_cube(
+    @location(0) corner: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) centre: vec3<f32>,
+    @location(3) half_size: f32,
+    @location(4) color: vec4<f32>,
+) -> VsOut {
+    var out: VsOut;
+    let world = centre + corner * half_size;
+    let light = 0.4 + 0.6 * max(dot(normal, normalize(globals.light_dir.xyz)), 0.0);
+    out.clip = globals.clip_from_world * vec4<f32>(world, 1.0);
+    out.color = vec4<f32>(color.rgb * light, color.a);
+    return out;
+}
+
+@vertex
+fn vs_line(@location(0) position: vec3<f32>, @location(1) color: vec4<f32>) -> VsOut {
+    var out: VsOut;
+    out.clip = globals.clip_from_world * vec4<f32>(position, 1.0);
+    out.color = color;
+    return out;
+}
+
+fn srgb_from_linear(c: vec3<f32>) -> vec3<f32> {
+    let low = c * 12.92;
+    let high = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return select(high, low, c <= vec3<f32>(0.0031308));
+}
+
+@fragment
+fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
+    if (globals.params.x > 0.5) {
+        return vec4<f32>(srgb_from_linear(in.color.rgb), in.color.a);
+    }
+    return in.color;
+}

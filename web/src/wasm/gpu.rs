@@ -1,0 +1,374 @@
+//! The stage's wgpu renderer: the skeleton view on WebGPU or WebGL2, whichever the bundle has.
+
+use glam::{Mat4, Vec4};
+use wgpu::util::DeviceExt as _;
+
+use crate::scene::{self, CubeInstance, LineVertex, SceneDraw};
+
+// Module-level choice of backend: each bundle is built with one (see the crate's features).
+#[cfg(feature = "stage-webgpu")]
+const BACKENDS: wgpu::Backends = wgpu::Backends::BROWSER_WEBGPU;
+#[cfg(feature = "stage-webgpu")]
+pub const BACKEND_NAME: &str = "WebGPU";
+#[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
+const BACKENDS: wgpu::Backends = wgpu::Backends::GL;
+#[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
+pub const BACKEND_NAME: &str = "WebGL2";
+
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
+/// Six bodies of 25 joints.
+const MAX_CUBES: usize = 6 * 25;
+/// Six bodies of 24 bones, two vertices each.
+const MAX_LINE_VERTICES: usize = 6 * 24 * 2;
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Globals {
+    clip_from_world: [[f32; 4]; 4],
+    light_dir: [f32; 4],
+    params: [f32; 4],
+}
+
+/// Everything needed to draw the stage into its canvas.
+pub struct Renderer {
+    surface: wgpu::Surface<'static>,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    config: wgpu::SurfaceConfiguration,
+    depth: wgpu::TextureView,
+    encode_srgb: bool,
+    globals: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    cube_pipeline: wgpu::RenderPipeline,
+    line_pipeline: wgpu::RenderPipeline,
+    cube_vertices: wgpu::Buffer,
+    cube_instances: wgpu::Buffer,
+    line_vertices: wgpu::Buffer,
+    grid: wgpu::Buffer,
+    grid_vertex_count: u32,
+}
+
+impl Renderer {
+    /// Sets up the GPU for `canvas`; the error says in words what the browser refused.
+    pub async fn new(canvas: web_sys::HtmlCanvasElement) -> Result<Self, String> {
+        let width = canvas.width().max(1);
+        let height = canvas.height().max(1);
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: BACKENDS,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let surface = instance
+            .create_surface(wgpu::SurfaceTarget::Canvas(canvas))
+            .map_err(|err| format!("cannot draw into the canvas with {BACKEND_NAME}: {err}"))?;
+        let adapter = instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                compatible_surface: Some(&surface),
+                ..Default::default()
+            })
+            .await
+            .map_err(|err| format!("no {BACKEND_NAME} adapter: {err}"))?;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("stage"),
+                required_features: wgpu::Features::empty(),
+                // WebGL2's limits everywhere, raised to the screen size the adapter allows.
+                required_limits: wgpu::Limits::downlevel_webgl2_defaults()
+                    .using_resolution(adapter.limits()),
+                ..Default::default()
+            })
+            .await
+            .map_err(|err| format!("the {BACKEND_NAME} device was refused: {err}"))?;
+
+        let mut config = surface
+            .get_default_config(&adapter, width, height)
+            .ok_or_else(|| format!("the canvas cannot be configured for {BACKEND_NAME}"))?;
+        // Prefer an sRGB target; otherwise the shader encodes.
+        let caps = surface.get_capabilities(&adapter);
+        if let Some(srgb) = caps.formats.iter().copied().find(|f| f.is_srgb()) {
+            config.format = srgb;
+        }
+        let encode_srgb = !config.format.is_srgb();
+        config.present_mode = wgpu::PresentMode::Fifo;
+        surface.configure(&device, &config);
+        let depth = create_depth(&device, width, height);
+
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("skeleton.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("../shaders/skeleton.wgsl").into()),
+        });
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("globals"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: globals.as_entire_binding(),
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("skeleton"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+
+        let cube_layouts = [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: 24,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+            }),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: size_of::<CubeInstance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &wgpu::vertex_attr_array![2 => Float32x3, 3 => Float32, 4 => Float32x4],
+            }),
+        ];
+        let line_layouts = [Some(wgpu::VertexBufferLayout {
+            array_stride: size_of::<LineVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &[
+                wgpu::VertexAttribute {
+                    format: wgpu::VertexFormat::Float32x3,
+                    offset: 0,
+                    shader_location: 0,
+                },
+                wgpu::VertexAttribute {
+                    format: wgpu::VertexFormat::Float32x4,
+                    offset: 16,
+                    shader_location: 1,
+                },
+            ],
+        })];
+        let make_pipeline = |label: &str,
+                             entry: &str,
+                             buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
+                             topology: wgpu::PrimitiveTopology| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology,
+                    cull_mode: (topology == wgpu::PrimitiveTopology::TriangleList)
+                        .then_some(wgpu::Face::Back),
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(config.format.into())],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let cube_pipeline = make_pipeline(
+            "cubes",
+            "vs_cube",
+            &cube_layouts,
+            wgpu::PrimitiveTopology::TriangleList,
+        );
+        let line_pipeline = make_pipeline(
+            "lines",
+            "vs_line",
+            &line_layouts,
+            wgpu::PrimitiveTopology::LineList,
+        );
+
+        let cube_vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("unit cube"),
+            contents: bytemuck::cast_slice(&scene::unit_cube()),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let cube_instances = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("joint cubes"),
+            size: (MAX_CUBES * size_of::<CubeInstance>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let line_vertices = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("bone lines"),
+            size: (MAX_LINE_VERTICES * size_of::<LineVertex>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let grid_lines = scene::floor_grid();
+        let grid = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("floor grid"),
+            contents: bytemuck::cast_slice(&grid_lines),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+
+        Ok(Self {
+            surface,
+            device,
+            queue,
+            config,
+            depth,
+            encode_srgb,
+            globals,
+            bind_group,
+            cube_pipeline,
+            line_pipeline,
+            cube_vertices,
+            cube_instances,
+            line_vertices,
+            grid,
+            grid_vertex_count: grid_lines.len() as u32,
+        })
+    }
+
+    /// The size the surface is configured for, pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.config.width, self.config.height)
+    }
+
+    /// Follows the canvas to a new size.
+    pub fn resize(&mut self, width: u32, height: u32) {
+        let max = self.device.limits().max_texture_dimension_2d;
+        let width = width.clamp(1, max);
+        let height = height.clamp(1, max);
+        if (width, height) == self.size() {
+            return;
+        }
+        self.config.width = width;
+        self.config.height = height;
+        self.surface.configure(&self.device, &self.config);
+        self.depth = create_depth(&self.device, width, height);
+    }
+
+    /// Draws one frame; returns whether anything was presented.
+    pub fn render(&mut self, clip_from_world: Mat4, draw: &SceneDraw) -> bool {
+        let surface_texture = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(texture)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(texture) => texture,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(&self.device, &self.config);
+                return false;
+            }
+            _ => return false,
+        };
+        let view = surface_texture
+            .texture
+            .create_view(&wgpu::TextureViewDescriptor::default());
+
+        let globals = Globals {
+            clip_from_world: clip_from_world.to_cols_array_2d(),
+            light_dir: Vec4::new(0.4, 0.9, 0.6, 0.0).to_array(),
+            params: [if self.encode_srgb { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0],
+        };
+        self.queue
+            .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        let cubes = &draw.cubes[..draw.cubes.len().min(MAX_CUBES)];
+        let lines = &draw.lines[..draw.lines.len().min(MAX_LINE_VERTICES)];
+        if !cubes.is_empty() {
+            self.queue
+                .write_buffer(&self.cube_instances, 0, bytemuck::cast_slice(cubes));
+        }
+        if !lines.is_empty() {
+            self.queue
+                .write_buffer(&self.line_vertices, 0, bytemuck::cast_slice(lines));
+        }
+
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("stage"),
+            });
+        {
+            let [r, g, b] = scene::BACKGROUND;
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("stage"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a: 1.0 }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_pipeline(&self.line_pipeline);
+            pass.set_vertex_buffer(0, self.grid.slice(..));
+            pass.draw(0..self.grid_vertex_count, 0..1);
+            if !lines.is_empty() {
+                pass.set_vertex_buffer(0, self.line_vertices.slice(..));
+                pass.draw(0..lines.len() as u32, 0..1);
+            }
+            if !cubes.is_empty() {
+                pass.set_pipeline(&self.cube_pipeline);
+                pass.set_vertex_buffer(0, self.cube_vertices.slice(..));
+                pass.set_vertex_buffer(1, self.cube_instances.slice(..));
+                pass.draw(0..36, 0..cubes.len() as u32);
+            }
+        }
+        self.queue.submit([encoder.finish()]);
+        self.queue.present(surface_texture);
+        true
+    }
+}
+
+fn create_depth(device: &wgpu::Device, width: u32, height: u32) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("depth"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        })
+        .create_view(&wgpu::TextureViewDescriptor::default())
+}

@@ -1,0 +1,141 @@
+//! The page's link to the bridge: connect, say Hello, decode frames, and reconnect by itself
+//! with backoff when the bridge goes away.
+
+use shared::protocol::{ClientHello, ClientMsg, ClientStats, Message as _, PROTOCOL_VERSION};
+use shared::{Role, ServerMsg, StageFrame};
+
+use crate::operator::LinkStatus;
+use crate::reconnect::Backoff;
+
+use super::page;
+
+/// A self-healing connection to the bridge.
+pub struct Link {
+    url: String,
+    role: Role,
+    name: String,
+    socket: Option<(ewebsock::WsSender, ewebsock::WsReceiver)>,
+    wake_up: Option<std::sync::Arc<dyn Fn() + Send + Sync>>,
+    backoff: Backoff,
+    /// The link's state, for the page to show.
+    pub status: LinkStatus,
+    /// The bridge's version, once it said Hello.
+    pub bridge_version: Option<String>,
+    /// The newest frame.
+    pub latest: Option<StageFrame>,
+    /// Frames received since the page loaded.
+    pub frames_received: u64,
+    /// Times the link was lost and attempted again.
+    pub reconnects: u32,
+}
+
+impl Link {
+    /// A link that connects on the first [`Link::poll`]. `wake_up` is called when a message
+    /// arrives (egui uses it to repaint).
+    pub fn new(
+        role: Role,
+        name: String,
+        wake_up: Option<std::sync::Arc<dyn Fn() + Send + Sync>>,
+    ) -> Self {
+        Self {
+            url: page::bridge_ws_url(),
+            role,
+            name,
+            socket: None,
+            wake_up,
+            backoff: Backoff::default(),
+            status: LinkStatus::Connecting,
+            bridge_version: None,
+            latest: None,
+            frames_received: 0,
+            reconnects: 0,
+        }
+    }
+
+    /// Handles everything that arrived; returns whether a new frame came.
+    pub fn poll(&mut self, now_ms: f64) -> bool {
+        if self.socket.is_none() && self.backoff.should_attempt(now_ms) {
+            self.connect(now_ms);
+        }
+        let mut new_frame = false;
+        let mut lost: Option<String> = None;
+        if let Some((sender, receiver)) = self.socket.as_mut() {
+            while let Some(event) = receiver.try_recv() {
+                match event {
+                    ewebsock::WsEvent::Opened => {
+                        let hello = ClientMsg::Hello(ClientHello {
+                            protocol_version: PROTOCOL_VERSION,
+                            role: self.role,
+                            name: self.name.clone(),
+                        });
+                        sender.send(ewebsock::WsMessage::Binary(hello.encode()));
+                    }
+                    ewebsock::WsEvent::Message(ewebsock::WsMessage::Binary(bytes)) => {
+                        match ServerMsg::decode(&bytes) {
+                            Ok(ServerMsg::Hello(hello)) => {
+                                self.bridge_version = Some(hello.bridge_version);
+                                self.status = LinkStatus::Connected;
+                                self.backoff.succeeded();
+                            }
+                            Ok(ServerMsg::Frame(frame)) => {
+                                self.latest = Some(frame);
+                                self.frames_received += 1;
+                                new_frame = true;
+                            }
+                            Ok(ServerMsg::Refused { reason }) => {
+                                log::error!("the bridge refused this page: {reason}");
+                                self.status = LinkStatus::Refused { reason };
+                            }
+                            Err(err) => log::warn!("ignored a message from the bridge: {err}"),
+                        }
+                    }
+                    ewebsock::WsEvent::Message(_) => {}
+                    ewebsock::WsEvent::Error(reason) => lost = Some(reason),
+                    ewebsock::WsEvent::Closed => lost = Some("connection closed".to_owned()),
+                }
+                if lost.is_some() {
+                    break;
+                }
+            }
+        }
+        if let Some(reason) = lost {
+            self.lose(reason, now_ms);
+        }
+        new_frame
+    }
+
+    /// Sends health figures, if connected.
+    pub fn send_stats(&mut self, stats: ClientStats) {
+        if self.status != LinkStatus::Connected {
+            return;
+        }
+        if let Some((sender, _)) = self.socket.as_mut() {
+            sender.send(ewebsock::WsMessage::Binary(
+                ClientMsg::Stats(stats).encode(),
+            ));
+        }
+    }
+
+    fn connect(&mut self, now_ms: f64) {
+        let options = ewebsock::Options::default();
+        let result = match self.wake_up.clone() {
+            Some(wake_up) => ewebsock::connect_with_wakeup(&self.url, options, move || wake_up()),
+            None => ewebsock::connect(&self.url, options),
+        };
+        match result {
+            Ok(socket) => self.socket = Some(socket),
+            Err(reason) => self.lose(reason, now_ms),
+        }
+    }
+
+    fn lose(&mut self, reason: String, now_ms: f64) {
+        if self.socket.take().is_some() || !matches!(self.status, LinkStatus::Lost { .. }) {
+            log::warn!("lost the bridge ({reason}); reconnecting");
+        }
+        if !matches!(self.status, LinkStatus::Refused { .. }) {
+            self.status = LinkStatus::Lost { reason };
+        }
+        self.reconnects += 1;
+        self.backoff.failed(now_ms);
+    }
+}

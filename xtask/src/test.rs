@@ -1,0 +1,80 @@
+//! `cargo xtask test`: everything CI checks, in the order that fails fastest.
+
+use std::path::Path;
+use std::process::Command;
+
+use anyhow::bail;
+
+use crate::{cargo, run_command, system, toolchain, web};
+
+/// Crates that must never reach `shared` (it is built for both sides and stays platform-free).
+const DENIED_IN_SHARED: [&str; 5] = ["tokio", "wgpu", "egui", "axum", "web-sys"];
+
+/// Runs every check and test.
+pub fn run_all(root: &Path) -> anyhow::Result<()> {
+    // Headless Chromium for the page tests (Debian's: it carries SwiftShader for WebGPU/WebGL2).
+    system::apt_install(&["chromium"])?;
+    let wasm = toolchain::ensure_wasm(root)?;
+
+    run_command(
+        Command::new(cargo())
+            .current_dir(root)
+            .args(["fmt", "--all", "--", "--check"]),
+    )?;
+    run_command(Command::new(cargo()).current_dir(root).args([
+        "clippy",
+        "--workspace",
+        "--all-targets",
+        "--",
+        "-D",
+        "warnings",
+    ]))?;
+    let all_web_features = web::BUNDLES.map(|(_, features)| features).join(",");
+    let lint = if wasm.has_clippy() { "clippy" } else { "check" };
+    let mut wasm_lint = wasm.cargo(lint);
+    wasm_lint
+        .current_dir(root)
+        .args(["--package", "web", "--features", &all_web_features]);
+    if wasm.has_clippy() {
+        wasm_lint.args(["--", "-D", "warnings"]);
+    }
+    run_command(&mut wasm_lint)?;
+    check_shared_dependencies(root)?;
+
+    web::build_all(root, &wasm, web::Profile::Release)?;
+
+    run_command(
+        Command::new(cargo())
+            .current_dir(root)
+            .args(["test", "--workspace"])
+            // The page tests must run here, not skip: the bundles and Chromium are in place.
+            .env("KEHASTUS_REQUIRE_BROWSER", "1"),
+    )?;
+    Ok(())
+}
+
+fn check_shared_dependencies(root: &Path) -> anyhow::Result<()> {
+    let output = Command::new(cargo())
+        .current_dir(root)
+        .args([
+            "tree",
+            "--package",
+            "shared",
+            "--edges",
+            "normal",
+            "--prefix",
+            "none",
+        ])
+        .output()?;
+    let tree = String::from_utf8_lossy(&output.stdout);
+    let leaked: Vec<&str> = tree
+        .lines()
+        .filter_map(|line| line.split_whitespace().next())
+        .filter(|name| DENIED_IN_SHARED.contains(name))
+        .collect();
+    if !output.status.success() || !leaked.is_empty() {
+        bail!("shared must stay platform-free, but depends on: {leaked:?}");
+    }
+    eprintln!("xtask: shared depends on no platform crate");
+    Ok(())
+}

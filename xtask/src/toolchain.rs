@@ -1,0 +1,141 @@
+//! The wasm32 toolchain: rustup's target where rustup can add it, otherwise Debian's `rustc-web`
+//! with the standard library built from source (../shared/notes/toolchain.md).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context as _, bail};
+
+/// How to compile for `wasm32-unknown-unknown` on this machine.
+#[derive(Clone, Debug)]
+pub enum WasmToolchain {
+    /// rustup's own target for the active toolchain.
+    Rustup,
+    /// Debian's rustc-web unpacked under `root`, driven by rustup's nightly cargo with build-std.
+    Debian {
+        /// The folder the Debian packages were unpacked into.
+        root: PathBuf,
+        /// rustup's `rust-lld`, the linker.
+        linker: PathBuf,
+    },
+}
+
+const TARGET: &str = "wasm32-unknown-unknown";
+const DEBIAN_PACKAGES: [&str; 5] = [
+    "rustc-web",
+    "libstd-rust-web-1.96",
+    "libstd-rust-web-dev",
+    "rust-web-src",
+    "rust-web-llvm",
+];
+
+/// Makes sure a wasm32 toolchain exists and says which one. `KEHASTUS_WASM_TOOLCHAIN=debian`
+/// forces the fallback (to test it on a machine where rustup works).
+pub fn ensure_wasm(root: &Path) -> anyhow::Result<WasmToolchain> {
+    let forced_debian = std::env::var("KEHASTUS_WASM_TOOLCHAIN").is_ok_and(|v| v == "debian");
+    if !forced_debian {
+        if rustup_has_target() {
+            return Ok(WasmToolchain::Rustup);
+        }
+        eprintln!("xtask: adding the {TARGET} target with rustup");
+        let added = Command::new("rustup")
+            .args(["target", "add", TARGET])
+            .status()
+            .is_ok_and(|s| s.success());
+        if added && rustup_has_target() {
+            return Ok(WasmToolchain::Rustup);
+        }
+        eprintln!("xtask: rustup could not add {TARGET}; using Debian's rustc-web instead");
+    }
+    debian_toolchain(root)
+}
+
+fn rustup_has_target() -> bool {
+    Command::new("rustup")
+        .args(["target", "list", "--installed"])
+        .output()
+        .is_ok_and(|out| {
+            String::from_utf8_lossy(&out.stdout)
+                .lines()
+                .any(|l| l.trim() == TARGET)
+        })
+}
+
+fn debian_toolchain(root: &Path) -> anyhow::Result<WasmToolchain> {
+    let dir = root.join("target").join("wasm-toolchain");
+    let unpacked = dir.join("root");
+    let rustc = unpacked.join("usr/bin/rustc");
+    if !rustc.is_file() {
+        crate::system::apt_install(&["libllvm22"])?;
+        let debs = dir.join("debs");
+        std::fs::create_dir_all(&debs).with_context(|| format!("creating {}", debs.display()))?;
+        crate::run_command(
+            Command::new("apt-get")
+                .current_dir(&debs)
+                .arg("download")
+                .args(DEBIAN_PACKAGES),
+        )?;
+        for entry in std::fs::read_dir(&debs)? {
+            let path = entry?.path();
+            if path.extension().is_some_and(|e| e == "deb") {
+                crate::run_command(Command::new("dpkg").arg("-x").arg(&path).arg(&unpacked))?;
+            }
+        }
+        if !rustc.is_file() {
+            bail!("Debian's rustc-web did not unpack to {}", rustc.display());
+        }
+    }
+    let sysroot = Command::new("rustc")
+        .args(["--print", "sysroot"])
+        .output()
+        .context("could not ask rustup's rustc for its sysroot")?;
+    let sysroot = PathBuf::from(String::from_utf8_lossy(&sysroot.stdout).trim());
+    let linker = sysroot.join("lib/rustlib/x86_64-unknown-linux-gnu/bin/rust-lld");
+    if !linker.is_file() {
+        bail!("rustup's rust-lld is missing at {}", linker.display());
+    }
+    let nightly = Command::new("rustup")
+        .args(["run", "nightly", "cargo", "--version"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !nightly {
+        bail!(
+            "the Debian fallback needs rustup's nightly cargo (rustup toolchain install nightly)"
+        );
+    }
+    Ok(WasmToolchain::Debian {
+        root: unpacked,
+        linker,
+    })
+}
+
+impl WasmToolchain {
+    /// A `cargo` command that compiles for wasm32 with this toolchain; `subcommand` is
+    /// `build`, `check` or `clippy`.
+    pub fn cargo(&self, subcommand: &str) -> Command {
+        match self {
+            Self::Rustup => {
+                let mut cargo = Command::new(crate::cargo());
+                cargo.args([subcommand, "--target", TARGET]);
+                cargo
+            }
+            Self::Debian { root, linker } => {
+                let mut cargo = Command::new("rustup");
+                cargo
+                    .args(["run", "nightly", "cargo", subcommand, "--target", TARGET])
+                    .arg("-Zbuild-std=std,panic_abort")
+                    .env("LD_LIBRARY_PATH", root.join("usr/lib/x86_64-linux-gnu"))
+                    .env("RUSTC", root.join("usr/bin/rustc"))
+                    .env("RUSTC_BOOTSTRAP", "1")
+                    .env("CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_LINKER", linker);
+                cargo
+            }
+        }
+    }
+
+    /// Whether clippy can lint wasm code with this toolchain (Debian ships no clippy for
+    /// rustc-web; there the wasm code is only type-checked).
+    pub fn has_clippy(&self) -> bool {
+        matches!(self, Self::Rustup)
+    }
+}
