@@ -29,6 +29,7 @@ use crate::source::demo::{DEMO_RATE_HZ, DemoSource};
 pub struct Bridge {
     local_addr: SocketAddr,
     shutdown: Option<oneshot::Sender<()>>,
+    sessions_shutdown: tokio::sync::watch::Sender<bool>,
     server: JoinHandle<std::io::Result<()>>,
     pipeline: JoinHandle<()>,
 }
@@ -44,6 +45,7 @@ impl Bridge {
         if let Some(tx) = self.shutdown.take() {
             tx.send(()).ok();
         }
+        self.sessions_shutdown.send_replace(true);
         self.pipeline.abort();
         self.server.await.context("the server task failed")??;
         Ok(())
@@ -68,6 +70,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     };
 
     let hub = hub::Hub::new();
+    let (sessions_shutdown, shutdown_rx) = tokio::sync::watch::channel(false);
     let pipeline = tokio::spawn(run_pipeline(frames, Pipeline::default(), hub.clone()));
 
     let state = server::AppState {
@@ -76,6 +79,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         source_name,
         frame_rate_hz: DEMO_RATE_HZ as f32,
         started_at: Instant::now(),
+        shutdown: shutdown_rx,
     };
     let listener = tokio::net::TcpListener::bind(config.listen)
         .await
@@ -93,6 +97,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     Ok(Bridge {
         local_addr,
         shutdown: Some(shutdown_tx),
+        sessions_shutdown,
         server,
         pipeline,
     })

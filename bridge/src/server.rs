@@ -42,6 +42,8 @@ pub struct AppState {
     pub frame_rate_hz: f32,
     /// When the bridge started.
     pub started_at: Instant,
+    /// Becomes `true` when the bridge shuts down: every session says goodbye and closes.
+    pub shutdown: tokio::sync::watch::Receiver<bool>,
 }
 
 /// The whole HTTP router, serving static files from `www_dir`.
@@ -218,8 +220,18 @@ impl Session {
         frames.mark_changed(); // Send the current frame at once, not only the next one.
         let mut last_seq: Option<u64> = None;
         let mut skipped = 0u64;
+        let mut shutdown = state.shutdown.clone();
         loop {
             tokio::select! {
+                _ = shutdown.changed() => {
+                    // Tell the page at once, so it starts reconnecting to the next bridge.
+                    let close = Message::Close(Some(CloseFrame {
+                        code: close_code::AWAY,
+                        reason: "the bridge is shutting down".into(),
+                    }));
+                    self.send(close).await.ok();
+                    return Ok(());
+                }
                 changed = frames.changed() => {
                     if changed.is_err() {
                         return Ok(()); // The bridge is shutting down.

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use image::RgbaImage;
 use integration_tests::chromium::{Chromium, find_chromium};
-use integration_tests::{repo_root, spawn_bridge, test_output_dir};
+use integration_tests::{repo_root, spawn_bridge, spawn_bridge_at, test_output_dir};
 use serde_json::{Value, json};
 
 /// Skips (with a message) when Chromium or the built pages are missing, unless the test command
@@ -182,6 +182,50 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
     let webgpu = check_stage(&mut chromium, &base, "", "WebGPU").await?;
     let webgl = check_stage(&mut chromium, &base, "?backend=webgl2", "WebGL2").await?;
     let operator = check_operator(&mut chromium, &base).await?;
+
+    // The bridge restarts under the open dashboard: it notices and comes back by itself.
+    let addr = bridge.local_addr();
+    bridge.shutdown().await?;
+    chromium
+        .wait_for(
+            "kehastusOperator.status.startsWith('lost')",
+            Duration::from_secs(10),
+        )
+        .await?;
+    let lost_shot = decode(&chromium.screenshot().await?)?;
+    lost_shot.save(test_output_dir().join("operator-bridge-lost.png"))?;
+    let bridge = spawn_bridge_at(addr).await?;
+    chromium
+        .wait_for(
+            "kehastusOperator.status === 'connected' && kehastusOperator.reconnects > 0 \
+             && kehastusOperator.slots.startsWith('Tracking')",
+            Duration::from_secs(15),
+        )
+        .await?;
+
+    // And under the stage.
+    chromium.navigate(&format!("{base}/")).await?;
+    chromium
+        .wait_for(
+            "window.kehastusStage && kehastusStage.status === 'connected'",
+            Duration::from_secs(30),
+        )
+        .await?;
+    bridge.shutdown().await?;
+    chromium
+        .wait_for(
+            "kehastusStage.status.startsWith('lost')",
+            Duration::from_secs(10),
+        )
+        .await?;
+    let bridge = spawn_bridge_at(addr).await?;
+    chromium
+        .wait_for(
+            "kehastusStage.status === 'connected' && kehastusStage.reconnects > 0 \
+             && kehastusStage.occupiedSlots >= 2",
+            Duration::from_secs(15),
+        )
+        .await?;
 
     let figures = json!({"stage": [webgpu, webgl], "operator": operator});
     let path = test_output_dir().join("browser-figures.json");

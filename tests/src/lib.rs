@@ -35,8 +35,13 @@ pub fn test_output_dir() -> PathBuf {
 
 /// Starts a bridge on the demo source, listening on a free loopback port.
 pub async fn spawn_bridge() -> anyhow::Result<bridge::Bridge> {
+    spawn_bridge_at(SocketAddr::from(([127, 0, 0, 1], 0))).await
+}
+
+/// Starts a bridge on the demo source at `listen` (to restart one where the pages expect it).
+pub async fn spawn_bridge_at(listen: SocketAddr) -> anyhow::Result<bridge::Bridge> {
     bridge::start(bridge::config::Config {
-        listen: SocketAddr::from(([127, 0, 0, 1], 0)),
+        listen,
         www_dir: repo_root().join("www"),
         source: bridge::config::SourceConfig::Demo { seed: 1 },
     })

@@ -85,9 +85,12 @@ fn cargo() -> String {
 fn run_command(command: &mut Command) -> anyhow::Result<()> {
     let line = format!("{command:?}");
     eprintln!("xtask: running {line}");
+    let start = std::time::Instant::now();
     let status = command
         .status()
         .with_context(|| format!("could not start {line}"))?;
+    // Build times are part of what CI must keep small: print them.
+    eprintln!("xtask: took {:.1} s: {line}", start.elapsed().as_secs_f64());
     if !status.success() {
         bail!("{line} failed ({status})");
     }
