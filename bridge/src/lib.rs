@@ -7,6 +7,7 @@
 pub mod calibrate;
 pub mod clients;
 pub mod config;
+pub mod filter;
 pub mod hub;
 pub mod pipeline;
 pub mod server;

@@ -1,9 +1,10 @@
-//! The per-frame pipeline: raw frame → calibrate → track → stage frame. Pure: no IO, no clock
-//! (the bridge time comes in as an argument).
+//! The per-frame pipeline: raw frame → calibrate → track → filter → stage frame. Pure: no IO, no
+//! clock (the bridge time comes in as an argument).
 
 use shared::{SLOT_COUNT, SlotFrame, SlotState, StageFrame, StageJoint};
 
 use crate::calibrate::{Calibration, StageFromSensor};
+use crate::filter::SlotFilters;
 use crate::source::RawFrame;
 use crate::track::SeedTracker;
 
@@ -12,6 +13,7 @@ use crate::track::SeedTracker;
 pub struct Pipeline {
     calibration: Calibration,
     tracker: SeedTracker,
+    filters: SlotFilters,
     next_seq: u64,
 }
 
@@ -30,27 +32,28 @@ impl Pipeline {
         let ids: Vec<u64> = raw.bodies.iter().map(|body| body.tracking_id).collect();
         let assignment = self.tracker.assign(&ids);
 
-        let slots = (0..SLOT_COUNT)
-            .map(|index| {
-                let slot_index = index as u8;
-                let Some(body) = assignment[index].and_then(|i| raw.bodies.get(i)) else {
-                    return SlotFrame::empty(slot_index);
-                };
-                let joints = stage_from_sensor
-                    .transform_body(body)
-                    .map(|joint| StageJoint {
-                        position_m: joint.position_m,
-                        state: joint.state,
-                    });
-                SlotFrame {
-                    index: slot_index,
-                    state: SlotState::Tracked,
-                    visibility: 1.0,
-                    tracking_id: Some(body.tracking_id),
-                    joints: Some(joints),
-                }
-            })
-            .collect();
+        let mut slots = Vec::with_capacity(SLOT_COUNT);
+        for (index, body_index) in assignment.into_iter().enumerate() {
+            let slot_index = index as u8;
+            let Some(body) = body_index.and_then(|i| raw.bodies.get(i)) else {
+                self.filters.clear(index);
+                slots.push(SlotFrame::empty(slot_index));
+                continue;
+            };
+            let mut joints = stage_from_sensor.transform_body(body);
+            self.filters
+                .apply(index, body.tracking_id, &mut joints, raw.sensor_time_micros);
+            slots.push(SlotFrame {
+                index: slot_index,
+                state: SlotState::Tracked,
+                visibility: 1.0,
+                tracking_id: Some(body.tracking_id),
+                joints: Some(joints.map(|joint| StageJoint {
+                    position_m: joint.position_m,
+                    state: joint.state,
+                })),
+            });
+        }
 
         let seq = self.next_seq;
         self.next_seq += 1;

@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod body;
+pub mod filter;
 pub mod frame;
 pub mod protocol;
 
