@@ -170,16 +170,28 @@ mod tests {
     #[test]
     fn demo_bodies_come_back_to_their_true_stage_positions() {
         let scene = DemoScene::new(3);
-        let raw = scene.frame_at(45);
-        let truth = scene.truth_at(45);
-        let transform = StageFromSensor::new(raw.floor_plane, &Calibration::default());
-        for (body, (id, joints)) in raw.bodies.iter().zip(truth) {
-            assert_eq!(body.tracking_id, id);
-            for (raw_joint, true_position) in transform.transform_body(body).iter().zip(joints) {
-                // Only the demo's centimetre noise remains.
-                assert!(raw_joint.position_m.distance(true_position) < 0.015);
+        let (mut close, mut total) = (0, 0);
+        for frame_index in (0..1800).step_by(13) {
+            let raw = scene.frame_at(frame_index);
+            let truth = scene.truth_at(frame_index);
+            let transform = StageFromSensor::new(raw.floor_plane, &Calibration::default());
+            for (body, truth) in raw.bodies.iter().zip(truth) {
+                assert_eq!(body.tracking_id, truth.tracking_id);
+                let joints = transform.transform_body(body);
+                for (joint, true_position) in joints.iter().zip(truth.joints_in_stage) {
+                    if joint.state == shared::TrackingState::Tracked {
+                        total += 1;
+                        // Only the demo's 4 mm noise should remain (a 2 cm ball is 5 sigma in
+                        // 3D); seen from behind, left and right are swapped on purpose.
+                        close += usize::from(joint.position_m.distance(true_position) < 0.02);
+                    }
+                }
             }
         }
+        assert!(
+            close as f32 > 0.9 * total as f32,
+            "{close} of {total} joints close"
+        );
         assert_eq!(DEMO_MOUNT.height_m, 0.9);
     }
 

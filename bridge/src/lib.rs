@@ -18,12 +18,16 @@ use std::net::SocketAddr;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::Context as _;
+use axum::serve::ListenerExt as _;
 use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
 
 use crate::config::{Config, SourceConfig};
 use crate::pipeline::Pipeline;
 use crate::source::demo::{DEMO_RATE_HZ, DemoSource};
+
+/// Kernel send buffer per client: about a dozen binary frames of six bodies.
+const CLIENT_SEND_BUFFER_BYTES: usize = 32 * 1024;
 
 /// A running bridge.
 #[derive(Debug)]
@@ -86,6 +90,15 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         .await
         .with_context(|| format!("could not listen on {}", config.listen))?;
     let local_addr = listener.local_addr()?;
+    let listener = listener.tap_io(|tcp| {
+        // Small frames should leave at once, and a slow client's backlog must stay short: the
+        // kernel's send buffer is a queue too, and grows to megabytes (seconds of frames) by
+        // default. With it capped, a slow client's sends block and the hub skips frames for it.
+        tcp.set_nodelay(true).ok();
+        socket2::SockRef::from(&*tcp)
+            .set_send_buffer_size(CLIENT_SEND_BUFFER_BYTES)
+            .ok();
+    });
     let app = server::router(state, config.www_dir);
     let (shutdown_tx, shutdown_rx) = oneshot::channel::<()>();
     let server = tokio::spawn(async move {

@@ -75,8 +75,9 @@ mod tests {
     fn demo_frames_fill_slots_in_order_and_count_up() {
         let scene = DemoScene::new(5);
         let mut pipeline = Pipeline::default();
-        let first = pipeline.process(&scene.frame_at(0), 0);
-        let second = pipeline.process(&scene.frame_at(1), 0);
+        let start = crate::source::demo::LIVE_START_FRAME;
+        let first = pipeline.process(&scene.frame_at(start), 0);
+        let second = pipeline.process(&scene.frame_at(start + 1), 0);
         assert_eq!((first.seq, second.seq), (0, 1));
         assert_eq!(first.slots.len(), SLOT_COUNT);
         let occupied: Vec<bool> = first.slots.iter().map(|s| s.joints.is_some()).collect();

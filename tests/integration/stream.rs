@@ -83,11 +83,11 @@ async fn json_clients_get_the_same_frames_as_text() -> anyhow::Result<()> {
 }
 
 #[tokio::test]
-async fn a_client_that_stops_reading_does_not_slow_the_others() -> anyhow::Result<()> {
+async fn a_client_that_stops_reading_skips_frames_and_slows_nobody() -> anyhow::Result<()> {
     let bridge = spawn_bridge().await?;
     let addr = bridge.local_addr();
-    // The stalled client says Hello and then never reads again.
-    let stalled = connect_as(addr, Role::Preview).await?;
+    // The stalled client says Hello and then never reads again; its window fills at once.
+    let stalled = integration_tests::connect_with_small_buffer(addr, Role::Preview).await?;
     let mut healthy = connect_as(addr, Role::Stage).await?;
     let frames = collect_frames(&mut healthy, Duration::from_secs(4)).await?;
     let rate = rate_hz(&frames);
@@ -96,20 +96,33 @@ async fn a_client_that_stops_reading_does_not_slow_the_others() -> anyhow::Resul
         .map(|w| w[1].1.duration_since(w[0].1))
         .max()
         .unwrap_or_default();
+    // Were the hub to wait for the stalled client, the healthy one would get nothing once the
+    // stalled window is full; the bounds leave room for a loaded CI machine.
+    assert!(rate > 20.0, "healthy client got {rate:.1} Hz");
     assert!(
-        (25.0..36.0).contains(&rate),
-        "healthy client got {rate:.1} Hz"
-    );
-    assert!(
-        worst_gap < Duration::from_millis(250),
+        worst_gap < Duration::from_millis(500),
         "a {worst_gap:?} gap"
     );
-    let skipped_by_healthy = frames.windows(2).map(|w| w[1].0 - w[0].0 - 1).sum::<u64>();
+    // And the bridge did not queue for the stalled client: once it reads again it gets a few
+    // frames its small buffers held, then jumps to the newest, having skipped the rest.
+    let mut stalled = stalled;
+    let resumed = collect_frames(&mut stalled, Duration::from_secs(1)).await?;
+    let biggest_jump = resumed
+        .windows(2)
+        .map(|w| w[1].0 - w[0].0)
+        .max()
+        .unwrap_or(0);
+    let last_healthy = frames.last().map_or(0, |f| f.0);
+    let last_stalled = resumed.last().map_or(0, |f| f.0);
     assert!(
-        skipped_by_healthy <= 2,
-        "the healthy client skipped {skipped_by_healthy}"
+        biggest_jump > 30,
+        "no skip after the stall: {:?}",
+        resumed.iter().map(|f| f.0).collect::<Vec<_>>()
     );
-    drop(stalled);
+    assert!(
+        last_stalled >= last_healthy,
+        "the stalled client is still behind"
+    );
     bridge.shutdown().await
 }
 

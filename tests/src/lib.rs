@@ -76,6 +76,26 @@ pub async fn next_msg(ws: &mut Ws) -> anyhow::Result<ServerMsg> {
     }
 }
 
+/// Connects with a tiny socket receive buffer, so that a client that stops reading fills its
+/// TCP window within a second and the bridge's sends to it really block.
+pub async fn connect_with_small_buffer(addr: SocketAddr, role: Role) -> anyhow::Result<Ws> {
+    let socket = tokio::net::TcpSocket::new_v4()?;
+    socket.set_recv_buffer_size(2048)?;
+    let stream = socket.connect(addr).await?;
+    let url = format!("ws://{addr}/ws");
+    let (mut ws, _) = tokio_tungstenite::client_async(url, MaybeTlsStream::Plain(stream)).await?;
+    let ServerMsg::Hello(_) = next_msg(&mut ws).await? else {
+        bail!("the bridge's first message was not a Hello");
+    };
+    let msg = ClientMsg::Hello(ClientHello {
+        protocol_version: PROTOCOL_VERSION,
+        role,
+        name: "stalled".to_owned(),
+    });
+    ws.send(Message::Binary(msg.encode().into())).await?;
+    Ok(ws)
+}
+
 /// Connects and completes the Hello exchange in the binary form.
 pub async fn connect_as(addr: SocketAddr, role: Role) -> anyhow::Result<Ws> {
     let mut ws = connect(addr, "").await?;

@@ -52,33 +52,39 @@ pub const DEMO_MOUNT: SensorMount = SensorMount {
     pitch_down_rad: 4.0 * PI / 180.0,
 };
 
-/// How a performer moves over time.
-#[derive(Clone, Copy, Debug)]
-enum Script {
-    /// Walks back and forth across the stage at a fixed depth.
-    Crossing {
-        z_m: f32,
-        half_width_m: f32,
-        period_s: f32,
-    },
-    /// Stands, sways and waves the right hand.
-    Waving { x_m: f32, z_m: f32 },
-    /// Walks in a circle; present for `on_s` of every `cycle_s`, re-entering with a new id.
-    Circling {
-        centre_x_m: f32,
-        centre_z_m: f32,
-        radius_m: f32,
-        cycle_s: f32,
-        on_s: f32,
-    },
+/// What a performer does during part of the loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Action {
+    /// Waves the right hand.
+    Wave,
+    /// Crouches down and comes up again.
+    Crouch,
+    /// Turns the back to the audience (and the sensor) and turns round again.
+    TurnBack,
 }
 
+/// One point of a performer's path: at `t_s` they are at (`x_m`, `z_m`) on the floor; between two
+/// keys they walk in a straight line.
 #[derive(Clone, Copy, Debug)]
+struct Key {
+    t_s: f32,
+    x_m: f32,
+    z_m: f32,
+}
+
+const fn key(t_s: f32, x_m: f32, z_m: f32) -> Key {
+    Key { t_s, x_m, z_m }
+}
+
+#[derive(Clone, Debug)]
 struct Performer {
     height_m: f32,
-    first_tracking_id: u64,
-    script: Script,
+    path: Vec<Key>,
+    actions: Vec<(f32, f32, Action)>,
 }
+
+/// Seconds in one loop of the demo; the show demo repeats it forever.
+pub const LOOP_S: f32 = 60.0;
 
 /// Pose parameters of one performer at one instant, in their own body frame.
 #[derive(Clone, Copy, Debug, Default)]
@@ -89,64 +95,197 @@ struct PoseParams {
     stride_rad: f32,
     /// Waving phase of the right forearm, if waving.
     wave_phase: Option<f32>,
+    /// 0 standing, 1 fully crouched.
+    crouch: f32,
 }
 
-/// A performer placed on the stage.
+/// A performer placed on the stage at one instant.
 #[derive(Clone, Copy, Debug)]
 struct Placement {
-    tracking_id: u64,
     position_m: Vec3,
     /// Rotation about +Y; 0 faces the audience (+Z).
     yaw_rad: f32,
     pose: PoseParams,
 }
 
-/// The scripted scene: who is where at a given frame, and what the sensor sees.
+/// What the sensor makes of one performer at one frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Seen {
+    /// Not reported: off stage, out of range, or hidden behind someone.
+    No,
+    /// Reported; `occlusion` 0..1 is how much of the body someone nearer covers, `edge` whether
+    /// the body is at the edge of the field of view.
+    Yes { occlusion: f32, edge: bool },
+}
+
+/// One performer as the demo's ground truth knows them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Truth {
+    /// Which performer (0..6): the identity that never changes.
+    pub performer: usize,
+    /// The id the virtual sensor gives them now (a new one each time they are found again).
+    pub tracking_id: u64,
+    /// Their true joints in stage space.
+    pub joints_in_stage: [Vec3; JointId::COUNT],
+}
+
+/// The scripted scene: six performers who enter from the wings and leave again, cross paths
+/// (the one behind turns Inferred, then is lost for a moment and found with a new id, as a Kinect
+/// does), turn their backs, wave, walk and crouch. Deterministic from a seed; loops every minute.
 #[derive(Clone, Debug)]
 pub struct DemoScene {
     seed: u64,
     mount: SensorMount,
     performers: Vec<Performer>,
+    /// Per loop frame, per performer: how the sensor sees them.
+    seen: Vec<Vec<Seen>>,
+    /// Per loop frame, per performer: how many times they were found before (their id's suffix).
+    episode: Vec<Vec<u32>>,
+    /// Episodes per performer in one loop, so ids of later loops never repeat earlier ones.
+    episodes_per_loop: Vec<u32>,
+}
+
+/// Frames in one loop.
+pub fn loop_frames() -> u64 {
+    (f64::from(LOOP_S) * DEMO_RATE_HZ).round() as u64
+}
+
+fn scripts() -> Vec<Performer> {
+    use Action::*;
+    vec![
+        Performer {
+            height_m: 1.80,
+            path: vec![
+                key(0.0, 3.6, -2.2),
+                key(4.0, 0.9, -2.2),
+                key(10.0, 0.9, -2.2),
+                key(14.0, -0.6, -2.4),
+                key(24.0, -0.6, -2.4),
+                key(30.0, -3.6, -2.4),
+                key(36.0, -3.6, -2.4),
+                key(40.0, -1.2, -2.6),
+                key(50.0, -1.2, -2.6),
+                key(55.0, 1.2, -2.3),
+                key(60.0, 3.6, -2.2),
+            ],
+            actions: vec![
+                (4.5, 9.5, Wave),
+                (14.5, 18.5, TurnBack),
+                (19.5, 23.5, Crouch),
+            ],
+        },
+        Performer {
+            height_m: 1.65,
+            path: vec![
+                key(0.0, -3.6, -3.6),
+                key(2.0, -3.6, -3.6),
+                key(12.0, 3.6, -3.6),
+                key(20.0, 3.6, -3.0),
+                key(26.0, 0.0, -3.0),
+                key(36.0, 0.0, -3.0),
+                key(42.0, -3.6, -3.4),
+                key(60.0, -3.6, -3.6),
+            ],
+            actions: vec![(27.0, 32.0, Wave), (32.5, 35.5, TurnBack)],
+        },
+        Performer {
+            height_m: 1.72,
+            path: vec![
+                key(0.0, 1.1, -2.0),
+                key(5.0, 1.1, -2.0),
+                key(11.0, -1.5, -2.0),
+                key(24.0, -1.5, -2.0),
+                key(30.0, 1.0, -1.6),
+                key(40.0, 1.0, -1.6),
+                key(44.0, 1.1, -2.0),
+                key(60.0, 1.1, -2.0),
+            ],
+            actions: vec![
+                (16.0, 20.0, TurnBack),
+                (32.0, 36.0, Crouch),
+                (48.0, 53.0, Wave),
+            ],
+        },
+        Performer {
+            height_m: 1.58,
+            path: vec![
+                key(0.0, -3.6, -4.0),
+                key(15.0, -3.6, -4.0),
+                key(20.0, -1.8, -4.0),
+                key(25.0, -1.8, -4.0),
+                key(33.0, 2.0, -4.0),
+                key(36.0, 3.6, -4.0),
+                key(40.0, 3.6, -5.5),
+                key(56.0, -3.6, -5.5),
+                key(60.0, -3.6, -4.0),
+            ],
+            actions: vec![(20.5, 24.5, Wave)],
+        },
+        Performer {
+            height_m: 1.92,
+            path: vec![
+                key(0.0, 0.3, -4.9),
+                key(8.0, 0.3, -4.9),
+                key(12.0, 0.3, -3.3),
+                key(20.0, 0.3, -3.3),
+                key(24.0, -1.2, -3.0),
+                key(32.0, -1.2, -3.0),
+                key(40.0, 0.3, -4.9),
+                key(60.0, 0.3, -4.9),
+            ],
+            actions: vec![(13.0, 17.0, TurnBack), (26.0, 30.0, Crouch)],
+        },
+        Performer {
+            height_m: 1.70,
+            path: vec![
+                key(0.0, 3.6, -2.8),
+                key(40.0, 3.6, -2.8),
+                key(45.0, 1.8, -2.8),
+                key(50.0, 1.8, -2.8),
+                key(54.0, -1.8, -3.2),
+                key(56.0, -3.6, -3.0),
+                key(57.0, -3.6, -5.5),
+                key(59.5, 3.6, -5.5),
+                key(60.0, 3.6, -2.8),
+            ],
+            actions: vec![(45.5, 49.5, Wave)],
+        },
+    ]
 }
 
 impl DemoScene {
-    /// The walking-skeleton scene: two performers always on stage and a third who leaves and
-    /// comes back every 30 s.
+    /// The demo with noise from `seed`.
     pub fn new(seed: u64) -> Self {
-        let base_id = 72_057_594_037_927_936; // Kinect v2 ids are large 64-bit numbers.
+        let performers = scripts();
+        let frames = loop_frames() as usize;
+        let mut seen = Vec::with_capacity(frames);
+        for frame in 0..frames {
+            let t_s = frame as f32 / DEMO_RATE_HZ as f32;
+            let placements: Vec<Placement> = performers.iter().map(|p| place(p, t_s)).collect();
+            seen.push(see_all(&placements));
+        }
+        // A performer found again after a frame unseen is a new body to the sensor. The loop
+        // starts where it ends, so an episode running across the seam counts once.
+        let mut episode = vec![vec![0u32; performers.len()]; frames];
+        let mut episodes_per_loop = vec![0u32; performers.len()];
+        for p in 0..performers.len() {
+            let mut count = 0u32;
+            for frame in 0..frames {
+                let previous = seen[(frame + frames - 1) % frames][p];
+                if seen[frame][p] != Seen::No && previous == Seen::No {
+                    count += 1;
+                }
+                episode[frame][p] = count;
+            }
+            episodes_per_loop[p] = count.max(1);
+        }
         Self {
             seed,
             mount: DEMO_MOUNT,
-            performers: vec![
-                Performer {
-                    height_m: 1.78,
-                    first_tracking_id: base_id + 1_000,
-                    script: Script::Crossing {
-                        z_m: -2.4,
-                        half_width_m: 1.3,
-                        period_s: 12.0,
-                    },
-                },
-                Performer {
-                    height_m: 1.64,
-                    first_tracking_id: base_id + 2_000,
-                    script: Script::Waving {
-                        x_m: 0.7,
-                        z_m: -3.3,
-                    },
-                },
-                Performer {
-                    height_m: 1.71,
-                    first_tracking_id: base_id + 3_000,
-                    script: Script::Circling {
-                        centre_x_m: -0.9,
-                        centre_z_m: -3.1,
-                        radius_m: 0.6,
-                        cycle_s: 30.0,
-                        on_s: 22.0,
-                    },
-                },
-            ],
+            performers,
+            seen,
+            episode,
+            episodes_per_loop,
         }
     }
 
@@ -155,47 +294,81 @@ impl DemoScene {
         self.mount
     }
 
-    /// The true stage-space joints of every performer present at `frame_index`, with their
-    /// tracking ids: the ground truth the sensor's view is made from.
-    pub fn truth_at(&self, frame_index: u64) -> Vec<(u64, [Vec3; JointId::COUNT])> {
-        let t_s = (frame_index as f64 / DEMO_RATE_HZ) as f32;
+    fn tracking_id(&self, performer: usize, frame_index: u64) -> u64 {
+        let frames = loop_frames();
+        let lap = frame_index / frames;
+        let in_loop = (frame_index % frames) as usize;
+        let episode = self.episode[in_loop][performer];
+        let per_loop = u64::from(self.episodes_per_loop[performer]);
+        // Kinect v2 ids are large 64-bit numbers that never repeat.
+        72_057_594_037_927_936 + performer as u64 * 1_000_000 + lap * per_loop + u64::from(episode)
+    }
+
+    /// Every performer the sensor reports at `frame_index`, with who they really are.
+    pub fn truth_at(&self, frame_index: u64) -> Vec<Truth> {
+        let in_loop = (frame_index % loop_frames()) as usize;
+        let t_s = in_loop as f32 / DEMO_RATE_HZ as f32;
         self.performers
             .iter()
-            .filter_map(|performer| place(performer, t_s))
-            .map(|placement| {
-                let performer_height = self
-                    .performers
-                    .iter()
-                    .find(|p| same_performer(p, placement.tracking_id))
-                    .map_or(1.7, |p| p.height_m);
+            .enumerate()
+            .filter(|(p, _)| self.seen[in_loop][*p] != Seen::No)
+            .map(|(p, performer)| {
+                let placement = place(performer, t_s);
                 let rotation = Quat::from_rotation_y(placement.yaw_rad);
-                let local = body_joints(performer_height, &placement.pose);
-                (
-                    placement.tracking_id,
-                    local.map(|p| placement.position_m + rotation * p),
-                )
+                let local = body_joints(performer.height_m, &placement.pose);
+                Truth {
+                    performer: p,
+                    tracking_id: self.tracking_id(p, frame_index),
+                    joints_in_stage: local.map(|point| placement.position_m + rotation * point),
+                }
             })
             .collect()
     }
 
     /// What the virtual sensor reports at `frame_index`.
     pub fn frame_at(&self, frame_index: u64) -> RawFrame {
+        let in_loop = (frame_index % loop_frames()) as usize;
+        let t_s = in_loop as f32 / DEMO_RATE_HZ as f32;
         let bodies = self
             .truth_at(frame_index)
             .into_iter()
-            .map(|(tracking_id, joints_in_stage)| {
+            .filter_map(|truth| {
+                let Seen::Yes { occlusion, edge } = self.seen[in_loop][truth.performer] else {
+                    return None;
+                };
+                let placement = place(&self.performers[truth.performer], t_s);
+                // Seen from behind, a Kinect takes the body for one facing it: left and right
+                // come out swapped, and the limbs are guesses.
+                let from_behind = placement.yaw_rad.cos() < -0.3;
                 let mut joints = [RawJoint::default(); JointId::COUNT];
-                for (i, (joint, point_in_stage)) in
-                    joints.iter_mut().zip(joints_in_stage).enumerate()
-                {
-                    let noise = self.noise(frame_index, tracking_id, i);
-                    joint.position_m = self.mount.camera_from_stage(point_in_stage) + noise;
-                    joint.state = TrackingState::Tracked;
+                for joint in JointId::ALL {
+                    let source = if from_behind {
+                        crate::calibrate::mirrored(joint)
+                    } else {
+                        joint
+                    };
+                    let limb = is_limb(joint);
+                    let inferred = occlusion >= 0.45
+                        || (occlusion >= 0.2 && limb)
+                        || (edge && limb)
+                        || (from_behind && is_extremity(joint));
+                    let state = if inferred {
+                        TrackingState::Inferred
+                    } else {
+                        TrackingState::Tracked
+                    };
+                    let noise = self.noise(frame_index, truth.tracking_id, joint.index(), state);
+                    let point_in_stage = truth.joints_in_stage[source.index()];
+                    joints[joint.index()] = RawJoint {
+                        position_m: self.mount.camera_from_stage(point_in_stage) + noise,
+                        orientation: None,
+                        state,
+                    };
                 }
-                RawBody {
-                    tracking_id,
+                Some(RawBody {
+                    tracking_id: truth.tracking_id,
                     joints,
-                }
+                })
             })
             .collect();
         RawFrame {
@@ -205,92 +378,148 @@ impl DemoScene {
         }
     }
 
-    /// About 4 mm of noise per axis (the Kinect v2's jitter at rest), from a hash.
-    fn noise(&self, frame_index: u64, tracking_id: u64, joint: usize) -> Vec3 {
-        let axis = |axis: u64| {
-            // Sum of two uniforms: a triangular distribution, close enough to sensor noise.
-            let a = unit_hash(self.seed, frame_index, tracking_id, joint as u64 * 8 + axis);
-            let b = unit_hash(
-                self.seed,
-                frame_index,
-                tracking_id,
-                joint as u64 * 8 + axis + 4,
-            );
-            (a + b - 1.0) * 0.007
+    /// Gaussian noise of 4 mm per axis (15 mm for Inferred joints), and now and then an outlier
+    /// of 30–50 cm, as a Kinect v2 jitters; all from a hash, so frames replay identically.
+    fn noise(
+        &self,
+        frame_index: u64,
+        tracking_id: u64,
+        joint: usize,
+        state: TrackingState,
+    ) -> Vec3 {
+        let h = |k: u64| unit_hash(self.seed, frame_index, tracking_id, joint as u64 * 16 + k);
+        let gaussian = |k: u64| {
+            let u1 = h(k).max(1e-7);
+            let u2 = h(k + 1);
+            (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
         };
-        Vec3::new(axis(0), axis(1), axis(2))
+        let sigma = if state == TrackingState::Inferred {
+            0.015
+        } else {
+            0.004
+        };
+        let mut noise = Vec3::new(gaussian(0), gaussian(2), gaussian(4)) * sigma;
+        if h(6) < 0.002 {
+            let direction = Vec3::new(h(7) - 0.5, h(8) - 0.5, h(9) - 0.5).normalize_or_zero();
+            noise += direction * (0.3 + 0.2 * h(10));
+        }
+        noise
     }
 }
 
-fn same_performer(performer: &Performer, tracking_id: u64) -> bool {
-    // Re-entries get ids first_tracking_id + cycle, well below the next performer's base.
-    tracking_id >= performer.first_tracking_id && tracking_id < performer.first_tracking_id + 1_000
+fn is_limb(joint: JointId) -> bool {
+    use JointId::*;
+    !matches!(joint, SpineBase | SpineMid | Neck | Head | SpineShoulder)
 }
 
-/// Where the performer is at `t_s`, or `None` while they are off stage.
-fn place(performer: &Performer, t_s: f32) -> Option<Placement> {
-    // Walking: 1.8 strides a second at 0.4 rad of leg swing.
-    let walk_phase = t_s * TAU * 0.9;
-    match performer.script {
-        Script::Crossing {
-            z_m,
-            half_width_m,
-            period_s,
-        } => {
-            let phase = (t_s / period_s).fract() * TAU;
-            let x_m = half_width_m * phase.sin();
-            let moving_right = phase.cos() >= 0.0;
-            Some(Placement {
-                tracking_id: performer.first_tracking_id,
-                position_m: Vec3::new(x_m, 0.0, z_m),
-                yaw_rad: if moving_right { PI / 2.0 } else { -PI / 2.0 },
-                pose: PoseParams {
-                    walk_phase,
-                    stride_rad: 0.4 * phase.cos().abs().sqrt(),
-                    wave_phase: None,
-                },
-            })
-        }
-        Script::Waving { x_m, z_m } => Some(Placement {
-            tracking_id: performer.first_tracking_id,
-            position_m: Vec3::new(x_m + 0.15 * (t_s * 0.7).sin(), 0.0, z_m),
-            yaw_rad: 0.25 * (t_s * 0.3).sin(),
-            pose: PoseParams {
-                walk_phase: 0.0,
-                stride_rad: 0.0,
-                wave_phase: Some(t_s * TAU * 1.2),
+fn is_extremity(joint: JointId) -> bool {
+    use JointId::*;
+    matches!(
+        joint,
+        HandLeft
+            | HandRight
+            | HandTipLeft
+            | HandTipRight
+            | ThumbLeft
+            | ThumbRight
+            | FootLeft
+            | FootRight
+    )
+}
+
+fn smoothstep(x: f32) -> f32 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+/// How far into an action (0 → 1 → 0, with one-second ramps at both ends).
+fn action_weight(actions: &[(f32, f32, Action)], which: Action, t_s: f32) -> f32 {
+    actions
+        .iter()
+        .filter(|(_, _, a)| *a == which)
+        .map(|&(start, end, _)| smoothstep(t_s - start).min(smoothstep(end - t_s)))
+        .fold(0.0, f32::max)
+}
+
+/// Where the performer is at `t_s` (within the loop) and what they are doing.
+fn place(performer: &Performer, t_s: f32) -> Placement {
+    let path = &performer.path;
+    let segment = path
+        .windows(2)
+        .find(|w| t_s >= w[0].t_s && t_s < w[1].t_s)
+        .map_or((path[0], path[0]), |w| (w[0], w[1]));
+    let (a, b) = segment;
+    let span = (b.t_s - a.t_s).max(1e-3);
+    let u = ((t_s - a.t_s) / span).clamp(0.0, 1.0);
+    let position_m = Vec3::new(
+        a.x_m + (b.x_m - a.x_m) * u,
+        0.0,
+        a.z_m + (b.z_m - a.z_m) * u,
+    );
+    let velocity = Vec3::new(b.x_m - a.x_m, 0.0, b.z_m - a.z_m) / span;
+    let speed = velocity.length();
+    let walking = speed > 0.05;
+    let back = action_weight(&performer.actions, Action::TurnBack, t_s);
+    let yaw_rad = if walking {
+        velocity.x.atan2(velocity.z)
+    } else {
+        PI * back
+    };
+    let wave = action_weight(&performer.actions, Action::Wave, t_s);
+    Placement {
+        position_m,
+        yaw_rad,
+        pose: PoseParams {
+            walk_phase: t_s * TAU * 0.9,
+            stride_rad: if walking {
+                (0.25 + 0.2 * speed).min(0.5)
+            } else {
+                0.0
             },
-        }),
-        Script::Circling {
-            centre_x_m,
-            centre_z_m,
-            radius_m,
-            cycle_s,
-            on_s,
-        } => {
-            let cycle = (t_s / cycle_s).floor();
-            if t_s - cycle * cycle_s >= on_s {
-                return None;
-            }
-            let angle = t_s * TAU / 8.0;
-            Some(Placement {
-                // A person who leaves and comes back is a new body to the Kinect.
-                tracking_id: performer.first_tracking_id + cycle as u64,
-                position_m: Vec3::new(
-                    centre_x_m + radius_m * angle.cos(),
-                    0.0,
-                    centre_z_m + radius_m * angle.sin(),
-                ),
-                // Walking counter-clockwise seen from above: the tangent direction.
-                yaw_rad: -angle,
-                pose: PoseParams {
-                    walk_phase,
-                    stride_rad: 0.35,
-                    wave_phase: None,
-                },
-            })
-        }
+            wave_phase: (wave > 0.5).then_some(t_s * TAU * 1.2),
+            crouch: action_weight(&performer.actions, Action::Crouch, t_s),
+        },
     }
+}
+
+/// How the sensor (at the stage's front edge, looking upstage) sees each performer: range
+/// 0.5–4.5 m, a 70° field of view, and people nearer the sensor hiding those behind them.
+fn see_all(placements: &[Placement]) -> Vec<Seen> {
+    const HALF_WIDTH_M: f32 = 0.25;
+    let half_fov_tan = (35f32).to_radians().tan();
+    placements
+        .iter()
+        .enumerate()
+        .map(|(i, me)| {
+            let depth = -me.position_m.z;
+            let lateral = me.position_m.x.abs();
+            if !(0.5..=4.5).contains(&depth) || lateral > depth * half_fov_tan {
+                return Seen::No;
+            }
+            let edge = lateral > depth * half_fov_tan - 0.35;
+            let my_angle = me.position_m.x / depth;
+            let occlusion = placements
+                .iter()
+                .enumerate()
+                .filter(|(j, other)| *j != i && -other.position_m.z < depth - 0.2)
+                .filter(|(_, other)| {
+                    let d = -other.position_m.z;
+                    (0.5..=4.5).contains(&d) && other.position_m.x.abs() <= d * half_fov_tan
+                })
+                .map(|(_, other)| {
+                    let other_depth = -other.position_m.z;
+                    let apart = (my_angle - other.position_m.x / other_depth).abs();
+                    let reach = HALF_WIDTH_M / other_depth + HALF_WIDTH_M / depth;
+                    (1.0 - apart / reach).clamp(0.0, 1.0)
+                })
+                .fold(0.0, f32::max);
+            if occlusion >= 0.65 {
+                Seen::No
+            } else {
+                Seen::Yes { occlusion, edge }
+            }
+        })
+        .collect()
 }
 
 /// The joints of a performer of height `height_m` in their own frame: +X their left, +Y up,
@@ -311,8 +540,10 @@ fn body_joints(height_m: f32, pose: &PoseParams) -> [Vec3; JointId::COUNT] {
         (1.0, HipLeft, KneeLeft, AnkleLeft, FootLeft, 1.0),
         (-1.0, HipRight, KneeRight, AnkleRight, FootRight, -1.0),
     ] {
-        let a = sign * pose.stride_rad * pose.walk_phase.sin();
-        let b = (pose.stride_rad * 1.6 * (-sign * pose.walk_phase.cos())).max(0.0);
+        // A crouch swings both thighs forward and folds the knees; the feet stay down.
+        let a = sign * pose.stride_rad * pose.walk_phase.sin() + 1.1 * pose.crouch;
+        let b =
+            (pose.stride_rad * 1.6 * (-sign * pose.walk_phase.cos())).max(0.0) + 2.0 * pose.crouch;
         let hip_pos = Vec3::new(side * 0.09 * s, hip_y - 0.04 * s, 0.0);
         let thigh = Vec3::new(0.0, -a.cos(), a.sin());
         let shin = Vec3::new(0.0, -(a - b).cos(), (a - b).sin());
@@ -397,6 +628,9 @@ fn unit_hash(a: u64, b: u64, c: u64, d: u64) -> f32 {
     (x >> 40) as f32 / (1u64 << 24) as f32
 }
 
+/// Where the live demo starts in its loop: five seconds in, three performers are on stage.
+pub const LIVE_START_FRAME: u64 = 150;
+
 /// The demo as a live source, paced at 30 Hz by the wall clock.
 pub struct DemoSource {
     scene: DemoScene,
@@ -423,7 +657,7 @@ impl Source for DemoSource {
     fn next_frame(&mut self) -> Option<RawFrame> {
         let due = Duration::from_secs_f64(self.frame_index as f64 / DEMO_RATE_HZ);
         super::sleep_until(self.start, due);
-        let frame = self.scene.frame_at(self.frame_index);
+        let frame = self.scene.frame_at(LIVE_START_FRAME + self.frame_index);
         self.frame_index += 1;
         Some(frame)
     }
@@ -434,50 +668,82 @@ mod tests {
     use super::*;
 
     #[test]
-    fn frames_are_deterministic_and_move() {
+    fn frames_are_deterministic_and_loop_with_new_ids() {
         let scene = DemoScene::new(7);
         assert_eq!(scene.frame_at(100), DemoScene::new(7).frame_at(100));
         assert_ne!(scene.frame_at(100), DemoScene::new(8).frame_at(100));
-        let a = scene.truth_at(0);
-        let b = scene.truth_at(30);
-        assert!(a.len() >= 2);
-        let moved = a[0].1[0].distance(b[0].1[0]);
-        assert!(moved > 0.2, "the walker moved only {moved} m in 1 s");
+        let a = scene.truth_at(100);
+        let b = scene.truth_at(100 + loop_frames());
+        assert_eq!(a.len(), b.len());
+        for (first, second) in a.iter().zip(&b) {
+            assert_eq!(first.performer, second.performer);
+            assert_eq!(first.joints_in_stage, second.joints_in_stage);
+            assert_ne!(first.tracking_id, second.tracking_id, "ids never repeat");
+        }
     }
 
     #[test]
     fn bodies_stand_on_the_floor_at_human_size() {
         let scene = DemoScene::new(1);
-        for frame_index in (0..900).step_by(7) {
-            for (id, joints) in scene.truth_at(frame_index) {
+        for frame_index in (0..loop_frames()).step_by(7) {
+            for truth in scene.truth_at(frame_index) {
+                let joints = &truth.joints_in_stage;
                 let lowest = joints.iter().map(|p| p.y).fold(f32::MAX, f32::min);
                 let head = joints[JointId::Head.index()].y;
-                assert!((-0.02..0.12).contains(&lowest), "{id}: feet at {lowest}");
-                assert!((1.4..1.8).contains(&head), "{id}: head at {head}");
+                assert!(
+                    (-0.02..0.12).contains(&lowest),
+                    "{truth:?}: feet at {lowest}"
+                );
+                assert!(
+                    (0.9..2.0).contains(&head),
+                    "{}: head at {head}",
+                    truth.performer
+                );
                 for (parent, child) in JointId::bones() {
                     let len = joints[parent.index()].distance(joints[child.index()]);
-                    assert!(len < 0.5, "{id}: bone {} is {len} m", child.name());
+                    assert!(len < 0.5, "bone {} is {len} m", child.name());
                 }
             }
         }
     }
 
     #[test]
-    fn the_third_performer_returns_with_a_new_id() {
+    fn the_scenario_has_what_the_tracker_must_survive() {
         let scene = DemoScene::new(1);
-        let ids_at = |s: u64| -> Vec<u64> {
-            scene
-                .truth_at(s * 30)
-                .into_iter()
-                .map(|(id, _)| id)
-                .collect()
-        };
-        assert_eq!(ids_at(10).len(), 3);
-        assert_eq!(ids_at(25).len(), 2, "gone between 22 s and 30 s");
-        let first = ids_at(10);
-        let second = ids_at(40);
-        assert_eq!(second.len(), 3);
-        assert_ne!(first[2], second[2]);
+        let frames = loop_frames();
+        let mut most_at_once = 0;
+        let mut ids_per_performer = vec![std::collections::BTreeSet::new(); 6];
+        let mut inferred_frames = 0;
+        let mut crouched = false;
+        for frame_index in 0..frames {
+            let truth = scene.truth_at(frame_index);
+            most_at_once = most_at_once.max(truth.len());
+            for t in &truth {
+                ids_per_performer[t.performer].insert(t.tracking_id);
+                let head = t.joints_in_stage[JointId::Head.index()].y;
+                crouched |= head < 1.3;
+            }
+            let raw = scene.frame_at(frame_index);
+            if raw
+                .bodies
+                .iter()
+                .any(|b| b.joints.iter().any(|j| j.state == TrackingState::Inferred))
+            {
+                inferred_frames += 1;
+            }
+        }
+        assert!(most_at_once >= 4, "at most {most_at_once} on stage at once");
+        assert!(
+            ids_per_performer.iter().all(|ids| !ids.is_empty()),
+            "everyone appears"
+        );
+        let reentries: usize = ids_per_performer.iter().map(|ids| ids.len() - 1).sum();
+        assert!(reentries >= 5, "only {reentries} re-entries with a new id");
+        assert!(
+            inferred_frames > 100,
+            "{inferred_frames} frames with Inferred joints"
+        );
+        assert!(crouched, "somebody crouches");
     }
 
     #[test]
