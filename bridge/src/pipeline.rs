@@ -1,57 +1,103 @@
 //! The per-frame pipeline: raw frame → calibrate → track → filter → stage frame. Pure: no IO, no
 //! clock (the bridge time comes in as an argument).
 
-use shared::{SLOT_COUNT, SlotFrame, SlotState, StageFrame, StageJoint};
+use shared::filter::FilterSettings;
+use shared::track::TrackSettings;
+use shared::{JointId, SLOT_COUNT, SlotFrame, SlotState, StageFrame, StageJoint};
 
 use crate::calibrate::{Calibration, StageFromSensor};
 use crate::filter::SlotFilters;
-use crate::source::RawFrame;
-use crate::track::SeedTracker;
+use crate::source::{RawFrame, RawJoint};
+use crate::track::{SeenBody, SlotTracker};
 
 /// State carried from frame to frame.
 #[derive(Clone, Debug, Default)]
 pub struct Pipeline {
     calibration: Calibration,
-    tracker: SeedTracker,
+    tracker: SlotTracker,
     filters: SlotFilters,
+    /// The last filtered joints of each slot: what an occluded or leaving avatar holds.
+    held: [Option<[StageJoint; JointId::COUNT]>; SLOT_COUNT],
     next_seq: u64,
 }
 
 impl Pipeline {
-    /// A pipeline with the given calibration.
-    pub fn new(calibration: Calibration) -> Self {
+    /// A pipeline with the given settings.
+    pub fn new(calibration: Calibration, track: TrackSettings, filter: FilterSettings) -> Self {
         Self {
             calibration,
+            tracker: SlotTracker::new(track),
+            filters: SlotFilters::new(filter),
             ..Self::default()
+        }
+    }
+
+    /// The tracker, for the operator's pins.
+    pub fn tracker_mut(&mut self) -> &mut SlotTracker {
+        &mut self.tracker
+    }
+
+    /// Swaps two slots, with everything they hold.
+    pub fn swap(&mut self, a: usize, b: usize) {
+        if a < SLOT_COUNT && b < SLOT_COUNT {
+            self.tracker.swap(a, b);
+            self.held.swap(a, b);
         }
     }
 
     /// Runs one raw frame through every step.
     pub fn process(&mut self, raw: &RawFrame, bridge_time_micros: u64) -> StageFrame {
         let stage_from_sensor = StageFromSensor::new(raw.floor_plane, &self.calibration);
-        let ids: Vec<u64> = raw.bodies.iter().map(|body| body.tracking_id).collect();
-        let assignment = self.tracker.assign(&ids);
+        let bodies: Vec<(u64, [RawJoint; JointId::COUNT])> = raw
+            .bodies
+            .iter()
+            .map(|body| (body.tracking_id, stage_from_sensor.transform_body(body)))
+            .collect();
+        let seen: Vec<SeenBody<'_>> = bodies
+            .iter()
+            .map(|(tracking_id, joints)| SeenBody {
+                tracking_id: *tracking_id,
+                joints,
+            })
+            .collect();
+        let assignment = self.tracker.update(&seen, raw.sensor_time_micros);
 
         let mut slots = Vec::with_capacity(SLOT_COUNT);
-        for (index, body_index) in assignment.into_iter().enumerate() {
+        for (index, slot) in assignment.iter().enumerate() {
             let slot_index = index as u8;
-            let Some(body) = body_index.and_then(|i| raw.bodies.get(i)) else {
-                self.filters.clear(index);
+            let joints = match (slot.body.and_then(|i| bodies.get(i)), slot.tracking_id) {
+                (Some((tracking_id, joints)), _) => {
+                    let mut joints = *joints;
+                    if slot.new_performer {
+                        self.filters.clear(index);
+                    }
+                    self.filters
+                        .apply(index, *tracking_id, &mut joints, raw.sensor_time_micros);
+                    let joints = joints.map(|joint| StageJoint {
+                        position_m: joint.position_m,
+                        state: joint.state,
+                    });
+                    self.held[index] = Some(joints);
+                    Some(joints)
+                }
+                // Occluded or leaving: the avatar holds its last pose.
+                (None, Some(_)) => self.held[index],
+                (None, None) => {
+                    self.filters.clear(index);
+                    self.held[index] = None;
+                    None
+                }
+            };
+            if slot.state == SlotState::Empty || joints.is_none() {
                 slots.push(SlotFrame::empty(slot_index));
                 continue;
-            };
-            let mut joints = stage_from_sensor.transform_body(body);
-            self.filters
-                .apply(index, body.tracking_id, &mut joints, raw.sensor_time_micros);
+            }
             slots.push(SlotFrame {
                 index: slot_index,
-                state: SlotState::Tracked,
-                visibility: 1.0,
-                tracking_id: Some(body.tracking_id),
-                joints: Some(joints.map(|joint| StageJoint {
-                    position_m: joint.position_m,
-                    state: joint.state,
-                })),
+                state: slot.state,
+                visibility: slot.visibility,
+                tracking_id: slot.tracking_id,
+                joints,
             });
         }
 
@@ -69,23 +115,29 @@ impl Pipeline {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::source::demo::DemoScene;
+    use crate::source::demo::{DemoScene, LIVE_START_FRAME};
 
     #[test]
     fn demo_frames_fill_slots_in_order_and_count_up() {
         let scene = DemoScene::new(5);
         let mut pipeline = Pipeline::default();
-        let start = crate::source::demo::LIVE_START_FRAME;
-        let first = pipeline.process(&scene.frame_at(start), 0);
-        let second = pipeline.process(&scene.frame_at(start + 1), 0);
+        let first = pipeline.process(&scene.frame_at(LIVE_START_FRAME), 0);
+        let second = pipeline.process(&scene.frame_at(LIVE_START_FRAME + 1), 0);
         assert_eq!((first.seq, second.seq), (0, 1));
         assert_eq!(first.slots.len(), SLOT_COUNT);
         let occupied: Vec<bool> = first.slots.iter().map(|s| s.joints.is_some()).collect();
         assert_eq!(occupied, [true, true, true, false, false, false]);
         assert_eq!(first.slots[0].tracking_id, second.slots[0].tracking_id);
+        assert_eq!(
+            first.slots[0].state,
+            SlotState::Entering,
+            "new avatars fade in"
+        );
         // Stage space: the feet are near the floor, the performers upstage of the sensor.
-        let joints = first.slots[0].joints.as_ref().map(|j| j[15].position_m);
-        let foot = joints.unwrap_or_default();
+        let foot = first.slots[0]
+            .joint(JointId::FootLeft)
+            .map(|j| j.position_m)
+            .unwrap_or_default();
         assert!(foot.y.abs() < 0.1 && foot.z < -1.0, "{foot}");
     }
 }

@@ -13,6 +13,7 @@ pub mod body;
 pub mod filter;
 pub mod frame;
 pub mod protocol;
+pub mod track;
 
 pub use body::{JointId, TrackingState};
 pub use frame::{SLOT_COUNT, SlotFrame, SlotState, StageFrame, StageJoint};

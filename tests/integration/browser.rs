@@ -140,7 +140,9 @@ async fn check_operator(chromium: &mut Chromium, base: &str) -> anyhow::Result<V
     let slots = slots.as_str().unwrap_or_default().to_owned();
     let tracking: Vec<&str> = slots.split(',').collect();
     assert_eq!(tracking.len(), 6, "{slots}");
-    assert_eq!(&tracking[..2], ["Tracking", "Tracking"], "{slots}");
+    // Who is where depends on the moment in the demo's loop; at least two are always on stage.
+    let tracked = tracking.iter().filter(|s| **s == "Tracking").count();
+    assert!(tracked >= 2, "{slots}");
     // The dashboard keeps up with the stream (it counts every frame, not every repaint).
     let operator_rate = chromium
         .wait_for(
@@ -198,7 +200,7 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
     chromium
         .wait_for(
             "kehastusOperator.status === 'connected' && kehastusOperator.reconnects > 0 \
-             && kehastusOperator.slots.startsWith('Tracking')",
+             && kehastusOperator.slots.split(',').filter(s => s === 'Tracking').length >= 2",
             Duration::from_secs(15),
         )
         .await?;

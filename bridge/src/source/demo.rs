@@ -193,8 +193,8 @@ fn scripts() -> Vec<Performer> {
             path: vec![
                 key(0.0, 1.1, -2.0),
                 key(5.0, 1.1, -2.0),
-                key(11.0, -1.5, -2.0),
-                key(24.0, -1.5, -2.0),
+                key(11.0, -1.0, -2.0),
+                key(24.0, -1.0, -2.0),
                 key(30.0, 1.0, -1.6),
                 key(40.0, 1.0, -1.6),
                 key(44.0, 1.1, -2.0),
@@ -240,8 +240,8 @@ fn scripts() -> Vec<Performer> {
             path: vec![
                 key(0.0, 3.6, -2.8),
                 key(40.0, 3.6, -2.8),
-                key(45.0, 1.8, -2.8),
-                key(50.0, 1.8, -2.8),
+                key(45.0, 1.5, -2.8),
+                key(50.0, 1.5, -2.8),
                 key(54.0, -1.8, -3.2),
                 key(56.0, -3.6, -3.0),
                 key(57.0, -3.6, -5.5),
@@ -277,7 +277,7 @@ impl DemoScene {
                 }
                 episode[frame][p] = count;
             }
-            episodes_per_loop[p] = count.max(1);
+            episodes_per_loop[p] = count;
         }
         Self {
             seed,
@@ -678,7 +678,13 @@ mod tests {
         for (first, second) in a.iter().zip(&b) {
             assert_eq!(first.performer, second.performer);
             assert_eq!(first.joints_in_stage, second.joints_in_stage);
-            assert_ne!(first.tracking_id, second.tracking_id, "ids never repeat");
+            // A performer who was lost during the loop is found with a new id next time round;
+            // one seen all along (performer 2) keeps theirs, as a Kinect would.
+            if first.performer == 2 {
+                assert_eq!(first.tracking_id, second.tracking_id);
+            } else {
+                assert!(second.tracking_id > first.tracking_id, "ids never repeat");
+            }
         }
     }
 

@@ -1,0 +1,109 @@
+//! How well slots keep their performers: run the whole pipeline over the demo scenario and check
+//! each visible avatar against the demo's ground truth.
+
+use std::collections::HashMap;
+
+use shared::SLOT_COUNT;
+use shared::track::TrackSettings;
+
+use crate::pipeline::Pipeline;
+use crate::source::demo::DemoScene;
+
+/// Tracking figures over a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackFigures {
+    /// Frames with at least one visible avatar.
+    pub frames: u32,
+    /// Of those, the fraction in which every visible avatar shows the performer that slot had
+    /// first: each performer keeps their own avatar.
+    pub all_right: f32,
+    /// Visible avatar-frames showing another performer than the slot's own.
+    pub wrong_avatar_frames: u32,
+    /// Frames in which a performer on stage had no visible avatar.
+    pub missing_frames: u32,
+}
+
+/// Runs `frames` demo frames with `settings` and scores them.
+pub fn evaluate(scene: &DemoScene, settings: TrackSettings, frames: u64) -> TrackFigures {
+    let mut pipeline = Pipeline::new(Default::default(), settings, Default::default());
+    let mut owner: [Option<usize>; SLOT_COUNT] = [None; SLOT_COUNT];
+    let mut shown: [Option<usize>; SLOT_COUNT] = [None; SLOT_COUNT];
+    let mut performer_of: HashMap<u64, usize> = HashMap::new();
+    let mut scored = 0u32;
+    let mut right = 0u32;
+    let mut wrong_avatar_frames = 0u32;
+    let mut missing_frames = 0u32;
+    for frame_index in 0..frames {
+        let truth = scene.truth_at(frame_index);
+        for t in &truth {
+            performer_of.insert(t.tracking_id, t.performer);
+        }
+        let frame = pipeline.process(&scene.frame_at(frame_index), 0);
+        let mut visible_performers = Vec::new();
+        let mut all_right = true;
+        let mut any_visible = false;
+        for slot in &frame.slots {
+            let index = usize::from(slot.index);
+            if let Some(performer) = slot.tracking_id.and_then(|id| performer_of.get(&id)) {
+                shown[index] = Some(*performer);
+                owner[index].get_or_insert(*performer);
+            }
+            if slot.visibility > 0.0 && slot.joints.is_some() {
+                any_visible = true;
+                visible_performers.extend(shown[index]);
+                if shown[index] != owner[index] {
+                    all_right = false;
+                    wrong_avatar_frames += 1;
+                }
+            }
+        }
+        if truth
+            .iter()
+            .any(|t| !visible_performers.contains(&t.performer))
+        {
+            missing_frames += 1;
+        }
+        if any_visible {
+            scored += 1;
+            right += u32::from(all_right);
+        }
+    }
+    TrackFigures {
+        frames: scored,
+        all_right: right as f32 / scored.max(1) as f32,
+        wrong_avatar_frames,
+        missing_frames,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use shared::track::TrackPolicy;
+
+    use super::*;
+    use crate::source::demo::loop_frames;
+
+    #[test]
+    fn the_default_policy_keeps_performers_on_their_avatars_far_better_than_the_seed() {
+        let scene = DemoScene::new(1);
+        let frames = 2 * loop_frames();
+        let seed = evaluate(
+            &scene,
+            TrackSettings {
+                policy: TrackPolicy::Seed,
+                ..TrackSettings::default()
+            },
+            frames,
+        );
+        let default = evaluate(&scene, TrackSettings::default(), frames);
+        eprintln!("seed    {seed:?}\ndefault {default:?}");
+        assert!(
+            default.all_right > seed.all_right + 0.3,
+            "{default:?} vs {seed:?}"
+        );
+        assert!(default.all_right > 0.85, "{default:?}");
+        // The price of never showing someone on another's avatar: a newcomer who may be an
+        // absent owner waits unseen for up to 2 s. Keep that rare.
+        assert!(default.missing_frames < frames as u32 / 10, "{default:?}");
+    }
+}
