@@ -17,15 +17,24 @@ pub struct Config {
     pub www_dir: PathBuf,
     /// Where frames come from.
     pub source: SourceConfig,
+    /// Record the source's raw frames to this new take file.
+    pub record: Option<PathBuf>,
 }
 
 /// The body-tracking source.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum SourceConfig {
     /// The built-in demo performers.
     Demo {
         /// Seed of the demo's noise.
         seed: u64,
+    },
+    /// A take or an imported recording, played through the live pipeline.
+    Replay {
+        /// The file.
+        path: PathBuf,
+        /// Speed and start.
+        options: crate::source::replay::ReplayOptions,
     },
 }
 
@@ -43,6 +52,9 @@ pub struct Cli {
     /// Folder with the web pages; by default `www` in the current folder or next to the binary.
     #[arg(long, env = "KEHASTUS_WWW")]
     pub www: Option<PathBuf>,
+    /// Record the source's raw frames to this take file (it must not exist yet).
+    #[arg(long, value_name = "FILE.take")]
+    pub record: Option<PathBuf>,
     /// The body-tracking source.
     #[command(subcommand)]
     pub source: Option<SourceCommand>,
@@ -57,20 +69,58 @@ pub enum SourceCommand {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Replay a take, or a Kinectron JSON, KinectReader CSV, NTU RGB+D .skeleton or Azure Kinect
+    /// offline_processor JSON recording, through the live pipeline.
+    Replay {
+        /// The recording.
+        file: PathBuf,
+        /// Playback speed (2 = twice as fast).
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Start over at the end, forever.
+        #[arg(long = "loop")]
+        looped: bool,
+        /// Start this many seconds into the recording.
+        #[arg(long, default_value_t = 0.0, value_name = "SECONDS")]
+        from: f64,
+    },
+    /// Convert a recording in another format into a take, then exit.
+    Import {
+        /// The recording.
+        file: PathBuf,
+        /// The take to write.
+        #[arg(long, short)]
+        output: PathBuf,
+    },
 }
 
 impl Cli {
-    /// The configuration this command line asks for.
-    pub fn into_config(self) -> Config {
+    /// The configuration this command line asks for; `None` for `import`, which is not a show.
+    pub fn into_config(self) -> Option<Config> {
         let source = match self.source {
             None => SourceConfig::Demo { seed: 1 },
             Some(SourceCommand::Demo { seed }) => SourceConfig::Demo { seed },
+            Some(SourceCommand::Replay {
+                file,
+                speed,
+                looped,
+                from,
+            }) => SourceConfig::Replay {
+                path: file,
+                options: crate::source::replay::ReplayOptions {
+                    speed,
+                    looped,
+                    from_s: from,
+                },
+            },
+            Some(SourceCommand::Import { .. }) => return None,
         };
-        Config {
+        Some(Config {
             listen: SocketAddr::new(self.bind, self.port),
             www_dir: self.www.unwrap_or_else(default_www_dir),
             source,
-        }
+            record: self.record,
+        })
     }
 }
 

@@ -12,6 +12,7 @@ pub mod hub;
 pub mod pipeline;
 pub mod server;
 pub mod source;
+pub mod take;
 pub mod track;
 
 use std::net::SocketAddr;
@@ -25,6 +26,7 @@ use tokio::task::JoinHandle;
 use crate::config::{Config, SourceConfig};
 use crate::pipeline::Pipeline;
 use crate::source::demo::{DEMO_RATE_HZ, DemoSource};
+use crate::source::replay::ReplaySource;
 
 /// Kernel send buffer per client: about a dozen binary frames of six bodies.
 const CLIENT_SEND_BUFFER_BYTES: usize = 32 * 1024;
@@ -67,22 +69,54 @@ impl Bridge {
 
 /// Starts the source, the pipeline and the server; returns once the server listens.
 pub async fn start(config: Config) -> anyhow::Result<Bridge> {
-    let (source_name, frames) = match config.source {
+    let (source_name, frame_rate_hz, frames) = match &config.source {
         SourceConfig::Demo { seed } => (
             "demo".to_owned(),
-            source::spawn(DemoSource::new(seed)).context("could not start the demo source")?,
+            DEMO_RATE_HZ as f32,
+            source::spawn(DemoSource::new(*seed)).context("could not start the demo source")?,
         ),
+        SourceConfig::Replay { path, options } => {
+            let recording = take::load_any(path)
+                .with_context(|| format!("cannot replay {}", path.display()))?;
+            let name = format!("replay {}", path.display());
+            let replay =
+                ReplaySource::new(name.clone(), recording, *options).with_context(|| {
+                    format!(
+                        "{} has no frames after {} s",
+                        path.display(),
+                        options.from_s
+                    )
+                })?;
+            let rate = replay.rate_hz();
+            (
+                name,
+                rate,
+                source::spawn(replay).context("could not start the replay")?,
+            )
+        }
+    };
+    let recorder = match &config.record {
+        Some(path) => Some(
+            take::Recorder::start(path)
+                .with_context(|| format!("cannot record to {}", path.display()))?,
+        ),
+        None => None,
     };
 
     let hub = hub::Hub::new();
     let (sessions_shutdown, shutdown_rx) = tokio::sync::watch::channel(false);
-    let pipeline = tokio::spawn(run_pipeline(frames, Pipeline::default(), hub.clone()));
+    let pipeline = tokio::spawn(run_pipeline(
+        frames,
+        Pipeline::default(),
+        hub.clone(),
+        recorder,
+    ));
 
     let state = server::AppState {
         hub,
         clients: clients::Clients::default(),
         source_name,
-        frame_rate_hz: DEMO_RATE_HZ as f32,
+        frame_rate_hz,
         started_at: Instant::now(),
         shutdown: shutdown_rx,
     };
@@ -121,8 +155,12 @@ async fn run_pipeline(
     mut frames: tokio::sync::mpsc::Receiver<source::RawFrame>,
     mut pipeline: Pipeline,
     hub: hub::Hub,
+    recorder: Option<take::RecorderHandle>,
 ) {
     while let Some(raw) = frames.recv().await {
+        if let Some(recorder) = &recorder {
+            recorder.record(&raw);
+        }
         let frame = pipeline.process(&raw, unix_time_micros());
         hub.publish(frame);
     }

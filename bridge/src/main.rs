@@ -20,7 +20,13 @@ async fn main() {
 }
 
 async fn run() -> anyhow::Result<()> {
-    let config = bridge::config::Cli::parse().into_config();
+    let cli = bridge::config::Cli::parse();
+    if let Some(bridge::config::SourceCommand::Import { file, output }) = &cli.source {
+        return import(file, output);
+    }
+    let Some(config) = cli.into_config() else {
+        return Ok(());
+    };
     if !config.www_dir.join("pkg").is_dir() {
         tracing::warn!(
             "{} has no pkg/ folder: the pages will not load. Build them with `cargo xtask web`.",
@@ -38,6 +44,27 @@ async fn run() -> anyhow::Result<()> {
             Ok(())
         }
     }
+}
+
+fn import(file: &std::path::Path, output: &std::path::Path) -> anyhow::Result<()> {
+    if output.exists() {
+        anyhow::bail!(
+            "{} exists already; takes are never overwritten",
+            output.display()
+        );
+    }
+    let frames = bridge::take::load_any(file)
+        .with_context(|| format!("cannot import {}", file.display()))?;
+    bridge::take::write(output, &frames)
+        .with_context(|| format!("cannot write {}", output.display()))?;
+    let bodies: usize = frames.iter().map(|f| f.bodies.len()).sum();
+    println!(
+        "Imported {} frames ({bodies} bodies) from {} into {}.",
+        frames.len(),
+        file.display(),
+        output.display()
+    );
+    Ok(())
 }
 
 fn print_urls(ip: IpAddr, port: u16) {

@@ -3,4 +3,5 @@
 
 mod browser;
 mod handshake;
+mod replay;
 mod stream;

@@ -44,6 +44,7 @@ pub async fn spawn_bridge_at(listen: SocketAddr) -> anyhow::Result<bridge::Bridg
         listen,
         www_dir: repo_root().join("www"),
         source: bridge::config::SourceConfig::Demo { seed: 1 },
+        record: None,
     })
     .await
 }

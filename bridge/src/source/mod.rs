@@ -4,6 +4,7 @@
 //! named thread and hands frames to the async pipeline through a bounded channel.
 
 pub mod demo;
+pub mod replay;
 
 use std::time::Duration;
 
