@@ -10,6 +10,7 @@ pub mod config;
 pub mod filter;
 pub mod hub;
 pub mod pipeline;
+pub mod pose;
 pub mod server;
 pub mod source;
 pub mod take;

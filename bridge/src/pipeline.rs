@@ -7,6 +7,7 @@ use shared::{JointId, SLOT_COUNT, SlotFrame, SlotState, StageFrame, StageJoint};
 
 use crate::calibrate::{Calibration, StageFromSensor};
 use crate::filter::SlotFilters;
+use crate::pose::PoseSolver;
 use crate::source::{RawFrame, RawJoint};
 use crate::track::{SeenBody, SlotTracker};
 
@@ -18,6 +19,8 @@ pub struct Pipeline {
     filters: SlotFilters,
     /// The last filtered joints of each slot: what an occluded or leaving avatar holds.
     held: [Option<[StageJoint; JointId::COUNT]>; SLOT_COUNT],
+    poses: [PoseSolver; SLOT_COUNT],
+    held_poses: [Option<shared::humanoid::HumanoidPose>; SLOT_COUNT],
     next_seq: u64,
 }
 
@@ -42,6 +45,8 @@ impl Pipeline {
         if a < SLOT_COUNT && b < SLOT_COUNT {
             self.tracker.swap(a, b);
             self.held.swap(a, b);
+            self.poses.swap(a, b);
+            self.held_poses.swap(a, b);
         }
     }
 
@@ -70,6 +75,7 @@ impl Pipeline {
                     let mut joints = *joints;
                     if slot.new_performer {
                         self.filters.clear(index);
+                        self.poses[index].reset();
                     }
                     self.filters
                         .apply(index, *tracking_id, &mut joints, raw.sensor_time_micros);
@@ -78,13 +84,16 @@ impl Pipeline {
                         state: joint.state,
                     });
                     self.held[index] = Some(joints);
+                    self.held_poses[index] = Some(self.poses[index].solve(&joints));
                     Some(joints)
                 }
                 // Occluded or leaving: the avatar holds its last pose.
                 (None, Some(_)) => self.held[index],
                 (None, None) => {
                     self.filters.clear(index);
+                    self.poses[index].reset();
                     self.held[index] = None;
+                    self.held_poses[index] = None;
                     None
                 }
             };
@@ -98,6 +107,7 @@ impl Pipeline {
                 visibility: slot.visibility,
                 tracking_id: slot.tracking_id,
                 joints,
+                pose: self.held_poses[index],
             });
         }
 

@@ -7,6 +7,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::body::{JointId, TrackingState};
+use crate::humanoid::HumanoidPose;
 
 /// Number of avatar slots on the stage (the Kinect v2 tracks up to six bodies).
 pub const SLOT_COUNT: usize = 6;
@@ -72,6 +73,8 @@ pub struct SlotFrame {
     pub tracking_id: Option<u64>,
     /// The filtered joints in stage space; `None` when the slot is empty.
     pub joints: Option<[StageJoint; JointId::COUNT]>,
+    /// The performer's humanoid pose; `None` when the slot is empty.
+    pub pose: Option<HumanoidPose>,
 }
 
 impl SlotFrame {
@@ -83,6 +86,7 @@ impl SlotFrame {
             visibility: 0.0,
             tracking_id: None,
             joints: None,
+            pose: None,
         }
     }
 

@@ -12,6 +12,7 @@
 pub mod body;
 pub mod filter;
 pub mod frame;
+pub mod humanoid;
 pub mod protocol;
 pub mod track;
 

@@ -15,7 +15,7 @@ use crate::frame::{SLOT_COUNT, StageFrame};
 pub const MAGIC: [u8; 4] = *b"KHST";
 
 /// Bumped whenever a message changes shape; both sides must speak the same version.
-pub const PROTOCOL_VERSION: u16 = 1;
+pub const PROTOCOL_VERSION: u16 = 2;
 
 const HEADER_LEN: usize = MAGIC.len() + 2;
 
@@ -296,6 +296,11 @@ impl Message for ServerMsg {
                     "slot {i} has a joint position that is not a finite number"
                 )));
             }
+            if slot.pose.is_some_and(|pose| !pose.is_valid()) {
+                return Err(DecodeError::Invalid(format!(
+                    "slot {i} has a pose with a non-finite number or a non-unit rotation"
+                )));
+            }
         }
         Ok(())
     }
@@ -308,6 +313,7 @@ mod tests {
     use super::*;
     use crate::body::{JointId, TrackingState};
     use crate::frame::{SlotFrame, SlotState, StageJoint};
+    use crate::humanoid::HumanoidPose;
 
     fn sample_frame() -> StageFrame {
         let mut frame = StageFrame::empty(42);
@@ -328,6 +334,12 @@ mod tests {
             visibility: 0.75,
             tracking_id: Some(u64::MAX - 7), // Kinect ids exceed 2^53: JSON must keep them exact.
             joints: Some(joints),
+            pose: Some(HumanoidPose {
+                hips_position_m: Vec3::new(0.1, 0.9, -2.5),
+                bone_rotations: std::array::from_fn(|i| {
+                    glam::Quat::from_rotation_y(i as f32 * 0.1).normalize()
+                }),
+            }),
         };
         frame
     }
@@ -467,11 +479,11 @@ mod tests {
             }
         );
         let text = err.to_string();
-        assert!(
-            text.contains("protocol version 2 is not supported"),
-            "{text}"
+        let expected = format!(
+            "protocol version {} is not supported (this side speaks version {PROTOCOL_VERSION})",
+            PROTOCOL_VERSION + 1
         );
-        assert!(text.contains("speaks version 1"), "{text}");
+        assert!(text.contains(&expected), "{text}");
 
         // JSON of another version is refused on the version, even if its body is unknown.
         let json = r#"{"magic":"KHST","version":9,"msg":{"SomethingNew":{}}}"#;
@@ -496,6 +508,15 @@ mod tests {
         assert!(matches!(
             ServerMsg::from_json(&ServerMsg::Frame(frame).to_json()),
             Err(DecodeError::Malformed(_) | DecodeError::Invalid(_))
+        ));
+
+        let mut frame = sample_frame();
+        if let Some(pose) = frame.slots[2].pose.as_mut() {
+            pose.bone_rotations[4] = glam::Quat::from_xyzw(0.0, 0.0, 0.0, 2.0);
+        }
+        assert!(matches!(
+            ServerMsg::decode(&ServerMsg::Frame(frame).encode()),
+            Err(DecodeError::Invalid(_))
         ));
 
         let mut frame = sample_frame();

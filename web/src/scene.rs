@@ -210,6 +210,7 @@ mod tests {
             visibility: 1.0,
             tracking_id: Some(9),
             joints: Some(joints),
+            pose: None,
         };
         frame
     }

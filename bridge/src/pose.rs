@@ -1,0 +1,396 @@
+//! Pose: the normalized humanoid pose from filtered joints. Each bone's world rotation takes its
+//! T-pose direction onto the observed one (swing, from positions) and a secondary rest axis onto
+//! an observed one (twist: the elbow's and knee's bend planes, the thumbs, the hip and shoulder
+//! lines). A bone with an unseen end holds its last good rotation. Rotations stay in one
+//! hemisphere from frame to frame and are lightly smoothed, less the faster they turn.
+
+use glam::{Mat3, Quat, Vec3};
+use shared::humanoid::{HumanoidBone, HumanoidPose};
+use shared::{JointId, StageJoint, TrackingState};
+
+/// Below this (sine of the angle) a bend plane is too flat to say anything about twist.
+const MIN_BEND_SIN: f32 = 0.26;
+
+/// One slot's pose solver; it remembers the last good rotations.
+#[derive(Clone, Debug)]
+pub struct PoseSolver {
+    last: Option<[Quat; HumanoidBone::COUNT]>,
+    /// Rotation smoothing: 0 = none, up to 1 = heavy.
+    pub smoothing: f32,
+}
+
+fn rotation_between_frames(rest: (Vec3, Vec3), observed: (Vec3, Vec3)) -> Option<Quat> {
+    let frame = |(primary, secondary): (Vec3, Vec3)| -> Option<Mat3> {
+        let x = primary.try_normalize()?;
+        let y = (secondary - x * x.dot(secondary)).try_normalize()?;
+        Some(Mat3::from_cols(x, y, x.cross(y)))
+    };
+    let world_from_rest = frame(observed)? * frame(rest)?.transpose();
+    Some(Quat::from_mat3(&world_from_rest).normalize())
+}
+
+/// The component of `v` perpendicular to the unit vector `axis`, if it is long enough.
+fn perpendicular(v: Vec3, axis: Vec3) -> Option<Vec3> {
+    let v = v.try_normalize()?;
+    let p = v - axis * axis.dot(v);
+    (p.length() > MIN_BEND_SIN).then_some(p)
+}
+
+impl Default for PoseSolver {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl PoseSolver {
+    /// A solver with the default light smoothing.
+    pub fn new() -> Self {
+        Self {
+            last: None,
+            smoothing: 0.5,
+        }
+    }
+
+    /// Forgets the last pose (a new performer).
+    pub fn reset(&mut self) {
+        self.last = None;
+    }
+
+    /// Solves the pose of one body.
+    pub fn solve(&mut self, joints: &[StageJoint; JointId::COUNT]) -> HumanoidPose {
+        use HumanoidBone::*;
+        use JointId as J;
+        let p = |j: JointId| joints[j.index()].position_m;
+        let seen = |j: JointId| joints[j.index()].state != TrackingState::NotTracked;
+        let mut world = [Quat::IDENTITY; HumanoidBone::COUNT];
+        for bone in HumanoidBone::ALL {
+            let parent = bone.parent().map_or(Quat::IDENTITY, |b| world[b.index()]);
+            let held = self.last.map_or(parent, |last| last[bone.index()]);
+            let (head, tail) = bone.kinect_joints();
+            let Some(direction) = (seen(head) && seen(tail))
+                .then(|| (p(tail) - p(head)).try_normalize())
+                .flatten()
+            else {
+                world[bone.index()] = held;
+                continue;
+            };
+            let line = |left: JointId, right: JointId| {
+                (seen(left) && seen(right)).then(|| p(left) - p(right))
+            };
+            // The secondary axis in the T-pose, and where it is now (None: keep the parent's or
+            // the last twist).
+            let (rest_secondary, observed) = match bone {
+                Hips => (Vec3::X, line(J::HipLeft, J::HipRight)),
+                Spine => (
+                    Vec3::X,
+                    match (
+                        line(J::HipLeft, J::HipRight),
+                        line(J::ShoulderLeft, J::ShoulderRight),
+                    ) {
+                        (Some(h), Some(s)) => Some(h.normalize_or_zero() + s.normalize_or_zero()),
+                        (h, s) => h.or(s),
+                    },
+                ),
+                Chest => (Vec3::X, line(J::ShoulderLeft, J::ShoulderRight)),
+                Neck | Head => (Vec3::X, None),
+                LeftShoulder | RightShoulder => (Vec3::Z, None),
+                LeftUpperArm | RightUpperArm => {
+                    let (elbow, wrist) = if bone == LeftUpperArm {
+                        (J::ElbowLeft, J::WristLeft)
+                    } else {
+                        (J::ElbowRight, J::WristRight)
+                    };
+                    // The elbow folds the forearm forward (+Z) from the T-pose.
+                    let bend = (seen(elbow) && seen(wrist))
+                        .then(|| perpendicular(p(wrist) - p(elbow), direction))
+                        .flatten();
+                    (Vec3::Z, bend)
+                }
+                LeftLowerArm | RightLowerArm | LeftHand | RightHand => {
+                    let (wrist, thumb) = if matches!(bone, LeftLowerArm | LeftHand) {
+                        (J::WristLeft, J::ThumbLeft)
+                    } else {
+                        (J::WristRight, J::ThumbRight)
+                    };
+                    // Palms down in the T-pose: the thumbs point forward.
+                    let roll = (seen(wrist) && seen(thumb))
+                        .then(|| perpendicular(p(thumb) - p(wrist), direction))
+                        .flatten();
+                    (Vec3::Z, roll)
+                }
+                LeftUpperLeg | RightUpperLeg => {
+                    let (knee, ankle) = if bone == LeftUpperLeg {
+                        (J::KneeLeft, J::AnkleLeft)
+                    } else {
+                        (J::KneeRight, J::AnkleRight)
+                    };
+                    // The knee points forward: the shin folds back.
+                    let bend = (seen(knee) && seen(ankle))
+                        .then(|| perpendicular(p(ankle) - p(knee), direction).map(|v| -v))
+                        .flatten();
+                    (Vec3::Z, bend)
+                }
+                LeftLowerLeg | RightLowerLeg => {
+                    let (ankle, foot) = if bone == LeftLowerLeg {
+                        (J::AnkleLeft, J::FootLeft)
+                    } else {
+                        (J::AnkleRight, J::FootRight)
+                    };
+                    let toes = (seen(ankle) && seen(foot))
+                        .then(|| perpendicular(p(foot) - p(ankle), direction))
+                        .flatten();
+                    (Vec3::Z, toes)
+                }
+                LeftFoot | RightFoot => {
+                    let (knee, ankle) = if bone == LeftFoot {
+                        (J::KneeLeft, J::AnkleLeft)
+                    } else {
+                        (J::KneeRight, J::AnkleRight)
+                    };
+                    let up = (seen(knee) && seen(ankle))
+                        .then(|| perpendicular(p(knee) - p(ankle), direction))
+                        .flatten();
+                    (Vec3::Y, up)
+                }
+            };
+            // Without an observed secondary axis, carry the parent's twist over (or, for a
+            // bone that had one, its last).
+            let reference = if bone.parent().is_some() && observed.is_none() {
+                match bone {
+                    LeftUpperArm | RightUpperArm | LeftLowerArm | RightLowerArm | LeftHand
+                    | RightHand => held,
+                    _ => parent,
+                }
+            } else {
+                parent
+            };
+            let observed = observed.unwrap_or(reference * rest_secondary);
+            let rotation = rotation_between_frames(
+                (bone.rest_direction(), rest_secondary),
+                (direction, observed),
+            )
+            .unwrap_or(held);
+            world[bone.index()] = rotation;
+        }
+
+        if let Some(last) = self.last {
+            for (q, previous) in world.iter_mut().zip(last) {
+                if q.dot(previous) < 0.0 {
+                    *q = -*q;
+                }
+                // Smooth small changes (jitter), let big ones (movement) through.
+                let angle = q.angle_between(previous);
+                let follow = (1.0 - self.smoothing + angle / 0.35).clamp(0.05, 1.0);
+                *q = previous.slerp(*q, follow).normalize();
+                if q.dot(previous) < 0.0 {
+                    *q = -*q;
+                }
+            }
+        }
+        self.last = Some(world);
+        HumanoidPose {
+            hips_position_m: p(J::SpineBase),
+            bone_rotations: world,
+        }
+    }
+}
+
+/// The angle between a posed bone's direction and the observed bone, degrees; `None` when the
+/// bone's ends were not both seen.
+pub fn bone_direction_error_deg(
+    pose: &HumanoidPose,
+    joints: &[StageJoint; JointId::COUNT],
+    bone: HumanoidBone,
+) -> Option<f32> {
+    let (head, tail) = bone.kinect_joints();
+    let (a, b) = (joints[head.index()], joints[tail.index()]);
+    if a.state == TrackingState::NotTracked || b.state == TrackingState::NotTracked {
+        return None;
+    }
+    let observed = (b.position_m - a.position_m).try_normalize()?;
+    let posed = pose.bone_rotations[bone.index()] * bone.rest_direction();
+    Some(posed.angle_between(observed).to_degrees())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A T-pose facing +Z, built from the rest directions.
+    fn t_pose() -> [StageJoint; JointId::COUNT] {
+        use JointId::*;
+        let mut joints = [StageJoint {
+            position_m: Vec3::ZERO,
+            state: TrackingState::Tracked,
+        }; JointId::COUNT];
+        let mut set = |j: JointId, p: Vec3| joints[j.index()].position_m = p;
+        set(SpineBase, Vec3::new(0.0, 1.0, 0.0));
+        set(SpineMid, Vec3::new(0.0, 1.25, 0.0));
+        set(SpineShoulder, Vec3::new(0.0, 1.45, 0.0));
+        set(Neck, Vec3::new(0.0, 1.52, 0.0));
+        set(Head, Vec3::new(0.0, 1.65, 0.0));
+        for side in [1.0f32, -1.0] {
+            let (sh, el, wr, ha, tip, th, hip, kn, an, ft) = if side > 0.0 {
+                (
+                    ShoulderLeft,
+                    ElbowLeft,
+                    WristLeft,
+                    HandLeft,
+                    HandTipLeft,
+                    ThumbLeft,
+                    HipLeft,
+                    KneeLeft,
+                    AnkleLeft,
+                    FootLeft,
+                )
+            } else {
+                (
+                    ShoulderRight,
+                    ElbowRight,
+                    WristRight,
+                    HandRight,
+                    HandTipRight,
+                    ThumbRight,
+                    HipRight,
+                    KneeRight,
+                    AnkleRight,
+                    FootRight,
+                )
+            };
+            set(sh, Vec3::new(side * 0.18, 1.45, 0.0));
+            set(el, Vec3::new(side * 0.46, 1.45, 0.0));
+            set(wr, Vec3::new(side * 0.71, 1.45, 0.0));
+            set(ha, Vec3::new(side * 0.78, 1.45, 0.0));
+            set(tip, Vec3::new(side * 0.86, 1.45, 0.0));
+            set(th, Vec3::new(side * 0.74, 1.45, 0.05));
+            set(hip, Vec3::new(side * 0.09, 0.96, 0.0));
+            set(kn, Vec3::new(side * 0.09, 0.52, 0.0));
+            set(an, Vec3::new(side * 0.09, 0.10, 0.0));
+            set(ft, Vec3::new(side * 0.09, 0.10, 0.13));
+        }
+        joints
+    }
+
+    #[test]
+    fn the_t_pose_is_identity() {
+        let pose = PoseSolver::new().solve(&t_pose());
+        for bone in HumanoidBone::ALL {
+            let angle = pose.bone_rotations[bone.index()].angle_between(Quat::IDENTITY);
+            assert!(angle < 1e-3, "{}: {angle}", bone.vrm_name());
+        }
+    }
+
+    #[test]
+    fn a_performer_facing_the_other_way_turns_every_bone_half_round() {
+        let turn = Quat::from_rotation_y(std::f32::consts::PI);
+        let joints = t_pose().map(|j| StageJoint {
+            position_m: turn * j.position_m,
+            ..j
+        });
+        let pose = PoseSolver::new().solve(&joints);
+        for bone in HumanoidBone::ALL {
+            let q = pose.bone_rotations[bone.index()];
+            assert!(q.angle_between(turn) < 1e-3, "{}", bone.vrm_name());
+        }
+    }
+
+    #[test]
+    fn an_unseen_bone_holds_its_last_rotation() {
+        let mut solver = PoseSolver::new();
+        let mut joints = t_pose();
+        joints[JointId::ElbowLeft.index()].position_m = Vec3::new(0.18, 1.17, 0.0); // Arm down.
+        joints[JointId::WristLeft.index()].position_m = Vec3::new(0.18, 0.92, 0.05);
+        let first = solver.solve(&joints);
+        joints[JointId::ElbowLeft.index()].state = TrackingState::NotTracked;
+        let second = solver.solve(&joints);
+        let bone = HumanoidBone::LeftUpperArm.index();
+        assert!(second.bone_rotations[bone].angle_between(first.bone_rotations[bone]) < 1e-4);
+    }
+}
+
+/// Pose fidelity over a recording: run the pipeline and compare every solved bone with the
+/// filtered bone it was solved from.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Fidelity {
+    /// Bone-frames compared.
+    pub samples: u32,
+    /// Mean angle between posed and observed bone, degrees.
+    pub mean_deg: f32,
+    /// Worst angle, degrees.
+    pub worst_deg: f32,
+    /// Consecutive frames where a bone's quaternion changed sign.
+    pub sign_flips: u32,
+}
+
+/// Measures [`Fidelity`] of the whole pipeline over `frames` (slot 1 only).
+pub fn fidelity(frames: &[crate::source::RawFrame]) -> Fidelity {
+    let mut pipeline = crate::pipeline::Pipeline::default();
+    let mut total = 0.0f64;
+    let mut result = Fidelity::default();
+    let mut previous: Option<HumanoidPose> = None;
+    for raw in frames {
+        let frame = pipeline.process(raw, 0);
+        let slot = &frame.slots[0];
+        let (Some(pose), Some(joints)) = (slot.pose, slot.joints) else {
+            previous = None;
+            continue;
+        };
+        if slot.state != shared::SlotState::Tracked && slot.state != shared::SlotState::Entering {
+            continue; // A held pose is not solved from this frame's joints.
+        }
+        for bone in HumanoidBone::ALL {
+            if let Some(error) = bone_direction_error_deg(&pose, &joints, bone) {
+                total += f64::from(error);
+                result.samples += 1;
+                result.worst_deg = result.worst_deg.max(error);
+            }
+        }
+        if let Some(previous) = previous {
+            result.sign_flips += pose
+                .bone_rotations
+                .iter()
+                .zip(previous.bone_rotations)
+                .filter(|(q, p)| q.dot(*p) < 0.0)
+                .count() as u32;
+        }
+        previous = Some(pose);
+    }
+    result.mean_deg = (total / f64::from(result.samples.max(1))) as f32;
+    result
+}
+
+#[cfg(test)]
+mod fidelity_tests {
+    use super::*;
+
+    #[test]
+    fn the_real_kinectron_recording_is_posed_faithfully() {
+        let Some(path) =
+            crate::take::import::shared_data("skeletons/kinectron/recorded_skeleton.json")
+        else {
+            return;
+        };
+        let frames = crate::take::load_any(&path).unwrap();
+        let figures = fidelity(&frames);
+        eprintln!("Kinectron: {figures:?}");
+        assert!(figures.samples > 4000, "{figures:?}");
+        assert_eq!(figures.sign_flips, 0);
+        assert!(
+            figures.mean_deg < 1.0 && figures.worst_deg < 3.0,
+            "{figures:?}"
+        );
+    }
+
+    #[test]
+    fn the_demo_is_posed_faithfully() {
+        let scene = crate::source::demo::DemoScene::new(1);
+        let frames: Vec<_> = (0..1800).map(|i| scene.frame_at(i)).collect();
+        let figures = fidelity(&frames);
+        eprintln!("demo: {figures:?}");
+        assert_eq!(figures.sign_flips, 0);
+        assert!(
+            figures.mean_deg < 1.0 && figures.worst_deg < 3.0,
+            "{figures:?}"
+        );
+    }
+}
