@@ -33,10 +33,8 @@ async fn another_protocol_version_is_refused_with_a_reason() -> anyhow::Result<(
     .encode();
     bytes[4..6].copy_from_slice(&(PROTOCOL_VERSION + 1).to_le_bytes());
     let (reason, close) = refusal_for(Message::Binary(bytes.into())).await?;
-    assert!(
-        reason.contains("protocol version 2 is not supported"),
-        "{reason}"
-    );
+    let expected = format!("protocol version {} is not supported", PROTOCOL_VERSION + 1);
+    assert!(reason.contains(&expected), "{reason}");
     assert!(close.is_some_and(|c| c.contains("protocol version")));
     Ok(())
 }
