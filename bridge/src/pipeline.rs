@@ -20,6 +20,8 @@ pub struct Pipeline {
     /// The last filtered joints of each slot: what an occluded or leaving avatar holds.
     held: [Option<[StageJoint; JointId::COUNT]>; SLOT_COUNT],
     poses: [PoseSolver; SLOT_COUNT],
+    /// The floor plane, smoothed: the sensor re-estimates it every frame and it wobbles.
+    floor_plane: Option<glam::Vec4>,
     held_poses: [Option<shared::humanoid::HumanoidPose>; SLOT_COUNT],
     next_seq: u64,
 }
@@ -33,6 +35,21 @@ impl Pipeline {
             filters: SlotFilters::new(filter),
             ..Self::default()
         }
+    }
+
+    /// Changes the filters while running (the same kind keeps its state).
+    pub fn set_filter_settings(&mut self, settings: FilterSettings) {
+        self.filters.set_settings(settings);
+    }
+
+    /// Changes the tracking settings while running.
+    pub fn set_track_settings(&mut self, settings: TrackSettings) {
+        self.tracker.set_settings(settings);
+    }
+
+    /// Changes the calibration while running.
+    pub fn set_calibration(&mut self, calibration: Calibration) {
+        self.calibration = calibration;
     }
 
     /// The tracker, for the operator's pins.
@@ -52,7 +69,15 @@ impl Pipeline {
 
     /// Runs one raw frame through every step.
     pub fn process(&mut self, raw: &RawFrame, bridge_time_micros: u64) -> StageFrame {
-        let stage_from_sensor = StageFromSensor::new(raw.floor_plane, &self.calibration);
+        // Only a plane that looks like one updates the smoothed plane; an all-zero plane is the
+        // sensor's "no floor found".
+        if let Some(plane) = raw.floor_plane.filter(|p| p.truncate().length() > 0.5) {
+            self.floor_plane = Some(match self.floor_plane {
+                Some(smoothed) => smoothed.lerp(plane, 0.05),
+                None => plane,
+            });
+        }
+        let stage_from_sensor = StageFromSensor::new(self.floor_plane, &self.calibration);
         let bodies: Vec<(u64, [RawJoint; JointId::COUNT])> = raw
             .bodies
             .iter()

@@ -112,6 +112,112 @@ pub fn evaluate_seeds(settings: &FilterSettings, noise_m: f32, seeds: u64) -> Fi
     total
 }
 
+/// A filter's figures on a real recording, which has no ground truth: the reference is a
+/// centred (zero-lag, non-causal) 9-frame mean of the raw joint. Jitter is the RMS distance from
+/// it where the joint is nearly still (under 0.15 m/s), lag the time shift of the reference that
+/// best matches the output. Only the first body, only the given joints.
+pub fn evaluate_recording(
+    settings: &FilterSettings,
+    frames: &[crate::source::RawFrame],
+    joints: &[shared::JointId],
+) -> Figures {
+    const HALF: usize = 4;
+    let mut rest_sq = 0.0f64;
+    let mut rest_n = 0u32;
+    let mut worst = 0.0f32;
+    let mut shift_errors = vec![0.0f64; 76];
+    let mut shift_n = 0u32;
+    for &joint in joints {
+        let series: Vec<(f32, Vec3)> = frames
+            .iter()
+            .filter_map(|f| {
+                let j = f.bodies.first()?.joints[joint.index()];
+                (j.state != TrackingState::NotTracked)
+                    .then_some((f.sensor_time_micros as f32 * 1e-6, j.position_m))
+            })
+            .collect();
+        if series.len() < 2 * HALF + 3 {
+            continue;
+        }
+        let mut filter = JointFilter::new(settings.kind);
+        let mut previous_t = series[0].0;
+        let out: Vec<Vec3> = series
+            .iter()
+            .map(|&(t, p)| {
+                let dt = (t - previous_t).clamp(1e-3, 0.5);
+                previous_t = t;
+                filter.apply(
+                    p,
+                    TrackingState::Tracked,
+                    if dt > 1e-3 { dt } else { DT_S },
+                    settings,
+                )
+            })
+            .collect();
+        let reference: Vec<(f32, Vec3)> = (HALF..series.len() - HALF)
+            .map(|i| {
+                let mean = series[i - HALF..=i + HALF]
+                    .iter()
+                    .map(|s| s.1)
+                    .sum::<Vec3>()
+                    / (2 * HALF + 1) as f32;
+                (series[i].0, mean)
+            })
+            .collect();
+        let at = |t: f32| -> Option<Vec3> {
+            let k = reference.partition_point(|r| r.0 <= t);
+            let (a, b) = (reference.get(k.checked_sub(1)?)?, reference.get(k)?);
+            let u = ((t - a.0) / (b.0 - a.0).max(1e-6)).clamp(0.0, 1.0);
+            Some(a.1.lerp(b.1, u))
+        };
+        for (k, &(t, reference_now)) in reference.iter().enumerate() {
+            let i = k + HALF;
+            // Skip the filter's first second: it starts from rest.
+            if t - series[0].0 < 1.0 {
+                continue;
+            }
+            let error = out[i].distance(reference_now);
+            worst = worst.max(error);
+            let speed = match (reference.get(k.wrapping_sub(1)), reference.get(k + 1)) {
+                (Some(a), Some(b)) => a.1.distance(b.1) / (b.0 - a.0).max(1e-3),
+                _ => f32::MAX,
+            };
+            if speed < 0.15 {
+                rest_sq += f64::from(error * error);
+                rest_n += 1;
+            }
+            let mut complete = true;
+            let mut errors = [0.0f64; 76];
+            for (shift, slot) in errors.iter_mut().enumerate() {
+                match at(t - shift as f32 * 0.002) {
+                    Some(r) => *slot = f64::from(out[i].distance_squared(r)),
+                    None => complete = false,
+                }
+            }
+            if complete {
+                for (total, e) in shift_errors.iter_mut().zip(errors) {
+                    *total += e;
+                }
+                shift_n += 1;
+            }
+        }
+    }
+    let best_shift = shift_errors
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .map_or(0, |(shift, _)| shift);
+    Figures {
+        jitter_mm: ((rest_sq / f64::from(rest_n.max(1))).sqrt() * 1e3) as f32,
+        lag_ms: if shift_n > 0 {
+            best_shift as f32 * 2.0
+        } else {
+            f32::NAN
+        },
+        worst_error_mm: worst * 1e3,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use shared::filter::PositionFilterKind;
@@ -137,6 +243,39 @@ mod tests {
             "{ma:?} vs {raw:?}"
         );
         assert!(raw.lag_ms.abs() < 2.0, "{raw:?}");
+    }
+
+    #[test]
+    fn on_a_real_recording_the_default_also_beats_the_moving_average_on_lag() {
+        let Some(path) =
+            crate::take::import::shared_data("skeletons/msr-labanotation/Ges01_wavehand.csv")
+        else {
+            return;
+        };
+        let frames = crate::take::load_any(&path).unwrap();
+        let hands = [
+            shared::JointId::HandRight,
+            shared::JointId::WristRight,
+            shared::JointId::ElbowRight,
+        ];
+        let run = |kind| {
+            evaluate_recording(
+                &FilterSettings {
+                    kind,
+                    ..FilterSettings::default()
+                },
+                &frames,
+                &hands,
+            )
+        };
+        let ma = run(PositionFilterKind::MovingAverage);
+        let default = run(PositionFilterKind::OneEuro);
+        eprintln!("wave, moving average {ma:?}\nwave, default        {default:?}");
+        assert!(default.lag_ms < ma.lag_ms, "{default:?} vs {ma:?}");
+        assert!(
+            ma.lag_ms > 40.0,
+            "the measure sees the moving average's lag: {ma:?}"
+        );
     }
 
     #[test]
