@@ -78,8 +78,12 @@ impl StageFromSensor {
             let raw = body.joints[source.index()];
             out[joint.index()] = RawJoint {
                 position_m: self.transform_point(raw.position_m),
-                // Orientations are not used downstream yet; the pose solver will take them.
-                orientation: None,
+                // A mirror image of a rotation is no rotation: in mirror mode the pose comes
+                // from positions alone.
+                orientation: raw
+                    .orientation
+                    .filter(|_| !self.mirror)
+                    .map(|q| (self.rotation * q).normalize()),
                 state: raw.state,
             };
         }

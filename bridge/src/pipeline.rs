@@ -104,12 +104,14 @@ impl Pipeline {
                     }
                     self.filters
                         .apply(index, *tracking_id, &mut joints, raw.sensor_time_micros);
+                    let orientations = joints.map(|joint| joint.orientation);
                     let joints = joints.map(|joint| StageJoint {
                         position_m: joint.position_m,
                         state: joint.state,
                     });
                     self.held[index] = Some(joints);
-                    self.held_poses[index] = Some(self.poses[index].solve(&joints));
+                    self.held_poses[index] =
+                        Some(self.poses[index].solve_with_orientations(&joints, &orientations));
                     Some(joints)
                 }
                 // Occluded or leaving: the avatar holds its last pose.

@@ -1,8 +1,13 @@
 //! Pose: the normalized humanoid pose from filtered joints. Each bone's world rotation takes its
 //! T-pose direction onto the observed one (swing, from positions) and a secondary rest axis onto
 //! an observed one (twist: the elbow's and knee's bend planes, the thumbs, the hip and shoulder
-//! lines). A bone with an unseen end holds its last good rotation. Rotations stay in one
-//! hemisphere from frame to frame and are lightly smoothed, less the faster they turn.
+//! lines). Where the sensor gives bone orientations (Kinect v2), the arms' twist comes from them:
+//! measured on the real Kinectron take, the sensor's bone Y axis is the bone, its Z axis is the
+//! upper arm's bend-plane normal (±90° from the fold direction, left +, right −, in every frame)
+//! and within a few degrees of the thumb direction on the forearm, so it keeps the twist when the
+//! arm is straight and positions say nothing. A bone with an unseen end holds its last good
+//! rotation. Rotations stay in one hemisphere from frame to frame and are lightly smoothed, less
+//! the faster they turn.
 
 use glam::{Mat3, Quat, Vec3};
 use shared::humanoid::{HumanoidBone, HumanoidPose};
@@ -56,8 +61,18 @@ impl PoseSolver {
         self.last = None;
     }
 
-    /// Solves the pose of one body.
+    /// Solves the pose of one body from positions alone.
     pub fn solve(&mut self, joints: &[StageJoint; JointId::COUNT]) -> HumanoidPose {
+        self.solve_with_orientations(joints, &[None; JointId::COUNT])
+    }
+
+    /// Solves the pose of one body; `orientations` are the sensor's absolute bone orientations
+    /// in stage space, stored at each bone's tail joint (Kinect v2: +Y along the bone).
+    pub fn solve_with_orientations(
+        &mut self,
+        joints: &[StageJoint; JointId::COUNT],
+        orientations: &[Option<Quat>; JointId::COUNT],
+    ) -> HumanoidPose {
         use HumanoidBone::*;
         use JointId as J;
         let p = |j: JointId| joints[j.index()].position_m;
@@ -74,6 +89,10 @@ impl PoseSolver {
                 world[bone.index()] = held;
                 continue;
             };
+            // The sensor's roll axis of this bone, perpendicular to the observed direction.
+            let sensor_z = orientations[tail.index()]
+                .filter(|_| seen(tail))
+                .and_then(|q| perpendicular(q * Vec3::Z, direction));
             let line = |left: JointId, right: JointId| {
                 (seen(left) && seen(right)).then(|| p(left) - p(right))
             };
@@ -100,11 +119,19 @@ impl PoseSolver {
                     } else {
                         (J::ElbowRight, J::WristRight)
                     };
-                    // The elbow folds the forearm forward (+Z) from the T-pose.
+                    // The elbow folds the forearm forward (+Z) from the T-pose. The sensor's roll
+                    // axis is the fold plane's normal: the fold is a quarter turn from it.
                     let bend = (seen(elbow) && seen(wrist))
                         .then(|| perpendicular(p(wrist) - p(elbow), direction))
                         .flatten();
-                    (Vec3::Z, bend)
+                    let from_sensor = sensor_z.map(|z| {
+                        if bone == LeftUpperArm {
+                            direction.cross(z)
+                        } else {
+                            z.cross(direction)
+                        }
+                    });
+                    (Vec3::Z, bend.or(from_sensor))
                 }
                 LeftLowerArm | RightLowerArm | LeftHand | RightHand => {
                     let (wrist, thumb) = if matches!(bone, LeftLowerArm | LeftHand) {
@@ -112,11 +139,12 @@ impl PoseSolver {
                     } else {
                         (J::WristRight, J::ThumbRight)
                     };
-                    // Palms down in the T-pose: the thumbs point forward.
+                    // Palms down in the T-pose: the thumbs point forward. The sensor's roll axis
+                    // follows the thumb and is steadier than the thumb's position.
                     let roll = (seen(wrist) && seen(thumb))
                         .then(|| perpendicular(p(thumb) - p(wrist), direction))
                         .flatten();
-                    (Vec3::Z, roll)
+                    (Vec3::Z, sensor_z.or(roll))
                 }
                 LeftUpperLeg | RightUpperLeg => {
                     let (knee, ankle) = if bone == LeftUpperLeg {
@@ -391,6 +419,98 @@ mod fidelity_tests {
         assert!(
             figures.mean_deg < 1.0 && figures.worst_deg < 3.0,
             "{figures:?}"
+        );
+    }
+}
+
+#[cfg(test)]
+mod sensor_twist_tests {
+    use super::*;
+    use crate::calibrate::{Calibration, StageFromSensor};
+
+    #[test]
+    fn the_sensors_arm_twist_agrees_with_the_positions_on_the_real_take() {
+        let Some(path) =
+            crate::take::import::shared_data("skeletons/kinectron/recorded_skeleton.json")
+        else {
+            return;
+        };
+        let frames = crate::take::load_any(&path).unwrap();
+        let transform = StageFromSensor::new(None, &Calibration::default());
+        let mut positions_only = PoseSolver {
+            last: None,
+            smoothing: 0.0,
+        };
+        let mut with_sensor = PoseSolver {
+            last: None,
+            smoothing: 0.0,
+        };
+        let bones = [
+            HumanoidBone::LeftUpperArm,
+            HumanoidBone::RightUpperArm,
+            HumanoidBone::LeftLowerArm,
+            HumanoidBone::RightLowerArm,
+        ];
+        let (mut total, mut count) = (0.0f32, 0u32);
+        for frame in &frames {
+            let Some(body) = frame.bodies.first() else {
+                continue;
+            };
+            let raw = transform.transform_body(body);
+            let joints = raw.map(|j| StageJoint {
+                position_m: j.position_m,
+                state: j.state,
+            });
+            let orientations = raw.map(|j| j.orientation);
+            let a = positions_only.solve(&joints);
+            let b = with_sensor.solve_with_orientations(&joints, &orientations);
+            for bone in bones {
+                // Both solutions share the swing; any difference is twist about the bone.
+                total += a.bone_rotations[bone.index()]
+                    .angle_between(b.bone_rotations[bone.index()])
+                    .to_degrees();
+                count += 1;
+            }
+        }
+        let mean = total / count as f32;
+        eprintln!("sensor vs position twist on the arms: mean {mean:.1} deg over {count}");
+        assert!(count > 1000);
+        assert!(mean < 20.0, "{mean}");
+    }
+
+    #[test]
+    fn a_straight_arm_takes_its_twist_from_the_sensor() {
+        let mut joints = [StageJoint {
+            position_m: Vec3::ZERO,
+            state: TrackingState::Tracked,
+        }; JointId::COUNT];
+        // A straight left arm along +X: positions say nothing about its roll.
+        for (joint, x) in [
+            (JointId::ShoulderLeft, 0.18),
+            (JointId::ElbowLeft, 0.46),
+            (JointId::WristLeft, 0.71),
+        ] {
+            joints[joint.index()].position_m = Vec3::new(x, 1.45, 0.0);
+        }
+        joints[JointId::SpineShoulder.index()].position_m = Vec3::new(0.0, 1.45, 0.0);
+        // The sensor says the elbow's fold plane is rolled 90° about the arm.
+        let roll = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
+        let bone_frame = Quat::from_rotation_arc(Vec3::Y, Vec3::X); // Sensor +Y along the bone.
+        let mut orientations = [None; JointId::COUNT];
+        orientations[JointId::ElbowLeft.index()] = Some(roll * bone_frame);
+        let pose = PoseSolver {
+            last: None,
+            smoothing: 0.0,
+        }
+        .solve_with_orientations(&joints, &orientations);
+        let upper_arm = pose.bone_rotations[HumanoidBone::LeftUpperArm.index()];
+        assert!(
+            (upper_arm * Vec3::X).distance(Vec3::X) < 1e-4,
+            "swing unchanged"
+        );
+        assert!(
+            upper_arm.angle_between(Quat::IDENTITY) > 1.0,
+            "twisted by the sensor"
         );
     }
 }
