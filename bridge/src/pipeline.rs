@@ -177,4 +177,36 @@ mod tests {
             .unwrap_or_default();
         assert!(foot.y.abs() < 0.1 && foot.z < -1.0, "{foot}");
     }
+
+    #[test]
+    fn settings_change_while_running() {
+        let scene = DemoScene::new(5);
+        let mut pipeline = Pipeline::default();
+        for i in 0..30 {
+            pipeline.process(&scene.frame_at(LIVE_START_FRAME + i), 0);
+        }
+        // The raw filter passes the noise through; the frames go on, the slots stay.
+        pipeline.set_filter_settings(FilterSettings {
+            kind: shared::filter::PositionFilterKind::None,
+            ..FilterSettings::default()
+        });
+        let raw = scene.frame_at(LIVE_START_FRAME + 30);
+        let frame = pipeline.process(&raw, 0);
+        let transform = StageFromSensor::new(raw.floor_plane, &Calibration::default());
+        let unfiltered = transform.transform_body(&raw.bodies[0]);
+        let sent = frame.slots[0].joints.unwrap_or([StageJoint::default(); JointId::COUNT]);
+        assert!(sent[3].position_m.distance(unfiltered[3].position_m) < 1e-3);
+        // A seed policy from now on: a lost performer vanishes at once.
+        pipeline.set_track_settings(TrackSettings {
+            policy: shared::track::TrackPolicy::Seed,
+            ..TrackSettings::default()
+        });
+        let empty = RawFrame {
+            sensor_time_micros: raw.sensor_time_micros + 33_333,
+            bodies: Vec::new(),
+            floor_plane: raw.floor_plane,
+        };
+        let frame = pipeline.process(&empty, 0);
+        assert!(frame.slots.iter().all(|s| s.state == SlotState::Empty));
+    }
 }
