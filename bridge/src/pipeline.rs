@@ -194,7 +194,9 @@ mod tests {
         let frame = pipeline.process(&raw, 0);
         let transform = StageFromSensor::new(raw.floor_plane, &Calibration::default());
         let unfiltered = transform.transform_body(&raw.bodies[0]);
-        let sent = frame.slots[0].joints.unwrap_or([StageJoint::default(); JointId::COUNT]);
+        let sent = frame.slots[0]
+            .joints
+            .unwrap_or([StageJoint::default(); JointId::COUNT]);
         assert!(sent[3].position_m.distance(unfiltered[3].position_m) < 1e-3);
         // A seed policy from now on: a lost performer vanishes at once.
         pipeline.set_track_settings(TrackSettings {

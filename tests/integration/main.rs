@@ -4,4 +4,5 @@
 mod browser;
 mod handshake;
 mod replay;
+mod retarget;
 mod stream;

@@ -11,6 +11,7 @@
 //! animation loop and the wgpu renderer. Which parts are in a bundle is chosen by features:
 //! `stage-webgpu`, `stage-webgl`, `operator`.
 
+pub mod avatar;
 pub mod camera;
 pub mod operator;
 pub mod reconnect;

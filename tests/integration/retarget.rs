@@ -1,0 +1,200 @@
+//! Retarget fidelity on every real model in ../shared/data/avatars: pose the rig natively from
+//! the real Kinectron recording and from the demo scenario, and compare each mapped bone's posed
+//! direction (from posed joint positions) with the input bone. Figures go to
+//! `target/test-output/retarget-figures.json` and docs/BENCHMARKS.md.
+
+use std::path::Path;
+
+use glam::Vec3;
+use integration_tests::{repo_root, test_output_dir};
+use shared::humanoid::{HumanoidBone, HumanoidPose};
+use shared::{JointId, StageJoint, TrackingState};
+use web::avatar::retarget::Retarget;
+use web::avatar::rig::Rig;
+
+const MODELS: [&str; 5] = [
+    "CesiumMan/CesiumMan.glb",
+    "RobotExpressive/RobotExpressive.glb",
+    "Cryptovoxels-VRM0/cryptovoxels.vrm",
+    "VRM1-DebugRobot/debug_robot.vrm",
+    "Kenney-MiniCharacter/character-female-a.glb",
+];
+
+fn load(path: &Path) -> anyhow::Result<Rig> {
+    let bytes = std::fs::read(path)?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    Ok(Rig::load(&bytes, &|uri: &str| {
+        std::fs::read(dir.join(uri)).ok()
+    })?)
+}
+
+/// Poses and joints of slot 1 from a recording run through the real pipeline.
+fn poses(frames: &[bridge::source::RawFrame]) -> Vec<(HumanoidPose, [StageJoint; JointId::COUNT])> {
+    let mut pipeline = bridge::pipeline::Pipeline::default();
+    frames
+        .iter()
+        .filter_map(|raw| {
+            let frame = pipeline.process(raw, 0);
+            let slot = &frame.slots[0];
+            let live = matches!(
+                slot.state,
+                shared::SlotState::Tracked | shared::SlotState::Entering
+            );
+            live.then_some((slot.pose?, slot.joints?))
+        })
+        .collect()
+}
+
+#[derive(Default, Debug)]
+struct Errors {
+    samples: u32,
+    sum_deg: f64,
+    worst_deg: f32,
+}
+
+fn measure(
+    rig: &Rig,
+    retarget: &Retarget,
+    poses: &[(HumanoidPose, [StageJoint; JointId::COUNT])],
+) -> Errors {
+    let mut errors = Errors::default();
+    let stage_from_model = retarget.facing.inverse();
+    for (pose, joints) in poses {
+        let deltas = retarget.deltas(rig, pose);
+        let positions = retarget.posed_positions(rig, &deltas);
+        for bone in HumanoidBone::ALL {
+            let Some(node) = rig.humanoid[bone.index()] else {
+                continue;
+            };
+            if !retarget.has_direction(bone) {
+                continue;
+            }
+            let (head, tail) = bone.kinect_joints();
+            if joints[head.index()].state == TrackingState::NotTracked
+                || joints[tail.index()].state == TrackingState::NotTracked
+            {
+                continue;
+            }
+            let observed = (joints[tail.index()].position_m - joints[head.index()].position_m)
+                .normalize_or_zero();
+            // The posed bone: toward the mapped child bone, else the mean of the node's children.
+            let child = bone_child_position(rig, bone, node, &positions);
+            let Some(posed) = child.map(|c| stage_from_model * (c - positions[node])) else {
+                continue;
+            };
+            let angle = posed
+                .normalize_or_zero()
+                .angle_between(observed)
+                .to_degrees();
+            errors.samples += 1;
+            errors.sum_deg += f64::from(angle);
+            errors.worst_deg = errors.worst_deg.max(angle);
+        }
+    }
+    errors
+}
+
+fn bone_child_position(
+    rig: &Rig,
+    bone: HumanoidBone,
+    node: usize,
+    positions: &[Vec3],
+) -> Option<Vec3> {
+    let child_bone = HumanoidBone::ALL.into_iter().find(|b| {
+        b.parent() == Some(bone)
+            && b.kinect_joints().0 == bone.kinect_joints().1
+            && rig.humanoid[b.index()].is_some()
+    });
+    if let Some(child) = child_bone.and_then(|b| rig.humanoid[b.index()]) {
+        return Some(positions[child]);
+    }
+    let children = &rig.nodes[node].children;
+    (!children.is_empty())
+        .then(|| children.iter().map(|&c| positions[c]).sum::<Vec3>() / children.len() as f32)
+}
+
+#[test]
+fn every_model_follows_the_pose_bone_for_bone() -> anyhow::Result<()> {
+    let data = repo_root().join("../shared/data");
+    if !data.exists() {
+        eprintln!("skipping: {} is not here", data.display());
+        return Ok(());
+    }
+    let kinectron =
+        bridge::take::load_any(&data.join("skeletons/kinectron/recorded_skeleton.json"))?;
+    let scene = bridge::source::demo::DemoScene::new(1);
+    let demo: Vec<_> = (150..1950).map(|i| scene.frame_at(i)).collect();
+    let inputs = [("kinectron", poses(&kinectron)), ("demo", poses(&demo))];
+
+    let mut figures = Vec::new();
+    for model in MODELS {
+        let rig = load(&data.join("avatars").join(model))?;
+        let retarget = Retarget::new(&rig);
+        let mapped = rig.humanoid.iter().filter(|n| n.is_some()).count();
+        for (input, poses) in &inputs {
+            let errors = measure(&rig, &retarget, poses);
+            let mean = (errors.sum_deg / f64::from(errors.samples.max(1))) as f32;
+            println!(
+                "{model:<45} {input:<9} mapping {:?} ({mapped} bones): mean {mean:.2} deg, worst {:.2} deg over {}",
+                rig.mapping, errors.worst_deg, errors.samples
+            );
+            figures.push(serde_json::json!({
+                "model": model, "input": input, "mapping": format!("{:?}", rig.mapping),
+                "mapped_bones": mapped, "samples": errors.samples,
+                "mean_deg": (mean * 100.0).round() / 100.0,
+                "worst_deg": (errors.worst_deg * 100.0).round() / 100.0,
+            }));
+            assert!(errors.samples > 100, "{model} {input}: {errors:?}");
+            assert!(
+                mean <= 1.0 && errors.worst_deg <= 3.0,
+                "{model} {input}: mean {mean}, {errors:?}"
+            );
+        }
+    }
+    std::fs::write(
+        test_output_dir().join("retarget-figures.json"),
+        serde_json::to_string_pretty(&figures)?,
+    )?;
+    Ok(())
+}
+
+#[test]
+fn every_model_is_mapped_with_both_sides() -> anyhow::Result<()> {
+    let data = repo_root().join("../shared/data/avatars");
+    if !data.exists() {
+        eprintln!("skipping: {} is not here", data.display());
+        return Ok(());
+    }
+    for model in MODELS {
+        let rig = load(&data.join(model))?;
+        for bone in [
+            HumanoidBone::Hips,
+            HumanoidBone::LeftUpperArm,
+            HumanoidBone::RightUpperArm,
+            HumanoidBone::LeftUpperLeg,
+            HumanoidBone::RightUpperLeg,
+        ] {
+            assert!(
+                rig.humanoid[bone.index()].is_some(),
+                "{model}: no {}",
+                bone.vrm_name()
+            );
+        }
+        // Left is left: the left arm is on the model's left of its facing.
+        let retarget = Retarget::new(&rig);
+        let left = rig
+            .node(HumanoidBone::LeftUpperArm)
+            .map(|n| n.bind_position())
+            .unwrap_or_default();
+        let right = rig
+            .node(HumanoidBone::RightUpperArm)
+            .map(|n| n.bind_position())
+            .unwrap_or_default();
+        let across = retarget.facing.inverse() * (left - right);
+        assert!(
+            across.x > 0.0,
+            "{model}: left arm not on the left ({across})"
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,24 @@
+//! Avatars: any humanoid glTF / GLB / VRM rig driven by the normalized humanoid pose.
+//!
+//! - [`rig`]: the skeleton of a model file: nodes, parents, bind pose from the inverse bind
+//!   matrices (never from node TRS), which node is which humanoid bone ([`humanoid_map`]);
+//! - [`retarget`]: the pose onto the rig, as one rotation change per node; facing and scale
+//!   detected, so the same pose looks the same on every model.
+
+pub mod humanoid_map;
+pub mod retarget;
+pub mod rig;
+
+/// Why a model cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum AvatarError {
+    /// Not glTF at all, or broken.
+    #[error("not a readable glTF/GLB/VRM file: {0}")]
+    Parse(String),
+    /// A buffer the file needs is missing.
+    #[error("the file's buffer {0} cannot be loaded")]
+    MissingBuffer(String),
+    /// The rig has no recognisable humanoid skeleton.
+    #[error("no humanoid skeleton found: {0}")]
+    NotHumanoid(String),
+}

@@ -1,0 +1,250 @@
+//! The normalized humanoid pose onto a rig. For every node, a rotation change from its bind
+//! pose (`delta`), in model space:
+//!
+//! - the model's facing `F` (canonical T-pose axes → model axes: left, up, forward) comes from
+//!   its bind pose: up from the hips to the head, left from the right to the left arm (or leg);
+//! - each mapped bone's bind direction `d` comes from the bind positions of the bone and its
+//!   child, and `Q` turns the T-pose direction `F·r` onto it (an A-pose's arms, a foot's tilt);
+//! - a mapped bone turns by `delta = F·W·F⁻¹·Q⁻¹`, with `W` the pose's world rotation; so its
+//!   direction becomes `delta·d = F·W·r`, the pose's bone, whatever the rig's own axes;
+//! - unmapped nodes turn with their parent; bones the rig lacks are skipped.
+//!
+//! Posed positions follow: `P(n) = P(parent) + delta(parent)·(bind(n) − bind(parent))`, and a
+//! skinning matrix is `T(P(n))·delta(n)·T(−bind(n))`. A mapped bone that does not hang off its
+//! humanoid parent in the rig (an IK rig's feet hang off the root) is moved as if it did, so feet
+//! stay on the ends of the shins. The placement scales the model so its legs
+//! are the performer's and puts its hips on the performer's, facing the audience.
+
+use glam::{Mat3, Mat4, Quat, Vec3};
+use shared::JointId;
+use shared::humanoid::{HumanoidBone, HumanoidPose};
+
+use super::rig::Rig;
+
+/// What the retarget knows of a rig, computed once per model.
+#[derive(Clone, Debug)]
+pub struct Retarget {
+    /// Canonical axes → model axes.
+    pub facing: Quat,
+    corrections: [Quat; HumanoidBone::COUNT],
+    has_direction: [bool; HumanoidBone::COUNT],
+    /// Each node's parent for posing: the rig's, except for mapped bones hung elsewhere.
+    parents: Vec<Option<usize>>,
+    order: Vec<usize>,
+    /// Upper plus lower leg in the bind pose, model units.
+    pub leg_length: f32,
+}
+
+fn child_bone(bone: HumanoidBone) -> Option<HumanoidBone> {
+    use HumanoidBone::*;
+    Some(match bone {
+        Hips => Spine,
+        Spine => Chest,
+        Chest => Neck,
+        Neck => Head,
+        LeftShoulder => LeftUpperArm,
+        LeftUpperArm => LeftLowerArm,
+        LeftLowerArm => LeftHand,
+        RightShoulder => RightUpperArm,
+        RightUpperArm => RightLowerArm,
+        RightLowerArm => RightHand,
+        LeftUpperLeg => LeftLowerLeg,
+        LeftLowerLeg => LeftFoot,
+        RightUpperLeg => RightLowerLeg,
+        RightLowerLeg => RightFoot,
+        Head | LeftHand | RightHand | LeftFoot | RightFoot => return None,
+    })
+}
+
+impl Retarget {
+    /// Studies a rig's bind pose.
+    pub fn new(rig: &Rig) -> Self {
+        use HumanoidBone::*;
+        let position = |bone: HumanoidBone| rig.node(bone).map(|n| n.bind_position());
+        let hips = position(Hips).unwrap_or(Vec3::ZERO);
+        let top = position(Head)
+            .or(position(Neck))
+            .or(position(Chest))
+            .or(position(Spine));
+        let up = top
+            .and_then(|t| (t - hips).try_normalize())
+            .unwrap_or(Vec3::Y);
+        let across = match (position(LeftUpperArm), position(RightUpperArm)) {
+            (Some(l), Some(r)) => Some(l - r),
+            _ => match (position(LeftUpperLeg), position(RightUpperLeg)) {
+                (Some(l), Some(r)) => Some(l - r),
+                _ => None,
+            },
+        };
+        let left = across
+            .and_then(|a| (a - up * a.dot(up)).try_normalize())
+            .unwrap_or_else(|| up.any_orthonormal_vector());
+        let forward = left.cross(up);
+        let facing = Quat::from_mat3(&Mat3::from_cols(left, up, forward)).normalize();
+
+        let mut corrections = [Quat::IDENTITY; HumanoidBone::COUNT];
+        let mut has_direction = [false; HumanoidBone::COUNT];
+        for bone in HumanoidBone::ALL {
+            let Some(node) = rig.humanoid[bone.index()] else {
+                continue;
+            };
+            let here = rig.nodes[node].bind_position();
+            let target = child_bone(bone).and_then(position).or_else(|| {
+                // A leaf bone (hand, head, foot): toward the mean of its children, if any.
+                let children = &rig.nodes[node].children;
+                (!children.is_empty()).then(|| {
+                    children
+                        .iter()
+                        .map(|&c| rig.nodes[c].bind_position())
+                        .sum::<Vec3>()
+                        / children.len() as f32
+                })
+            });
+            if let Some(direction) = target.and_then(|t| (t - here).try_normalize()) {
+                let rest = facing * bone.rest_direction();
+                corrections[bone.index()] = Quat::from_rotation_arc(rest, direction).inverse();
+                has_direction[bone.index()] = true;
+            }
+        }
+
+        let mut parents: Vec<Option<usize>> = rig.nodes.iter().map(|n| n.parent).collect();
+        let is_ancestor = |ancestor: usize, mut n: usize| {
+            for _ in 0..rig.nodes.len() {
+                match rig.nodes[n].parent {
+                    Some(p) if p == ancestor => return true,
+                    Some(p) => n = p,
+                    None => return false,
+                }
+            }
+            false
+        };
+        for bone in HumanoidBone::ALL {
+            let (Some(node), Some(parent_node)) = (
+                rig.humanoid[bone.index()],
+                bone.parent().and_then(|p| rig.humanoid[p.index()]),
+            ) else {
+                continue;
+            };
+            if !is_ancestor(parent_node, node) && !is_ancestor(node, parent_node) {
+                parents[node] = Some(parent_node);
+            }
+        }
+        // Parents before children.
+        let depth = |mut n: usize| {
+            let mut d = 0usize;
+            while let Some(p) = parents[n] {
+                n = p;
+                d += 1;
+                if d > rig.nodes.len() {
+                    break;
+                }
+            }
+            d
+        };
+        let mut order: Vec<usize> = (0..rig.nodes.len()).collect();
+        order.sort_by_key(|&n| depth(n));
+
+        let leg = |upper: HumanoidBone, lower: HumanoidBone, foot: HumanoidBone| -> Option<f32> {
+            let (a, b) = (position(upper)?, position(lower)?);
+            Some(a.distance(b) + position(foot).map_or(a.distance(b), |f| b.distance(f)))
+        };
+        let leg_length = leg(LeftUpperLeg, LeftLowerLeg, LeftFoot)
+            .or_else(|| leg(RightUpperLeg, RightLowerLeg, RightFoot))
+            .or_else(|| {
+                // A rig with one bone per leg: the hips' height above the lowest node.
+                let lowest = rig
+                    .nodes
+                    .iter()
+                    .map(|n| n.bind_position().dot(up))
+                    .fold(f32::MAX, f32::min);
+                Some(hips.dot(up) - lowest)
+            })
+            .filter(|l| *l > 1e-6)
+            .unwrap_or(1.0);
+
+        Self {
+            facing,
+            corrections,
+            has_direction,
+            parents,
+            order,
+            leg_length,
+        }
+    }
+
+    /// Whether a bone's posed direction is defined by the rig (it has a child to point at).
+    pub fn has_direction(&self, bone: HumanoidBone) -> bool {
+        self.has_direction[bone.index()]
+    }
+
+    /// The rotation change of every node for `pose`, model space.
+    pub fn deltas(&self, rig: &Rig, pose: &HumanoidPose) -> Vec<Quat> {
+        let mut bone_of = vec![None; rig.nodes.len()];
+        for bone in HumanoidBone::ALL {
+            if let Some(node) = rig.humanoid[bone.index()] {
+                bone_of[node] = Some(bone);
+            }
+        }
+        let inverse_facing = self.facing.inverse();
+        let mut deltas = vec![Quat::IDENTITY; rig.nodes.len()];
+        for &node in &self.order {
+            deltas[node] = match bone_of[node] {
+                Some(bone) => {
+                    let world = pose.bone_rotations[bone.index()];
+                    (self.facing * world * inverse_facing * self.corrections[bone.index()])
+                        .normalize()
+                }
+                None => self.parents[node].map_or(Quat::IDENTITY, |p| deltas[p]),
+            };
+        }
+        deltas
+    }
+
+    /// Posed positions of every node, model space.
+    pub fn posed_positions(&self, rig: &Rig, deltas: &[Quat]) -> Vec<Vec3> {
+        let mut positions: Vec<Vec3> = rig.nodes.iter().map(|n| n.bind_position()).collect();
+        for &node in &self.order {
+            if let Some(parent) = self.parents[node] {
+                let offset = rig.nodes[node].bind_position() - rig.nodes[parent].bind_position();
+                positions[node] = positions[parent] + deltas[parent] * offset;
+            }
+        }
+        positions
+    }
+
+    /// The transform from posed model space to the stage: the model scaled so its legs are
+    /// `performer_leg_m` long, turned to face the audience, its hips on the performer's.
+    pub fn stage_from_model(&self, rig: &Rig, pose: &HumanoidPose, performer_leg_m: f32) -> Mat4 {
+        let hips = rig
+            .node(HumanoidBone::Hips)
+            .map_or(Vec3::ZERO, |n| n.bind_position());
+        let scale = performer_leg_m / self.leg_length;
+        Mat4::from_translation(pose.hips_position_m)
+            * Mat4::from_scale(Vec3::splat(scale))
+            * Mat4::from_quat(self.facing.inverse())
+            * Mat4::from_translation(-hips)
+    }
+
+    /// Skinning matrices (`mesh_from_bind`) for every node: `T(P)·delta·T(−bind)`.
+    pub fn skin_matrices(&self, rig: &Rig, deltas: &[Quat], positions: &[Vec3]) -> Vec<Mat4> {
+        rig.nodes
+            .iter()
+            .enumerate()
+            .map(|(n, node)| {
+                Mat4::from_translation(positions[n])
+                    * Mat4::from_quat(deltas[n])
+                    * Mat4::from_translation(-node.bind_position())
+            })
+            .collect()
+    }
+}
+
+/// The performer's leg length (hip to knee to ankle, mean of both sides) from stage joints.
+pub fn performer_leg_m(joints: &[shared::StageJoint; JointId::COUNT]) -> f32 {
+    let p = |j: JointId| joints[j.index()].position_m;
+    let left = p(JointId::HipLeft).distance(p(JointId::KneeLeft))
+        + p(JointId::KneeLeft).distance(p(JointId::AnkleLeft));
+    let right = p(JointId::HipRight).distance(p(JointId::KneeRight))
+        + p(JointId::KneeRight).distance(p(JointId::AnkleRight));
+    ((left + right) / 2.0).max(0.1)
+}

@@ -1,0 +1,171 @@
+//! The skeleton of a glTF file: every node with its parent and its bind-pose transform. Skin
+//! joints take their bind pose from the inverse bind matrices (several real models' node TRS is
+//! another pose); other nodes from the node hierarchy.
+
+use base64::Engine as _;
+use glam::{Mat4, Quat, Vec3};
+
+use super::AvatarError;
+use super::humanoid_map::{self, MappingSource};
+use shared::humanoid::HumanoidBone;
+
+/// One node of the model.
+#[derive(Clone, Debug)]
+pub struct RigNode {
+    /// The node's name ("" if none).
+    pub name: String,
+    /// The parent node.
+    pub parent: Option<usize>,
+    /// The children.
+    pub children: Vec<usize>,
+    /// World transform in the bind pose (model file space).
+    pub bind_world: Mat4,
+    /// Whether some skin uses this node as a joint.
+    pub is_joint: bool,
+}
+
+impl RigNode {
+    /// Bind-pose position, model space.
+    pub fn bind_position(&self) -> Vec3 {
+        self.bind_world.w_axis.truncate()
+    }
+
+    /// Bind-pose rotation (scale removed), model space.
+    pub fn bind_rotation(&self) -> Quat {
+        let (_, rotation, _) = self.bind_world.to_scale_rotation_translation();
+        rotation.normalize()
+    }
+}
+
+/// A model's skeleton.
+#[derive(Clone, Debug)]
+pub struct Rig {
+    /// Every node, indexed as in the file.
+    pub nodes: Vec<RigNode>,
+    /// The node of each humanoid bone, if the rig has it.
+    pub humanoid: [Option<usize>; HumanoidBone::COUNT],
+    /// How the humanoid bones were found.
+    pub mapping: MappingSource,
+}
+
+/// Resolves a buffer URI that is not inside the file (an external `.bin`); `None` if unknown.
+pub type ExternalLoader<'a> = &'a dyn Fn(&str) -> Option<Vec<u8>>;
+
+impl Rig {
+    /// Reads the skeleton of a `.glb`, `.gltf` or `.vrm` file.
+    pub fn load(bytes: &[u8], external: ExternalLoader<'_>) -> Result<Self, AvatarError> {
+        let gltf =
+            gltf::Gltf::from_slice(bytes).map_err(|err| AvatarError::Parse(err.to_string()))?;
+        let document = &gltf.document;
+        let mut buffers: Vec<Vec<u8>> = Vec::new();
+        for buffer in document.buffers() {
+            let data = match buffer.source() {
+                gltf::buffer::Source::Bin => gltf
+                    .blob
+                    .clone()
+                    .ok_or_else(|| AvatarError::MissingBuffer("BIN chunk".to_owned()))?,
+                gltf::buffer::Source::Uri(uri) => match uri.strip_prefix("data:") {
+                    Some(data) => {
+                        let encoded =
+                            data.split_once(";base64,").map(|(_, e)| e).ok_or_else(|| {
+                                AvatarError::MissingBuffer(
+                                    "a data URI that is not base64".to_owned(),
+                                )
+                            })?;
+                        base64::engine::general_purpose::STANDARD
+                            .decode(encoded)
+                            .map_err(|err| AvatarError::MissingBuffer(format!("data URI: {err}")))?
+                    }
+                    None => {
+                        external(uri).ok_or_else(|| AvatarError::MissingBuffer(uri.to_owned()))?
+                    }
+                },
+            };
+            if data.len() < buffer.length() {
+                return Err(AvatarError::MissingBuffer(format!(
+                    "{} (has {} bytes, needs {})",
+                    buffer.index(),
+                    data.len(),
+                    buffer.length()
+                )));
+            }
+            buffers.push(data);
+        }
+
+        let count = document.nodes().count();
+        let mut nodes: Vec<RigNode> = document
+            .nodes()
+            .map(|node| RigNode {
+                name: node.name().unwrap_or_default().to_owned(),
+                parent: None,
+                children: node.children().map(|c| c.index()).collect(),
+                bind_world: Mat4::IDENTITY,
+                is_joint: false,
+            })
+            .collect();
+        for index in 0..count {
+            for child in nodes[index].children.clone() {
+                if let Some(node) = nodes.get_mut(child) {
+                    node.parent = Some(index);
+                }
+            }
+        }
+        // World transforms from the hierarchy, parents first.
+        let locals: Vec<Mat4> = document
+            .nodes()
+            .map(|node| Mat4::from_cols_array_2d(&node.transform().matrix()))
+            .collect();
+        let mut done = vec![false; count];
+        for start in 0..count {
+            let mut chain = vec![start];
+            while let Some(parent) = chain.last().and_then(|&n| nodes[n].parent) {
+                if done[parent] || chain.contains(&parent) {
+                    break;
+                }
+                chain.push(parent);
+            }
+            for &n in chain.iter().rev() {
+                if done[n] {
+                    continue;
+                }
+                let parent_world = nodes[n]
+                    .parent
+                    .map_or(Mat4::IDENTITY, |p| nodes[p].bind_world);
+                nodes[n].bind_world = parent_world * locals[n];
+                done[n] = true;
+            }
+        }
+        // Skin joints: the inverse bind matrices are the bind pose.
+        for skin in document.skins() {
+            let reader = skin.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
+            let inverse_binds: Option<Vec<[[f32; 4]; 4]>> =
+                reader.read_inverse_bind_matrices().map(Iterator::collect);
+            for (i, joint) in skin.joints().enumerate() {
+                let Some(node) = nodes.get_mut(joint.index()) else {
+                    continue;
+                };
+                if node.is_joint {
+                    continue; // The first skin that uses a joint decides.
+                }
+                node.is_joint = true;
+                if let Some(inverse_bind) = inverse_binds.as_ref().and_then(|m| m.get(i)) {
+                    let bind = Mat4::from_cols_array_2d(inverse_bind).inverse();
+                    if bind.is_finite() {
+                        node.bind_world = bind;
+                    }
+                }
+            }
+        }
+        let (humanoid, mapping) = humanoid_map::map(document, &nodes)?;
+        Ok(Self {
+            nodes,
+            humanoid,
+            mapping,
+        })
+    }
+
+    /// The node of a humanoid bone.
+    pub fn node(&self, bone: HumanoidBone) -> Option<&RigNode> {
+        self.humanoid[bone.index()].and_then(|n| self.nodes.get(n))
+    }
+}
