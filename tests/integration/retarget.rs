@@ -127,8 +127,15 @@ fn every_model_follows_the_pose_bone_for_bone() -> anyhow::Result<()> {
     let inputs = [("kinectron", poses(&kinectron)), ("demo", poses(&demo))];
 
     let mut figures = Vec::new();
+    let mut rigs = vec![(
+        "default mannequin (generated)".to_owned(),
+        Rig::load(&web::avatar::mannequin::mannequin_glb([0.5; 3]), &|_| None)?,
+    )];
     for model in MODELS {
-        let rig = load(&data.join("avatars").join(model))?;
+        rigs.push((model.to_owned(), load(&data.join("avatars").join(model))?));
+    }
+    for (model, rig) in &rigs {
+        let rig = rig.clone();
         let retarget = Retarget::new(&rig);
         let mapped = rig.humanoid.iter().filter(|n| n.is_some()).count();
         for (input, poses) in &inputs {

@@ -6,6 +6,7 @@
 //!   detected, so the same pose looks the same on every model.
 
 pub mod humanoid_map;
+pub mod mannequin;
 pub mod retarget;
 pub mod rig;
 

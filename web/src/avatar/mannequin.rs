@@ -1,0 +1,259 @@
+//! The default avatar: a rigged mannequin made by this code, written as a real `.glb` that the
+//! loader reads like any other model. T-pose facing +Z, 1.75 m, VRM humanoid bone names, one box
+//! per bone skinned rigidly to it, in one of six slot colours.
+
+use glam::{Mat4, Vec3};
+use serde_json::json;
+use shared::humanoid::HumanoidBone;
+
+/// The six slot colours (linear RGB): told apart on a dark stage, and from each other.
+pub const SLOT_COLORS: [[f32; 3]; 6] = [
+    [0.80, 0.18, 0.14],
+    [0.10, 0.45, 0.85],
+    [0.15, 0.70, 0.25],
+    [0.90, 0.65, 0.08],
+    [0.60, 0.20, 0.75],
+    [0.08, 0.70, 0.70],
+];
+
+/// Bind position of each bone's head, and the half extents of its box (x, z) — the box runs from
+/// the bone's head to its tail.
+fn skeleton() -> Vec<(HumanoidBone, Vec3, Vec3, f32)> {
+    use HumanoidBone::*;
+    let v = Vec3::new;
+    // (bone, head position, tail position, half thickness)
+    vec![
+        (Hips, v(0.0, 0.95, 0.0), v(0.0, 1.08, 0.0), 0.13),
+        (Spine, v(0.0, 1.08, 0.0), v(0.0, 1.25, 0.0), 0.12),
+        (Chest, v(0.0, 1.25, 0.0), v(0.0, 1.45, 0.0), 0.14),
+        (Neck, v(0.0, 1.45, 0.0), v(0.0, 1.55, 0.0), 0.05),
+        (Head, v(0.0, 1.55, 0.0), v(0.0, 1.77, 0.0), 0.10),
+        (LeftShoulder, v(0.03, 1.42, 0.0), v(0.18, 1.42, 0.0), 0.05),
+        (LeftUpperArm, v(0.18, 1.42, 0.0), v(0.46, 1.42, 0.0), 0.045),
+        (LeftLowerArm, v(0.46, 1.42, 0.0), v(0.71, 1.42, 0.0), 0.04),
+        (LeftHand, v(0.71, 1.42, 0.0), v(0.86, 1.42, 0.0), 0.035),
+        (
+            RightShoulder,
+            v(-0.03, 1.42, 0.0),
+            v(-0.18, 1.42, 0.0),
+            0.05,
+        ),
+        (
+            RightUpperArm,
+            v(-0.18, 1.42, 0.0),
+            v(-0.46, 1.42, 0.0),
+            0.045,
+        ),
+        (
+            RightLowerArm,
+            v(-0.46, 1.42, 0.0),
+            v(-0.71, 1.42, 0.0),
+            0.04,
+        ),
+        (RightHand, v(-0.71, 1.42, 0.0), v(-0.86, 1.42, 0.0), 0.035),
+        (LeftUpperLeg, v(0.09, 0.92, 0.0), v(0.09, 0.50, 0.0), 0.07),
+        (LeftLowerLeg, v(0.09, 0.50, 0.0), v(0.09, 0.08, 0.0), 0.055),
+        (LeftFoot, v(0.09, 0.08, 0.0), v(0.09, 0.03, 0.18), 0.045),
+        (
+            RightUpperLeg,
+            v(-0.09, 0.92, 0.0),
+            v(-0.09, 0.50, 0.0),
+            0.07,
+        ),
+        (
+            RightLowerLeg,
+            v(-0.09, 0.50, 0.0),
+            v(-0.09, 0.08, 0.0),
+            0.055,
+        ),
+        (RightFoot, v(-0.09, 0.08, 0.0), v(-0.09, 0.03, 0.18), 0.045),
+    ]
+}
+
+fn pad_to_four(bytes: &mut Vec<u8>, with: u8) {
+    while bytes.len() % 4 != 0 {
+        bytes.push(with);
+    }
+}
+
+/// The mannequin as GLB bytes, in `color` (linear RGB).
+pub fn mannequin_glb(color: [f32; 3]) -> Vec<u8> {
+    let bones = skeleton();
+    let mut positions: Vec<[f32; 3]> = Vec::new();
+    let mut normals: Vec<[f32; 3]> = Vec::new();
+    let mut joints: Vec<[u16; 4]> = Vec::new();
+    let mut weights: Vec<[f32; 4]> = Vec::new();
+    let mut indices: Vec<u16> = Vec::new();
+    for (joint, (_, head, tail, half)) in bones.iter().enumerate() {
+        // A box from head to tail: its long axis along the bone, `half` thick either side.
+        let axis = *tail - *head;
+        let along = axis.normalize_or_zero();
+        let side = along.any_orthonormal_vector();
+        let other = along.cross(side);
+        let centre = (*head + *tail) * 0.5;
+        let extents = [axis.length() * 0.5, *half, *half];
+        let frame = [along, side, other];
+        for (face_axis, sign) in [
+            (0usize, 1.0f32),
+            (0, -1.0),
+            (1, 1.0),
+            (1, -1.0),
+            (2, 1.0),
+            (2, -1.0),
+        ] {
+            let n = frame[face_axis] * sign;
+            let u = frame[(face_axis + 1) % 3];
+            let w = frame[(face_axis + 2) % 3];
+            let (eu, ew) = (extents[(face_axis + 1) % 3], extents[(face_axis + 2) % 3]);
+            let base = positions.len() as u16;
+            for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                let p = centre + n * extents[face_axis] + u * (a * eu) + w * (b * ew);
+                positions.push(p.to_array());
+                normals.push(n.to_array());
+                joints.push([joint as u16, 0, 0, 0]);
+                weights.push([1.0, 0.0, 0.0, 0.0]);
+            }
+            // Counter-clockwise seen from outside: u × w = ±n.
+            let outward = u.cross(w).dot(n) > 0.0;
+            let quad = if outward {
+                [0, 1, 2, 0, 2, 3]
+            } else {
+                [0, 2, 1, 0, 3, 2]
+            };
+            indices.extend(quad.iter().map(|i| base + i));
+        }
+    }
+
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut push_view = |bytes: &[u8], target: Option<u32>| {
+        pad_to_four(&mut bin, 0);
+        let offset = bin.len();
+        bin.extend_from_slice(bytes);
+        let mut view = json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()});
+        if let Some(target) = target {
+            view["target"] = json!(target);
+        }
+        views.push(view);
+        views.len() - 1
+    };
+    let (min, max) =
+        positions
+            .iter()
+            .fold(([f32::MAX; 3], [f32::MIN; 3]), |(mut lo, mut hi), p| {
+                for i in 0..3 {
+                    lo[i] = lo[i].min(p[i]);
+                    hi[i] = hi[i].max(p[i]);
+                }
+                (lo, hi)
+            });
+    let inverse_binds: Vec<[f32; 16]> = bones
+        .iter()
+        .map(|(_, head, _, _)| Mat4::from_translation(-*head).to_cols_array())
+        .collect();
+    let position_view = push_view(bytemuck::cast_slice(&positions), Some(34962));
+    let normal_view = push_view(bytemuck::cast_slice(&normals), Some(34962));
+    let joint_view = push_view(bytemuck::cast_slice(&joints), Some(34962));
+    let weight_view = push_view(bytemuck::cast_slice(&weights), Some(34962));
+    let index_view = push_view(bytemuck::cast_slice(&indices), Some(34963));
+    let inverse_bind_view = push_view(bytemuck::cast_slice(&inverse_binds), None);
+    pad_to_four(&mut bin, 0);
+
+    // Nodes: 0 = the mesh, 1.. = the bones, each parented to its humanoid parent, translations
+    // relative to it.
+    let mut nodes = vec![json!({"name": "mannequin", "mesh": 0, "skin": 0})];
+    let index_of = |bone: HumanoidBone| bones.iter().position(|(b, ..)| *b == bone);
+    for (bone, head, _, _) in &bones {
+        let parent_head = bone
+            .parent()
+            .and_then(index_of)
+            .map_or(Vec3::ZERO, |p| bones[p].1);
+        let children: Vec<usize> = bones
+            .iter()
+            .enumerate()
+            .filter(|(_, (b, ..))| b.parent() == Some(*bone))
+            .map(|(i, _)| i + 1)
+            .collect();
+        let mut node =
+            json!({"name": bone.vrm_name(), "translation": (*head - parent_head).to_array()});
+        if !children.is_empty() {
+            node["children"] = json!(children);
+        }
+        nodes.push(node);
+    }
+    let hips_node = 1 + index_of(HumanoidBone::Hips).unwrap_or(0);
+    let document = json!({
+        "asset": {"version": "2.0", "generator": "Kehastus mannequin"},
+        "scene": 0,
+        "scenes": [{"nodes": [0, hips_node]}],
+        "nodes": nodes,
+        "meshes": [{"name": "mannequin", "primitives": [{
+            "attributes": {"POSITION": 0, "NORMAL": 1, "JOINTS_0": 2, "WEIGHTS_0": 3},
+            "indices": 4, "material": 0
+        }]}],
+        "materials": [{"name": "mannequin", "pbrMetallicRoughness": {
+            "baseColorFactor": [color[0], color[1], color[2], 1.0],
+            "metallicFactor": 0.0, "roughnessFactor": 0.8
+        }}],
+        "skins": [{"joints": (1..=bones.len()).collect::<Vec<_>>(), "inverseBindMatrices": 5, "skeleton": hips_node}],
+        "accessors": [
+            {"bufferView": position_view, "componentType": 5126, "count": positions.len(), "type": "VEC3", "min": min, "max": max},
+            {"bufferView": normal_view, "componentType": 5126, "count": normals.len(), "type": "VEC3"},
+            {"bufferView": joint_view, "componentType": 5123, "count": joints.len(), "type": "VEC4"},
+            {"bufferView": weight_view, "componentType": 5126, "count": weights.len(), "type": "VEC4"},
+            {"bufferView": index_view, "componentType": 5123, "count": indices.len(), "type": "SCALAR"},
+            {"bufferView": inverse_bind_view, "componentType": 5126, "count": inverse_binds.len(), "type": "MAT4"}
+        ],
+        "bufferViews": views,
+        "buffers": [{"byteLength": bin.len()}]
+    });
+    let mut json_chunk = document.to_string().into_bytes();
+    pad_to_four(&mut json_chunk, b' ');
+    let total = 12 + 8 + json_chunk.len() + 8 + bin.len();
+    let mut glb = Vec::with_capacity(total);
+    glb.extend_from_slice(b"glTF");
+    glb.extend_from_slice(&2u32.to_le_bytes());
+    glb.extend_from_slice(&(total as u32).to_le_bytes());
+    glb.extend_from_slice(&(json_chunk.len() as u32).to_le_bytes());
+    glb.extend_from_slice(b"JSON");
+    glb.extend_from_slice(&json_chunk);
+    glb.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    glb.extend_from_slice(b"BIN\0");
+    glb.extend_from_slice(&bin);
+    glb
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::avatar::humanoid_map::MappingSource;
+    use crate::avatar::rig::Rig;
+
+    #[test]
+    fn the_mannequin_is_a_valid_glb_the_loader_maps_fully() {
+        let glb = mannequin_glb(SLOT_COLORS[0]);
+        let gltf = gltf::Gltf::from_slice(&glb).unwrap();
+        assert_eq!(gltf.document.skins().count(), 1);
+        let rig = Rig::load(&glb, &|_| None).unwrap();
+        assert_eq!(rig.mapping, MappingSource::Names);
+        assert!(
+            rig.humanoid.iter().all(Option::is_some),
+            "every bone mapped"
+        );
+        let hand = rig
+            .node(HumanoidBone::LeftHand)
+            .map(|n| n.bind_position())
+            .unwrap_or_default();
+        assert!(hand.distance(Vec3::new(0.71, 1.42, 0.0)) < 1e-5, "{hand}");
+    }
+
+    #[test]
+    fn each_slot_gets_its_own_colour() {
+        for (i, a) in SLOT_COLORS.iter().enumerate() {
+            for b in &SLOT_COLORS[i + 1..] {
+                let distance: f32 = a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum();
+                assert!(distance > 0.4, "{a:?} and {b:?} look alike");
+            }
+        }
+    }
+}
