@@ -71,7 +71,7 @@ fn skeleton() -> Vec<(HumanoidBone, Vec3, Vec3, f32)> {
 }
 
 fn pad_to_four(bytes: &mut Vec<u8>, with: u8) {
-    while bytes.len() % 4 != 0 {
+    while !bytes.len().is_multiple_of(4) {
         bytes.push(with);
     }
 }
