@@ -7,6 +7,8 @@
 
 pub mod humanoid_map;
 pub mod mannequin;
+pub mod mesh;
+pub mod model;
 pub mod retarget;
 pub mod rig;
 

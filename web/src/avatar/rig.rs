@@ -51,46 +51,50 @@ pub struct Rig {
 /// Resolves a buffer URI that is not inside the file (an external `.bin`); `None` if unknown.
 pub type ExternalLoader<'a> = &'a dyn Fn(&str) -> Option<Vec<u8>>;
 
+/// Every buffer of a parsed file: the GLB's BIN chunk, base64 data URIs, or external files.
+pub(crate) fn load_buffers(
+    gltf: &gltf::Gltf,
+    external: ExternalLoader<'_>,
+) -> Result<Vec<Vec<u8>>, AvatarError> {
+    let mut buffers: Vec<Vec<u8>> = Vec::new();
+    for buffer in gltf.document.buffers() {
+        let data = match buffer.source() {
+            gltf::buffer::Source::Bin => gltf
+                .blob
+                .clone()
+                .ok_or_else(|| AvatarError::MissingBuffer("BIN chunk".to_owned()))?,
+            gltf::buffer::Source::Uri(uri) => match uri.strip_prefix("data:") {
+                Some(data) => {
+                    let encoded = data.split_once(";base64,").map(|(_, e)| e).ok_or_else(|| {
+                        AvatarError::MissingBuffer("a data URI that is not base64".to_owned())
+                    })?;
+                    base64::engine::general_purpose::STANDARD
+                        .decode(encoded)
+                        .map_err(|err| AvatarError::MissingBuffer(format!("data URI: {err}")))?
+                }
+                None => external(uri).ok_or_else(|| AvatarError::MissingBuffer(uri.to_owned()))?,
+            },
+        };
+        if data.len() < buffer.length() {
+            return Err(AvatarError::MissingBuffer(format!(
+                "{} (has {} bytes, needs {})",
+                buffer.index(),
+                data.len(),
+                buffer.length()
+            )));
+        }
+        buffers.push(data);
+    }
+    Ok(buffers)
+}
+
 impl Rig {
     /// Reads the skeleton of a `.glb`, `.gltf` or `.vrm` file.
     pub fn load(bytes: &[u8], external: ExternalLoader<'_>) -> Result<Self, AvatarError> {
         let gltf =
             gltf::Gltf::from_slice(bytes).map_err(|err| AvatarError::Parse(err.to_string()))?;
         let document = &gltf.document;
-        let mut buffers: Vec<Vec<u8>> = Vec::new();
-        for buffer in document.buffers() {
-            let data = match buffer.source() {
-                gltf::buffer::Source::Bin => gltf
-                    .blob
-                    .clone()
-                    .ok_or_else(|| AvatarError::MissingBuffer("BIN chunk".to_owned()))?,
-                gltf::buffer::Source::Uri(uri) => match uri.strip_prefix("data:") {
-                    Some(data) => {
-                        let encoded =
-                            data.split_once(";base64,").map(|(_, e)| e).ok_or_else(|| {
-                                AvatarError::MissingBuffer(
-                                    "a data URI that is not base64".to_owned(),
-                                )
-                            })?;
-                        base64::engine::general_purpose::STANDARD
-                            .decode(encoded)
-                            .map_err(|err| AvatarError::MissingBuffer(format!("data URI: {err}")))?
-                    }
-                    None => {
-                        external(uri).ok_or_else(|| AvatarError::MissingBuffer(uri.to_owned()))?
-                    }
-                },
-            };
-            if data.len() < buffer.length() {
-                return Err(AvatarError::MissingBuffer(format!(
-                    "{} (has {} bytes, needs {})",
-                    buffer.index(),
-                    data.len(),
-                    buffer.length()
-                )));
-            }
-            buffers.push(data);
-        }
+        let buffers = load_buffers(&gltf, external)?;
 
         let count = document.nodes().count();
         let mut nodes: Vec<RigNode> = document

@@ -1,0 +1,148 @@
+//! The skinned triangles of a model, ready for the GPU: positions, normals, four joints and
+//! weights per vertex, indices, and which rig node each skin joint is.
+
+use bytemuck::{Pod, Zeroable};
+
+use super::AvatarError;
+use super::rig::{ExternalLoader, load_buffers};
+
+/// At most this many joints per skin: one uniform palette of 256 matrices (16 KiB, WebGL2's
+/// limit for a uniform binding).
+pub const MAX_JOINTS: usize = 256;
+
+/// One vertex of a skinned mesh.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct SkinnedVertex {
+    /// Bind-pose position, model space.
+    pub position: [f32; 3],
+    /// Bind-pose normal.
+    pub normal: [f32; 3],
+    /// Indices into the skin's joints.
+    pub joints: [u32; 4],
+    /// Weights of those joints, summing to 1.
+    pub weights: [f32; 4],
+}
+
+/// One skinned primitive.
+#[derive(Clone, Debug)]
+pub struct SkinnedMesh {
+    /// Vertices.
+    pub vertices: Vec<SkinnedVertex>,
+    /// Triangle list.
+    pub indices: Vec<u32>,
+    /// For each skin joint, the rig node it is.
+    pub joint_nodes: Vec<usize>,
+    /// Base colour factor (linear RGBA).
+    pub base_color: [f32; 4],
+}
+
+/// Reads every skinned triangle primitive of a model.
+pub fn load_skinned_meshes(
+    bytes: &[u8],
+    external: ExternalLoader<'_>,
+) -> Result<Vec<SkinnedMesh>, AvatarError> {
+    let gltf = gltf::Gltf::from_slice(bytes).map_err(|err| AvatarError::Parse(err.to_string()))?;
+    let buffers = load_buffers(&gltf, external)?;
+    let get = |buffer: gltf::Buffer<'_>| buffers.get(buffer.index()).map(Vec::as_slice);
+    let mut meshes = Vec::new();
+    for node in gltf.document.nodes() {
+        let (Some(mesh), Some(skin)) = (node.mesh(), node.skin()) else {
+            continue;
+        };
+        let joint_nodes: Vec<usize> = skin.joints().map(|j| j.index()).collect();
+        if joint_nodes.len() > MAX_JOINTS {
+            return Err(AvatarError::Parse(format!(
+                "a skin has {} joints; at most {MAX_JOINTS} are supported",
+                joint_nodes.len()
+            )));
+        }
+        for primitive in mesh.primitives() {
+            if primitive.mode() != gltf::mesh::Mode::Triangles {
+                continue;
+            }
+            let reader = primitive.reader(get);
+            let Some(positions) = reader.read_positions() else {
+                continue;
+            };
+            let positions: Vec<[f32; 3]> = positions.collect();
+            let count = positions.len();
+            let normals: Vec<[f32; 3]> = reader
+                .read_normals()
+                .map_or_else(|| vec![[0.0, 1.0, 0.0]; count], Iterator::collect);
+            let joints: Vec<[u16; 4]> = reader
+                .read_joints(0)
+                .map_or_else(|| vec![[0; 4]; count], |j| j.into_u16().collect());
+            let weights: Vec<[f32; 4]> = reader.read_weights(0).map_or_else(
+                || vec![[1.0, 0.0, 0.0, 0.0]; count],
+                |w| w.into_f32().collect(),
+            );
+            if normals.len() != count || joints.len() != count || weights.len() != count {
+                return Err(AvatarError::Parse(
+                    "vertex attributes of different lengths".to_owned(),
+                ));
+            }
+            let vertices = (0..count)
+                .map(|i| {
+                    let j = joints[i].map(u32::from);
+                    if j.iter().any(|&j| j as usize >= joint_nodes.len()) {
+                        return Err(AvatarError::Parse(format!(
+                            "vertex {i} names a joint the skin lacks"
+                        )));
+                    }
+                    Ok(SkinnedVertex {
+                        position: positions[i],
+                        normal: normals[i],
+                        joints: j,
+                        weights: weights[i],
+                    })
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let indices: Vec<u32> = match reader.read_indices() {
+                Some(indices) => indices.into_u32().collect(),
+                None => (0..count as u32).collect(),
+            };
+            if indices.iter().any(|&i| i as usize >= count) {
+                return Err(AvatarError::Parse(
+                    "an index points past the vertices".to_owned(),
+                ));
+            }
+            let base_color = primitive
+                .material()
+                .pbr_metallic_roughness()
+                .base_color_factor();
+            meshes.push(SkinnedMesh {
+                vertices,
+                indices,
+                joint_nodes: joint_nodes.clone(),
+                base_color,
+            });
+        }
+    }
+    Ok(meshes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
+
+    #[test]
+    fn the_mannequin_has_one_box_per_bone() {
+        let meshes = load_skinned_meshes(&mannequin_glb(SLOT_COLORS[1]), &|_| None).unwrap();
+        assert_eq!(meshes.len(), 1);
+        let mesh = &meshes[0];
+        assert_eq!(mesh.joint_nodes.len(), 19);
+        assert_eq!(mesh.vertices.len(), 19 * 24);
+        assert_eq!(mesh.indices.len(), 19 * 36);
+        assert_eq!(mesh.base_color[..3], SLOT_COLORS[1]);
+    }
+
+    #[test]
+    fn a_broken_file_is_an_error_not_a_panic() {
+        let mut glb = mannequin_glb(SLOT_COLORS[0]);
+        glb.truncate(glb.len() / 2);
+        assert!(load_skinned_meshes(&glb, &|_| None).is_err());
+        assert!(load_skinned_meshes(b"not a model", &|_| None).is_err());
+    }
+}

@@ -1,0 +1,125 @@
+//! A loaded avatar: its rig, what the retarget knows of it, and its skinned meshes; per frame,
+//! the joint palettes (`stage_from_bind` per skin joint) the GPU skins with.
+
+use glam::{Mat4, Vec3};
+use shared::humanoid::HumanoidPose;
+
+use super::AvatarError;
+use super::mesh::{SkinnedMesh, load_skinned_meshes};
+use super::retarget::Retarget;
+use super::rig::{ExternalLoader, Rig};
+
+/// A model ready to be posed.
+#[derive(Clone, Debug)]
+pub struct AvatarModel {
+    /// The skeleton.
+    pub rig: Rig,
+    /// The retarget's view of it.
+    pub retarget: Retarget,
+    /// The skinned meshes.
+    pub meshes: Vec<SkinnedMesh>,
+}
+
+impl AvatarModel {
+    /// Loads a `.glb`, `.gltf` or `.vrm` file.
+    pub fn load(bytes: &[u8], external: ExternalLoader<'_>) -> Result<Self, AvatarError> {
+        let rig = Rig::load(bytes, external)?;
+        let meshes = load_skinned_meshes(bytes, external)?;
+        if meshes.is_empty() {
+            return Err(AvatarError::NotHumanoid(
+                "the model has no skinned mesh".to_owned(),
+            ));
+        }
+        let retarget = Retarget::new(&rig);
+        Ok(Self {
+            rig,
+            retarget,
+            meshes,
+        })
+    }
+
+    /// For each mesh, the matrix of each skin joint for `pose`: bind pose → stage.
+    pub fn palettes(&self, pose: &HumanoidPose, performer_leg_m: f32) -> Vec<Vec<Mat4>> {
+        let deltas = self.retarget.deltas(&self.rig, pose);
+        let positions = self.retarget.posed_positions(&self.rig, &deltas);
+        let skin = self.retarget.skin_matrices(&self.rig, &deltas, &positions);
+        let stage_from_model = self
+            .retarget
+            .stage_from_model(&self.rig, pose, performer_leg_m);
+        self.meshes
+            .iter()
+            .map(|mesh| {
+                mesh.joint_nodes
+                    .iter()
+                    .map(|&node| {
+                        stage_from_model * skin.get(node).copied().unwrap_or(Mat4::IDENTITY)
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+/// Skins one vertex on the CPU, as the shader does (for tests and picking).
+pub fn skin_position(palette: &[Mat4], vertex: &super::mesh::SkinnedVertex) -> Vec3 {
+    let p = Vec3::from_array(vertex.position).extend(1.0);
+    let mut out = glam::Vec4::ZERO;
+    for (joint, weight) in vertex.joints.iter().zip(vertex.weights) {
+        if let Some(matrix) = palette.get(*joint as usize) {
+            out += (*matrix * p) * weight;
+        }
+    }
+    out.truncate()
+}
+
+#[cfg(test)]
+mod tests {
+    use shared::humanoid::HumanoidBone;
+
+    use super::*;
+    use crate::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
+
+    #[test]
+    fn the_skinned_mannequin_stands_where_the_performer_stands() {
+        // A performer with hips 0.95 m up and 0.84 m legs, left arm hanging down.
+        let model = AvatarModel::load(&mannequin_glb(SLOT_COLORS[0]), &|_| None).unwrap();
+        // A performer at (1, 0.9, -2.5) with the left arm hanging straight down.
+        let mut pose = HumanoidPose::rest(Vec3::new(1.0, 0.95, -2.5));
+        let down = glam::Quat::from_rotation_arc(Vec3::X, Vec3::NEG_Y);
+        for bone in [
+            HumanoidBone::LeftUpperArm,
+            HumanoidBone::LeftLowerArm,
+            HumanoidBone::LeftHand,
+        ] {
+            pose.bone_rotations[bone.index()] = down;
+        }
+        let palettes = model.palettes(&pose, 0.84);
+        let mesh = &model.meshes[0];
+        let posed: Vec<Vec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| skin_position(&palettes[0], v))
+            .collect();
+        let lowest = posed.iter().map(|p| p.y).fold(f32::MAX, f32::min);
+        let highest = posed.iter().map(|p| p.y).fold(f32::MIN, f32::max);
+        assert!(lowest.abs() < 0.05, "feet at {lowest}");
+        assert!((1.6..1.95).contains(&highest), "head top at {highest}");
+        // The left hand's box hangs below the left shoulder, at the performer's left (+X).
+        let hand_joint = mesh
+            .joint_nodes
+            .iter()
+            .position(|&n| Some(n) == model.rig.humanoid[HumanoidBone::LeftHand.index()])
+            .unwrap() as u32;
+        let hand: Vec<&Vec3> = posed
+            .iter()
+            .zip(&mesh.vertices)
+            .filter(|(_, v)| v.joints[0] == hand_joint)
+            .map(|(p, _)| p)
+            .collect();
+        let centre = hand.iter().copied().sum::<Vec3>() / hand.len() as f32;
+        assert!(
+            centre.y < 0.9 && centre.x > 1.1 && (centre.z + 2.5).abs() < 0.1,
+            "{centre}"
+        );
+    }
+}
