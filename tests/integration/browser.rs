@@ -40,6 +40,44 @@ fn is_skeleton_green(p: &image::Rgba<u8>) -> bool {
     g >= 80 && i32::from(g) > i32::from(r) + 40 && i32::from(g) > i32::from(b) + 40
 }
 
+/// Which slot's avatar colour a pixel shows, if any: by hue, for saturated lit pixels.
+fn avatar_slot(p: &image::Rgba<u8>) -> Option<usize> {
+    let [r, g, b] = [p.0[0], p.0[1], p.0[2]].map(|c| f32::from(c) / 255.0);
+    let max = r.max(g).max(b);
+    let min = r.min(g).min(b);
+    if max < 0.2 || (max - min) / max < 0.35 {
+        return None;
+    }
+    let d = max - min;
+    let hue = if max == r {
+        60.0 * (((g - b) / d).rem_euclid(6.0))
+    } else if max == g {
+        60.0 * ((b - r) / d + 2.0)
+    } else {
+        60.0 * ((r - g) / d + 4.0)
+    };
+    // The hues of web::avatar::mannequin::SLOT_COLORS as they come out on screen.
+    let slot_hues = web::avatar::mannequin::SLOT_COLORS.map(|c| {
+        let [r, g, b] = c.map(|v| v.powf(1.0 / 2.2));
+        let (max, min) = (r.max(g).max(b), r.min(g).min(b));
+        let d = max - min;
+        if max == r {
+            60.0 * (((g - b) / d).rem_euclid(6.0))
+        } else if max == g {
+            60.0 * ((b - r) / d + 2.0)
+        } else {
+            60.0 * ((r - g) / d + 4.0)
+        }
+    });
+    slot_hues
+        .iter()
+        .enumerate()
+        .map(|(i, h)| (i, (hue - h).abs().min(360.0 - (hue - h).abs())))
+        .filter(|(_, distance)| *distance < 12.0)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i)
+}
+
 fn is_label_white(p: &image::Rgba<u8>) -> bool {
     p.0[..3].iter().all(|&c| c >= 225)
 }
@@ -52,17 +90,28 @@ fn decode(png: &[u8]) -> anyhow::Result<RgbaImage> {
     Ok(image::load_from_memory_with_format(png, image::ImageFormat::Png)?.to_rgba8())
 }
 
-/// Loads the stage with `query`, checks that it draws moving skeletons with labels, and returns
-/// its figures.
+/// What the stage is asked to show.
+#[derive(Clone, Copy, PartialEq)]
+enum View {
+    /// The default: skinned avatars in the slot colours.
+    Avatars,
+    /// The seed's skeleton view.
+    Skeleton,
+}
+
+/// Loads the stage with `query`, checks that it draws moving avatars (or skeletons) with labels,
+/// and returns its figures.
 async fn check_stage(
     chromium: &mut Chromium,
     base: &str,
     query: &str,
     expected_backend: &str,
+    view: View,
 ) -> anyhow::Result<Value> {
     chromium.navigate(&format!("{base}/{query}")).await?;
     let ready = "window.kehastusStage && kehastusStage.framesDrawn > 30 \
                  && kehastusStage.occupiedSlots >= 2 && kehastusStage.cubes > 40 \
+                 && (kehastusStage.avatars >= 2 || location.search.includes('skeleton')) \
                  && kehastusStage.backend";
     let backend = chromium
         .wait_for(ready, Duration::from_secs(60))
@@ -82,7 +131,10 @@ async fn check_stage(
     tokio::time::sleep(Duration::from_secs(3)).await;
     let after = chromium.eval(sample).await?;
     let second = decode(&chromium.screenshot().await?)?;
-    let name = expected_backend.to_lowercase();
+    let name = match view {
+        View::Avatars => expected_backend.to_lowercase(),
+        View::Skeleton => format!("{}-skeleton", expected_backend.to_lowercase()),
+    };
     first.save(test_output_dir().join(format!("stage-{name}-1.png")))?;
     second.save(test_output_dir().join(format!("stage-{name}-2.png")))?;
 
@@ -102,30 +154,56 @@ async fn check_stage(
     );
     assert!(after["seq"].as_f64() > before["seq"].as_f64());
 
-    // The pixels: green skeletons, white slot labels, and movement between the two shots.
+    // The pixels: avatars in two or more slot colours (or green skeletons), white slot labels,
+    // and movement between the two shots.
+    let mut colours_seen = 0;
     for (shot, image) in [("first", &first), ("second", &second)] {
-        let green = count(image, is_skeleton_green);
         let white = count(image, is_label_white);
-        assert!(
-            green > 300,
-            "{expected_backend} {shot} shot: only {green} skeleton pixels"
-        );
         assert!(
             white > 300,
             "{expected_backend} {shot} shot: only {white} label pixels"
         );
+        match view {
+            View::Skeleton => {
+                let green = count(image, is_skeleton_green);
+                assert!(
+                    green > 300,
+                    "{expected_backend} {shot} shot: only {green} skeleton pixels"
+                );
+            }
+            View::Avatars => {
+                let mut per_slot = [0usize; 6];
+                for p in image.pixels() {
+                    if let Some(slot) = avatar_slot(p) {
+                        per_slot[slot] += 1;
+                    }
+                }
+                colours_seen = per_slot.iter().filter(|&&n| n > 150).count();
+                let total: usize = per_slot.iter().sum();
+                assert!(
+                    colours_seen >= 2 && total > 2000,
+                    "{expected_backend} {shot} shot: avatar pixels per slot colour {per_slot:?}"
+                );
+            }
+        }
     }
+    let drawn = |p: &image::Rgba<u8>| match view {
+        View::Skeleton => is_skeleton_green(p),
+        View::Avatars => avatar_slot(p).is_some(),
+    };
     let moved = first
         .pixels()
         .zip(second.pixels())
-        .filter(|(a, b)| is_skeleton_green(a) != is_skeleton_green(b))
+        .filter(|(a, b)| drawn(a) != drawn(b))
         .count();
     assert!(
         moved > 100,
-        "{expected_backend}: the skeletons did not move ({moved} px)"
+        "{expected_backend}: nothing moved ({moved} px)"
     );
     Ok(json!({
         "backend": expected_backend,
+        "view": if view == View::Avatars { "avatars" } else { "skeleton" },
+        "avatar_colours": colours_seen,
         "frames_drawn_per_s": (drawn_per_s * 10.0).round() / 10.0,
         "frames_received_per_s": (received_per_s * 10.0).round() / 10.0,
         "skeleton_pixels": count(&second, is_skeleton_green),
@@ -181,8 +259,23 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
     let base = format!("http://{}", bridge.local_addr());
     let mut chromium = Chromium::launch(&binary).await?;
 
-    let webgpu = check_stage(&mut chromium, &base, "", "WebGPU").await?;
-    let webgl = check_stage(&mut chromium, &base, "?backend=webgl2", "WebGL2").await?;
+    let webgpu = check_stage(&mut chromium, &base, "", "WebGPU", View::Avatars).await?;
+    let webgl = check_stage(
+        &mut chromium,
+        &base,
+        "?backend=webgl2",
+        "WebGL2",
+        View::Avatars,
+    )
+    .await?;
+    let skeleton = check_stage(
+        &mut chromium,
+        &base,
+        "?view=skeleton",
+        "WebGPU",
+        View::Skeleton,
+    )
+    .await?;
     let operator = check_operator(&mut chromium, &base).await?;
 
     // The bridge restarts under the open dashboard: it notices and comes back by itself.
@@ -229,7 +322,7 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
         )
         .await?;
 
-    let figures = json!({"stage": [webgpu, webgl], "operator": operator});
+    let figures = json!({"stage": [webgpu, webgl, skeleton], "operator": operator});
     let path = test_output_dir().join("browser-figures.json");
     std::fs::write(&path, serde_json::to_string_pretty(&figures)?)?;
     println!("browser figures: {figures}");

@@ -83,7 +83,6 @@ mod tests {
     fn the_skinned_mannequin_stands_where_the_performer_stands() {
         // A performer with hips 0.95 m up and 0.84 m legs, left arm hanging down.
         let model = AvatarModel::load(&mannequin_glb(SLOT_COLORS[0]), &|_| None).unwrap();
-        // A performer at (1, 0.9, -2.5) with the left arm hanging straight down.
         let mut pose = HumanoidPose::rest(Vec3::new(1.0, 0.95, -2.5));
         let down = glam::Quat::from_rotation_arc(Vec3::X, Vec3::NEG_Y);
         for bone in [

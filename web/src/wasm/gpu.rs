@@ -3,7 +3,26 @@
 use glam::{Mat4, Vec4};
 use wgpu::util::DeviceExt as _;
 
+use crate::avatar::mesh::{MAX_JOINTS, SkinnedMesh, SkinnedVertex};
 use crate::scene::{self, CubeInstance, LineVertex, SceneDraw};
+
+/// One avatar to draw this frame.
+pub struct AvatarDraw<'a> {
+    /// The slot (0..6): which GPU palette it uses.
+    pub slot: usize,
+    /// `stage_from_bind` per skin joint.
+    pub palette: &'a [Mat4],
+    /// Base colour (linear RGB).
+    pub color: [f32; 3],
+    /// 0..1.
+    pub visibility: f32,
+}
+
+struct AvatarSlot {
+    palette: wgpu::Buffer,
+    material: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+}
 
 // Module-level choice of backend: each bundle is built with one (see the crate's features).
 #[cfg(feature = "stage-webgpu")]
@@ -46,11 +65,19 @@ pub struct Renderer {
     line_vertices: wgpu::Buffer,
     grid: wgpu::Buffer,
     grid_vertex_count: u32,
+    skinned_pipeline: wgpu::RenderPipeline,
+    avatar_vertices: wgpu::Buffer,
+    avatar_indices: wgpu::Buffer,
+    avatar_index_count: u32,
+    avatar_slots: Vec<AvatarSlot>,
 }
 
 impl Renderer {
     /// Sets up the GPU for `canvas`; the error says in words what the browser refused.
-    pub async fn new(canvas: web_sys::HtmlCanvasElement) -> Result<Self, String> {
+    pub async fn new(
+        canvas: web_sys::HtmlCanvasElement,
+        avatar: &SkinnedMesh,
+    ) -> Result<Self, String> {
         let width = canvas.width().max(1);
         let height = canvas.height().max(1);
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
@@ -208,6 +235,110 @@ impl Renderer {
             wgpu::PrimitiveTopology::LineList,
         );
 
+        let skinned_shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("skinned.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("../shaders/skinned.wgsl").into()),
+        });
+        let uniform_entry = |binding: u32| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let avatar_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("avatar"),
+            entries: &[uniform_entry(0), uniform_entry(1)],
+        });
+        let skinned_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("skinned"),
+            bind_group_layouts: &[Some(&layout), Some(&avatar_layout)],
+            immediate_size: 0,
+        });
+        let skinned_buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: size_of::<SkinnedVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32x4, 3 => Float32x4],
+        })];
+        let skinned_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("avatars"),
+            layout: Some(&skinned_layout),
+            vertex: wgpu::VertexState {
+                module: &skinned_shader,
+                entry_point: Some("vs_skinned"),
+                compilation_options: Default::default(),
+                buffers: &skinned_buffers,
+            },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: Some(wgpu::Face::Back),
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &skinned_shader,
+                entry_point: Some("fs_skinned"),
+                compilation_options: Default::default(),
+                targets: &[Some(config.format.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let avatar_vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("avatar vertices"),
+            contents: bytemuck::cast_slice(&avatar.vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let avatar_indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("avatar indices"),
+            contents: bytemuck::cast_slice(&avatar.indices),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let avatar_slots = (0..shared::SLOT_COUNT)
+            .map(|_| {
+                let palette = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("joint palette"),
+                    size: (MAX_JOINTS * 64) as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                let material = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("avatar material"),
+                    size: 16,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("avatar"),
+                    layout: &avatar_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: palette.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: material.as_entire_binding(),
+                        },
+                    ],
+                });
+                AvatarSlot {
+                    palette,
+                    material,
+                    bind_group,
+                }
+            })
+            .collect();
+
         let cube_vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("unit cube"),
             contents: bytemuck::cast_slice(&scene::unit_cube()),
@@ -248,6 +379,11 @@ impl Renderer {
             line_vertices,
             grid,
             grid_vertex_count: grid_lines.len() as u32,
+            skinned_pipeline,
+            avatar_vertices,
+            avatar_indices,
+            avatar_index_count: avatar.indices.len() as u32,
+            avatar_slots,
         })
     }
 
@@ -270,8 +406,14 @@ impl Renderer {
         self.depth = create_depth(&self.device, width, height);
     }
 
-    /// Draws one frame; returns whether anything was presented.
-    pub fn render(&mut self, clip_from_world: Mat4, draw: &SceneDraw) -> bool {
+    /// Draws one frame: the floor, the avatars and, if wanted, the skeleton view; returns
+    /// whether anything was presented.
+    pub fn render(
+        &mut self,
+        clip_from_world: Mat4,
+        draw: &SceneDraw,
+        avatars: &[AvatarDraw<'_>],
+    ) -> bool {
         let surface_texture = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(texture)
             | wgpu::CurrentSurfaceTexture::Suboptimal(texture) => texture,
@@ -288,8 +430,31 @@ impl Renderer {
         let globals = Globals {
             clip_from_world: clip_from_world.to_cols_array_2d(),
             light_dir: Vec4::new(0.4, 0.9, 0.6, 0.0).to_array(),
-            params: [if self.encode_srgb { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0],
+            params: [
+                if self.encode_srgb { 1.0 } else { 0.0 },
+                scene::BACKGROUND[0] as f32,
+                scene::BACKGROUND[1] as f32,
+                scene::BACKGROUND[2] as f32,
+            ],
         };
+        for avatar in avatars {
+            let Some(slot) = self.avatar_slots.get(avatar.slot) else {
+                continue;
+            };
+            let count = avatar.palette.len().min(MAX_JOINTS);
+            let matrices: Vec<[f32; 16]> = avatar.palette[..count]
+                .iter()
+                .map(Mat4::to_cols_array)
+                .collect();
+            self.queue
+                .write_buffer(&slot.palette, 0, bytemuck::cast_slice(&matrices));
+            let [r, g, b] = avatar.color;
+            self.queue.write_buffer(
+                &slot.material,
+                0,
+                bytemuck::cast_slice(&[r, g, b, avatar.visibility]),
+            );
+        }
         self.queue
             .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         let cubes = &draw.cubes[..draw.cubes.len().min(MAX_CUBES)];
@@ -309,7 +474,18 @@ impl Renderer {
                 label: Some("stage"),
             });
         {
-            let [r, g, b] = scene::BACKGROUND;
+            // The clear colour is written as it is: on a non-sRGB target, encode it as the
+            // shaders encode their output, so both backends show the same black.
+            let encode = |c: f64| {
+                if !self.encode_srgb {
+                    c
+                } else if c <= 0.003_130_8 {
+                    c * 12.92
+                } else {
+                    1.055 * c.powf(1.0 / 2.4) - 0.055
+                }
+            };
+            let [r, g, b] = scene::BACKGROUND.map(encode);
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("stage"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -340,6 +516,19 @@ impl Renderer {
             if !lines.is_empty() {
                 pass.set_vertex_buffer(0, self.line_vertices.slice(..));
                 pass.draw(0..lines.len() as u32, 0..1);
+            }
+            if !avatars.is_empty() {
+                pass.set_pipeline(&self.skinned_pipeline);
+                pass.set_vertex_buffer(0, self.avatar_vertices.slice(..));
+                pass.set_index_buffer(self.avatar_indices.slice(..), wgpu::IndexFormat::Uint32);
+                for avatar in avatars {
+                    let Some(slot) = self.avatar_slots.get(avatar.slot) else {
+                        continue;
+                    };
+                    pass.set_bind_group(1, &slot.bind_group, &[]);
+                    pass.draw_indexed(0..self.avatar_index_count, 0, 0..1);
+                }
+                pass.set_bind_group(0, &self.bind_group, &[]);
             }
             if !cubes.is_empty() {
                 pass.set_pipeline(&self.cube_pipeline);

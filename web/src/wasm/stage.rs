@@ -10,11 +10,14 @@ use shared::protocol::ClientStats;
 use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 
+use crate::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
+use crate::avatar::model::AvatarModel;
+use crate::avatar::retarget::performer_leg_m;
 use crate::camera::StageCamera;
 use crate::operator::LinkStatus;
 use crate::scene;
 
-use super::gpu::{BACKEND_NAME, Renderer};
+use super::gpu::{AvatarDraw, BACKEND_NAME, Renderer};
 use super::link::Link;
 use super::page;
 
@@ -36,7 +39,13 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     let (width, height) = canvas_pixel_size(&canvas);
     canvas.set_width(width);
     canvas.set_height(height);
-    let renderer = Renderer::new(canvas.clone()).await?;
+    // The default avatar, generated and read back through the same loader as any model.
+    let avatar =
+        AvatarModel::load(&mannequin_glb([0.5; 3]), &|_| None).map_err(|e| e.to_string())?;
+    let Some(avatar_mesh) = avatar.meshes.first() else {
+        return Err("the default avatar has no mesh".into());
+    };
+    let renderer = Renderer::new(canvas.clone(), avatar_mesh).await?;
     log::info!("stage drawing with {BACKEND_NAME}");
 
     let mut labels = Vec::new();
@@ -54,7 +63,12 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     } else {
         Role::Stage
     };
+    // ?view=avatars (default), skeleton, or both.
+    let view = page::query_param("view").unwrap_or_default();
     let app = Rc::new(RefCell::new(StageApp {
+        avatar,
+        show_avatars: view != "skeleton",
+        show_skeleton: view == "skeleton" || view == "both",
         renderer,
         canvas,
         labels,
@@ -67,6 +81,9 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
 }
 
 struct StageApp {
+    avatar: AvatarModel,
+    show_avatars: bool,
+    show_skeleton: bool,
     renderer: Renderer,
     canvas: web_sys::HtmlCanvasElement,
     labels: Vec<web_sys::HtmlElement>,
@@ -88,6 +105,7 @@ struct Counters {
     newest_frame_age_ms: f32,
     last_stats_sent_ms: f64,
     last_export_ms: f64,
+    avatars_drawn: usize,
 }
 
 impl StageApp {
@@ -107,11 +125,48 @@ impl StageApp {
             .as_ref()
             .map(scene::skeleton_scene)
             .unwrap_or_default();
+        let mut palettes: Vec<(usize, Vec<glam::Mat4>, f32)> = Vec::new();
+        if self.show_avatars {
+            for slot in self.link.latest.iter().flat_map(|f| &f.slots) {
+                let (Some(pose), Some(joints)) = (slot.pose.as_ref(), slot.joints.as_ref()) else {
+                    continue;
+                };
+                if slot.visibility <= 0.0 {
+                    continue;
+                }
+                let mut per_mesh = self.avatar.palettes(pose, performer_leg_m(joints));
+                if !per_mesh.is_empty() {
+                    palettes.push((
+                        usize::from(slot.index),
+                        per_mesh.swap_remove(0),
+                        slot.visibility,
+                    ));
+                }
+            }
+        }
+        let avatars: Vec<AvatarDraw<'_>> = palettes
+            .iter()
+            .map(|(slot, palette, visibility)| AvatarDraw {
+                slot: *slot,
+                palette,
+                color: SLOT_COLORS[*slot % SLOT_COLORS.len()],
+                visibility: *visibility,
+            })
+            .collect();
+        let skeleton = if self.show_skeleton {
+            draw.clone()
+        } else {
+            scene::SceneDraw {
+                labels: draw.labels.clone(),
+                ..Default::default()
+            }
+        };
         let aspect = width as f32 / height.max(1) as f32;
         if self
             .renderer
-            .render(self.camera.clip_from_world(aspect), &draw)
+            .render(self.camera.clip_from_world(aspect), &skeleton, &avatars)
         {
+            self.counters.avatars_drawn = avatars.len();
             self.counters.frames_drawn += 1;
             self.counters.drawn_in_window += 1;
             self.counters.newest_frame_age_ms = (now_ms - self.counters.newest_frame_at_ms) as f32;
@@ -200,6 +255,10 @@ impl StageApp {
                     ("lastSeq", JsValue::from_f64(seq)),
                     ("occupiedSlots", JsValue::from_f64(occupied as f64)),
                     ("cubes", JsValue::from_f64(draw.cubes.len() as f64)),
+                    (
+                        "avatars",
+                        JsValue::from_f64(self.counters.avatars_drawn as f64),
+                    ),
                     (
                         "reconnects",
                         JsValue::from_f64(f64::from(self.link.reconnects)),

@@ -1,0 +1,64 @@
+// Skinned avatars: one uniform palette of 256 joint matrices per avatar (16 KiB, the most a
+// WebGL2 uniform binding holds), four joints per vertex, simple lambert light, fade toward the
+// background with the slot's visibility.
+
+struct Globals {
+    clip_from_world: mat4x4<f32>,
+    // xyz: direction toward the light, stage space.
+    light_dir: vec4<f32>,
+    // x: 1 when the shader must encode sRGB; yzw: the background colour (linear).
+    params: vec4<f32>,
+};
+
+struct Palette {
+    stage_from_bind: array<mat4x4<f32>, 256>,
+};
+
+struct Material {
+    // rgb: base colour (linear); a: visibility 0..1.
+    color: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+@group(1) @binding(0) var<uniform> palette: Palette;
+@group(1) @binding(1) var<uniform> material: Material;
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) normal: vec3<f32>,
+};
+
+@vertex
+fn vs_skinned(
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) joints: vec4<u32>,
+    @location(3) weights: vec4<f32>,
+) -> VsOut {
+    let skin = palette.stage_from_bind[joints.x] * weights.x
+        + palette.stage_from_bind[joints.y] * weights.y
+        + palette.stage_from_bind[joints.z] * weights.z
+        + palette.stage_from_bind[joints.w] * weights.w;
+    var out: VsOut;
+    out.clip = globals.clip_from_world * (skin * vec4<f32>(position, 1.0));
+    out.normal = (skin * vec4<f32>(normal, 0.0)).xyz;
+    return out;
+}
+
+fn srgb_from_linear(c: vec3<f32>) -> vec3<f32> {
+    let low = c * 12.92;
+    let high = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return select(high, low, c <= vec3<f32>(0.0031308));
+}
+
+@fragment
+fn fs_skinned(in: VsOut) -> @location(0) vec4<f32> {
+    let n = normalize(in.normal);
+    let light = 0.35 + 0.65 * max(dot(n, normalize(globals.light_dir.xyz)), 0.0);
+    let lit = material.color.rgb * light;
+    let faded = mix(globals.params.yzw, lit, clamp(material.color.a, 0.0, 1.0));
+    if (globals.params.x > 0.5) {
+        return vec4<f32>(srgb_from_linear(faded), 1.0);
+    }
+    return vec4<f32>(faded, 1.0);
+}
