@@ -43,5 +43,34 @@ function toggleFullscreen() {
   if (document.fullscreenElement) document.exitFullscreen();
   else document.documentElement.requestFullscreen().catch(() => {});
 }
-window.addEventListener('keydown', (e) => { if (e.key === 'f' || e.key === 'F') toggleFullscreen(); });
 window.addEventListener('dblclick', toggleFullscreen);
+const fullscreenButton = document.getElementById('fullscreen');
+fullscreenButton.addEventListener('click', toggleFullscreen);
+
+// The seed's "M": an on-stage status overlay for whoever stands at the projector PC.
+const statusBox = document.getElementById('status');
+function showStatus() {
+  const s = window.kehastusStage;
+  statusBox.textContent = s
+    ? `${s.backend} · ${s.status} · drawn ${s.drawnPerS.toFixed(0)}/s · received ` +
+      `${s.receivedPerS.toFixed(0)}/s · ${s.occupiedSlots} on stage · frame ${s.lastSeq}` +
+      ` · reconnects ${s.reconnects}`
+    : 'starting…';
+}
+setInterval(() => { if (!statusBox.hidden) showStatus(); }, 500);
+
+window.addEventListener('keydown', (e) => {
+  if (e.key === 'f' || e.key === 'F') toggleFullscreen();
+  if (e.key === 'm' || e.key === 'M') {
+    statusBox.hidden = !statusBox.hidden;
+    showStatus();
+  }
+});
+
+// The button only shows while the mouse moves: nothing on the projection during the show.
+let hideTimer = 0;
+window.addEventListener('mousemove', () => {
+  fullscreenButton.classList.add('visible');
+  clearTimeout(hideTimer);
+  hideTimer = setTimeout(() => fullscreenButton.classList.remove('visible'), 2500);
+});

@@ -260,6 +260,25 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
     let mut chromium = Chromium::launch(&binary).await?;
 
     let webgpu = check_stage(&mut chromium, &base, "", "WebGPU", View::Avatars).await?;
+    // The seed's M key shows the status overlay with live figures.
+    chromium
+        .call(
+            "Input.dispatchKeyEvent",
+            json!({"type": "keyDown", "key": "m", "text": "m"}),
+        )
+        .await?;
+    let overlay = chromium
+        .wait_for(
+            "!document.getElementById('status').hidden \
+             && document.getElementById('status').textContent.includes('on stage') \
+             && document.getElementById('status').textContent",
+            Duration::from_secs(5),
+        )
+        .await?;
+    assert!(
+        overlay.as_str().unwrap_or_default().contains("WebGPU"),
+        "{overlay}"
+    );
     let webgl = check_stage(
         &mut chromium,
         &base,
