@@ -24,6 +24,14 @@ pub const BUNDLES: [(&str, &str); 3] = [
     ("operator", "operator"),
 ];
 
+/// Gzipped size budgets of the release bundles, bytes: what a projector PC or a tablet loads
+/// cold. A release build over budget fails (`cargo xtask web`, and so `cargo xtask test`).
+pub const GZIP_BUDGETS: [(&str, u64); 3] = [
+    ("stage_webgpu", 400_000),
+    ("stage_webgl", 1_300_000),
+    ("operator", 2_000_000),
+];
+
 /// The size of one built bundle.
 #[derive(Clone, Debug)]
 pub struct BundleSize {
@@ -108,6 +116,20 @@ pub fn build_all(
         out_dir.join("sizes.json"),
         format!("[\n{}\n]\n", json.join(",\n")),
     )?;
+    if profile == Profile::Release {
+        for size in &sizes {
+            let Some((_, budget)) = GZIP_BUDGETS.iter().find(|(name, _)| *name == size.name) else {
+                continue;
+            };
+            anyhow::ensure!(
+                size.gzip_bytes <= *budget,
+                "{} is {} bytes gzipped, over its budget of {budget}",
+                size.name,
+                size.gzip_bytes
+            );
+        }
+        eprintln!("xtask: every bundle is within its size budget");
+    }
     Ok(sizes)
 }
 
