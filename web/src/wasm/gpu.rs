@@ -185,54 +185,31 @@ impl Renderer {
                 },
             ],
         })];
-        let make_pipeline = |label: &str,
-                             entry: &str,
-                             buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
-                             topology: wgpu::PrimitiveTopology| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology,
-                    cull_mode: (topology == wgpu::PrimitiveTopology::TriangleList)
-                        .then_some(wgpu::Face::Back),
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &shader,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(config.format.into())],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        let cube_pipeline = make_pipeline(
-            "cubes",
-            "vs_cube",
-            &cube_layouts,
-            wgpu::PrimitiveTopology::TriangleList,
+        let cube_pipeline = create_pipeline(
+            &device,
+            config.format,
+            &PipelineSpec {
+                label: "cubes",
+                layout: &pipeline_layout,
+                module: &shader,
+                vertex_entry: "vs_cube",
+                fragment_entry: "fs_main",
+                buffers: &cube_layouts,
+                topology: wgpu::PrimitiveTopology::TriangleList,
+            },
         );
-        let line_pipeline = make_pipeline(
-            "lines",
-            "vs_line",
-            &line_layouts,
-            wgpu::PrimitiveTopology::LineList,
+        let line_pipeline = create_pipeline(
+            &device,
+            config.format,
+            &PipelineSpec {
+                label: "lines",
+                layout: &pipeline_layout,
+                module: &shader,
+                vertex_entry: "vs_line",
+                fragment_entry: "fs_main",
+                buffers: &line_layouts,
+                topology: wgpu::PrimitiveTopology::LineList,
+            },
         );
 
         let skinned_shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -263,36 +240,19 @@ impl Renderer {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32x4, 3 => Float32x4],
         })];
-        let skinned_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("avatars"),
-            layout: Some(&skinned_layout),
-            vertex: wgpu::VertexState {
+        let skinned_pipeline = create_pipeline(
+            &device,
+            config.format,
+            &PipelineSpec {
+                label: "avatars",
+                layout: &skinned_layout,
                 module: &skinned_shader,
-                entry_point: Some("vs_skinned"),
-                compilation_options: Default::default(),
+                vertex_entry: "vs_skinned",
+                fragment_entry: "fs_skinned",
                 buffers: &skinned_buffers,
+                topology: wgpu::PrimitiveTopology::TriangleList,
             },
-            primitive: wgpu::PrimitiveState {
-                cull_mode: Some(wgpu::Face::Back),
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &skinned_shader,
-                entry_point: Some("fs_skinned"),
-                compilation_options: Default::default(),
-                targets: &[Some(config.format.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        );
         let avatar_vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("avatar vertices"),
             contents: bytemuck::cast_slice(&avatar.vertices),
@@ -541,6 +501,57 @@ impl Renderer {
         self.queue.present(surface_texture);
         true
     }
+}
+
+/// Where a pipeline's shaders are and what it draws.
+struct PipelineSpec<'a> {
+    label: &'a str,
+    layout: &'a wgpu::PipelineLayout,
+    module: &'a wgpu::ShaderModule,
+    vertex_entry: &'a str,
+    fragment_entry: &'a str,
+    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    topology: wgpu::PrimitiveTopology,
+}
+
+/// One render pipeline: depth tested and written, back faces culled for triangles.
+fn create_pipeline(
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+    spec: &PipelineSpec<'_>,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(spec.label),
+        layout: Some(spec.layout),
+        vertex: wgpu::VertexState {
+            module: spec.module,
+            entry_point: Some(spec.vertex_entry),
+            compilation_options: Default::default(),
+            buffers: spec.buffers,
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: spec.topology,
+            cull_mode: (spec.topology == wgpu::PrimitiveTopology::TriangleList)
+                .then_some(wgpu::Face::Back),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: spec.module,
+            entry_point: Some(spec.fragment_entry),
+            compilation_options: Default::default(),
+            targets: &[Some(format.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 fn create_depth(device: &wgpu::Device, width: u32, height: u32) -> wgpu::TextureView {

@@ -4,7 +4,6 @@ use std::sync::Arc;
 
 use shared::Role;
 use shared::protocol::ClientStats;
-use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 
 use crate::operator::{self, LinkStatus, OperatorView};
@@ -16,14 +15,7 @@ use super::page;
 #[wasm_bindgen]
 pub async fn start_operator(canvas_id: String) -> Result<(), JsValue> {
     page::init_logging();
-    let document = web_sys::window()
-        .and_then(|window| window.document())
-        .ok_or("no document")?;
-    let canvas: web_sys::HtmlCanvasElement = document
-        .get_element_by_id(&canvas_id)
-        .ok_or_else(|| format!("no element #{canvas_id}"))?
-        .dyn_into()
-        .map_err(|_| format!("#{canvas_id} is not a canvas"))?;
+    let (_, canvas) = page::canvas(&canvas_id)?;
     let name = page::query_param("name").unwrap_or_else(|| "operator".to_owned());
     eframe::WebRunner::new()
         .start(

@@ -1,6 +1,19 @@
 //! Small helpers over the page: the clock, the console logger, figures exported for tests.
 
-use wasm_bindgen::JsValue;
+use wasm_bindgen::{JsCast as _, JsValue};
+
+/// The page's document and its canvas with id `canvas_id`; the error says what is missing.
+pub fn canvas(canvas_id: &str) -> Result<(web_sys::Document, web_sys::HtmlCanvasElement), String> {
+    let document = web_sys::window()
+        .and_then(|window| window.document())
+        .ok_or("no document")?;
+    let canvas = document
+        .get_element_by_id(canvas_id)
+        .ok_or_else(|| format!("no element #{canvas_id}"))?
+        .dyn_into()
+        .map_err(|_| format!("#{canvas_id} is not a canvas"))?;
+    Ok((document, canvas))
+}
 
 /// Milliseconds since the page loaded (`performance.now()`).
 pub fn now_ms() -> f64 {

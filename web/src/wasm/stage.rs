@@ -25,14 +25,7 @@ use super::page;
 #[wasm_bindgen]
 pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsValue> {
     page::init_logging();
-    let document = web_sys::window()
-        .and_then(|window| window.document())
-        .ok_or("no document")?;
-    let canvas: web_sys::HtmlCanvasElement = document
-        .get_element_by_id(&canvas_id)
-        .ok_or_else(|| format!("no element #{canvas_id}"))?
-        .dyn_into()
-        .map_err(|_| format!("#{canvas_id} is not a canvas"))?;
+    let (document, canvas) = page::canvas(&canvas_id)?;
     let labels_root = document
         .get_element_by_id(&labels_id)
         .ok_or_else(|| format!("no element #{labels_id}"))?;
