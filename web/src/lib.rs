@@ -13,6 +13,7 @@
 
 pub mod avatar;
 pub mod camera;
+pub mod interpolate;
 pub mod operator;
 pub mod reconnect;
 pub mod scene;

@@ -14,6 +14,7 @@ use crate::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use crate::avatar::model::AvatarModel;
 use crate::avatar::retarget::performer_leg_m;
 use crate::camera::StageCamera;
+use crate::interpolate::FrameHistory;
 use crate::operator::LinkStatus;
 use crate::scene;
 
@@ -66,6 +67,7 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
         canvas,
         labels,
         link: Link::new(role, name, None),
+        history: FrameHistory::default(),
         camera: StageCamera::default(),
         counters: Counters::default(),
     }));
@@ -81,6 +83,7 @@ struct StageApp {
     canvas: web_sys::HtmlCanvasElement,
     labels: Vec<web_sys::HtmlElement>,
     link: Link,
+    history: FrameHistory,
     camera: StageCamera,
     counters: Counters,
 }
@@ -105,22 +108,25 @@ impl StageApp {
     fn frame(&mut self, now_ms: f64) {
         if self.link.poll(now_ms) {
             self.counters.newest_frame_at_ms = now_ms;
+            if let Some(frame) = self.link.latest.clone() {
+                self.history.push(frame, now_ms);
+            }
         }
+        // What to draw now: one frame period late, blended between the two frames around it.
+        let shown = self.history.sample(now_ms);
         let (width, height) = canvas_pixel_size(&self.canvas);
         if (width, height) != self.renderer.size() {
             self.canvas.set_width(width);
             self.canvas.set_height(height);
             self.renderer.resize(width, height);
         }
-        let draw = self
-            .link
-            .latest
+        let draw = shown
             .as_ref()
             .map(scene::skeleton_scene)
             .unwrap_or_default();
         let mut palettes: Vec<(usize, Vec<glam::Mat4>, f32)> = Vec::new();
         if self.show_avatars {
-            for slot in self.link.latest.iter().flat_map(|f| &f.slots) {
+            for slot in shown.iter().flat_map(|f| &f.slots) {
                 let (Some(pose), Some(joints)) = (slot.pose.as_ref(), slot.joints.as_ref()) else {
                     continue;
                 };
