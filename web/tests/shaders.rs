@@ -3,8 +3,12 @@
 
 use std::path::Path;
 
+/// The prelude every stage shader is built with (see `web/src/wasm/gpu.rs`).
+const PRELUDE: &str = include_str!("../src/shaders/common.wgsl");
+
 fn check(path: &Path) -> Result<(), String> {
-    let source = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+    let own = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+    let source = format!("{PRELUDE}{own}");
     let module = naga::front::wgsl::parse_str(&source).map_err(|e| e.emit_to_string(&source))?;
     let info = naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
@@ -50,7 +54,7 @@ fn every_shader_validates_and_translates_to_glsl_es_300() {
     let mut checked = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "wgsl") {
+        if path.extension().is_some_and(|e| e == "wgsl") && !path.ends_with("common.wgsl") {
             if let Err(err) = check(&path) {
                 panic!("{}: {err}", path.display());
             }

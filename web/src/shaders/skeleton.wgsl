@@ -1,15 +1,6 @@
 // The seed's skeleton view: lit cubes at the joints (instanced) and lines along the bones.
 // One uniform block, no storage buffers: the same shader runs on WebGPU and WebGL2.
-
-struct Globals {
-    clip_from_world: mat4x4<f32>,
-    // xyz: direction toward the light, stage space.
-    light_dir: vec4<f32>,
-    // x: 1 when the target is not sRGB and the shader must encode, else 0.
-    params: vec4<f32>,
-};
-
-@group(0) @binding(0) var<uniform> globals: Globals;
+// `Globals`, `globals` and `srgb_from_linear` come from common.wgsl.
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
@@ -38,12 +29,6 @@ fn vs_line(@location(0) position: vec3<f32>, @location(1) color: vec4<f32>) -> V
     out.clip = globals.clip_from_world * vec4<f32>(position, 1.0);
     out.color = color;
     return out;
-}
-
-fn srgb_from_linear(c: vec3<f32>) -> vec3<f32> {
-    let low = c * 12.92;
-    let high = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
-    return select(high, low, c <= vec3<f32>(0.0031308));
 }
 
 @fragment

@@ -1,14 +1,7 @@
 // Skinned avatars: one uniform palette of 256 joint matrices per avatar (16 KiB, the most a
 // WebGL2 uniform binding holds), four joints per vertex, simple lambert light, fade toward the
-// background with the slot's visibility.
-
-struct Globals {
-    clip_from_world: mat4x4<f32>,
-    // xyz: direction toward the light, stage space.
-    light_dir: vec4<f32>,
-    // x: 1 when the shader must encode sRGB; yzw: the background colour (linear).
-    params: vec4<f32>,
-};
+// background with the slot's visibility. `Globals`, `globals` and `srgb_from_linear` come from
+// common.wgsl.
 
 struct Palette {
     stage_from_bind: array<mat4x4<f32>, 256>,
@@ -19,7 +12,6 @@ struct Material {
     color: vec4<f32>,
 };
 
-@group(0) @binding(0) var<uniform> globals: Globals;
 @group(1) @binding(0) var<uniform> palette: Palette;
 @group(1) @binding(1) var<uniform> material: Material;
 
@@ -43,12 +35,6 @@ fn vs_skinned(
     out.clip = globals.clip_from_world * (skin * vec4<f32>(position, 1.0));
     out.normal = (skin * vec4<f32>(normal, 0.0)).xyz;
     return out;
-}
-
-fn srgb_from_linear(c: vec3<f32>) -> vec3<f32> {
-    let low = c * 12.92;
-    let high = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
-    return select(high, low, c <= vec3<f32>(0.0031308));
 }
 
 @fragment
