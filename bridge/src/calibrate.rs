@@ -5,12 +5,15 @@ use std::f32::consts::PI;
 
 use glam::{Quat, Vec3, Vec4};
 use shared::JointId;
+use shared::show::CalibrationSettings;
 
 use crate::source::{RawBody, RawJoint};
 
 /// The operator's calibration settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Calibration {
+    /// Level the scene with the sensor's floor plane when it reports one.
+    pub use_floor_plane: bool,
     /// Sensor height above the floor, used when the sensor gives no floor plane, metres.
     pub sensor_height_m: f32,
     /// Turn of the whole scene about +Y after levelling, radians.
@@ -24,10 +27,23 @@ pub struct Calibration {
 impl Default for Calibration {
     fn default() -> Self {
         Self {
+            use_floor_plane: true,
             sensor_height_m: 1.0,
             yaw_rad: 0.0,
             offset_m: Vec3::ZERO,
             mirror: false,
+        }
+    }
+}
+
+impl From<&CalibrationSettings> for Calibration {
+    fn from(settings: &CalibrationSettings) -> Self {
+        Self {
+            use_floor_plane: settings.use_floor_plane,
+            sensor_height_m: settings.sensor_height_m,
+            yaw_rad: settings.yaw_deg.to_radians(),
+            offset_m: Vec3::from_array(settings.offset_m),
+            mirror: settings.mirror,
         }
     }
 }
@@ -44,6 +60,7 @@ impl StageFromSensor {
     /// Builds the transform for a frame. A floor plane is used when it looks like one (a unit
     /// normal pointing roughly up, a finite height); otherwise the fixed height, no tilt.
     pub fn new(floor_plane: Option<Vec4>, calibration: &Calibration) -> Self {
+        let floor_plane = floor_plane.filter(|_| calibration.use_floor_plane);
         let (level, height_m) = match floor_plane.and_then(usable_floor) {
             Some((normal, height_m)) => (Quat::from_rotation_arc(normal, Vec3::Y), height_m),
             None => (Quat::IDENTITY, calibration.sensor_height_m),
@@ -161,6 +178,16 @@ mod tests {
         // A point 2 m in front of the sensor at its own height: upstage, 0.8 m up.
         let p = transform.transform_point(Vec3::new(0.0, 0.0, 2.0));
         assert!(p.distance(Vec3::new(0.0, 0.8, -2.0)) < 1e-6, "{p}");
+        // The operator may also ignore a floor plane the sensor gives (a raked stage, a
+        // reflective floor): the same fixed height then.
+        let ignoring = Calibration {
+            use_floor_plane: false,
+            ..calibration
+        };
+        let tilted_floor = Some(Vec4::new(0.0, 0.96, 0.28, 1.4));
+        let transform = StageFromSensor::new(tilted_floor, &ignoring);
+        let p = transform.transform_point(Vec3::new(0.0, 0.0, 2.0));
+        assert!(p.distance(Vec3::new(0.0, 0.8, -2.0)) < 1e-6, "{p}");
         // The sensor's left (+X) is the stage's −X: a half turn, not a mirror.
         let p = transform.transform_point(Vec3::new(1.0, 0.0, 2.0));
         assert!(p.distance(Vec3::new(-1.0, 0.8, -2.0)) < 1e-6, "{p}");
@@ -202,6 +229,7 @@ mod tests {
     #[test]
     fn yaw_offset_and_mirror_apply_in_stage_space() {
         let calibration = Calibration {
+            use_floor_plane: true,
             sensor_height_m: 1.0,
             yaw_rad: PI / 2.0,
             offset_m: Vec3::new(0.0, 0.0, 1.0),

@@ -4,9 +4,8 @@ use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Instant;
 
-use serde::Serialize;
 use shared::Role;
-use shared::protocol::ClientStats;
+use shared::protocol::{Access, ClientStats, ClientSummary};
 
 /// One connected client.
 #[derive(Clone, Debug)]
@@ -15,28 +14,13 @@ pub struct ClientInfo {
     pub role: Role,
     /// The name it gave.
     pub name: String,
+    /// Whether it may change the show.
+    pub access: Access,
     /// When it connected.
     pub connected_at: Instant,
     /// What it reported last.
     pub stats: Option<ClientStats>,
     /// Frames it skipped because it read slower than the sensor.
-    pub frames_skipped: u64,
-}
-
-/// A summary fit for JSON.
-#[derive(Clone, Debug, Serialize)]
-pub struct ClientSummary {
-    /// The client's number on this bridge.
-    pub id: u64,
-    /// Its role's name.
-    pub role: &'static str,
-    /// The name it gave.
-    pub name: String,
-    /// Seconds since it connected.
-    pub connected_s: f32,
-    /// Frames drawn per second, as it reported.
-    pub frames_drawn_per_s: Option<f32>,
-    /// Frames it skipped.
     pub frames_skipped: u64,
 }
 
@@ -59,7 +43,7 @@ impl Clients {
     }
 
     /// Registers a client; it stays until [`Clients::remove`].
-    pub fn add(&self, role: Role, name: String) -> u64 {
+    pub fn add(&self, role: Role, name: String, access: Access) -> u64 {
         let mut registry = self.lock();
         let id = registry.next_id;
         registry.next_id += 1;
@@ -68,6 +52,7 @@ impl Clients {
             ClientInfo {
                 role,
                 name,
+                access,
                 connected_at: Instant::now(),
                 stats: None,
                 frames_skipped: 0,
@@ -98,10 +83,11 @@ impl Clients {
             .iter()
             .map(|(&id, client)| ClientSummary {
                 id,
-                role: client.role.name(),
+                role: client.role,
                 name: client.name.clone(),
+                access: client.access,
                 connected_s: client.connected_at.elapsed().as_secs_f32(),
-                frames_drawn_per_s: client.stats.as_ref().map(|s| s.frames_drawn_per_s),
+                stats: client.stats.clone(),
                 frames_skipped: client.frames_skipped,
             })
             .collect()

@@ -19,6 +19,8 @@ pub struct Config {
     pub source: SourceConfig,
     /// Record the source's raw frames to this new take file.
     pub record: Option<PathBuf>,
+    /// Where the show file, the model library and dashboard takes live.
+    pub data_dir: PathBuf,
 }
 
 /// The body-tracking source.
@@ -55,6 +57,14 @@ pub struct Cli {
     /// Record the source's raw frames to this take file (it must not exist yet).
     #[arg(long, value_name = "FILE.take")]
     pub record: Option<PathBuf>,
+    /// Folder of the show: `show.json` (settings and operator token), `models/`, `takes/`.
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "kehastus-data",
+        env = "KEHASTUS_DATA"
+    )]
+    pub data: PathBuf,
     /// The body-tracking source.
     #[command(subcommand)]
     pub source: Option<SourceCommand>,
@@ -120,6 +130,7 @@ impl Cli {
             www_dir: self.www.unwrap_or_else(default_www_dir),
             source,
             record: self.record,
+            data_dir: self.data,
         })
     }
 }

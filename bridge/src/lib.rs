@@ -12,20 +12,26 @@ pub mod hub;
 pub mod pipeline;
 pub mod pose;
 pub mod server;
+pub mod show;
 pub mod source;
 pub mod take;
 pub mod track;
 
 use std::net::SocketAddr;
-use std::time::{Instant, SystemTime, UNIX_EPOCH};
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::Context as _;
 use axum::serve::ListenerExt as _;
-use tokio::sync::oneshot;
+use shared::protocol::FilterReadout;
+use shared::show::ShowState;
+use tokio::sync::{mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 
+use crate::calibrate::Calibration;
 use crate::config::{Config, SourceConfig};
 use crate::pipeline::Pipeline;
+use crate::show::{DataDir, PipelineControl, ShowService};
 use crate::source::demo::{DEMO_RATE_HZ, DemoSource};
 use crate::source::replay::ReplaySource;
 
@@ -37,15 +43,35 @@ const CLIENT_SEND_BUFFER_BYTES: usize = 32 * 1024;
 pub struct Bridge {
     local_addr: SocketAddr,
     shutdown: Option<oneshot::Sender<()>>,
-    sessions_shutdown: tokio::sync::watch::Sender<bool>,
+    sessions_shutdown: watch::Sender<bool>,
     server: JoinHandle<std::io::Result<()>>,
     pipeline: JoinHandle<()>,
+    show: ShowService,
+}
+
+/// What the pipeline task reports about itself, once a second.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PipelineStatus {
+    /// Frames the source delivered over the last second.
+    pub source_frames_per_s: f32,
+    /// The filter's live jitter and lag.
+    pub filter: Option<FilterReadout>,
 }
 
 impl Bridge {
     /// The address the HTTP server listens on (with the real port when 0 was asked for).
     pub fn local_addr(&self) -> SocketAddr {
         self.local_addr
+    }
+
+    /// The operator token (for the URL the binary prints).
+    pub fn token(&self) -> &str {
+        self.show.token()
+    }
+
+    /// The show service.
+    pub fn show(&self) -> &ShowService {
+        &self.show
     }
 
     /// Stops accepting connections, ends the pipeline and waits for both.
@@ -96,24 +122,33 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
             )
         }
     };
-    let recorder = match &config.record {
-        Some(path) => Some(
-            take::Recorder::start(path)
-                .with_context(|| format!("cannot record to {}", path.display()))?,
-        ),
-        None => None,
-    };
+    let (control_tx, control_rx) = mpsc::channel(16);
+    let data = DataDir(config.data_dir.clone());
+    let show = ShowService::start(&data, config.record.as_deref(), control_tx)
+        .with_context(|| format!("cannot open the show in {}", config.data_dir.display()))?;
+    tracing::info!(
+        "show file {}, models in {}",
+        data.show_file().display(),
+        data.models().display()
+    );
 
     let hub = hub::Hub::new();
-    let (sessions_shutdown, shutdown_rx) = tokio::sync::watch::channel(false);
+    let (sessions_shutdown, shutdown_rx) = watch::channel(false);
+    let (status_tx, status_rx) = watch::channel(PipelineStatus::default());
     let pipeline = tokio::spawn(run_pipeline(
         frames,
         Pipeline::default(),
         hub.clone(),
-        recorder,
+        PipelineLinks {
+            show: show.subscribe(),
+            control: control_rx,
+            status: status_tx,
+        },
     ));
 
     let state = server::AppState {
+        show: show.clone(),
+        pipeline_status: status_rx,
         hub,
         clients: clients::Clients::default(),
         source_name,
@@ -149,23 +184,66 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         sessions_shutdown,
         server,
         pipeline,
+        show,
     })
 }
 
+/// The pipeline task's ties to the rest of the bridge.
+struct PipelineLinks {
+    show: watch::Receiver<Arc<ShowState>>,
+    control: mpsc::Receiver<PipelineControl>,
+    status: watch::Sender<PipelineStatus>,
+}
+
 async fn run_pipeline(
-    mut frames: tokio::sync::mpsc::Receiver<source::RawFrame>,
+    mut frames: mpsc::Receiver<source::RawFrame>,
     mut pipeline: Pipeline,
     hub: hub::Hub,
-    recorder: Option<take::RecorderHandle>,
+    mut links: PipelineLinks,
 ) {
-    while let Some(raw) = frames.recv().await {
-        if let Some(recorder) = &recorder {
-            recorder.record(&raw);
+    let mut recorder: Option<take::RecorderHandle> = None;
+    apply_show(&mut pipeline, &links.show.borrow_and_update());
+    let mut frames_this_second = 0u32;
+    let mut second_started = Instant::now();
+    loop {
+        tokio::select! {
+            raw = frames.recv() => {
+                let Some(raw) = raw else { break };
+                if links.show.has_changed().unwrap_or(false) {
+                    apply_show(&mut pipeline, &links.show.borrow_and_update());
+                }
+                if let Some(recorder) = &recorder {
+                    recorder.record(&raw);
+                }
+                let frame = pipeline.process(&raw, unix_time_micros());
+                hub.publish(frame);
+                frames_this_second += 1;
+                let elapsed = second_started.elapsed();
+                if elapsed >= Duration::from_secs(1) {
+                    links.status.send_replace(PipelineStatus {
+                        source_frames_per_s: frames_this_second as f32 / elapsed.as_secs_f32(),
+                        filter: pipeline.take_filter_readout(),
+                    });
+                    frames_this_second = 0;
+                    second_started = Instant::now();
+                }
+            }
+            Some(control) = links.control.recv() => match control {
+                PipelineControl::Swap(a, b) => pipeline.swap(a, b),
+                // Dropping the old handle closes its take (the writer thread flushes and ends).
+                PipelineControl::Record(handle) => recorder = handle,
+            },
         }
-        let frame = pipeline.process(&raw, unix_time_micros());
-        hub.publish(frame);
     }
     tracing::warn!("the source ended; no more frames");
+}
+
+/// The operator's settings into the pipeline (they were validated when they were set).
+fn apply_show(pipeline: &mut Pipeline, show: &ShowState) {
+    pipeline.set_filter_settings(show.filter);
+    pipeline.set_track_settings(show.track);
+    pipeline.set_calibration(Calibration::from(&show.calibration));
+    pipeline.set_pins(std::array::from_fn(|i| show.slots[i].pinned_tracking_id));
 }
 
 fn unix_time_micros() -> u64 {

@@ -35,7 +35,7 @@ async fn run() -> anyhow::Result<()> {
     }
     let bridge = bridge::start(config.clone()).await?;
     let addr = bridge.local_addr();
-    print_urls(addr.ip(), addr.port());
+    print_urls(addr.ip(), addr.port(), bridge.token());
     tokio::select! {
         result = bridge.wait() => result,
         signal = tokio::signal::ctrl_c() => {
@@ -67,7 +67,7 @@ fn import(file: &std::path::Path, output: &std::path::Path) -> anyhow::Result<()
     Ok(())
 }
 
-fn print_urls(ip: IpAddr, port: u16) {
+fn print_urls(ip: IpAddr, port: u16, token: &str) {
     let mut hosts: Vec<String> = Vec::new();
     if ip.is_unspecified() {
         println!(
@@ -89,6 +89,28 @@ fn print_urls(ip: IpAddr, port: u16) {
     }
     for host in &hosts {
         println!("  stage:    http://{host}:{port}/");
-        println!("  operator: http://{host}:{port}/operator");
+        println!("  operator: http://{host}:{port}/operator?token={token}");
     }
+    // The tablet is on the LAN, so the QR code carries the first LAN address, not localhost.
+    let Some(lan) = hosts.iter().find(|h| *h != "localhost").or(hosts.first()) else {
+        return;
+    };
+    let operator = format!("http://{lan}:{port}/operator?token={token}");
+    match qr_text(&operator) {
+        Some(qr) => println!("Scan with the operator's tablet ({operator}):\n{qr}"),
+        None => println!("(the operator address is too long for a QR code)"),
+    }
+    println!("Anyone with the operator address can run the show; viewers need no token.");
+}
+
+/// A QR code drawn with half-block characters, two modules per character row.
+fn qr_text(text: &str) -> Option<String> {
+    let code = qrcode::QrCode::new(text.as_bytes()).ok()?;
+    Some(
+        code.render::<qrcode::render::unicode::Dense1x2>()
+            .dark_color(qrcode::render::unicode::Dense1x2::Light)
+            .light_color(qrcode::render::unicode::Dense1x2::Dark)
+            .quiet_zone(true)
+            .build(),
+    )
 }

@@ -7,6 +7,7 @@ use shared::{JointId, SLOT_COUNT, SlotFrame, SlotState, StageFrame, StageJoint};
 
 use crate::calibrate::{Calibration, StageFromSensor};
 use crate::filter::SlotFilters;
+use crate::filter::meter::FilterMeter;
 use crate::pose::PoseSolver;
 use crate::source::{RawFrame, RawJoint};
 use crate::track::{SeenBody, SlotTracker};
@@ -24,6 +25,7 @@ pub struct Pipeline {
     floor_plane: Option<glam::Vec4>,
     held_poses: [Option<shared::humanoid::HumanoidPose>; SLOT_COUNT],
     next_seq: u64,
+    meter: FilterMeter,
 }
 
 impl Pipeline {
@@ -55,6 +57,16 @@ impl Pipeline {
     /// The tracker, for the operator's pins.
     pub fn tracker_mut(&mut self) -> &mut SlotTracker {
         &mut self.tracker
+    }
+
+    /// The operator's pins, one per slot at most.
+    pub fn set_pins(&mut self, pins: [Option<u64>; SLOT_COUNT]) {
+        self.tracker.set_pins(pins);
+    }
+
+    /// The filter's live jitter and lag since the last call.
+    pub fn take_filter_readout(&mut self) -> Option<shared::protocol::FilterReadout> {
+        self.meter.take_readout()
     }
 
     /// Swaps two slots, with everything they hold.
@@ -96,14 +108,21 @@ impl Pipeline {
         for (index, slot) in assignment.iter().enumerate() {
             let slot_index = index as u8;
             let joints = match (slot.body.and_then(|i| bodies.get(i)), slot.tracking_id) {
-                (Some((tracking_id, joints)), _) => {
-                    let mut joints = *joints;
+                (Some((tracking_id, unfiltered)), _) => {
+                    let mut joints = *unfiltered;
                     if slot.new_performer {
                         self.filters.clear(index);
                         self.poses[index].reset();
                     }
                     self.filters
                         .apply(index, *tracking_id, &mut joints, raw.sensor_time_micros);
+                    self.meter.observe(
+                        index,
+                        *tracking_id,
+                        unfiltered,
+                        &joints,
+                        raw.sensor_time_micros,
+                    );
                     let orientations = joints.map(|joint| joint.orientation);
                     let joints = joints.map(|joint| StageJoint {
                         position_m: joint.position_m,

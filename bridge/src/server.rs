@@ -1,5 +1,6 @@
-//! The HTTP surface: `/` stage, `/operator` dashboard, `/ws` stream, `/healthz`, and the static
-//! files of `www/` (which the server cannot leave).
+//! The HTTP surface: `/` stage, `/operator` dashboard, `/ws` stream and commands, `/models/…`
+//! the model library, `/api/state` the show as JSON, `POST /api/models` uploads, `/healthz`, and
+//! the static files of `www/`. The file servers cannot leave their folders.
 
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
@@ -7,18 +8,25 @@ use std::time::{Duration, Instant};
 
 use axum::Json;
 use axum::Router;
+use axum::body::Bytes;
 use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade, close_code};
-use axum::extract::{Query, State};
-use axum::http::StatusCode;
+use axum::extract::{DefaultBodyLimit, Query, State};
+use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use axum::routing::get;
+use axum::routing::{get, post};
 use serde::Deserialize;
-use shared::protocol::{ClientHello, ClientMsg, Message as _, PROTOCOL_VERSION, ServerHello};
+use shared::protocol::{
+    Access, BridgeStatus, ClientHello, ClientMsg, Message as _, PROTOCOL_VERSION, ServerHello,
+};
+use shared::show::CommandError;
 use shared::{Role, ServerMsg};
 use tower_http::services::{ServeDir, ServeFile};
 
+use crate::PipelineStatus;
 use crate::clients::Clients;
 use crate::hub::Hub;
+use crate::show::ShowService;
+use crate::show::library::{MAX_MODEL_BYTES, UploadError};
 
 /// How long a client may take to say Hello.
 const HELLO_TIMEOUT: Duration = Duration::from_secs(5);
@@ -28,6 +36,11 @@ const SEND_TIMEOUT: Duration = Duration::from_secs(10);
 const MAX_CLIENT_MESSAGE_BYTES: usize = 64 * 1024;
 /// The bridge reports itself stalled when the newest frame is older than this.
 const STALL_AFTER: Duration = Duration::from_secs(2);
+/// How often dashboards get the bridge's status.
+const STATUS_EVERY: Duration = Duration::from_secs(1);
+/// What a client with a wrong token is told.
+const WRONG_TOKEN: &str = "the operator token is wrong: this client can watch but not change \
+    anything. Open the operator address the bridge printed (it ends in ?token=…)";
 
 /// What every handler can reach.
 #[derive(Clone, Debug)]
@@ -44,16 +57,45 @@ pub struct AppState {
     pub started_at: Instant,
     /// Becomes `true` when the bridge shuts down: every session says goodbye and closes.
     pub shutdown: tokio::sync::watch::Receiver<bool>,
+    /// The show state and its commands.
+    pub show: ShowService,
+    /// The pipeline's figures.
+    pub pipeline_status: tokio::sync::watch::Receiver<PipelineStatus>,
+}
+
+impl AppState {
+    fn status(&self) -> BridgeStatus {
+        let pipeline = *self.pipeline_status.borrow();
+        BridgeStatus {
+            source: self.source_name.clone(),
+            source_frames_per_s: pipeline.source_frames_per_s,
+            newest_frame_age_ms: self
+                .hub
+                .latest()
+                .map_or(f32::MAX, |f| f.published_at.elapsed().as_secs_f32() * 1e3),
+            uptime_s: self.started_at.elapsed().as_secs_f32(),
+            clients: self.clients.summaries(),
+            filter: pipeline.filter,
+        }
+    }
 }
 
 /// The whole HTTP router, serving static files from `www_dir`.
 pub fn router(state: AppState, www_dir: PathBuf) -> Router {
     let static_files = ServeDir::new(&www_dir).append_index_html_on_directories(false);
+    let models = ServeDir::new(state.show.models_dir()).append_index_html_on_directories(false);
     Router::new()
         .route_service("/", ServeFile::new(www_dir.join("stage.html")))
         .route_service("/operator", ServeFile::new(www_dir.join("operator.html")))
         .route("/ws", get(ws_upgrade))
         .route("/healthz", get(healthz))
+        .route("/api/state", get(api_state))
+        .route(
+            "/api/models",
+            // One byte over the limit, so that the handler, not the extractor, words the error.
+            post(upload_model).layer(DefaultBodyLimit::max(MAX_MODEL_BYTES + 1)),
+        )
+        .nest_service("/models", models)
         .fallback_service(static_files)
         .with_state(state)
 }
@@ -80,6 +122,61 @@ async fn healthz(State(state): State<AppState>) -> Response {
         StatusCode::SERVICE_UNAVAILABLE
     };
     (status, Json(body)).into_response()
+}
+
+async fn api_state(State(state): State<AppState>) -> Response {
+    Json(state.show.current().as_ref().clone()).into_response()
+}
+
+#[derive(Debug, Deserialize)]
+struct UploadQuery {
+    name: String,
+    token: Option<String>,
+}
+
+/// `POST /api/models?name=robot.glb` with the file as the body and the operator token as
+/// `Authorization: Bearer …` (or `&token=…`).
+async fn upload_model(
+    State(state): State<AppState>,
+    Query(query): Query<UploadQuery>,
+    headers: HeaderMap,
+    body: Result<Bytes, axum::extract::rejection::BytesRejection>,
+) -> Response {
+    let bearer = headers
+        .get(header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.strip_prefix("Bearer "));
+    let authorized = bearer
+        .or(query.token.as_deref())
+        .is_some_and(|token| state.show.token_matches(token));
+    if !authorized {
+        let reason = if bearer.is_some() || query.token.is_some() {
+            "upload refused: the operator token is wrong"
+        } else {
+            "upload refused: uploads need the operator token"
+        };
+        return (StatusCode::UNAUTHORIZED, reason).into_response();
+    }
+    let body = match body {
+        Ok(body) => body,
+        Err(rejection) => {
+            let reason = format!(
+                "upload refused: the file is larger than {MAX_MODEL_BYTES} bytes or was cut off ({rejection})"
+            );
+            return (StatusCode::PAYLOAD_TOO_LARGE, reason).into_response();
+        }
+    };
+    match state.show.upload(query.name, body.to_vec()).await {
+        Ok(info) => (StatusCode::CREATED, Json(info)).into_response(),
+        Err(err @ UploadError::TooLarge { .. }) => {
+            (StatusCode::PAYLOAD_TOO_LARGE, err.to_string()).into_response()
+        }
+        Err(err @ UploadError::Io { .. }) => {
+            tracing::error!("{err}");
+            (StatusCode::INTERNAL_SERVER_ERROR, err.to_string()).into_response()
+        }
+        Err(err) => (StatusCode::UNPROCESSABLE_ENTITY, err.to_string()).into_response(),
+    }
 }
 
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
@@ -203,21 +300,51 @@ impl Session {
 
     async fn run(&mut self, state: &AppState) -> Result<(), String> {
         let hello = self.hello(state).await?;
-        let id = state.clients.add(hello.role, hello.name.clone());
+        let (access, note) = match &hello.token {
+            Some(token) if state.show.token_matches(token) => (Access::Control, None),
+            Some(_) => (Access::Watch, Some(WRONG_TOKEN.to_owned())),
+            None if hello.role == Role::Operator => (
+                Access::Watch,
+                Some(
+                    "no operator token: this dashboard can watch but not change anything. \
+                     Open the operator address the bridge printed (it ends in ?token=…)"
+                        .to_owned(),
+                ),
+            ),
+            None => (Access::Watch, None),
+        };
+        let welcome = self.message(&ServerMsg::Access { access, note });
+        self.send(welcome).await?;
+        let id = state.clients.add(hello.role, hello.name.clone(), access);
         tracing::info!(
-            "client {id} connected: {} {:?}",
+            "client {id} connected: {} {:?}, may {}",
             hello.role.name(),
-            hello.name
+            hello.name,
+            if access == Access::Control {
+                "control"
+            } else {
+                "watch"
+            }
         );
-        let result = self.stream(state, id, hello.role).await;
+        let result = self.stream(state, id, hello.role, access).await;
         state.clients.remove(id);
         tracing::info!("client {id} left");
         result
     }
 
-    async fn stream(&mut self, state: &AppState, id: u64, _role: Role) -> Result<(), String> {
+    async fn stream(
+        &mut self,
+        state: &AppState,
+        id: u64,
+        role: Role,
+        access: Access,
+    ) -> Result<(), String> {
         let mut frames = state.hub.subscribe();
         frames.mark_changed(); // Send the current frame at once, not only the next one.
+        let mut show = state.show.subscribe();
+        show.mark_changed(); // And the show as it is now.
+        let mut status = tokio::time::interval(STATUS_EVERY);
+        status.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
         let mut last_seq: Option<u64> = None;
         let mut skipped = 0u64;
         let mut shutdown = state.shutdown.clone();
@@ -231,6 +358,18 @@ impl Session {
                     }));
                     self.send(close).await.ok();
                     return Ok(());
+                }
+                changed = show.changed() => {
+                    if changed.is_err() {
+                        return Ok(());
+                    }
+                    let current = show.borrow_and_update().clone();
+                    let message = self.message(&ServerMsg::Show(Box::new(current.as_ref().clone())));
+                    self.send(message).await?;
+                }
+                _ = status.tick(), if role == Role::Operator => {
+                    let message = self.message(&ServerMsg::Status(state.status()));
+                    self.send(message).await?;
                 }
                 changed = frames.changed() => {
                     if changed.is_err() {
@@ -260,6 +399,23 @@ impl Session {
                     };
                     match self.decode(message) {
                         Some(Ok(ClientMsg::Stats(stats))) => state.clients.update(id, Some(stats), skipped),
+                        Some(Ok(ClientMsg::Command { id: command_id, command })) => {
+                            let result = if access == Access::Control {
+                                state.show.command(command).await
+                            } else {
+                                Err(CommandError::NotAllowed(
+                                    "it connected without the operator token".to_owned(),
+                                ))
+                            };
+                            if let Err(err) = &result {
+                                tracing::info!("client {id}: command refused: {err}");
+                            }
+                            let reply = self.message(&ServerMsg::Reply {
+                                id: command_id,
+                                result: result.map_err(|e| e.to_string()),
+                            });
+                            self.send(reply).await?;
+                        }
                         Some(Ok(ClientMsg::Hello(_))) => {
                             tracing::debug!("client {id} said Hello twice; ignored");
                         }

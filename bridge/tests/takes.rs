@@ -10,7 +10,9 @@ fn a_take_survives_kill_9_and_replays() {
     std::fs::create_dir_all(&dir).unwrap();
     let take = dir.join("show.take");
     let mut bridge = Command::new(env!("CARGO_BIN_EXE_kehastus"))
-        .args(["--bind", "127.0.0.1", "--port", "0", "--record"])
+        .args(["--bind", "127.0.0.1", "--port", "0", "--data"])
+        .arg(dir.join("data"))
+        .arg("--record")
         .arg(&take)
         .stdout(Stdio::null())
         .stderr(Stdio::null())

@@ -3,17 +3,22 @@
 //! - [`body`]: the Kinect v2 body model: 25 [`body::JointId`]s, their hierarchy, [`body::TrackingState`].
 //! - [`frame`]: what the bridge broadcasts: a [`frame::StageFrame`] with one [`frame::SlotFrame`] per
 //!   avatar slot, joints already in stage space (metres, +Y up, floor at y = 0, +Z toward the audience).
+//! - [`avatar`]: any humanoid glTF / GLB / VRM model driven by the humanoid pose (used by the stage
+//!   to draw and by the bridge to check uploads); the default mannequin.
 //! - [`protocol`]: [`protocol::ServerMsg`] / [`protocol::ClientMsg`], encoded as postcard behind a
 //!   magic and a protocol version, or as JSON for third-party clients.
+//! - [`show`]: the show state the bridge owns, the operator's commands and their validation.
 //!
 //! Nothing here touches a platform: no tokio, wgpu, egui or axum (CI checks it).
 #![warn(missing_docs)]
 
+pub mod avatar;
 pub mod body;
 pub mod filter;
 pub mod frame;
 pub mod humanoid;
 pub mod protocol;
+pub mod show;
 pub mod track;
 
 pub use body::{JointId, TrackingState};

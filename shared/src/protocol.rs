@@ -4,18 +4,20 @@
 //! message in postcard. JSON (`/ws?format=json`, for third-party clients): one text message per
 //! message, `{"magic":"KHST","version":1,"msg":{…}}` with serde's externally tagged enums.
 //!
-//! A connection starts with a Hello from each side. The bridge answers a client whose magic or
+//! A connection starts with a Hello from each side; the bridge then says what the client may do
+//! ([`ServerMsg::Access`]: control needs the operator token), sends the show state and streams. The bridge answers a client whose magic or
 //! version is wrong with [`ServerMsg::Refused`] and closes the socket.
 
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 
 use crate::frame::{SLOT_COUNT, StageFrame};
+use crate::show::{Command, ShowState};
 
 /// The first four bytes of every binary message.
 pub const MAGIC: [u8; 4] = *b"KHST";
 
 /// Bumped whenever a message changes shape; both sides must speak the same version.
-pub const PROTOCOL_VERSION: u16 = 2;
+pub const PROTOCOL_VERSION: u16 = 3;
 
 const HEADER_LEN: usize = MAGIC.len() + 2;
 
@@ -53,6 +55,8 @@ pub struct ClientHello {
     pub role: Role,
     /// A free-form name for the dashboard's client list ("Projector", "iPad 2").
     pub name: String,
+    /// The operator token, from the operator URL; without it the client may only watch.
+    pub token: Option<String>,
 }
 
 /// Figures a client reports now and then, so the operator sees every client's health.
@@ -68,6 +72,8 @@ pub struct ClientStats {
     pub reconnects: u32,
     /// The graphics backend in use ("WebGPU", "WebGL2"), if the client draws.
     pub backend: Option<String>,
+    /// What the client cannot do as asked, in sentences (a model it cannot draw).
+    pub problems: Vec<String>,
 }
 
 /// Messages from a client to the bridge.
@@ -77,6 +83,70 @@ pub enum ClientMsg {
     Hello(ClientHello),
     /// Health figures.
     Stats(ClientStats),
+    /// Change the show; answered with [`ServerMsg::Reply`] carrying the same id.
+    Command {
+        /// Chosen by the client to match the reply.
+        id: u32,
+        /// What to do.
+        command: Command,
+    },
+}
+
+/// What a client may do.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Access {
+    /// Receive frames and the show state.
+    Watch,
+    /// Also send commands and upload models (the operator token was given).
+    Control,
+}
+
+/// One connected client, as the dashboard lists it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClientSummary {
+    /// The client's number on this bridge.
+    pub id: u64,
+    /// What it is.
+    pub role: Role,
+    /// The name it gave.
+    pub name: String,
+    /// Whether it may change the show.
+    pub access: Access,
+    /// Seconds since it connected.
+    pub connected_s: f32,
+    /// What it reported last.
+    pub stats: Option<ClientStats>,
+    /// Frames it skipped because it read slower than the sensor.
+    pub frames_skipped: u64,
+}
+
+/// How well the filter does right now, measured on the live stream.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct FilterReadout {
+    /// Frame-to-frame jitter of the raw joints (RMS of the second difference), millimetres.
+    pub raw_jitter_mm: f32,
+    /// The same after the filter, millimetres.
+    pub jitter_mm: f32,
+    /// How far the filtered joints trail the raw ones, divided by their speed, milliseconds
+    /// (measured only while joints move faster than 0.3 m/s).
+    pub lag_ms: f32,
+}
+
+/// The bridge's health, sent to dashboards once a second.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BridgeStatus {
+    /// The source's name ("demo", "replay take.khtake").
+    pub source: String,
+    /// Frames the source delivered per second, over the last second.
+    pub source_frames_per_s: f32,
+    /// Age of the newest frame, milliseconds.
+    pub newest_frame_age_ms: f32,
+    /// Seconds since the bridge started.
+    pub uptime_s: f32,
+    /// Everyone connected.
+    pub clients: Vec<ClientSummary>,
+    /// The filter's live figures, over the last second of tracked joints.
+    pub filter: Option<FilterReadout>,
 }
 
 /// The bridge's first message.
@@ -97,6 +167,25 @@ pub enum ServerMsg {
     Hello(ServerHello),
     /// The latest stage frame.
     Frame(StageFrame),
+    /// The answer to the client's Hello: what it may do. Then come the show and the frames.
+    Access {
+        /// Watch or control.
+        access: Access,
+        /// Why a client that gave a token, or a dashboard, may only watch.
+        note: Option<String>,
+    },
+    /// The show state: sent after Hello and after every change (boxed: it is the largest
+    /// message and rare).
+    Show(Box<ShowState>),
+    /// The answer to a [`ClientMsg::Command`].
+    Reply {
+        /// The command's id.
+        id: u32,
+        /// `Err` says why nothing changed.
+        result: Result<(), String>,
+    },
+    /// The bridge's health, for dashboards.
+    Status(BridgeStatus),
     /// The bridge will not talk to this client; the socket closes after this.
     Refused {
         /// Why, in words for a person.
@@ -244,6 +333,16 @@ impl Message for ClientMsg {
                 "client name is {} bytes long, at most 200 are allowed",
                 hello.name.len()
             ))),
+            Self::Hello(hello) if hello.token.as_ref().is_some_and(|t| t.len() > 200) => Err(
+                DecodeError::Invalid("the operator token is longer than 200 bytes".to_owned()),
+            ),
+            Self::Stats(stats)
+                if stats.problems.len() > 12 || stats.problems.iter().any(|p| p.len() > 400) =>
+            {
+                Err(DecodeError::Invalid(
+                    "at most 12 problems of 400 bytes each may be reported".to_owned(),
+                ))
+            }
             Self::Stats(stats)
                 if ![
                     stats.frames_drawn_per_s,
@@ -264,8 +363,10 @@ impl Message for ClientMsg {
 
 impl Message for ServerMsg {
     fn validate(&self) -> Result<(), DecodeError> {
-        let Self::Frame(frame) = self else {
-            return Ok(());
+        let frame = match self {
+            Self::Frame(frame) => frame,
+            Self::Show(show) => return show.validate().map_err(DecodeError::Invalid),
+            _ => return Ok(()),
         };
         if frame.slots.len() != SLOT_COUNT {
             return Err(DecodeError::Invalid(format!(
@@ -351,7 +452,50 @@ mod tests {
                 bridge_version: "0.1.0".to_owned(),
                 frame_rate_hz: 30.0,
             }),
+            ServerMsg::Access {
+                access: Access::Watch,
+                note: Some("the operator token is wrong".to_owned()),
+            },
+            ServerMsg::Access {
+                access: Access::Control,
+                note: None,
+            },
             ServerMsg::Frame(sample_frame()),
+            ServerMsg::Show(Box::default()),
+            ServerMsg::Show({
+                let mut show = Box::<ShowState>::default();
+                show.slots[1].model = Some("robot.glb".to_owned());
+                show.models.push(crate::show::ModelInfo {
+                    name: "robot.glb".to_owned(),
+                    size_bytes: 123_456,
+                    problem: None,
+                });
+                show
+            }),
+            ServerMsg::Reply {
+                id: 7,
+                result: Err("there is no slot 9".to_owned()),
+            },
+            ServerMsg::Reply {
+                id: 8,
+                result: Ok(()),
+            },
+            ServerMsg::Status(BridgeStatus {
+                source: "demo".to_owned(),
+                source_frames_per_s: 30.0,
+                newest_frame_age_ms: 3.0,
+                uptime_s: 12.0,
+                clients: vec![ClientSummary {
+                    id: 1,
+                    role: Role::Stage,
+                    name: "Projector".to_owned(),
+                    access: Access::Watch,
+                    connected_s: 3.5,
+                    stats: Some(ClientStats::default()),
+                    frames_skipped: 2,
+                }],
+                filter: Some(FilterReadout::default()),
+            }),
             ServerMsg::Frame(StageFrame::empty(0)),
             ServerMsg::Refused {
                 reason: "wrong version".to_owned(),
@@ -368,6 +512,7 @@ mod tests {
                     protocol_version: PROTOCOL_VERSION,
                     role,
                     name: format!("{} ünïcode", role.name()),
+                    token: (role == Role::Operator).then(|| "abc123".to_owned()),
                 })
             })
             .collect();
@@ -377,8 +522,20 @@ mod tests {
             newest_frame_age_ms: 12.5,
             reconnects: 3,
             backend: Some("WebGPU".to_owned()),
+            problems: vec!["Slot 2: robot.glb cannot be shown".to_owned()],
         }));
         msgs.push(ClientMsg::Stats(ClientStats::default()));
+        msgs.push(ClientMsg::Command {
+            id: 1,
+            command: Command::SetModel {
+                slot: 0,
+                model: Some("robot.glb".to_owned()),
+            },
+        });
+        msgs.push(ClientMsg::Command {
+            id: 2,
+            command: Command::SetFilter(crate::filter::FilterSettings::default()),
+        });
         msgs
     }
 

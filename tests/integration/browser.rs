@@ -12,7 +12,7 @@ use serde_json::{Value, json};
 
 /// Skips (with a message) when Chromium or the built pages are missing, unless the test command
 /// says they must be there (`KEHASTUS_REQUIRE_BROWSER=1`, set by `cargo xtask test`).
-fn prerequisites() -> anyhow::Result<Option<std::path::PathBuf>> {
+pub(crate) fn prerequisites() -> anyhow::Result<Option<std::path::PathBuf>> {
     let required = std::env::var("KEHASTUS_REQUIRE_BROWSER").is_ok_and(|v| v == "1");
     let pkg = repo_root().join("www/pkg");
     let missing = match find_chromium() {
@@ -40,39 +40,47 @@ fn is_skeleton_green(p: &image::Rgba<u8>) -> bool {
     g >= 80 && i32::from(g) > i32::from(r) + 40 && i32::from(g) > i32::from(b) + 40
 }
 
-/// Which slot's avatar colour a pixel shows, if any: by hue, for saturated lit pixels.
-fn avatar_slot(p: &image::Rgba<u8>) -> Option<usize> {
+/// The hue of a saturated, lit pixel, degrees; `None` for dark or grey ones.
+pub(crate) fn pixel_hue(p: &image::Rgba<u8>) -> Option<f32> {
     let [r, g, b] = [p.0[0], p.0[1], p.0[2]].map(|c| f32::from(c) / 255.0);
     let max = r.max(g).max(b);
     let min = r.min(g).min(b);
     if max < 0.2 || (max - min) / max < 0.35 {
         return None;
     }
-    let d = max - min;
-    let hue = if max == r {
+    Some(hue([r, g, b]))
+}
+
+/// The hue a linear colour has on screen (after sRGB encoding), degrees.
+pub(crate) fn screen_hue(linear: [f32; 3]) -> f32 {
+    hue(linear.map(|v| v.powf(1.0 / 2.2)))
+}
+
+fn hue([r, g, b]: [f32; 3]) -> f32 {
+    let (max, min) = (r.max(g).max(b), r.min(g).min(b));
+    let d = (max - min).max(1e-6);
+    if max == r {
         60.0 * (((g - b) / d).rem_euclid(6.0))
     } else if max == g {
         60.0 * ((b - r) / d + 2.0)
     } else {
         60.0 * ((r - g) / d + 4.0)
-    };
-    // The hues of web::avatar::mannequin::SLOT_COLORS as they come out on screen.
-    let slot_hues = web::avatar::mannequin::SLOT_COLORS.map(|c| {
-        let [r, g, b] = c.map(|v| v.powf(1.0 / 2.2));
-        let (max, min) = (r.max(g).max(b), r.min(g).min(b));
-        let d = max - min;
-        if max == r {
-            60.0 * (((g - b) / d).rem_euclid(6.0))
-        } else if max == g {
-            60.0 * ((b - r) / d + 2.0)
-        } else {
-            60.0 * ((r - g) / d + 4.0)
-        }
-    });
-    slot_hues
+    }
+}
+
+/// How far apart two hues are, degrees.
+pub(crate) fn hue_distance(a: f32, b: f32) -> f32 {
+    (a - b).abs().min(360.0 - (a - b).abs())
+}
+
+/// Which slot's avatar colour a pixel shows, if any: by hue, for saturated lit pixels.
+fn avatar_slot(p: &image::Rgba<u8>) -> Option<usize> {
+    let hue = pixel_hue(p)?;
+    shared::avatar::mannequin::SLOT_COLORS
+        .map(screen_hue)
         .iter()
         .enumerate()
-        .map(|(i, h)| (i, (hue - h).abs().min(360.0 - (hue - h).abs())))
+        .map(|(i, h)| (i, hue_distance(hue, *h)))
         .filter(|(_, distance)| *distance < 12.0)
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(i, _)| i)
@@ -82,11 +90,11 @@ fn is_label_white(p: &image::Rgba<u8>) -> bool {
     p.0[..3].iter().all(|&c| c >= 225)
 }
 
-fn count(image: &RgbaImage, predicate: impl Fn(&image::Rgba<u8>) -> bool) -> usize {
+pub(crate) fn count(image: &RgbaImage, predicate: impl Fn(&image::Rgba<u8>) -> bool) -> usize {
     image.pixels().filter(|p| predicate(p)).count()
 }
 
-fn decode(png: &[u8]) -> anyhow::Result<RgbaImage> {
+pub(crate) fn decode(png: &[u8]) -> anyhow::Result<RgbaImage> {
     Ok(image::load_from_memory_with_format(png, image::ImageFormat::Png)?.to_rgba8())
 }
 

@@ -29,6 +29,7 @@ async fn another_protocol_version_is_refused_with_a_reason() -> anyhow::Result<(
         protocol_version: PROTOCOL_VERSION,
         role: Role::Stage,
         name: "old page".to_owned(),
+        token: None,
     })
     .encode();
     bytes[4..6].copy_from_slice(&(PROTOCOL_VERSION + 1).to_le_bytes());

@@ -2,7 +2,9 @@
 //! headless Chromium.
 
 mod browser;
+mod browser_show;
 mod handshake;
 mod replay;
 mod retarget;
+mod show;
 mod stream;

@@ -19,6 +19,7 @@ async fn replay_bridge(path: std::path::PathBuf, speed: f64) -> anyhow::Result<b
             },
         },
         record: None,
+        data_dir: integration_tests::temp_dir("replay"),
     })
     .await
 }

@@ -7,10 +7,10 @@ use std::path::Path;
 
 use glam::Vec3;
 use integration_tests::{repo_root, test_output_dir};
+use shared::avatar::retarget::Retarget;
+use shared::avatar::rig::Rig;
 use shared::humanoid::{HumanoidBone, HumanoidPose};
 use shared::{JointId, StageJoint, TrackingState};
-use web::avatar::retarget::Retarget;
-use web::avatar::rig::Rig;
 
 const MODELS: [&str; 5] = [
     "CesiumMan/CesiumMan.glb",
@@ -129,7 +129,9 @@ fn every_model_follows_the_pose_bone_for_bone() -> anyhow::Result<()> {
     let mut figures = Vec::new();
     let mut rigs = vec![(
         "default mannequin (generated)".to_owned(),
-        Rig::load(&web::avatar::mannequin::mannequin_glb([0.5; 3]), &|_| None)?,
+        Rig::load(&shared::avatar::mannequin::mannequin_glb([0.5; 3]), &|_| {
+            None
+        })?,
     )];
     for model in MODELS {
         rigs.push((model.to_owned(), load(&data.join("avatars").join(model))?));

@@ -75,6 +75,7 @@ async fn json_clients_get_the_same_frames_as_text() -> anyhow::Result<()> {
         protocol_version: PROTOCOL_VERSION,
         role: Role::Other,
         name: "json test".to_owned(),
+        token: None,
     });
     futures_util::SinkExt::send(&mut ws, Message::Text(msg.to_json().into())).await?;
     let frames = collect_frames(&mut ws, Duration::from_secs(1)).await?;
@@ -132,25 +133,11 @@ async fn health_check_reports_the_stream() -> anyhow::Result<()> {
     let _client = connect_as(bridge.local_addr(), Role::Operator).await?;
     tokio::time::sleep(Duration::from_millis(500)).await;
     let url = format!("http://{}/healthz", bridge.local_addr());
-    let body = http_get(&url).await?;
+    let (_, body) = integration_tests::http("GET", &url, &[], &[]).await?;
     let health: serde_json::Value = serde_json::from_str(&body)?;
     assert_eq!(health["status"], "ok", "{health}");
     assert_eq!(health["source"], "demo");
     assert!(health["seq"].as_u64().unwrap_or(0) > 5, "{health}");
-    assert_eq!(health["clients"][0]["role"], "operator", "{health}");
+    assert_eq!(health["clients"][0]["role"], "Operator", "{health}");
     bridge.shutdown().await
-}
-
-/// A minimal HTTP/1.1 GET, enough for the bridge's small JSON answers.
-async fn http_get(url: &str) -> anyhow::Result<String> {
-    use tokio::io::{AsyncReadExt as _, AsyncWriteExt as _};
-    let rest = url.strip_prefix("http://").unwrap_or(url);
-    let (host, path) = rest.split_once('/').unwrap_or((rest, ""));
-    let mut stream = tokio::net::TcpStream::connect(host).await?;
-    let request = format!("GET /{path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n");
-    stream.write_all(request.as_bytes()).await?;
-    let mut response = String::new();
-    tokio::time::timeout(Duration::from_secs(5), stream.read_to_string(&mut response)).await??;
-    let body = response.split_once("\r\n\r\n").map_or("", |(_, b)| b);
-    Ok(body.to_owned())
 }

@@ -9,7 +9,8 @@ use std::time::Duration;
 
 use anyhow::{Context as _, bail};
 use futures_util::{SinkExt as _, StreamExt as _};
-use shared::protocol::{ClientHello, Message as _, PROTOCOL_VERSION};
+use shared::protocol::{Access, ClientHello, Message as _, PROTOCOL_VERSION};
+use shared::show::{Command, ShowState};
 use shared::{ClientMsg, Role, ServerMsg};
 use tokio::net::TcpStream;
 use tokio_tungstenite::tungstenite::Message;
@@ -40,13 +41,31 @@ pub async fn spawn_bridge() -> anyhow::Result<bridge::Bridge> {
 
 /// Starts a bridge on the demo source at `listen` (to restart one where the pages expect it).
 pub async fn spawn_bridge_at(listen: SocketAddr) -> anyhow::Result<bridge::Bridge> {
+    spawn_bridge_with(listen, temp_dir("bridge")).await
+}
+
+/// A demo bridge keeping its show in `data_dir` (to restart one on the same show).
+pub async fn spawn_bridge_with(
+    listen: SocketAddr,
+    data_dir: PathBuf,
+) -> anyhow::Result<bridge::Bridge> {
     bridge::start(bridge::config::Config {
         listen,
         www_dir: repo_root().join("www"),
         source: bridge::config::SourceConfig::Demo { seed: 1 },
         record: None,
+        data_dir,
     })
     .await
+}
+
+/// A new empty folder for one test's files, under the system's temporary folder.
+pub fn temp_dir(label: &str) -> PathBuf {
+    static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("kehastus-{label}-{}-{n}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    dir
 }
 
 /// Connects to the bridge's `/ws` (with `query`, e.g. `"?format=json"`).
@@ -92,6 +111,7 @@ pub async fn connect_with_small_buffer(addr: SocketAddr, role: Role) -> anyhow::
         protocol_version: PROTOCOL_VERSION,
         role,
         name: "stalled".to_owned(),
+        token: None,
     });
     ws.send(Message::Binary(msg.encode().into())).await?;
     Ok(ws)
@@ -99,6 +119,15 @@ pub async fn connect_with_small_buffer(addr: SocketAddr, role: Role) -> anyhow::
 
 /// Connects and completes the Hello exchange in the binary form.
 pub async fn connect_as(addr: SocketAddr, role: Role) -> anyhow::Result<Ws> {
+    Ok(connect_with_token(addr, role, None).await?.0)
+}
+
+/// Connects, says Hello with `token`, and returns what the bridge granted (and why).
+pub async fn connect_with_token(
+    addr: SocketAddr,
+    role: Role,
+    token: Option<&str>,
+) -> anyhow::Result<(Ws, Access, Option<String>)> {
     let mut ws = connect(addr, "").await?;
     let ServerMsg::Hello(hello) = next_msg(&mut ws).await? else {
         bail!("the bridge's first message was not a Hello");
@@ -108,7 +137,73 @@ pub async fn connect_as(addr: SocketAddr, role: Role) -> anyhow::Result<Ws> {
         protocol_version: PROTOCOL_VERSION,
         role,
         name: format!("test {}", role.name()),
+        token: token.map(str::to_owned),
     });
     ws.send(Message::Binary(msg.encode().into())).await?;
-    Ok(ws)
+    let ServerMsg::Access { access, note } = next_msg(&mut ws).await? else {
+        bail!("the bridge did not answer Hello with Access");
+    };
+    Ok((ws, access, note))
+}
+
+/// Sends a command and waits for its reply (frames and other messages in between are skipped).
+pub async fn command(ws: &mut Ws, id: u32, command: Command) -> anyhow::Result<Result<(), String>> {
+    let msg = ClientMsg::Command { id, command };
+    ws.send(Message::Binary(msg.encode().into())).await?;
+    loop {
+        if let ServerMsg::Reply {
+            id: reply_id,
+            result,
+        } = next_msg(ws).await?
+            && reply_id == id
+        {
+            return Ok(result);
+        }
+    }
+}
+
+/// The next show state the bridge sends whose revision is at least `min_revision`.
+pub async fn next_show(ws: &mut Ws, min_revision: u64) -> anyhow::Result<ShowState> {
+    loop {
+        if let ServerMsg::Show(show) = next_msg(ws).await?
+            && show.revision >= min_revision
+        {
+            return Ok(*show);
+        }
+    }
+}
+
+/// A minimal HTTP/1.1 request (enough for the bridge's small answers and uploads): the status
+/// code and the body as text.
+pub async fn http(
+    method: &str,
+    url: &str,
+    headers: &[(&str, &str)],
+    body: &[u8],
+) -> anyhow::Result<(u16, String)> {
+    use tokio::io::{AsyncReadExt as _, AsyncWriteExt as _};
+    let rest = url.strip_prefix("http://").unwrap_or(url);
+    let (host, path) = rest.split_once('/').unwrap_or((rest, ""));
+    let mut stream = TcpStream::connect(host).await?;
+    let mut request = format!(
+        "{method} /{path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\nContent-Length: {}\r\n",
+        body.len()
+    );
+    for (name, value) in headers {
+        request.push_str(&format!("{name}: {value}\r\n"));
+    }
+    request.push_str("\r\n");
+    stream.write_all(request.as_bytes()).await?;
+    // A server may answer (and close) before it has read a refused body: that is fine.
+    stream.write_all(body).await.ok();
+    let mut response = Vec::new();
+    tokio::time::timeout(Duration::from_secs(10), stream.read_to_end(&mut response)).await??;
+    let response = String::from_utf8_lossy(&response);
+    let status = response
+        .split_whitespace()
+        .nth(1)
+        .and_then(|code| code.parse().ok())
+        .context("no HTTP status line")?;
+    let body = response.split_once("\r\n\r\n").map_or("", |(_, b)| b);
+    Ok((status, body.to_owned()))
 }

@@ -5,18 +5,19 @@
 //! - [`camera`]: the stage camera, `clip_from_world`, projection of points to the screen;
 //! - [`scene`]: a [`shared::StageFrame`] turned into what the GPU draws (cubes, lines, labels);
 //! - [`reconnect`]: when to try the bridge again after a lost connection;
-//! - [`operator`]: the dashboard's panels as `_ui` functions on plain state.
+//! - [`operator`]: the dashboard's panels as `_ui` functions on plain state;
+//! - [`stage_models`]: which model each stage slot draws, and why the default stands in.
 //!
 //! [`wasm`] (wasm32 only) holds the browser shell: entry points, the WebSocket client, the
 //! animation loop and the wgpu renderer. Which parts are in a bundle is chosen by features:
 //! `stage-webgpu`, `stage-webgl`, `operator`.
 
-pub mod avatar;
 pub mod camera;
 pub mod interpolate;
 pub mod operator;
 pub mod reconnect;
 pub mod scene;
+pub mod stage_models;
 
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;

@@ -4,6 +4,7 @@
 
 pub mod eval;
 pub mod holt;
+pub mod meter;
 pub mod moving_average;
 pub mod one_euro;
 

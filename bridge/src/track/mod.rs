@@ -169,6 +169,15 @@ impl SlotTracker {
         }
     }
 
+    /// Replaces every pin: slot `i` keeps `pins[i]`, if any.
+    pub fn set_pins(&mut self, pins: [Option<u64>; SLOT_COUNT]) {
+        self.pins = pins
+            .iter()
+            .enumerate()
+            .filter_map(|(slot, id)| id.map(|id| (id, slot)))
+            .collect();
+    }
+
     /// Removes any pin of `tracking_id`.
     pub fn unpin(&mut self, tracking_id: u64) {
         self.pins.remove(&tracking_id);

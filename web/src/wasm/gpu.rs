@@ -3,13 +3,17 @@
 use glam::{Mat4, Vec4};
 use wgpu::util::DeviceExt as _;
 
-use crate::avatar::mesh::{MAX_JOINTS, SkinnedMesh, SkinnedVertex};
 use crate::scene::{self, CubeInstance, LineVertex, SceneDraw};
+use shared::avatar::mesh::{MAX_JOINTS, SkinnedMesh, SkinnedVertex};
 
-/// One avatar to draw this frame.
+/// A skinned mesh uploaded to the GPU, by [`Renderer::upload_mesh`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MeshId(usize);
+
+/// One skinned mesh of an avatar to draw this frame.
 pub struct AvatarDraw<'a> {
-    /// The slot (0..6): which GPU palette it uses.
-    pub slot: usize,
+    /// Which mesh.
+    pub mesh: MeshId,
     /// `stage_from_bind` per skin joint.
     pub palette: &'a [Mat4],
     /// Base colour (linear RGB).
@@ -18,7 +22,15 @@ pub struct AvatarDraw<'a> {
     pub visibility: f32,
 }
 
-struct AvatarSlot {
+struct GpuMesh {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+/// The uniforms of one draw: a palette and a material. A pool of these is grown as needed,
+/// since every draw of a frame needs its own (they are all written before the pass).
+struct DrawUniforms {
     palette: wgpu::Buffer,
     material: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
@@ -66,18 +78,14 @@ pub struct Renderer {
     grid: wgpu::Buffer,
     grid_vertex_count: u32,
     skinned_pipeline: wgpu::RenderPipeline,
-    avatar_vertices: wgpu::Buffer,
-    avatar_indices: wgpu::Buffer,
-    avatar_index_count: u32,
-    avatar_slots: Vec<AvatarSlot>,
+    avatar_layout: wgpu::BindGroupLayout,
+    meshes: Vec<Option<GpuMesh>>,
+    draw_uniforms: Vec<DrawUniforms>,
 }
 
 impl Renderer {
     /// Sets up the GPU for `canvas`; the error says in words what the browser refused.
-    pub async fn new(
-        canvas: web_sys::HtmlCanvasElement,
-        avatar: &SkinnedMesh,
-    ) -> Result<Self, String> {
+    pub async fn new(canvas: web_sys::HtmlCanvasElement) -> Result<Self, String> {
         let width = canvas.width().max(1);
         let height = canvas.height().max(1);
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
@@ -246,52 +254,6 @@ impl Renderer {
                 topology: wgpu::PrimitiveTopology::TriangleList,
             },
         );
-        let avatar_vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("avatar vertices"),
-            contents: bytemuck::cast_slice(&avatar.vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let avatar_indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("avatar indices"),
-            contents: bytemuck::cast_slice(&avatar.indices),
-            usage: wgpu::BufferUsages::INDEX,
-        });
-        let avatar_slots = (0..shared::SLOT_COUNT)
-            .map(|_| {
-                let palette = device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("joint palette"),
-                    size: (MAX_JOINTS * 64) as u64,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                let material = device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("avatar material"),
-                    size: 16,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("avatar"),
-                    layout: &avatar_layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: palette.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: material.as_entire_binding(),
-                        },
-                    ],
-                });
-                AvatarSlot {
-                    palette,
-                    material,
-                    bind_group,
-                }
-            })
-            .collect();
-
         let cube_vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("unit cube"),
             contents: bytemuck::cast_slice(&scene::unit_cube()),
@@ -333,11 +295,85 @@ impl Renderer {
             grid,
             grid_vertex_count: grid_lines.len() as u32,
             skinned_pipeline,
-            avatar_vertices,
-            avatar_indices,
-            avatar_index_count: avatar.indices.len() as u32,
-            avatar_slots,
+            avatar_layout,
+            meshes: Vec::new(),
+            draw_uniforms: Vec::new(),
         })
+    }
+
+    /// Puts a mesh on the GPU for [`AvatarDraw`]s.
+    pub fn upload_mesh(&mut self, mesh: &SkinnedMesh) -> MeshId {
+        let vertices = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("avatar vertices"),
+                contents: bytemuck::cast_slice(&mesh.vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+        let indices = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("avatar indices"),
+                contents: bytemuck::cast_slice(&mesh.indices),
+                usage: wgpu::BufferUsages::INDEX,
+            });
+        let gpu = GpuMesh {
+            vertices,
+            indices,
+            index_count: mesh.indices.len() as u32,
+        };
+        // Reuse a freed place, so a long show of model changes does not grow the list.
+        if let Some(free) = self.meshes.iter().position(Option::is_none) {
+            self.meshes[free] = Some(gpu);
+            MeshId(free)
+        } else {
+            self.meshes.push(Some(gpu));
+            MeshId(self.meshes.len() - 1)
+        }
+    }
+
+    /// Frees a mesh's GPU buffers (a model no longer used).
+    pub fn release_mesh(&mut self, id: MeshId) {
+        if let Some(mesh) = self.meshes.get_mut(id.0).and_then(Option::take) {
+            mesh.vertices.destroy();
+            mesh.indices.destroy();
+        }
+    }
+
+    fn draw_uniforms(&mut self, count: usize) {
+        while self.draw_uniforms.len() < count {
+            let palette = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("joint palette"),
+                size: (MAX_JOINTS * 64) as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let material = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("avatar material"),
+                size: 16,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("avatar"),
+                layout: &self.avatar_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: palette.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: material.as_entire_binding(),
+                    },
+                ],
+            });
+            self.draw_uniforms.push(DrawUniforms {
+                palette,
+                material,
+                bind_group,
+            });
+        }
     }
 
     /// The size the surface is configured for, pixels.
@@ -390,10 +426,8 @@ impl Renderer {
                 scene::BACKGROUND[2] as f32,
             ],
         };
-        for avatar in avatars {
-            let Some(slot) = self.avatar_slots.get(avatar.slot) else {
-                continue;
-            };
+        self.draw_uniforms(avatars.len());
+        for (avatar, slot) in avatars.iter().zip(&self.draw_uniforms) {
             let count = avatar.palette.len().min(MAX_JOINTS);
             let matrices: Vec<[f32; 16]> = avatar.palette[..count]
                 .iter()
@@ -472,14 +506,14 @@ impl Renderer {
             }
             if !avatars.is_empty() {
                 pass.set_pipeline(&self.skinned_pipeline);
-                pass.set_vertex_buffer(0, self.avatar_vertices.slice(..));
-                pass.set_index_buffer(self.avatar_indices.slice(..), wgpu::IndexFormat::Uint32);
-                for avatar in avatars {
-                    let Some(slot) = self.avatar_slots.get(avatar.slot) else {
+                for (avatar, uniforms) in avatars.iter().zip(&self.draw_uniforms) {
+                    let Some(Some(mesh)) = self.meshes.get(avatar.mesh.0) else {
                         continue;
                     };
-                    pass.set_bind_group(1, &slot.bind_group, &[]);
-                    pass.draw_indexed(0..self.avatar_index_count, 0, 0..1);
+                    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.set_bind_group(1, &uniforms.bind_group, &[]);
+                    pass.draw_indexed(0..mesh.index_count, 0, 0..1);
                 }
                 pass.set_bind_group(0, &self.bind_group, &[]);
             }

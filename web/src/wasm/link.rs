@@ -1,7 +1,11 @@
-//! The page's link to the bridge: connect, say Hello, decode frames, and reconnect by itself
-//! with backoff when the bridge goes away.
+//! The page's link to the bridge: connect, say Hello (with the operator token, if the page has
+//! one), decode frames, the show and replies, send commands, and reconnect by itself with
+//! backoff when the bridge goes away.
 
-use shared::protocol::{ClientHello, ClientMsg, ClientStats, Message as _, PROTOCOL_VERSION};
+use shared::protocol::{
+    Access, BridgeStatus, ClientHello, ClientMsg, ClientStats, Message as _, PROTOCOL_VERSION,
+};
+use shared::show::{Command, ShowState};
 use shared::{Role, ServerMsg, StageFrame};
 
 use crate::operator::LinkStatus;
@@ -14,6 +18,7 @@ pub struct Link {
     url: String,
     role: Role,
     name: String,
+    token: Option<String>,
     socket: Option<(ewebsock::WsSender, ewebsock::WsReceiver)>,
     wake_up: Option<std::sync::Arc<dyn Fn() + Send + Sync>>,
     backoff: Backoff,
@@ -27,6 +32,15 @@ pub struct Link {
     pub frames_received: u64,
     /// Times the link was lost and attempted again.
     pub reconnects: u32,
+    /// What the bridge lets this page do, and why not more.
+    pub access: Option<(Access, Option<String>)>,
+    /// The show, as the bridge last sent it.
+    pub show: Option<ShowState>,
+    /// The bridge's status (dashboards only).
+    pub bridge_status: Option<BridgeStatus>,
+    /// Replies not yet read by the page: command id and result.
+    pub replies: Vec<(u32, Result<(), String>)>,
+    next_command_id: u32,
 }
 
 impl Link {
@@ -35,12 +49,14 @@ impl Link {
     pub fn new(
         role: Role,
         name: String,
+        token: Option<String>,
         wake_up: Option<std::sync::Arc<dyn Fn() + Send + Sync>>,
     ) -> Self {
         Self {
             url: page::bridge_ws_url(),
             role,
             name,
+            token,
             socket: None,
             wake_up,
             backoff: Backoff::default(),
@@ -49,7 +65,34 @@ impl Link {
             latest: None,
             frames_received: 0,
             reconnects: 0,
+            access: None,
+            show: None,
+            bridge_status: None,
+            replies: Vec::new(),
+            next_command_id: 1,
         }
+    }
+
+    /// The bridge's status, while connected.
+    pub fn status_report(&self) -> Option<BridgeStatus> {
+        self.bridge_status
+            .clone()
+            .filter(|_| self.status == LinkStatus::Connected)
+    }
+
+    /// Sends a command; its reply will be in [`Link::replies`] under the returned id. `None`
+    /// when not connected (the command is not queued: the operator sees the link is down).
+    pub fn send_command(&mut self, command: Command) -> Option<u32> {
+        if self.status != LinkStatus::Connected {
+            return None;
+        }
+        let (sender, _) = self.socket.as_mut()?;
+        let id = self.next_command_id;
+        self.next_command_id = self.next_command_id.wrapping_add(1);
+        sender.send(ewebsock::WsMessage::Binary(
+            ClientMsg::Command { id, command }.encode(),
+        ));
+        Some(id)
     }
 
     /// Handles everything that arrived; returns whether a new frame came.
@@ -67,6 +110,7 @@ impl Link {
                             protocol_version: PROTOCOL_VERSION,
                             role: self.role,
                             name: self.name.clone(),
+                            token: self.token.clone(),
                         });
                         sender.send(ewebsock::WsMessage::Binary(hello.encode()));
                     }
@@ -81,6 +125,21 @@ impl Link {
                                 self.latest = Some(frame);
                                 self.frames_received += 1;
                                 new_frame = true;
+                            }
+                            Ok(ServerMsg::Access { access, note }) => {
+                                if let Some(note) = &note {
+                                    log::warn!("{note}");
+                                }
+                                self.access = Some((access, note));
+                            }
+                            Ok(ServerMsg::Show(show)) => self.show = Some(*show),
+                            Ok(ServerMsg::Status(status)) => self.bridge_status = Some(status),
+                            Ok(ServerMsg::Reply { id, result }) => {
+                                // Bounded: a page that never reads its replies keeps the last 32.
+                                if self.replies.len() >= 32 {
+                                    let _oldest = self.replies.remove(0);
+                                }
+                                self.replies.push((id, result));
                             }
                             Ok(ServerMsg::Refused { reason }) => {
                                 log::error!("the bridge refused this page: {reason}");

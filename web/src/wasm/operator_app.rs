@@ -1,4 +1,5 @@
-//! The operator page: an eframe app around the dashboard panels.
+//! The operator page: an eframe app around the dashboard panels. It turns the panels' actions
+//! into commands on the link and shows the bridge's replies.
 
 use std::sync::Arc;
 
@@ -6,7 +7,7 @@ use shared::Role;
 use shared::protocol::ClientStats;
 use wasm_bindgen::prelude::*;
 
-use crate::operator::{self, LinkStatus, OperatorView};
+use crate::operator::{self, Action, LinkStatus, Notice, OperatorView, Panel};
 
 use super::link::Link;
 use super::page;
@@ -17,6 +18,7 @@ pub async fn start_operator(canvas_id: String) -> Result<(), JsValue> {
     page::init_logging();
     let (_, canvas) = page::canvas(&canvas_id)?;
     let name = page::query_param("name").unwrap_or_else(|| "operator".to_owned());
+    let token = page::query_param("token");
     eframe::WebRunner::new()
         .start(
             canvas,
@@ -27,11 +29,14 @@ pub async fn start_operator(canvas_id: String) -> Result<(), JsValue> {
                 let ctx = cc.egui_ctx.clone();
                 let wake_up: Arc<dyn Fn() + Send + Sync> = Arc::new(move || ctx.request_repaint());
                 Ok(Box::new(OperatorApp {
-                    link: Link::new(Role::Operator, name, Some(wake_up)),
+                    link: Link::new(Role::Operator, name, token, Some(wake_up)),
                     view: OperatorView::default(),
+                    panel: Panel::default(),
                     window_start_ms: 0.0,
                     frames_at_window_start: 0,
                     last_stats_sent_ms: 0.0,
+                    last_upload_message: None,
+                    commands_sent: 0,
                 }))
             }),
         )
@@ -41,9 +46,12 @@ pub async fn start_operator(canvas_id: String) -> Result<(), JsValue> {
 struct OperatorApp {
     link: Link,
     view: OperatorView,
+    panel: Panel,
     window_start_ms: f64,
     frames_at_window_start: u64,
     last_stats_sent_ms: f64,
+    last_upload_message: Option<String>,
+    commands_sent: u32,
 }
 
 impl eframe::App for OperatorApp {
@@ -57,7 +65,6 @@ impl eframe::App for OperatorApp {
                 (frames as f64 * 1000.0 / (now_ms - self.window_start_ms)) as f32;
             self.frames_at_window_start = self.link.frames_received;
             self.window_start_ms = now_ms;
-            self.export();
         }
         if now_ms - self.last_stats_sent_ms >= 2000.0 {
             self.last_stats_sent_ms = now_ms;
@@ -68,12 +75,19 @@ impl eframe::App for OperatorApp {
                 ..ClientStats::default()
             });
         }
-        self.view.link = self.link.status.clone();
-        self.view.bridge_version = self.link.bridge_version.clone();
-        self.view.latest = self.link.latest.clone();
-        egui::CentralPanel::default().show(ui, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| operator::operator_ui(ui, &self.view));
-        });
+        self.update_view();
+        let actions = operator::dashboard_ui(ui, &self.view, &mut self.panel);
+        for action in actions {
+            match action {
+                Action::Command(command) => {
+                    if self.link.send_command(command).is_some() {
+                        self.commands_sent += 1;
+                    }
+                }
+                Action::UploadModel => page::call_global("kehastusPickModel"),
+            }
+        }
+        self.export();
         // Repaint on every message (wake-up) and at least a few times a second, so a lost
         // bridge shows even when nothing arrives.
         ui.ctx()
@@ -82,6 +96,33 @@ impl eframe::App for OperatorApp {
 }
 
 impl OperatorApp {
+    fn update_view(&mut self) {
+        self.view.link = self.link.status.clone();
+        self.view.bridge_version = self.link.bridge_version.clone();
+        self.view.latest = self.link.latest.clone();
+        self.view.access = self.link.access.as_ref().map(|(access, _)| *access);
+        self.view.access_note = self.link.access.as_ref().and_then(|(_, note)| note.clone());
+        self.view.show = self.link.show.clone();
+        self.view.status = self.link.status_report();
+        self.view.now_unix_micros = (js_sys::Date::now() * 1e3) as u64;
+        for (_, result) in self.link.replies.drain(..) {
+            self.view.notice = match result {
+                Ok(()) => None,
+                Err(text) => Some(Notice { text, error: true }),
+            };
+        }
+        // The page's upload script leaves its outcome in `window.kehastusUpload`.
+        if let Some((state, message)) = page::upload_outcome()
+            && self.last_upload_message.as_ref() != Some(&message)
+        {
+            self.last_upload_message = Some(message.clone());
+            self.view.notice = Some(Notice {
+                text: message,
+                error: state == "error",
+            });
+        }
+    }
+
     fn export(&self) {
         let tracking: Vec<&str> = self
             .view
@@ -95,10 +136,18 @@ impl OperatorApp {
             LinkStatus::Lost { reason } => format!("lost: {reason}"),
             LinkStatus::Refused { reason } => format!("refused: {reason}"),
         };
+        let access = match self.view.access {
+            Some(shared::protocol::Access::Control) => "control",
+            Some(shared::protocol::Access::Watch) => "watch",
+            None => "",
+        };
+        let revision = self.view.show.as_ref().map_or(-1.0, |s| s.revision as f64);
+        let notice = self.view.notice.as_ref().map_or("", |n| n.text.as_str());
         page::export(
             "kehastusOperator",
             &[
                 ("status", JsValue::from_str(&status)),
+                ("access", JsValue::from_str(access)),
                 ("slots", JsValue::from_str(&tracking.join(","))),
                 (
                     "framesPerS",
@@ -108,6 +157,12 @@ impl OperatorApp {
                     "reconnects",
                     JsValue::from_f64(f64::from(self.link.reconnects)),
                 ),
+                ("showRevision", JsValue::from_f64(revision)),
+                (
+                    "commandsSent",
+                    JsValue::from_f64(f64::from(self.commands_sent)),
+                ),
+                ("notice", JsValue::from_str(notice)),
             ],
         );
     }

@@ -86,3 +86,34 @@ pub fn export(name: &str, fields: &[(&str, JsValue)]) {
     }
     js_sys::Reflect::set(&window, &JsValue::from_str(name), &object).ok();
 }
+
+/// Calls `window[name]()`, a function the page's own script defines (e.g. the file chooser).
+pub fn call_global(name: &str) {
+    let Some(window) = web_sys::window() else {
+        return;
+    };
+    let function = js_sys::Reflect::get(&window, &JsValue::from_str(name))
+        .ok()
+        .and_then(|f| f.dyn_into::<js_sys::Function>().ok());
+    match function {
+        Some(function) => {
+            if let Err(err) = function.call0(&window) {
+                log::error!("{name}() failed: {err:?}");
+            }
+        }
+        None => log::error!("the page has no {name}()"),
+    }
+}
+
+/// `window.kehastusUpload`: the state ("uploading", "done", "error") and message of the last
+/// model upload, which the page's script performs.
+pub fn upload_outcome() -> Option<(String, String)> {
+    let window = web_sys::window()?;
+    let outcome = js_sys::Reflect::get(&window, &JsValue::from_str("kehastusUpload")).ok()?;
+    let field = |key: &str| {
+        js_sys::Reflect::get(&outcome, &JsValue::from_str(key))
+            .ok()
+            .and_then(|v| v.as_string())
+    };
+    Some((field("state")?, field("message")?))
+}

@@ -1,24 +1,29 @@
-//! The stage page: draws the newest frame on every animation frame, with the slot numbers as
-//! HTML labels over the heads, and reports its figures to the bridge and to `window.kehastusStage`.
+//! The stage page: draws the newest frame on every animation frame as the show says (each
+//! slot's model, hidden or shown, skeleton view), with the slot numbers as HTML labels over the
+//! heads, and reports its figures to the bridge and to `window.kehastusStage`.
 
 use std::cell::RefCell;
 use std::rc::Rc;
 
 use glam::Vec2;
 use shared::Role;
+use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
+use shared::avatar::model::AvatarModel;
+use shared::avatar::retarget::performer_leg_m;
 use shared::protocol::ClientStats;
+use shared::show::ShowState;
+use shared::{SlotFrame, StageFrame};
 use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
+use wasm_bindgen_futures::JsFuture;
 
-use crate::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
-use crate::avatar::model::AvatarModel;
-use crate::avatar::retarget::performer_leg_m;
 use crate::camera::StageCamera;
 use crate::interpolate::FrameHistory;
 use crate::operator::LinkStatus;
 use crate::scene;
+use crate::stage_models::{SlotModel, StageModels};
 
-use super::gpu::{AvatarDraw, BACKEND_NAME, Renderer};
+use super::gpu::{AvatarDraw, BACKEND_NAME, MeshId, Renderer};
 use super::link::Link;
 use super::page;
 
@@ -33,14 +38,13 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     let (width, height) = canvas_pixel_size(&canvas);
     canvas.set_width(width);
     canvas.set_height(height);
+    let mut renderer = Renderer::new(canvas.clone()).await?;
     // The default avatar, generated and read back through the same loader as any model.
-    let avatar =
-        AvatarModel::load(&mannequin_glb([0.5; 3]), &|_| None).map_err(|e| e.to_string())?;
-    let Some(avatar_mesh) = avatar.meshes.first() else {
-        return Err("the default avatar has no mesh".into());
-    };
-    let renderer = Renderer::new(canvas.clone(), avatar_mesh).await?;
+    let default_model = LoadedModel::new(&mut renderer, &mannequin_glb([0.5; 3]))?;
     log::info!("stage drawing with {BACKEND_NAME}");
+    let problems_box = document.create_element("div")?;
+    problems_box.set_id("stage-problems");
+    labels_root.append_child(&problems_box)?;
 
     let mut labels = Vec::new();
     for index in 0..shared::SLOT_COUNT {
@@ -60,13 +64,18 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     // ?view=avatars (default), skeleton, or both.
     let view = page::query_param("view").unwrap_or_default();
     let app = Rc::new(RefCell::new(StageApp {
-        avatar,
+        default_model,
+        models: StageModels::default(),
+        inbox: Rc::default(),
+        show_revision: None,
+        problems: Vec::new(),
+        problems_box: problems_box.dyn_into::<web_sys::HtmlElement>()?,
         show_avatars: view != "skeleton",
         show_skeleton: view == "skeleton" || view == "both",
         renderer,
         canvas,
         labels,
-        link: Link::new(role, name, None),
+        link: Link::new(role, name, None, None),
         history: FrameHistory::default(),
         camera: StageCamera::default(),
         counters: Counters::default(),
@@ -75,8 +84,44 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     Ok(())
 }
 
+/// A model read and put on the GPU.
+struct LoadedModel {
+    model: AvatarModel,
+    meshes: Vec<MeshId>,
+}
+
+impl LoadedModel {
+    fn new(renderer: &mut Renderer, bytes: &[u8]) -> Result<Self, String> {
+        // Buffers beside a .gltf are not fetched: the library holds single files.
+        let model = AvatarModel::load(bytes, &|_| None).map_err(|e| e.to_string())?;
+        if model.meshes.is_empty() {
+            return Err("it has no skinned mesh".to_owned());
+        }
+        let meshes = model
+            .meshes
+            .iter()
+            .map(|m| renderer.upload_mesh(m))
+            .collect();
+        Ok(Self { model, meshes })
+    }
+
+    fn release(self, renderer: &mut Renderer) {
+        for mesh in self.meshes {
+            renderer.release_mesh(mesh);
+        }
+    }
+}
+
+/// Fetched model files waiting to be read, by name.
+type Inbox = Rc<RefCell<Vec<(String, Result<Vec<u8>, String>)>>>;
+
 struct StageApp {
-    avatar: AvatarModel,
+    default_model: LoadedModel,
+    models: StageModels<LoadedModel>,
+    inbox: Inbox,
+    show_revision: Option<u64>,
+    problems: Vec<String>,
+    problems_box: web_sys::HtmlElement,
     show_avatars: bool,
     show_skeleton: bool,
     renderer: Renderer,
@@ -102,6 +147,7 @@ struct Counters {
     last_stats_sent_ms: f64,
     last_export_ms: f64,
     avatars_drawn: usize,
+    avatar_meshes_drawn: usize,
 }
 
 impl StageApp {
@@ -112,60 +158,84 @@ impl StageApp {
                 self.history.push(frame, now_ms);
             }
         }
+        self.follow_show();
         // What to draw now: one frame period late, blended between the two frames around it.
         let shown = self.history.sample(now_ms);
+        let show = self.link.show.clone().unwrap_or_default();
         let (width, height) = canvas_pixel_size(&self.canvas);
         if (width, height) != self.renderer.size() {
             self.canvas.set_width(width);
             self.canvas.set_height(height);
             self.renderer.resize(width, height);
         }
-        let draw = shown
+        // Labels for every slot drawn in some way; cubes and lines for the skeleton slots.
+        let page_skeleton = self.show_skeleton;
+        let page_avatars = self.show_avatars;
+        let labelled = shown
+            .as_ref()
+            .map(|f| only_slots(f, |s| slot_shown(&show, s, page_avatars, page_skeleton)));
+        let draw = labelled
             .as_ref()
             .map(scene::skeleton_scene)
             .unwrap_or_default();
-        let mut palettes: Vec<(usize, Vec<glam::Mat4>, f32)> = Vec::new();
-        if self.show_avatars {
-            for slot in shown.iter().flat_map(|f| &f.slots) {
-                let (Some(pose), Some(joints)) = (slot.pose.as_ref(), slot.joints.as_ref()) else {
-                    continue;
+        let skeleton_frame = shown
+            .as_ref()
+            .map(|f| only_slots(f, |s| page_skeleton || slot_settings(&show, s).skeleton));
+        let skeleton = scene::SceneDraw {
+            labels: draw.labels.clone(),
+            ..skeleton_frame
+                .as_ref()
+                .map(scene::skeleton_scene)
+                .unwrap_or_default()
+        };
+        let mut palettes: Vec<(MeshId, Vec<glam::Mat4>, [f32; 3], f32)> = Vec::new();
+        let mut slots_drawn = 0;
+        for slot in shown.iter().flat_map(|f| &f.slots) {
+            if !page_avatars || !slot_settings(&show, slot).visible {
+                continue;
+            }
+            let (Some(pose), Some(joints)) = (slot.pose.as_ref(), slot.joints.as_ref()) else {
+                continue;
+            };
+            if slot.visibility <= 0.0 {
+                continue;
+            }
+            let index = usize::from(slot.index);
+            let (loaded, own_colors) = match self.models.slot(&show, index) {
+                SlotModel::Model(model) => (model, true),
+                SlotModel::Default | SlotModel::Fallback(_) => (&self.default_model, false),
+            };
+            let per_mesh = loaded.model.palettes(pose, performer_leg_m(joints));
+            slots_drawn += 1;
+            for ((palette, mesh), gpu) in per_mesh
+                .into_iter()
+                .zip(&loaded.model.meshes)
+                .zip(&loaded.meshes)
+            {
+                let color = if own_colors {
+                    [mesh.base_color[0], mesh.base_color[1], mesh.base_color[2]]
+                } else {
+                    SLOT_COLORS[index % SLOT_COLORS.len()]
                 };
-                if slot.visibility <= 0.0 {
-                    continue;
-                }
-                let mut per_mesh = self.avatar.palettes(pose, performer_leg_m(joints));
-                if !per_mesh.is_empty() {
-                    palettes.push((
-                        usize::from(slot.index),
-                        per_mesh.swap_remove(0),
-                        slot.visibility,
-                    ));
-                }
+                palettes.push((*gpu, palette, color, slot.visibility));
             }
         }
         let avatars: Vec<AvatarDraw<'_>> = palettes
             .iter()
-            .map(|(slot, palette, visibility)| AvatarDraw {
-                slot: *slot,
+            .map(|(mesh, palette, color, visibility)| AvatarDraw {
+                mesh: *mesh,
                 palette,
-                color: SLOT_COLORS[*slot % SLOT_COLORS.len()],
+                color: *color,
                 visibility: *visibility,
             })
             .collect();
-        let skeleton = if self.show_skeleton {
-            draw.clone()
-        } else {
-            scene::SceneDraw {
-                labels: draw.labels.clone(),
-                ..Default::default()
-            }
-        };
         let aspect = width as f32 / height.max(1) as f32;
         if self
             .renderer
             .render(self.camera.clip_from_world(aspect), &skeleton, &avatars)
         {
-            self.counters.avatars_drawn = avatars.len();
+            self.counters.avatars_drawn = slots_drawn;
+            self.counters.avatar_meshes_drawn = avatars.len();
             self.counters.frames_drawn += 1;
             self.counters.drawn_in_window += 1;
             self.counters.newest_frame_age_ms = (now_ms - self.counters.newest_frame_at_ms) as f32;
@@ -221,6 +291,7 @@ impl StageApp {
                 newest_frame_age_ms: c.newest_frame_age_ms.max(0.0),
                 reconnects: self.link.reconnects,
                 backend: Some(BACKEND_NAME.to_owned()),
+                problems: self.problems.clone(),
             };
             self.link.send_stats(stats);
         }
@@ -259,13 +330,146 @@ impl StageApp {
                         JsValue::from_f64(self.counters.avatars_drawn as f64),
                     ),
                     (
+                        "avatarMeshes",
+                        JsValue::from_f64(self.counters.avatar_meshes_drawn as f64),
+                    ),
+                    (
                         "reconnects",
                         JsValue::from_f64(f64::from(self.link.reconnects)),
+                    ),
+                    (
+                        "slotModels",
+                        JsValue::from_str(&self.slot_models().join(",")),
+                    ),
+                    ("problems", JsValue::from_str(&self.problems.join("\n"))),
+                    (
+                        "showRevision",
+                        JsValue::from_f64(self.show_revision.map_or(-1.0, |r| r as f64)),
                     ),
                 ],
             );
         }
     }
+}
+
+impl StageApp {
+    /// Fetches what a new show asks for, frees what it no longer uses, and reads fetched files.
+    fn follow_show(&mut self) {
+        let revision = self.link.show.as_ref().map(|s| s.revision);
+        if revision != self.show_revision {
+            self.show_revision = revision;
+            if let Some(show) = &self.link.show {
+                let (fetch, freed) = self.models.follow(show);
+                for model in freed {
+                    model.release(&mut self.renderer);
+                }
+                for name in fetch {
+                    let size = show
+                        .models
+                        .iter()
+                        .find(|m| m.name == name)
+                        .map_or(0, |m| m.size_bytes);
+                    spawn_fetch(name, size, self.inbox.clone());
+                }
+            }
+        }
+        let arrived: Vec<_> = self.inbox.borrow_mut().drain(..).collect();
+        for (name, bytes) in arrived {
+            let loaded = bytes.and_then(|bytes| LoadedModel::new(&mut self.renderer, &bytes));
+            match &loaded {
+                Ok(model) => log::info!("model {name} ready ({} meshes)", model.meshes.len()),
+                Err(reason) => log::error!("model {name} cannot be shown: {reason}"),
+            }
+            if let Some(unwanted) = self.models.loaded(&name, loaded) {
+                unwanted.release(&mut self.renderer);
+            }
+        }
+        let problems = self
+            .link
+            .show
+            .as_ref()
+            .map(|show| self.models.problems(show))
+            .unwrap_or_default();
+        if problems != self.problems {
+            self.problems_box
+                .set_text_content(Some(&problems.join("\n")));
+            let display = if problems.is_empty() { "none" } else { "block" };
+            self.problems_box
+                .style()
+                .set_property("display", display)
+                .ok();
+            self.problems = problems;
+        }
+    }
+
+    /// What each slot draws, for tests: `default`, a model's name, or `fallback`.
+    fn slot_models(&self) -> Vec<String> {
+        let show = self.link.show.clone().unwrap_or_default();
+        (0..shared::SLOT_COUNT)
+            .map(|index| {
+                if !show.slots[index].visible {
+                    return "hidden".to_owned();
+                }
+                match self.models.slot(&show, index) {
+                    SlotModel::Default => "default".to_owned(),
+                    SlotModel::Fallback(_) => "fallback".to_owned(),
+                    SlotModel::Model(_) => show.slots[index].model.clone().unwrap_or_default(),
+                }
+            })
+            .collect()
+    }
+}
+
+/// The operator's settings for a frame's slot (defaults before the show arrives).
+fn slot_settings<'a>(show: &'a ShowState, slot: &SlotFrame) -> &'a shared::show::SlotSettings {
+    &show.slots[usize::from(slot.index) % shared::SLOT_COUNT]
+}
+
+/// Whether a slot is drawn in some way (its label then shows too).
+fn slot_shown(show: &ShowState, slot: &SlotFrame, avatars: bool, skeleton: bool) -> bool {
+    let settings = slot_settings(show, slot);
+    (avatars && settings.visible) || skeleton || settings.skeleton
+}
+
+/// A copy of `frame` with the slots `keep` rejects emptied.
+fn only_slots(frame: &StageFrame, keep: impl Fn(&SlotFrame) -> bool) -> StageFrame {
+    let mut out = frame.clone();
+    for slot in &mut out.slots {
+        if !keep(slot) {
+            *slot = SlotFrame::empty(slot.index);
+        }
+    }
+    out
+}
+
+/// Fetches `/models/NAME` into the inbox (the size in the URL defeats a stale browser cache).
+fn spawn_fetch(name: String, size_bytes: u64, inbox: Inbox) {
+    wasm_bindgen_futures::spawn_local(async move {
+        let path: String = js_sys::encode_uri_component(&name).into();
+        let result = fetch_bytes(&format!("/models/{path}?v={size_bytes}")).await;
+        inbox.borrow_mut().push((name, result));
+    });
+}
+
+async fn fetch_bytes(url: &str) -> Result<Vec<u8>, String> {
+    let js_error = |err: JsValue| format!("{err:?}");
+    let window = web_sys::window().ok_or("no window")?;
+    let response: web_sys::Response = JsFuture::from(window.fetch_with_str(url))
+        .await
+        .map_err(js_error)?
+        .dyn_into()
+        .map_err(js_error)?;
+    if !response.ok() {
+        return Err(format!(
+            "the bridge answered {} {}",
+            response.status(),
+            response.status_text()
+        ));
+    }
+    let buffer = JsFuture::from(response.array_buffer().map_err(js_error)?)
+        .await
+        .map_err(js_error)?;
+    Ok(js_sys::Uint8Array::new(&buffer).to_vec())
 }
 
 /// The canvas's size in device pixels, from its CSS size.

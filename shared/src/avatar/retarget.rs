@@ -15,9 +15,9 @@
 //! stay on the ends of the shins. The placement scales the model so its legs
 //! are the performer's and puts its hips on the performer's, facing the audience.
 
+use crate::JointId;
+use crate::humanoid::{HumanoidBone, HumanoidPose};
 use glam::{Mat3, Mat4, Quat, Vec3};
-use shared::JointId;
-use shared::humanoid::{HumanoidBone, HumanoidPose};
 
 use super::rig::Rig;
 
@@ -240,7 +240,7 @@ impl Retarget {
 }
 
 /// The performer's leg length (hip to knee to ankle, mean of both sides) from stage joints.
-pub fn performer_leg_m(joints: &[shared::StageJoint; JointId::COUNT]) -> f32 {
+pub fn performer_leg_m(joints: &[crate::StageJoint; JointId::COUNT]) -> f32 {
     let p = |j: JointId| joints[j.index()].position_m;
     let left = p(JointId::HipLeft).distance(p(JointId::KneeLeft))
         + p(JointId::KneeLeft).distance(p(JointId::AnkleLeft));

@@ -7,7 +7,7 @@ use glam::{Mat4, Quat, Vec3};
 
 use super::AvatarError;
 use super::humanoid_map::{self, MappingSource};
-use shared::humanoid::HumanoidBone;
+use crate::humanoid::HumanoidBone;
 
 /// One node of the model.
 #[derive(Clone, Debug)]

@@ -2,9 +2,9 @@
 //! loader reads like any other model. T-pose facing +Z, 1.75 m, VRM humanoid bone names, one box
 //! per bone skinned rigidly to it, in one of six slot colours.
 
+use crate::humanoid::HumanoidBone;
 use glam::{Mat4, Vec3};
 use serde_json::json;
-use shared::humanoid::HumanoidBone;
 
 /// The six slot colours (linear RGB): told apart on a dark stage, and from each other.
 pub const SLOT_COLORS: [[f32; 3]; 6] = [

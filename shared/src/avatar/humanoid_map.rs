@@ -3,7 +3,7 @@
 //! plain-word conventions), else the skeleton's shape (hips branch into two legs and a spine, the
 //! chest into two arms and a neck).
 
-use shared::humanoid::HumanoidBone;
+use crate::humanoid::HumanoidBone;
 
 use super::AvatarError;
 use super::rig::RigNode;

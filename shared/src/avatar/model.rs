@@ -1,8 +1,8 @@
 //! A loaded avatar: its rig, what the retarget knows of it, and its skinned meshes; per frame,
 //! the joint palettes (`stage_from_bind` per skin joint) the GPU skins with.
 
+use crate::humanoid::HumanoidPose;
 use glam::{Mat4, Vec3};
-use shared::humanoid::HumanoidPose;
 
 use super::AvatarError;
 use super::mesh::{SkinnedMesh, load_skinned_meshes};
@@ -74,7 +74,7 @@ pub fn skin_position(palette: &[Mat4], vertex: &super::mesh::SkinnedVertex) -> V
 
 #[cfg(test)]
 mod tests {
-    use shared::humanoid::HumanoidBone;
+    use crate::humanoid::HumanoidBone;
 
     use super::*;
     use crate::avatar::mannequin::{SLOT_COLORS, mannequin_glb};

@@ -1,0 +1,379 @@
+//! The show service: one task owns the [`ShowState`]. It takes commands and uploads through a
+//! bounded queue, validates and applies them, saves the show atomically, and publishes each new
+//! state to every session (a latest-value channel). What the pipeline must do beyond reading the
+//! state (swap performers, start or stop a take) goes to it as a [`PipelineControl`].
+
+pub mod library;
+pub mod store;
+pub mod token;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use shared::show::{Command, CommandError, Effect, ModelInfo, RecordingStatus, ShowState};
+use tokio::sync::{mpsc, oneshot, watch};
+
+use self::library::{ModelLibrary, UploadError};
+use self::store::{SavedShow, ShowFile};
+use crate::take::{Recorder, RecorderHandle};
+
+/// How often the models folder is looked at for files copied in by hand.
+const RESCAN_EVERY: Duration = Duration::from_secs(2);
+/// Commands waiting for the service; a dashboard waits for its reply, so this never fills in use.
+const REQUEST_QUEUE: usize = 64;
+
+/// What the pipeline task is told to do.
+#[derive(Debug)]
+pub enum PipelineControl {
+    /// Exchange the performers of two slots.
+    Swap(usize, usize),
+    /// Record raw frames into this take from now on (`None` stops and closes the take).
+    Record(Option<RecorderHandle>),
+}
+
+/// Why the show service could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum ShowError {
+    /// The show file could not be read or written.
+    #[error(transparent)]
+    Store(#[from] store::StoreError),
+    /// No randomness for a token.
+    #[error("could not make an operator token: {0}")]
+    Random(getrandom::Error),
+    /// The take given on the command line could not be created.
+    #[error("cannot record to {path}: {source}")]
+    Record {
+        /// The take.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+}
+
+/// Where the show keeps its files: `show.json`, `models/`, `takes/`.
+#[derive(Clone, Debug)]
+pub struct DataDir(pub PathBuf);
+
+impl DataDir {
+    /// The show file.
+    pub fn show_file(&self) -> PathBuf {
+        self.0.join("show.json")
+    }
+    /// The model library.
+    pub fn models(&self) -> PathBuf {
+        self.0.join("models")
+    }
+    /// Where takes recorded from the dashboard go.
+    pub fn takes(&self) -> PathBuf {
+        self.0.join("takes")
+    }
+}
+
+enum Request {
+    Command(Command, oneshot::Sender<Result<(), CommandError>>),
+    Upload(
+        String,
+        Vec<u8>,
+        oneshot::Sender<Result<ModelInfo, UploadError>>,
+    ),
+}
+
+/// The handle sessions use. Cheap to clone.
+#[derive(Clone, Debug)]
+pub struct ShowService {
+    requests: mpsc::Sender<Request>,
+    state: watch::Receiver<Arc<ShowState>>,
+    token: Arc<str>,
+    models_dir: PathBuf,
+}
+
+impl std::fmt::Debug for Request {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Command(command, _) => write!(f, "Command({command:?})"),
+            Self::Upload(name, bytes, _) => write!(f, "Upload({name}, {} bytes)", bytes.len()),
+        }
+    }
+}
+
+impl ShowService {
+    /// Loads the show from `data` (or starts a new one with a new token), scans the models and
+    /// starts the service task. `record` starts a take at once (the command line's `--record`).
+    pub fn start(
+        data: &DataDir,
+        record: Option<&Path>,
+        control: mpsc::Sender<PipelineControl>,
+    ) -> Result<Self, ShowError> {
+        let file = ShowFile::new(data.show_file());
+        let loaded = match file.load() {
+            Ok(loaded) => loaded,
+            Err(store::StoreError::Unreadable { path, reason }) => {
+                // Never lose what a user made: the file is kept beside, and the show starts anew.
+                let aside = file.set_aside().map_err(|source| store::StoreError::Io {
+                    path: path.clone(),
+                    source,
+                })?;
+                tracing::error!(
+                    "{} is not a readable show file ({reason}); kept as {} and starting a new show",
+                    path.display(),
+                    aside.display()
+                );
+                None
+            }
+            Err(err) => return Err(err.into()),
+        };
+        let (token, mut show) = match loaded {
+            Some(saved) => (saved.token, saved.show),
+            None => (
+                token::generate().map_err(ShowError::Random)?,
+                ShowState::default(),
+            ),
+        };
+        let library = ModelLibrary::new(data.models());
+        std::fs::create_dir_all(library.dir()).ok();
+        show.models = library.scan();
+        file.save(&SavedShow::new(token.clone(), show.clone()))?;
+
+        if let Some(path) = record {
+            let handle = Recorder::start(path).map_err(|source| ShowError::Record {
+                path: path.to_owned(),
+                source,
+            })?;
+            show.recording = Some(RecordingStatus {
+                file: path.display().to_string(),
+                started_unix_micros: unix_time_micros(),
+            });
+            // The channel is new and empty: this cannot be full.
+            control.try_send(PipelineControl::Record(Some(handle))).ok();
+        }
+
+        let (state_tx, state_rx) = watch::channel(Arc::new(show));
+        let (requests, requests_rx) = mpsc::channel(REQUEST_QUEUE);
+        let task = ShowTask {
+            state: state_tx,
+            file,
+            token: token.clone(),
+            library: library.clone(),
+            takes: data.takes(),
+            control,
+        };
+        tokio::spawn(task.run(requests_rx));
+        Ok(Self {
+            requests,
+            state: state_rx,
+            token: token.into(),
+            models_dir: library.dir().to_owned(),
+        })
+    }
+
+    /// The show now and every change after.
+    pub fn subscribe(&self) -> watch::Receiver<Arc<ShowState>> {
+        self.state.clone()
+    }
+
+    /// The show now.
+    pub fn current(&self) -> Arc<ShowState> {
+        self.state.borrow().clone()
+    }
+
+    /// Whether `given` is the operator token (constant time).
+    pub fn token_matches(&self, given: &str) -> bool {
+        token::matches(&self.token, given)
+    }
+
+    /// The operator token, for the URL the bridge prints.
+    pub fn token(&self) -> &str {
+        &self.token
+    }
+
+    /// The models folder, served under `/models/`.
+    pub fn models_dir(&self) -> &Path {
+        &self.models_dir
+    }
+
+    /// Validates and applies a command; the new state is saved and published before this
+    /// returns.
+    pub async fn command(&self, command: Command) -> Result<(), CommandError> {
+        let (reply, answer) = oneshot::channel();
+        self.requests
+            .send(Request::Command(command, reply))
+            .await
+            .map_err(|_| stopped())?;
+        answer.await.map_err(|_| stopped())?
+    }
+
+    /// Checks and stores an uploaded model; it is in the published state's library when this
+    /// returns.
+    pub async fn upload(&self, name: String, bytes: Vec<u8>) -> Result<ModelInfo, UploadError> {
+        let (reply, answer) = oneshot::channel();
+        let gone = || UploadError::Io {
+            name: String::new(),
+            source: std::io::Error::other("the bridge is shutting down"),
+        };
+        self.requests
+            .send(Request::Upload(name, bytes, reply))
+            .await
+            .map_err(|_| gone())?;
+        answer.await.map_err(|_| gone())?
+    }
+}
+
+fn stopped() -> CommandError {
+    CommandError::NotNow("the bridge is shutting down".to_owned())
+}
+
+struct ShowTask {
+    state: watch::Sender<Arc<ShowState>>,
+    file: ShowFile,
+    token: String,
+    library: ModelLibrary,
+    takes: PathBuf,
+    control: mpsc::Sender<PipelineControl>,
+}
+
+impl ShowTask {
+    async fn run(mut self, mut requests: mpsc::Receiver<Request>) {
+        let mut rescan = tokio::time::interval(RESCAN_EVERY);
+        rescan.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        loop {
+            tokio::select! {
+                request = requests.recv() => match request {
+                    None => break,
+                    Some(Request::Command(command, reply)) => {
+                        let result = self.command(command).await;
+                        reply.send(result).ok();
+                    }
+                    Some(Request::Upload(name, bytes, reply)) => {
+                        let library = self.library.clone();
+                        let stored = tokio::task::spawn_blocking(move || library.store(&name, &bytes))
+                            .await
+                            .unwrap_or_else(|err| Err(UploadError::Io {
+                                name: String::new(),
+                                source: std::io::Error::other(err),
+                            }));
+                        if let Ok(info) = &stored {
+                            tracing::info!("model {} uploaded ({} bytes)", info.name, info.size_bytes);
+                            self.rescan().await;
+                        }
+                        reply.send(stored).ok();
+                    }
+                },
+                _ = rescan.tick() => self.rescan().await,
+            }
+        }
+    }
+
+    async fn rescan(&mut self) {
+        let library = self.library.clone();
+        let Ok(models) = tokio::task::spawn_blocking(move || library.scan()).await else {
+            return;
+        };
+        if models != self.state.borrow().models {
+            let mut next = ShowState::clone(&self.state.borrow());
+            next.models = models;
+            next.revision = next.revision.wrapping_add(1);
+            self.state.send_replace(Arc::new(next));
+        }
+    }
+
+    async fn command(&mut self, command: Command) -> Result<(), CommandError> {
+        let mut next = ShowState::clone(&self.state.borrow());
+        let effect = next.apply(&command)?;
+        match effect {
+            Effect::None => {}
+            Effect::Swap(a, b) => self.tell_pipeline(PipelineControl::Swap(a, b)).await?,
+            Effect::StartRecording => {
+                let path = new_take_path(&self.takes);
+                let handle = std::fs::create_dir_all(&self.takes)
+                    .and_then(|()| Recorder::start(&path))
+                    .map_err(|err| {
+                        CommandError::NotNow(format!("cannot record to {}: {err}", path.display()))
+                    })?;
+                next.recording = Some(RecordingStatus {
+                    file: path
+                        .file_name()
+                        .map(|n| n.to_string_lossy().into_owned())
+                        .unwrap_or_default(),
+                    started_unix_micros: unix_time_micros(),
+                });
+                tracing::info!("recording to {}", path.display());
+                self.tell_pipeline(PipelineControl::Record(Some(handle)))
+                    .await?;
+            }
+            Effect::StopRecording => {
+                self.tell_pipeline(PipelineControl::Record(None)).await?;
+                tracing::info!("recording stopped");
+            }
+        }
+        let saved = SavedShow::new(self.token.clone(), next.clone());
+        let file = self.file.clone();
+        let written = tokio::task::spawn_blocking(move || file.save(&saved)).await;
+        match written {
+            Ok(Ok(())) => {}
+            // The show goes on: the change stands in memory and the next save tries again.
+            Ok(Err(err)) => tracing::error!("the show could not be saved: {err}"),
+            Err(err) => tracing::error!("the show could not be saved: {err}"),
+        }
+        self.state.send_replace(Arc::new(next));
+        Ok(())
+    }
+
+    async fn tell_pipeline(&self, control: PipelineControl) -> Result<(), CommandError> {
+        self.control.send(control).await.map_err(|_| stopped())
+    }
+}
+
+/// `takes/take-2026-12-12-103144.take`, with a number added if that exists.
+fn new_take_path(dir: &Path) -> PathBuf {
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let stamp = utc_stamp(secs);
+    let mut path = dir.join(format!("take-{stamp}.take"));
+    let mut n = 2;
+    while path.exists() {
+        path = dir.join(format!("take-{stamp}-{n}.take"));
+        n += 1;
+    }
+    path
+}
+
+/// `YYYY-MM-DD-hhmmss` in UTC (days to civil date: Howard Hinnant's algorithm).
+fn utc_stamp(unix_s: u64) -> String {
+    let days = (unix_s / 86_400) as i64;
+    let secs = unix_s % 86_400;
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}-{:02}{:02}{:02}",
+        secs / 3600,
+        secs / 60 % 60,
+        secs % 60
+    )
+}
+
+fn unix_time_micros() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_micros() as u64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn take_names_carry_the_utc_time() {
+        assert_eq!(utc_stamp(0), "1970-01-01-000000");
+        assert_eq!(utc_stamp(1_797_071_504), "2026-12-12-103144");
+        assert_eq!(utc_stamp(951_782_400), "2000-02-29-000000");
+    }
+}

@@ -1,0 +1,193 @@
+//! The show file: the show state and the operator token, written atomically (a temporary file,
+//! flushed to disk, renamed over the old one, the folder flushed), so a crash or `kill -9` at any
+//! moment leaves either the old state or the new one, never half of either.
+
+use std::fs::{self, File};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use shared::show::ShowState;
+
+/// The first field of every show file, so a stray JSON file is not taken for one.
+const FORMAT: &str = "kehastus-show";
+const FORMAT_VERSION: u32 = 1;
+
+/// Why the show file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// Reading or writing failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// The file is there but is not a show file this bridge can read.
+    #[error("{path} is not a readable show file: {reason}")]
+    Unreadable {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// What the show file holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SavedShow {
+    format: String,
+    format_version: u32,
+    /// The operator token.
+    pub token: String,
+    /// The show (its model list and recording are not kept: the folder and the moment decide).
+    pub show: ShowState,
+}
+
+impl SavedShow {
+    /// A show file's content.
+    pub fn new(token: String, show: ShowState) -> Self {
+        Self {
+            format: FORMAT.to_owned(),
+            format_version: FORMAT_VERSION,
+            token,
+            show,
+        }
+    }
+}
+
+/// Where the show lives on disk.
+#[derive(Clone, Debug)]
+pub struct ShowFile {
+    path: PathBuf,
+}
+
+impl ShowFile {
+    /// The show file at `path`.
+    pub fn new(path: PathBuf) -> Self {
+        Self { path }
+    }
+
+    /// Its path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Reads the show; `Ok(None)` when there is none yet.
+    pub fn load(&self) -> Result<Option<SavedShow>, StoreError> {
+        let text = match fs::read_to_string(&self.path) {
+            Ok(text) => text,
+            Err(err) if err.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(source) => {
+                return Err(StoreError::Io {
+                    path: self.path.clone(),
+                    source,
+                });
+            }
+        };
+        let unreadable = |reason: String| StoreError::Unreadable {
+            path: self.path.clone(),
+            reason,
+        };
+        let saved: SavedShow =
+            serde_json::from_str(&text).map_err(|e| unreadable(e.to_string()))?;
+        if saved.format != FORMAT || saved.format_version != FORMAT_VERSION {
+            return Err(unreadable(format!(
+                "format {:?} version {}, expected {FORMAT:?} version {FORMAT_VERSION}",
+                saved.format, saved.format_version
+            )));
+        }
+        if saved.token.len() < 16 {
+            return Err(unreadable("its operator token is too short".to_owned()));
+        }
+        saved.show.validate().map_err(unreadable)?;
+        Ok(Some(saved))
+    }
+
+    /// Writes the show atomically.
+    pub fn save(&self, saved: &SavedShow) -> Result<(), StoreError> {
+        let io = |source| StoreError::Io {
+            path: self.path.clone(),
+            source,
+        };
+        let mut saved = saved.clone();
+        saved.show.models.clear();
+        saved.show.recording = None;
+        // Pretty, so that a person can read it in an emergency.
+        let text =
+            serde_json::to_string_pretty(&saved).map_err(|e| io(std::io::Error::other(e)))?;
+        let dir = self.path.parent().unwrap_or(Path::new("."));
+        fs::create_dir_all(dir).map_err(io)?;
+        let tmp = self.path.with_extension("json.tmp");
+        let mut file = File::create(&tmp).map_err(io)?;
+        file.write_all(text.as_bytes()).map_err(io)?;
+        file.sync_all().map_err(io)?;
+        drop(file);
+        fs::rename(&tmp, &self.path).map_err(io)?;
+        sync_dir(dir);
+        Ok(())
+    }
+
+    /// Moves an unreadable show file aside (never deletes what a user made) and says where.
+    pub fn set_aside(&self) -> std::io::Result<PathBuf> {
+        let mut n = 1;
+        loop {
+            let aside = self.path.with_extension(format!("unreadable-{n}.json"));
+            if !aside.exists() {
+                fs::rename(&self.path, &aside)?;
+                return Ok(aside);
+            }
+            n += 1;
+        }
+    }
+}
+
+/// Makes a rename durable. Best effort: not every platform can open a folder for this.
+pub fn sync_dir(dir: &Path) {
+    if let Ok(dir) = File::open(dir) {
+        dir.sync_all().ok();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("kehastus-store-{name}-{}", std::process::id()));
+        fs::remove_dir_all(&dir).ok();
+        dir
+    }
+
+    #[test]
+    fn saves_and_loads_and_refuses_what_is_not_a_show() {
+        let dir = temp_dir("roundtrip");
+        let file = ShowFile::new(dir.join("show.json"));
+        assert!(file.load().expect("no file is fine").is_none());
+        let mut show = ShowState::default();
+        show.slots[1].visible = false;
+        show.revision = 9;
+        let saved = SavedShow::new("0123456789abcdef0123".to_owned(), show);
+        file.save(&saved).expect("saved");
+        assert_eq!(file.load().expect("loads"), Some(saved));
+        assert!(!dir.join("show.json.tmp").exists());
+
+        for bad in [
+            "{",
+            "{}",
+            r#"{"format":"other","format_version":1,"token":"x","show":{}}"#,
+        ] {
+            fs::write(file.path(), bad).expect("write");
+            let err = file.load().expect_err("refused");
+            assert!(
+                err.to_string().contains("not a readable show file"),
+                "{err}"
+            );
+        }
+        let aside = file.set_aside().expect("moved");
+        assert!(aside.exists() && !file.path().exists());
+        fs::remove_dir_all(&dir).ok();
+    }
+}

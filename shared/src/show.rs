@@ -1,0 +1,586 @@
+//! The show state the bridge owns and the commands that change it.
+//!
+//! [`ShowState::apply`] is the one place a command is checked and applied: a command that fails
+//! validation returns a [`CommandError`] (a sentence for the operator) and leaves the state as it
+//! was. Side effects outside the state (swapping performers, starting a recording) come back as
+//! an [`Effect`] for the bridge to carry out.
+
+use serde::{Deserialize, Serialize};
+
+use crate::filter::FilterSettings;
+use crate::frame::SLOT_COUNT;
+use crate::track::TrackSettings;
+
+/// The longest model file name accepted, bytes.
+pub const MAX_MODEL_NAME_LEN: usize = 64;
+
+/// The extensions a model file may have.
+pub const MODEL_EXTENSIONS: [&str; 3] = ["glb", "gltf", "vrm"];
+
+/// What the operator chose for one avatar slot.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SlotSettings {
+    /// A file of the model library, or `None` for the default mannequin in the slot's colour.
+    pub model: Option<String>,
+    /// Whether the avatar is drawn at all (the operator's hide/show).
+    pub visible: bool,
+    /// Whether the skeleton view is drawn for this slot.
+    pub skeleton: bool,
+    /// A tracking id kept on this slot whatever the tracker would do.
+    pub pinned_tracking_id: Option<u64>,
+}
+
+impl Default for SlotSettings {
+    fn default() -> Self {
+        Self {
+            model: None,
+            visible: true,
+            skeleton: false,
+            pinned_tracking_id: None,
+        }
+    }
+}
+
+/// Where the sensor is, as the operator set it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationSettings {
+    /// Level the scene with the floor plane the sensor reports (height and tilt from it).
+    pub use_floor_plane: bool,
+    /// Sensor height above the floor when no floor plane is used, metres (0..=5).
+    pub sensor_height_m: f32,
+    /// Turn of the scene about the vertical, degrees (−180..=180).
+    pub yaw_deg: f32,
+    /// Shift of the scene, metres in stage space (each within ±20).
+    pub offset_m: [f32; 3],
+    /// Show the performers as in a mirror.
+    pub mirror: bool,
+}
+
+impl Default for CalibrationSettings {
+    fn default() -> Self {
+        Self {
+            use_floor_plane: true,
+            sensor_height_m: 1.0,
+            yaw_deg: 0.0,
+            offset_m: [0.0; 3],
+            mirror: false,
+        }
+    }
+}
+
+impl CalibrationSettings {
+    /// Checks every value against its range.
+    pub fn validate(&self) -> Result<(), String> {
+        let checks = [
+            ("sensor height", self.sensor_height_m, 0.0, 5.0),
+            ("yaw", self.yaw_deg, -180.0, 180.0),
+            ("offset x", self.offset_m[0], -20.0, 20.0),
+            ("offset y", self.offset_m[1], -20.0, 20.0),
+            ("offset z", self.offset_m[2], -20.0, 20.0),
+        ];
+        for (name, value, min, max) in checks {
+            if !(value.is_finite() && (min..=max).contains(&value)) {
+                return Err(format!(
+                    "{name} must be between {min} and {max}, not {value}"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A file in the model library.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ModelInfo {
+    /// The file name, which is also its name in commands and its URL under `/models/`.
+    pub name: String,
+    /// Its size, bytes.
+    pub size_bytes: u64,
+    /// Why it cannot be used, if the bridge found it broken (a file copied into the folder by
+    /// hand; uploads are checked before they are accepted).
+    pub problem: Option<String>,
+}
+
+/// A recording in progress.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RecordingStatus {
+    /// The take's file name in the bridge's takes folder.
+    pub file: String,
+    /// When it started, microseconds since the Unix epoch.
+    pub started_unix_micros: u64,
+}
+
+/// Everything about the show that the operator decides, owned by the bridge.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ShowState {
+    /// Bumped by every change, so clients can tell states apart.
+    pub revision: u64,
+    /// Per avatar slot.
+    pub slots: [SlotSettings; SLOT_COUNT],
+    /// Smoothing.
+    pub filter: FilterSettings,
+    /// Slot assignment.
+    pub track: TrackSettings,
+    /// Sensor placement.
+    pub calibration: CalibrationSettings,
+    /// The recording in progress, if any.
+    pub recording: Option<RecordingStatus>,
+    /// The model library, sorted by name (the bridge fills this from its folder).
+    pub models: Vec<ModelInfo>,
+}
+
+/// What an operator asks the bridge to do.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Command {
+    /// Use a library model (or the default mannequin, `None`) for a slot.
+    SetModel {
+        /// Slot 0..6.
+        slot: u8,
+        /// A name from the model library.
+        model: Option<String>,
+    },
+    /// Hide or show a slot's avatar.
+    SetVisible {
+        /// Slot 0..6.
+        slot: u8,
+        /// Drawn or not.
+        visible: bool,
+    },
+    /// Show or hide a slot's skeleton view.
+    SetSkeleton {
+        /// Slot 0..6.
+        slot: u8,
+        /// Drawn or not.
+        skeleton: bool,
+    },
+    /// Keep a tracking id on a slot (`None` unpins).
+    Pin {
+        /// Slot 0..6.
+        slot: u8,
+        /// The performer's tracking id, as the frames report it.
+        tracking_id: Option<u64>,
+    },
+    /// Exchange the performers of two slots.
+    Swap {
+        /// One slot.
+        a: u8,
+        /// The other.
+        b: u8,
+    },
+    /// New smoothing settings.
+    SetFilter(FilterSettings),
+    /// New tracking settings.
+    SetTrack(TrackSettings),
+    /// New calibration.
+    SetCalibration(CalibrationSettings),
+    /// Start recording a take.
+    StartRecording,
+    /// Stop the recording.
+    StopRecording,
+}
+
+/// What the bridge must do beyond changing the state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Effect {
+    /// Nothing: the new state says it all.
+    None,
+    /// Exchange the performers of two slots in the tracker.
+    Swap(usize, usize),
+    /// Open a take and start recording (the bridge fills in [`ShowState::recording`]).
+    StartRecording,
+    /// Close the take.
+    StopRecording,
+}
+
+/// Why a command was refused. Every variant reads as a sentence for the operator.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum CommandError {
+    /// Slot out of range.
+    #[error("there is no slot {number}: slots are 1 to {SLOT_COUNT}")]
+    UnknownSlot {
+        /// The slot as the operator counts them (from 1).
+        number: u16,
+    },
+    /// A model name that is not in the library.
+    #[error("there is no model {0:?} in the library")]
+    UnknownModel(String),
+    /// A model name that could never be a library file.
+    #[error("{0}")]
+    BadModelName(String),
+    /// A value out of its range.
+    #[error("{0}")]
+    OutOfRange(String),
+    /// A command that makes no sense in the current state.
+    #[error("{0}")]
+    NotNow(String),
+    /// The client may watch but not change anything.
+    #[error("this client cannot change the show: {0}")]
+    NotAllowed(String),
+}
+
+/// Checks that a model name is a plain file name the library could hold: 1 to 64 bytes of
+/// letters, digits, `-`, `_`, `.` and spaces, not starting with a dot, ending in `.glb`, `.gltf`
+/// or `.vrm`. Anything path-like (`../x.glb`, `a/b.glb`) fails.
+pub fn validate_model_name(name: &str) -> Result<(), CommandError> {
+    let bad = |why: &str| {
+        Err(CommandError::BadModelName(format!(
+            "model name {name:?} {why}"
+        )))
+    };
+    if name.is_empty() || name.len() > MAX_MODEL_NAME_LEN {
+        return bad(&format!("must be 1 to {MAX_MODEL_NAME_LEN} bytes long"));
+    }
+    if name.starts_with('.') || name.starts_with(' ') || name.ends_with(' ') {
+        return bad("must not start with a dot or a space");
+    }
+    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.' | ' ');
+    if !name.chars().all(allowed) {
+        return bad("may hold only letters, digits, '-', '_', '.' and spaces");
+    }
+    let extension = name
+        .rsplit_once('.')
+        .map(|(_, ext)| ext.to_ascii_lowercase());
+    if !extension.is_some_and(|ext| MODEL_EXTENSIONS.contains(&ext.as_str())) {
+        return bad("must end in .glb, .gltf or .vrm");
+    }
+    Ok(())
+}
+
+impl ShowState {
+    /// Checks `command` against this state and applies it; on an error nothing has changed.
+    /// The revision is bumped on success.
+    pub fn apply(&mut self, command: &Command) -> Result<Effect, CommandError> {
+        let effect = match command {
+            Command::SetModel { slot, model } => {
+                let slot = self.slot_index(*slot)?;
+                if let Some(name) = model {
+                    validate_model_name(name)?;
+                    match self.models.iter().find(|m| &m.name == name) {
+                        None => return Err(CommandError::UnknownModel(name.clone())),
+                        Some(ModelInfo {
+                            problem: Some(problem),
+                            ..
+                        }) => {
+                            return Err(CommandError::NotNow(format!(
+                                "{name} cannot be used: {problem}"
+                            )));
+                        }
+                        Some(_) => {}
+                    }
+                }
+                self.slots[slot].model = model.clone();
+                Effect::None
+            }
+            Command::SetVisible { slot, visible } => {
+                let slot = self.slot_index(*slot)?;
+                self.slots[slot].visible = *visible;
+                Effect::None
+            }
+            Command::SetSkeleton { slot, skeleton } => {
+                let slot = self.slot_index(*slot)?;
+                self.slots[slot].skeleton = *skeleton;
+                Effect::None
+            }
+            Command::Pin { slot, tracking_id } => {
+                let slot = self.slot_index(*slot)?;
+                // An id lives on one slot at most: pinning it here unpins it elsewhere.
+                if tracking_id.is_some() {
+                    for other in &mut self.slots {
+                        if other.pinned_tracking_id == *tracking_id {
+                            other.pinned_tracking_id = None;
+                        }
+                    }
+                }
+                self.slots[slot].pinned_tracking_id = *tracking_id;
+                Effect::None
+            }
+            Command::Swap { a, b } => {
+                let (a, b) = (self.slot_index(*a)?, self.slot_index(*b)?);
+                if a == b {
+                    return Err(CommandError::NotNow(format!(
+                        "slot {} cannot swap with itself",
+                        a + 1
+                    )));
+                }
+                // Pins follow the performers.
+                let (pin_a, pin_b) = (
+                    self.slots[a].pinned_tracking_id,
+                    self.slots[b].pinned_tracking_id,
+                );
+                self.slots[a].pinned_tracking_id = pin_b;
+                self.slots[b].pinned_tracking_id = pin_a;
+                Effect::Swap(a, b)
+            }
+            Command::SetFilter(filter) => {
+                filter.validate().map_err(CommandError::OutOfRange)?;
+                self.filter = *filter;
+                Effect::None
+            }
+            Command::SetTrack(track) => {
+                track.validate().map_err(CommandError::OutOfRange)?;
+                self.track = *track;
+                Effect::None
+            }
+            Command::SetCalibration(calibration) => {
+                calibration.validate().map_err(CommandError::OutOfRange)?;
+                self.calibration = *calibration;
+                Effect::None
+            }
+            Command::StartRecording => {
+                if let Some(recording) = &self.recording {
+                    return Err(CommandError::NotNow(format!(
+                        "already recording to {}",
+                        recording.file
+                    )));
+                }
+                Effect::StartRecording
+            }
+            Command::StopRecording => {
+                if self.recording.is_none() {
+                    return Err(CommandError::NotNow("nothing is being recorded".to_owned()));
+                }
+                self.recording = None;
+                Effect::StopRecording
+            }
+        };
+        self.revision = self.revision.wrapping_add(1);
+        Ok(effect)
+    }
+
+    /// Checks a state read from disk or the wire: every value in range, every slot's model a
+    /// valid name. Models missing from the library are allowed (a file may be gone; the slot
+    /// then shows the default avatar and the dashboard says why).
+    pub fn validate(&self) -> Result<(), String> {
+        self.filter.validate()?;
+        self.track.validate()?;
+        self.calibration.validate()?;
+        for (i, slot) in self.slots.iter().enumerate() {
+            if let Some(name) = &slot.model {
+                validate_model_name(name).map_err(|e| format!("slot {}: {e}", i + 1))?;
+            }
+        }
+        if self.models.len() > 10_000 {
+            return Err(format!("{} models is too many", self.models.len()));
+        }
+        for model in &self.models {
+            validate_model_name(&model.name).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+
+    fn slot_index(&self, slot: u8) -> Result<usize, CommandError> {
+        let index = usize::from(slot);
+        if index < self.slots.len() {
+            Ok(index)
+        } else {
+            Err(CommandError::UnknownSlot {
+                number: u16::from(slot) + 1,
+            })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::PositionFilterKind;
+
+    fn with_models(names: &[&str]) -> ShowState {
+        ShowState {
+            models: names
+                .iter()
+                .map(|n| ModelInfo {
+                    name: (*n).to_owned(),
+                    size_bytes: 1000,
+                    problem: n.starts_with("broken").then(|| "not a glTF".to_owned()),
+                })
+                .collect(),
+            ..ShowState::default()
+        }
+    }
+
+    /// Applies a command that must fail and checks that nothing changed.
+    fn refused(state: &mut ShowState, command: Command) -> CommandError {
+        let before = state.clone();
+        let err = state.apply(&command).expect_err("should be refused");
+        assert_eq!(*state, before, "{command:?} changed the state");
+        err
+    }
+
+    #[test]
+    fn model_names_that_are_paths_or_odd_are_refused() {
+        for name in [
+            "../../etc/passwd",
+            "../x.glb",
+            "a/b.glb",
+            "a\\b.glb",
+            "/etc/x.glb",
+            ".hidden.glb",
+            "",
+            "x.exe",
+            "x.glb\0",
+            "noext",
+            "ümlaut.glb",
+            &"a".repeat(200),
+            "C:x.glb",
+        ] {
+            assert!(validate_model_name(name).is_err(), "{name:?} accepted");
+        }
+        for name in ["robot.glb", "Alicia Solid.vrm", "a-b_c.1.GLTF"] {
+            assert_eq!(validate_model_name(name), Ok(()), "{name:?}");
+        }
+    }
+
+    #[test]
+    fn set_model_needs_a_library_model_and_a_real_slot() {
+        let mut state = with_models(&["robot.glb", "broken.glb"]);
+        assert_eq!(
+            state.apply(&Command::SetModel {
+                slot: 0,
+                model: Some("robot.glb".to_owned())
+            }),
+            Ok(Effect::None)
+        );
+        assert_eq!(state.slots[0].model.as_deref(), Some("robot.glb"));
+        assert_eq!(state.revision, 1);
+        let err = refused(
+            &mut state,
+            Command::SetModel {
+                slot: 1,
+                model: Some("missing.glb".to_owned()),
+            },
+        );
+        assert!(
+            err.to_string().contains("no model \"missing.glb\""),
+            "{err}"
+        );
+        let err = refused(
+            &mut state,
+            Command::SetModel {
+                slot: 1,
+                model: Some("../../etc/passwd".to_owned()),
+            },
+        );
+        assert!(matches!(err, CommandError::BadModelName(_)), "{err}");
+        let err = refused(
+            &mut state,
+            Command::SetModel {
+                slot: 1,
+                model: Some("broken.glb".to_owned()),
+            },
+        );
+        assert_eq!(err.to_string(), "broken.glb cannot be used: not a glTF");
+        let err = refused(
+            &mut state,
+            Command::SetModel {
+                slot: 6,
+                model: None,
+            },
+        );
+        assert_eq!(err.to_string(), "there is no slot 7: slots are 1 to 6");
+        let err = refused(
+            &mut state,
+            Command::SetVisible {
+                slot: 255,
+                visible: false,
+            },
+        );
+        assert_eq!(err.to_string(), "there is no slot 256: slots are 1 to 6");
+        state
+            .apply(&Command::SetModel {
+                slot: 0,
+                model: None,
+            })
+            .expect("back to the default");
+        assert_eq!(state.slots[0].model, None);
+    }
+
+    #[test]
+    fn hostile_numbers_are_refused() {
+        let mut state = ShowState::default();
+        for value in [f32::NAN, f32::INFINITY, -1.0, 1e30] {
+            let mut filter = FilterSettings::default();
+            filter.one_euro.min_cutoff_hz = value;
+            refused(&mut state, Command::SetFilter(filter));
+            let track = TrackSettings {
+                grace_s: value,
+                ..TrackSettings::default()
+            };
+            refused(&mut state, Command::SetTrack(track));
+            let calibration = CalibrationSettings {
+                sensor_height_m: value,
+                ..CalibrationSettings::default()
+            };
+            refused(&mut state, Command::SetCalibration(calibration));
+            let calibration = CalibrationSettings {
+                offset_m: [0.0, 0.0, value * 100.0],
+                ..CalibrationSettings::default()
+            };
+            refused(&mut state, Command::SetCalibration(calibration));
+        }
+        let filter = FilterSettings {
+            kind: PositionFilterKind::MovingAverage,
+            moving_average_frames: 255,
+            ..FilterSettings::default()
+        };
+        refused(&mut state, Command::SetFilter(filter));
+        let good = FilterSettings {
+            kind: PositionFilterKind::MovingAverage,
+            ..FilterSettings::default()
+        };
+        state.apply(&Command::SetFilter(good)).expect("valid");
+        assert_eq!(state.filter.kind, PositionFilterKind::MovingAverage);
+    }
+
+    #[test]
+    fn pins_live_on_one_slot_and_follow_swaps() {
+        let mut state = ShowState::default();
+        let pin = |slot, id| Command::Pin {
+            slot,
+            tracking_id: Some(id),
+        };
+        state.apply(&pin(0, 7)).expect("pin");
+        state.apply(&pin(3, 7)).expect("pin moves");
+        assert_eq!(state.slots[0].pinned_tracking_id, None);
+        assert_eq!(state.slots[3].pinned_tracking_id, Some(7));
+        assert_eq!(
+            state.apply(&Command::Swap { a: 3, b: 5 }),
+            Ok(Effect::Swap(3, 5))
+        );
+        assert_eq!(state.slots[5].pinned_tracking_id, Some(7));
+        refused(&mut state, Command::Swap { a: 2, b: 2 });
+        refused(&mut state, Command::Swap { a: 2, b: 9 });
+    }
+
+    #[test]
+    fn recording_starts_once_and_stops_once() {
+        let mut state = ShowState::default();
+        refused(&mut state, Command::StopRecording);
+        assert_eq!(
+            state.apply(&Command::StartRecording),
+            Ok(Effect::StartRecording)
+        );
+        state.recording = Some(RecordingStatus {
+            file: "take.khtake".to_owned(),
+            started_unix_micros: 1,
+        });
+        let err = refused(&mut state, Command::StartRecording);
+        assert!(err.to_string().contains("already recording"));
+        assert_eq!(
+            state.apply(&Command::StopRecording),
+            Ok(Effect::StopRecording)
+        );
+        assert_eq!(state.recording, None);
+    }
+
+    #[test]
+    fn a_loaded_state_is_checked() {
+        let mut state = ShowState::default();
+        assert_eq!(state.validate(), Ok(()));
+        state.slots[2].model = Some("../secret.glb".to_owned());
+        assert!(state.validate().unwrap_err().contains("slot 3"));
+        let mut state = ShowState::default();
+        state.calibration.yaw_deg = f32::NAN;
+        assert!(state.validate().is_err());
+    }
+}

@@ -1,0 +1,213 @@
+//! The operator page runs the show and the stage follows: in one headless Chromium the
+//! dashboard (as a 1024×768 tablet, with the operator token) changes slot 1's model and hides
+//! slot 2 by clicking where those controls are; in another the stage shows both, on its pixels.
+//! A model that breaks in the library falls back to the default avatar with a message.
+//!
+//! egui draws into a canvas, so there is no DOM to click: the same dashboard is laid out
+//! natively (egui_kittest) at the same size to find where each control is.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use integration_tests::chromium::Chromium;
+use integration_tests::{
+    command, connect_with_token, http, spawn_bridge_with, temp_dir, test_output_dir,
+};
+use serde_json::json;
+use shared::Role;
+use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
+use shared::show::{Command, ShowState};
+use web::operator::{LinkStatus, OperatorView, Panel, dashboard_ui};
+
+use crate::browser::{count, decode, hue_distance, pixel_hue, prerequisites, screen_hue};
+
+/// A colour no slot has: the uploaded model's avatars are told apart by it.
+const PINK: [f32; 3] = [0.95, 0.25, 0.6];
+const TABLET: egui::Vec2 = egui::vec2(1024.0, 768.0);
+
+async fn click(chromium: &mut Chromium, at: egui::Pos2) -> anyhow::Result<()> {
+    let event = |kind: &str| json!({"type": kind, "x": at.x, "y": at.y, "button": "left", "buttons": 1, "clickCount": 1});
+    chromium
+        .call(
+            "Input.dispatchMouseEvent",
+            json!({"type": "mouseMoved", "x": at.x, "y": at.y}),
+        )
+        .await?;
+    tokio::time::sleep(Duration::from_millis(150)).await;
+    chromium
+        .call("Input.dispatchMouseEvent", event("mousePressed"))
+        .await?;
+    tokio::time::sleep(Duration::from_millis(80)).await;
+    chromium
+        .call("Input.dispatchMouseEvent", event("mouseReleased"))
+        .await?;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    Ok(())
+}
+
+async fn api_state(addr: SocketAddr) -> anyhow::Result<ShowState> {
+    let (_, body) = http("GET", &format!("http://{addr}/api/state"), &[], &[]).await?;
+    Ok(serde_json::from_str(&body)?)
+}
+
+/// Pixels of the stage screenshot whose hue is `linear`'s.
+fn pixels_of(shot: &image::RgbaImage, linear: [f32; 3]) -> usize {
+    let target = screen_hue(linear);
+    count(shot, |p| {
+        pixel_hue(p).is_some_and(|h| hue_distance(h, target) < 10.0)
+    })
+}
+
+#[tokio::test]
+async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> {
+    let Some(binary) = prerequisites()? else {
+        return Ok(());
+    };
+    let data = temp_dir("browser-show");
+    let bridge = spawn_bridge_with(SocketAddr::from(([127, 0, 0, 1], 0)), data.clone()).await?;
+    let addr = bridge.local_addr();
+    let token = bridge.token().to_owned();
+    let base = format!("http://{addr}");
+    for name in ["pink.glb", "spare.glb"] {
+        let auth = format!("Bearer {token}");
+        let (status, body) = http(
+            "POST",
+            &format!("{base}/api/models?name={name}"),
+            &[("Authorization", &auth)],
+            &mannequin_glb(PINK),
+        )
+        .await?;
+        anyhow::ensure!(status == 201, "upload {name}: {status} {body}");
+    }
+
+    let mut stage = Chromium::launch(&binary).await?;
+    stage.navigate(&format!("{base}/")).await?;
+    stage
+        .wait_for(
+            "window.kehastusStage && kehastusStage.avatars >= 2 && kehastusStage.showRevision >= 0",
+            Duration::from_secs(60),
+        )
+        .await?;
+    let before = decode(&stage.screenshot().await?)?;
+    assert!(pixels_of(&before, PINK) < 50, "pink before any change");
+
+    let mut operator = Chromium::launch(&binary).await?;
+    operator
+        .call(
+            "Emulation.setDeviceMetricsOverride",
+            json!({"width": TABLET.x, "height": TABLET.y, "deviceScaleFactor": 1, "mobile": false}),
+        )
+        .await?;
+    operator
+        .navigate(&format!("{base}/operator?token={token}"))
+        .await?;
+    operator
+        .wait_for(
+            "window.kehastusOperator && kehastusOperator.access === 'control' \
+             && kehastusOperator.showRevision >= 0 && kehastusOperator.status === 'connected'",
+            Duration::from_secs(60),
+        )
+        .await?;
+    tokio::time::sleep(Duration::from_millis(500)).await;
+
+    // Where the controls are: the dashboard laid out natively on the same tablet.
+    let view = OperatorView {
+        link: LinkStatus::Connected,
+        access: Some(shared::protocol::Access::Control),
+        show: Some(api_state(addr).await?),
+        bridge_version: Some(env!("CARGO_PKG_VERSION").to_owned()),
+        frames_per_s: 30.0,
+        ..OperatorView::default()
+    };
+    let mut layout = Harness::builder().with_size(TABLET).build_ui_state(
+        |ui, (view, panel): &mut (OperatorView, Panel)| {
+            dashboard_ui(ui, view, panel);
+        },
+        (view, Panel::Slots),
+    );
+    let picker = match layout.get_all_by_label("Model").next() {
+        Some(node) => {
+            node.click();
+            node.rect()
+        }
+        None => anyhow::bail!("no model picker"),
+    };
+    layout.run();
+    let pink_item = layout.get_by_label("pink.glb").rect();
+    layout.get_by_label("pink.glb").click();
+    layout.run();
+    let hide_slot_2 = layout
+        .get_all_by_label("Hide avatar")
+        .nth(1)
+        .map(|n| n.rect());
+    let hide_slot_2 = hide_slot_2.ok_or_else(|| anyhow::anyhow!("no second Hide button"))?;
+
+    click(&mut operator, picker.center()).await?;
+    click(&mut operator, pink_item.center()).await?;
+    click(&mut operator, hide_slot_2.center()).await?;
+    let shot = decode(&operator.screenshot().await?)?;
+    shot.save(test_output_dir().join("operator-show-changed.png"))?;
+
+    let models = stage
+        .wait_for(
+            "kehastusStage.slotModels.startsWith('pink.glb,hidden,') && kehastusStage.slotModels",
+            Duration::from_secs(20),
+        )
+        .await
+        .map_err(|err| {
+            anyhow::anyhow!(
+                "the stage did not follow the dashboard: {err:#}\ndashboard console:\n{}",
+                operator.console()
+            )
+        })?;
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let after = decode(&stage.screenshot().await?)?;
+    after.save(test_output_dir().join("stage-show-changed.png"))?;
+    let pink = pixels_of(&after, PINK);
+    let slot_2 = pixels_of(&after, SLOT_COLORS[1]);
+    let slot_2_before = pixels_of(&before, SLOT_COLORS[1]);
+    assert!(
+        pink > 300,
+        "slot 1 in its new model: only {pink} pink pixels"
+    );
+    assert!(
+        slot_2 < 50,
+        "slot 2 hidden, yet {slot_2} of its blue pixels ({slot_2_before} before)"
+    );
+
+    // A model that breaks in the library: the slot falls back with a reason on the page.
+    let (mut ws, _, _) = connect_with_token(addr, Role::Operator, Some(&token)).await?;
+    let assign = Command::SetModel {
+        slot: 2,
+        model: Some("spare.glb".to_owned()),
+    };
+    assert_eq!(command(&mut ws, 1, assign).await?, Ok(()));
+    stage
+        .wait_for(
+            "kehastusStage.slotModels.split(',')[2] === 'spare.glb'",
+            Duration::from_secs(20),
+        )
+        .await?;
+    std::fs::write(data.join("models/spare.glb"), b"glTF but not really")?;
+    let problems = stage
+        .wait_for(
+            "kehastusStage.problems.includes('Slot 3: spare.glb cannot be shown') \
+             && kehastusStage.slotModels.split(',')[2] === 'fallback' \
+             && kehastusStage.avatars >= 2 \
+             && document.getElementById('stage-problems').offsetHeight > 0 \
+             && kehastusStage.problems",
+            Duration::from_secs(20),
+        )
+        .await?;
+    let broken = decode(&stage.screenshot().await?)?;
+    broken.save(test_output_dir().join("stage-model-broken.png"))?;
+
+    println!(
+        "stage after the dashboard's changes: {models}; pink {pink} px, slot 2 blue {slot_2} px (was {slot_2_before}); {problems}"
+    );
+    stage.close().await;
+    operator.close().await;
+    bridge.shutdown().await
+}

@@ -1,0 +1,240 @@
+//! The show state over the wire: dashboards with and without the operator token, commands and
+//! their refusals, the model library and uploads, and a restart that brings the show back.
+
+use std::net::SocketAddr;
+
+use integration_tests::{
+    command, connect_with_token, http, next_show, spawn_bridge_with, temp_dir,
+};
+use shared::Role;
+use shared::avatar::mannequin::mannequin_glb;
+use shared::filter::{FilterSettings, PositionFilterKind};
+use shared::protocol::Access;
+use shared::show::{Command, ShowState};
+
+fn loopback() -> SocketAddr {
+    SocketAddr::from(([127, 0, 0, 1], 0))
+}
+
+async fn api_state(addr: SocketAddr) -> anyhow::Result<ShowState> {
+    let (status, body) = http("GET", &format!("http://{addr}/api/state"), &[], &[]).await?;
+    anyhow::ensure!(status == 200, "GET /api/state: {status} {body}");
+    Ok(serde_json::from_str(&body)?)
+}
+
+async fn upload(
+    addr: SocketAddr,
+    name: &str,
+    token: Option<&str>,
+    bytes: &[u8],
+) -> anyhow::Result<(u16, String)> {
+    let auth = token.map(|t| format!("Bearer {t}"));
+    let headers: Vec<(&str, &str)> = auth.iter().map(|a| ("Authorization", a.as_str())).collect();
+    let name = name.replace(' ', "%20").replace('/', "%2F");
+    http(
+        "POST",
+        &format!("http://{addr}/api/models?name={name}"),
+        &headers,
+        bytes,
+    )
+    .await
+}
+
+#[tokio::test]
+async fn two_dashboards_agree_and_a_viewer_changes_nothing() -> anyhow::Result<()> {
+    let bridge = spawn_bridge_with(loopback(), temp_dir("show-two")).await?;
+    let addr = bridge.local_addr();
+    let token = bridge.token().to_owned();
+
+    let (mut a, access, note) = connect_with_token(addr, Role::Operator, Some(&token)).await?;
+    assert_eq!((access, note), (Access::Control, None));
+    let (mut b, access, _) = connect_with_token(addr, Role::Operator, Some(&token)).await?;
+    assert_eq!(access, Access::Control);
+    let first = next_show(&mut b, 0).await?;
+    assert!(first.models.is_empty());
+
+    // A model uploaded from one dashboard is in every dashboard's library.
+    let glb = mannequin_glb([0.9, 0.5, 0.1]);
+    let (status, body) = upload(addr, "orange.glb", Some(&token), &glb).await?;
+    assert_eq!(status, 201, "{body}");
+    let seen = next_show(&mut b, first.revision + 1).await?;
+    assert_eq!(seen.models.len(), 1);
+    assert_eq!(seen.models[0].name, "orange.glb");
+    let (status, served) =
+        http("GET", &format!("http://{addr}/models/orange.glb"), &[], &[]).await?;
+    assert_eq!(status, 200);
+    assert!(!served.is_empty());
+
+    // A assigns it and hides slot 2; B sees both.
+    let set = Command::SetModel {
+        slot: 0,
+        model: Some("orange.glb".to_owned()),
+    };
+    assert_eq!(command(&mut a, 1, set).await?, Ok(()));
+    let hide = Command::SetVisible {
+        slot: 1,
+        visible: false,
+    };
+    assert_eq!(command(&mut a, 2, hide).await?, Ok(()));
+    let after = api_state(addr).await?;
+    let seen = next_show(&mut b, after.revision).await?;
+    assert_eq!(seen.slots[0].model.as_deref(), Some("orange.glb"));
+    assert!(!seen.slots[1].visible);
+    assert_eq!(seen, after, "the dashboards and /api/state agree");
+
+    // Bad commands get a reason and change nothing.
+    let reply = command(
+        &mut a,
+        3,
+        Command::SetModel {
+            slot: 2,
+            model: Some("../../etc/passwd".to_owned()),
+        },
+    )
+    .await?;
+    assert!(
+        reply
+            .as_ref()
+            .is_err_and(|e| e.contains("must not start with a dot")),
+        "{reply:?}"
+    );
+    let reply = command(
+        &mut a,
+        4,
+        Command::SetVisible {
+            slot: 9,
+            visible: true,
+        },
+    )
+    .await?;
+    assert_eq!(
+        reply,
+        Err("there is no slot 10: slots are 1 to 6".to_owned())
+    );
+    let mut filter = FilterSettings::default();
+    filter.one_euro.beta_hz_per_m_s = f32::NAN;
+    let reply = command(&mut a, 5, Command::SetFilter(filter)).await?;
+    assert!(reply.is_err(), "NaN accepted");
+    assert_eq!(api_state(addr).await?, after);
+
+    // A viewer without the token, and one with a wrong token, can watch but not change.
+    let (mut viewer, access, note) = connect_with_token(addr, Role::Preview, None).await?;
+    assert_eq!((access, note), (Access::Watch, None));
+    let (mut wrong, access, note) = connect_with_token(
+        addr,
+        Role::Operator,
+        Some("0123456789abcdef0123456789abcdef"),
+    )
+    .await?;
+    assert_eq!(access, Access::Watch);
+    assert!(note.is_some_and(|n| n.contains("token is wrong")));
+    let (_, _, note) = connect_with_token(addr, Role::Operator, None).await?;
+    assert!(note.is_some_and(|n| n.contains("no operator token")));
+    for ws in [&mut viewer, &mut wrong] {
+        let show = Command::SetVisible {
+            slot: 1,
+            visible: true,
+        };
+        let reply = command(ws, 6, show).await?;
+        assert!(
+            reply
+                .as_ref()
+                .is_err_and(|e| e.contains("cannot change the show")),
+            "{reply:?}"
+        );
+    }
+    assert_eq!(api_state(addr).await?, after);
+    // And uploads need the token.
+    let (status, body) = upload(addr, "sneaky.glb", None, &glb).await?;
+    assert_eq!(status, 401, "{body}");
+    let (status, body) = upload(addr, "sneaky.glb", Some("nope"), &glb).await?;
+    assert_eq!(status, 401);
+    assert!(body.contains("token is wrong"), "{body}");
+    assert_eq!(api_state(addr).await?.models.len(), 1);
+    bridge.shutdown().await
+}
+
+#[tokio::test]
+async fn broken_uploads_are_refused_and_leave_no_file() -> anyhow::Result<()> {
+    let data = temp_dir("show-upload");
+    let bridge = spawn_bridge_with(loopback(), data.clone()).await?;
+    let addr = bridge.local_addr();
+    let token = bridge.token().to_owned();
+    let glb = mannequin_glb([0.1, 0.8, 0.3]);
+    let cases: [(&str, Vec<u8>, u16, &str); 4] = [
+        (
+            "junk.glb",
+            b"GIF89a not a model".to_vec(),
+            422,
+            "not a readable",
+        ),
+        ("half.glb", glb[..glb.len() / 3].to_vec(), 422, "refused"),
+        ("../escape.glb", glb.clone(), 422, "model name"),
+        ("notes.txt", glb.clone(), 422, "must end in"),
+    ];
+    for (name, bytes, status, reason) in cases {
+        let (got, body) = upload(addr, name, Some(&token), &bytes).await?;
+        assert_eq!(got, status, "{name}: {body}");
+        assert!(body.contains(reason), "{name}: {body}");
+    }
+    let too_big = vec![0u8; bridge::show::library::MAX_MODEL_BYTES + 10];
+    let (got, body) = upload(addr, "huge.glb", Some(&token), &too_big).await?;
+    assert_eq!(got, 413, "{body}");
+    let files: Vec<_> = std::fs::read_dir(data.join("models"))?
+        .filter_map(Result::ok)
+        .map(|e| e.file_name())
+        .collect();
+    assert!(files.is_empty(), "left behind: {files:?}");
+    assert!(!data.join("escape.glb").exists());
+    assert!(api_state(addr).await?.models.is_empty());
+    bridge.shutdown().await
+}
+
+#[tokio::test]
+async fn a_restarted_bridge_brings_the_show_back() -> anyhow::Result<()> {
+    let data = temp_dir("show-restart");
+    let bridge = spawn_bridge_with(loopback(), data.clone()).await?;
+    let addr = bridge.local_addr();
+    let token = bridge.token().to_owned();
+    let (status, body) = upload(
+        addr,
+        "teal.glb",
+        Some(&token),
+        &mannequin_glb([0.1, 0.7, 0.7]),
+    )
+    .await?;
+    assert_eq!(status, 201, "{body}");
+    let (mut ws, _, _) = connect_with_token(addr, Role::Operator, Some(&token)).await?;
+    let commands = [
+        Command::SetModel {
+            slot: 3,
+            model: Some("teal.glb".to_owned()),
+        },
+        Command::SetVisible {
+            slot: 4,
+            visible: false,
+        },
+        Command::SetSkeleton {
+            slot: 0,
+            skeleton: true,
+        },
+        Command::SetFilter(FilterSettings {
+            kind: PositionFilterKind::Holt,
+            ..FilterSettings::default()
+        }),
+    ];
+    for (id, c) in commands.into_iter().enumerate() {
+        assert_eq!(command(&mut ws, id as u32, c).await?, Ok(()));
+    }
+    let before = api_state(addr).await?;
+    drop(ws);
+    bridge.shutdown().await?;
+
+    let bridge = spawn_bridge_with(loopback(), data).await?;
+    assert_eq!(bridge.token(), token, "the token is kept with the show");
+    let after = api_state(bridge.local_addr()).await?;
+    assert_eq!(after.slots, before.slots);
+    assert_eq!(after.filter, before.filter);
+    assert_eq!(after.models, before.models);
+    bridge.shutdown().await
+}

@@ -1,0 +1,382 @@
+//! The operator dashboard's panels: plain `_ui` functions over [`OperatorView`] that return the
+//! operator's [`Action`]s, so they run natively in tests and in the browser alike.
+//!
+//! Tablet first: big text and touch targets, and a layout that works at 1024×768 in portrait
+//! and landscape. Without the operator token every control is shown but disabled.
+
+mod settings;
+mod slots;
+mod stage_map;
+mod status;
+
+use egui::{Color32, RichText};
+use shared::protocol::{Access, BridgeStatus};
+use shared::show::{Command, ShowState};
+use shared::{SLOT_COUNT, StageFrame};
+
+pub use self::settings::{calibration_ui, filters_ui};
+pub use self::slots::{slot_card_ui, slots_ui, state_name};
+pub use self::stage_map::stage_map_ui;
+pub use self::status::{clients_ui, source_ui};
+
+/// The seed's "Tracking" green.
+pub const TRACKING_GREEN: Color32 = Color32::from_rgb(40, 190, 80);
+/// The seed's "Not Tracking" red.
+pub const NOT_TRACKING_RED: Color32 = Color32::from_rgb(215, 50, 50);
+
+/// How the dashboard's link to the bridge stands.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum LinkStatus {
+    /// Trying to reach the bridge.
+    #[default]
+    Connecting,
+    /// Receiving frames.
+    Connected,
+    /// The bridge cannot be reached; retrying.
+    Lost {
+        /// Why, as far as the browser says.
+        reason: String,
+    },
+    /// The bridge refused this page (e.g. another protocol version).
+    Refused {
+        /// The bridge's reason.
+        reason: String,
+    },
+}
+
+/// A line for the operator: the answer to their last action.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Notice {
+    /// What happened.
+    pub text: String,
+    /// Whether it went wrong.
+    pub error: bool,
+}
+
+/// Everything the dashboard shows.
+#[derive(Clone, Debug, Default)]
+pub struct OperatorView {
+    /// The link to the bridge.
+    pub link: LinkStatus,
+    /// The newest frame.
+    pub latest: Option<StageFrame>,
+    /// The bridge's version, from its Hello.
+    pub bridge_version: Option<String>,
+    /// Frames received per second.
+    pub frames_per_s: f32,
+    /// What this dashboard may do, once the bridge said.
+    pub access: Option<Access>,
+    /// Why it may only watch.
+    pub access_note: Option<String>,
+    /// The show, as the bridge last sent it.
+    pub show: Option<ShowState>,
+    /// The bridge's health, once a second.
+    pub status: Option<BridgeStatus>,
+    /// The answer to the last command or upload.
+    pub notice: Option<Notice>,
+    /// The time now, microseconds since the Unix epoch (for the recording's length).
+    pub now_unix_micros: u64,
+}
+
+impl OperatorView {
+    /// For each slot, whether it shows "Tracking".
+    pub fn tracking(&self) -> [bool; SLOT_COUNT] {
+        let mut out = [false; SLOT_COUNT];
+        if let Some(frame) = &self.latest {
+            for (flag, slot) in out.iter_mut().zip(&frame.slots) {
+                *flag = slot.state.is_tracking();
+            }
+        }
+        out
+    }
+
+    /// Whether the controls work: connected, with the operator token, and the show known.
+    pub fn can_control(&self) -> bool {
+        self.link == LinkStatus::Connected
+            && self.access == Some(Access::Control)
+            && self.show.is_some()
+    }
+}
+
+/// What the operator asked for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Action {
+    /// A command for the bridge.
+    Command(Command),
+    /// Pick a model file and upload it (the page opens the file chooser).
+    UploadModel,
+}
+
+/// The dashboard's own state: which panel is open.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Panel {
+    /// The six slot cards.
+    #[default]
+    Slots,
+    /// The top-down map.
+    StageMap,
+    /// Filter and tracking settings.
+    Filters,
+    /// Sensor placement.
+    Calibration,
+    /// Who is connected.
+    Clients,
+    /// Source status and recording.
+    Source,
+}
+
+impl Panel {
+    const ALL: [Self; 6] = [
+        Self::Slots,
+        Self::StageMap,
+        Self::Filters,
+        Self::Calibration,
+        Self::Clients,
+        Self::Source,
+    ];
+
+    /// The tab's label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Slots => "Slots",
+            Self::StageMap => "Stage map",
+            Self::Filters => "Filters",
+            Self::Calibration => "Calibration",
+            Self::Clients => "Clients",
+            Self::Source => "Source & recording",
+        }
+    }
+}
+
+/// The dashboard filling the page, scrolling when it must: what the operator page runs (and
+/// what a test that clicks the page by position lays out to find where things are).
+pub fn dashboard_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) -> Vec<Action> {
+    egui::CentralPanel::default()
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical()
+                .show(ui, |ui| operator_ui(ui, view, panel))
+                .inner
+        })
+        .inner
+}
+
+/// The whole dashboard: the top bar, the tabs and the open panel.
+pub fn operator_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) -> Vec<Action> {
+    tablet_style(ui);
+    let mut actions = Vec::new();
+    link_ui(ui, view);
+    tabs_ui(ui, panel);
+    ui.separator();
+    match panel {
+        Panel::Slots => slots_ui(ui, view, &mut actions),
+        Panel::StageMap => stage_map_ui(ui, view),
+        Panel::Filters => filters_ui(ui, view, &mut actions),
+        Panel::Calibration => calibration_ui(ui, view, &mut actions),
+        Panel::Clients => clients_ui(ui, view),
+        Panel::Source => source_ui(ui, view, &mut actions),
+    }
+    actions
+}
+
+/// Large text and finger-sized targets.
+fn tablet_style(ui: &mut egui::Ui) {
+    let style = ui.style_mut();
+    style.spacing.item_spacing = egui::vec2(12.0, 10.0);
+    style.spacing.interact_size.y = 44.0;
+    style.spacing.button_padding = egui::vec2(14.0, 10.0);
+    style.spacing.slider_width = 260.0;
+    for (text_style, size) in [
+        (egui::TextStyle::Body, 18.0),
+        (egui::TextStyle::Button, 18.0),
+        (egui::TextStyle::Small, 14.0),
+        (egui::TextStyle::Heading, 26.0),
+    ] {
+        if let Some(font) = style.text_styles.get_mut(&text_style) {
+            font.size = size;
+        }
+    }
+}
+
+/// The top bar: title, the link to the bridge, what this dashboard may do, the last notice.
+pub fn link_ui(ui: &mut egui::Ui, view: &OperatorView) {
+    ui.horizontal_wrapped(|ui| {
+        ui.heading(RichText::new("Kehastus operator").strong());
+        let (text, color) = match &view.link {
+            LinkStatus::Connecting => ("Connecting to the bridge…".to_owned(), Color32::YELLOW),
+            LinkStatus::Connected => (
+                format!(
+                    "Bridge {} · {:.0} frames/s",
+                    view.bridge_version.as_deref().unwrap_or("?"),
+                    view.frames_per_s
+                ),
+                TRACKING_GREEN,
+            ),
+            LinkStatus::Lost { reason } => (
+                format!("Bridge unreachable ({reason}); retrying…"),
+                NOT_TRACKING_RED,
+            ),
+            LinkStatus::Refused { reason } => {
+                (format!("Refused by the bridge: {reason}"), NOT_TRACKING_RED)
+            }
+        };
+        ui.label(RichText::new(text).color(color));
+    });
+    if view.link == LinkStatus::Connected && view.access != Some(Access::Control) {
+        let note = view
+            .access_note
+            .as_deref()
+            .unwrap_or("this dashboard can watch but not change anything");
+        ui.label(RichText::new(format!("View only: {note}")).color(Color32::YELLOW));
+    }
+    if let Some(notice) = &view.notice {
+        let color = if notice.error {
+            NOT_TRACKING_RED
+        } else {
+            TRACKING_GREEN
+        };
+        ui.label(RichText::new(&notice.text).color(color));
+    }
+}
+
+fn tabs_ui(ui: &mut egui::Ui, panel: &mut Panel) {
+    ui.horizontal_wrapped(|ui| {
+        for tab in Panel::ALL {
+            let text = RichText::new(tab.label()).size(19.0);
+            if ui.selectable_label(*panel == tab, text).clicked() {
+                *panel = tab;
+            }
+        }
+    });
+}
+
+#[cfg(test)]
+pub(crate) mod test_support {
+    //! A dashboard on a simulated tablet, driven by egui_kittest.
+
+    use egui_kittest::Harness;
+    use shared::protocol::Access;
+    use shared::show::{ModelInfo, ShowState};
+    use shared::{SlotState, StageFrame};
+
+    use super::*;
+
+    /// What the harness holds between frames.
+    pub struct Dashboard {
+        pub view: OperatorView,
+        pub panel: Panel,
+        pub actions: Vec<Action>,
+    }
+
+    /// A dashboard of `size` points over `view`.
+    pub fn harness(
+        view: OperatorView,
+        panel: Panel,
+        size: egui::Vec2,
+    ) -> Harness<'static, Dashboard> {
+        Harness::builder().with_size(size).build_ui_state(
+            |ui, state: &mut Dashboard| {
+                let mut panel = state.panel;
+                let actions = operator_ui(ui, &state.view, &mut panel);
+                state.panel = panel;
+                state.actions.extend(actions);
+            },
+            Dashboard {
+                view,
+                panel,
+                actions: Vec::new(),
+            },
+        )
+    }
+
+    /// A connected operator with control, two performers (slots 1 and 3) and a model library.
+    pub fn live_view() -> OperatorView {
+        let mut frame = StageFrame::empty(5);
+        for index in [0usize, 2] {
+            frame.slots[index].state = SlotState::Tracked;
+            frame.slots[index].visibility = 1.0;
+            frame.slots[index].tracking_id = Some(1000 + index as u64);
+        }
+        let show = ShowState {
+            models: ["robot.glb", "Alicia.vrm", "broken.glb"]
+                .iter()
+                .map(|name| ModelInfo {
+                    name: (*name).to_owned(),
+                    size_bytes: 1_000_000,
+                    problem: name
+                        .starts_with("broken")
+                        .then(|| "not a readable glTF/GLB/VRM file".to_owned()),
+                })
+                .collect(),
+            ..ShowState::default()
+        };
+        OperatorView {
+            link: LinkStatus::Connected,
+            latest: Some(frame),
+            bridge_version: Some("0.1.0".to_owned()),
+            frames_per_s: 30.0,
+            access: Some(Access::Control),
+            show: Some(show),
+            ..OperatorView::default()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use egui_kittest::kittest::Queryable as _;
+
+    use super::test_support::{harness, live_view};
+    use super::*;
+
+    #[test]
+    fn a_lost_bridge_and_a_missing_token_are_shown() {
+        let view = OperatorView {
+            link: LinkStatus::Lost {
+                reason: "closed".to_owned(),
+            },
+            ..OperatorView::default()
+        };
+        let h = harness(view, Panel::Slots, egui::vec2(1024.0, 768.0));
+        assert!(h.query_by_label_contains("Bridge unreachable").is_some());
+        assert_eq!(h.query_all_by_label("Not Tracking").count(), 6);
+
+        let view = OperatorView {
+            access: Some(Access::Watch),
+            access_note: Some("the operator token is wrong".to_owned()),
+            ..live_view()
+        };
+        let mut h = harness(view, Panel::Slots, egui::vec2(1024.0, 768.0));
+        assert!(
+            h.query_by_label_contains("View only: the operator token is wrong")
+                .is_some()
+        );
+        // The controls are there but do nothing.
+        if let Some(button) = h.get_all_by_label("Hide avatar").next() {
+            button.click();
+        }
+        h.run();
+        assert!(h.state().actions.is_empty(), "{:?}", h.state().actions);
+    }
+
+    #[test]
+    fn every_tab_opens_at_tablet_size() {
+        for size in [egui::vec2(1024.0, 768.0), egui::vec2(768.0, 1024.0)] {
+            let mut h = harness(live_view(), Panel::Slots, size);
+            for (tab, expected) in [
+                ("Stage map", "sensor"),
+                ("Filters", "Position filter"),
+                ("Calibration", "Sensor height"),
+                ("Clients", "No client list yet"),
+                ("Source & recording", "Start recording"),
+                ("Slots", "Slot 6"),
+            ] {
+                h.get_by_label(tab).click();
+                h.run();
+                assert!(
+                    h.query_all_by_label_contains(expected).next().is_some(),
+                    "{tab} at {size:?}: no {expected:?}"
+                );
+            }
+        }
+    }
+}

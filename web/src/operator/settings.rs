@@ -1,0 +1,201 @@
+//! The settings panels: filters (with the live jitter and lag readout) and tracking, and the
+//! calibration. Each edit sends the whole settings block; the bridge checks the ranges again.
+
+use egui::{RichText, Slider};
+use shared::filter::{FilterSettings, PositionFilterKind};
+use shared::show::{CalibrationSettings, Command};
+use shared::track::{TrackPolicy, TrackSettings};
+
+use super::{Action, OperatorView};
+
+/// Filter kind, its parameters, the readout, and the tracking rule.
+pub fn filters_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let show = view.show.clone().unwrap_or_default();
+    readout_ui(ui, view);
+    ui.add_enabled_ui(view.can_control(), |ui| {
+        let mut filter = show.filter;
+        filter_settings_ui(ui, &mut filter);
+        if filter != show.filter {
+            actions.push(Action::Command(Command::SetFilter(filter)));
+        }
+        ui.separator();
+        let mut track = show.track;
+        track_settings_ui(ui, &mut track);
+        if track != show.track {
+            actions.push(Action::Command(Command::SetTrack(track)));
+        }
+    });
+}
+
+fn readout_ui(ui: &mut egui::Ui, view: &OperatorView) {
+    let text = match view.status.as_ref().and_then(|s| s.filter) {
+        Some(r) => format!(
+            "Live: jitter {:.1} mm raw, {:.1} mm filtered · lag {:.0} ms",
+            r.raw_jitter_mm, r.jitter_mm, r.lag_ms
+        ),
+        None => "Live: no tracked performer to measure".to_owned(),
+    };
+    ui.label(RichText::new(text).size(20.0).strong());
+}
+
+fn filter_settings_ui(ui: &mut egui::Ui, filter: &mut FilterSettings) {
+    ui.label(RichText::new("Position filter").size(20.0).strong());
+    ui.horizontal_wrapped(|ui| {
+        for (kind, label) in [
+            (PositionFilterKind::None, "None"),
+            (PositionFilterKind::MovingAverage, "Moving average"),
+            (PositionFilterKind::Holt, "Holt (Kinect SDK)"),
+            (PositionFilterKind::OneEuro, "One Euro"),
+        ] {
+            ui.selectable_value(&mut filter.kind, kind, label);
+        }
+    });
+    match filter.kind {
+        PositionFilterKind::None => {
+            ui.label("Raw positions: no lag, all the sensor's jitter.");
+        }
+        PositionFilterKind::MovingAverage => {
+            ui.add(Slider::new(&mut filter.moving_average_frames, 1..=30).text("frames averaged"));
+        }
+        PositionFilterKind::Holt => {
+            let holt = &mut filter.holt;
+            ui.add(Slider::new(&mut holt.smoothing, 0.0..=0.99).text("smoothing"));
+            ui.add(Slider::new(&mut holt.correction, 0.0..=1.0).text("correction"));
+            ui.add(Slider::new(&mut holt.prediction, 0.0..=3.0).text("prediction (frames)"));
+            ui.add(Slider::new(&mut holt.jitter_radius_m, 0.0..=0.2).text("jitter radius (m)"));
+            ui.add(
+                Slider::new(&mut holt.max_deviation_radius_m, 0.0..=0.5).text("max deviation (m)"),
+            );
+        }
+        PositionFilterKind::OneEuro => {
+            let one_euro = &mut filter.one_euro;
+            ui.add(
+                Slider::new(&mut one_euro.min_cutoff_hz, 0.05..=10.0)
+                    .logarithmic(true)
+                    .text("min cutoff (Hz): lower is steadier"),
+            );
+            ui.add(
+                Slider::new(&mut one_euro.beta_hz_per_m_s, 0.0..=50.0)
+                    .text("beta: higher is less lag"),
+            );
+        }
+    }
+    ui.add(
+        Slider::new(&mut filter.inferred_factor, 1.0..=10.0)
+            .text("extra smoothing of guessed joints"),
+    );
+    ui.add(Slider::new(&mut filter.outlier_jump_m, 0.0..=1.0).text("outlier jump (m, 0 = off)"));
+}
+
+fn track_settings_ui(ui: &mut egui::Ui, track: &mut TrackSettings) {
+    ui.label(RichText::new("Tracking").size(20.0).strong());
+    ui.horizontal_wrapped(|ui| {
+        ui.selectable_value(
+            &mut track.policy,
+            TrackPolicy::Default,
+            "Hold and recognise",
+        );
+        ui.selectable_value(
+            &mut track.policy,
+            TrackPolicy::Seed,
+            "2018 rule (hide at once)",
+        );
+    });
+    if track.policy == TrackPolicy::Default {
+        ui.add(Slider::new(&mut track.grace_s, 0.0..=10.0).text("hold a lost performer (s)"));
+        ui.add(Slider::new(&mut track.reid_radius_m, 0.0..=3.0).text("recognise within (m)"));
+    }
+    ui.add(Slider::new(&mut track.fade_in_s, 0.0..=3.0).text("fade in (s)"));
+    ui.add(Slider::new(&mut track.fade_out_s, 0.0..=3.0).text("fade out (s)"));
+}
+
+/// Sensor height and tilt from the floor plane, yaw, offset, mirror.
+pub fn calibration_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let show = view.show.clone().unwrap_or_default();
+    let before = show.calibration;
+    let mut calibration = before;
+    ui.add_enabled_ui(view.can_control(), |ui| {
+        ui.checkbox(
+            &mut calibration.use_floor_plane,
+            "Height and tilt from the floor the sensor sees",
+        );
+        ui.add_enabled(
+            !calibration.use_floor_plane,
+            Slider::new(&mut calibration.sensor_height_m, 0.0..=3.0).text("Sensor height (m)"),
+        );
+        ui.add(Slider::new(&mut calibration.yaw_deg, -180.0..=180.0).text("Yaw (°)"));
+        for (axis, value) in ["x (left/right)", "y (up)", "z (toward the audience)"]
+            .iter()
+            .zip(calibration.offset_m.iter_mut())
+        {
+            ui.add(Slider::new(value, -5.0..=5.0).text(format!("Offset {axis} (m)")));
+        }
+        ui.checkbox(
+            &mut calibration.mirror,
+            "Mirror (performers see themselves)",
+        );
+        if ui.button("Reset calibration").clicked() {
+            calibration = CalibrationSettings::default();
+        }
+    });
+    if calibration != before {
+        actions.push(Action::Command(Command::SetCalibration(calibration)));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use egui_kittest::kittest::Queryable as _;
+    use shared::protocol::{BridgeStatus, FilterReadout};
+
+    use super::super::Panel;
+    use super::super::test_support::{harness, live_view};
+    use super::*;
+
+    #[test]
+    fn the_readout_shows_and_a_filter_choice_is_sent() {
+        let mut view = live_view();
+        view.status = Some(BridgeStatus {
+            source: "demo".to_owned(),
+            source_frames_per_s: 30.0,
+            newest_frame_age_ms: 4.0,
+            uptime_s: 10.0,
+            clients: Vec::new(),
+            filter: Some(FilterReadout {
+                raw_jitter_mm: 6.04,
+                jitter_mm: 1.26,
+                lag_ms: 17.4,
+            }),
+        });
+        let mut h = harness(view, Panel::Filters, egui::vec2(1024.0, 768.0));
+        assert!(
+            h.query_by_label("Live: jitter 6.0 mm raw, 1.3 mm filtered · lag 17 ms")
+                .is_some()
+        );
+        h.get_by_label("Moving average").click();
+        h.run();
+        let expected = FilterSettings {
+            kind: PositionFilterKind::MovingAverage,
+            ..FilterSettings::default()
+        };
+        assert_eq!(
+            h.state().actions,
+            vec![Action::Command(Command::SetFilter(expected))]
+        );
+    }
+
+    #[test]
+    fn calibration_toggles_are_sent_whole() {
+        let mut h = harness(live_view(), Panel::Calibration, egui::vec2(768.0, 1024.0));
+        h.get_by_label("Mirror (performers see themselves)").click();
+        h.run();
+        let expected = CalibrationSettings {
+            mirror: true,
+            ..CalibrationSettings::default()
+        };
+        assert_eq!(
+            h.state().actions,
+            vec![Action::Command(Command::SetCalibration(expected))]
+        );
+    }
+}

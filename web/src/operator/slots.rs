@@ -1,0 +1,298 @@
+//! The six slot cards: Tracking / Not Tracking as in the seed, the performer, the slot's state,
+//! and the controls: model, hide/show, skeleton view, pin, swap.
+
+use egui::{Color32, RichText};
+use shared::show::{Command, SlotSettings};
+use shared::{SLOT_COUNT, SlotFrame, SlotState};
+
+use super::{Action, NOT_TRACKING_RED, OperatorView, TRACKING_GREEN};
+
+/// The label of the built-in avatar in the model picker.
+pub const DEFAULT_MODEL_LABEL: &str = "Default mannequin";
+
+/// The six slot cards, three per row in landscape and two in portrait.
+pub fn slots_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let columns = if ui.available_width() >= ui.available_height() {
+        3
+    } else {
+        2
+    };
+    let empty: Vec<SlotFrame> = (0..SLOT_COUNT as u8).map(SlotFrame::empty).collect();
+    let slots = view.latest.as_ref().map_or(&empty, |frame| &frame.slots);
+    let spacing = ui.spacing().item_spacing.x;
+    // Cards are never narrower than a finger-friendly 220 points.
+    let card_width =
+        ((ui.available_width() - spacing * (columns as f32 - 1.0)) / columns as f32).max(220.0);
+    for row in slots.chunks(columns) {
+        ui.horizontal(|ui| {
+            for slot in row {
+                ui.allocate_ui(egui::vec2(card_width, 300.0), |ui| {
+                    slot_card_ui(ui, view, slot, card_width, actions);
+                });
+            }
+        });
+    }
+}
+
+/// One slot: its number, Tracking / Not Tracking, the tracking id, the slot's state and its
+/// controls.
+pub fn slot_card_ui(
+    ui: &mut egui::Ui,
+    view: &OperatorView,
+    slot: &SlotFrame,
+    width: f32,
+    actions: &mut Vec<Action>,
+) {
+    let tracking = slot.state.is_tracking();
+    let accent = if tracking {
+        TRACKING_GREEN
+    } else {
+        NOT_TRACKING_RED
+    };
+    egui::Frame::new()
+        .fill(Color32::from_gray(32))
+        .stroke(egui::Stroke::new(3.0, accent))
+        .corner_radius(10.0)
+        .inner_margin(12.0)
+        .show(ui, |ui| {
+            // Margins (2 × 12) and stroke (2 × 3) make up the rest of the card's width.
+            ui.set_width(width - 30.0);
+            ui.vertical(|ui| {
+                ui.spacing_mut().item_spacing.y = 6.0;
+                slot_status_ui(ui, slot, accent);
+                let settings = view
+                    .show
+                    .as_ref()
+                    .and_then(|show| show.slots.get(usize::from(slot.index)))
+                    .cloned()
+                    .unwrap_or_default();
+                ui.add_enabled_ui(view.can_control(), |ui| {
+                    slot_controls_ui(ui, view, slot, &settings, actions);
+                });
+            });
+        });
+}
+
+fn slot_status_ui(ui: &mut egui::Ui, slot: &SlotFrame, accent: Color32) {
+    ui.horizontal(|ui| {
+        ui.label(
+            RichText::new(format!("Slot {}", slot.index + 1))
+                .size(22.0)
+                .strong(),
+        );
+        let status = if slot.state.is_tracking() {
+            "Tracking"
+        } else {
+            "Not Tracking"
+        };
+        ui.label(RichText::new(status).size(22.0).strong().color(accent));
+    });
+    let id = slot
+        .tracking_id
+        .map_or_else(|| "no performer".to_owned(), |id| format!("id {id}"));
+    ui.label(
+        RichText::new(format!("{id} · {}", state_name(slot.state)))
+            .size(16.0)
+            .color(Color32::from_gray(190)),
+    );
+}
+
+fn slot_controls_ui(
+    ui: &mut egui::Ui,
+    view: &OperatorView,
+    slot: &SlotFrame,
+    settings: &SlotSettings,
+    actions: &mut Vec<Action>,
+) {
+    let index = slot.index;
+    let mut command = |c: Command| actions.push(Action::Command(c));
+    let models = view
+        .show
+        .as_ref()
+        .map(|s| s.models.as_slice())
+        .unwrap_or(&[]);
+    let missing = settings
+        .model
+        .as_ref()
+        .is_some_and(|name| !models.iter().any(|m| &m.name == name));
+    let selected = match &settings.model {
+        None => DEFAULT_MODEL_LABEL.to_owned(),
+        Some(name) if missing => format!("{name} (missing)"),
+        Some(name) => name.clone(),
+    };
+    // The picker's own label names it for screen readers and tests.
+    let width = ui.available_width() - 70.0;
+    egui::ComboBox::new(("model", index), "Model")
+        .selected_text(selected)
+        .width(width)
+        .show_ui(ui, |ui| {
+            if ui
+                .selectable_label(settings.model.is_none(), DEFAULT_MODEL_LABEL)
+                .clicked()
+                && settings.model.is_some()
+            {
+                command(Command::SetModel {
+                    slot: index,
+                    model: None,
+                });
+            }
+            for model in models {
+                let chosen = settings.model.as_ref() == Some(&model.name);
+                if model.problem.is_some() {
+                    // Listed, so the operator sees it is there, but not choosable.
+                    ui.add_enabled(false, egui::Button::new(format!("{} (broken)", model.name)));
+                    continue;
+                }
+                if ui.selectable_label(chosen, &model.name).clicked() && !chosen {
+                    command(Command::SetModel {
+                        slot: index,
+                        model: Some(model.name.clone()),
+                    });
+                }
+            }
+        });
+    ui.horizontal_wrapped(|ui| {
+        let (label, visible) = if settings.visible {
+            ("Hide avatar", false)
+        } else {
+            ("Show avatar", true)
+        };
+        if ui.button(label).clicked() {
+            command(Command::SetVisible {
+                slot: index,
+                visible,
+            });
+        }
+        let mut skeleton = settings.skeleton;
+        if ui.toggle_value(&mut skeleton, "Skeleton").changed() {
+            command(Command::SetSkeleton {
+                slot: index,
+                skeleton,
+            });
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        match settings.pinned_tracking_id {
+            Some(id) => {
+                if ui.button(format!("Unpin {id}")).clicked() {
+                    command(Command::Pin {
+                        slot: index,
+                        tracking_id: None,
+                    });
+                }
+            }
+            None => {
+                let pin = ui.add_enabled(slot.tracking_id.is_some(), egui::Button::new("Pin"));
+                if pin.clicked() {
+                    command(Command::Pin {
+                        slot: index,
+                        tracking_id: slot.tracking_id,
+                    });
+                }
+            }
+        }
+        egui::ComboBox::new(("swap", index), "Swap")
+            .selected_text("with…")
+            .show_ui(ui, |ui| {
+                for other in (0..SLOT_COUNT as u8).filter(|&o| o != index) {
+                    if ui
+                        .selectable_label(false, format!("Slot {}", other + 1))
+                        .clicked()
+                    {
+                        command(Command::Swap { a: index, b: other });
+                    }
+                }
+            });
+    });
+}
+
+/// The slot state's name for people.
+pub fn state_name(state: SlotState) -> &'static str {
+    match state {
+        SlotState::Empty => "empty",
+        SlotState::Entering => "entering",
+        SlotState::Tracked => "tracked",
+        SlotState::Occluded => "occluded",
+        SlotState::Leaving => "leaving",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use egui_kittest::kittest::Queryable as _;
+
+    use super::super::Panel;
+    use super::super::test_support::{harness, live_view};
+    use super::*;
+
+    #[test]
+    fn six_cards_show_tracking_and_not_tracking() {
+        for size in [egui::vec2(1024.0, 768.0), egui::vec2(768.0, 1024.0)] {
+            let h = harness(live_view(), Panel::Slots, size);
+            for n in 1..=6 {
+                assert!(
+                    h.query_by_label(&format!("Slot {n}")).is_some(),
+                    "slot {n} at {size:?}"
+                );
+            }
+            assert_eq!(h.query_all_by_label("Tracking").count(), 2);
+            assert_eq!(h.query_all_by_label("Not Tracking").count(), 4);
+            assert!(h.query_by_label("id 1002 · tracked").is_some());
+        }
+        assert_eq!(
+            live_view().tracking(),
+            [true, false, true, false, false, false]
+        );
+    }
+
+    #[test]
+    fn the_cards_controls_send_commands() {
+        let mut h = harness(live_view(), Panel::Slots, egui::vec2(1024.0, 768.0));
+        // Hide slot 2 (the second "Hide avatar" button).
+        let hide: Vec<_> = h.get_all_by_label("Hide avatar").collect();
+        assert_eq!(hide.len(), 6);
+        hide[1].click();
+        h.run();
+        // Pick a model for slot 1 from its picker.
+        if let Some(picker) = h.get_all_by_label("Model").next() {
+            picker.click();
+        }
+        h.run();
+        h.get_by_label("robot.glb").click();
+        h.run();
+        // Pin slot 3's performer; slot 2 has none, so its Pin is disabled.
+        let pins: Vec<_> = h.get_all_by_label("Pin").collect();
+        pins[1].click();
+        pins[2].click();
+        h.run();
+        assert_eq!(
+            h.state().actions,
+            vec![
+                Action::Command(Command::SetVisible {
+                    slot: 1,
+                    visible: false
+                }),
+                Action::Command(Command::SetModel {
+                    slot: 0,
+                    model: Some("robot.glb".to_owned())
+                }),
+                Action::Command(Command::Pin {
+                    slot: 2,
+                    tracking_id: Some(1002)
+                }),
+            ]
+        );
+    }
+
+    #[test]
+    fn a_model_missing_from_the_library_says_so() {
+        let mut view = live_view();
+        if let Some(show) = view.show.as_mut() {
+            show.slots[4].model = Some("gone.glb".to_owned());
+            show.slots[4].visible = false;
+        }
+        let h = harness(view, Panel::Slots, egui::vec2(1024.0, 768.0));
+        assert!(h.query_by_value("gone.glb (missing)").is_some());
+        assert_eq!(h.query_all_by_label("Show avatar").count(), 1);
+    }
+}

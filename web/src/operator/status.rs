@@ -1,0 +1,240 @@
+//! The status panels: connected clients with their frame rates and latency; the source and the
+//! recording.
+
+use egui::{Color32, RichText};
+use shared::Role;
+use shared::protocol::Access;
+use shared::show::Command;
+
+use super::{Action, NOT_TRACKING_RED, OperatorView, TRACKING_GREEN};
+
+/// Everyone connected to the bridge.
+pub fn clients_ui(ui: &mut egui::Ui, view: &OperatorView) {
+    let Some(status) = &view.status else {
+        ui.label("No client list yet: it comes once a second from the bridge.");
+        return;
+    };
+    egui::Grid::new("clients")
+        .striped(true)
+        .spacing(egui::vec2(18.0, 10.0))
+        .show(ui, |ui| {
+            for title in [
+                "Client",
+                "Role",
+                "May",
+                "Drawn/s",
+                "Received/s",
+                "Latency",
+                "Skipped",
+            ] {
+                ui.label(RichText::new(title).strong());
+            }
+            ui.end_row();
+            for client in &status.clients {
+                ui.label(&client.name);
+                ui.label(match client.role {
+                    Role::Stage => "stage",
+                    Role::Operator => "dashboard",
+                    Role::Preview => "preview",
+                    Role::Other => "other",
+                });
+                ui.label(match client.access {
+                    Access::Control => "control",
+                    Access::Watch => "watch",
+                });
+                let stats = client.stats.as_ref();
+                let backend = stats.and_then(|s| s.backend.as_deref()).unwrap_or("");
+                ui.label(stats.map_or_else(
+                    || "–".to_owned(),
+                    |s| format!("{:.0} {backend}", s.frames_drawn_per_s),
+                ));
+                ui.label(stats.map_or_else(
+                    || "–".to_owned(),
+                    |s| format!("{:.0}", s.frames_received_per_s),
+                ));
+                ui.label(stats.map_or_else(
+                    || "–".to_owned(),
+                    |s| format!("{:.0} ms", s.newest_frame_age_ms),
+                ));
+                ui.label(format!("{}", client.frames_skipped));
+                ui.end_row();
+            }
+        });
+    // What a stage could not do as asked (a model it cannot draw), where the operator looks.
+    for client in &status.clients {
+        for problem in client.stats.iter().flat_map(|s| &s.problems) {
+            ui.label(RichText::new(format!("{}: {problem}", client.name)).color(NOT_TRACKING_RED));
+        }
+    }
+}
+
+/// The source's health and record start/stop.
+pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    match &view.status {
+        Some(status) => {
+            let healthy = status.newest_frame_age_ms < 500.0;
+            let color = if healthy {
+                TRACKING_GREEN
+            } else {
+                NOT_TRACKING_RED
+            };
+            ui.label(
+                RichText::new(format!(
+                    "Source: {} · {:.1} frames/s · newest frame {:.0} ms old",
+                    status.source, status.source_frames_per_s, status.newest_frame_age_ms
+                ))
+                .size(20.0)
+                .color(color),
+            );
+            ui.label(format!(
+                "Bridge up for {}",
+                duration(status.uptime_s as u64)
+            ));
+        }
+        None => {
+            ui.label("Waiting for the bridge's status…");
+        }
+    }
+    ui.separator();
+    let recording = view.show.as_ref().and_then(|s| s.recording.as_ref());
+    ui.add_enabled_ui(view.can_control(), |ui| match recording {
+        Some(take) => {
+            let elapsed_s = view
+                .now_unix_micros
+                .saturating_sub(take.started_unix_micros)
+                / 1_000_000;
+            ui.label(
+                RichText::new(format!(
+                    "REC  Recording {} ({})",
+                    take.file,
+                    duration(elapsed_s)
+                ))
+                .size(20.0)
+                .color(Color32::from_rgb(230, 60, 60)),
+            );
+            if ui
+                .button(RichText::new("Stop recording").size(20.0))
+                .clicked()
+            {
+                actions.push(Action::Command(Command::StopRecording));
+            }
+        }
+        None => {
+            ui.label("Not recording. Takes go to the bridge's takes folder.");
+            if ui
+                .button(RichText::new("Start recording").size(20.0))
+                .clicked()
+            {
+                actions.push(Action::Command(Command::StartRecording));
+            }
+        }
+    });
+    ui.separator();
+    ui.add_enabled_ui(view.can_control(), |ui| {
+        let models = view.show.as_ref().map_or(0, |s| s.models.len());
+        ui.label(format!(
+            "Model library: {models} models (.glb, .gltf, .vrm; at most 64 MB each)"
+        ));
+        if ui
+            .button(RichText::new("Upload a model…").size(20.0))
+            .clicked()
+        {
+            actions.push(Action::UploadModel);
+        }
+    });
+}
+
+fn duration(seconds: u64) -> String {
+    format!(
+        "{}:{:02}:{:02}",
+        seconds / 3600,
+        seconds / 60 % 60,
+        seconds % 60
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use egui_kittest::kittest::Queryable as _;
+    use shared::protocol::{BridgeStatus, ClientStats, ClientSummary};
+    use shared::show::RecordingStatus;
+
+    use super::super::Panel;
+    use super::super::test_support::{harness, live_view};
+    use super::*;
+
+    #[test]
+    fn clients_are_listed_with_their_rates() {
+        let mut view = live_view();
+        view.status = Some(BridgeStatus {
+            source: "demo".to_owned(),
+            source_frames_per_s: 30.0,
+            newest_frame_age_ms: 4.0,
+            uptime_s: 3725.0,
+            clients: vec![ClientSummary {
+                id: 1,
+                role: Role::Stage,
+                name: "Projector".to_owned(),
+                access: Access::Watch,
+                connected_s: 10.0,
+                stats: Some(ClientStats {
+                    frames_drawn_per_s: 59.6,
+                    frames_received_per_s: 30.0,
+                    newest_frame_age_ms: 41.0,
+                    reconnects: 0,
+                    backend: Some("WebGPU".to_owned()),
+                    problems: vec!["Slot 2: bad.glb cannot be shown".to_owned()],
+                }),
+                frames_skipped: 3,
+            }],
+            filter: None,
+        });
+        let h = harness(view.clone(), Panel::Clients, egui::vec2(1024.0, 768.0));
+        for text in [
+            "Projector",
+            "stage",
+            "watch",
+            "60 WebGPU",
+            "41 ms",
+            "Projector: Slot 2: bad.glb cannot be shown",
+        ] {
+            assert!(h.query_by_label(text).is_some(), "{text}");
+        }
+        let h = harness(view, Panel::Source, egui::vec2(1024.0, 768.0));
+        assert!(h.query_by_label("Bridge up for 1:02:05").is_some());
+    }
+
+    #[test]
+    fn recording_starts_and_stops() {
+        let mut h = harness(live_view(), Panel::Source, egui::vec2(1024.0, 768.0));
+        h.get_by_label("Start recording").click();
+        h.get_by_label("Upload a model…").click();
+        h.run();
+        assert_eq!(
+            h.state().actions,
+            vec![
+                Action::Command(Command::StartRecording),
+                Action::UploadModel
+            ]
+        );
+        let mut view = live_view();
+        if let Some(show) = view.show.as_mut() {
+            show.recording = Some(RecordingStatus {
+                file: "take-2026-12-12-103144.take".to_owned(),
+                started_unix_micros: 1_000_000,
+            });
+        }
+        view.now_unix_micros = 66_000_000;
+        let mut h = harness(view, Panel::Source, egui::vec2(1024.0, 768.0));
+        assert!(
+            h.query_by_label("REC  Recording take-2026-12-12-103144.take (0:01:05)")
+                .is_some()
+        );
+        h.get_by_label("Stop recording").click();
+        h.run();
+        assert_eq!(
+            h.state().actions,
+            vec![Action::Command(Command::StopRecording)]
+        );
+    }
+}
