@@ -4,6 +4,7 @@
 mod browser;
 mod browser_show;
 mod handshake;
+mod render;
 mod replay;
 mod retarget;
 mod show;

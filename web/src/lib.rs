@@ -5,6 +5,7 @@
 //! - [`camera`]: the stage camera, `clip_from_world`, projection of points to the screen;
 //! - [`scene`]: a [`shared::StageFrame`] turned into what the GPU draws (cubes, lines, labels);
 //! - [`reconnect`]: when to try the bridge again after a lost connection;
+//! - `render` (feature `render`, in both stage bundles): the wgpu drawing into any colour target;
 //! - [`operator`]: the dashboard's panels as `_ui` functions on plain state;
 //! - [`stage_models`]: which model each stage slot draws, and why the default stands in.
 //!
@@ -16,6 +17,8 @@ pub mod camera;
 pub mod interpolate;
 pub mod operator;
 pub mod reconnect;
+#[cfg(feature = "render")]
+pub mod render;
 pub mod scene;
 pub mod stage_models;
 

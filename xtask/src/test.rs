@@ -13,7 +13,8 @@ const DENIED_IN_SHARED: [&str; 5] = ["tokio", "wgpu", "egui", "axum", "web-sys"]
 /// Runs every check and test.
 pub fn run_all(root: &Path) -> anyhow::Result<()> {
     // Headless Chromium for the page tests (Debian's: it carries SwiftShader for WebGPU/WebGL2).
-    system::apt_install(&["chromium"])?;
+    // Chromium for the pages; lavapipe (a CPU Vulkan) for the offscreen render test.
+    system::apt_install(&["chromium", "mesa-vulkan-drivers"])?;
     let wasm = toolchain::ensure_wasm(root)?;
 
     run_command(
@@ -48,7 +49,8 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
             .current_dir(root)
             .args(["test", "--workspace"])
             // The page tests must run here, not skip: the bundles and Chromium are in place.
-            .env("KEHASTUS_REQUIRE_BROWSER", "1"),
+            .env("KEHASTUS_REQUIRE_BROWSER", "1")
+            .env("KEHASTUS_REQUIRE_GPU", "1"),
     )?;
     Ok(())
 }

@@ -1,7 +1,19 @@
 //! The browser shell (wasm32 only): entry points, the link to the bridge, the animation loop and
 //! the GPU renderer. Which entry points a bundle has is chosen by its features.
 
+// A bundle holds the stage or the operator, and each uses part of the page and link code.
+#[cfg_attr(
+    not(feature = "operator"),
+    allow(dead_code, reason = "commands and status are the operator's")
+)]
 mod link;
+#[cfg_attr(
+    not(all(
+        feature = "operator",
+        any(feature = "stage-webgpu", feature = "stage-webgl")
+    )),
+    allow(dead_code, reason = "each bundle uses part of the page helpers")
+)]
 mod page;
 
 #[cfg(any(feature = "stage-webgpu", feature = "stage-webgl"))]

@@ -23,9 +23,10 @@ use crate::operator::LinkStatus;
 use crate::scene;
 use crate::stage_models::{SlotModel, StageModels};
 
-use super::gpu::{AvatarDraw, BACKEND_NAME, MeshId, Renderer};
+use super::gpu::{BACKEND_NAME, Renderer};
 use super::link::Link;
 use super::page;
+use crate::render::{AvatarDraw, MeshId};
 
 /// Starts the stage in the canvas with id `canvas_id`; labels go into the element `labels_id`.
 #[wasm_bindgen]

@@ -1,0 +1,244 @@
+//! An offscreen render of the posed default avatar on lavapipe (Mesa's CPU Vulkan), through the
+//! same `StageRenderer` the stage page uses, compared with a small reference image in
+//! `tests/reference/`. Skips with a message when no Vulkan adapter is there, unless
+//! `KEHASTUS_REQUIRE_GPU=1` (set by `cargo xtask test`, which installs mesa-vulkan-drivers).
+//!
+//! To accept a deliberate change of the picture: `KEHASTUS_UPDATE_REFERENCE=1 cargo test render`.
+
+use std::f32::consts::PI;
+
+use glam::{Quat, Vec3};
+use image::RgbaImage;
+use integration_tests::{repo_root, test_output_dir};
+use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
+use shared::avatar::model::AvatarModel;
+use shared::humanoid::{HumanoidBone, HumanoidPose};
+use web::camera::StageCamera;
+use web::render::{AvatarDraw, StageRenderer};
+use web::scene::SceneDraw;
+
+const SIZE: (u32, u32) = (160, 120);
+/// A pixel differs when a channel is off by more than this (lavapipe versions round differently).
+const CHANNEL_TOLERANCE: u8 = 24;
+/// The render matches when at most this share of its pixels differ.
+const MAX_DIFFERING: f64 = 0.01;
+
+async fn lavapipe() -> anyhow::Result<Option<(wgpu::Device, wgpu::Queue, String)>> {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: wgpu::Backends::VULKAN,
+        ..wgpu::InstanceDescriptor::new_without_display_handle()
+    });
+    let adapter = match instance
+        .request_adapter(&wgpu::RequestAdapterOptions::default())
+        .await
+    {
+        Ok(adapter) => adapter,
+        Err(err) => {
+            let required = std::env::var("KEHASTUS_REQUIRE_GPU").is_ok_and(|v| v == "1");
+            anyhow::ensure!(
+                !required,
+                "the render test must run, but there is no Vulkan adapter: {err}"
+            );
+            eprintln!(
+                "skipping the offscreen render: no Vulkan adapter ({err}); apt-get install mesa-vulkan-drivers"
+            );
+            return Ok(None);
+        }
+    };
+    let name = adapter.get_info().name;
+    let (device, queue) = adapter
+        .request_device(&wgpu::DeviceDescriptor {
+            label: Some("render test"),
+            // What the stage asks of a browser: WebGL2's limits.
+            required_limits: wgpu::Limits::downlevel_webgl2_defaults(),
+            ..Default::default()
+        })
+        .await?;
+    Ok(Some((device, queue, name)))
+}
+
+/// The mannequin facing the audience, its left arm lowered 60° and its right forearm raised.
+fn pose() -> HumanoidPose {
+    let mut pose = HumanoidPose::rest(Vec3::new(0.0, 0.95, -2.0));
+    let down = Quat::from_rotation_z(-PI / 3.0);
+    for bone in [
+        HumanoidBone::LeftUpperArm,
+        HumanoidBone::LeftLowerArm,
+        HumanoidBone::LeftHand,
+    ] {
+        pose.bone_rotations[bone.index()] = down;
+    }
+    let up = Quat::from_rotation_z(-PI / 2.0);
+    for bone in [HumanoidBone::RightLowerArm, HumanoidBone::RightHand] {
+        pose.bone_rotations[bone.index()] = up;
+    }
+    pose
+}
+
+fn render(device: wgpu::Device, queue: wgpu::Queue) -> anyhow::Result<RgbaImage> {
+    let format = wgpu::TextureFormat::Rgba8UnormSrgb;
+    let target = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("offscreen"),
+        size: wgpu::Extent3d {
+            width: SIZE.0,
+            height: SIZE.1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = target.create_view(&wgpu::TextureViewDescriptor::default());
+    let mut renderer = StageRenderer::new(device, queue, format, SIZE);
+
+    let model = AvatarModel::load(&mannequin_glb([0.5; 3]), &|_| None)?;
+    let meshes: Vec<_> = model
+        .meshes
+        .iter()
+        .map(|m| renderer.upload_mesh(m))
+        .collect();
+    let palettes = model.palettes(&pose(), 0.9);
+    let avatars: Vec<AvatarDraw<'_>> = palettes
+        .iter()
+        .zip(&meshes)
+        .map(|(palette, mesh)| AvatarDraw {
+            mesh: *mesh,
+            palette,
+            color: SLOT_COLORS[0],
+            visibility: 1.0,
+        })
+        .collect();
+    let camera = StageCamera {
+        eye_m: Vec3::new(0.0, 1.3, 0.6),
+        target_m: Vec3::new(0.0, 0.95, -2.0),
+        fov_y_rad: 45f32.to_radians(),
+    };
+    let aspect = SIZE.0 as f32 / SIZE.1 as f32;
+    renderer.draw(
+        &view,
+        camera.clip_from_world(aspect),
+        &SceneDraw::default(),
+        &avatars,
+    );
+
+    // Rows of a copy are padded to 256 bytes.
+    let row = SIZE.0 * 4;
+    let padded = row.div_ceil(256) * 256;
+    let device = renderer.device();
+    let readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: u64::from(padded * SIZE.1),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    encoder.copy_texture_to_buffer(
+        target.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &readback,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(SIZE.1),
+            },
+        },
+        target.size(),
+    );
+    renderer.queue().submit([encoder.finish()]);
+    readback.slice(..).map_async(wgpu::MapMode::Read, |result| {
+        if let Err(err) = result {
+            eprintln!("mapping the readback failed: {err}");
+        }
+    });
+    device.poll(wgpu::PollType::Wait {
+        submission_index: None,
+        timeout: None,
+    })?;
+    let data = readback
+        .slice(..)
+        .get_mapped_range()
+        .map_err(|err| anyhow::anyhow!("cannot read the render back: {err:?}"))?;
+    let mut pixels = Vec::with_capacity((row * SIZE.1) as usize);
+    for y in 0..SIZE.1 {
+        let start = (y * padded) as usize;
+        pixels.extend_from_slice(&data[start..start + row as usize]);
+    }
+    RgbaImage::from_raw(SIZE.0, SIZE.1, pixels).ok_or_else(|| anyhow::anyhow!("bad image size"))
+}
+
+#[tokio::test]
+async fn the_posed_default_avatar_renders_as_the_reference() -> anyhow::Result<()> {
+    let Some((device, queue, adapter)) = lavapipe().await? else {
+        return Ok(());
+    };
+    let image = render(device, queue)?;
+    let out = test_output_dir().join("render-mannequin.png");
+    image.save(&out)?;
+
+    // Whatever the reference says: the avatar is there, in its colour, standing up.
+    let red: Vec<(u32, u32)> = image
+        .enumerate_pixels()
+        .filter(|(_, _, p)| {
+            let [r, g, b, _] = p.0.map(i16::from);
+            r > 90 && r > g + 40 && r > b + 40
+        })
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    assert!(
+        red.len() > 400,
+        "only {} avatar pixels on {adapter}",
+        red.len()
+    );
+    let (xs, ys): (Vec<u32>, Vec<u32>) = red.iter().copied().unzip();
+    let width = xs.iter().max().unwrap_or(&0) - xs.iter().min().unwrap_or(&0);
+    let height = ys.iter().max().unwrap_or(&0) - ys.iter().min().unwrap_or(&0);
+    assert!(
+        height > width,
+        "{width}×{height}: not a standing figure with a lowered arm"
+    );
+
+    let reference_path = repo_root().join("tests/reference/render-mannequin.png");
+    if std::env::var("KEHASTUS_UPDATE_REFERENCE").is_ok_and(|v| v == "1") {
+        image.save(&reference_path)?;
+        println!("reference written: {}", reference_path.display());
+        return Ok(());
+    }
+    let reference = image::open(&reference_path)
+        .map_err(|err| {
+            anyhow::anyhow!(
+                "no reference image {} ({err}); look at {} and run with KEHASTUS_UPDATE_REFERENCE=1",
+                reference_path.display(),
+                out.display()
+            )
+        })?
+        .to_rgba8();
+    anyhow::ensure!(
+        reference.dimensions() == image.dimensions(),
+        "the reference has another size"
+    );
+    let differing = image
+        .pixels()
+        .zip(reference.pixels())
+        .filter(|(a, b)| {
+            a.0.iter()
+                .zip(b.0)
+                .any(|(x, y)| x.abs_diff(y) > CHANNEL_TOLERANCE)
+        })
+        .count();
+    let share = differing as f64 / f64::from(SIZE.0 * SIZE.1);
+    println!(
+        "render on {adapter}: {differing} of {} pixels differ from the reference",
+        SIZE.0 * SIZE.1
+    );
+    assert!(
+        share <= MAX_DIFFERING,
+        "{differing} pixels ({:.1} %) differ from {}: see {}",
+        share * 100.0,
+        reference_path.display(),
+        out.display()
+    );
+    Ok(())
+}

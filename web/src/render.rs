@@ -1,0 +1,563 @@
+//! The stage's drawing, on any wgpu device: the floor, the skinned avatars and the skeleton view,
+//! into a colour target the caller gives (the canvas's surface in the browser, an offscreen
+//! texture in tests). Only WebGL2's limits are assumed: uniforms, no storage buffers.
+
+use glam::{Mat4, Vec4};
+use wgpu::util::DeviceExt as _;
+
+use shared::avatar::mesh::{MAX_JOINTS, SkinnedMesh, SkinnedVertex};
+
+use crate::scene::{self, CubeInstance, LineVertex, SceneDraw};
+
+/// A skinned mesh uploaded to the GPU, by [`StageRenderer::upload_mesh`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MeshId(usize);
+
+/// One skinned mesh of an avatar to draw this frame.
+pub struct AvatarDraw<'a> {
+    /// Which mesh.
+    pub mesh: MeshId,
+    /// `stage_from_bind` per skin joint.
+    pub palette: &'a [Mat4],
+    /// Base colour (linear RGB).
+    pub color: [f32; 3],
+    /// 0..1.
+    pub visibility: f32,
+}
+
+struct GpuMesh {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+/// The uniforms of one draw: a palette and a material. A pool of these is grown as needed,
+/// since every draw of a frame needs its own (they are all written before the pass).
+struct DrawUniforms {
+    palette: wgpu::Buffer,
+    material: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+}
+
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
+/// Six bodies of 25 joints.
+const MAX_CUBES: usize = 6 * 25;
+/// Six bodies of 24 bones, two vertices each.
+const MAX_LINE_VERTICES: usize = 6 * 24 * 2;
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Globals {
+    clip_from_world: [[f32; 4]; 4],
+    light_dir: [f32; 4],
+    params: [f32; 4],
+}
+
+/// Everything needed to draw the stage on one device.
+pub struct StageRenderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    size: (u32, u32),
+    depth: wgpu::TextureView,
+    encode_srgb: bool,
+    globals: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    cube_pipeline: wgpu::RenderPipeline,
+    line_pipeline: wgpu::RenderPipeline,
+    cube_vertices: wgpu::Buffer,
+    cube_instances: wgpu::Buffer,
+    line_vertices: wgpu::Buffer,
+    grid: wgpu::Buffer,
+    grid_vertex_count: u32,
+    skinned_pipeline: wgpu::RenderPipeline,
+    avatar_layout: wgpu::BindGroupLayout,
+    meshes: Vec<Option<GpuMesh>>,
+    draw_uniforms: Vec<DrawUniforms>,
+}
+
+impl StageRenderer {
+    /// Pipelines and buffers for drawing into `format` targets of `width` × `height` pixels.
+    /// A target format that is not sRGB gets its output encoded by the shaders.
+    pub fn new(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        format: wgpu::TextureFormat,
+        (width, height): (u32, u32),
+    ) -> Self {
+        let encode_srgb = !format.is_srgb();
+        let depth = create_depth(&device, width, height);
+
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("skeleton.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(
+                concat!(
+                    include_str!("shaders/common.wgsl"),
+                    include_str!("shaders/skeleton.wgsl")
+                )
+                .into(),
+            ),
+        });
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("globals"),
+            entries: &[uniform_entry(0)],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: globals.as_entire_binding(),
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("skeleton"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+
+        let cube_layouts = [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: 24,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+            }),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: size_of::<CubeInstance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &wgpu::vertex_attr_array![2 => Float32x3, 3 => Float32, 4 => Float32x4],
+            }),
+        ];
+        let line_layouts = [Some(wgpu::VertexBufferLayout {
+            array_stride: size_of::<LineVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &[
+                wgpu::VertexAttribute {
+                    format: wgpu::VertexFormat::Float32x3,
+                    offset: 0,
+                    shader_location: 0,
+                },
+                wgpu::VertexAttribute {
+                    format: wgpu::VertexFormat::Float32x4,
+                    offset: 16,
+                    shader_location: 1,
+                },
+            ],
+        })];
+        let cube_pipeline = create_pipeline(
+            &device,
+            format,
+            &PipelineSpec {
+                label: "cubes",
+                layout: &pipeline_layout,
+                module: &shader,
+                vertex_entry: "vs_cube",
+                fragment_entry: "fs_main",
+                buffers: &cube_layouts,
+                topology: wgpu::PrimitiveTopology::TriangleList,
+            },
+        );
+        let line_pipeline = create_pipeline(
+            &device,
+            format,
+            &PipelineSpec {
+                label: "lines",
+                layout: &pipeline_layout,
+                module: &shader,
+                vertex_entry: "vs_line",
+                fragment_entry: "fs_main",
+                buffers: &line_layouts,
+                topology: wgpu::PrimitiveTopology::LineList,
+            },
+        );
+
+        let skinned_shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("skinned.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(
+                concat!(
+                    include_str!("shaders/common.wgsl"),
+                    include_str!("shaders/skinned.wgsl")
+                )
+                .into(),
+            ),
+        });
+        let avatar_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("avatar"),
+            entries: &[uniform_entry(0), uniform_entry(1)],
+        });
+        let skinned_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("skinned"),
+            bind_group_layouts: &[Some(&layout), Some(&avatar_layout)],
+            immediate_size: 0,
+        });
+        let skinned_buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: size_of::<SkinnedVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32x4, 3 => Float32x4],
+        })];
+        let skinned_pipeline = create_pipeline(
+            &device,
+            format,
+            &PipelineSpec {
+                label: "avatars",
+                layout: &skinned_layout,
+                module: &skinned_shader,
+                vertex_entry: "vs_skinned",
+                fragment_entry: "fs_skinned",
+                buffers: &skinned_buffers,
+                topology: wgpu::PrimitiveTopology::TriangleList,
+            },
+        );
+        let cube_vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("unit cube"),
+            contents: bytemuck::cast_slice(&scene::unit_cube()),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let cube_instances = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("joint cubes"),
+            size: (MAX_CUBES * size_of::<CubeInstance>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let line_vertices = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("bone lines"),
+            size: (MAX_LINE_VERTICES * size_of::<LineVertex>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let grid_lines = scene::floor_grid();
+        let grid = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("floor grid"),
+            contents: bytemuck::cast_slice(&grid_lines),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+
+        Self {
+            device,
+            queue,
+            size: (width, height),
+            depth,
+            encode_srgb,
+            globals,
+            bind_group,
+            cube_pipeline,
+            line_pipeline,
+            cube_vertices,
+            cube_instances,
+            line_vertices,
+            grid,
+            grid_vertex_count: grid_lines.len() as u32,
+            skinned_pipeline,
+            avatar_layout,
+            meshes: Vec::new(),
+            draw_uniforms: Vec::new(),
+        }
+    }
+
+    /// The device, for the caller's own work (surfaces, read-backs).
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    /// The queue.
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
+    /// Puts a mesh on the GPU for [`AvatarDraw`]s.
+    pub fn upload_mesh(&mut self, mesh: &SkinnedMesh) -> MeshId {
+        let vertices = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("avatar vertices"),
+                contents: bytemuck::cast_slice(&mesh.vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+        let indices = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("avatar indices"),
+                contents: bytemuck::cast_slice(&mesh.indices),
+                usage: wgpu::BufferUsages::INDEX,
+            });
+        let gpu = GpuMesh {
+            vertices,
+            indices,
+            index_count: mesh.indices.len() as u32,
+        };
+        // Reuse a freed place, so a long show of model changes does not grow the list.
+        if let Some(free) = self.meshes.iter().position(Option::is_none) {
+            self.meshes[free] = Some(gpu);
+            MeshId(free)
+        } else {
+            self.meshes.push(Some(gpu));
+            MeshId(self.meshes.len() - 1)
+        }
+    }
+
+    /// Frees a mesh's GPU buffers (a model no longer used).
+    pub fn release_mesh(&mut self, id: MeshId) {
+        if let Some(mesh) = self.meshes.get_mut(id.0).and_then(Option::take) {
+            mesh.vertices.destroy();
+            mesh.indices.destroy();
+        }
+    }
+
+    fn draw_uniforms(&mut self, count: usize) {
+        while self.draw_uniforms.len() < count {
+            let palette = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("joint palette"),
+                size: (MAX_JOINTS * 64) as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let material = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("avatar material"),
+                size: 16,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("avatar"),
+                layout: &self.avatar_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: palette.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: material.as_entire_binding(),
+                    },
+                ],
+            });
+            self.draw_uniforms.push(DrawUniforms {
+                palette,
+                material,
+                bind_group,
+            });
+        }
+    }
+
+    /// The target size, pixels.
+    pub fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    /// Follows the target to a new size.
+    pub fn resize(&mut self, width: u32, height: u32) {
+        if (width, height) != self.size {
+            self.size = (width, height);
+            self.depth = create_depth(&self.device, width, height);
+        }
+    }
+
+    /// Draws one frame into `target` (of [`StageRenderer::size`]): the floor, the avatars and,
+    /// if wanted, the skeleton view; submits the work.
+    pub fn draw(
+        &mut self,
+        target: &wgpu::TextureView,
+        clip_from_world: Mat4,
+        draw: &SceneDraw,
+        avatars: &[AvatarDraw<'_>],
+    ) {
+        let globals = Globals {
+            clip_from_world: clip_from_world.to_cols_array_2d(),
+            light_dir: Vec4::new(0.4, 0.9, 0.6, 0.0).to_array(),
+            params: [
+                if self.encode_srgb { 1.0 } else { 0.0 },
+                scene::BACKGROUND[0] as f32,
+                scene::BACKGROUND[1] as f32,
+                scene::BACKGROUND[2] as f32,
+            ],
+        };
+        self.draw_uniforms(avatars.len());
+        for (avatar, slot) in avatars.iter().zip(&self.draw_uniforms) {
+            let count = avatar.palette.len().min(MAX_JOINTS);
+            let matrices: Vec<[f32; 16]> = avatar.palette[..count]
+                .iter()
+                .map(Mat4::to_cols_array)
+                .collect();
+            self.queue
+                .write_buffer(&slot.palette, 0, bytemuck::cast_slice(&matrices));
+            let [r, g, b] = avatar.color;
+            self.queue.write_buffer(
+                &slot.material,
+                0,
+                bytemuck::cast_slice(&[r, g, b, avatar.visibility]),
+            );
+        }
+        self.queue
+            .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        let cubes = &draw.cubes[..draw.cubes.len().min(MAX_CUBES)];
+        let lines = &draw.lines[..draw.lines.len().min(MAX_LINE_VERTICES)];
+        if !cubes.is_empty() {
+            self.queue
+                .write_buffer(&self.cube_instances, 0, bytemuck::cast_slice(cubes));
+        }
+        if !lines.is_empty() {
+            self.queue
+                .write_buffer(&self.line_vertices, 0, bytemuck::cast_slice(lines));
+        }
+
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("stage"),
+            });
+        {
+            // The clear colour is written as it is: on a non-sRGB target, encode it as the
+            // shaders encode their output, so both backends show the same black.
+            let encode = |c: f64| {
+                if !self.encode_srgb {
+                    c
+                } else if c <= 0.003_130_8 {
+                    c * 12.92
+                } else {
+                    1.055 * c.powf(1.0 / 2.4) - 0.055
+                }
+            };
+            let [r, g, b] = scene::BACKGROUND.map(encode);
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("stage"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a: 1.0 }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_pipeline(&self.line_pipeline);
+            pass.set_vertex_buffer(0, self.grid.slice(..));
+            pass.draw(0..self.grid_vertex_count, 0..1);
+            if !lines.is_empty() {
+                pass.set_vertex_buffer(0, self.line_vertices.slice(..));
+                pass.draw(0..lines.len() as u32, 0..1);
+            }
+            if !avatars.is_empty() {
+                pass.set_pipeline(&self.skinned_pipeline);
+                for (avatar, uniforms) in avatars.iter().zip(&self.draw_uniforms) {
+                    let Some(Some(mesh)) = self.meshes.get(avatar.mesh.0) else {
+                        continue;
+                    };
+                    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.set_bind_group(1, &uniforms.bind_group, &[]);
+                    pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+                }
+                pass.set_bind_group(0, &self.bind_group, &[]);
+            }
+            if !cubes.is_empty() {
+                pass.set_pipeline(&self.cube_pipeline);
+                pass.set_vertex_buffer(0, self.cube_vertices.slice(..));
+                pass.set_vertex_buffer(1, self.cube_instances.slice(..));
+                pass.draw(0..36, 0..cubes.len() as u32);
+            }
+        }
+        self.queue.submit([encoder.finish()]);
+    }
+}
+
+/// A uniform buffer binding seen by both shader stages.
+fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// Where a pipeline's shaders are and what it draws.
+struct PipelineSpec<'a> {
+    label: &'a str,
+    layout: &'a wgpu::PipelineLayout,
+    module: &'a wgpu::ShaderModule,
+    vertex_entry: &'a str,
+    fragment_entry: &'a str,
+    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    topology: wgpu::PrimitiveTopology,
+}
+
+/// One render pipeline: depth tested and written, back faces culled for triangles.
+fn create_pipeline(
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+    spec: &PipelineSpec<'_>,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(spec.label),
+        layout: Some(spec.layout),
+        vertex: wgpu::VertexState {
+            module: spec.module,
+            entry_point: Some(spec.vertex_entry),
+            compilation_options: Default::default(),
+            buffers: spec.buffers,
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: spec.topology,
+            cull_mode: (spec.topology == wgpu::PrimitiveTopology::TriangleList)
+                .then_some(wgpu::Face::Back),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: spec.module,
+            entry_point: Some(spec.fragment_entry),
+            compilation_options: Default::default(),
+            targets: &[Some(format.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+fn create_depth(device: &wgpu::Device, width: u32, height: u32) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("depth"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        })
+        .create_view(&wgpu::TextureViewDescriptor::default())
+}
