@@ -207,3 +207,136 @@ fn every_model_is_mapped_with_both_sides() -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// The VRM 1.0 debug robot has no skin: rigid meshes hang under its bone nodes. Each must move
+/// as its bone does: posed, every part keeps its shape, and the parts of the lowered arm go
+/// down with it while the rest stay where they were.
+#[test]
+fn rigid_parts_under_bone_nodes_move_with_their_bones() -> anyhow::Result<()> {
+    let path = repo_root().join("../shared/data/avatars/VRM1-DebugRobot/debug_robot.vrm");
+    if !path.is_file() {
+        eprintln!("skipping: {} is not there", path.display());
+        return Ok(());
+    }
+    let model = shared::avatar::model::AvatarModel::load(&std::fs::read(&path)?, &|_| None)?;
+    // The rigid parts, by the node each hangs from; they are drawn merged by colour.
+    let mut parts: Vec<(usize, usize, Vec<usize>)> = Vec::new(); // (mesh, node, vertices)
+    for (m, mesh) in model.meshes.iter().enumerate() {
+        for (slot, &node) in mesh.joint_nodes.iter().enumerate() {
+            let vertices: Vec<usize> = (0..mesh.vertices.len())
+                .filter(|&v| mesh.vertices[v].joints[0] as usize == slot)
+                .collect();
+            if !vertices.is_empty() {
+                parts.push((m, node, vertices));
+            }
+        }
+    }
+    assert!(
+        parts.len() >= 20,
+        "{} parts: the rigid meshes were not read",
+        parts.len()
+    );
+    assert!(
+        model.meshes.len() <= 4,
+        "{} draws for one robot",
+        model.meshes.len()
+    );
+    let hips = Vec3::new(0.0, 0.9, -2.0);
+    let rest = HumanoidPose::rest(hips);
+    let mut lowered = rest;
+    let down = glam::Quat::from_rotation_z(-std::f32::consts::FRAC_PI_2);
+    for bone in [
+        HumanoidBone::LeftUpperArm,
+        HumanoidBone::LeftLowerArm,
+        HumanoidBone::LeftHand,
+    ] {
+        lowered.bone_rotations[bone.index()] = down;
+    }
+    let skin = |pose: &HumanoidPose| -> Vec<Vec<Vec3>> {
+        let palettes = model.palettes(pose, 0.8);
+        parts
+            .iter()
+            .map(|(m, _, vertices)| {
+                vertices
+                    .iter()
+                    .map(|&v| {
+                        shared::avatar::model::skin_position(
+                            &palettes[*m],
+                            &model.meshes[*m].vertices[v],
+                        )
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let (at_rest, posed) = (skin(&rest), skin(&lowered));
+    // Where each humanoid bone's node is, on the stage, for a pose.
+    let bone_positions = |pose: &HumanoidPose| -> Vec<Vec3> {
+        let deltas = model.retarget.deltas(&model.rig, pose);
+        let stage_from_model = model.retarget.stage_from_model(&model.rig, pose, 0.8);
+        model
+            .retarget
+            .posed_positions(&model.rig, &deltas)
+            .iter()
+            .map(|p| stage_from_model.transform_point3(*p))
+            .collect()
+    };
+    let (bones_at_rest, bones_posed) = (bone_positions(&rest), bone_positions(&lowered));
+    let is_bone = |n: usize| model.rig.humanoid.contains(&Some(n));
+    let centroid =
+        |points: &[Vec3]| points.iter().copied().sum::<Vec3>() / points.len().max(1) as f32;
+    let mut moved = 0;
+    let mut hand_drop_m = 0.0f32;
+    for (part, (a, b)) in at_rest.iter().zip(&posed).enumerate() {
+        // Rigid: the distances between a part's vertices do not change.
+        for (i, j) in [
+            (0, a.len() / 2),
+            (0, a.len() - 1),
+            (a.len() / 3, a.len() - 1),
+        ] {
+            let (before, after) = (a[i].distance(a[j]), b[i].distance(b[j]));
+            assert!(
+                (before - after).abs() < 1e-3,
+                "part {part} changed shape: {before} → {after}"
+            );
+        }
+        // Attached: it keeps its distance to the bone it hangs under.
+        let mut bone = parts[part].1;
+        while !is_bone(bone) {
+            match model.rig.nodes[bone].parent {
+                Some(parent) => bone = parent,
+                None => break,
+            }
+        }
+        let before = centroid(a).distance(bones_at_rest[bone]);
+        let after = centroid(b).distance(bones_posed[bone]);
+        assert!(
+            (before - after).abs() < 1e-3,
+            "part {part} came off its bone: {before} → {after}"
+        );
+        if centroid(a).distance(centroid(b)) > 0.05 {
+            moved += 1;
+            assert!(
+                centroid(a).x > 0.0,
+                "part {part} moved but is not on the left arm"
+            );
+        }
+        if model.rig.humanoid[HumanoidBone::LeftHand.index()] == Some(bone) {
+            hand_drop_m = hand_drop_m.max(centroid(a).y - centroid(b).y);
+        }
+    }
+    assert!(
+        hand_drop_m > 0.2,
+        "the left hand's parts went down only {hand_drop_m} m"
+    );
+    assert!(moved >= 2, "only {moved} parts followed the lowered arm");
+    assert!(
+        moved < at_rest.len() / 2,
+        "{moved} parts moved: more than an arm"
+    );
+    println!(
+        "debug robot: {} rigid parts, {moved} followed the lowered left arm, its hand {hand_drop_m:.2} m down",
+        at_rest.len()
+    );
+    Ok(())
+}

@@ -1,7 +1,11 @@
 //! The skinned triangles of a model, ready for the GPU: positions, normals, four joints and
 //! weights per vertex, indices, and which rig node each skin joint is.
+//!
+//! A mesh without a skin under a bone node (a robot's rigid parts) is read as a skinned mesh
+//! of one joint, its own node, with full weight: it then moves with that node like any skin.
 
 use bytemuck::{Pod, Zeroable};
+use glam::{Mat3, Mat4, Vec3};
 
 use super::AvatarError;
 use super::rig::{ExternalLoader, load_buffers};
@@ -37,20 +41,35 @@ pub struct SkinnedMesh {
     pub base_color: [f32; 4],
 }
 
-/// Reads every skinned triangle primitive of a model.
+/// Reads every triangle primitive of a model: skinned ones as they are, rigid ones (a mesh on a
+/// node without a skin) moved into bind space with `bind_world` (each node's bind transform,
+/// from the rig) and bound to their node.
 pub fn load_skinned_meshes(
     bytes: &[u8],
     external: ExternalLoader<'_>,
+    bind_world: &[Mat4],
 ) -> Result<Vec<SkinnedMesh>, AvatarError> {
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|err| AvatarError::Parse(err.to_string()))?;
     let buffers = load_buffers(&gltf, external)?;
     let get = |buffer: gltf::Buffer<'_>| buffers.get(buffer.index()).map(Vec::as_slice);
     let mut meshes = Vec::new();
+    let mut rigid_parts = Vec::new();
     for node in gltf.document.nodes() {
-        let (Some(mesh), Some(skin)) = (node.mesh(), node.skin()) else {
+        let Some(mesh) = node.mesh() else {
             continue;
         };
-        let joint_nodes: Vec<usize> = skin.joints().map(|j| j.index()).collect();
+        let (joint_nodes, rigid): (Vec<usize>, Option<Mat4>) = match node.skin() {
+            Some(skin) => (skin.joints().map(|j| j.index()).collect(), None),
+            None => {
+                let world = bind_world
+                    .get(node.index())
+                    .copied()
+                    .unwrap_or(Mat4::IDENTITY);
+                (vec![node.index()], Some(world))
+            }
+        };
+        // Normals go through the inverse transpose, so a scaled part keeps its shading.
+        let normal_from_local = rigid.map(|world| Mat3::from_mat4(world).inverse().transpose());
         if joint_nodes.len() > MAX_JOINTS {
             return Err(AvatarError::Parse(format!(
                 "a skin has {} joints; at most {MAX_JOINTS} are supported",
@@ -65,18 +84,33 @@ pub fn load_skinned_meshes(
             let Some(positions) = reader.read_positions() else {
                 continue;
             };
-            let positions: Vec<[f32; 3]> = positions.collect();
+            let mut positions: Vec<[f32; 3]> = positions.collect();
             let count = positions.len();
-            let normals: Vec<[f32; 3]> = reader
+            let mut normals: Vec<[f32; 3]> = reader
                 .read_normals()
                 .map_or_else(|| vec![[0.0, 1.0, 0.0]; count], Iterator::collect);
+            // A rigid part ignores any joints it may carry: its one joint is its node.
             let joints: Vec<[u16; 4]> = reader
                 .read_joints(0)
+                .filter(|_| rigid.is_none())
                 .map_or_else(|| vec![[0; 4]; count], |j| j.into_u16().collect());
-            let weights: Vec<[f32; 4]> = reader.read_weights(0).map_or_else(
-                || vec![[1.0, 0.0, 0.0, 0.0]; count],
-                |w| w.into_f32().collect(),
-            );
+            let weights: Vec<[f32; 4]> = reader
+                .read_weights(0)
+                .filter(|_| rigid.is_none())
+                .map_or_else(
+                    || vec![[1.0, 0.0, 0.0, 0.0]; count],
+                    |w| w.into_f32().collect(),
+                );
+            if let (Some(world), Some(normal_from_local)) = (rigid, normal_from_local) {
+                for p in &mut positions {
+                    *p = world.transform_point3(Vec3::from_array(*p)).to_array();
+                }
+                for n in &mut normals {
+                    *n = (normal_from_local * Vec3::from_array(*n))
+                        .normalize_or(Vec3::Y)
+                        .to_array();
+                }
+            }
             if normals.len() != count || joints.len() != count || weights.len() != count {
                 return Err(AvatarError::Parse(
                     "vertex attributes of different lengths".to_owned(),
@@ -111,15 +145,56 @@ pub fn load_skinned_meshes(
                 .material()
                 .pbr_metallic_roughness()
                 .base_color_factor();
-            meshes.push(SkinnedMesh {
+            let mesh = SkinnedMesh {
                 vertices,
                 indices,
                 joint_nodes: joint_nodes.clone(),
                 base_color,
-            });
+            };
+            if rigid.is_some() {
+                rigid_parts.push(mesh);
+            } else {
+                meshes.push(mesh);
+            }
         }
     }
+    meshes.extend(merge_rigid_parts(rigid_parts));
     Ok(meshes)
+}
+
+/// Rigid parts of one colour become one mesh with a joint per part's node: one draw instead of
+/// one per part (the debug robot has 66 parts in 3 colours).
+fn merge_rigid_parts(parts: Vec<SkinnedMesh>) -> Vec<SkinnedMesh> {
+    let mut merged: Vec<SkinnedMesh> = Vec::new();
+    for part in parts {
+        let node = part.joint_nodes.first().copied().unwrap_or_default();
+        let target = merged.iter_mut().find(|m| {
+            m.base_color == part.base_color
+                && (m.joint_nodes.contains(&node) || m.joint_nodes.len() < MAX_JOINTS)
+        });
+        let Some(target) = target else {
+            merged.push(part);
+            continue;
+        };
+        let slot = match target.joint_nodes.iter().position(|&n| n == node) {
+            Some(slot) => slot,
+            None => {
+                target.joint_nodes.push(node);
+                target.joint_nodes.len() - 1
+            }
+        } as u32;
+        let offset = target.vertices.len() as u32;
+        target
+            .vertices
+            .extend(part.vertices.into_iter().map(|v| SkinnedVertex {
+                joints: [slot, 0, 0, 0],
+                ..v
+            }));
+        target
+            .indices
+            .extend(part.indices.into_iter().map(|i| i + offset));
+    }
+    merged
 }
 
 #[cfg(test)]
@@ -129,7 +204,7 @@ mod tests {
 
     #[test]
     fn the_mannequin_has_one_box_per_bone() {
-        let meshes = load_skinned_meshes(&mannequin_glb(SLOT_COLORS[1]), &|_| None).unwrap();
+        let meshes = load_skinned_meshes(&mannequin_glb(SLOT_COLORS[1]), &|_| None, &[]).unwrap();
         assert_eq!(meshes.len(), 1);
         let mesh = &meshes[0];
         assert_eq!(mesh.joint_nodes.len(), 19);
@@ -142,7 +217,7 @@ mod tests {
     fn a_broken_file_is_an_error_not_a_panic() {
         let mut glb = mannequin_glb(SLOT_COLORS[0]);
         glb.truncate(glb.len() / 2);
-        assert!(load_skinned_meshes(&glb, &|_| None).is_err());
-        assert!(load_skinned_meshes(b"not a model", &|_| None).is_err());
+        assert!(load_skinned_meshes(&glb, &|_| None, &[]).is_err());
+        assert!(load_skinned_meshes(b"not a model", &|_| None, &[]).is_err());
     }
 }

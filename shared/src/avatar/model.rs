@@ -24,7 +24,8 @@ impl AvatarModel {
     /// Loads a `.glb`, `.gltf` or `.vrm` file.
     pub fn load(bytes: &[u8], external: ExternalLoader<'_>) -> Result<Self, AvatarError> {
         let rig = Rig::load(bytes, external)?;
-        let meshes = load_skinned_meshes(bytes, external)?;
+        let bind_world: Vec<Mat4> = rig.nodes.iter().map(|n| n.bind_world).collect();
+        let meshes = load_skinned_meshes(bytes, external, &bind_world)?;
         if meshes.is_empty() {
             return Err(AvatarError::NotHumanoid(
                 "the model has no skinned mesh".to_owned(),
