@@ -8,35 +8,12 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use bridge::pipeline::Pipeline;
-use bridge::source::RawFrame;
 use bridge::source::demo::DemoScene;
 use shared::ServerMsg;
 use shared::protocol::Message as _;
 
-/// Six bodies a frame: the demo at three moments of its loop, merged.
-fn six_body_frames(count: u64) -> Vec<RawFrame> {
-    let scene = DemoScene::new(1);
-    (0..count)
-        .map(|i| {
-            let mut frame = scene.frame_at(600 + i);
-            for (k, offset) in [(1u64, 1500u64), (2, 1100)] {
-                let mut more = scene.frame_at(offset + i).bodies;
-                for body in &mut more {
-                    body.tracking_id += k << 40;
-                    for joint in &mut body.joints {
-                        joint.position_m.x += 0.3 * k as f32; // Not on top of the others.
-                    }
-                }
-                frame.bodies.extend(more);
-            }
-            frame.bodies.truncate(6);
-            frame
-        })
-        .collect()
-}
-
 fn main() {
-    let frames = six_body_frames(900);
+    let frames = DemoScene::new(1).crowd_frames(900);
     let bodies: usize = frames.iter().map(|f| f.bodies.len()).sum();
     let mut pipeline = Pipeline::default();
     // Warm up: the tracker settles and the caches fill.

@@ -3,6 +3,7 @@
 //!
 //! Everything but [`wasm`] is plain Rust that builds and is tested natively:
 //! - [`camera`]: the stage camera, `clip_from_world`, projection of points to the screen;
+//! - [`frame_times`]: the stage's frame times as percentiles, for the bench;
 //! - [`scene`]: a [`shared::StageFrame`] turned into what the GPU draws (cubes, lines, labels);
 //! - [`reconnect`]: when to try the bridge again after a lost connection;
 //! - `render` (feature `render`, in both stage bundles): the wgpu drawing into any colour target;
@@ -14,6 +15,7 @@
 //! `stage-webgpu`, `stage-webgl`, `operator`.
 
 pub mod camera;
+pub mod frame_times;
 pub mod interpolate;
 pub mod operator;
 pub mod reconnect;

@@ -325,6 +325,28 @@ impl DemoScene {
             .collect()
     }
 
+    /// A crowd for benches: six bodies a frame, the demo at three moments of its loop merged
+    /// (new tracking ids, shifted sideways so they do not stand in each other), `count` frames.
+    pub fn crowd_frames(&self, count: u64) -> Vec<RawFrame> {
+        (0..count)
+            .map(|i| {
+                let mut frame = self.frame_at(600 + i);
+                for (k, offset) in [(1u64, 1500u64), (2, 1100)] {
+                    let mut more = self.frame_at(offset + i).bodies;
+                    for body in &mut more {
+                        body.tracking_id += k << 40;
+                        for joint in &mut body.joints {
+                            joint.position_m.x += 0.3 * k as f32;
+                        }
+                    }
+                    frame.bodies.extend(more);
+                }
+                frame.bodies.truncate(6);
+                frame
+            })
+            .collect()
+    }
+
     /// What the virtual sensor reports at `frame_index`.
     pub fn frame_at(&self, frame_index: u64) -> RawFrame {
         let in_loop = (frame_index % loop_frames()) as usize;

@@ -18,6 +18,7 @@ use wasm_bindgen::prelude::*;
 use wasm_bindgen_futures::JsFuture;
 
 use crate::camera::StageCamera;
+use crate::frame_times::FrameTimes;
 use crate::interpolate::FrameHistory;
 use crate::operator::LinkStatus;
 use crate::scene;
@@ -149,10 +150,12 @@ struct Counters {
     last_export_ms: f64,
     avatars_drawn: usize,
     avatar_meshes_drawn: usize,
+    frame_times: FrameTimes,
 }
 
 impl StageApp {
     fn frame(&mut self, now_ms: f64) {
+        let work_started_ms = page::now_ms();
         if self.link.poll(now_ms) {
             self.counters.newest_frame_at_ms = now_ms;
             if let Some(frame) = self.link.latest.clone() {
@@ -242,6 +245,9 @@ impl StageApp {
             self.counters.newest_frame_age_ms = (now_ms - self.counters.newest_frame_at_ms) as f32;
         }
         self.place_labels(&draw);
+        self.counters
+            .frame_times
+            .push((page::now_ms() - work_started_ms) as f32);
         self.tick_counters(now_ms, &draw);
     }
 
@@ -281,6 +287,7 @@ impl StageApp {
             let received = self.link.frames_received - c.received_at_window_start;
             c.received_per_s = (received as f64 * 1000.0 / window_ms) as f32;
             c.drawn_in_window = 0;
+            c.frame_times.roll();
             c.received_at_window_start = self.link.frames_received;
             c.window_start_ms = now_ms;
         }
@@ -298,6 +305,8 @@ impl StageApp {
         }
         if now_ms - c.last_export_ms >= 250.0 {
             c.last_export_ms = now_ms;
+            let slot_models = self.slot_models().join(",");
+            let c = &self.counters;
             let status = match &self.link.status {
                 LinkStatus::Connecting => "connecting".to_owned(),
                 LinkStatus::Connected => "connected".to_owned(),
@@ -326,23 +335,29 @@ impl StageApp {
                     ("lastSeq", JsValue::from_f64(seq)),
                     ("occupiedSlots", JsValue::from_f64(occupied as f64)),
                     ("cubes", JsValue::from_f64(draw.cubes.len() as f64)),
-                    (
-                        "avatars",
-                        JsValue::from_f64(self.counters.avatars_drawn as f64),
-                    ),
+                    ("avatars", JsValue::from_f64(c.avatars_drawn as f64)),
                     (
                         "avatarMeshes",
-                        JsValue::from_f64(self.counters.avatar_meshes_drawn as f64),
+                        JsValue::from_f64(c.avatar_meshes_drawn as f64),
                     ),
                     (
                         "reconnects",
                         JsValue::from_f64(f64::from(self.link.reconnects)),
                     ),
-                    (
-                        "slotModels",
-                        JsValue::from_str(&self.slot_models().join(",")),
-                    ),
+                    ("slotModels", JsValue::from_str(&slot_models)),
                     ("problems", JsValue::from_str(&self.problems.join("\n"))),
+                    (
+                        "frameMsP50",
+                        JsValue::from_f64(f64::from(c.frame_times.summary.p50_ms)),
+                    ),
+                    (
+                        "frameMsP95",
+                        JsValue::from_f64(f64::from(c.frame_times.summary.p95_ms)),
+                    ),
+                    (
+                        "frameMsMax",
+                        JsValue::from_f64(f64::from(c.frame_times.summary.max_ms)),
+                    ),
                     (
                         "showRevision",
                         JsValue::from_f64(self.show_revision.map_or(-1.0, |r| r as f64)),

@@ -1,0 +1,149 @@
+//! Frame time of the stage page in headless Chromium with six avatars, against a baseline from
+//! the same run: the same six performers in the skeleton view (same page, link, interpolation
+//! and labels; no skinning, no avatar draws). Also prints the bundles' sizes and budgets.
+//!
+//! Frame time is the page's own work per animation frame (poll, interpolate, pose six rigs,
+//! encode and submit), from `window.kehastusStage.frameMsP50/P95`; SwiftShader then renders on
+//! the CPU too, which the drawn-per-second column shows. Run with the release bundles built:
+//! `cargo xtask web && cargo bench -p integration_tests --bench stage_frame_time`.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use integration_tests::chromium::{Chromium, find_chromium};
+use integration_tests::{repo_root, temp_dir};
+use serde_json::Value;
+
+struct Sample {
+    label: &'static str,
+    p50_ms: f64,
+    p95_ms: f64,
+    drawn_per_s: f64,
+    avatars: f64,
+}
+
+async fn measure(
+    chromium: &mut Chromium,
+    base: &str,
+    label: &'static str,
+    query: &str,
+    ready: &str,
+) -> anyhow::Result<Sample> {
+    chromium.navigate(&format!("{base}/{query}")).await?;
+    chromium.wait_for(ready, Duration::from_secs(90)).await?;
+    tokio::time::sleep(Duration::from_secs(3)).await; // Past the first loads and compiles.
+    let (mut p50, mut p95, mut drawn, mut avatars) = (Vec::new(), Vec::new(), Vec::new(), 0.0);
+    for _ in 0..8 {
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        let s = chromium
+            .eval("[kehastusStage.frameMsP50, kehastusStage.frameMsP95, kehastusStage.drawnPerS, kehastusStage.avatars]")
+            .await?;
+        let get = |i: usize| s.get(i).and_then(Value::as_f64).unwrap_or(f64::NAN);
+        p50.push(get(0));
+        p95.push(get(1));
+        drawn.push(get(2));
+        avatars = get(3);
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    Ok(Sample {
+        label,
+        p50_ms: median(&mut p50),
+        p95_ms: median(&mut p95),
+        drawn_per_s: median(&mut drawn),
+        avatars,
+    })
+}
+
+#[tokio::main]
+async fn main() -> anyhow::Result<()> {
+    let Some(binary) = find_chromium() else {
+        println!("skipped: Chromium is not installed");
+        return Ok(());
+    };
+    let pkg = repo_root().join("www/pkg");
+    if !pkg.join("stage_webgpu.js").is_file() {
+        println!("skipped: no bundles in {} (cargo xtask web)", pkg.display());
+        return Ok(());
+    }
+    // Six performers all the time: a take of the demo's crowd, replayed in a loop.
+    let dir = temp_dir("bench-frames");
+    std::fs::create_dir_all(&dir)?;
+    let take = dir.join("crowd.take");
+    bridge::take::write(
+        &take,
+        &bridge::source::demo::DemoScene::new(1).crowd_frames(900),
+    )?;
+    let bridge = bridge::start(bridge::config::Config {
+        listen: SocketAddr::from(([127, 0, 0, 1], 0)),
+        www_dir: repo_root().join("www"),
+        source: bridge::config::SourceConfig::Replay {
+            path: take,
+            options: bridge::source::replay::ReplayOptions {
+                speed: 1.0,
+                looped: true,
+                from_s: 0.0,
+            },
+        },
+        record: None,
+        data_dir: dir.join("data"),
+    })
+    .await?;
+    let base = format!("http://{}", bridge.local_addr());
+    let mut chromium = Chromium::launch(&binary).await?;
+    let six = "window.kehastusStage && kehastusStage.occupiedSlots >= 6";
+    let mut samples = Vec::new();
+    for (label, query, ready) in [
+        (
+            "six skeletons, WebGPU (baseline)",
+            "?view=skeleton",
+            six.to_owned(),
+        ),
+        (
+            "six avatars, WebGPU",
+            "",
+            format!("{six} && kehastusStage.avatars >= 6"),
+        ),
+        (
+            "six skeletons, WebGL2 (baseline)",
+            "?view=skeleton&backend=webgl2",
+            six.to_owned(),
+        ),
+        (
+            "six avatars, WebGL2",
+            "?backend=webgl2",
+            format!("{six} && kehastusStage.avatars >= 6"),
+        ),
+    ] {
+        samples.push(measure(&mut chromium, &base, label, query, &ready).await?);
+    }
+    chromium.close().await;
+    bridge.shutdown().await?;
+
+    println!(
+        "stage frame time, headless Chromium (SwiftShader), 1280×720, medians of 8 one-second windows"
+    );
+    println!(
+        "{:<36} {:>8} {:>8} {:>9} {:>8} {:>9}",
+        "page", "p50 ms", "p95 ms", "drawn/s", "avatars", "p50 ratio"
+    );
+    for pair in samples.chunks(2) {
+        let baseline = pair[0].p50_ms;
+        for s in pair {
+            println!(
+                "{:<36} {:>8.2} {:>8.2} {:>9.1} {:>8.0} {:>8.2}×",
+                s.label,
+                s.p50_ms,
+                s.p95_ms,
+                s.drawn_per_s,
+                s.avatars,
+                s.p50_ms / baseline
+            );
+        }
+    }
+    let sizes = std::fs::read_to_string(pkg.join("sizes.json"))?;
+    println!("bundles (www/pkg/sizes.json; gzip budgets enforced by cargo xtask web):\n{sizes}");
+    Ok(())
+}
