@@ -19,6 +19,27 @@ async function webGpuUsable() {
   }
 }
 
+// Model textures are decoded by the browser (native, fast, no decoder in the wasm): PNG or JPEG
+// bytes in, RGBA pixels out, shrunk to at most maxSide pixels a side. Colour is left as stored
+// (sRGB); alpha is not premultiplied.
+window.kehastusDecodeImage = async (bytes, mimeType, maxSide) => {
+  const blob = new Blob([bytes], { type: mimeType });
+  const probe = await createImageBitmap(blob);
+  const scale = Math.min(1, maxSide / Math.max(probe.width, probe.height));
+  const width = Math.max(1, Math.round(probe.width * scale));
+  const height = Math.max(1, Math.round(probe.height * scale));
+  probe.close();
+  const bitmap = await createImageBitmap(blob, {
+    resizeWidth: width, resizeHeight: height, resizeQuality: 'high',
+    premultiplyAlpha: 'none', colorSpaceConversion: 'none', imageOrientation: 'none',
+  });
+  const canvas = new OffscreenCanvas(width, height);
+  const context = canvas.getContext('2d');
+  context.drawImage(bitmap, 0, 0);
+  bitmap.close();
+  return { width, height, data: context.getImageData(0, 0, width, height).data };
+};
+
 async function boot(bundle) {
   const module = await import(`./pkg/${bundle}.js`);
   await module.default();

@@ -89,7 +89,13 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
             "window.kehastusStage && kehastusStage.avatars >= 2 && kehastusStage.showRevision >= 0",
             Duration::from_secs(60),
         )
-        .await?;
+        .await
+        .map_err(|err| {
+            anyhow::anyhow!(
+                "the stage never drew: {err:#}\nconsole:\n{}",
+                stage.console()
+            )
+        })?;
     let before = decode(&stage.screenshot().await?)?;
     assert!(pixels_of(&before, PINK) < 50, "pink before any change");
 
@@ -203,6 +209,41 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
         .await?;
     let broken = decode(&stage.screenshot().await?)?;
     broken.save(test_output_dir().join("stage-model-broken.png"))?;
+
+    // A textured model (CesiumMan's JPEG): the browser decodes its texture for the stage.
+    let cesium =
+        integration_tests::repo_root().join("../shared/data/avatars/CesiumMan/CesiumMan.glb");
+    if cesium.is_file() {
+        let auth = format!("Bearer {token}");
+        let (status, body) = http(
+            "POST",
+            &format!("{base}/api/models?name=cesium.glb"),
+            &[("Authorization", &auth)],
+            &std::fs::read(&cesium)?,
+        )
+        .await?;
+        anyhow::ensure!(status == 201, "upload cesium.glb: {status} {body}");
+        let assign = Command::SetModel {
+            slot: 3,
+            model: Some("cesium.glb".to_owned()),
+        };
+        assert_eq!(command(&mut ws, 2, assign).await?, Ok(()));
+        stage
+            .wait_for(
+                "kehastusStage.slotModels.split(',')[3] === 'cesium.glb' \
+                 && kehastusStage.texturesDecoded >= 1",
+                Duration::from_secs(30),
+            )
+            .await
+            .map_err(|err| anyhow::anyhow!("{err:#}\nstage console:\n{}", stage.console()))?;
+        let textured = decode(&stage.screenshot().await?)?;
+        textured.save(test_output_dir().join("stage-textured-model.png"))?;
+    } else {
+        eprintln!(
+            "skipping the textured model: {} is not there",
+            cesium.display()
+        );
+    }
 
     println!(
         "stage after the dashboard's changes: {models}; pink {pink} px, slot 2 blue {slot_2} px (was {slot_2_before}); {problems}"

@@ -75,7 +75,14 @@ fn pose() -> HumanoidPose {
     pose
 }
 
-fn render(device: wgpu::Device, queue: wgpu::Queue) -> anyhow::Result<RgbaImage> {
+/// Renders `model` posed, in `color` times its own textures if `textured`.
+fn render(
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    model: &AvatarModel,
+    textured: bool,
+    color: [f32; 3],
+) -> anyhow::Result<RgbaImage> {
     let format = wgpu::TextureFormat::Rgba8UnormSrgb;
     let target = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("offscreen"),
@@ -94,11 +101,23 @@ fn render(device: wgpu::Device, queue: wgpu::Queue) -> anyhow::Result<RgbaImage>
     let view = target.create_view(&wgpu::TextureViewDescriptor::default());
     let mut renderer = StageRenderer::new(device, queue, format, SIZE);
 
-    let model = AvatarModel::load(&mannequin_glb([0.5; 3]), &|_| None)?;
+    // Natively the loader decodes textures (feature decode-textures).
+    let textures: Vec<_> = model
+        .textures
+        .iter()
+        .filter_map(shared::avatar::texture::TextureData::rgba)
+        .map(|t| renderer.upload_texture(t))
+        .collect();
     let meshes: Vec<_> = model
         .meshes
         .iter()
-        .map(|m| renderer.upload_mesh(m))
+        .map(|m| {
+            let texture = m
+                .texture
+                .filter(|_| textured)
+                .and_then(|t| textures.get(t).copied());
+            renderer.upload_mesh(m, texture)
+        })
         .collect();
     let palettes = model.palettes(&pose(), 0.9);
     let avatars: Vec<AvatarDraw<'_>> = palettes
@@ -107,7 +126,7 @@ fn render(device: wgpu::Device, queue: wgpu::Queue) -> anyhow::Result<RgbaImage>
         .map(|(palette, mesh)| AvatarDraw {
             mesh: *mesh,
             palette,
-            color: SLOT_COLORS[0],
+            color,
             visibility: 1.0,
         })
         .collect();
@@ -174,7 +193,8 @@ async fn the_posed_default_avatar_renders_as_the_reference() -> anyhow::Result<(
     let Some((device, queue, adapter)) = lavapipe().await? else {
         return Ok(());
     };
-    let image = render(device, queue)?;
+    let model = AvatarModel::load(&mannequin_glb([0.5; 3]), &|_| None)?;
+    let image = render(device, queue, &model, false, SLOT_COLORS[0])?;
     let out = test_output_dir().join("render-mannequin.png");
     image.save(&out)?;
 
@@ -239,6 +259,67 @@ async fn the_posed_default_avatar_renders_as_the_reference() -> anyhow::Result<(
         share * 100.0,
         reference_path.display(),
         out.display()
+    );
+    Ok(())
+}
+
+/// A textured model (CesiumMan, a JPEG texture) drawn with its texture looks unlike the same
+/// model drawn flat: the texture path (decode, upload, UVs, sampling) works on the GPU.
+#[tokio::test]
+async fn a_textured_model_is_drawn_with_its_texture() -> anyhow::Result<()> {
+    let path = repo_root().join("../shared/data/avatars/CesiumMan/CesiumMan.glb");
+    if !path.is_file() {
+        eprintln!("skipping: {} is not there", path.display());
+        return Ok(());
+    }
+    let model = AvatarModel::load(&std::fs::read(&path)?, &|_| None)?;
+    anyhow::ensure!(!model.textures.is_empty(), "CesiumMan has no texture");
+    let mut images = Vec::new();
+    for textured in [false, true] {
+        let Some((device, queue, _)) = lavapipe().await? else {
+            return Ok(());
+        };
+        images.push(render(device, queue, &model, textured, [1.0; 3])?);
+    }
+    images[1].save(test_output_dir().join("render-cesiumman-textured.png"))?;
+    images[0].save(test_output_dir().join("render-cesiumman-flat.png"))?;
+    let figure: Vec<_> = images[0]
+        .enumerate_pixels()
+        .filter(|(_, _, p)| p.0[0] > 60) // The flat white figure, lit.
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    assert!(figure.len() > 300, "only {} figure pixels", figure.len());
+    let changed = figure
+        .iter()
+        .filter(|&&(x, y)| {
+            let (a, b) = (images[0].get_pixel(x, y).0, images[1].get_pixel(x, y).0);
+            a.iter().zip(b).any(|(p, q)| p.abs_diff(q) > 30)
+        })
+        .count();
+    // CesiumMan's texture is mostly white with green and blue bands: a fifth of the figure at
+    // least must change, and saturated colour appear where the flat figure has none.
+    assert!(
+        changed * 5 > figure.len(),
+        "the texture changed only {changed} of {} figure pixels",
+        figure.len()
+    );
+    let saturated = |image: &RgbaImage| {
+        image
+            .pixels()
+            .filter(|p| {
+                let [r, g, b, _] = p.0.map(i16::from);
+                r.max(g).max(b) - r.min(g).min(b) > 60
+            })
+            .count()
+    };
+    let (flat, textured) = (saturated(&images[0]), saturated(&images[1]));
+    assert!(
+        flat < 20 && textured > 200,
+        "saturated pixels: flat {flat}, textured {textured}"
+    );
+    println!(
+        "CesiumMan: the texture changed {changed} of {} figure pixels",
+        figure.len()
     );
     Ok(())
 }

@@ -340,3 +340,86 @@ fn rigid_parts_under_bone_nodes_move_with_their_bones() -> anyhow::Result<()> {
     );
     Ok(())
 }
+
+/// Textured models keep their base colour textures (JPEG in CesiumMan, PNG in the others), and
+/// their meshes carry texture coordinates inside the texture.
+#[test]
+fn base_colour_textures_are_decoded() -> anyhow::Result<()> {
+    let data = repo_root().join("../shared/data/avatars");
+    if !data.exists() {
+        eprintln!("skipping: {} is not here", data.display());
+        return Ok(());
+    }
+    for (file, min_textures) in [
+        ("CesiumMan/CesiumMan.glb", 1),
+        ("Cryptovoxels-VRM0/cryptovoxels.vrm", 0),
+        ("Kenney-MiniCharacter/character-female-a.glb", 0), // its colormap.png is not shipped
+        ("RobotExpressive/RobotExpressive.glb", 0),
+    ] {
+        let path = data.join(file);
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let model =
+            shared::avatar::model::AvatarModel::load(&std::fs::read(&path)?, &|uri: &str| {
+                std::fs::read(dir.join(uri)).ok()
+            })?;
+        if file.starts_with("Kenney") {
+            let warned = model.warnings.iter().any(|w| w.contains("colormap.png"));
+            assert!(
+                warned,
+                "{file}: the missing texture is not reported: {:?}",
+                model.warnings
+            );
+        }
+        assert!(
+            model.textures.len() >= min_textures,
+            "{file}: {} textures",
+            model.textures.len()
+        );
+        let decoded: Vec<&shared::avatar::texture::Texture> = model
+            .textures
+            .iter()
+            .filter_map(shared::avatar::texture::TextureData::rgba)
+            .collect();
+        assert_eq!(
+            decoded.len(),
+            model.textures.len(),
+            "{file}: natively, textures are decoded"
+        );
+        for texture in &decoded {
+            assert_eq!(
+                texture.rgba.len(),
+                (texture.width * texture.height * 4) as usize
+            );
+            assert!(texture.width.max(texture.height) <= shared::avatar::texture::MAX_TEXTURE_SIDE);
+        }
+        let textured: Vec<_> = model
+            .meshes
+            .iter()
+            .filter(|m| m.texture.is_some())
+            .collect();
+        assert_eq!(textured.is_empty(), min_textures == 0, "{file}");
+        for mesh in textured {
+            let inside = mesh
+                .vertices
+                .iter()
+                .filter(|v| v.uv.iter().all(|c| (-0.01..=1.01).contains(c)))
+                .count();
+            assert!(
+                inside * 10 >= mesh.vertices.len() * 9,
+                "{file}: texture coordinates outside"
+            );
+        }
+        println!(
+            "{file}: {} textures ({}), {} of {} meshes textured",
+            model.textures.len(),
+            decoded
+                .iter()
+                .map(|t| format!("{}×{}", t.width, t.height))
+                .collect::<Vec<_>>()
+                .join(", "),
+            model.meshes.iter().filter(|m| m.texture.is_some()).count(),
+            model.meshes.len()
+        );
+    }
+    Ok(())
+}

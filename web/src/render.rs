@@ -6,6 +6,7 @@ use glam::{Mat4, Vec4};
 use wgpu::util::DeviceExt as _;
 
 use shared::avatar::mesh::{MAX_JOINTS, SkinnedMesh, SkinnedVertex};
+use shared::avatar::texture::Texture;
 
 use crate::scene::{self, CubeInstance, LineVertex, SceneDraw};
 
@@ -25,10 +26,18 @@ pub struct AvatarDraw<'a> {
     pub visibility: f32,
 }
 
+/// A texture uploaded to the GPU, by [`StageRenderer::upload_texture`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TextureId(usize);
+
 struct GpuMesh {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
+    /// Its base colour texture (the white one without), with the sampler.
+    texture_bind_group: wgpu::BindGroup,
+    alpha_cutoff: f32,
+    double_sided: bool,
 }
 
 /// The uniforms of one draw: a palette and a material. A pool of these is grown as needed,
@@ -70,7 +79,14 @@ pub struct StageRenderer {
     grid: wgpu::Buffer,
     grid_vertex_count: u32,
     skinned_pipeline: wgpu::RenderPipeline,
+    /// For double-sided materials (hair, cloth): nothing culled.
+    skinned_two_sided_pipeline: wgpu::RenderPipeline,
     avatar_layout: wgpu::BindGroupLayout,
+    texture_layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    /// Untextured meshes sample this 1×1 white texture.
+    white: wgpu::TextureView,
+    textures: Vec<Option<wgpu::Texture>>,
     meshes: Vec<Option<GpuMesh>>,
     draw_uniforms: Vec<DrawUniforms>,
 }
@@ -160,6 +176,7 @@ impl StageRenderer {
                 fragment_entry: "fs_main",
                 buffers: &cube_layouts,
                 topology: wgpu::PrimitiveTopology::TriangleList,
+                cull: true,
             },
         );
         let line_pipeline = create_pipeline(
@@ -173,6 +190,7 @@ impl StageRenderer {
                 fragment_entry: "fs_main",
                 buffers: &line_layouts,
                 topology: wgpu::PrimitiveTopology::LineList,
+                cull: false,
             },
         );
 
@@ -190,29 +208,67 @@ impl StageRenderer {
             label: Some("avatar"),
             entries: &[uniform_entry(0), uniform_entry(1)],
         });
+        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("base colour texture"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
         let skinned_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("skinned"),
-            bind_group_layouts: &[Some(&layout), Some(&avatar_layout)],
+            bind_group_layouts: &[Some(&layout), Some(&avatar_layout), Some(&texture_layout)],
             immediate_size: 0,
         });
         let skinned_buffers = [Some(wgpu::VertexBufferLayout {
             array_stride: size_of::<SkinnedVertex>() as u64,
             step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32x4, 3 => Float32x4],
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32x4, 3 => Float32x4, 4 => Float32x2],
         })];
-        let skinned_pipeline = create_pipeline(
+        let skinned_spec = PipelineSpec {
+            label: "avatars",
+            layout: &skinned_layout,
+            module: &skinned_shader,
+            vertex_entry: "vs_skinned",
+            fragment_entry: "fs_skinned",
+            buffers: &skinned_buffers,
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            cull: true,
+        };
+        let skinned_pipeline = create_pipeline(&device, format, &skinned_spec);
+        let skinned_two_sided_pipeline = create_pipeline(
             &device,
             format,
             &PipelineSpec {
-                label: "avatars",
-                layout: &skinned_layout,
-                module: &skinned_shader,
-                vertex_entry: "vs_skinned",
-                fragment_entry: "fs_skinned",
-                buffers: &skinned_buffers,
-                topology: wgpu::PrimitiveTopology::TriangleList,
+                label: "avatars, two-sided",
+                cull: false,
+                ..skinned_spec
             },
         );
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("base colour"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let white = upload_rgba(&device, &queue, 1, 1, &[255; 4])
+            .create_view(&wgpu::TextureViewDescriptor::default());
         let cube_vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("unit cube"),
             contents: bytemuck::cast_slice(&scene::unit_cube()),
@@ -253,7 +309,12 @@ impl StageRenderer {
             grid,
             grid_vertex_count: grid_lines.len() as u32,
             skinned_pipeline,
+            skinned_two_sided_pipeline,
             avatar_layout,
+            texture_layout,
+            sampler,
+            white,
+            textures: Vec::new(),
             meshes: Vec::new(),
             draw_uniforms: Vec::new(),
         }
@@ -269,8 +330,69 @@ impl StageRenderer {
         &self.queue
     }
 
-    /// Puts a mesh on the GPU for [`AvatarDraw`]s.
-    pub fn upload_mesh(&mut self, mesh: &SkinnedMesh) -> MeshId {
+    /// Puts a decoded texture on the GPU.
+    pub fn upload_texture(&mut self, texture: &Texture) -> TextureId {
+        let gpu = upload_rgba(
+            &self.device,
+            &self.queue,
+            texture.width,
+            texture.height,
+            &texture.rgba,
+        );
+        match self.textures.iter().position(Option::is_none) {
+            Some(free) => {
+                self.textures[free] = Some(gpu);
+                TextureId(free)
+            }
+            None => {
+                self.textures.push(Some(gpu));
+                TextureId(self.textures.len() - 1)
+            }
+        }
+    }
+
+    /// Frees a texture (its meshes must be released too).
+    pub fn release_texture(&mut self, id: TextureId) {
+        if let Some(texture) = self.textures.get_mut(id.0).and_then(Option::take) {
+            texture.destroy();
+        }
+    }
+
+    /// The bind group that samples `texture`, or white.
+    fn texture_bind_group(&self, texture: Option<TextureId>) -> wgpu::BindGroup {
+        let texture_view = texture
+            .and_then(|id| self.textures.get(id.0))
+            .and_then(Option::as_ref)
+            .map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("base colour texture"),
+            layout: &self.texture_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(
+                        texture_view.as_ref().unwrap_or(&self.white),
+                    ),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&self.sampler),
+                },
+            ],
+        })
+    }
+
+    /// Textures a mesh after the fact (its texture decoded later than its geometry loaded).
+    pub fn set_mesh_texture(&mut self, mesh: MeshId, texture: Option<TextureId>) {
+        let bind_group = self.texture_bind_group(texture);
+        if let Some(Some(gpu)) = self.meshes.get_mut(mesh.0) {
+            gpu.texture_bind_group = bind_group;
+        }
+    }
+
+    /// Puts a mesh on the GPU for [`AvatarDraw`]s, textured with `texture` if it has one.
+    pub fn upload_mesh(&mut self, mesh: &SkinnedMesh, texture: Option<TextureId>) -> MeshId {
+        let texture_bind_group = self.texture_bind_group(texture);
         let vertices = self
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -289,6 +411,9 @@ impl StageRenderer {
             vertices,
             indices,
             index_count: mesh.indices.len() as u32,
+            texture_bind_group,
+            alpha_cutoff: mesh.alpha_cutoff,
+            double_sided: mesh.double_sided,
         };
         // Reuse a freed place, so a long show of model changes does not grow the list.
         if let Some(free) = self.meshes.iter().position(Option::is_none) {
@@ -318,7 +443,7 @@ impl StageRenderer {
             });
             let material = self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("avatar material"),
-                size: 16,
+                size: 32,
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
@@ -386,10 +511,15 @@ impl StageRenderer {
             self.queue
                 .write_buffer(&slot.palette, 0, bytemuck::cast_slice(&matrices));
             let [r, g, b] = avatar.color;
+            let cutoff = self
+                .meshes
+                .get(avatar.mesh.0)
+                .and_then(Option::as_ref)
+                .map_or(0.0, |m| m.alpha_cutoff);
             self.queue.write_buffer(
                 &slot.material,
                 0,
-                bytemuck::cast_slice(&[r, g, b, avatar.visibility]),
+                bytemuck::cast_slice(&[r, g, b, avatar.visibility, cutoff, 0.0, 0.0, 0.0]),
             );
         }
         self.queue
@@ -455,11 +585,16 @@ impl StageRenderer {
                 pass.draw(0..lines.len() as u32, 0..1);
             }
             if !avatars.is_empty() {
-                pass.set_pipeline(&self.skinned_pipeline);
                 for (avatar, uniforms) in avatars.iter().zip(&self.draw_uniforms) {
                     let Some(Some(mesh)) = self.meshes.get(avatar.mesh.0) else {
                         continue;
                     };
+                    pass.set_pipeline(if mesh.double_sided {
+                        &self.skinned_two_sided_pipeline
+                    } else {
+                        &self.skinned_pipeline
+                    });
+                    pass.set_bind_group(2, &mesh.texture_bind_group, &[]);
                     pass.set_vertex_buffer(0, mesh.vertices.slice(..));
                     pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
                     pass.set_bind_group(1, &uniforms.bind_group, &[]);
@@ -501,9 +636,11 @@ struct PipelineSpec<'a> {
     fragment_entry: &'a str,
     buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
     topology: wgpu::PrimitiveTopology,
+    /// Cull back faces (triangles only).
+    cull: bool,
 }
 
-/// One render pipeline: depth tested and written, back faces culled for triangles.
+/// One render pipeline: depth tested and written, back faces culled if asked.
 fn create_pipeline(
     device: &wgpu::Device,
     format: wgpu::TextureFormat,
@@ -520,8 +657,7 @@ fn create_pipeline(
         },
         primitive: wgpu::PrimitiveState {
             topology: spec.topology,
-            cull_mode: (spec.topology == wgpu::PrimitiveTopology::TriangleList)
-                .then_some(wgpu::Face::Back),
+            cull_mode: spec.cull.then_some(wgpu::Face::Back),
             ..Default::default()
         },
         depth_stencil: Some(wgpu::DepthStencilState {
@@ -541,6 +677,35 @@ fn create_pipeline(
         multiview_mask: None,
         cache: None,
     })
+}
+
+/// An sRGB RGBA8 texture with these pixels (sampled as linear colour).
+fn upload_rgba(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    width: u32,
+    height: u32,
+    rgba: &[u8],
+) -> wgpu::Texture {
+    device.create_texture_with_data(
+        queue,
+        &wgpu::TextureDescriptor {
+            label: Some("base colour"),
+            size: wgpu::Extent3d {
+                width: width.max(1),
+                height: height.max(1),
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8UnormSrgb,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        rgba,
+    )
 }
 
 fn create_depth(device: &wgpu::Device, width: u32, height: u32) -> wgpu::TextureView {

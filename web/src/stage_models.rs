@@ -100,6 +100,14 @@ impl<T> StageModels<T> {
         (fetch, freed)
     }
 
+    /// A model that is ready, to change in place (a texture decoded after it loaded).
+    pub fn ready_mut(&mut self, name: &str) -> Option<&mut T> {
+        match self.entries.get_mut(name).map(|e| &mut e.state) {
+            Some(ModelState::Ready(model)) => Some(model),
+            _ => None,
+        }
+    }
+
     /// A fetch finished. A result for a model no longer wanted is returned to be freed.
     pub fn loaded(&mut self, name: &str, result: Result<T, String>) -> Option<T> {
         match self.entries.get_mut(name) {

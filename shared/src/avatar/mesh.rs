@@ -26,6 +26,8 @@ pub struct SkinnedVertex {
     pub joints: [u32; 4],
     /// Weights of those joints, summing to 1.
     pub weights: [f32; 4],
+    /// Base colour texture coordinates (0, 0 without a texture).
+    pub uv: [f32; 2],
 }
 
 /// One skinned primitive.
@@ -39,6 +41,24 @@ pub struct SkinnedMesh {
     pub joint_nodes: Vec<usize>,
     /// Base colour factor (linear RGBA).
     pub base_color: [f32; 4],
+    /// The base colour texture, an index into [`MeshSet::textures`].
+    pub texture: Option<usize>,
+    /// Fragments whose alpha is below this are not drawn (glTF `MASK`; `BLEND` is drawn as a
+    /// mask at 0.5, so hair cards keep their shape); 0 for opaque.
+    pub alpha_cutoff: f32,
+    /// Both faces are drawn.
+    pub double_sided: bool,
+}
+
+/// Every mesh of a model and the textures they use.
+#[derive(Clone, Debug, Default)]
+pub struct MeshSet {
+    /// The meshes, one per primitive (rigid parts merged by material).
+    pub meshes: Vec<SkinnedMesh>,
+    /// Decoded base colour textures.
+    pub textures: Vec<super::texture::TextureData>,
+    /// What could not be used but did not stop the model (a missing texture).
+    pub warnings: Vec<String>,
 }
 
 /// Reads every triangle primitive of a model: skinned ones as they are, rigid ones (a mesh on a
@@ -48,12 +68,16 @@ pub fn load_skinned_meshes(
     bytes: &[u8],
     external: ExternalLoader<'_>,
     bind_world: &[Mat4],
-) -> Result<Vec<SkinnedMesh>, AvatarError> {
+) -> Result<MeshSet, AvatarError> {
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|err| AvatarError::Parse(err.to_string()))?;
     let buffers = load_buffers(&gltf, external)?;
     let get = |buffer: gltf::Buffer<'_>| buffers.get(buffer.index()).map(Vec::as_slice);
     let mut meshes = Vec::new();
     let mut rigid_parts = Vec::new();
+    // Decoded once each, however many primitives use them: glTF image index → texture index.
+    let mut textures = Vec::new();
+    let mut texture_of_image: std::collections::HashMap<usize, usize> = Default::default();
+    let mut warnings = Vec::new();
     for node in gltf.document.nodes() {
         let Some(mesh) = node.mesh() else {
             continue;
@@ -101,6 +125,41 @@ pub fn load_skinned_meshes(
                     || vec![[1.0, 0.0, 0.0, 0.0]; count],
                     |w| w.into_f32().collect(),
                 );
+            let material = primitive.material();
+            let pbr = material.pbr_metallic_roughness();
+            let texture_info = pbr.base_color_texture();
+            let uvs: Vec<[f32; 2]> = texture_info
+                .as_ref()
+                .and_then(|info| reader.read_tex_coords(info.tex_coord()))
+                .map_or_else(|| vec![[0.0; 2]; count], |t| t.into_f32().collect());
+            // A texture that cannot be had (an external file not uploaded with the model, a
+            // broken image) leaves the base colour: the avatar still moves, untextured.
+            let texture = match texture_info {
+                None => None,
+                Some(info) => {
+                    let image = info.texture().source();
+                    let index = image.index();
+                    match texture_of_image.get(&index) {
+                        Some(&t) => Some(t),
+                        None => match super::texture::load_image(image, &buffers, external) {
+                            Ok(decoded) => {
+                                textures.push(decoded);
+                                texture_of_image.insert(index, textures.len() - 1);
+                                Some(textures.len() - 1)
+                            }
+                            Err(err) => {
+                                warnings.push(format!("drawn without its texture: {err}"));
+                                None
+                            }
+                        },
+                    }
+                }
+            };
+            let alpha_cutoff = match material.alpha_mode() {
+                gltf::material::AlphaMode::Opaque => 0.0,
+                gltf::material::AlphaMode::Mask => material.alpha_cutoff().unwrap_or(0.5),
+                gltf::material::AlphaMode::Blend => 0.5,
+            };
             if let (Some(world), Some(normal_from_local)) = (rigid, normal_from_local) {
                 for p in &mut positions {
                     *p = world.transform_point3(Vec3::from_array(*p)).to_array();
@@ -111,7 +170,11 @@ pub fn load_skinned_meshes(
                         .to_array();
                 }
             }
-            if normals.len() != count || joints.len() != count || weights.len() != count {
+            if normals.len() != count
+                || joints.len() != count
+                || weights.len() != count
+                || uvs.len() != count
+            {
                 return Err(AvatarError::Parse(
                     "vertex attributes of different lengths".to_owned(),
                 ));
@@ -129,6 +192,7 @@ pub fn load_skinned_meshes(
                         normal: normals[i],
                         joints: j,
                         weights: weights[i],
+                        uv: uvs[i],
                     })
                 })
                 .collect::<Result<Vec<_>, _>>()?;
@@ -141,15 +205,14 @@ pub fn load_skinned_meshes(
                     "an index points past the vertices".to_owned(),
                 ));
             }
-            let base_color = primitive
-                .material()
-                .pbr_metallic_roughness()
-                .base_color_factor();
             let mesh = SkinnedMesh {
                 vertices,
                 indices,
                 joint_nodes: joint_nodes.clone(),
-                base_color,
+                base_color: pbr.base_color_factor(),
+                texture,
+                alpha_cutoff,
+                double_sided: material.double_sided(),
             };
             if rigid.is_some() {
                 rigid_parts.push(mesh);
@@ -159,7 +222,12 @@ pub fn load_skinned_meshes(
         }
     }
     meshes.extend(merge_rigid_parts(rigid_parts));
-    Ok(meshes)
+    warnings.dedup();
+    Ok(MeshSet {
+        meshes,
+        textures,
+        warnings,
+    })
 }
 
 /// Rigid parts of one colour become one mesh with a joint per part's node: one draw instead of
@@ -170,6 +238,9 @@ fn merge_rigid_parts(parts: Vec<SkinnedMesh>) -> Vec<SkinnedMesh> {
         let node = part.joint_nodes.first().copied().unwrap_or_default();
         let target = merged.iter_mut().find(|m| {
             m.base_color == part.base_color
+                && m.texture == part.texture
+                && m.alpha_cutoff == part.alpha_cutoff
+                && m.double_sided == part.double_sided
                 && (m.joint_nodes.contains(&node) || m.joint_nodes.len() < MAX_JOINTS)
         });
         let Some(target) = target else {
@@ -204,7 +275,9 @@ mod tests {
 
     #[test]
     fn the_mannequin_has_one_box_per_bone() {
-        let meshes = load_skinned_meshes(&mannequin_glb(SLOT_COLORS[1]), &|_| None, &[]).unwrap();
+        let set = load_skinned_meshes(&mannequin_glb(SLOT_COLORS[1]), &|_| None, &[]).unwrap();
+        assert!(set.textures.is_empty());
+        let meshes = set.meshes;
         assert_eq!(meshes.len(), 1);
         let mesh = &meshes[0];
         assert_eq!(mesh.joint_nodes.len(), 19);

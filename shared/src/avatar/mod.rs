@@ -11,6 +11,7 @@ pub mod mesh;
 pub mod model;
 pub mod retarget;
 pub mod rig;
+pub mod texture;
 
 /// Why a model cannot be used.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

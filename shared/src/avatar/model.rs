@@ -5,9 +5,10 @@ use crate::humanoid::HumanoidPose;
 use glam::{Mat4, Vec3};
 
 use super::AvatarError;
-use super::mesh::{SkinnedMesh, load_skinned_meshes};
+use super::mesh::{MeshSet, SkinnedMesh, load_skinned_meshes};
 use super::retarget::Retarget;
 use super::rig::{ExternalLoader, Rig};
+use super::texture::TextureData;
 
 /// A model ready to be posed.
 #[derive(Clone, Debug)]
@@ -18,6 +19,10 @@ pub struct AvatarModel {
     pub retarget: Retarget,
     /// The skinned meshes.
     pub meshes: Vec<SkinnedMesh>,
+    /// Their base colour textures.
+    pub textures: Vec<TextureData>,
+    /// What of the file could not be used without making the model unusable.
+    pub warnings: Vec<String>,
 }
 
 impl AvatarModel {
@@ -25,7 +30,11 @@ impl AvatarModel {
     pub fn load(bytes: &[u8], external: ExternalLoader<'_>) -> Result<Self, AvatarError> {
         let rig = Rig::load(bytes, external)?;
         let bind_world: Vec<Mat4> = rig.nodes.iter().map(|n| n.bind_world).collect();
-        let meshes = load_skinned_meshes(bytes, external, &bind_world)?;
+        let MeshSet {
+            meshes,
+            textures,
+            warnings,
+        } = load_skinned_meshes(bytes, external, &bind_world)?;
         if meshes.is_empty() {
             return Err(AvatarError::NotHumanoid(
                 "the model has no skinned mesh".to_owned(),
@@ -36,6 +45,8 @@ impl AvatarModel {
             rig,
             retarget,
             meshes,
+            textures,
+            warnings,
         })
     }
 

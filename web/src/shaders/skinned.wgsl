@@ -1,7 +1,7 @@
 // Skinned avatars: one uniform palette of 256 joint matrices per avatar (16 KiB, the most a
-// WebGL2 uniform binding holds), four joints per vertex, simple lambert light, fade toward the
-// background with the slot's visibility. `Globals`, `globals` and `srgb_from_linear` come from
-// common.wgsl.
+// WebGL2 uniform binding holds), four joints per vertex, base colour factor times texture,
+// alpha mask, simple lambert light, fade toward the background with the slot's visibility.
+// `Globals`, `globals` and `srgb_from_linear` come from common.wgsl.
 
 struct Palette {
     stage_from_bind: array<mat4x4<f32>, 256>,
@@ -10,14 +10,20 @@ struct Palette {
 struct Material {
     // rgb: base colour (linear); a: visibility 0..1.
     color: vec4<f32>,
+    // x: alpha cutoff (0 = opaque); yzw unused.
+    params: vec4<f32>,
 };
 
 @group(1) @binding(0) var<uniform> palette: Palette;
 @group(1) @binding(1) var<uniform> material: Material;
+// sRGB texture: samples come back linear. Untextured meshes get a white one.
+@group(2) @binding(0) var base_color_texture: texture_2d<f32>;
+@group(2) @binding(1) var base_color_sampler: sampler;
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) normal: vec3<f32>,
+    @location(1) uv: vec2<f32>,
 };
 
 @vertex
@@ -26,6 +32,7 @@ fn vs_skinned(
     @location(1) normal: vec3<f32>,
     @location(2) joints: vec4<u32>,
     @location(3) weights: vec4<f32>,
+    @location(4) uv: vec2<f32>,
 ) -> VsOut {
     let skin = palette.stage_from_bind[joints.x] * weights.x
         + palette.stage_from_bind[joints.y] * weights.y
@@ -34,14 +41,23 @@ fn vs_skinned(
     var out: VsOut;
     out.clip = globals.clip_from_world * (skin * vec4<f32>(position, 1.0));
     out.normal = (skin * vec4<f32>(normal, 0.0)).xyz;
+    out.uv = uv;
     return out;
 }
 
 @fragment
-fn fs_skinned(in: VsOut) -> @location(0) vec4<f32> {
-    let n = normalize(in.normal);
+fn fs_skinned(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let texel = textureSample(base_color_texture, base_color_sampler, in.uv);
+    if (texel.a < material.params.x) {
+        discard;
+    }
+    // The back of a two-sided face is lit as its front.
+    var n = normalize(in.normal);
+    if (!front) {
+        n = -n;
+    }
     let light = 0.35 + 0.65 * max(dot(n, normalize(globals.light_dir.xyz)), 0.0);
-    let lit = material.color.rgb * light;
+    let lit = material.color.rgb * texel.rgb * light;
     let faded = mix(globals.params.yzw, lit, clamp(material.color.a, 0.0, 1.0));
     if (globals.params.x > 0.5) {
         return vec4<f32>(srgb_from_linear(faded), 1.0);

@@ -3,8 +3,9 @@
 
 use glam::Mat4;
 use shared::avatar::mesh::SkinnedMesh;
+use shared::avatar::texture::Texture;
 
-use crate::render::{AvatarDraw, MeshId, StageRenderer};
+use crate::render::{AvatarDraw, MeshId, StageRenderer, TextureId};
 use crate::scene::SceneDraw;
 
 // Module-level choice of backend: each bundle is built with one (see the crate's features).
@@ -93,9 +94,24 @@ impl Renderer {
         self.stage.resize(width, height);
     }
 
+    /// Puts a texture on the GPU.
+    pub fn upload_texture(&mut self, texture: &Texture) -> TextureId {
+        self.stage.upload_texture(texture)
+    }
+
+    /// Frees a texture.
+    pub fn release_texture(&mut self, id: TextureId) {
+        self.stage.release_texture(id);
+    }
+
+    /// Textures a mesh after the fact.
+    pub fn set_mesh_texture(&mut self, mesh: MeshId, texture: Option<TextureId>) {
+        self.stage.set_mesh_texture(mesh, texture);
+    }
+
     /// Puts a mesh on the GPU.
-    pub fn upload_mesh(&mut self, mesh: &SkinnedMesh) -> MeshId {
-        self.stage.upload_mesh(mesh)
+    pub fn upload_mesh(&mut self, mesh: &SkinnedMesh, texture: Option<TextureId>) -> MeshId {
+        self.stage.upload_mesh(mesh, texture)
     }
 
     /// Frees a mesh.

@@ -10,6 +10,7 @@ use shared::Role;
 use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use shared::avatar::model::AvatarModel;
 use shared::avatar::retarget::performer_leg_m;
+use shared::avatar::texture::{MAX_TEXTURE_SIDE, Texture, TextureData};
 use shared::protocol::ClientStats;
 use shared::show::ShowState;
 use shared::{SlotFrame, StageFrame};
@@ -27,7 +28,7 @@ use crate::stage_models::{SlotModel, StageModels};
 use super::gpu::{BACKEND_NAME, Renderer};
 use super::link::Link;
 use super::page;
-use crate::render::{AvatarDraw, MeshId};
+use crate::render::{AvatarDraw, MeshId, TextureId};
 
 /// Starts the stage in the canvas with id `canvas_id`; labels go into the element `labels_id`.
 #[wasm_bindgen]
@@ -42,7 +43,8 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     canvas.set_height(height);
     let mut renderer = Renderer::new(canvas.clone()).await?;
     // The default avatar, generated and read back through the same loader as any model.
-    let default_model = LoadedModel::new(&mut renderer, &mannequin_glb([0.5; 3]))?;
+    let decoded = Rc::default();
+    let default_model = LoadedModel::new(&mut renderer, &mannequin_glb([0.5; 3]), "", 0, &decoded)?;
     log::info!("stage drawing with {BACKEND_NAME}");
     let problems_box = document.create_element("div")?;
     problems_box.set_id("stage-problems");
@@ -69,6 +71,8 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
         default_model,
         models: StageModels::default(),
         inbox: Rc::default(),
+        decoded,
+        next_generation: 1,
         show_revision: None,
         problems: Vec::new(),
         problems_box: problems_box.dyn_into::<web_sys::HtmlElement>()?,
@@ -90,26 +94,87 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
 struct LoadedModel {
     model: AvatarModel,
     meshes: Vec<MeshId>,
+    /// Per texture of the model; `None` while the browser decodes it (or if it could not).
+    textures: Vec<Option<TextureId>>,
+    /// Tells this load's late texture decodes from another load of the same name.
+    generation: u64,
 }
 
+/// A texture decoded by the browser: model name, load generation, texture index, pixels.
+type DecodedTexture = (String, u64, usize, Result<Texture, String>);
+
 impl LoadedModel {
-    fn new(renderer: &mut Renderer, bytes: &[u8]) -> Result<Self, String> {
+    /// Reads a model and puts it on the GPU; textures still to decode are sent to the browser's
+    /// decoder and arrive in `decoded`, tagged with `name` and `generation`.
+    fn new(
+        renderer: &mut Renderer,
+        bytes: &[u8],
+        name: &str,
+        generation: u64,
+        decoded: &Rc<RefCell<Vec<DecodedTexture>>>,
+    ) -> Result<Self, String> {
         // Buffers beside a .gltf are not fetched: the library holds single files.
         let model = AvatarModel::load(bytes, &|_| None).map_err(|e| e.to_string())?;
         if model.meshes.is_empty() {
             return Err("it has no skinned mesh".to_owned());
         }
+        for warning in &model.warnings {
+            log::warn!("{warning}");
+        }
+        let mut textures = Vec::with_capacity(model.textures.len());
+        for (index, texture) in model.textures.iter().enumerate() {
+            textures.push(match texture {
+                TextureData::Rgba(rgba) => Some(renderer.upload_texture(rgba)),
+                TextureData::Encoded { mime_type, bytes } => {
+                    spawn_decode(
+                        (name.to_owned(), generation, index),
+                        mime_type,
+                        bytes.clone(),
+                        decoded.clone(),
+                    );
+                    None
+                }
+            });
+        }
         let meshes = model
             .meshes
             .iter()
-            .map(|m| renderer.upload_mesh(m))
+            .map(|m| {
+                let texture = m.texture.and_then(|t| textures.get(t).copied().flatten());
+                renderer.upload_mesh(m, texture)
+            })
             .collect();
-        Ok(Self { model, meshes })
+        Ok(Self {
+            model,
+            meshes,
+            textures,
+            generation,
+        })
+    }
+
+    /// A texture the browser decoded: uploaded and given to the meshes that use it.
+    fn texture_decoded(&mut self, renderer: &mut Renderer, index: usize, texture: &Texture) {
+        let Some(slot) = self.textures.get_mut(index) else {
+            return;
+        };
+        if let Some(old) = slot.take() {
+            renderer.release_texture(old);
+        }
+        let id = renderer.upload_texture(texture);
+        *slot = Some(id);
+        for (mesh, gpu) in self.model.meshes.iter().zip(&self.meshes) {
+            if mesh.texture == Some(index) {
+                renderer.set_mesh_texture(*gpu, Some(id));
+            }
+        }
     }
 
     fn release(self, renderer: &mut Renderer) {
         for mesh in self.meshes {
             renderer.release_mesh(mesh);
+        }
+        for texture in self.textures.into_iter().flatten() {
+            renderer.release_texture(texture);
         }
     }
 }
@@ -121,6 +186,8 @@ struct StageApp {
     default_model: LoadedModel,
     models: StageModels<LoadedModel>,
     inbox: Inbox,
+    decoded: Rc<RefCell<Vec<DecodedTexture>>>,
+    next_generation: u64,
     show_revision: Option<u64>,
     problems: Vec<String>,
     problems_box: web_sys::HtmlElement,
@@ -151,6 +218,7 @@ struct Counters {
     avatars_drawn: usize,
     avatar_meshes_drawn: usize,
     frame_times: FrameTimes,
+    textures_decoded: u32,
 }
 
 impl StageApp {
@@ -347,6 +415,10 @@ impl StageApp {
                     ("slotModels", JsValue::from_str(&slot_models)),
                     ("problems", JsValue::from_str(&self.problems.join("\n"))),
                     (
+                        "texturesDecoded",
+                        JsValue::from_f64(f64::from(c.textures_decoded)),
+                    ),
+                    (
                         "frameMsP50",
                         JsValue::from_f64(f64::from(c.frame_times.summary.p50_ms)),
                     ),
@@ -391,13 +463,30 @@ impl StageApp {
         }
         let arrived: Vec<_> = self.inbox.borrow_mut().drain(..).collect();
         for (name, bytes) in arrived {
-            let loaded = bytes.and_then(|bytes| LoadedModel::new(&mut self.renderer, &bytes));
+            let generation = self.next_generation;
+            self.next_generation += 1;
+            let loaded = bytes.and_then(|bytes| {
+                LoadedModel::new(&mut self.renderer, &bytes, &name, generation, &self.decoded)
+            });
             match &loaded {
                 Ok(model) => log::info!("model {name} ready ({} meshes)", model.meshes.len()),
                 Err(reason) => log::error!("model {name} cannot be shown: {reason}"),
             }
             if let Some(unwanted) = self.models.loaded(&name, loaded) {
                 unwanted.release(&mut self.renderer);
+            }
+        }
+        let decoded: Vec<_> = self.decoded.borrow_mut().drain(..).collect();
+        for (name, generation, index, texture) in decoded {
+            match (self.models.ready_mut(&name), texture) {
+                (Some(model), Ok(texture)) if model.generation == generation => {
+                    model.texture_decoded(&mut self.renderer, index, &texture);
+                    self.counters.textures_decoded += 1;
+                }
+                (Some(model), Err(reason)) if model.generation == generation => {
+                    log::warn!("{name}: texture {index} is drawn as plain colour: {reason}");
+                }
+                _ => {} // The model was replaced or freed meanwhile.
             }
         }
         let problems = self
@@ -456,6 +545,52 @@ fn only_slots(frame: &StageFrame, keep: impl Fn(&SlotFrame) -> bool) -> StageFra
         }
     }
     out
+}
+
+/// Has the page's `kehastusDecodeImage` decode a texture, into `decoded`.
+fn spawn_decode(
+    (name, generation, index): (String, u64, usize),
+    mime_type: &str,
+    bytes: Vec<u8>,
+    decoded: Rc<RefCell<Vec<DecodedTexture>>>,
+) {
+    let mime_type = mime_type.to_owned();
+    wasm_bindgen_futures::spawn_local(async move {
+        let result = decode_in_browser(&bytes, &mime_type).await;
+        decoded.borrow_mut().push((name, generation, index, result));
+    });
+}
+
+async fn decode_in_browser(bytes: &[u8], mime_type: &str) -> Result<Texture, String> {
+    let js_error = |err: JsValue| format!("{err:?}");
+    let window = web_sys::window().ok_or("no window")?;
+    let decode: js_sys::Function = js_sys::Reflect::get(&window, &"kehastusDecodeImage".into())
+        .map_err(js_error)?
+        .dyn_into()
+        .map_err(|_| "the page has no kehastusDecodeImage".to_owned())?;
+    let promise: js_sys::Promise = decode
+        .call3(
+            &window,
+            &js_sys::Uint8Array::from(bytes),
+            &mime_type.into(),
+            &f64::from(MAX_TEXTURE_SIDE).into(),
+        )
+        .map_err(js_error)?
+        .dyn_into()
+        .map_err(js_error)?;
+    let image = JsFuture::from(promise).await.map_err(js_error)?;
+    let field = |key: &str| js_sys::Reflect::get(&image, &key.into()).map_err(js_error);
+    let width = field("width")?.as_f64().ok_or("no width")? as u32;
+    let height = field("height")?.as_f64().ok_or("no height")? as u32;
+    let rgba = js_sys::Uint8ClampedArray::from(field("data")?).to_vec();
+    if rgba.len() != (width * height * 4) as usize {
+        return Err(format!("{width}×{height} pixels but {} bytes", rgba.len()));
+    }
+    Ok(Texture {
+        width,
+        height,
+        rgba,
+    })
 }
 
 /// Fetches `/models/NAME` into the inbox (the size in the URL defeats a stale browser cache).

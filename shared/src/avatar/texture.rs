@@ -1,0 +1,152 @@
+//! Base colour textures of a model. Natively (feature `decode-textures`) they are decoded with
+//! `image` (PNG and JPEG, the two glTF allows) and shrunk to at most 2048 pixels a side, what
+//! every WebGL2 device holds; the bridge checks uploads that way. In the browser the page's own
+//! decoder does it (faster, off the main thread, and 145 kB less wasm), so there they stay
+//! encoded, checked only to be PNG or JPEG.
+
+use base64::Engine as _;
+
+use super::AvatarError;
+use super::rig::ExternalLoader;
+
+/// The largest texture side kept; larger ones are shrunk.
+pub const MAX_TEXTURE_SIDE: u32 = 2048;
+
+/// A decoded texture: RGBA, 8 bits a channel, sRGB-encoded (as glTF stores colour).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Texture {
+    /// Pixels across.
+    pub width: u32,
+    /// Pixels down.
+    pub height: u32,
+    /// `width × height × 4` bytes, rows top to bottom.
+    pub rgba: Vec<u8>,
+}
+
+/// A texture as the loader leaves it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum TextureData {
+    /// Decoded (with feature `decode-textures`).
+    Rgba(Texture),
+    /// Still a PNG or JPEG file, for the browser to decode.
+    Encoded {
+        /// `image/png` or `image/jpeg`.
+        mime_type: &'static str,
+        /// The file's bytes.
+        bytes: Vec<u8>,
+    },
+}
+
+impl TextureData {
+    /// The decoded pixels, if decoded.
+    pub fn rgba(&self) -> Option<&Texture> {
+        match self {
+            Self::Rgba(texture) => Some(texture),
+            Self::Encoded { .. } => None,
+        }
+    }
+}
+
+/// The image's bytes and what they are, from its buffer view or URI.
+fn image_bytes(
+    image: &gltf::Image<'_>,
+    buffers: &[Vec<u8>],
+    external: ExternalLoader<'_>,
+) -> Result<Vec<u8>, AvatarError> {
+    let index = image.index();
+    let bad = |why: String| AvatarError::Parse(format!("image {index}: {why}"));
+    match image.source() {
+        gltf::image::Source::View { view, .. } => buffers
+            .get(view.buffer().index())
+            .and_then(|buffer| buffer.get(view.offset()..view.offset() + view.length()))
+            .map(<[u8]>::to_vec)
+            .ok_or_else(|| bad("its bytes are not in its buffer".to_owned())),
+        gltf::image::Source::Uri { uri, .. } => match uri.strip_prefix("data:") {
+            Some(data) => {
+                let encoded = data
+                    .split_once(";base64,")
+                    .map(|(_, e)| e)
+                    .ok_or_else(|| bad("a data URI that is not base64".to_owned()))?;
+                base64::engine::general_purpose::STANDARD
+                    .decode(encoded)
+                    .map_err(|err| bad(err.to_string()))
+            }
+            None => external(uri).ok_or_else(|| AvatarError::MissingBuffer(uri.to_owned())),
+        },
+    }
+}
+
+/// What the bytes are, by their first bytes (a file's own `mimeType` may be missing or wrong).
+fn sniff(bytes: &[u8]) -> Option<&'static str> {
+    if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+        Some("image/png")
+    } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+        Some("image/jpeg")
+    } else {
+        None
+    }
+}
+
+/// Reads glTF image `image` of a file whose buffers are `buffers`.
+pub fn load_image(
+    image: gltf::Image<'_>,
+    buffers: &[Vec<u8>],
+    external: ExternalLoader<'_>,
+) -> Result<TextureData, AvatarError> {
+    let bytes = image_bytes(&image, buffers, external)?;
+    let Some(mime_type) = sniff(&bytes) else {
+        return Err(AvatarError::Parse(format!(
+            "image {} is neither PNG nor JPEG",
+            image.index()
+        )));
+    };
+    decode(image.index(), mime_type, bytes)
+}
+
+#[cfg(feature = "decode-textures")]
+fn decode(
+    index: usize,
+    _mime_type: &'static str,
+    bytes: Vec<u8>,
+) -> Result<TextureData, AvatarError> {
+    let decoded = image::load_from_memory(&bytes)
+        .map_err(|err| AvatarError::Parse(format!("image {index}: {err}")))?;
+    let mut rgba = decoded.to_rgba8();
+    let (width, height) = rgba.dimensions();
+    if width.max(height) > MAX_TEXTURE_SIDE {
+        let scale = MAX_TEXTURE_SIDE as f32 / width.max(height) as f32;
+        let (w, h) = (
+            ((width as f32 * scale) as u32).max(1),
+            ((height as f32 * scale) as u32).max(1),
+        );
+        rgba = image::imageops::resize(&rgba, w, h, image::imageops::FilterType::Triangle);
+    }
+    let (width, height) = rgba.dimensions();
+    Ok(TextureData::Rgba(Texture {
+        width,
+        height,
+        rgba: rgba.into_raw(),
+    }))
+}
+
+#[cfg(not(feature = "decode-textures"))]
+fn decode(
+    _index: usize,
+    mime_type: &'static str,
+    bytes: Vec<u8>,
+) -> Result<TextureData, AvatarError> {
+    Ok(TextureData::Encoded { mime_type, bytes })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn png_and_jpeg_are_told_apart_by_their_bytes() {
+        assert_eq!(sniff(b"\x89PNG\r\n\x1a\n...."), Some("image/png"));
+        assert_eq!(sniff(&[0xFF, 0xD8, 0xFF, 0xE0]), Some("image/jpeg"));
+        assert_eq!(sniff(b"GIF89a"), None);
+        assert_eq!(sniff(b""), None);
+    }
+}
