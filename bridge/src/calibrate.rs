@@ -5,6 +5,7 @@ use std::f32::consts::PI;
 
 use glam::{Quat, Vec3, Vec4};
 use shared::JointId;
+use shared::protocol::SensorPlacement;
 use shared::show::CalibrationSettings;
 
 use crate::source::{RawBody, RawJoint};
@@ -108,6 +109,18 @@ impl StageFromSensor {
     }
 }
 
+/// The sensor's height, tilt and roll from a floor plane in its camera space (the Kinect SDK's
+/// `FloorClipPlane`: unit normal up from the floor, distance from the sensor).
+pub fn sensor_placement(floor_plane: Vec4) -> Option<SensorPlacement> {
+    let (normal, height_m) = usable_floor(floor_plane)?;
+    Some(SensorPlacement {
+        height_m,
+        // A sensor looking down sees the floor's normal lean toward it (+Z).
+        tilt_deg: normal.z.atan2(normal.y).to_degrees(),
+        roll_deg: (-normal.x).atan2(normal.y).to_degrees(),
+    })
+}
+
 fn usable_floor(plane: Vec4) -> Option<(Vec3, f32)> {
     let normal = plane.truncate();
     let length = normal.length();
@@ -166,6 +179,17 @@ mod tests {
                 "{back} vs {point_in_stage}"
             );
         }
+    }
+
+    #[test]
+    fn the_floor_plane_gives_the_sensors_height_and_tilt() {
+        let tilt = 10f32.to_radians();
+        let plane = Vec4::new(0.0, tilt.cos(), tilt.sin(), 1.25);
+        let placement = sensor_placement(plane).expect("a floor");
+        assert!((placement.height_m - 1.25).abs() < 1e-6);
+        assert!((placement.tilt_deg - 10.0).abs() < 1e-3, "{placement:?}");
+        assert!(placement.roll_deg.abs() < 1e-3);
+        assert_eq!(sensor_placement(Vec4::ZERO), None, "no floor found");
     }
 
     #[test]

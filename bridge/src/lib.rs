@@ -56,6 +56,8 @@ pub struct PipelineStatus {
     pub source_frames_per_s: f32,
     /// The filter's live jitter and lag.
     pub filter: Option<FilterReadout>,
+    /// The sensor's height and tilt from the floor it sees.
+    pub sensor: Option<shared::protocol::SensorPlacement>,
 }
 
 impl Bridge {
@@ -223,6 +225,7 @@ async fn run_pipeline(
                     links.status.send_replace(PipelineStatus {
                         source_frames_per_s: frames_this_second as f32 / elapsed.as_secs_f32(),
                         filter: pipeline.take_filter_readout(),
+                        sensor: pipeline.floor_plane().and_then(calibrate::sensor_placement),
                     });
                     frames_this_second = 0;
                     second_started = Instant::now();

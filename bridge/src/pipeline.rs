@@ -64,6 +64,11 @@ impl Pipeline {
         self.tracker.set_pins(pins);
     }
 
+    /// The floor plane as smoothed so far, in sensor space.
+    pub fn floor_plane(&self) -> Option<glam::Vec4> {
+        self.floor_plane
+    }
+
     /// The filter's live jitter and lag since the last call.
     pub fn take_filter_readout(&mut self) -> Option<shared::protocol::FilterReadout> {
         self.meter.take_readout()

@@ -76,6 +76,7 @@ impl AppState {
             uptime_s: self.started_at.elapsed().as_secs_f32(),
             clients: self.clients.summaries(),
             filter: pipeline.filter,
+            sensor: pipeline.sensor,
         }
     }
 }

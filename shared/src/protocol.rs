@@ -132,6 +132,17 @@ pub struct FilterReadout {
     pub lag_ms: f32,
 }
 
+/// Where the sensor is, as measured from the floor it sees.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SensorPlacement {
+    /// Height of the sensor above the floor, metres.
+    pub height_m: f32,
+    /// How far it looks down (positive) or up, degrees.
+    pub tilt_deg: f32,
+    /// How far it leans to its right (positive) or left, degrees.
+    pub roll_deg: f32,
+}
+
 /// The bridge's health, sent to dashboards once a second.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BridgeStatus {
@@ -147,6 +158,8 @@ pub struct BridgeStatus {
     pub clients: Vec<ClientSummary>,
     /// The filter's live figures, over the last second of tracked joints.
     pub filter: Option<FilterReadout>,
+    /// The sensor's placement from the floor plane, when the sensor reports one.
+    pub sensor: Option<SensorPlacement>,
 }
 
 /// The bridge's first message.
@@ -495,6 +508,11 @@ mod tests {
                     frames_skipped: 2,
                 }],
                 filter: Some(FilterReadout::default()),
+                sensor: Some(SensorPlacement {
+                    height_m: 1.3,
+                    tilt_deg: 8.0,
+                    roll_deg: 0.5,
+                }),
             }),
             ServerMsg::Frame(StageFrame::empty(0)),
             ServerMsg::Refused {

@@ -238,3 +238,33 @@ async fn a_restarted_bridge_brings_the_show_back() -> anyhow::Result<()> {
     assert_eq!(after.models, before.models);
     bridge.shutdown().await
 }
+
+#[tokio::test]
+async fn the_dashboard_records_a_take_into_the_takes_folder() -> anyhow::Result<()> {
+    let data = temp_dir("show-record");
+    let bridge = spawn_bridge_with(loopback(), data.clone()).await?;
+    let token = bridge.token().to_owned();
+    let (mut ws, _, _) =
+        connect_with_token(bridge.local_addr(), Role::Operator, Some(&token)).await?;
+    assert_eq!(command(&mut ws, 1, Command::StartRecording).await?, Ok(()));
+    let recording = api_state(bridge.local_addr()).await?.recording;
+    let file = recording.map(|r| r.file).unwrap_or_default();
+    assert!(
+        file.starts_with("take-") && file.ends_with(".take"),
+        "{file:?}"
+    );
+    let again = command(&mut ws, 2, Command::StartRecording).await?;
+    assert!(again.is_err_and(|e| e.contains("already recording")));
+    tokio::time::sleep(std::time::Duration::from_millis(1500)).await;
+    assert_eq!(command(&mut ws, 3, Command::StopRecording).await?, Ok(()));
+    assert_eq!(api_state(bridge.local_addr()).await?.recording, None);
+    // The writer thread finishes the take once the pipeline lets go of it.
+    tokio::time::sleep(std::time::Duration::from_millis(300)).await;
+    let take = bridge::take::read(&data.join("takes").join(&file))?;
+    assert!(
+        take.frames.len() > 20,
+        "{} frames in 1.5 s",
+        take.frames.len()
+    );
+    bridge.shutdown().await
+}

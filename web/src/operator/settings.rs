@@ -114,6 +114,17 @@ pub fn calibration_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<
     let show = view.show.clone().unwrap_or_default();
     let before = show.calibration;
     let mut calibration = before;
+    let measured = match view.status.as_ref().and_then(|s| s.sensor) {
+        Some(s) => format!(
+            "Measured from the floor: sensor {:.2} m high, tilted {:.1}° {}, roll {:.1}°",
+            s.height_m,
+            s.tilt_deg.abs(),
+            if s.tilt_deg >= 0.0 { "down" } else { "up" },
+            s.roll_deg
+        ),
+        None => "The sensor reports no floor: the fixed height below is used.".to_owned(),
+    };
+    ui.label(RichText::new(measured).size(20.0));
     ui.add_enabled_ui(view.can_control(), |ui| {
         ui.checkbox(
             &mut calibration.use_floor_plane,
@@ -166,7 +177,19 @@ mod tests {
                 jitter_mm: 1.26,
                 lag_ms: 17.4,
             }),
+            sensor: Some(shared::protocol::SensorPlacement {
+                height_m: 1.32,
+                tilt_deg: 8.14,
+                roll_deg: -0.4,
+            }),
         });
+        let h = harness(view.clone(), Panel::Calibration, egui::vec2(1024.0, 768.0));
+        assert!(
+            h.query_by_label(
+                "Measured from the floor: sensor 1.32 m high, tilted 8.1° down, roll -0.4°"
+            )
+            .is_some()
+        );
         let mut h = harness(view, Panel::Filters, egui::vec2(1024.0, 768.0));
         assert!(
             h.query_by_label("Live: jitter 6.0 mm raw, 1.3 mm filtered · lag 17 ms")

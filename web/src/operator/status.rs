@@ -188,6 +188,7 @@ mod tests {
                 frames_skipped: 3,
             }],
             filter: None,
+            sensor: None,
         });
         let h = harness(view.clone(), Panel::Clients, egui::vec2(1024.0, 768.0));
         for text in [
