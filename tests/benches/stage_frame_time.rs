@@ -7,11 +7,10 @@
 //! the CPU too, which the drawn-per-second column shows. Run with the release bundles built:
 //! `cargo xtask web && cargo bench -p integration_tests --bench stage_frame_time`.
 
-use std::net::SocketAddr;
 use std::time::Duration;
 
 use integration_tests::chromium::{Chromium, find_chromium};
-use integration_tests::{repo_root, temp_dir};
+use integration_tests::repo_root;
 use serde_json::Value;
 
 struct Sample {
@@ -69,28 +68,7 @@ async fn main() -> anyhow::Result<()> {
         return Ok(());
     }
     // Six performers all the time: a take of the demo's crowd, replayed in a loop.
-    let dir = temp_dir("bench-frames");
-    std::fs::create_dir_all(&dir)?;
-    let take = dir.join("crowd.take");
-    bridge::take::write(
-        &take,
-        &bridge::source::demo::DemoScene::new(1).crowd_frames(900),
-    )?;
-    let bridge = bridge::start(bridge::config::Config {
-        listen: SocketAddr::from(([127, 0, 0, 1], 0)),
-        www_dir: repo_root().join("www"),
-        source: bridge::config::SourceConfig::Replay {
-            path: take,
-            options: bridge::source::replay::ReplayOptions {
-                speed: 1.0,
-                looped: true,
-                from_s: 0.0,
-            },
-        },
-        record: None,
-        data_dir: dir.join("data"),
-    })
-    .await?;
+    let bridge = integration_tests::spawn_crowd_bridge().await?;
     let base = format!("http://{}", bridge.local_addr());
     let mut chromium = Chromium::launch(&binary).await?;
     let six = "window.kehastusStage && kehastusStage.occupiedSlots >= 6";

@@ -116,11 +116,26 @@ async fn check_stage(
     expected_backend: &str,
     view: View,
 ) -> anyhow::Result<Value> {
+    check_stage_with(chromium, base, query, expected_backend, view, 2).await
+}
+
+/// [`check_stage`] expecting `performers` on stage, each drawn in its slot's colour.
+async fn check_stage_with(
+    chromium: &mut Chromium,
+    base: &str,
+    query: &str,
+    expected_backend: &str,
+    view: View,
+    performers: usize,
+) -> anyhow::Result<Value> {
     chromium.navigate(&format!("{base}/{query}")).await?;
-    let ready = "window.kehastusStage && kehastusStage.framesDrawn > 30 \
-                 && kehastusStage.occupiedSlots >= 2 && kehastusStage.cubes > 40 \
-                 && (kehastusStage.avatars >= 2 || location.search.includes('skeleton')) \
-                 && kehastusStage.backend";
+    let ready = format!(
+        "window.kehastusStage && kehastusStage.framesDrawn > 30 \
+         && kehastusStage.occupiedSlots >= {performers} && kehastusStage.cubes > 40 \
+         && (kehastusStage.avatars >= {performers} || location.search.includes('skeleton')) \
+         && kehastusStage.backend"
+    );
+    let ready = ready.as_str();
     let backend = chromium
         .wait_for(ready, Duration::from_secs(60))
         .await
@@ -188,8 +203,14 @@ async fn check_stage(
                 }
                 colours_seen = per_slot.iter().filter(|&&n| n > 150).count();
                 let total: usize = per_slot.iter().sum();
+                // One performer may stand behind another for a moment: all but one must show.
+                let colours_needed = if performers > 2 {
+                    performers - 1
+                } else {
+                    performers
+                };
                 assert!(
-                    colours_seen >= 2 && total > 2000,
+                    colours_seen >= colours_needed && total > 2000,
                     "{expected_backend} {shot} shot: avatar pixels per slot colour {per_slot:?}"
                 );
             }
@@ -256,6 +277,32 @@ async fn check_operator(chromium: &mut Chromium, base: &str) -> anyhow::Result<V
         "green_pixels": green,
         "red_pixels": red,
     }))
+}
+
+/// Six performers at once (the demo's crowd, replayed): six avatars on WebGPU and on WebGL2.
+#[tokio::test]
+async fn six_avatars_at_once_on_webgpu_and_webgl2() -> anyhow::Result<()> {
+    let Some(binary) = prerequisites()? else {
+        return Ok(());
+    };
+    let bridge = integration_tests::spawn_crowd_bridge().await?;
+    let base = format!("http://{}", bridge.local_addr());
+    let mut chromium = Chromium::launch(&binary).await?;
+    let mut figures = Vec::new();
+    for (query, backend, name) in [
+        ("", "WebGPU", "webgpu"),
+        ("?backend=webgl2", "WebGL2", "webgl2"),
+    ] {
+        let mut figure =
+            check_stage_with(&mut chromium, &base, query, backend, View::Avatars, 6).await?;
+        let shot = decode(&chromium.screenshot().await?)?;
+        shot.save(test_output_dir().join(format!("stage-six-avatars-{name}.png")))?;
+        figure["avatars"] = chromium.eval("kehastusStage.avatars").await?;
+        figures.push(figure);
+    }
+    println!("six avatars: {}", Value::Array(figures));
+    chromium.close().await;
+    bridge.shutdown().await
 }
 
 #[tokio::test]

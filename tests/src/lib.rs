@@ -59,6 +59,32 @@ pub async fn spawn_bridge_with(
     .await
 }
 
+/// A bridge replaying the demo's crowd (six performers all the time) in a loop.
+pub async fn spawn_crowd_bridge() -> anyhow::Result<bridge::Bridge> {
+    let dir = temp_dir("crowd");
+    std::fs::create_dir_all(&dir)?;
+    let take = dir.join("crowd.take");
+    bridge::take::write(
+        &take,
+        &bridge::source::demo::DemoScene::new(1).crowd_frames(900),
+    )?;
+    bridge::start(bridge::config::Config {
+        listen: SocketAddr::from(([127, 0, 0, 1], 0)),
+        www_dir: repo_root().join("www"),
+        source: bridge::config::SourceConfig::Replay {
+            path: take,
+            options: bridge::source::replay::ReplayOptions {
+                speed: 1.0,
+                looped: true,
+                from_s: 0.0,
+            },
+        },
+        record: None,
+        data_dir: dir.join("data"),
+    })
+    .await
+}
+
 /// A new empty folder for one test's files, under the system's temporary folder.
 pub fn temp_dir(label: &str) -> PathBuf {
     static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
