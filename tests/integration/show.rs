@@ -65,6 +65,19 @@ async fn two_dashboards_agree_and_a_viewer_changes_nothing() -> anyhow::Result<(
     assert_eq!(status, 200);
     assert!(!served.is_empty());
 
+    // The show file (with the token) is one folder up from the models: never served.
+    for path in [
+        "/models/../show.json",
+        "/models/..%2Fshow.json",
+        "/models/%2e%2e/show.json",
+    ] {
+        let (status, body) = http("GET", &format!("http://{addr}{path}"), &[], &[]).await?;
+        assert!(
+            status != 200 && !body.contains(&token),
+            "{path}: {status} {body}"
+        );
+    }
+
     // A assigns it and hides slot 2; B sees both.
     let set = Command::SetModel {
         slot: 0,
