@@ -156,6 +156,37 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
     let shot = decode(&operator.screenshot().await?)?;
     shot.save(test_output_dir().join("operator-show-changed.png"))?;
 
+    // The dashboard's upload, through the page's own file input (what "Upload a model…" opens),
+    // with the token from the page's address.
+    let file = data.join("upload-me.glb");
+    std::fs::write(&file, mannequin_glb([0.3, 0.3, 0.9]))?;
+    let document = operator.call("DOM.getDocument", json!({})).await?;
+    let root = document["root"]["nodeId"].clone();
+    let input = operator
+        .call(
+            "DOM.querySelector",
+            json!({"nodeId": root, "selector": "#model-file"}),
+        )
+        .await?;
+    operator
+        .call(
+            "DOM.setFileInputFiles",
+            json!({"nodeId": input["nodeId"], "files": [file.display().to_string()]}),
+        )
+        .await?;
+    let uploaded = operator
+        .wait_for(
+            "window.kehastusUpload && kehastusUpload.state !== 'uploading' && kehastusUpload",
+            Duration::from_secs(20),
+        )
+        .await?;
+    assert_eq!(uploaded["state"], "done", "{uploaded}");
+    let library = api_state(addr).await?.models;
+    assert!(
+        library.iter().any(|m| m.name == "upload-me.glb"),
+        "{library:?}"
+    );
+
     let models = stage
         .wait_for(
             "kehastusStage.slotModels.startsWith('pink.glb,hidden,') && kehastusStage.slotModels",
