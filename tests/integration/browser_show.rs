@@ -13,12 +13,12 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use integration_tests::chromium::Chromium;
 use integration_tests::{
-    command, connect_with_token, http, spawn_bridge_with, temp_dir, test_output_dir,
+    api_state, command, connect_with_token, spawn_bridge_with, temp_dir, test_output_dir, upload,
 };
 use serde_json::json;
 use shared::Role;
 use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
-use shared::show::{Command, ShowState};
+use shared::show::Command;
 use web::operator::{LinkStatus, OperatorView, Panel, dashboard_ui};
 
 use crate::browser::{count, decode, hue_distance, pixel_hue, prerequisites, screen_hue};
@@ -47,11 +47,6 @@ async fn click(chromium: &mut Chromium, at: egui::Pos2) -> anyhow::Result<()> {
     Ok(())
 }
 
-async fn api_state(addr: SocketAddr) -> anyhow::Result<ShowState> {
-    let (_, body) = http("GET", &format!("http://{addr}/api/state"), &[], &[]).await?;
-    Ok(serde_json::from_str(&body)?)
-}
-
 /// Pixels of the stage screenshot whose hue is `linear`'s.
 fn pixels_of(shot: &image::RgbaImage, linear: [f32; 3]) -> usize {
     let target = screen_hue(linear);
@@ -71,14 +66,7 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
     let token = bridge.token().to_owned();
     let base = format!("http://{addr}");
     for name in ["pink.glb", "spare.glb"] {
-        let auth = format!("Bearer {token}");
-        let (status, body) = http(
-            "POST",
-            &format!("{base}/api/models?name={name}"),
-            &[("Authorization", &auth)],
-            &mannequin_glb(PINK),
-        )
-        .await?;
+        let (status, body) = upload(addr, name, Some(&token), &mannequin_glb(PINK)).await?;
         anyhow::ensure!(status == 201, "upload {name}: {status} {body}");
     }
 
@@ -245,14 +233,8 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
     let cesium =
         integration_tests::repo_root().join("../shared/data/avatars/CesiumMan/CesiumMan.glb");
     if cesium.is_file() {
-        let auth = format!("Bearer {token}");
-        let (status, body) = http(
-            "POST",
-            &format!("{base}/api/models?name=cesium.glb"),
-            &[("Authorization", &auth)],
-            &std::fs::read(&cesium)?,
-        )
-        .await?;
+        let (status, body) =
+            upload(addr, "cesium.glb", Some(&token), &std::fs::read(&cesium)?).await?;
         anyhow::ensure!(status == 201, "upload cesium.glb: {status} {body}");
         let assign = Command::SetModel {
             slot: 3,

@@ -4,40 +4,16 @@
 use std::net::SocketAddr;
 
 use integration_tests::{
-    command, connect_with_token, http, next_show, spawn_bridge_with, temp_dir,
+    api_state, command, connect_with_token, http, next_show, spawn_bridge_with, temp_dir, upload,
 };
 use shared::Role;
 use shared::avatar::mannequin::mannequin_glb;
 use shared::filter::{FilterSettings, PositionFilterKind};
 use shared::protocol::Access;
-use shared::show::{Command, ShowState};
+use shared::show::Command;
 
 fn loopback() -> SocketAddr {
     SocketAddr::from(([127, 0, 0, 1], 0))
-}
-
-async fn api_state(addr: SocketAddr) -> anyhow::Result<ShowState> {
-    let (status, body) = http("GET", &format!("http://{addr}/api/state"), &[], &[]).await?;
-    anyhow::ensure!(status == 200, "GET /api/state: {status} {body}");
-    Ok(serde_json::from_str(&body)?)
-}
-
-async fn upload(
-    addr: SocketAddr,
-    name: &str,
-    token: Option<&str>,
-    bytes: &[u8],
-) -> anyhow::Result<(u16, String)> {
-    let auth = token.map(|t| format!("Bearer {t}"));
-    let headers: Vec<(&str, &str)> = auth.iter().map(|a| ("Authorization", a.as_str())).collect();
-    let name = name.replace(' ', "%20").replace('/', "%2F");
-    http(
-        "POST",
-        &format!("http://{addr}/api/models?name={name}"),
-        &headers,
-        bytes,
-    )
-    .await
 }
 
 #[tokio::test]

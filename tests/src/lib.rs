@@ -233,3 +233,24 @@ pub async fn http(
     let body = response.split_once("\r\n\r\n").map_or("", |(_, b)| b);
     Ok((status, body.to_owned()))
 }
+
+/// The show as `GET /api/state` gives it.
+pub async fn api_state(addr: SocketAddr) -> anyhow::Result<ShowState> {
+    let (status, body) = http("GET", &format!("http://{addr}/api/state"), &[], &[]).await?;
+    anyhow::ensure!(status == 200, "GET /api/state: {status} {body}");
+    Ok(serde_json::from_str(&body)?)
+}
+
+/// `POST /api/models?name=…` with `token` as the bearer, if any: the status and the answer.
+pub async fn upload(
+    addr: SocketAddr,
+    name: &str,
+    token: Option<&str>,
+    bytes: &[u8],
+) -> anyhow::Result<(u16, String)> {
+    let auth = token.map(|t| format!("Bearer {t}"));
+    let headers: Vec<(&str, &str)> = auth.iter().map(|a| ("Authorization", a.as_str())).collect();
+    let name = name.replace(' ', "%20").replace('/', "%2F");
+    let url = format!("http://{addr}/api/models?name={name}");
+    http("POST", &url, &headers, bytes).await
+}

@@ -1,5 +1,8 @@
 //! The web bundles: each a build of the `web` crate with one feature set, run through
 //! wasm-bindgen into `www/pkg/`.
+//!
+//! wasm-opt is not run: Debian's Binaryen 108 mis-writes the table export of wasm-bindgen's
+//! output (browsers refuse the module), and wasm-bindgen cannot read Binaryen's output of rustc's.
 
 use std::io::Write as _;
 use std::path::Path;
@@ -26,8 +29,6 @@ pub const BUNDLES: [(&str, &str); 3] = [
 
 /// Gzipped size budgets of the release bundles, bytes: what a projector PC or a tablet loads
 /// cold. A release build over budget fails (`cargo xtask web`, and so `cargo xtask test`).
-/// wasm-opt is not run: Debian's Binaryen 108 mis-writes the table exports of wasm-bindgen's
-/// output (browsers refuse it) and wasm-bindgen cannot read Binaryen's output of rustc's.
 pub const GZIP_BUDGETS: [(&str, u64); 3] = [
     ("stage_webgpu", 400_000),
     ("stage_webgl", 1_300_000),

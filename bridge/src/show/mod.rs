@@ -79,15 +79,6 @@ enum Request {
     ),
 }
 
-/// The handle sessions use. Cheap to clone.
-#[derive(Clone, Debug)]
-pub struct ShowService {
-    requests: mpsc::Sender<Request>,
-    state: watch::Receiver<Arc<ShowState>>,
-    token: Arc<str>,
-    models_dir: PathBuf,
-}
-
 impl std::fmt::Debug for Request {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -95,6 +86,15 @@ impl std::fmt::Debug for Request {
             Self::Upload(name, bytes, _) => write!(f, "Upload({name}, {} bytes)", bytes.len()),
         }
     }
+}
+
+/// The handle sessions use. Cheap to clone.
+#[derive(Clone, Debug)]
+pub struct ShowService {
+    requests: mpsc::Sender<Request>,
+    state: watch::Receiver<Arc<ShowState>>,
+    token: Arc<str>,
+    models_dir: PathBuf,
 }
 
 impl ShowService {
@@ -207,15 +207,16 @@ impl ShowService {
     /// returns.
     pub async fn upload(&self, name: String, bytes: Vec<u8>) -> Result<ModelInfo, UploadError> {
         let (reply, answer) = oneshot::channel();
-        let gone = || UploadError::Io {
-            name: String::new(),
+        let gone = |name: &str| UploadError::Io {
+            name: name.to_owned(),
             source: std::io::Error::other("the bridge is shutting down"),
         };
+        let for_error = name.clone();
         self.requests
             .send(Request::Upload(name, bytes, reply))
             .await
-            .map_err(|_| gone())?;
-        answer.await.map_err(|_| gone())?
+            .map_err(|_| gone(&for_error))?;
+        answer.await.map_err(|_| gone(&for_error))?
     }
 }
 
@@ -246,10 +247,11 @@ impl ShowTask {
                     }
                     Some(Request::Upload(name, bytes, reply)) => {
                         let library = self.library.clone();
+                        let failed_name = name.clone();
                         let stored = tokio::task::spawn_blocking(move || library.store(&name, &bytes))
                             .await
                             .unwrap_or_else(|err| Err(UploadError::Io {
-                                name: String::new(),
+                                name: failed_name,
                                 source: std::io::Error::other(err),
                             }));
                         if let Ok(info) = &stored {

@@ -254,7 +254,7 @@ pub(crate) mod test_support {
     //! A dashboard on a simulated tablet, driven by egui_kittest.
 
     use egui_kittest::Harness;
-    use shared::protocol::Access;
+    use shared::protocol::{Access, BridgeStatus};
     use shared::show::{ModelInfo, ShowState};
     use shared::{SlotState, StageFrame};
 
@@ -286,6 +286,19 @@ pub(crate) mod test_support {
                 actions: Vec::new(),
             },
         )
+    }
+
+    /// The bridge's status for a demo run with nobody else connected and nothing measured.
+    pub fn quiet_status() -> BridgeStatus {
+        BridgeStatus {
+            source: "demo".to_owned(),
+            source_frames_per_s: 30.0,
+            newest_frame_age_ms: 4.0,
+            uptime_s: 10.0,
+            clients: Vec::new(),
+            filter: None,
+            sensor: None,
+        }
     }
 
     /// A connected operator with control, two performers (slots 1 and 3) and a model library.

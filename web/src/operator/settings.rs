@@ -160,18 +160,13 @@ mod tests {
     use shared::protocol::{BridgeStatus, FilterReadout};
 
     use super::super::Panel;
-    use super::super::test_support::{harness, live_view};
+    use super::super::test_support::{harness, live_view, quiet_status};
     use super::*;
 
     #[test]
     fn the_readout_shows_and_a_filter_choice_is_sent() {
         let mut view = live_view();
         view.status = Some(BridgeStatus {
-            source: "demo".to_owned(),
-            source_frames_per_s: 30.0,
-            newest_frame_age_ms: 4.0,
-            uptime_s: 10.0,
-            clients: Vec::new(),
             filter: Some(FilterReadout {
                 raw_jitter_mm: 6.04,
                 jitter_mm: 1.26,
@@ -182,6 +177,7 @@ mod tests {
                 tilt_deg: 8.14,
                 roll_deg: -0.4,
             }),
+            ..quiet_status()
         });
         let h = harness(view.clone(), Panel::Calibration, egui::vec2(1024.0, 768.0));
         assert!(

@@ -160,16 +160,13 @@ mod tests {
     use shared::show::RecordingStatus;
 
     use super::super::Panel;
-    use super::super::test_support::{harness, live_view};
+    use super::super::test_support::{harness, live_view, quiet_status};
     use super::*;
 
     #[test]
     fn clients_are_listed_with_their_rates() {
         let mut view = live_view();
         view.status = Some(BridgeStatus {
-            source: "demo".to_owned(),
-            source_frames_per_s: 30.0,
-            newest_frame_age_ms: 4.0,
             uptime_s: 3725.0,
             clients: vec![ClientSummary {
                 id: 1,
@@ -187,8 +184,7 @@ mod tests {
                 }),
                 frames_skipped: 3,
             }],
-            filter: None,
-            sensor: None,
+            ..quiet_status()
         });
         let h = harness(view.clone(), Panel::Clients, egui::vec2(1024.0, 768.0));
         for text in [
