@@ -241,9 +241,19 @@ async fn check_stage_with(
 
 async fn check_operator(chromium: &mut Chromium, base: &str) -> anyhow::Result<Value> {
     chromium.navigate(&format!("{base}/operator")).await?;
+    // The slots are known once a frame has arrived, not when the socket opened: six "Not
+    // Tracking" is what a dashboard shows before it has heard of anyone (issue 16).
     let ready = "window.kehastusOperator && kehastusOperator.status === 'connected' \
-                 && kehastusOperator.slots";
-    let slots = chromium.wait_for(ready, Duration::from_secs(60)).await?;
+                 && kehastusOperator.framesSinceConnect > 0 && kehastusOperator.slots";
+    let slots = chromium
+        .wait_for(ready, Duration::from_secs(60))
+        .await
+        .map_err(|err| {
+            anyhow::anyhow!(
+                "the dashboard never received a frame: {err:#}\npage console:\n{}",
+                chromium.console()
+            )
+        })?;
     let slots = slots.as_str().unwrap_or_default().to_owned();
     let tracking: Vec<&str> = slots.split(',').collect();
     assert_eq!(tracking.len(), 6, "{slots}");
@@ -257,7 +267,10 @@ async fn check_operator(chromium: &mut Chromium, base: &str) -> anyhow::Result<V
             Duration::from_secs(15),
         )
         .await?;
-    tokio::time::sleep(Duration::from_millis(1200)).await;
+    // Drawn with what it knows: a few repaints after the frames came.
+    chromium
+        .wait_for_growth("kehastusOperator.repaints", 3.0, Duration::from_secs(10))
+        .await?;
     let shot = decode(&chromium.screenshot().await?)?;
     shot.save(test_output_dir().join("operator.png"))?;
     // egui draws into a canvas: the seed's green and red must be on screen.
@@ -367,6 +380,7 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
     chromium
         .wait_for(
             "kehastusOperator.status === 'connected' && kehastusOperator.reconnects > 0 \
+             && kehastusOperator.framesSinceConnect > 0 \
              && kehastusOperator.slots.split(',').filter(s => s === 'Tracking').length >= 2",
             Duration::from_secs(15),
         )
@@ -391,7 +405,7 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
     chromium
         .wait_for(
             "kehastusStage.status === 'connected' && kehastusStage.reconnects > 0 \
-             && kehastusStage.occupiedSlots >= 2",
+             && kehastusStage.framesSinceConnect > 0 && kehastusStage.occupiedSlots >= 2",
             Duration::from_secs(15),
         )
         .await?;

@@ -27,23 +27,30 @@ use crate::browser::{count, decode, hue_distance, pixel_hue, prerequisites, scre
 const PINK: [f32; 3] = [0.95, 0.25, 0.6];
 const TABLET: egui::Vec2 = egui::vec2(1024.0, 768.0);
 
+/// Moves the mouse to `at` and clicks there: the move after the dashboard has repainted (egui
+/// hovers on its next frame), press and release back to back (a press held longer than egui's
+/// 0.8 s is no click, and a loaded machine can take that long for a repaint), then waits for the
+/// repaints that show the result.
 async fn click(chromium: &mut Chromium, at: egui::Pos2) -> anyhow::Result<()> {
     let event = |kind: &str| json!({"type": kind, "x": at.x, "y": at.y, "button": "left", "buttons": 1, "clickCount": 1});
-    chromium
-        .call(
-            "Input.dispatchMouseEvent",
-            json!({"type": "mouseMoved", "x": at.x, "y": at.y}),
-        )
-        .await?;
-    tokio::time::sleep(Duration::from_millis(150)).await;
+    let moved = json!({"type": "mouseMoved", "x": at.x, "y": at.y});
+    chromium.call("Input.dispatchMouseEvent", moved).await?;
+    repainted(chromium).await?;
     chromium
         .call("Input.dispatchMouseEvent", event("mousePressed"))
         .await?;
-    tokio::time::sleep(Duration::from_millis(80)).await;
     chromium
         .call("Input.dispatchMouseEvent", event("mouseReleased"))
         .await?;
-    tokio::time::sleep(Duration::from_millis(300)).await;
+    repainted(chromium).await?;
+    repainted(chromium).await
+}
+
+/// Waits until the dashboard has drawn two more frames.
+async fn repainted(chromium: &mut Chromium) -> anyhow::Result<()> {
+    chromium
+        .wait_for_growth("kehastusOperator.repaints", 2.0, Duration::from_secs(10))
+        .await?;
     Ok(())
 }
 
@@ -100,11 +107,13 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
     operator
         .wait_for(
             "window.kehastusOperator && kehastusOperator.access === 'control' \
-             && kehastusOperator.showRevision >= 0 && kehastusOperator.status === 'connected'",
+             && kehastusOperator.showRevision >= 0 && kehastusOperator.status === 'connected' \
+             && kehastusOperator.framesSinceConnect > 0",
             Duration::from_secs(60),
         )
         .await?;
-    tokio::time::sleep(Duration::from_millis(500)).await;
+    // Laid out with the show and a frame: what the native layout below assumes.
+    repainted(&mut operator).await?;
 
     // Where the controls are: the dashboard laid out natively on the same tablet.
     let view = OperatorView {
@@ -143,6 +152,26 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
     click(&mut operator, hide_slot_2.center()).await?;
     let shot = decode(&operator.screenshot().await?)?;
     shot.save(test_output_dir().join("operator-show-changed.png"))?;
+    // The clicks reached the bridge: the show itself changed (else the stage has nothing to follow).
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
+    loop {
+        let show = api_state(addr).await?;
+        if show.slots[0].model.as_deref() == Some("pink.glb") && !show.slots[1].visible {
+            break;
+        }
+        if tokio::time::Instant::now() >= deadline {
+            let page = operator
+                .eval("JSON.stringify(window.kehastusOperator)")
+                .await?;
+            anyhow::bail!(
+                "the dashboard's clicks did not change the show: slot 1 {:?}, slot 2 {:?}; \
+                 the page says {page} (see operator-show-changed.png)",
+                show.slots[0],
+                show.slots[1]
+            );
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
 
     // The dashboard's upload, through the page's own file input (what "Upload a model…" opens),
     // with the token from the page's address.
@@ -187,7 +216,10 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
                 operator.console()
             )
         })?;
-    tokio::time::sleep(Duration::from_millis(1500)).await;
+    // The new model is ready: let the stage draw it a few times before the shot.
+    stage
+        .wait_for_growth("kehastusStage.framesDrawn", 5.0, Duration::from_secs(20))
+        .await?;
     let after = decode(&stage.screenshot().await?)?;
     after.save(test_output_dir().join("stage-show-changed.png"))?;
     let pink = pixels_of(&after, PINK);

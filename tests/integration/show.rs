@@ -247,13 +247,17 @@ async fn the_dashboard_records_a_take_into_the_takes_folder() -> anyhow::Result<
     tokio::time::sleep(std::time::Duration::from_millis(1500)).await;
     assert_eq!(command(&mut ws, 3, Command::StopRecording).await?, Ok(()));
     assert_eq!(api_state(bridge.local_addr()).await?.recording, None);
-    // The writer thread finishes the take once the pipeline lets go of it.
-    tokio::time::sleep(std::time::Duration::from_millis(300)).await;
-    let take = bridge::take::read(&data.join("takes").join(&file))?;
-    assert!(
-        take.frames.len() > 20,
-        "{} frames in 1.5 s",
-        take.frames.len()
-    );
+    // The writer thread finishes the take once the pipeline lets go of it: wait for the frames
+    // to be on disk, not for a fixed time.
+    let path = data.join("takes").join(&file);
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    let frames = loop {
+        let frames = bridge::take::read(&path).map_or(0, |take| take.frames.len());
+        if frames > 20 || std::time::Instant::now() > deadline {
+            break frames;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    };
+    assert!(frames > 20, "{frames} frames in 1.5 s");
     bridge.shutdown().await
 }

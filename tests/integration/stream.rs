@@ -131,10 +131,18 @@ async fn a_client_that_stops_reading_skips_frames_and_slows_nobody() -> anyhow::
 async fn health_check_reports_the_stream() -> anyhow::Result<()> {
     let bridge = spawn_bridge().await?;
     let _client = connect_as(bridge.local_addr(), Role::Operator).await?;
-    tokio::time::sleep(Duration::from_millis(500)).await;
+    // Until the client is registered and frames flow: polled, not slept for.
     let url = format!("http://{}/healthz", bridge.local_addr());
-    let (_, body) = integration_tests::http("GET", &url, &[], &[]).await?;
-    let health: serde_json::Value = serde_json::from_str(&body)?;
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
+    let health = loop {
+        let (_, body) = integration_tests::http("GET", &url, &[], &[]).await?;
+        let health: serde_json::Value = serde_json::from_str(&body)?;
+        let ready = health["seq"].as_u64().unwrap_or(0) > 5 && health["clients"][0].is_object();
+        if ready || tokio::time::Instant::now() >= deadline {
+            break health;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
     assert_eq!(health["status"], "ok", "{health}");
     assert_eq!(health["source"], "demo");
     assert!(health["seq"].as_u64().unwrap_or(0) > 5, "{health}");

@@ -218,6 +218,27 @@ impl Chromium {
         }
     }
 
+    /// Waits until the number `expression` evaluates to has grown by at least `by` from what it
+    /// is now: for events the page counts (repaints, frames drawn), instead of a fixed sleep.
+    pub async fn wait_for_growth(
+        &mut self,
+        expression: &str,
+        by: f64,
+        timeout: Duration,
+    ) -> anyhow::Result<f64> {
+        let start = self.eval(expression).await?.as_f64().with_context(|| {
+            format!("{expression} is not a number (is the page's script running?)")
+        })?;
+        let target = start + by;
+        let grown = self
+            .wait_for(
+                &format!("({expression}) >= {target} && ({expression})"),
+                timeout,
+            )
+            .await?;
+        Ok(grown.as_f64().unwrap_or(target))
+    }
+
     /// Everything the page wrote to its console so far, and its uncaught exceptions.
     pub fn console(&self) -> String {
         self.console.join("\n")

@@ -30,6 +30,9 @@ pub struct Link {
     pub latest: Option<StageFrame>,
     /// Frames received since the page loaded.
     pub frames_received: u64,
+    /// Frames received since the bridge last said Hello: 0 while a (re)connected bridge has not
+    /// sent a frame yet, so `latest` may still be the lost bridge's last one.
+    pub frames_since_connect: u64,
     /// Times the link was lost and attempted again.
     pub reconnects: u32,
     /// What the bridge lets this page do, and why not more.
@@ -64,6 +67,7 @@ impl Link {
             bridge_version: None,
             latest: None,
             frames_received: 0,
+            frames_since_connect: 0,
             reconnects: 0,
             access: None,
             show: None,
@@ -119,11 +123,13 @@ impl Link {
                             Ok(ServerMsg::Hello(hello)) => {
                                 self.bridge_version = Some(hello.bridge_version);
                                 self.status = LinkStatus::Connected;
+                                self.frames_since_connect = 0;
                                 self.backoff.succeeded();
                             }
                             Ok(ServerMsg::Frame(frame)) => {
                                 self.latest = Some(frame);
                                 self.frames_received += 1;
+                                self.frames_since_connect += 1;
                                 new_frame = true;
                             }
                             Ok(ServerMsg::Access { access, note }) => {

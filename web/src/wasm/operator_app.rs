@@ -87,7 +87,7 @@ impl eframe::App for OperatorApp {
                 Action::UploadModel => page::call_global("kehastusPickModel"),
             }
         }
-        self.export();
+        self.export(ui.ctx().cumulative_frame_nr());
         // Repaint on every message (wake-up) and at least a few times a second, so a lost
         // bridge shows even when nothing arrives.
         ui.ctx()
@@ -123,7 +123,9 @@ impl OperatorApp {
         }
     }
 
-    fn export(&self) {
+    /// Publishes what the page knows as `window.kehastusOperator`, so that a test waits for an
+    /// event (a frame received, a repaint) instead of a state that is also true before it.
+    fn export(&self, repaints: u64) {
         let tracking: Vec<&str> = self
             .view
             .tracking()
@@ -143,12 +145,23 @@ impl OperatorApp {
         };
         let revision = self.view.show.as_ref().map_or(-1.0, |s| s.revision as f64);
         let notice = self.view.notice.as_ref().map_or("", |n| n.text.as_str());
+        let last_seq = self.link.latest.as_ref().map_or(-1.0, |f| f.seq as f64);
         page::export(
             "kehastusOperator",
             &[
                 ("status", JsValue::from_str(&status)),
                 ("access", JsValue::from_str(access)),
                 ("slots", JsValue::from_str(&tracking.join(","))),
+                (
+                    "framesReceived",
+                    JsValue::from_f64(self.link.frames_received as f64),
+                ),
+                (
+                    "framesSinceConnect",
+                    JsValue::from_f64(self.link.frames_since_connect as f64),
+                ),
+                ("lastSeq", JsValue::from_f64(last_seq)),
+                ("repaints", JsValue::from_f64(repaints as f64)),
                 (
                     "framesPerS",
                     JsValue::from_f64(f64::from(self.view.frames_per_s)),

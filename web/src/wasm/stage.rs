@@ -395,6 +395,10 @@ impl StageApp {
                         "framesReceived",
                         JsValue::from_f64(self.link.frames_received as f64),
                     ),
+                    (
+                        "framesSinceConnect",
+                        JsValue::from_f64(self.link.frames_since_connect as f64),
+                    ),
                     ("drawnPerS", JsValue::from_f64(f64::from(c.drawn_per_s))),
                     (
                         "receivedPerS",
