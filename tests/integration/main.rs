@@ -3,6 +3,7 @@
 
 mod browser;
 mod browser_show;
+mod browser_tablet;
 mod handshake;
 mod render;
 mod replay;

@@ -126,7 +126,8 @@ pub enum Panel {
 }
 
 impl Panel {
-    const ALL: [Self; 6] = [
+    /// Every panel, in tab order.
+    pub const ALL: [Self; 6] = [
         Self::Slots,
         Self::StageMap,
         Self::Filters,

@@ -55,36 +55,64 @@ fn filter_settings_ui(ui: &mut egui::Ui, filter: &mut FilterSettings) {
             ui.label("Raw positions: no lag, all the sensor's jitter.");
         }
         PositionFilterKind::MovingAverage => {
-            ui.add(Slider::new(&mut filter.moving_average_frames, 1..=30).text("frames averaged"));
+            slider_row(
+                ui,
+                "frames averaged",
+                Slider::new(&mut filter.moving_average_frames, 1..=30),
+            );
         }
         PositionFilterKind::Holt => {
             let holt = &mut filter.holt;
-            ui.add(Slider::new(&mut holt.smoothing, 0.0..=0.99).text("smoothing"));
-            ui.add(Slider::new(&mut holt.correction, 0.0..=1.0).text("correction"));
-            ui.add(Slider::new(&mut holt.prediction, 0.0..=3.0).text("prediction (frames)"));
-            ui.add(Slider::new(&mut holt.jitter_radius_m, 0.0..=0.2).text("jitter radius (m)"));
-            ui.add(
-                Slider::new(&mut holt.max_deviation_radius_m, 0.0..=0.5).text("max deviation (m)"),
+            slider_row(
+                ui,
+                "smoothing",
+                Slider::new(&mut holt.smoothing, 0.0..=0.99),
+            );
+            slider_row(
+                ui,
+                "correction",
+                Slider::new(&mut holt.correction, 0.0..=1.0),
+            );
+            slider_row(
+                ui,
+                "prediction (frames)",
+                Slider::new(&mut holt.prediction, 0.0..=3.0),
+            );
+            slider_row(
+                ui,
+                "jitter radius (m)",
+                Slider::new(&mut holt.jitter_radius_m, 0.0..=0.2),
+            );
+            slider_row(
+                ui,
+                "max deviation (m)",
+                Slider::new(&mut holt.max_deviation_radius_m, 0.0..=0.5),
             );
         }
         PositionFilterKind::OneEuro => {
             let one_euro = &mut filter.one_euro;
-            ui.add(
-                Slider::new(&mut one_euro.min_cutoff_hz, 0.05..=10.0)
-                    .logarithmic(true)
-                    .text("min cutoff (Hz): lower is steadier"),
+            slider_row(
+                ui,
+                "min cutoff (Hz): lower is steadier",
+                Slider::new(&mut one_euro.min_cutoff_hz, 0.05..=10.0).logarithmic(true),
             );
-            ui.add(
-                Slider::new(&mut one_euro.beta_hz_per_m_s, 0.0..=50.0)
-                    .text("beta: higher is less lag"),
+            slider_row(
+                ui,
+                "beta: higher is less lag",
+                Slider::new(&mut one_euro.beta_hz_per_m_s, 0.0..=50.0),
             );
         }
     }
-    ui.add(
-        Slider::new(&mut filter.inferred_factor, 1.0..=10.0)
-            .text("extra smoothing of guessed joints"),
+    slider_row(
+        ui,
+        "extra smoothing of guessed joints",
+        Slider::new(&mut filter.inferred_factor, 1.0..=10.0),
     );
-    ui.add(Slider::new(&mut filter.outlier_jump_m, 0.0..=1.0).text("outlier jump (m, 0 = off)"));
+    slider_row(
+        ui,
+        "outlier jump (m, 0 = off)",
+        Slider::new(&mut filter.outlier_jump_m, 0.0..=1.0),
+    );
 }
 
 fn track_settings_ui(ui: &mut egui::Ui, track: &mut TrackSettings) {
@@ -102,11 +130,45 @@ fn track_settings_ui(ui: &mut egui::Ui, track: &mut TrackSettings) {
         );
     });
     if track.policy == TrackPolicy::Default {
-        ui.add(Slider::new(&mut track.grace_s, 0.0..=10.0).text("hold a lost performer (s)"));
-        ui.add(Slider::new(&mut track.reid_radius_m, 0.0..=3.0).text("recognise within (m)"));
+        slider_row(
+            ui,
+            "hold a lost performer (s)",
+            Slider::new(&mut track.grace_s, 0.0..=10.0),
+        );
+        slider_row(
+            ui,
+            "recognise within (m)",
+            Slider::new(&mut track.reid_radius_m, 0.0..=3.0),
+        );
     }
-    ui.add(Slider::new(&mut track.fade_in_s, 0.0..=3.0).text("fade in (s)"));
-    ui.add(Slider::new(&mut track.fade_out_s, 0.0..=3.0).text("fade out (s)"));
+    slider_row(
+        ui,
+        "fade in (s)",
+        Slider::new(&mut track.fade_in_s, 0.0..=3.0),
+    );
+    slider_row(
+        ui,
+        "fade out (s)",
+        Slider::new(&mut track.fade_out_s, 0.0..=3.0),
+    );
+}
+
+/// A slider with its label: beside it where there is room, above it on a narrow screen (a
+/// phone), so neither reaches past the edge.
+fn slider_row(ui: &mut egui::Ui, label: impl Into<egui::WidgetText>, slider: Slider<'_>) {
+    let label = label.into();
+    let beside = ui.spacing().slider_width + 330.0;
+    if ui.available_width() >= beside {
+        ui.add(slider.text(label));
+        return;
+    }
+    let label = ui.label(label);
+    // What the slider's value box and spacing take beside the rail.
+    let rail = (ui.available_width() - 110.0).max(80.0);
+    ui.scope(|ui| {
+        ui.spacing_mut().slider_width = rail;
+        ui.add(slider).labelled_by(label.id);
+    });
 }
 
 /// Sensor height and tilt from the floor plane, yaw, offset, mirror.
@@ -130,16 +192,27 @@ pub fn calibration_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<
             &mut calibration.use_floor_plane,
             "Height and tilt from the floor the sensor sees",
         );
-        ui.add_enabled(
-            !calibration.use_floor_plane,
-            Slider::new(&mut calibration.sensor_height_m, 0.0..=3.0).text("Sensor height (m)"),
+        ui.add_enabled_ui(!calibration.use_floor_plane, |ui| {
+            slider_row(
+                ui,
+                "Sensor height (m)",
+                Slider::new(&mut calibration.sensor_height_m, 0.0..=3.0),
+            );
+        });
+        slider_row(
+            ui,
+            "Yaw (°)",
+            Slider::new(&mut calibration.yaw_deg, -180.0..=180.0),
         );
-        ui.add(Slider::new(&mut calibration.yaw_deg, -180.0..=180.0).text("Yaw (°)"));
         for (axis, value) in ["x (left/right)", "y (up)", "z (toward the audience)"]
             .iter()
             .zip(calibration.offset_m.iter_mut())
         {
-            ui.add(Slider::new(value, -5.0..=5.0).text(format!("Offset {axis} (m)")));
+            slider_row(
+                ui,
+                format!("Offset {axis} (m)"),
+                Slider::new(value, -5.0..=5.0),
+            );
         }
         ui.checkbox(
             &mut calibration.mirror,

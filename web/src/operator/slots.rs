@@ -10,21 +10,21 @@ use super::{Action, NOT_TRACKING_RED, OperatorView, TRACKING_GREEN};
 /// The label of the built-in avatar in the model picker.
 pub const DEFAULT_MODEL_LABEL: &str = "Default mannequin";
 
-/// The six slot cards, three per row in landscape and two in portrait.
+/// The narrowest a slot card gets, points: room for the picker, its label and two buttons.
+const MIN_CARD_WIDTH: f32 = 290.0;
+
+/// The six slot cards in as many columns as fit (three at most: two rows on a landscape tablet,
+/// three rows in portrait, one column on a phone), never wider than the screen.
 pub fn slots_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
-    let columns = if ui.available_width() >= ui.available_height() {
-        3
-    } else {
-        2
-    };
     let empty: Vec<SlotFrame> = (0..SLOT_COUNT as u8).map(SlotFrame::empty).collect();
     let slots = view.latest.as_ref().map_or(&empty, |frame| &frame.slots);
     let spacing = ui.spacing().item_spacing.x;
-    // Cards are never narrower than a finger-friendly 220 points.
-    let card_width =
-        ((ui.available_width() - spacing * (columns as f32 - 1.0)) / columns as f32).max(220.0);
+    let available = ui.available_width();
+    let columns = card_columns(available, spacing);
+    let card_width = ((available - spacing * (columns as f32 - 1.0)) / columns as f32).floor();
     for row in slots.chunks(columns) {
-        ui.horizontal(|ui| {
+        // Top-aligned, so cards of a row line up even when one has more lines.
+        ui.with_layout(egui::Layout::left_to_right(egui::Align::Min), |ui| {
             for slot in row {
                 ui.allocate_ui(egui::vec2(card_width, 300.0), |ui| {
                     slot_card_ui(ui, view, slot, card_width, actions);
@@ -32,6 +32,11 @@ pub fn slots_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action
             }
         });
     }
+}
+
+/// How many card columns fit `width` points: 1 to 3.
+pub fn card_columns(width: f32, spacing: f32) -> usize {
+    (((width + spacing) / (MIN_CARD_WIDTH + spacing)).floor() as usize).clamp(1, 3)
 }
 
 /// One slot: its number, Tracking / Not Tracking, the tracking id, the slot's state and its
@@ -120,8 +125,18 @@ fn slot_controls_ui(
         Some(name) if missing => format!("{name} (missing)"),
         Some(name) => name.clone(),
     };
-    // The picker's own label names it for screen readers and tests.
-    let width = ui.available_width() - 70.0;
+    // The picker's own label names it for screen readers and tests; the picker takes the rest
+    // of the row, measured, so the label never wraps.
+    let label_width = ui
+        .painter()
+        .layout_no_wrap(
+            "Model".to_owned(),
+            egui::TextStyle::Body.resolve(ui.style()),
+            Color32::WHITE,
+        )
+        .size()
+        .x;
+    let width = (ui.available_width() - label_width - 2.0 * ui.spacing().item_spacing.x).max(80.0);
     egui::ComboBox::new(("model", index), "Model")
         .selected_text(selected)
         .width(width)

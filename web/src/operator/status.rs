@@ -8,12 +8,73 @@ use shared::show::Command;
 
 use super::{Action, NOT_TRACKING_RED, OperatorView, TRACKING_GREEN};
 
-/// Everyone connected to the bridge.
+/// Everyone connected to the bridge: a table where it fits, a block per client on a phone.
 pub fn clients_ui(ui: &mut egui::Ui, view: &OperatorView) {
     let Some(status) = &view.status else {
         ui.label("No client list yet: it comes once a second from the bridge.");
         return;
     };
+    let rows: Vec<ClientRow> = status.clients.iter().map(ClientRow::new).collect();
+    if ui.available_width() >= 760.0 {
+        clients_table_ui(ui, &rows);
+    } else {
+        for row in &rows {
+            ui.label(RichText::new(&row.name).strong());
+            ui.label(format!("{} · may {}", row.role, row.access));
+            ui.label(format!(
+                "drawn {}/s · received {}/s · latency {} · skipped {}",
+                row.drawn, row.received, row.latency, row.skipped
+            ));
+            ui.separator();
+        }
+    }
+    // What a stage could not do as asked (a model it cannot draw), where the operator looks.
+    for client in &status.clients {
+        for problem in client.stats.iter().flat_map(|s| &s.problems) {
+            ui.label(RichText::new(format!("{}: {problem}", client.name)).color(NOT_TRACKING_RED));
+        }
+    }
+}
+
+/// One client's figures as the panel prints them.
+struct ClientRow {
+    name: String,
+    role: &'static str,
+    access: &'static str,
+    drawn: String,
+    received: String,
+    latency: String,
+    skipped: String,
+}
+
+impl ClientRow {
+    fn new(client: &shared::protocol::ClientSummary) -> Self {
+        let stats = client.stats.as_ref();
+        let backend = stats.and_then(|s| s.backend.as_deref()).unwrap_or("");
+        let figure = |f: &dyn Fn(&shared::protocol::ClientStats) -> String| {
+            stats.map_or_else(|| "–".to_owned(), f)
+        };
+        Self {
+            name: client.name.clone(),
+            role: match client.role {
+                Role::Stage => "stage",
+                Role::Operator => "dashboard",
+                Role::Preview => "preview",
+                Role::Other => "other",
+            },
+            access: match client.access {
+                Access::Control => "control",
+                Access::Watch => "watch",
+            },
+            drawn: figure(&|s| format!("{:.0} {backend}", s.frames_drawn_per_s)),
+            received: figure(&|s| format!("{:.0}", s.frames_received_per_s)),
+            latency: figure(&|s| format!("{:.0} ms", s.newest_frame_age_ms)),
+            skipped: client.frames_skipped.to_string(),
+        }
+    }
+}
+
+fn clients_table_ui(ui: &mut egui::Ui, rows: &[ClientRow]) {
     egui::Grid::new("clients")
         .striped(true)
         .spacing(egui::vec2(18.0, 10.0))
@@ -30,42 +91,21 @@ pub fn clients_ui(ui: &mut egui::Ui, view: &OperatorView) {
                 ui.label(RichText::new(title).strong());
             }
             ui.end_row();
-            for client in &status.clients {
-                ui.label(&client.name);
-                ui.label(match client.role {
-                    Role::Stage => "stage",
-                    Role::Operator => "dashboard",
-                    Role::Preview => "preview",
-                    Role::Other => "other",
-                });
-                ui.label(match client.access {
-                    Access::Control => "control",
-                    Access::Watch => "watch",
-                });
-                let stats = client.stats.as_ref();
-                let backend = stats.and_then(|s| s.backend.as_deref()).unwrap_or("");
-                ui.label(stats.map_or_else(
-                    || "–".to_owned(),
-                    |s| format!("{:.0} {backend}", s.frames_drawn_per_s),
-                ));
-                ui.label(stats.map_or_else(
-                    || "–".to_owned(),
-                    |s| format!("{:.0}", s.frames_received_per_s),
-                ));
-                ui.label(stats.map_or_else(
-                    || "–".to_owned(),
-                    |s| format!("{:.0} ms", s.newest_frame_age_ms),
-                ));
-                ui.label(format!("{}", client.frames_skipped));
+            for row in rows {
+                for cell in [
+                    row.name.as_str(),
+                    row.role,
+                    row.access,
+                    &row.drawn,
+                    &row.received,
+                    &row.latency,
+                    &row.skipped,
+                ] {
+                    ui.label(cell);
+                }
                 ui.end_row();
             }
         });
-    // What a stage could not do as asked (a model it cannot draw), where the operator looks.
-    for client in &status.clients {
-        for problem in client.stats.iter().flat_map(|s| &s.problems) {
-            ui.label(RichText::new(format!("{}: {problem}", client.name)).color(NOT_TRACKING_RED));
-        }
-    }
 }
 
 /// The source's health and record start/stop.

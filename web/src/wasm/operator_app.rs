@@ -19,6 +19,7 @@ pub async fn start_operator(canvas_id: String) -> Result<(), JsValue> {
     let (_, canvas) = page::canvas(&canvas_id)?;
     let name = page::query_param("name").unwrap_or_else(|| "operator".to_owned());
     let token = page::query_param("token");
+    let app_canvas = canvas.clone();
     eframe::WebRunner::new()
         .start(
             canvas,
@@ -29,6 +30,7 @@ pub async fn start_operator(canvas_id: String) -> Result<(), JsValue> {
                 let ctx = cc.egui_ctx.clone();
                 let wake_up: Arc<dyn Fn() + Send + Sync> = Arc::new(move || ctx.request_repaint());
                 Ok(Box::new(OperatorApp {
+                    canvas: app_canvas,
                     link: Link::new(Role::Operator, name, token, Some(wake_up)),
                     view: OperatorView::default(),
                     panel: Panel::default(),
@@ -44,6 +46,7 @@ pub async fn start_operator(canvas_id: String) -> Result<(), JsValue> {
 }
 
 struct OperatorApp {
+    canvas: web_sys::HtmlCanvasElement,
     link: Link,
     view: OperatorView,
     panel: Panel,
@@ -56,6 +59,11 @@ struct OperatorApp {
 
 impl eframe::App for OperatorApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        // Sharp at any pixel ratio, and egui's points are CSS pixels: when the backing store was
+        // wrong this frame was laid out for the old size, so lay out again at once.
+        if page::fit_backing_store(&self.canvas) {
+            ui.ctx().request_repaint();
+        }
         let now_ms = page::now_ms();
         self.link.poll(now_ms);
         if now_ms - self.window_start_ms >= 1000.0 {
@@ -87,7 +95,7 @@ impl eframe::App for OperatorApp {
                 Action::UploadModel => page::call_global("kehastusPickModel"),
             }
         }
-        self.export(ui.ctx().cumulative_frame_nr());
+        self.export(ui.ctx());
         // Repaint on every message (wake-up) and at least a few times a second, so a lost
         // bridge shows even when nothing arrives.
         ui.ctx()
@@ -125,7 +133,9 @@ impl OperatorApp {
 
     /// Publishes what the page knows as `window.kehastusOperator`, so that a test waits for an
     /// event (a frame received, a repaint) instead of a state that is also true before it.
-    fn export(&self, repaints: u64) {
+    fn export(&self, ctx: &egui::Context) {
+        let repaints = ctx.cumulative_frame_nr();
+        let screen = ctx.content_rect().size();
         let tracking: Vec<&str> = self
             .view
             .tracking()
@@ -162,6 +172,13 @@ impl OperatorApp {
                 ),
                 ("lastSeq", JsValue::from_f64(last_seq)),
                 ("repaints", JsValue::from_f64(repaints as f64)),
+                // The layout's scale and size: points must be CSS pixels at any pixel ratio.
+                (
+                    "pixelsPerPoint",
+                    JsValue::from_f64(f64::from(ctx.pixels_per_point())),
+                ),
+                ("screenWidth", JsValue::from_f64(f64::from(screen.x))),
+                ("screenHeight", JsValue::from_f64(f64::from(screen.y))),
                 (
                     "framesPerS",
                     JsValue::from_f64(f64::from(self.view.frames_per_s)),

@@ -15,6 +15,31 @@ pub fn canvas(canvas_id: &str) -> Result<(web_sys::Document, web_sys::HtmlCanvas
     Ok((document, canvas))
 }
 
+/// The backing-store size, device pixels, that makes `canvas` sharp: its CSS size (fractional,
+/// as laid out) times the device's pixel ratio. A tablet's ratio is 2 or 3, and a browser zoom
+/// changes it too.
+pub fn backing_store_size(canvas: &web_sys::HtmlCanvasElement) -> (u32, u32) {
+    let ratio = web_sys::window().map_or(1.0, |w| w.device_pixel_ratio());
+    let rect = canvas.get_bounding_client_rect();
+    let to_pixels = |css: f64| (css * ratio).round().max(1.0) as u32;
+    (to_pixels(rect.width()), to_pixels(rect.height()))
+}
+
+/// Gives `canvas` the backing store [`backing_store_size`] asks for; `true` when it changed.
+///
+/// The dashboard calls this every frame: eframe sizes its canvas from the resize observer's
+/// `devicePixelContentBoxSize`, which some browsers report in CSS pixels (headless Chromium
+/// with an emulated ratio of 2 does), and egui then lays out for half the screen (issue 17).
+pub fn fit_backing_store(canvas: &web_sys::HtmlCanvasElement) -> bool {
+    let (width, height) = backing_store_size(canvas);
+    if (canvas.width(), canvas.height()) == (width, height) {
+        return false;
+    }
+    canvas.set_width(width);
+    canvas.set_height(height);
+    true
+}
+
 /// Milliseconds since the page loaded (`performance.now()`).
 pub fn now_ms() -> f64 {
     web_sys::window()

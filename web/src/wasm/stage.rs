@@ -38,7 +38,7 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     let labels_root = document
         .get_element_by_id(&labels_id)
         .ok_or_else(|| format!("no element #{labels_id}"))?;
-    let (width, height) = canvas_pixel_size(&canvas);
+    let (width, height) = page::backing_store_size(&canvas);
     canvas.set_width(width);
     canvas.set_height(height);
     let mut renderer = Renderer::new(canvas.clone()).await?;
@@ -234,7 +234,7 @@ impl StageApp {
         // What to draw now: one frame period late, blended between the two frames around it.
         let shown = self.history.sample(now_ms);
         let show = self.link.show.clone().unwrap_or_default();
-        let (width, height) = canvas_pixel_size(&self.canvas);
+        let (width, height) = page::backing_store_size(&self.canvas);
         if (width, height) != self.renderer.size() {
             self.canvas.set_width(width);
             self.canvas.set_height(height);
@@ -625,14 +625,6 @@ async fn fetch_bytes(url: &str) -> Result<Vec<u8>, String> {
         .await
         .map_err(js_error)?;
     Ok(js_sys::Uint8Array::new(&buffer).to_vec())
-}
-
-/// The canvas's size in device pixels, from its CSS size.
-fn canvas_pixel_size(canvas: &web_sys::HtmlCanvasElement) -> (u32, u32) {
-    let ratio = web_sys::window().map_or(1.0, |w| w.device_pixel_ratio());
-    let width = (f64::from(canvas.client_width()) * ratio).round().max(1.0) as u32;
-    let height = (f64::from(canvas.client_height()) * ratio).round().max(1.0) as u32;
-    (width, height)
 }
 
 /// Calls `frame(now_ms)` on every animation frame, forever.

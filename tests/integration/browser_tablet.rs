@@ -1,0 +1,213 @@
+//! The dashboard as the operator's device shows it (issue 17): headless Chromium set up as
+//! tablets and a phone at pixel ratios 1, 2 and 3. At each, the canvas's backing store is its CSS
+//! size times the ratio (sharp), egui lays out in CSS pixels (the layout checked natively in
+//! `web/tests/dashboard_layout.rs` is the one shown), and it follows a rotation or a zoom without
+//! a reload. At ratio 2 a tap on the touch screen changes a slot's model: taps land where the
+//! controls are drawn. Screenshots go to `target/test-output/tablet-*.png`.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use integration_tests::chromium::Chromium;
+use integration_tests::{api_state, spawn_bridge_with, temp_dir, test_output_dir, upload};
+use serde_json::{Value, json};
+use shared::avatar::mannequin::mannequin_glb;
+use web::operator::{LinkStatus, OperatorView, Panel, dashboard_ui};
+
+use crate::browser::{decode, prerequisites};
+
+/// CSS sizes of the devices an operator uses.
+const DEVICES: [(&str, u32, u32); 5] = [
+    ("ipad-landscape", 1024, 768),
+    ("ipad-portrait", 768, 1024),
+    ("ipad-pro", 1366, 1024),
+    ("android-tablet", 800, 1280),
+    ("phone", 390, 844),
+];
+
+async fn emulate(
+    chromium: &mut Chromium,
+    width: u32,
+    height: u32,
+    ratio: f64,
+) -> anyhow::Result<()> {
+    chromium
+        .call(
+            "Emulation.setDeviceMetricsOverride",
+            json!({"width": width, "height": height, "deviceScaleFactor": ratio, "mobile": true}),
+        )
+        .await?;
+    Ok(())
+}
+
+/// Waits until the dashboard has laid out for `width`×`height` CSS pixels at `ratio`, then checks
+/// the canvas and the layout and saves a screenshot.
+async fn check_device(
+    chromium: &mut Chromium,
+    name: &str,
+    (width, height): (u32, u32),
+    ratio: f64,
+) -> anyhow::Result<Value> {
+    let backing = (
+        (f64::from(width) * ratio).round(),
+        (f64::from(height) * ratio).round(),
+    );
+    let laid_out = format!(
+        "(() => {{ const c = document.getElementById('operator'), o = window.kehastusOperator; \
+         return c.width === {} && c.height === {} && o && Math.abs(o.screenWidth - {width}) < 1 \
+         && Math.abs(o.screenHeight - {height}) < 1 && o.pixelsPerPoint === {ratio} \
+         && o.framesSinceConnect > 0; }})()",
+        backing.0, backing.1
+    );
+    chromium
+        .wait_for(&laid_out, Duration::from_secs(20))
+        .await
+        .map_err(|err| {
+            anyhow::anyhow!(
+                "{name} at ratio {ratio}: {err:#}\nconsole:\n{}",
+                chromium.console()
+            )
+        })?;
+    chromium
+        .wait_for_growth("kehastusOperator.repaints", 2.0, Duration::from_secs(10))
+        .await?;
+    let figures = chromium
+        .eval(
+            "(() => { const c = document.getElementById('operator'), r = c.getBoundingClientRect(), \
+             o = window.kehastusOperator; return {canvas: [c.width, c.height], css: [r.width, r.height], \
+             dpr: devicePixelRatio, points: [o.screenWidth, o.screenHeight], \
+             pixelsPerPoint: o.pixelsPerPoint}; })()",
+        )
+        .await?;
+    let shot = decode(&chromium.screenshot().await?)?;
+    assert_eq!(
+        (f64::from(shot.width()), f64::from(shot.height())),
+        backing,
+        "{name} at ratio {ratio}: the screenshot is not at the device's resolution"
+    );
+    let file = format!("tablet-{name}@{ratio}x.png");
+    shot.save(test_output_dir().join(&file))?;
+    Ok(json!({"device": name, "ratio": ratio, "figures": figures, "screenshot": file}))
+}
+
+#[tokio::test]
+async fn the_dashboard_is_sharp_and_whole_at_every_pixel_ratio() -> anyhow::Result<()> {
+    let Some(binary) = prerequisites()? else {
+        return Ok(());
+    };
+    let data = temp_dir("browser-tablet");
+    let bridge = spawn_bridge_with(SocketAddr::from(([127, 0, 0, 1], 0)), data).await?;
+    let addr = bridge.local_addr();
+    let token = bridge.token().to_owned();
+    let (status, body) = upload(
+        addr,
+        "pink.glb",
+        Some(&token),
+        &mannequin_glb([0.95, 0.25, 0.6]),
+    )
+    .await?;
+    anyhow::ensure!(status == 201, "upload: {status} {body}");
+
+    let mut chromium = Chromium::launch(&binary).await?;
+    chromium
+        .call(
+            "Emulation.setTouchEmulationEnabled",
+            json!({"enabled": true, "maxTouchPoints": 5}),
+        )
+        .await?;
+    // An iPad from the first load (the case that was laid out for half the screen).
+    emulate(&mut chromium, 1024, 768, 2.0).await?;
+    chromium
+        .navigate(&format!("http://{addr}/operator?token={token}"))
+        .await?;
+    let mut figures = vec![check_device(&mut chromium, "ipad-landscape", (1024, 768), 2.0).await?];
+
+    // A tap where slot 1's model picker is drawn, then on the model: positions from the same
+    // dashboard laid out natively at the same size in points, which are CSS pixels.
+    let view = OperatorView {
+        link: LinkStatus::Connected,
+        access: Some(shared::protocol::Access::Control),
+        show: Some(api_state(addr).await?),
+        bridge_version: Some(env!("CARGO_PKG_VERSION").to_owned()),
+        frames_per_s: 30.0,
+        ..OperatorView::default()
+    };
+    let mut layout = Harness::builder()
+        .with_size(egui::vec2(1024.0, 768.0))
+        .build_ui_state(
+            |ui, (view, panel): &mut (OperatorView, Panel)| {
+                dashboard_ui(ui, view, panel);
+            },
+            (view, Panel::Slots),
+        );
+    let picker = layout
+        .get_all_by_label("Model")
+        .next()
+        .map(|node| {
+            node.click();
+            node.rect()
+        })
+        .ok_or_else(|| anyhow::anyhow!("no model picker"))?;
+    layout.run();
+    let item = layout.get_by_label("pink.glb").rect();
+    for at in [picker.center(), item.center()] {
+        tap(&mut chromium, at).await?;
+    }
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
+    loop {
+        let show = api_state(addr).await?;
+        if show.slots[0].model.as_deref() == Some("pink.glb") {
+            break;
+        }
+        if tokio::time::Instant::now() >= deadline {
+            let shot = decode(&chromium.screenshot().await?)?;
+            shot.save(test_output_dir().join("tablet-tap-missed.png"))?;
+            let page = chromium
+                .eval("JSON.stringify(window.kehastusOperator)")
+                .await?;
+            anyhow::bail!(
+                "tapping slot 1's picker and pink.glb did not choose it: slot 1 is {:?}; the page \
+                 says {page} (see tablet-tap-missed.png)",
+                show.slots[0]
+            );
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+
+    // Every device at every ratio, switched live as a rotation, a split screen or a zoom does.
+    for ratio in [1.0, 2.0, 3.0] {
+        for (name, width, height) in DEVICES {
+            emulate(&mut chromium, width, height, ratio).await?;
+            figures.push(check_device(&mut chromium, name, (width, height), ratio).await?);
+        }
+    }
+    let path = test_output_dir().join("tablet-figures.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&figures)?)?;
+    chromium.close().await;
+    bridge.shutdown().await
+}
+
+/// A finger on the touch screen at `at` (CSS pixels), lifted, and the repaints that follow.
+async fn tap(chromium: &mut Chromium, at: egui::Pos2) -> anyhow::Result<()> {
+    let point = json!([{"x": at.x, "y": at.y}]);
+    chromium
+        .call(
+            "Input.dispatchTouchEvent",
+            json!({"type": "touchStart", "touchPoints": point}),
+        )
+        .await?;
+    chromium
+        .call(
+            "Input.dispatchTouchEvent",
+            json!({"type": "touchEnd", "touchPoints": []}),
+        )
+        .await?;
+    for _ in 0..2 {
+        chromium
+            .wait_for_growth("kehastusOperator.repaints", 2.0, Duration::from_secs(10))
+            .await?;
+    }
+    Ok(())
+}

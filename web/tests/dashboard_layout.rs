@@ -1,0 +1,228 @@
+//! The dashboard laid out on every device an operator uses (issue 17): iPad both ways, a large
+//! tablet, an Android tablet and a phone for emergencies. On each, in every panel, with a busy
+//! show: nothing reaches past the right edge (no horizontal scrolling, nothing cut off), every
+//! control is at least 44 points high (a fingertip), no single word is broken across lines, and
+//! the six slot cards are all there.
+//!
+//! The page lays out in CSS pixels whatever the device's pixel ratio (the browser test checks the
+//! canvas), so these sizes in points are the devices' CSS sizes.
+
+use egui::accesskit::Role;
+use egui_kittest::Harness;
+use egui_kittest::kittest::{NodeT as _, Queryable as _};
+use shared::protocol::{Access, BridgeStatus, ClientStats, ClientSummary, FilterReadout};
+use shared::show::{ModelInfo, ShowState};
+use shared::{Role as ClientRole, SlotState, StageFrame};
+use web::operator::{LinkStatus, OperatorView, Panel, dashboard_ui};
+
+/// The devices, CSS pixels.
+const DEVICES: [(&str, f32, f32); 6] = [
+    ("iPad landscape", 1024.0, 768.0),
+    ("iPad portrait", 768.0, 1024.0),
+    ("iPad Pro landscape", 1366.0, 1024.0),
+    ("Android tablet", 800.0, 1280.0),
+    ("phone", 390.0, 844.0),
+    ("desktop", 1920.0, 1080.0),
+];
+
+/// Roles a finger presses.
+const CONTROLS: [Role; 6] = [
+    Role::Button,
+    Role::ComboBox,
+    Role::CheckBox,
+    Role::Slider,
+    Role::SpinButton,
+    Role::Tab,
+];
+
+/// A show in full swing: six performers with the sensor's long ids, long model names, a filter
+/// readout and a few clients.
+fn busy_view() -> OperatorView {
+    let mut frame = StageFrame::empty(1234);
+    for (index, slot) in frame.slots.iter_mut().enumerate() {
+        slot.state = if index == 4 {
+            SlotState::Occluded
+        } else {
+            SlotState::Tracked
+        };
+        slot.visibility = 1.0;
+        slot.tracking_id = Some(72_057_594_037_927_937 + index as u64);
+    }
+    let models = ["robot.glb", "Alicia_solid_with_long_name.vrm", "broken.glb"];
+    let show = ShowState {
+        models: models
+            .iter()
+            .map(|name| ModelInfo {
+                name: (*name).to_owned(),
+                size_bytes: 1_000_000,
+                problem: name
+                    .starts_with("broken")
+                    .then(|| "not a readable glTF/GLB/VRM file".to_owned()),
+            })
+            .collect(),
+        ..ShowState::default()
+    };
+    let client = |id: u64, role: ClientRole, name: &str| ClientSummary {
+        id,
+        role,
+        name: name.to_owned(),
+        access: Access::Watch,
+        connected_s: 100.0,
+        stats: Some(ClientStats {
+            frames_drawn_per_s: 58.0,
+            frames_received_per_s: 30.0,
+            newest_frame_age_ms: 12.0,
+            reconnects: 0,
+            backend: Some("WebGPU".to_owned()),
+            problems: vec!["Slot 3: broken.glb cannot be shown: not a glTF file".to_owned()],
+        }),
+        frames_skipped: 3,
+    };
+    let status = BridgeStatus {
+        source: "demo".to_owned(),
+        source_frames_per_s: 30.0,
+        newest_frame_age_ms: 4.0,
+        uptime_s: 1000.0,
+        clients: vec![
+            client(1, ClientRole::Stage, "Projector"),
+            client(2, ClientRole::Operator, "operator"),
+            client(3, ClientRole::Preview, "Director's laptop"),
+        ],
+        filter: Some(FilterReadout {
+            raw_jitter_mm: 4.1,
+            jitter_mm: 1.2,
+            lag_ms: 16.0,
+        }),
+        sensor: None,
+    };
+    OperatorView {
+        link: LinkStatus::Connected,
+        latest: Some(frame),
+        bridge_version: Some("0.1.0".to_owned()),
+        frames_per_s: 30.0,
+        access: Some(Access::Control),
+        show: Some(show),
+        status: Some(status),
+        ..OperatorView::default()
+    }
+}
+
+fn harness(size: egui::Vec2, panel: Panel) -> Harness<'static, (OperatorView, Panel)> {
+    let mut harness = Harness::builder().with_size(size).build_ui_state(
+        |ui, (view, panel): &mut (OperatorView, Panel)| {
+            dashboard_ui(ui, view, panel);
+        },
+        (busy_view(), panel),
+    );
+    harness.run();
+    harness
+}
+
+/// The text of a node: a label's or button's name, else a text's value.
+fn text_of(node: &egui_kittest::Node<'_>) -> String {
+    let access = node.accesskit_node();
+    access
+        .label()
+        .filter(|l| !l.is_empty())
+        .or_else(|| access.value())
+        .unwrap_or_default()
+}
+
+/// Whether the rows of a wrapped text break inside a word: a row that ends, and a next row
+/// that starts, with no white space between them.
+fn breaks_a_word(rows: &[String]) -> bool {
+    rows.windows(2).any(|pair| {
+        let ends_word = pair[0].ends_with(|c: char| !c.is_whitespace() && c != '-' && c != '/');
+        let starts_word = pair[1].starts_with(|c: char| !c.is_whitespace());
+        ends_word && starts_word
+    })
+}
+
+#[test]
+fn every_panel_fits_every_operator_device() {
+    let mut problems = Vec::new();
+    for (device, width, height) in DEVICES {
+        for panel in Panel::ALL {
+            let harness = harness(egui::vec2(width, height), panel);
+            for node in harness.query_all_by(|_| true) {
+                let Some(rect) = node.accesskit_node().bounding_box() else {
+                    continue;
+                };
+                let role = node.accesskit_node().role();
+                if role == Role::TextRun {
+                    continue; // Checked as the rows of their text.
+                }
+                let text = text_of(&node);
+                let what = format!(
+                    "{device} ({width}×{height}), {}: {role:?} {text:?}",
+                    panel.label()
+                );
+                if rect.x1 as f32 > width + 0.5 || (rect.x0 as f32) < -0.5 {
+                    problems.push(format!(
+                        "{what} reaches past the edge: x {:.0}..{:.0}",
+                        rect.x0, rect.x1
+                    ));
+                }
+                if CONTROLS.contains(&role) && rect.height() < 43.5 {
+                    problems.push(format!(
+                        "{what} is {:.0} points high, less than a fingertip (44)",
+                        rect.height()
+                    ));
+                }
+                let rows: Vec<String> = node
+                    .children()
+                    .filter(|child| child.accesskit_node().role() == Role::TextRun)
+                    .map(|row| text_of(&row))
+                    .collect();
+                if breaks_a_word(&rows) {
+                    problems.push(format!("{what} breaks a word across lines: {rows:?}"));
+                }
+            }
+            if panel == Panel::Slots {
+                for n in 1..=6 {
+                    if harness.query_by_label(&format!("Slot {n}")).is_none() {
+                        problems.push(format!("{device}: no card for slot {n}"));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        problems.is_empty(),
+        "{} problems:\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+}
+
+/// The word check can fail: "Model" squeezed into 30 points is caught, a sentence wrapped at
+/// its spaces is not.
+#[test]
+fn a_word_broken_across_lines_is_caught() {
+    let harness = Harness::builder()
+        .with_size(egui::vec2(400.0, 200.0))
+        .build_ui(|ui| {
+            ui.allocate_ui(egui::vec2(30.0, 100.0), |ui| ui.label("Model"));
+            ui.allocate_ui(egui::vec2(120.0, 100.0), |ui| {
+                ui.label("the sensor reports no floor")
+            });
+        });
+    let rows_of = |text: &str| -> Vec<String> {
+        harness
+            .get_by_value(text)
+            .children()
+            .filter(|child| child.accesskit_node().role() == Role::TextRun)
+            .map(|row| text_of(&row))
+            .collect()
+    };
+    let squeezed = rows_of("Model");
+    assert!(
+        squeezed.len() > 1 && breaks_a_word(&squeezed),
+        "{squeezed:?}"
+    );
+    let sentence = rows_of("the sensor reports no floor");
+    assert!(
+        sentence.len() > 1 && !breaks_a_word(&sentence),
+        "{sentence:?}"
+    );
+}
