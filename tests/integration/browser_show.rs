@@ -37,10 +37,10 @@ async fn click(chromium: &mut Chromium, at: egui::Pos2) -> anyhow::Result<()> {
     chromium.call("Input.dispatchMouseEvent", moved).await?;
     repainted(chromium).await?;
     chromium
-        .call("Input.dispatchMouseEvent", event("mousePressed"))
-        .await?;
-    chromium
-        .call("Input.dispatchMouseEvent", event("mouseReleased"))
+        .call_all(&[
+            ("Input.dispatchMouseEvent", event("mousePressed")),
+            ("Input.dispatchMouseEvent", event("mouseReleased")),
+        ])
         .await?;
     repainted(chromium).await?;
     repainted(chromium).await
@@ -216,7 +216,14 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
                 operator.console()
             )
         })?;
-    // The new model is ready: let the stage draw it a few times before the shot.
+    // The new model is ready; slot 1's performer may be off stage at this moment of the demo's
+    // loop: wait until the stage draws slot 1, then a few frames more, before the shot.
+    stage
+        .wait_for(
+            "kehastusStage.drawnSlots.split(',').includes('0')",
+            Duration::from_secs(40),
+        )
+        .await?;
     stage
         .wait_for_growth("kehastusStage.framesDrawn", 5.0, Duration::from_secs(20))
         .await?;

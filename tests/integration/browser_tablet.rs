@@ -56,7 +56,7 @@ async fn check_device(
     );
     let laid_out = format!(
         "(() => {{ const c = document.getElementById('operator'), o = window.kehastusOperator; \
-         return c.width === {} && c.height === {} && o && Math.abs(o.screenWidth - {width}) < 1 \
+         return !!c && !!o && c.width === {} && c.height === {} && Math.abs(o.screenWidth - {width}) < 1 \
          && Math.abs(o.screenHeight - {height}) < 1 && o.pixelsPerPoint === {ratio} \
          && o.framesSinceConnect > 0; }})()",
         backing.0, backing.1
@@ -191,18 +191,20 @@ async fn the_dashboard_is_sharp_and_whole_at_every_pixel_ratio() -> anyhow::Resu
 
 /// A finger on the touch screen at `at` (CSS pixels), lifted, and the repaints that follow.
 async fn tap(chromium: &mut Chromium, at: egui::Pos2) -> anyhow::Result<()> {
+    // Down and up sent together: the dashboard sees them in one frame, however loaded the
+    // machine (a finger held past egui's 0.8 s is a long press, not a tap).
     let point = json!([{"x": at.x, "y": at.y}]);
     chromium
-        .call(
-            "Input.dispatchTouchEvent",
-            json!({"type": "touchStart", "touchPoints": point}),
-        )
-        .await?;
-    chromium
-        .call(
-            "Input.dispatchTouchEvent",
-            json!({"type": "touchEnd", "touchPoints": []}),
-        )
+        .call_all(&[
+            (
+                "Input.dispatchTouchEvent",
+                json!({"type": "touchStart", "touchPoints": point}),
+            ),
+            (
+                "Input.dispatchTouchEvent",
+                json!({"type": "touchEnd", "touchPoints": []}),
+            ),
+        ])
         .await?;
     for _ in 0..2 {
         chromium

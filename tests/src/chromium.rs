@@ -134,37 +134,65 @@ impl Chromium {
         method: &str,
         params: Value,
     ) -> anyhow::Result<Value> {
-        let id = self.next_id;
-        self.next_id += 1;
-        let mut request = json!({"id": id, "method": method, "params": params});
-        if let Some(session) = session {
-            request["sessionId"] = Value::String(session);
+        let mut answers = self.send_all(session, &[(method, params)]).await?;
+        answers.pop().context("no answer")
+    }
+
+    /// Sends every request before reading any answer (so the browser gets them back to back),
+    /// then returns the answers in order.
+    async fn send_all(
+        &mut self,
+        session: Option<String>,
+        requests: &[(&str, Value)],
+    ) -> anyhow::Result<Vec<Value>> {
+        let mut ids = Vec::with_capacity(requests.len());
+        for (method, params) in requests {
+            let id = self.next_id;
+            self.next_id += 1;
+            let mut request = json!({"id": id, "method": method, "params": params});
+            if let Some(session) = &session {
+                request["sessionId"] = Value::String(session.clone());
+            }
+            self.ws
+                .send(Message::Text(request.to_string().into()))
+                .await?;
+            ids.push((id, *method));
         }
-        self.ws
-            .send(Message::Text(request.to_string().into()))
-            .await?;
+        let mut answers: Vec<Option<Value>> = vec![None; ids.len()];
         tokio::time::timeout(Duration::from_secs(30), async {
-            while let Some(message) = self.ws.next().await {
+            while answers.iter().any(Option::is_none) {
+                let Some(message) = self.ws.next().await else {
+                    bail!("Chromium closed the DevTools connection");
+                };
                 let Message::Text(text) = message? else {
                     continue;
                 };
                 let value: Value = serde_json::from_str(&text)?;
-                if value["id"].as_u64() != Some(id) {
-                    // An event, or another call's answer; keep what the page said.
+                let Some(index) = ids
+                    .iter()
+                    .position(|(id, _)| value["id"].as_u64() == Some(*id))
+                else {
+                    // An event; keep what the page said.
                     if let Some(line) = console_line(&value) {
                         self.console.push(line);
                     }
                     continue;
-                }
+                };
                 if let Some(error) = value.get("error") {
-                    bail!("{method} failed: {error}");
+                    bail!("{} failed: {error}", ids[index].1);
                 }
-                return Ok(value["result"].clone());
+                answers[index] = Some(value["result"].clone());
             }
-            bail!("Chromium closed the DevTools connection")
+            Ok(())
         })
         .await
-        .with_context(|| format!("{method} got no answer within 30 s"))?
+        .with_context(|| {
+            format!(
+                "{:?} got no answer within 30 s",
+                ids.iter().map(|i| i.1).collect::<Vec<_>>()
+            )
+        })??;
+        Ok(answers.into_iter().flatten().collect())
     }
 
     async fn call_browser(&mut self, method: &str, params: Value) -> anyhow::Result<Value> {
@@ -175,6 +203,13 @@ impl Chromium {
     pub async fn call(&mut self, method: &str, params: Value) -> anyhow::Result<Value> {
         let session = Some(self.session_id.clone());
         self.send(session, method, params).await
+    }
+
+    /// Calls several methods on the page, sent back to back before any answer is read: input
+    /// events that must reach the page in one go (a press and its release).
+    pub async fn call_all(&mut self, calls: &[(&str, Value)]) -> anyhow::Result<Vec<Value>> {
+        let session = Some(self.session_id.clone());
+        self.send_all(session, calls).await
     }
 
     /// Opens `url` in the page.

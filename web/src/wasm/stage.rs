@@ -216,6 +216,8 @@ struct Counters {
     last_stats_sent_ms: f64,
     last_export_ms: f64,
     avatars_drawn: usize,
+    /// Which slots' avatars were drawn in the last frame.
+    drawn_slots: Vec<usize>,
     avatar_meshes_drawn: usize,
     frame_times: FrameTimes,
     textures_decoded: u32,
@@ -262,6 +264,7 @@ impl StageApp {
         };
         let mut palettes: Vec<(MeshId, Vec<glam::Mat4>, [f32; 3], f32)> = Vec::new();
         let mut slots_drawn = 0;
+        let mut drawn_slots = Vec::new();
         for slot in shown.iter().flat_map(|f| &f.slots) {
             if !page_avatars || !slot_settings(&show, slot).visible {
                 continue;
@@ -279,6 +282,7 @@ impl StageApp {
             };
             let per_mesh = loaded.model.palettes(pose, performer_leg_m(joints));
             slots_drawn += 1;
+            drawn_slots.push(index);
             for ((palette, mesh), gpu) in per_mesh
                 .into_iter()
                 .zip(&loaded.model.meshes)
@@ -307,6 +311,7 @@ impl StageApp {
             .render(self.camera.clip_from_world(aspect), &skeleton, &avatars)
         {
             self.counters.avatars_drawn = slots_drawn;
+            self.counters.drawn_slots = drawn_slots;
             self.counters.avatar_meshes_drawn = avatars.len();
             self.counters.frames_drawn += 1;
             self.counters.drawn_in_window += 1;
@@ -408,6 +413,16 @@ impl StageApp {
                     ("occupiedSlots", JsValue::from_f64(occupied as f64)),
                     ("cubes", JsValue::from_f64(draw.cubes.len() as f64)),
                     ("avatars", JsValue::from_f64(c.avatars_drawn as f64)),
+                    (
+                        "drawnSlots",
+                        JsValue::from_str(
+                            &c.drawn_slots
+                                .iter()
+                                .map(ToString::to_string)
+                                .collect::<Vec<_>>()
+                                .join(","),
+                        ),
+                    ),
                     (
                         "avatarMeshes",
                         JsValue::from_f64(c.avatar_meshes_drawn as f64),
