@@ -4,6 +4,11 @@ use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
+use shared::source::{ProcessingMode, SourceChoice};
+
+use crate::source::choose::SensorOptions;
+use crate::source::k4abt::K4aOptions;
+use crate::source::k4abt::version::TrackerLayout;
 
 /// The port the bridge listens on unless told otherwise.
 pub const DEFAULT_PORT: u16 = 8420;
@@ -15,29 +20,16 @@ pub struct Config {
     pub listen: SocketAddr,
     /// The folder of the pages (`stage.html`, `operator.html`, `pkg/`).
     pub www_dir: PathBuf,
-    /// Where frames come from.
-    pub source: SourceConfig,
+    /// Where frames come from; `None` keeps the show's own choice (the demo in a new show).
+    pub source: Option<SourceChoice>,
+    /// Where a replay named on the command line starts, seconds.
+    pub start_at_s: f32,
     /// Record the source's raw frames to this new take file.
     pub record: Option<PathBuf>,
     /// Where the show file, the model library and dashboard takes live.
     pub data_dir: PathBuf,
-}
-
-/// The body-tracking source.
-#[derive(Clone, Debug, PartialEq)]
-pub enum SourceConfig {
-    /// The built-in demo performers.
-    Demo {
-        /// Seed of the demo's noise.
-        seed: u64,
-    },
-    /// A take or an imported recording, played through the live pipeline.
-    Replay {
-        /// The file.
-        path: PathBuf,
-        /// Speed and start.
-        options: crate::source::replay::ReplayOptions,
-    },
+    /// Where the sensors' libraries are.
+    pub sensors: SensorOptions,
 }
 
 /// Kehastus: performers on a projected stage as 3D avatars.
@@ -65,7 +57,17 @@ pub struct Cli {
         env = "KEHASTUS_DATA"
     )]
     pub data: PathBuf,
-    /// The body-tracking source.
+    /// A folder to search first for the Azure Kinect / Femto libraries (`libk4a`, `libk4abt`;
+    /// `k4a.dll`, `k4abt.dll`); may be given more than once. Orbbec's K4A wrapper goes here.
+    #[arg(long = "k4a-dir", value_name = "DIR", env = "KEHASTUS_K4A_DIR")]
+    pub k4a_dirs: Vec<PathBuf>,
+    /// The Azure Kinect Body Tracking SDK's version (1.0 or 1.1), when the bridge cannot tell.
+    #[arg(long, value_name = "VERSION")]
+    pub k4abt_version: Option<TrackerLayout>,
+    /// A folder to search first for `Kinect20.dll` and `Kinect20.Face.dll`.
+    #[arg(long = "kinect2-dir", value_name = "DIR")]
+    pub kinect2_dirs: Vec<PathBuf>,
+    /// The body-tracking source; without one, the show's own choice (the demo in a new show).
     #[command(subcommand)]
     pub source: Option<SourceCommand>,
 }
@@ -94,6 +96,21 @@ pub enum SourceCommand {
         #[arg(long, default_value_t = 0.0, value_name = "SECONDS")]
         from: f64,
     },
+    /// A Kinect for Windows v2 (Windows, with the Kinect for Windows SDK 2.0).
+    Kinect2,
+    /// An Azure Kinect, or an Orbbec Femto Bolt / Mega through Orbbec's K4A wrapper, with
+    /// Microsoft's Body Tracking SDK.
+    AzureKinect {
+        /// Where body tracking runs: gpu, cpu, cuda, directml or tensorrt.
+        #[arg(long, default_value = "gpu", value_parser = parse_processing)]
+        processing: ProcessingMode,
+        /// Which sensor, from 0.
+        #[arg(long, default_value_t = 0)]
+        device: u32,
+    },
+    /// List every sensor backend: the libraries looked for and where, the devices found, and
+    /// why a backend cannot be used. Then exit.
+    Sensors,
     /// Convert a recording in another format into a take, then exit.
     Import {
         /// The recording.
@@ -105,34 +122,63 @@ pub enum SourceCommand {
 }
 
 impl Cli {
-    /// The configuration this command line asks for; `None` for `import`, which is not a show.
+    /// Where the sensors' libraries are, as the command line says.
+    pub fn sensor_options(&self) -> SensorOptions {
+        SensorOptions {
+            k4a: K4aOptions {
+                dirs: self.k4a_dirs.clone(),
+                layout: self.k4abt_version,
+            },
+            kinect2_dirs: self.kinect2_dirs.clone(),
+        }
+    }
+
+    /// The configuration this command line asks for; `None` for `import` and `sensors`, which
+    /// are not a show.
     pub fn into_config(self) -> Option<Config> {
+        let sensors = self.sensor_options();
+        let mut start_at_s = 0.0;
         let source = match self.source {
-            None => SourceConfig::Demo { seed: 1 },
-            Some(SourceCommand::Demo { seed }) => SourceConfig::Demo { seed },
+            None => None,
+            Some(SourceCommand::Demo { seed }) => Some(SourceChoice::Demo { seed }),
             Some(SourceCommand::Replay {
                 file,
                 speed,
                 looped,
                 from,
-            }) => SourceConfig::Replay {
-                path: file,
-                options: crate::source::replay::ReplayOptions {
-                    speed,
+            }) => {
+                start_at_s = from.max(0.0) as f32;
+                // Absolute, so the show still finds it after a restart from another folder.
+                let path = std::path::absolute(&file).unwrap_or(file);
+                Some(SourceChoice::File {
+                    path: path.display().to_string(),
+                    speed: speed as f32,
                     looped,
-                    from_s: from,
-                },
-            },
-            Some(SourceCommand::Import { .. }) => return None,
+                })
+            }
+            Some(SourceCommand::Kinect2) => Some(SourceChoice::Kinect2),
+            Some(SourceCommand::AzureKinect { processing, device }) => {
+                Some(SourceChoice::AzureKinect { processing, device })
+            }
+            Some(SourceCommand::Import { .. } | SourceCommand::Sensors) => return None,
         };
         Some(Config {
             listen: SocketAddr::new(self.bind, self.port),
             www_dir: self.www.unwrap_or_else(default_www_dir),
             source,
+            start_at_s,
             record: self.record,
             data_dir: self.data,
+            sensors,
         })
     }
+}
+
+fn parse_processing(text: &str) -> Result<ProcessingMode, String> {
+    ProcessingMode::ALL
+        .into_iter()
+        .find(|mode| mode.label().eq_ignore_ascii_case(text))
+        .ok_or_else(|| format!("{text:?} is not one of gpu, cpu, cuda, directml, tensorrt"))
 }
 
 fn default_www_dir() -> PathBuf {

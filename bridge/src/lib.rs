@@ -28,12 +28,14 @@ use shared::show::ShowState;
 use tokio::sync::{mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 
+use shared::source::{SourceChoice, SourceHealth, Transport};
+
 use crate::calibrate::Calibration;
-use crate::config::{Config, SourceConfig};
+use crate::config::Config;
 use crate::pipeline::Pipeline;
 use crate::show::{DataDir, PipelineControl, ShowService};
-use crate::source::demo::{DEMO_RATE_HZ, DemoSource};
-use crate::source::replay::ReplaySource;
+use crate::source::SourceHandle;
+use crate::source::choose::SensorOptions;
 
 /// Kernel send buffer per client: about a dozen binary frames of six bodies.
 const CLIENT_SEND_BUFFER_BYTES: usize = 32 * 1024;
@@ -50,7 +52,7 @@ pub struct Bridge {
 }
 
 /// What the pipeline task reports about itself, once a second.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct PipelineStatus {
     /// Frames the source delivered over the last second.
     pub source_frames_per_s: f32,
@@ -58,6 +60,10 @@ pub struct PipelineStatus {
     pub filter: Option<FilterReadout>,
     /// The sensor's height and tilt from the floor it sees.
     pub sensor: Option<shared::protocol::SensorPlacement>,
+    /// The running source's health.
+    pub source: SourceHealth,
+    /// The rate the source produces frames at, Hz.
+    pub frame_rate_hz: f32,
 }
 
 impl Bridge {
@@ -96,49 +102,39 @@ impl Bridge {
     }
 }
 
-/// Starts the source, the pipeline and the server; returns once the server listens.
+/// Starts the show, the source, the pipeline and the server; returns once the server listens.
 pub async fn start(config: Config) -> anyhow::Result<Bridge> {
-    let (source_name, frame_rate_hz, frames) = match &config.source {
-        SourceConfig::Demo { seed } => (
-            "demo".to_owned(),
-            DEMO_RATE_HZ as f32,
-            source::spawn(DemoSource::new(*seed)).context("could not start the demo source")?,
-        ),
-        SourceConfig::Replay { path, options } => {
-            let recording = take::load_any(path)
-                .with_context(|| format!("cannot replay {}", path.display()))?;
-            let name = format!("replay {}", path.display());
-            let replay =
-                ReplaySource::new(name.clone(), recording, *options).with_context(|| {
-                    format!(
-                        "{} has no frames after {} s",
-                        path.display(),
-                        options.from_s
-                    )
-                })?;
-            let rate = replay.rate_hz();
-            (
-                name,
-                rate,
-                source::spawn(replay).context("could not start the replay")?,
-            )
-        }
-    };
+    if let Some(SourceChoice::File { path, .. }) = &config.source {
+        // A recording named on the command line is read now: a typo ends the start with the
+        // reason, instead of a source that keeps retrying.
+        take::load_any(std::path::Path::new(path))
+            .with_context(|| format!("cannot replay {path}"))?;
+    }
     let (control_tx, control_rx) = mpsc::channel(16);
     let data = DataDir(config.data_dir.clone());
-    let show = ShowService::start(&data, config.record.as_deref(), control_tx)
-        .with_context(|| format!("cannot open the show in {}", config.data_dir.display()))?;
+    let show = ShowService::start(
+        &data,
+        config.source.clone(),
+        config.record.as_deref(),
+        control_tx,
+    )
+    .with_context(|| format!("cannot open the show in {}", config.data_dir.display()))?;
     tracing::info!(
-        "show file {}, models in {}",
+        "show file {}, models in {}, takes in {}",
         data.show_file().display(),
-        data.models().display()
+        data.models().display(),
+        data.takes().display()
     );
 
     let hub = hub::Hub::new();
     let (sessions_shutdown, shutdown_rx) = watch::channel(false);
     let (status_tx, status_rx) = watch::channel(PipelineStatus::default());
+    let feeds = Feeds {
+        takes_dir: data.takes(),
+        sensors: config.sensors.clone(),
+        start_at_s: config.start_at_s,
+    };
     let pipeline = tokio::spawn(run_pipeline(
-        frames,
         Pipeline::default(),
         hub.clone(),
         PipelineLinks {
@@ -146,15 +142,21 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
             control: control_rx,
             status: status_tx,
         },
+        feeds,
     ));
+    let sensors = source::probe::spawn_prober(
+        config.sensors.clone(),
+        show.subscribe(),
+        shutdown_rx.clone(),
+    )
+    .context("could not start looking for sensors")?;
 
     let state = server::AppState {
         show: show.clone(),
         pipeline_status: status_rx,
+        sensors,
         hub,
         clients: clients::Clients::default(),
-        source_name,
-        frame_rate_hz,
         started_at: Instant::now(),
         shutdown: shutdown_rx,
     };
@@ -197,48 +199,177 @@ struct PipelineLinks {
     status: watch::Sender<PipelineStatus>,
 }
 
+/// What starting a source needs besides the show's choice.
+struct Feeds {
+    takes_dir: std::path::PathBuf,
+    sensors: SensorOptions,
+    /// Where the first replay starts (the command line's `--from`), seconds.
+    start_at_s: f32,
+}
+
+impl Feeds {
+    /// Starts the source `choice` names; `None` if no thread could be made (logged).
+    fn start(&mut self, choice: &SourceChoice) -> Option<SourceHandle> {
+        let mut backend = source::choose::backend_for(choice, &self.takes_dir, &self.sensors);
+        if self.start_at_s > 0.0 {
+            if let SourceChoice::File {
+                path,
+                speed,
+                looped,
+            } = choice
+            {
+                backend = Box::new(source::replay::ReplayBackend {
+                    path: path.into(),
+                    speed: *speed,
+                    looped: *looped,
+                    start_s: self.start_at_s,
+                });
+            }
+            self.start_at_s = 0.0;
+        }
+        tracing::info!("the stage is fed by {}", choice.label());
+        match source::spawn(backend) {
+            Ok(handle) => Some(handle),
+            Err(err) => {
+                tracing::error!("could not start a thread for {}: {err}", choice.label());
+                None
+            }
+        }
+    }
+}
+
+/// With no frame for this long, the pipeline runs on empty frames: a lost source's avatars hold,
+/// then fade, instead of freezing on the stage.
+const SOURCE_SILENT: Duration = Duration::from_millis(200);
+
 async fn run_pipeline(
-    mut frames: mpsc::Receiver<source::RawFrame>,
     mut pipeline: Pipeline,
     hub: hub::Hub,
     mut links: PipelineLinks,
+    mut feeds: Feeds,
 ) {
     let mut recorder: Option<take::RecorderHandle> = None;
-    apply_show(&mut pipeline, &links.show.borrow_and_update());
+    let mut show = links.show.borrow_and_update().clone();
+    apply_show(&mut pipeline, &show);
+    let mut feed = feeds.start(&show.source);
+    let mut health = feed.as_ref().map(SourceHandle::subscribe_health);
     let mut frames_this_second = 0u32;
     let mut second_started = Instant::now();
+    let mut last_frame_at = Instant::now();
+    let mut clock = source::clock::SensorClock::default();
+    let mut tick = tokio::time::interval(Duration::from_millis(100));
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     loop {
-        tokio::select! {
-            raw = frames.recv() => {
-                let Some(raw) = raw else { break };
-                if links.show.has_changed().unwrap_or(false) {
-                    apply_show(&mut pipeline, &links.show.borrow_and_update());
+        let raw = tokio::select! {
+            raw = next_frame(&mut feed) => match raw {
+                Some(mut raw) => {
+                    last_frame_at = Instant::now();
+                    raw.sensor_time_micros = clock.source(raw.sensor_time_micros);
+                    Some((raw, true))
                 }
+                None => {
+                    // The source's thread is gone (it cannot end by itself): start it again.
+                    tokio::time::sleep(Duration::from_millis(250)).await;
+                    feed = feeds.start(&show.source);
+                    health = feed.as_ref().map(SourceHandle::subscribe_health);
+                    None
+                }
+            },
+            Ok(()) = health_changed(&mut health) => {
+                // The dashboards and /healthz see a source fail or come back at once.
+                if let Some(health) = &mut health {
+                    let now = health.borrow_and_update().clone();
+                    links.status.send_modify(|status| status.source = now);
+                }
+                None
+            }
+            changed = links.show.changed() => {
+                if changed.is_err() {
+                    break; // The show service is gone: shutting down.
+                }
+                let next = links.show.borrow_and_update().clone();
+                apply_show(&mut pipeline, &next);
+                if !next.source.same_source(&show.source) {
+                    pipeline.reset_tracking();
+                    // The old source stops before the new one opens its device.
+                    drop(feed.take());
+                    feed = feeds.start(&next.source);
+                    health = feed.as_ref().map(SourceHandle::subscribe_health);
+                } else if next.source.playback() != show.source.playback()
+                    && let (Some(feed), Some((speed, looped))) = (&feed, next.source.playback())
+                {
+                    feed.set_playback(speed, looped);
+                }
+                show = next;
+                None
+            }
+            Some(control) = links.control.recv() => {
+                match control {
+                    PipelineControl::Swap(a, b) => pipeline.swap(a, b),
+                    // Dropping the old handle closes its take (the writer thread flushes and ends).
+                    PipelineControl::Record(handle) => recorder = handle,
+                    PipelineControl::Transport(transport) => {
+                        if let Some(feed) = &feed {
+                            feed.transport(transport);
+                        }
+                        if matches!(transport, Transport::Seek { .. }) {
+                            pipeline.reset_tracking(); // A jump: the performers did not move there.
+                        }
+                    }
+                }
+                None
+            }
+            _ = tick.tick() => {
+                let silent = last_frame_at.elapsed();
+                (silent >= SOURCE_SILENT).then(|| (source::RawFrame {
+                    sensor_time_micros: clock.idle(silent),
+                    bodies: Vec::new(),
+                    floor_plane: None,
+                }, false))
+            }
+        };
+        if let Some((raw, from_source)) = raw {
+            if from_source {
                 if let Some(recorder) = &recorder {
                     recorder.record(&raw);
                 }
-                let frame = pipeline.process(&raw, unix_time_micros());
-                hub.publish(frame);
                 frames_this_second += 1;
-                let elapsed = second_started.elapsed();
-                if elapsed >= Duration::from_secs(1) {
-                    links.status.send_replace(PipelineStatus {
-                        source_frames_per_s: frames_this_second as f32 / elapsed.as_secs_f32(),
-                        filter: pipeline.take_filter_readout(),
-                        sensor: pipeline.floor_plane().and_then(calibrate::sensor_placement),
-                    });
-                    frames_this_second = 0;
-                    second_started = Instant::now();
-                }
             }
-            Some(control) = links.control.recv() => match control {
-                PipelineControl::Swap(a, b) => pipeline.swap(a, b),
-                // Dropping the old handle closes its take (the writer thread flushes and ends).
-                PipelineControl::Record(handle) => recorder = handle,
-            },
+            let frame = pipeline.process(&raw, unix_time_micros());
+            hub.publish(frame);
+        }
+        let elapsed = second_started.elapsed();
+        if elapsed >= Duration::from_secs(1) {
+            links.status.send_replace(PipelineStatus {
+                source_frames_per_s: frames_this_second as f32 / elapsed.as_secs_f32(),
+                filter: pipeline.take_filter_readout(),
+                sensor: pipeline.floor_plane().and_then(calibrate::sensor_placement),
+                source: feed.as_ref().map(SourceHandle::health).unwrap_or_default(),
+                frame_rate_hz: feed.as_ref().map_or(30.0, SourceHandle::rate_hz),
+            });
+            frames_this_second = 0;
+            second_started = Instant::now();
         }
     }
-    tracing::warn!("the source ended; no more frames");
+    tracing::warn!("the pipeline stopped");
+}
+
+/// When the running source's health changes; pending forever while there is none.
+async fn health_changed(
+    health: &mut Option<watch::Receiver<SourceHealth>>,
+) -> Result<(), watch::error::RecvError> {
+    match health {
+        Some(health) => health.changed().await,
+        None => std::future::pending().await,
+    }
+}
+
+/// The next frame of the running source; pending forever while there is none.
+async fn next_frame(feed: &mut Option<SourceHandle>) -> Option<source::RawFrame> {
+    match feed {
+        Some(feed) => feed.frames.recv().await,
+        None => std::future::pending().await,
+    }
 }
 
 /// The operator's settings into the pipeline (they were validated when they were set).

@@ -21,8 +21,16 @@ async fn main() {
 
 async fn run() -> anyhow::Result<()> {
     let cli = bridge::config::Cli::parse();
-    if let Some(bridge::config::SourceCommand::Import { file, output }) = &cli.source {
-        return import(file, output);
+    match &cli.source {
+        Some(bridge::config::SourceCommand::Import { file, output }) => {
+            return import(file, output);
+        }
+        Some(bridge::config::SourceCommand::Sensors) => {
+            let probes = bridge::source::probe::probe_all(&cli.sensor_options(), None, true);
+            print!("{}", bridge::source::probe::describe(&probes));
+            return Ok(());
+        }
+        _ => {}
     }
     let Some(config) = cli.into_config() else {
         return Ok(());

@@ -74,6 +74,19 @@ impl Pipeline {
         self.meter.take_readout()
     }
 
+    /// Starts over with nobody on stage (a new source, or a replay that jumped): slots, filters
+    /// and held poses are cleared; settings, calibration, pins and the frame count stay.
+    pub fn reset_tracking(&mut self) {
+        self.tracker.reset();
+        for slot in 0..SLOT_COUNT {
+            self.filters.clear(slot);
+            self.poses[slot].reset();
+        }
+        self.held = Default::default();
+        self.held_poses = Default::default();
+        self.floor_plane = None;
+    }
+
     /// Swaps two slots, with everything they hold.
     pub fn swap(&mut self, a: usize, b: usize) {
         if a < SLOT_COUNT && b < SLOT_COUNT {

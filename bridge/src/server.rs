@@ -26,7 +26,7 @@ use crate::PipelineStatus;
 use crate::clients::Clients;
 use crate::hub::Hub;
 use crate::show::ShowService;
-use crate::show::library::{MAX_MODEL_BYTES, UploadError};
+use crate::show::library::{MAX_MODEL_BYTES, MAX_TAKE_BYTES, UploadError};
 
 /// How long a client may take to say Hello.
 const HELLO_TIMEOUT: Duration = Duration::from_secs(5);
@@ -49,10 +49,8 @@ pub struct AppState {
     pub hub: Hub,
     /// Who is connected.
     pub clients: Clients,
-    /// The source's name, for health checks.
-    pub source_name: String,
-    /// The rate the source produces frames at.
-    pub frame_rate_hz: f32,
+    /// The sensors found, refreshed every ten seconds.
+    pub sensors: tokio::sync::watch::Receiver<Vec<shared::source::SensorReport>>,
     /// When the bridge started.
     pub started_at: Instant,
     /// Becomes `true` when the bridge shuts down: every session says goodbye and closes.
@@ -65,9 +63,10 @@ pub struct AppState {
 
 impl AppState {
     fn status(&self) -> BridgeStatus {
-        let pipeline = *self.pipeline_status.borrow();
+        let pipeline = self.pipeline_status.borrow().clone();
         BridgeStatus {
-            source: self.source_name.clone(),
+            source: pipeline.source,
+            sensors: self.sensors.borrow().clone(),
             source_frames_per_s: pipeline.source_frames_per_s,
             newest_frame_age_ms: self
                 .hub
@@ -78,6 +77,12 @@ impl AppState {
             filter: pipeline.filter,
             sensor: pipeline.sensor,
         }
+    }
+
+    /// The rate frames come at, for the Hello (30 Hz until the source says).
+    fn frame_rate_hz(&self) -> f32 {
+        let rate = self.pipeline_status.borrow().frame_rate_hz;
+        if rate > 0.0 { rate } else { 30.0 }
     }
 }
 
@@ -96,12 +101,17 @@ pub fn router(state: AppState, www_dir: PathBuf) -> Router {
             // One byte over the limit, so that the handler, not the extractor, words the error.
             post(upload_model).layer(DefaultBodyLimit::max(MAX_MODEL_BYTES + 1)),
         )
+        .route(
+            "/api/takes",
+            post(upload_take).layer(DefaultBodyLimit::max(MAX_TAKE_BYTES + 1)),
+        )
         .nest_service("/models", models)
         .fallback_service(static_files)
         .with_state(state)
 }
 
 async fn healthz(State(state): State<AppState>) -> Response {
+    let pipeline = state.pipeline_status.borrow().clone();
     let latest = state.hub.latest();
     let frame_age = latest.as_ref().map(|f| f.published_at.elapsed());
     let healthy = frame_age.is_some_and(|age| age < STALL_AFTER);
@@ -109,7 +119,8 @@ async fn healthz(State(state): State<AppState>) -> Response {
         "status": if healthy { "ok" } else { "stalled" },
         "version": env!("CARGO_PKG_VERSION"),
         "protocol_version": PROTOCOL_VERSION,
-        "source": state.source_name,
+        "source": pipeline.source.name,
+        "source_state": pipeline.source.state,
         "seq": latest.as_ref().map(|f| f.seq),
         "frame_age_ms": frame_age.map(|age| age.as_secs_f64() * 1e3),
         "frames_published": state.hub.counters().frames_published.load(Ordering::Relaxed),
@@ -143,6 +154,38 @@ async fn upload_model(
     headers: HeaderMap,
     body: Result<Bytes, axum::extract::rejection::BytesRejection>,
 ) -> Response {
+    let body = match authorized_body(&state, &query, &headers, body, MAX_MODEL_BYTES) {
+        Ok(body) => body,
+        Err(refused) => return refused,
+    };
+    let stored = state.show.upload(query.name, body.to_vec()).await;
+    upload_response(stored)
+}
+
+/// `POST /api/takes?name=rehearsal.take`: a recording for the takes folder (a take, Kinectron
+/// or Azure Kinect JSON, KinectReader CSV, NTU RGB+D `.skeleton`), as for models.
+async fn upload_take(
+    State(state): State<AppState>,
+    Query(query): Query<UploadQuery>,
+    headers: HeaderMap,
+    body: Result<Bytes, axum::extract::rejection::BytesRejection>,
+) -> Response {
+    let body = match authorized_body(&state, &query, &headers, body, MAX_TAKE_BYTES) {
+        Ok(body) => body,
+        Err(refused) => return refused,
+    };
+    let stored = state.show.upload_take(query.name, body.to_vec()).await;
+    upload_response(stored)
+}
+
+/// The upload's body, if the operator token came with it and it was whole and within `max`.
+fn authorized_body(
+    state: &AppState,
+    query: &UploadQuery,
+    headers: &HeaderMap,
+    body: Result<Bytes, axum::extract::rejection::BytesRejection>,
+    max: usize,
+) -> Result<Bytes, Response> {
     let bearer = headers
         .get(header::AUTHORIZATION)
         .and_then(|v| v.to_str().ok())
@@ -156,18 +199,18 @@ async fn upload_model(
         } else {
             "upload refused: uploads need the operator token"
         };
-        return (StatusCode::UNAUTHORIZED, reason).into_response();
+        return Err((StatusCode::UNAUTHORIZED, reason).into_response());
     }
-    let body = match body {
-        Ok(body) => body,
-        Err(rejection) => {
-            let reason = format!(
-                "upload refused: the file is larger than {MAX_MODEL_BYTES} bytes or was cut off ({rejection})"
-            );
-            return (StatusCode::PAYLOAD_TOO_LARGE, reason).into_response();
-        }
-    };
-    match state.show.upload(query.name, body.to_vec()).await {
+    body.map_err(|rejection| {
+        let reason = format!(
+            "upload refused: the file is larger than {max} bytes or was cut off ({rejection})"
+        );
+        (StatusCode::PAYLOAD_TOO_LARGE, reason).into_response()
+    })
+}
+
+fn upload_response<T: serde::Serialize>(stored: Result<T, UploadError>) -> Response {
+    match stored {
         Ok(info) => (StatusCode::CREATED, Json(info)).into_response(),
         Err(err @ UploadError::TooLarge { .. }) => {
             (StatusCode::PAYLOAD_TOO_LARGE, err.to_string()).into_response()
@@ -265,7 +308,7 @@ impl Session {
         let hello = self.message(&ServerMsg::Hello(ServerHello {
             protocol_version: PROTOCOL_VERSION,
             bridge_version: env!("CARGO_PKG_VERSION").to_owned(),
-            frame_rate_hz: state.frame_rate_hz,
+            frame_rate_hz: state.frame_rate_hz(),
         }));
         self.send(hello).await?;
         let deadline = Instant::now() + HELLO_TIMEOUT;

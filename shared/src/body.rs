@@ -166,6 +166,51 @@ pub enum TrackingState {
     Tracked = 2,
 }
 
+/// What a hand is doing (Kinect v2 `HandState`, the same numbers).
+#[repr(u8)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum HandState {
+    /// The sensor cannot tell.
+    #[default]
+    Unknown = 0,
+    /// The hand is not seen.
+    NotTracked = 1,
+    /// An open hand.
+    Open = 2,
+    /// A fist.
+    Closed = 3,
+    /// Index and middle finger out, the rest closed (the SDK's "lasso").
+    Lasso = 4,
+}
+
+impl HandState {
+    /// The state with the SDK's number; `None` for numbers it does not use.
+    pub fn from_code(code: u8) -> Option<Self> {
+        Some(match code {
+            0 => Self::Unknown,
+            1 => Self::NotTracked,
+            2 => Self::Open,
+            3 => Self::Closed,
+            4 => Self::Lasso,
+            _ => return None,
+        })
+    }
+
+    /// Whether the state says what the fingers do (open, closed or lasso).
+    pub fn is_known(self) -> bool {
+        matches!(self, Self::Open | Self::Closed | Self::Lasso)
+    }
+}
+
+/// A hand as the sensor reports it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Hand {
+    /// What the fingers do.
+    pub state: HandState,
+    /// The sensor's confidence is high (Kinect v2 `TrackingConfidence_High`).
+    pub confident: bool,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

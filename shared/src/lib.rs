@@ -8,6 +8,8 @@
 //! - [`protocol`]: [`protocol::ServerMsg`] / [`protocol::ClientMsg`], encoded as postcard behind a
 //!   magic and a protocol version, or as JSON for third-party clients.
 //! - [`show`]: the show state the bridge owns, the operator's commands and their validation.
+//! - [`source`]: what feeds the stage (the operator's choice, the replay transport) and what the
+//!   bridge reports about the running source and the sensors it found.
 //!
 //! Nothing here touches a platform: no tokio, wgpu, egui or axum (CI checks it).
 #![warn(missing_docs)]
@@ -19,8 +21,9 @@ pub mod frame;
 pub mod humanoid;
 pub mod protocol;
 pub mod show;
+pub mod source;
 pub mod track;
 
-pub use body::{JointId, TrackingState};
+pub use body::{Hand, HandState, JointId, TrackingState};
 pub use frame::{SLOT_COUNT, SlotFrame, SlotState, StageFrame, StageJoint};
 pub use protocol::{ClientMsg, DecodeError, Role, ServerMsg};

@@ -12,12 +12,13 @@ use serde::{Deserialize, Serialize, de::DeserializeOwned};
 
 use crate::frame::{SLOT_COUNT, StageFrame};
 use crate::show::{Command, ShowState};
+use crate::source::{SensorReport, SourceHealth};
 
 /// The first four bytes of every binary message.
 pub const MAGIC: [u8; 4] = *b"KHST";
 
 /// Bumped whenever a message changes shape; both sides must speak the same version.
-pub const PROTOCOL_VERSION: u16 = 3;
+pub const PROTOCOL_VERSION: u16 = 4;
 
 const HEADER_LEN: usize = MAGIC.len() + 2;
 
@@ -146,8 +147,10 @@ pub struct SensorPlacement {
 /// The bridge's health, sent to dashboards once a second.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BridgeStatus {
-    /// The source's name ("demo", "replay take.khtake").
-    pub source: String,
+    /// The source feeding the stage and how it stands.
+    pub source: SourceHealth,
+    /// The sensors the bridge found, and why the others cannot be used.
+    pub sensors: Vec<SensorReport>,
     /// Frames the source delivered per second, over the last second.
     pub source_frames_per_s: f32,
     /// Age of the newest frame, milliseconds.
@@ -494,7 +497,22 @@ mod tests {
                 result: Ok(()),
             },
             ServerMsg::Status(BridgeStatus {
-                source: "demo".to_owned(),
+                source: SourceHealth {
+                    name: "replay a.take".to_owned(),
+                    state: crate::source::SourceState::Retrying {
+                        reason: "gone".to_owned(),
+                        attempt: 2,
+                    },
+                    frames: 10,
+                    restarts: 1,
+                    replay: Some(crate::source::ReplayProgress::default()),
+                },
+                sensors: vec![SensorReport {
+                    kind: crate::source::SensorKind::AzureKinect,
+                    available: true,
+                    devices: vec!["#0: 000123".to_owned()],
+                    detail: "1 sensor(s) found".to_owned(),
+                }],
                 source_frames_per_s: 30.0,
                 newest_frame_age_ms: 3.0,
                 uptime_s: 12.0,

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::filter::FilterSettings;
 use crate::frame::SLOT_COUNT;
+use crate::source::{SourceChoice, TakeInfo, Transport};
 use crate::track::TrackSettings;
 
 /// The longest model file name accepted, bytes.
@@ -127,6 +128,12 @@ pub struct ShowState {
     pub recording: Option<RecordingStatus>,
     /// The model library, sorted by name (the bridge fills this from its folder).
     pub models: Vec<ModelInfo>,
+    /// What feeds the stage (shows saved before there was a choice play the demo).
+    #[serde(default)]
+    pub source: SourceChoice,
+    /// The recordings in the takes folder, sorted by name (the bridge fills this).
+    #[serde(default)]
+    pub takes: Vec<TakeInfo>,
 }
 
 /// What an operator asks the bridge to do.
@@ -177,10 +184,14 @@ pub enum Command {
     StartRecording,
     /// Stop the recording.
     StopRecording,
+    /// Feed the stage from another source (or change a replay's speed and loop).
+    SetSource(SourceChoice),
+    /// Play, pause or seek the replay that feeds the stage.
+    Transport(Transport),
 }
 
 /// What the bridge must do beyond changing the state.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Effect {
     /// Nothing: the new state says it all.
     None,
@@ -190,6 +201,8 @@ pub enum Effect {
     StartRecording,
     /// Close the take.
     StopRecording,
+    /// Play, pause or seek the running replay.
+    Transport(Transport),
 }
 
 /// Why a command was refused. Every variant reads as a sentence for the operator.
@@ -342,6 +355,49 @@ impl ShowState {
                 self.recording = None;
                 Effect::StopRecording
             }
+            Command::SetSource(choice) => {
+                choice.validate().map_err(CommandError::OutOfRange)?;
+                match choice {
+                    SourceChoice::File { .. } if !choice.same_source(&self.source) => {
+                        return Err(CommandError::NotAllowed(
+                            "a recording outside the takes folder can be chosen only on the \
+                             bridge's command line; upload it to the takes instead"
+                                .to_owned(),
+                        ));
+                    }
+                    SourceChoice::Take { file, .. } => {
+                        match self.takes.iter().find(|t| &t.name == file) {
+                            None => {
+                                return Err(CommandError::NotNow(format!(
+                                    "there is no take {file:?} in the takes folder"
+                                )));
+                            }
+                            Some(TakeInfo {
+                                problem: Some(problem),
+                                ..
+                            }) => {
+                                return Err(CommandError::NotNow(format!(
+                                    "{file} cannot be replayed: {problem}"
+                                )));
+                            }
+                            Some(_) => {}
+                        }
+                    }
+                    _ => {}
+                }
+                self.source = choice.clone();
+                Effect::None
+            }
+            Command::Transport(transport) => {
+                transport.validate().map_err(CommandError::OutOfRange)?;
+                if self.source.playback().is_none() {
+                    return Err(CommandError::NotNow(format!(
+                        "{} is live: only a replay can be played, paused or moved",
+                        self.source.label()
+                    )));
+                }
+                Effect::Transport(*transport)
+            }
         };
         self.revision = self.revision.wrapping_add(1);
         Ok(effect)
@@ -364,6 +420,13 @@ impl ShowState {
         }
         for model in &self.models {
             validate_model_name(&model.name).map_err(|e| e.to_string())?;
+        }
+        self.source.validate()?;
+        if self.takes.len() > 10_000 {
+            return Err(format!("{} takes is too many", self.takes.len()));
+        }
+        for take in &self.takes {
+            crate::source::validate_take_name(&take.name)?;
         }
         Ok(())
     }
@@ -582,5 +645,88 @@ mod tests {
         let mut state = ShowState::default();
         state.calibration.yaw_deg = f32::NAN;
         assert!(state.validate().is_err());
+    }
+
+    #[test]
+    fn the_source_is_chosen_from_what_the_bridge_has() {
+        use crate::source::{ProcessingMode, SourceChoice, TakeInfo, Transport};
+        let take = |name: &str, problem: Option<&str>| TakeInfo {
+            name: name.to_owned(),
+            size_bytes: 100,
+            frames: 30,
+            duration_s: 1.0,
+            problem: problem.map(str::to_owned),
+        };
+        let mut state = ShowState {
+            takes: vec![
+                take("rehearsal.take", None),
+                take("broken.take", Some("damaged")),
+            ],
+            ..ShowState::default()
+        };
+        let replay = |file: &str, speed: f32| {
+            Command::SetSource(SourceChoice::Take {
+                file: file.to_owned(),
+                speed,
+                looped: true,
+            })
+        };
+        // Transport is for replays only.
+        let err = refused(&mut state, Command::Transport(Transport::Pause));
+        assert!(err.to_string().contains("only a replay"), "{err}");
+        assert!(
+            refused(&mut state, replay("missing.take", 1.0))
+                .to_string()
+                .contains("no take")
+        );
+        assert!(
+            refused(&mut state, replay("broken.take", 1.0))
+                .to_string()
+                .contains("damaged")
+        );
+        assert!(
+            refused(&mut state, replay("../show.json", 1.0))
+                .to_string()
+                .contains("take name")
+        );
+        assert!(
+            refused(&mut state, replay("rehearsal.take", 0.0))
+                .to_string()
+                .contains("speed")
+        );
+        let outside = Command::SetSource(SourceChoice::File {
+            path: "/etc/passwd".to_owned(),
+            speed: 1.0,
+            looped: false,
+        });
+        assert!(
+            refused(&mut state, outside)
+                .to_string()
+                .contains("command line")
+        );
+        let device = Command::SetSource(SourceChoice::AzureKinect {
+            processing: ProcessingMode::Cpu,
+            device: 99,
+        });
+        refused(&mut state, device);
+
+        assert_eq!(
+            state.apply(&replay("rehearsal.take", 2.0)),
+            Ok(Effect::None)
+        );
+        assert_eq!(state.source.playback(), Some((2.0, true)));
+        assert_eq!(
+            state.apply(&Command::Transport(Transport::Seek { at_s: 0.5 })),
+            Ok(Effect::Transport(Transport::Seek { at_s: 0.5 }))
+        );
+        refused(
+            &mut state,
+            Command::Transport(Transport::Seek { at_s: f32::NAN }),
+        );
+        assert_eq!(
+            state.apply(&Command::SetSource(SourceChoice::Kinect2)),
+            Ok(Effect::None)
+        );
+        assert_eq!(state.validate(), Ok(()));
     }
 }

@@ -5,6 +5,7 @@ mod browser;
 mod browser_show;
 mod browser_tablet;
 mod handshake;
+mod k4abt;
 mod render;
 mod replay;
 mod retarget;

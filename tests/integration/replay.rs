@@ -4,23 +4,20 @@ use std::net::SocketAddr;
 use std::time::Duration;
 
 use integration_tests::{connect_as, next_msg, repo_root};
+use shared::source::SourceChoice;
 use shared::{Role, ServerMsg};
 
-async fn replay_bridge(path: std::path::PathBuf, speed: f64) -> anyhow::Result<bridge::Bridge> {
-    bridge::start(bridge::config::Config {
-        listen: SocketAddr::from(([127, 0, 0, 1], 0)),
-        www_dir: repo_root().join("www"),
-        source: bridge::config::SourceConfig::Replay {
-            path,
-            options: bridge::source::replay::ReplayOptions {
-                speed,
-                looped: true,
-                from_s: 0.0,
-            },
-        },
-        record: None,
-        data_dir: integration_tests::temp_dir("replay"),
-    })
+async fn replay_bridge(path: std::path::PathBuf, speed: f32) -> anyhow::Result<bridge::Bridge> {
+    let replay = SourceChoice::File {
+        path: path.display().to_string(),
+        speed,
+        looped: true,
+    };
+    bridge::start(integration_tests::config(
+        SocketAddr::from(([127, 0, 0, 1], 0)),
+        integration_tests::temp_dir("replay"),
+        replay,
+    ))
     .await
 }
 

@@ -11,6 +11,7 @@ use anyhow::{Context as _, bail};
 use futures_util::{SinkExt as _, StreamExt as _};
 use shared::protocol::{Access, ClientHello, Message as _, PROTOCOL_VERSION};
 use shared::show::{Command, ShowState};
+use shared::source::SourceChoice;
 use shared::{ClientMsg, Role, ServerMsg};
 use tokio::net::TcpStream;
 use tokio_tungstenite::tungstenite::Message;
@@ -49,39 +50,47 @@ pub async fn spawn_bridge_with(
     listen: SocketAddr,
     data_dir: PathBuf,
 ) -> anyhow::Result<bridge::Bridge> {
-    bridge::start(bridge::config::Config {
-        listen,
-        www_dir: repo_root().join("www"),
-        source: bridge::config::SourceConfig::Demo { seed: 1 },
-        record: None,
-        data_dir,
-    })
-    .await
+    bridge::start(config(listen, data_dir, SourceChoice::Demo { seed: 1 })).await
 }
 
-/// A bridge replaying the demo's crowd (six performers all the time) in a loop.
+/// A bridge's configuration for the tests: `www/` of the checkout, no recording, no sensor
+/// folders.
+pub fn config(
+    listen: SocketAddr,
+    data_dir: PathBuf,
+    source: SourceChoice,
+) -> bridge::config::Config {
+    bridge::config::Config {
+        listen,
+        www_dir: repo_root().join("www"),
+        source: Some(source),
+        start_at_s: 0.0,
+        record: None,
+        data_dir,
+        sensors: bridge::source::choose::SensorOptions::default(),
+    }
+}
+
+/// A bridge replaying the demo's crowd (six performers all the time) in a loop, from its takes
+/// folder.
 pub async fn spawn_crowd_bridge() -> anyhow::Result<bridge::Bridge> {
     let dir = temp_dir("crowd");
-    std::fs::create_dir_all(&dir)?;
-    let take = dir.join("crowd.take");
+    let takes = dir.join("data").join("takes");
+    std::fs::create_dir_all(&takes)?;
     bridge::take::write(
-        &take,
+        &takes.join("crowd.take"),
         &bridge::source::demo::DemoScene::new(1).crowd_frames(900),
     )?;
-    bridge::start(bridge::config::Config {
-        listen: SocketAddr::from(([127, 0, 0, 1], 0)),
-        www_dir: repo_root().join("www"),
-        source: bridge::config::SourceConfig::Replay {
-            path: take,
-            options: bridge::source::replay::ReplayOptions {
-                speed: 1.0,
-                looped: true,
-                from_s: 0.0,
-            },
-        },
-        record: None,
-        data_dir: dir.join("data"),
-    })
+    let crowd = SourceChoice::Take {
+        file: "crowd.take".to_owned(),
+        speed: 1.0,
+        looped: true,
+    };
+    bridge::start(config(
+        SocketAddr::from(([127, 0, 0, 1], 0)),
+        dir.join("data"),
+        crowd,
+    ))
     .await
 }
 

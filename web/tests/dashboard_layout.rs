@@ -12,6 +12,9 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT as _, Queryable as _};
 use shared::protocol::{Access, BridgeStatus, ClientStats, ClientSummary, FilterReadout};
 use shared::show::{ModelInfo, ShowState};
+use shared::source::{
+    ReplayProgress, SensorKind, SensorReport, SourceChoice, SourceHealth, SourceState, TakeInfo,
+};
 use shared::{Role as ClientRole, SlotState, StageFrame};
 use web::operator::{LinkStatus, OperatorView, Panel, dashboard_ui};
 
@@ -50,6 +53,27 @@ fn busy_view() -> OperatorView {
     }
     let models = ["robot.glb", "Alicia_solid_with_long_name.vrm", "broken.glb"];
     let show = ShowState {
+        source: SourceChoice::Take {
+            file: "rehearsal.take".to_owned(),
+            speed: 1.0,
+            looped: true,
+        },
+        takes: [
+            "rehearsal.take",
+            "kinectron_recorded_skeleton.json",
+            "broken.csv",
+        ]
+        .iter()
+        .map(|name| TakeInfo {
+            name: (*name).to_owned(),
+            size_bytes: 10_000,
+            frames: 300,
+            duration_s: 10.0,
+            problem: name
+                .starts_with("broken")
+                .then(|| "KinectReader CSV, line 1: 3 values, not 101".to_owned()),
+        })
+        .collect(),
         models: models
             .iter()
             .map(|name| ModelInfo {
@@ -79,7 +103,36 @@ fn busy_view() -> OperatorView {
         frames_skipped: 3,
     };
     let status = BridgeStatus {
-        source: "demo".to_owned(),
+        source: SourceHealth {
+            name: "replay rehearsal.take".to_owned(),
+            state: SourceState::Retrying {
+                reason: "the sensor stopped sending images (unplugged?)".to_owned(),
+                attempt: 3,
+            },
+            frames: 1000,
+            restarts: 2,
+            replay: Some(ReplayProgress {
+                position_s: 12.0,
+                duration_s: 100.0,
+                paused: false,
+                speed: 1.0,
+                looped: true,
+            }),
+        },
+        sensors: vec![
+            SensorReport {
+                kind: SensorKind::Kinect2,
+                available: false,
+                devices: Vec::new(),
+                detail: "the Kinect for Windows SDK 2.0 runs only on Windows".to_owned(),
+            },
+            SensorReport {
+                kind: SensorKind::AzureKinect,
+                available: true,
+                devices: vec!["#0: 000123412312".to_owned()],
+                detail: "1 sensor(s) found".to_owned(),
+            },
+        ],
         source_frames_per_s: 30.0,
         newest_frame_age_ms: 4.0,
         uptime_s: 1000.0,

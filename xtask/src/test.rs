@@ -40,6 +40,22 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
         wasm_lint.args(["--", "-D", "warnings"]);
     }
     run_command(&mut wasm_lint)?;
+    // The Kinect v2 source is Windows only: linted for Windows, so it cannot rot (a check
+    // needs no Windows linker or SDK).
+    let windows = toolchain::ensure_windows(root)?;
+    let windows_lint = if windows.has_clippy() {
+        "clippy"
+    } else {
+        "check"
+    };
+    let mut windows_check = windows.cargo(windows_lint);
+    windows_check
+        .current_dir(root)
+        .args(["--package", "bridge"]);
+    if windows.has_clippy() {
+        windows_check.args(["--", "-D", "warnings"]);
+    }
+    run_command(&mut windows_check)?;
     check_shared_dependencies(root)?;
 
     web::build_all(root, &wasm, web::Profile::Release)?;

@@ -1,18 +1,25 @@
-//! The wasm32 toolchain: rustup's target where rustup can add it, otherwise Debian's `rustc-web`
-//! with the standard library built from source (../shared/notes/toolchain.md).
+//! Cross toolchains: rustup's target where rustup can add it, otherwise Debian's `rustc-web`
+//! with the standard library built from source (../shared/notes/toolchain.md). Two targets:
+//! wasm32 for the pages, and Windows, where the Kinect v2 source is type-checked (never linked:
+//! `cargo check` needs no MSVC).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::{Context as _, bail};
 
-/// How to compile for `wasm32-unknown-unknown` on this machine.
+/// How to compile for a target on this machine.
 #[derive(Clone, Debug)]
-pub enum WasmToolchain {
+pub enum Toolchain {
     /// rustup's own target for the active toolchain.
-    Rustup,
+    Rustup {
+        /// The target triple.
+        target: &'static str,
+    },
     /// Debian's rustc-web unpacked under `root`, driven by rustup's nightly cargo with build-std.
     Debian {
+        /// The target triple.
+        target: &'static str,
         /// The folder the Debian packages were unpacked into.
         root: PathBuf,
         /// rustup's `rust-lld`, the linker.
@@ -20,7 +27,10 @@ pub enum WasmToolchain {
     },
 }
 
-const TARGET: &str = "wasm32-unknown-unknown";
+/// The pages' target.
+pub const WASM: &str = "wasm32-unknown-unknown";
+/// The Kinect v2 show PC's target.
+pub const WINDOWS: &str = "x86_64-pc-windows-msvc";
 const DEBIAN_PACKAGES: [&str; 5] = [
     "rustc-web",
     "libstd-rust-web-1.96",
@@ -31,37 +41,46 @@ const DEBIAN_PACKAGES: [&str; 5] = [
 
 /// Makes sure a wasm32 toolchain exists and says which one. `KEHASTUS_WASM_TOOLCHAIN=debian`
 /// forces the fallback (to test it on a machine where rustup works).
-pub fn ensure_wasm(root: &Path) -> anyhow::Result<WasmToolchain> {
-    let forced_debian = std::env::var("KEHASTUS_WASM_TOOLCHAIN").is_ok_and(|v| v == "debian");
-    if !forced_debian {
-        if rustup_has_target() {
-            return Ok(WasmToolchain::Rustup);
-        }
-        eprintln!("xtask: adding the {TARGET} target with rustup");
-        let added = Command::new("rustup")
-            .args(["target", "add", TARGET])
-            .status()
-            .is_ok_and(|s| s.success());
-        if added && rustup_has_target() {
-            return Ok(WasmToolchain::Rustup);
-        }
-        eprintln!("xtask: rustup could not add {TARGET}; using Debian's rustc-web instead");
-    }
-    debian_toolchain(root)
+pub fn ensure_wasm(root: &Path) -> anyhow::Result<Toolchain> {
+    ensure(root, WASM, "KEHASTUS_WASM_TOOLCHAIN")
 }
 
-fn rustup_has_target() -> bool {
+/// The same for Windows (`KEHASTUS_WINDOWS_TOOLCHAIN=debian` forces the fallback).
+pub fn ensure_windows(root: &Path) -> anyhow::Result<Toolchain> {
+    ensure(root, WINDOWS, "KEHASTUS_WINDOWS_TOOLCHAIN")
+}
+
+fn ensure(root: &Path, target: &'static str, force_variable: &str) -> anyhow::Result<Toolchain> {
+    let forced_debian = std::env::var(force_variable).is_ok_and(|v| v == "debian");
+    if !forced_debian {
+        if rustup_has_target(target) {
+            return Ok(Toolchain::Rustup { target });
+        }
+        eprintln!("xtask: adding the {target} target with rustup");
+        let added = Command::new("rustup")
+            .args(["target", "add", target])
+            .status()
+            .is_ok_and(|s| s.success());
+        if added && rustup_has_target(target) {
+            return Ok(Toolchain::Rustup { target });
+        }
+        eprintln!("xtask: rustup could not add {target}; using Debian's rustc-web instead");
+    }
+    debian_toolchain(root, target)
+}
+
+fn rustup_has_target(target: &str) -> bool {
     Command::new("rustup")
         .args(["target", "list", "--installed"])
         .output()
         .is_ok_and(|out| {
             String::from_utf8_lossy(&out.stdout)
                 .lines()
-                .any(|l| l.trim() == TARGET)
+                .any(|l| l.trim() == target)
         })
 }
 
-fn debian_toolchain(root: &Path) -> anyhow::Result<WasmToolchain> {
+fn debian_toolchain(root: &Path, target: &'static str) -> anyhow::Result<Toolchain> {
     let dir = root.join("target").join("wasm-toolchain");
     let unpacked = dir.join("root");
     let rustc = unpacked.join("usr/bin/rustc");
@@ -103,26 +122,31 @@ fn debian_toolchain(root: &Path) -> anyhow::Result<WasmToolchain> {
             "the Debian fallback needs rustup's nightly cargo (rustup toolchain install nightly)"
         );
     }
-    Ok(WasmToolchain::Debian {
+    Ok(Toolchain::Debian {
+        target,
         root: unpacked,
         linker,
     })
 }
 
-impl WasmToolchain {
-    /// A `cargo` command that compiles for wasm32 with this toolchain; `subcommand` is
+impl Toolchain {
+    /// A `cargo` command that compiles for the target with this toolchain; `subcommand` is
     /// `build`, `check` or `clippy`.
     pub fn cargo(&self, subcommand: &str) -> Command {
         match self {
-            Self::Rustup => {
+            Self::Rustup { target } => {
                 let mut cargo = Command::new(crate::cargo());
-                cargo.args([subcommand, "--target", TARGET]);
+                cargo.args([subcommand, "--target", target]);
                 cargo
             }
-            Self::Debian { root, linker } => {
+            Self::Debian {
+                target,
+                root,
+                linker,
+            } => {
                 let mut cargo = Command::new("rustup");
                 cargo
-                    .args(["run", "nightly", "cargo", subcommand, "--target", TARGET])
+                    .args(["run", "nightly", "cargo", subcommand, "--target", target])
                     .arg("-Zbuild-std=std,panic_abort")
                     .env("LD_LIBRARY_PATH", root.join("usr/lib/x86_64-linux-gnu"))
                     .env("RUSTC", root.join("usr/bin/rustc"))
@@ -133,9 +157,9 @@ impl WasmToolchain {
         }
     }
 
-    /// Whether clippy can lint wasm code with this toolchain (Debian ships no clippy for
-    /// rustc-web; there the wasm code is only type-checked).
+    /// Whether clippy can lint with this toolchain (Debian ships no clippy for rustc-web;
+    /// there the code is only type-checked).
     pub fn has_clippy(&self) -> bool {
-        matches!(self, Self::Rustup)
+        matches!(self, Self::Rustup { .. })
     }
 }

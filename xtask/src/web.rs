@@ -9,7 +9,7 @@ use std::path::Path;
 
 use anyhow::Context as _;
 
-use crate::toolchain::WasmToolchain;
+use crate::toolchain::Toolchain;
 
 /// Which cargo profile to build the bundles with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,7 +49,7 @@ pub struct BundleSize {
 /// Builds every bundle into `www/pkg` and reports their sizes.
 pub fn build_all(
     root: &Path,
-    wasm: &WasmToolchain,
+    wasm: &Toolchain,
     profile: Profile,
 ) -> anyhow::Result<Vec<BundleSize>> {
     let (profile_name, profile_dir) = match profile {

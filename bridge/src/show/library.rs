@@ -1,6 +1,7 @@
-//! The model library: the files of one folder, served under `/models/`. Uploads are checked
-//! the way the stage will load them (a glTF with a humanoid skeleton) before they appear, and a
-//! refused upload leaves nothing behind.
+//! The show's file libraries: the files of one folder each, checked the way they will be used
+//! before they are listed or accepted. Models (served under `/models/`) are loaded as the stage
+//! loads them; takes are read as a replay reads them. A refused upload leaves nothing behind,
+//! and each file is checked once per version, not on every scan.
 
 use std::collections::HashMap;
 use std::fs;
@@ -11,11 +12,15 @@ use std::time::SystemTime;
 
 use shared::avatar::model::AvatarModel;
 use shared::show::{ModelInfo, validate_model_name};
+use shared::source::{TakeInfo, validate_take_name};
 
 use super::store::sync_dir;
 
 /// The largest model file accepted, bytes.
 pub const MAX_MODEL_BYTES: usize = 64 * 1024 * 1024;
+/// The largest recording accepted or replayed, bytes (a take of six performers grows by about
+/// 0.5 MB a minute).
+pub const MAX_TAKE_BYTES: usize = 512 * 1024 * 1024;
 
 /// Why an upload was refused.
 #[derive(Debug, thiserror::Error)]
@@ -24,14 +29,16 @@ pub enum UploadError {
     #[error("{0}")]
     BadName(String),
     /// Too big.
-    #[error("the file is {size} bytes, at most {MAX_MODEL_BYTES} are accepted")]
+    #[error("the file is {size} bytes, at most {max} are accepted")]
     TooLarge {
         /// Its size.
         size: usize,
+        /// The limit.
+        max: usize,
     },
-    /// Not a model the stage can drive.
+    /// Not a file of the library's kind.
     #[error("{name} was refused: {reason}")]
-    NotAModel {
+    Refused {
         /// The file name.
         name: String,
         /// Why.
@@ -47,56 +54,149 @@ pub enum UploadError {
     },
 }
 
-/// What a file was found to be, and the size and time it had then.
-type Checked = HashMap<String, (u64, Option<SystemTime>, Option<String>)>;
-
-/// The library folder. Cheap to clone.
-#[derive(Clone, Debug)]
-pub struct ModelLibrary {
-    dir: PathBuf,
-    /// Files are checked once per version, not on every scan.
-    checked: Arc<Mutex<Checked>>,
+/// What a library holds: how its files are named, checked and listed.
+pub trait LibraryKind: Clone + Send + Sync + 'static {
+    /// What the check learns of a good file.
+    type Summary: Clone + Send + 'static;
+    /// What the show lists for a file.
+    type Info: Clone + Send + 'static;
+    /// The largest file accepted, bytes.
+    const MAX_BYTES: usize;
+    /// Whether `name` could be a file of this library.
+    fn validate_name(name: &str) -> Result<(), String>;
+    /// Reads the file as it will be used; `Err` says why it cannot be.
+    fn check(name: &str, bytes: &[u8]) -> Result<Self::Summary, String>;
+    /// The listing of a file.
+    fn info(name: String, size_bytes: u64, checked: Result<Self::Summary, String>) -> Self::Info;
 }
 
-impl ModelLibrary {
+/// Avatar models: glTF, GLB or VRM files the stage can drive.
+#[derive(Clone, Debug)]
+pub struct Models;
+
+impl LibraryKind for Models {
+    type Summary = ();
+    type Info = ModelInfo;
+    const MAX_BYTES: usize = MAX_MODEL_BYTES;
+
+    fn validate_name(name: &str) -> Result<(), String> {
+        validate_model_name(name).map_err(|e| e.to_string())
+    }
+
+    fn check(_name: &str, bytes: &[u8]) -> Result<(), String> {
+        check_model(bytes)
+    }
+
+    fn info(name: String, size_bytes: u64, checked: Result<(), String>) -> ModelInfo {
+        ModelInfo {
+            name,
+            size_bytes,
+            problem: checked.err(),
+        }
+    }
+}
+
+/// Recordings the bridge can replay: takes and the formats it imports.
+#[derive(Clone, Debug)]
+pub struct Takes;
+
+impl LibraryKind for Takes {
+    /// Frames and seconds.
+    type Summary = (u32, f32);
+    type Info = TakeInfo;
+    const MAX_BYTES: usize = MAX_TAKE_BYTES;
+
+    fn validate_name(name: &str) -> Result<(), String> {
+        validate_take_name(name)
+    }
+
+    fn check(name: &str, bytes: &[u8]) -> Result<(u32, f32), String> {
+        let frames = crate::take::load_bytes(Path::new(name), bytes).map_err(|e| e.to_string())?;
+        let (Some(first), Some(last)) = (frames.first(), frames.last()) else {
+            return Err("it holds no frames".to_owned());
+        };
+        let duration_s = last
+            .sensor_time_micros
+            .saturating_sub(first.sensor_time_micros) as f32
+            * 1e-6;
+        Ok((frames.len().try_into().unwrap_or(u32::MAX), duration_s))
+    }
+
+    fn info(name: String, size_bytes: u64, checked: Result<(u32, f32), String>) -> TakeInfo {
+        let (frames, duration_s) = checked.as_ref().map_or((0, 0.0), |summary| *summary);
+        TakeInfo {
+            name,
+            size_bytes,
+            frames,
+            duration_s,
+            problem: checked.err(),
+        }
+    }
+}
+
+/// What a file was found to be, and the size and time it had then.
+type Checked<S> = HashMap<String, (u64, Option<SystemTime>, Result<S, String>)>;
+
+/// A library folder. Cheap to clone.
+#[derive(Clone, Debug)]
+pub struct Library<K: LibraryKind> {
+    dir: PathBuf,
+    /// Files are checked once per version, not on every scan.
+    checked: Arc<Mutex<Checked<K::Summary>>>,
+    kind: std::marker::PhantomData<K>,
+}
+
+/// The model library.
+pub type ModelLibrary = Library<Models>;
+/// The takes folder.
+pub type TakeLibrary = Library<Takes>;
+
+impl<K: LibraryKind> Library<K> {
     /// The library in `dir` (created on first use).
     pub fn new(dir: PathBuf) -> Self {
         Self {
             dir,
             checked: Arc::default(),
+            kind: std::marker::PhantomData,
         }
     }
 
-    /// Whether a file of this size and time was checked, and what was found.
-    fn problem_of(&self, name: &str, size: u64, modified: Option<SystemTime>) -> Option<String> {
+    /// What checking this version of a file found (checked now if it was not before).
+    fn checked(
+        &self,
+        name: &str,
+        size: u64,
+        modified: Option<SystemTime>,
+    ) -> Result<K::Summary, String> {
         let known = self
             .checked
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
             .get(name)
             .filter(|(s, m, _)| *s == size && *m == modified)
-            .map(|(_, _, problem)| problem.clone());
-        if let Some(problem) = known {
-            return problem;
+            .map(|(_, _, checked)| checked.clone());
+        if let Some(checked) = known {
+            return checked;
         }
-        let problem = if size > MAX_MODEL_BYTES as u64 {
-            Some(format!(
-                "it is {size} bytes, at most {MAX_MODEL_BYTES} are accepted"
+        let checked = if size > K::MAX_BYTES as u64 {
+            Err(format!(
+                "it is {size} bytes, at most {} are accepted",
+                K::MAX_BYTES
             ))
         } else {
             match fs::read(self.dir.join(name)) {
-                Ok(bytes) => check_model(&bytes).err(),
-                Err(err) => Some(format!("it cannot be read: {err}")),
+                Ok(bytes) => K::check(name, &bytes),
+                Err(err) => Err(format!("it cannot be read: {err}")),
             }
         };
-        if let Some(problem) = &problem {
-            tracing::warn!("model {name} in the library cannot be used: {problem}");
+        if let Err(problem) = &checked {
+            tracing::warn!("{name} in {} cannot be used: {problem}", self.dir.display());
         }
         self.checked
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
-            .insert(name.to_owned(), (size, modified, problem.clone()));
-        problem
+            .insert(name.to_owned(), (size, modified, checked.clone()));
+        checked
     }
 
     /// The folder.
@@ -104,39 +204,38 @@ impl ModelLibrary {
         &self.dir
     }
 
-    /// The model files in the folder, sorted by name, each checked as an upload is (once per
-    /// version of the file). Files whose names could not be library names (hidden, temporary,
-    /// other extensions) are left out.
-    pub fn scan(&self) -> Vec<ModelInfo> {
+    /// The library's files, sorted by name, each checked as an upload is (once per version of
+    /// the file). Files whose names could not be library names (hidden, temporary, other
+    /// extensions) are left out.
+    pub fn scan(&self) -> Vec<K::Info> {
         let Ok(entries) = fs::read_dir(&self.dir) else {
             return Vec::new();
         };
-        let mut models: Vec<ModelInfo> = entries
+        let mut files: Vec<(String, K::Info)> = entries
             .filter_map(Result::ok)
             .filter_map(|entry| {
                 let name = entry.file_name().into_string().ok()?;
-                validate_model_name(&name).ok()?;
+                K::validate_name(&name).ok()?;
                 let meta = entry.metadata().ok().filter(fs::Metadata::is_file)?;
-                let problem = self.problem_of(&name, meta.len(), meta.modified().ok());
-                Some(ModelInfo {
-                    name,
-                    size_bytes: meta.len(),
-                    problem,
-                })
+                let checked = self.checked(&name, meta.len(), meta.modified().ok());
+                Some((name.clone(), K::info(name, meta.len(), checked)))
             })
             .collect();
-        models.sort_by(|a, b| a.name.cmp(&b.name));
-        models
+        files.sort_by(|a, b| a.0.cmp(&b.0));
+        files.into_iter().map(|(_, info)| info).collect()
     }
 
-    /// Checks an upload and, if it is a usable model, stores it under `name` (replacing a file
-    /// of that name). On any error nothing is left in the folder.
-    pub fn store(&self, name: &str, bytes: &[u8]) -> Result<ModelInfo, UploadError> {
-        validate_model_name(name).map_err(|e| UploadError::BadName(e.to_string()))?;
-        if bytes.len() > MAX_MODEL_BYTES {
-            return Err(UploadError::TooLarge { size: bytes.len() });
+    /// Checks an upload and, if it is usable, stores it under `name` (replacing a file of that
+    /// name). On any error nothing is left in the folder.
+    pub fn store(&self, name: &str, bytes: &[u8]) -> Result<K::Info, UploadError> {
+        K::validate_name(name).map_err(UploadError::BadName)?;
+        if bytes.len() > K::MAX_BYTES {
+            return Err(UploadError::TooLarge {
+                size: bytes.len(),
+                max: K::MAX_BYTES,
+            });
         }
-        check_model(bytes).map_err(|reason| UploadError::NotAModel {
+        let summary = K::check(name, bytes).map_err(|reason| UploadError::Refused {
             name: name.to_owned(),
             reason,
         })?;
@@ -158,11 +257,7 @@ impl ModelLibrary {
             return Err(io(err));
         }
         sync_dir(&self.dir);
-        Ok(ModelInfo {
-            name: name.to_owned(),
-            size_bytes: bytes.len() as u64,
-            problem: None,
-        })
+        Ok(K::info(name.to_owned(), bytes.len() as u64, Ok(summary)))
     }
 }
 
@@ -215,6 +310,7 @@ mod tests {
         let glb = mannequin_glb([0.2, 0.4, 0.9]);
         let cases: Vec<(&str, Vec<u8>, &str)> = vec![
             ("junk.glb", b"not a model at all".to_vec(), "not a readable"),
+            ("big.glb", vec![0; MAX_MODEL_BYTES + 1], "at most"),
             ("cut.glb", glb[..glb.len() / 2].to_vec(), "refused"),
             ("../../etc/passwd.glb", glb.clone(), "model name"),
             ("x.exe", glb.clone(), "must end in"),
@@ -225,6 +321,43 @@ mod tests {
         }
         let leftovers = fs::read_dir(library.dir()).map_or(0, |d| d.count());
         assert_eq!(leftovers, 0, "a refused upload left a file");
+        fs::remove_dir_all(library.dir()).ok();
+    }
+
+    #[test]
+    fn takes_are_read_as_a_replay_reads_them() {
+        let dir = std::env::temp_dir().join(format!("kehastus-takes-{}", std::process::id()));
+        fs::remove_dir_all(&dir).ok();
+        let library = TakeLibrary::new(dir);
+        let scene = crate::source::demo::DemoScene::new(1);
+        let frames: Vec<_> = (0..31).map(|i| scene.frame_at(i)).collect();
+        let mut take = crate::take::header();
+        for frame in &frames {
+            take.extend(crate::take::encode_record(frame));
+        }
+        let info = library.store("rehearsal.take", &take).expect("accepted");
+        assert_eq!(info.frames, 31);
+        assert!((info.duration_s - 1.0).abs() < 0.01, "{info:?}");
+        for (name, bytes, expected) in [
+            ("junk.take", b"KHTAKE\x09\x00".to_vec(), "version 9"),
+            (
+                "notes.json",
+                b"{\"not\": \"a recording\"}".to_vec(),
+                "refused",
+            ),
+            ("../show.json", take.clone(), "take name"),
+            ("x.glb", take.clone(), "must end in"),
+        ] {
+            let err = library.store(name, &bytes).expect_err("refused");
+            assert!(err.to_string().contains(expected), "{name}: {err}");
+        }
+        fs::write(library.dir().join("copied.csv"), "1,2,3").expect("write");
+        let scanned = library.scan();
+        assert_eq!(scanned.len(), 2);
+        assert!(
+            scanned[0].problem.is_some() && scanned[1] == info,
+            "{scanned:?}"
+        );
         fs::remove_dir_all(library.dir()).ok();
     }
 }

@@ -12,9 +12,10 @@ use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use shared::show::{Command, CommandError, Effect, ModelInfo, RecordingStatus, ShowState};
+use shared::source::{SourceChoice, TakeInfo, Transport};
 use tokio::sync::{mpsc, oneshot, watch};
 
-use self::library::{ModelLibrary, UploadError};
+use self::library::{ModelLibrary, TakeLibrary, UploadError};
 use self::store::{SavedShow, ShowFile};
 use crate::take::{Recorder, RecorderHandle};
 
@@ -30,6 +31,8 @@ pub enum PipelineControl {
     Swap(usize, usize),
     /// Record raw frames into this take from now on (`None` stops and closes the take).
     Record(Option<RecorderHandle>),
+    /// Play, pause or seek the replay that feeds the stage.
+    Transport(Transport),
 }
 
 /// Why the show service could not start.
@@ -72,10 +75,15 @@ impl DataDir {
 
 enum Request {
     Command(Command, oneshot::Sender<Result<(), CommandError>>),
-    Upload(
+    UploadModel(
         String,
         Vec<u8>,
         oneshot::Sender<Result<ModelInfo, UploadError>>,
+    ),
+    UploadTake(
+        String,
+        Vec<u8>,
+        oneshot::Sender<Result<TakeInfo, UploadError>>,
     ),
 }
 
@@ -83,7 +91,12 @@ impl std::fmt::Debug for Request {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::Command(command, _) => write!(f, "Command({command:?})"),
-            Self::Upload(name, bytes, _) => write!(f, "Upload({name}, {} bytes)", bytes.len()),
+            Self::UploadModel(name, bytes, _) => {
+                write!(f, "UploadModel({name}, {} bytes)", bytes.len())
+            }
+            Self::UploadTake(name, bytes, _) => {
+                write!(f, "UploadTake({name}, {} bytes)", bytes.len())
+            }
         }
     }
 }
@@ -99,9 +112,11 @@ pub struct ShowService {
 
 impl ShowService {
     /// Loads the show from `data` (or starts a new one with a new token), scans the models and
-    /// starts the service task. `record` starts a take at once (the command line's `--record`).
+    /// takes and starts the service task. `source`, the command line's, replaces the show's
+    /// own; `record` starts a take at once (the command line's `--record`).
     pub fn start(
         data: &DataDir,
+        source: Option<SourceChoice>,
         record: Option<&Path>,
         control: mpsc::Sender<PipelineControl>,
     ) -> Result<Self, ShowError> {
@@ -133,6 +148,12 @@ impl ShowService {
         let library = ModelLibrary::new(data.models());
         std::fs::create_dir_all(library.dir()).ok();
         show.models = library.scan();
+        let takes = TakeLibrary::new(data.takes());
+        std::fs::create_dir_all(takes.dir()).ok();
+        show.takes = takes.scan();
+        if let Some(source) = source {
+            show.source = source;
+        }
         file.save(&SavedShow::new(token.clone(), show.clone()))?;
 
         if let Some(path) = record {
@@ -155,7 +176,7 @@ impl ShowService {
             file,
             token: token.clone(),
             library: library.clone(),
-            takes: data.takes(),
+            takes,
             control,
         };
         tokio::spawn(task.run(requests_rx));
@@ -206,6 +227,22 @@ impl ShowService {
     /// Checks and stores an uploaded model; it is in the published state's library when this
     /// returns.
     pub async fn upload(&self, name: String, bytes: Vec<u8>) -> Result<ModelInfo, UploadError> {
+        self.send_upload(name, |name, reply| Request::UploadModel(name, bytes, reply))
+            .await
+    }
+
+    /// Checks and stores an uploaded recording (a take or an importable format); it is in the
+    /// published state's takes when this returns.
+    pub async fn upload_take(&self, name: String, bytes: Vec<u8>) -> Result<TakeInfo, UploadError> {
+        self.send_upload(name, |name, reply| Request::UploadTake(name, bytes, reply))
+            .await
+    }
+
+    async fn send_upload<T>(
+        &self,
+        name: String,
+        request: impl FnOnce(String, oneshot::Sender<Result<T, UploadError>>) -> Request,
+    ) -> Result<T, UploadError> {
         let (reply, answer) = oneshot::channel();
         let gone = |name: &str| UploadError::Io {
             name: name.to_owned(),
@@ -213,7 +250,7 @@ impl ShowService {
         };
         let for_error = name.clone();
         self.requests
-            .send(Request::Upload(name, bytes, reply))
+            .send(request(name, reply))
             .await
             .map_err(|_| gone(&for_error))?;
         answer.await.map_err(|_| gone(&for_error))?
@@ -229,7 +266,7 @@ struct ShowTask {
     file: ShowFile,
     token: String,
     library: ModelLibrary,
-    takes: PathBuf,
+    takes: TakeLibrary,
     control: mpsc::Sender<PipelineControl>,
 }
 
@@ -245,17 +282,18 @@ impl ShowTask {
                         let result = self.command(command).await;
                         reply.send(result).ok();
                     }
-                    Some(Request::Upload(name, bytes, reply)) => {
-                        let library = self.library.clone();
-                        let failed_name = name.clone();
-                        let stored = tokio::task::spawn_blocking(move || library.store(&name, &bytes))
-                            .await
-                            .unwrap_or_else(|err| Err(UploadError::Io {
-                                name: failed_name,
-                                source: std::io::Error::other(err),
-                            }));
+                    Some(Request::UploadModel(name, bytes, reply)) => {
+                        let stored = store(self.library.clone(), name, bytes).await;
                         if let Ok(info) = &stored {
                             tracing::info!("model {} uploaded ({} bytes)", info.name, info.size_bytes);
+                            self.rescan().await;
+                        }
+                        reply.send(stored).ok();
+                    }
+                    Some(Request::UploadTake(name, bytes, reply)) => {
+                        let stored = store(self.takes.clone(), name, bytes).await;
+                        if let Ok(info) = &stored {
+                            tracing::info!("recording {} uploaded ({} frames)", info.name, info.frames);
                             self.rescan().await;
                         }
                         reply.send(stored).ok();
@@ -267,13 +305,17 @@ impl ShowTask {
     }
 
     async fn rescan(&mut self) {
-        let library = self.library.clone();
-        let Ok(models) = tokio::task::spawn_blocking(move || library.scan()).await else {
+        let (library, takes) = (self.library.clone(), self.takes.clone());
+        let Ok((models, takes)) =
+            tokio::task::spawn_blocking(move || (library.scan(), takes.scan())).await
+        else {
             return;
         };
-        if models != self.state.borrow().models {
-            let mut next = ShowState::clone(&self.state.borrow());
+        let current = self.state.borrow().clone();
+        if models != current.models || takes != current.takes {
+            let mut next = ShowState::clone(&current);
             next.models = models;
+            next.takes = takes;
             next.revision = next.revision.wrapping_add(1);
             self.state.send_replace(Arc::new(next));
         }
@@ -285,9 +327,13 @@ impl ShowTask {
         match effect {
             Effect::None => {}
             Effect::Swap(a, b) => self.tell_pipeline(PipelineControl::Swap(a, b)).await?,
+            Effect::Transport(transport) => {
+                self.tell_pipeline(PipelineControl::Transport(transport))
+                    .await?;
+            }
             Effect::StartRecording => {
-                let path = new_take_path(&self.takes);
-                let handle = std::fs::create_dir_all(&self.takes)
+                let path = new_take_path(self.takes.dir());
+                let handle = std::fs::create_dir_all(self.takes.dir())
                     .and_then(|()| Recorder::start(&path))
                     .map_err(|err| {
                         CommandError::NotNow(format!("cannot record to {}: {err}", path.display()))
@@ -324,6 +370,23 @@ impl ShowTask {
     async fn tell_pipeline(&self, control: PipelineControl) -> Result<(), CommandError> {
         self.control.send(control).await.map_err(|_| stopped())
     }
+}
+
+/// Checks and stores an upload off the async runtime.
+async fn store<K: library::LibraryKind>(
+    library: library::Library<K>,
+    name: String,
+    bytes: Vec<u8>,
+) -> Result<K::Info, UploadError> {
+    let failed_name = name.clone();
+    tokio::task::spawn_blocking(move || library.store(&name, &bytes))
+        .await
+        .unwrap_or_else(|err| {
+            Err(UploadError::Io {
+                name: failed_name,
+                source: std::io::Error::other(err),
+            })
+        })
 }
 
 /// `takes/take-2026-12-12-103144.take`, with a number added if that exists.

@@ -9,7 +9,7 @@ use std::f32::consts::{PI, TAU};
 use std::time::{Duration, Instant};
 
 use glam::{Quat, Vec3, Vec4};
-use shared::{JointId, TrackingState};
+use shared::{Hand, HandState, JointId, TrackingState};
 
 use super::{RawBody, RawFrame, RawJoint, Source};
 
@@ -388,8 +388,8 @@ impl DemoScene {
                     };
                 }
                 Some(RawBody {
-                    tracking_id: truth.tracking_id,
-                    joints,
+                    hands: demo_hands(truth.performer, t_s, &joints),
+                    ..RawBody::new(truth.tracking_id, joints)
                 })
             })
             .collect();
@@ -637,6 +637,28 @@ fn body_joints(height_m: f32, pose: &PoseParams) -> [Vec3; JointId::COUNT] {
     p
 }
 
+/// What the demo's hands do: open when raised (a wave), else each performer's hands take turns
+/// at open, closed and lasso, four seconds each, so every hand state is on stage in a minute.
+fn demo_hands(performer: usize, t_s: f32, joints: &[RawJoint; JointId::COUNT]) -> [Hand; 2] {
+    [
+        (JointId::HandLeft, JointId::ShoulderLeft),
+        (JointId::HandRight, JointId::ShoulderRight),
+    ]
+    .map(|(hand, shoulder)| {
+        let raised = joints[hand.index()].position_m.y > joints[shoulder.index()].position_m.y;
+        let turn = (t_s / 4.0) as usize + performer;
+        let state = if raised {
+            HandState::Open
+        } else {
+            [HandState::Open, HandState::Closed, HandState::Lasso][turn % 3]
+        };
+        Hand {
+            state,
+            confident: joints[hand.index()].state == TrackingState::Tracked,
+        }
+    })
+}
+
 /// A uniform number in [0, 1) from four integers (SplitMix64 finaliser).
 fn unit_hash(a: u64, b: u64, c: u64, d: u64) -> f32 {
     let mut x = a
@@ -652,6 +674,27 @@ fn unit_hash(a: u64, b: u64, c: u64, d: u64) -> f32 {
 
 /// Where the live demo starts in its loop: five seconds in, three performers are on stage.
 pub const LIVE_START_FRAME: u64 = 150;
+
+/// The demo as a source that never fails.
+#[derive(Clone, Copy, Debug)]
+pub struct DemoBackend {
+    /// Seed of the demo's noise.
+    pub seed: u64,
+}
+
+impl super::Backend for DemoBackend {
+    fn name(&self) -> String {
+        "demo".to_owned()
+    }
+
+    fn rate_hz(&self) -> f32 {
+        DEMO_RATE_HZ as f32
+    }
+
+    fn open(&mut self) -> Result<Box<dyn Source>, super::SourceError> {
+        Ok(Box::new(DemoSource::new(self.seed)))
+    }
+}
 
 /// The demo as a live source, paced at 30 Hz by the wall clock.
 pub struct DemoSource {
@@ -672,16 +715,12 @@ impl DemoSource {
 }
 
 impl Source for DemoSource {
-    fn name(&self) -> String {
-        "demo".to_owned()
-    }
-
-    fn next_frame(&mut self) -> Option<RawFrame> {
+    fn next_frame(&mut self) -> Result<super::Poll, super::SourceError> {
         let due = Duration::from_secs_f64(self.frame_index as f64 / DEMO_RATE_HZ);
         super::sleep_until(self.start, due);
         let frame = self.scene.frame_at(LIVE_START_FRAME + self.frame_index);
         self.frame_index += 1;
-        Some(frame)
+        Ok(super::Poll::Frame(frame))
     }
 }
 

@@ -1,16 +1,28 @@
-//! Where raw body frames come from: the demo performers now, replays and sensors later.
+//! Where raw body frames come from: the demo performers, replays, and the depth sensors.
 //!
-//! A source is blocking by nature (a sensor SDK waits for its next frame), so each runs on its own
-//! named thread and hands frames to the async pipeline through a bounded channel.
+//! A [`Backend`] opens a [`Source`]; a source is blocking by nature (a sensor SDK waits for its
+//! next frame), so each runs on its own named thread under a [`supervisor`] that hands frames to
+//! the async pipeline through a bounded channel, reports the source's health, and opens it again
+//! with backoff when it fails or its device is unplugged — the bridge never stops for a sensor.
 
+pub mod choose;
+pub mod clock;
 pub mod demo;
+pub mod k4abt;
+#[cfg(windows)]
+pub mod kinect2;
+pub mod kinect2_convert;
+pub mod probe;
 pub mod replay;
+pub mod supervisor;
 
 use std::time::Duration;
 
 use glam::{Quat, Vec3, Vec4};
-use shared::{JointId, TrackingState};
-use tokio::sync::mpsc;
+use shared::source::Transport;
+use shared::{Hand, JointId, TrackingState};
+
+pub use self::supervisor::{SourceHandle, spawn};
 
 /// One joint as the sensor reports it, in the sensor's own camera space.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -30,6 +42,23 @@ pub struct RawBody {
     pub tracking_id: u64,
     /// Every joint, in [`JointId`] order.
     pub joints: [RawJoint; JointId::COUNT],
+    /// The left and right hand.
+    pub hands: [Hand; 2],
+    /// Where the face looks, in camera space: identity is a face looking straight at the
+    /// sensor, upright (the Kinect face tracker's convention). `None` without a face tracker.
+    pub face: Option<Quat>,
+}
+
+impl RawBody {
+    /// A body with joints only: hands unknown, no face.
+    pub fn new(tracking_id: u64, joints: [RawJoint; JointId::COUNT]) -> Self {
+        Self {
+            tracking_id,
+            joints,
+            hands: [Hand::default(); 2],
+            face: None,
+        }
+    }
 }
 
 /// Everything the sensor saw at one instant.
@@ -44,32 +73,57 @@ pub struct RawFrame {
     pub floor_plane: Option<Vec4>,
 }
 
-/// A blocking producer of raw frames.
-pub trait Source: Send + 'static {
-    /// A short name for logs and the dashboard.
-    fn name(&self) -> String;
-
-    /// Blocks until the next frame; `None` when the source has ended.
-    fn next_frame(&mut self) -> Option<RawFrame>;
+/// What a source has after a wait.
+#[derive(Debug)]
+pub enum Poll {
+    /// A new frame.
+    Frame(RawFrame),
+    /// Nothing yet (the sensor has no new frame, the replay is paused); ask again.
+    Idle,
+    /// A replay played to its end.
+    Ended,
 }
 
-/// How many frames may wait between the source thread and the pipeline: enough to ride out a
-/// hiccup, few enough that a stalled pipeline never builds seconds of latency.
-const SOURCE_QUEUE: usize = 4;
+/// Why a source cannot give frames. The supervisor reports it and opens the source again.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SourceError {
+    /// What it needs is not there (a library, a device, a file).
+    #[error("{0}")]
+    Unavailable(String),
+    /// It was running and failed (the device was unplugged).
+    #[error("{0}")]
+    Failed(String),
+}
 
-/// Runs `source` on a named thread; frames arrive on the returned bounded channel.
-pub fn spawn(mut source: impl Source) -> std::io::Result<mpsc::Receiver<RawFrame>> {
-    let (tx, rx) = mpsc::channel(SOURCE_QUEUE);
-    std::thread::Builder::new()
-        .name(format!("source-{}", source.name()))
-        .spawn(move || {
-            while let Some(frame) = source.next_frame() {
-                if tx.blocking_send(frame).is_err() {
-                    break; // The pipeline is gone: the bridge is shutting down.
-                }
-            }
-        })?;
-    Ok(rx)
+/// A running source: blocking, on its own thread.
+pub trait Source: Send {
+    /// Waits up to about a frame period for the next frame.
+    fn next_frame(&mut self) -> Result<Poll, SourceError>;
+
+    /// Play, pause or seek (replays only; others ignore it).
+    fn transport(&mut self, _transport: Transport) {}
+
+    /// A replay's new speed and loop.
+    fn set_playback(&mut self, _speed: f32, _looped: bool) {}
+
+    /// Where a replay is.
+    fn progress(&self) -> Option<shared::source::ReplayProgress> {
+        None
+    }
+}
+
+/// Opens a source; the supervisor calls it again after every failure.
+pub trait Backend: Send + 'static {
+    /// A short name for logs, the thread and the dashboard.
+    fn name(&self) -> String;
+
+    /// The rate frames come at, Hz (for clients to pace themselves).
+    fn rate_hz(&self) -> f32 {
+        30.0
+    }
+
+    /// Opens the device or file.
+    fn open(&mut self) -> Result<Box<dyn Source>, SourceError>;
 }
 
 /// Sleeps the calling thread until `deadline`, measured from `start`.

@@ -1,16 +1,20 @@
 //! Takes: recordings of a source's raw frames, in a versioned, append-only file that survives a
 //! crash, and importers for other people's recordings.
 //!
-//! # The take file, version 1
+//! # The take file, version 2
 //!
 //! ```text
-//! header   "KHTAKE" (6 bytes) · version u16 LE (= 1)
+//! header   "KHTAKE" (6 bytes) · version u16 LE (= 2)
 //! record*  length u32 LE · CRC-32 (IEEE) of the payload u32 LE · payload (`length` bytes)
 //! payload  postcard of `TakeFrame`: sensor_time_micros u64, floor_plane Option<[f32; 4]>,
 //!          bodies Vec<{ tracking_id u64, joints [{ position_m [f32; 3],
 //!          orientation Option<[f32; 4]> (x, y, z, w), state u8 (0 NotTracked, 1 Inferred,
-//!          2 Tracked) }; 25] }>, in Kinect v2 camera space, metres
+//!          2 Tracked) }; 25], hands [u8; 2] (left, right: the Kinect's HandState number,
+//!          +128 when confident), face Option<[f32; 4]> (x, y, z, w) }>, in Kinect v2 camera
+//!          space, metres
 //! ```
+//!
+//! Version 1 (no hands, no face) is still read.
 //!
 //! Records are only ever appended. A reader stops at a record whose length runs past the end
 //! (the tail of a take cut short by a crash) and keeps every whole frame before it; a record
@@ -26,14 +30,16 @@ use std::path::Path;
 
 use glam::{Quat, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
-use shared::{JointId, TrackingState};
+use shared::{Hand, HandState, JointId, TrackingState};
 
 use crate::source::{RawBody, RawFrame, RawJoint};
 
 /// The first bytes of every take.
 pub const TAKE_MAGIC: [u8; 6] = *b"KHTAKE";
 /// The take format's version.
-pub const TAKE_VERSION: u16 = 1;
+pub const TAKE_VERSION: u16 = 2;
+/// The first version, still read: bodies without hands and face.
+const TAKE_VERSION_1: u16 = 1;
 const HEADER_LEN: usize = TAKE_MAGIC.len() + 2;
 /// No frame of six bodies comes near this; a larger length is corruption.
 const MAX_RECORD_BYTES: u32 = 1 << 20;
@@ -54,7 +60,7 @@ pub enum TakeError {
     NotATake,
     /// A take of another version.
     #[error(
-        "take format version {found} is not supported (this bridge reads version {TAKE_VERSION})"
+        "take format version {found} is not supported (this bridge reads versions 1 to {TAKE_VERSION})"
     )]
     UnsupportedVersion {
         /// The version found.
@@ -94,6 +100,8 @@ struct TakeJoint {
 struct TakeBody {
     tracking_id: u64,
     joints: Vec<TakeJoint>,
+    hands: [u8; 2],
+    face: Option<[f32; 4]>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -101,6 +109,55 @@ struct TakeFrame {
     sensor_time_micros: u64,
     floor_plane: Option<[f32; 4]>,
     bodies: Vec<TakeBody>,
+}
+
+/// A body of a version 1 take.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+struct TakeBodyV1 {
+    tracking_id: u64,
+    joints: Vec<TakeJoint>,
+}
+
+/// A frame of a version 1 take.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+struct TakeFrameV1 {
+    sensor_time_micros: u64,
+    floor_plane: Option<[f32; 4]>,
+    bodies: Vec<TakeBodyV1>,
+}
+
+impl From<TakeFrameV1> for TakeFrame {
+    fn from(old: TakeFrameV1) -> Self {
+        Self {
+            sensor_time_micros: old.sensor_time_micros,
+            floor_plane: old.floor_plane,
+            bodies: old
+                .bodies
+                .into_iter()
+                .map(|body| TakeBody {
+                    tracking_id: body.tracking_id,
+                    joints: body.joints,
+                    hands: [0; 2],
+                    face: None,
+                })
+                .collect(),
+        }
+    }
+}
+
+const CONFIDENT: u8 = 128;
+
+fn hand_code(hand: Hand) -> u8 {
+    hand.state as u8 | if hand.confident { CONFIDENT } else { 0 }
+}
+
+fn hand_from_code(code: u8) -> Result<Hand, String> {
+    let state = HandState::from_code(code & !CONFIDENT)
+        .ok_or_else(|| format!("hand state {} is unknown", code & !CONFIDENT))?;
+    Ok(Hand {
+        state,
+        confident: code & CONFIDENT != 0,
+    })
 }
 
 fn state_code(state: TrackingState) -> u8 {
@@ -135,6 +192,8 @@ impl TakeFrame {
                             state: state_code(joint.state),
                         })
                         .collect(),
+                    hands: body.hands.map(hand_code),
+                    face: body.face.map(|q| q.to_array()),
                 })
                 .collect(),
         }
@@ -159,9 +218,15 @@ impl TakeFrame {
                         .ok_or_else(|| format!("tracking state {} is unknown", joint.state))?,
                 };
             }
+            let [left, right] = body.hands;
+            let face = body.face.map(Quat::from_array);
+            if face.is_some_and(|q| !q.is_finite()) {
+                return Err("a face rotation is not a finite number".to_owned());
+            }
             bodies.push(RawBody {
-                tracking_id: body.tracking_id,
-                joints,
+                hands: [hand_from_code(left)?, hand_from_code(right)?],
+                face,
+                ..RawBody::new(body.tracking_id, joints)
             });
         }
         Ok(RawFrame {
@@ -204,7 +269,7 @@ pub fn decode(bytes: &[u8]) -> Result<TakeContents, TakeError> {
         return Err(TakeError::NotATake);
     }
     let version = u16::from_le_bytes([bytes[6], bytes[7]]);
-    if version != TAKE_VERSION {
+    if !(TAKE_VERSION_1..=TAKE_VERSION).contains(&version) {
         return Err(TakeError::UnsupportedVersion { found: version });
     }
     let mut frames = Vec::new();
@@ -232,8 +297,12 @@ pub fn decode(bytes: &[u8]) -> Result<TakeContents, TakeError> {
         if crc32fast::hash(payload) != crc {
             return Err(corrupt("its checksum does not match".to_owned()));
         }
-        let frame: TakeFrame =
-            postcard::from_bytes(payload).map_err(|err| corrupt(err.to_string()))?;
+        let frame: TakeFrame = if version == TAKE_VERSION_1 {
+            postcard::from_bytes::<TakeFrameV1>(payload).map(TakeFrame::from)
+        } else {
+            postcard::from_bytes(payload)
+        }
+        .map_err(|err| corrupt(err.to_string()))?;
         frames.push(frame.into_raw().map_err(corrupt)?);
         at += 8 + len as usize;
     }
@@ -272,8 +341,13 @@ pub fn load_any(path: &Path) -> Result<Vec<RawFrame>, TakeError> {
         path: path.display().to_string(),
         source,
     })?;
+    load_bytes(path, &bytes)
+}
+
+/// Reads any recording from memory; `path` names it (its extension helps tell the format).
+pub fn load_bytes(path: &Path, bytes: &[u8]) -> Result<Vec<RawFrame>, TakeError> {
     if bytes.starts_with(&TAKE_MAGIC) {
-        let contents = decode(&bytes)?;
+        let contents = decode(bytes)?;
         if contents.truncated_tail_bytes > 0 {
             tracing::warn!(
                 "{} ends in {} bytes of a cut-off frame; replaying the {} whole frames before it",
@@ -284,7 +358,7 @@ pub fn load_any(path: &Path) -> Result<Vec<RawFrame>, TakeError> {
         }
         return Ok(contents.frames);
     }
-    import::import(path, &bytes)
+    import::import(path, bytes)
 }
 
 #[cfg(test)]
@@ -328,6 +402,53 @@ mod tests {
             assert_eq!(contents.frames[..], frames[..whole]);
         }
         assert!(matches!(decode(&bytes[..3]), Err(TakeError::NotATake)));
+    }
+
+    #[test]
+    fn hands_and_faces_round_trip_and_version_1_takes_still_read() {
+        let mut frames = demo_frames(3);
+        frames[1].bodies[0].face = Some(Quat::from_rotation_y(0.3));
+        frames[1].bodies[0].hands[1] = Hand {
+            state: HandState::Lasso,
+            confident: true,
+        };
+        assert_eq!(decode(&take_bytes(&frames)).unwrap().frames, frames);
+        // A version 1 take: the same frames without hands and faces.
+        let mut old = TAKE_MAGIC.to_vec();
+        old.extend_from_slice(&1u16.to_le_bytes());
+        #[derive(Serialize)]
+        struct V1Body<'a> {
+            tracking_id: u64,
+            joints: &'a [TakeJoint],
+        }
+        #[derive(Serialize)]
+        struct V1Frame<'a> {
+            sensor_time_micros: u64,
+            floor_plane: Option<[f32; 4]>,
+            bodies: Vec<V1Body<'a>>,
+        }
+        let new = TakeFrame::from_raw(&frames[1]);
+        let payload = postcard::to_allocvec(&V1Frame {
+            sensor_time_micros: new.sensor_time_micros,
+            floor_plane: new.floor_plane,
+            bodies: new
+                .bodies
+                .iter()
+                .map(|b| V1Body {
+                    tracking_id: b.tracking_id,
+                    joints: &b.joints,
+                })
+                .collect(),
+        })
+        .unwrap();
+        old.extend((payload.len() as u32).to_le_bytes());
+        old.extend(crc32fast::hash(&payload).to_le_bytes());
+        old.extend(payload);
+        let read = decode(&old).unwrap().frames;
+        assert_eq!(read.len(), 1);
+        assert_eq!(read[0].bodies[0].joints, frames[1].bodies[0].joints);
+        assert_eq!(read[0].bodies[0].face, None);
+        assert_eq!(read[0].bodies[0].hands, [Hand::default(); 2]);
     }
 
     #[test]

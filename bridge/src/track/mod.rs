@@ -183,6 +183,16 @@ impl SlotTracker {
         self.pins.remove(&tracking_id);
     }
 
+    /// Forgets every performer and slot (a new source: its ids mean other people), keeping the
+    /// settings and the operator's pins.
+    pub fn reset(&mut self) {
+        *self = Self {
+            settings: self.settings,
+            pins: std::mem::take(&mut self.pins),
+            ..Self::default()
+        };
+    }
+
     /// Swaps what two slots hold (the operator saw two performers on each other's avatars).
     pub fn swap(&mut self, a: usize, b: usize) {
         if a < SLOT_COUNT && b < SLOT_COUNT {

@@ -6,6 +6,7 @@
 
 mod settings;
 mod slots;
+mod source;
 mod stage_map;
 mod status;
 
@@ -105,6 +106,8 @@ pub enum Action {
     Command(Command),
     /// Pick a model file and upload it (the page opens the file chooser).
     UploadModel,
+    /// Pick a recording and upload it to the takes folder.
+    UploadTake,
 }
 
 /// The dashboard's own state: which panel is open.
@@ -121,7 +124,7 @@ pub enum Panel {
     Calibration,
     /// Who is connected.
     Clients,
-    /// Source status and recording.
+    /// What feeds the stage, recording, uploads.
     Source,
 }
 
@@ -292,7 +295,12 @@ pub(crate) mod test_support {
     /// The bridge's status for a demo run with nobody else connected and nothing measured.
     pub fn quiet_status() -> BridgeStatus {
         BridgeStatus {
-            source: "demo".to_owned(),
+            source: shared::source::SourceHealth {
+                name: "demo".to_owned(),
+                state: shared::source::SourceState::Running,
+                ..Default::default()
+            },
+            sensors: Vec::new(),
             source_frames_per_s: 30.0,
             newest_frame_age_ms: 4.0,
             uptime_s: 10.0,

@@ -6,7 +6,8 @@ use shared::Role;
 use shared::protocol::Access;
 use shared::show::Command;
 
-use super::{Action, NOT_TRACKING_RED, OperatorView, TRACKING_GREEN};
+use super::source::duration;
+use super::{Action, NOT_TRACKING_RED, OperatorView};
 
 /// Everyone connected to the bridge: a table where it fits, a block per client on a phone.
 pub fn clients_ui(ui: &mut egui::Ui, view: &OperatorView) {
@@ -108,33 +109,9 @@ fn clients_table_ui(ui: &mut egui::Ui, rows: &[ClientRow]) {
         });
 }
 
-/// The source's health and record start/stop.
+/// What feeds the stage, then record start/stop and the libraries' uploads.
 pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
-    match &view.status {
-        Some(status) => {
-            let healthy = status.newest_frame_age_ms < 500.0;
-            let color = if healthy {
-                TRACKING_GREEN
-            } else {
-                NOT_TRACKING_RED
-            };
-            ui.label(
-                RichText::new(format!(
-                    "Source: {} · {:.1} frames/s · newest frame {:.0} ms old",
-                    status.source, status.source_frames_per_s, status.newest_frame_age_ms
-                ))
-                .size(20.0)
-                .color(color),
-            );
-            ui.label(format!(
-                "Bridge up for {}",
-                duration(status.uptime_s as u64)
-            ));
-        }
-        None => {
-            ui.label("Waiting for the bridge's status…");
-        }
-    }
+    super::source::source_ui(ui, view, actions);
     ui.separator();
     let recording = view.show.as_ref().and_then(|s| s.recording.as_ref());
     ui.add_enabled_ui(view.can_control(), |ui| match recording {
@@ -181,16 +158,17 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
         {
             actions.push(Action::UploadModel);
         }
+        ui.label(
+            "Recordings to replay: takes, Kinectron or Azure Kinect JSON, KinectReader CSV, \
+             NTU RGB+D .skeleton (at most 512 MB each)",
+        );
+        if ui
+            .button(RichText::new("Upload a recording…").size(20.0))
+            .clicked()
+        {
+            actions.push(Action::UploadTake);
+        }
     });
-}
-
-fn duration(seconds: u64) -> String {
-    format!(
-        "{}:{:02}:{:02}",
-        seconds / 3600,
-        seconds / 60 % 60,
-        seconds % 60
-    )
 }
 
 #[cfg(test)]

@@ -93,6 +93,7 @@ impl eframe::App for OperatorApp {
                     }
                 }
                 Action::UploadModel => page::call_global("kehastusPickModel"),
+                Action::UploadTake => page::call_global("kehastusPickTake"),
             }
         }
         self.export(ui.ctx());

@@ -7,9 +7,9 @@
 
 use glam::Vec3;
 use serde::Deserialize;
-use shared::{JointId, TrackingState};
 
-use crate::source::{RawBody, RawFrame, RawJoint};
+use crate::source::RawFrame;
+use crate::source::k4abt::convert::{K4ABT_JOINTS, K4abtJoint, body_from_k4abt};
 use crate::take::TakeError;
 
 #[derive(Deserialize)]
@@ -30,36 +30,6 @@ struct Body {
     joint_positions: Vec<[f32; 3]>,
 }
 
-/// For each Kinect v2 joint, the k4abt joint it is read from. SpineShoulder has no exact twin:
-/// SPINE_CHEST is the nearest joint on the spine.
-const FROM_K4ABT: [usize; JointId::COUNT] = [
-    0,  // SpineBase ← PELVIS
-    1,  // SpineMid ← SPINE_NAVEL
-    3,  // Neck ← NECK
-    26, // Head ← HEAD
-    5,  // ShoulderLeft
-    6,  // ElbowLeft
-    7,  // WristLeft
-    8,  // HandLeft
-    12, // ShoulderRight
-    13, // ElbowRight
-    14, // WristRight
-    15, // HandRight
-    18, // HipLeft
-    19, // KneeLeft
-    20, // AnkleLeft
-    21, // FootLeft
-    22, // HipRight
-    23, // KneeRight
-    24, // AnkleRight
-    25, // FootRight
-    2,  // SpineShoulder ← SPINE_CHEST
-    9,  // HandTipLeft
-    10, // ThumbLeft
-    16, // HandTipRight
-    17, // ThumbRight
-];
-
 /// Parses an offline_processor file.
 pub fn parse(text: &str) -> Result<Vec<RawFrame>, TakeError> {
     let file: File = serde_json::from_str(text).map_err(|err| TakeError::Malformed {
@@ -71,7 +41,7 @@ pub fn parse(text: &str) -> Result<Vec<RawFrame>, TakeError> {
     for (index, frame) in file.frames.into_iter().enumerate() {
         let mut bodies = Vec::with_capacity(frame.bodies.len());
         for body in frame.bodies {
-            if body.joint_positions.len() != 32 {
+            if body.joint_positions.len() != K4ABT_JOINTS {
                 return Err(TakeError::Malformed {
                     format: "Azure Kinect offline_processor JSON",
                     line: 1,
@@ -82,19 +52,15 @@ pub fn parse(text: &str) -> Result<Vec<RawFrame>, TakeError> {
                     ),
                 });
             }
-            let mut joints = [RawJoint::default(); JointId::COUNT];
-            for (joint, &source) in joints.iter_mut().zip(&FROM_K4ABT) {
-                let [x, y, z] = body.joint_positions[source];
-                *joint = RawJoint {
-                    position_m: Vec3::new(-x, -y, z) * 0.001,
-                    orientation: None,
-                    state: TrackingState::Tracked,
+            // The file has no confidences: every joint was seen.
+            let mut joints = [K4abtJoint::default(); K4ABT_JOINTS];
+            for (joint, [x, y, z]) in joints.iter_mut().zip(&body.joint_positions) {
+                *joint = K4abtJoint {
+                    position_mm: Vec3::new(*x, *y, *z),
+                    confidence: 2,
                 };
             }
-            bodies.push(RawBody {
-                tracking_id: body.body_id,
-                joints,
-            });
+            bodies.push(body_from_k4abt(body.body_id, &joints));
         }
         frames.push(RawFrame {
             sensor_time_micros: frame.timestamp_usec,
@@ -130,6 +96,7 @@ mod tests {
 
     #[test]
     fn a_snippet_imports_in_kinect_v2_space() {
+        use shared::JointId;
         let frames = parse(&snippet(32)).unwrap();
         assert_eq!(frames.len(), 2);
         let body = &frames[0].bodies[0];

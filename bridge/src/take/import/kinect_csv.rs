@@ -70,10 +70,7 @@ pub fn parse(text: &str) -> Result<Vec<RawFrame>, TakeError> {
         }
         frames.push(RawFrame {
             sensor_time_micros: ticks / 10,
-            bodies: vec![RawBody {
-                tracking_id: BODY_ID,
-                joints,
-            }],
+            bodies: vec![RawBody::new(BODY_ID, joints)],
             floor_plane: None,
         });
     }

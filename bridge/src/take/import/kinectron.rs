@@ -4,11 +4,13 @@
 
 use std::collections::BTreeMap;
 
-use glam::{Quat, Vec3};
 use serde::Deserialize;
-use shared::{JointId, TrackingState};
+use shared::JointId;
 
-use crate::source::{RawBody, RawFrame, RawJoint};
+use crate::source::RawFrame;
+use crate::source::kinect2_convert::{
+    CameraSpacePoint, SdkBody, SdkJoint, SdkJointOrientation, Vector4, body_from_sdk,
+};
 use crate::take::TakeError;
 
 #[derive(Deserialize)]
@@ -16,6 +18,10 @@ use crate::take::TakeError;
 struct Element {
     tracked: bool,
     tracking_id: String,
+    #[serde(default)]
+    left_hand_state: i32,
+    #[serde(default)]
+    right_hand_state: i32,
     joints: Vec<Joint>,
     #[serde(rename = "record_timestamp")]
     record_timestamp: f64,
@@ -71,23 +77,36 @@ pub fn parse(text: &str) -> Result<Vec<RawFrame>, TakeError> {
         if !(element.record_timestamp.is_finite() && element.record_timestamp >= 0.0) {
             return Err(malformed(format!("timestamp {}", element.record_timestamp)));
         }
-        let mut joints = [RawJoint::default(); JointId::COUNT];
-        for (out, joint) in joints.iter_mut().zip(&element.joints) {
-            let position_m = Vec3::new(joint.camera_x, joint.camera_y, joint.camera_z);
-            let q = Quat::from_xyzw(
-                joint.orientation_x,
-                joint.orientation_y,
-                joint.orientation_z,
-                joint.orientation_w,
-            );
-            *out = RawJoint {
-                position_m,
-                orientation: (q.length_squared() > 0.5).then(|| q.normalize()),
-                // All zero is the SDK's "not tracked"; otherwise Kinectron does not say.
-                state: if position_m == Vec3::ZERO {
-                    TrackingState::NotTracked
-                } else {
-                    TrackingState::Tracked
+        // Kinectron writes the SDK's own values in its order: read them as the Windows source
+        // reads the SDK.
+        let mut sdk = SdkBody {
+            tracking_id,
+            joints: [SdkJoint::default(); JointId::COUNT],
+            orientations: [SdkJointOrientation::default(); JointId::COUNT],
+            hand_left: (element.left_hand_state, 0),
+            hand_right: (element.right_hand_state, 0),
+            face: None,
+        };
+        for (index, joint) in element.joints.iter().enumerate() {
+            let position = CameraSpacePoint {
+                x: joint.camera_x,
+                y: joint.camera_y,
+                z: joint.camera_z,
+            };
+            // All zero is the SDK's "not tracked"; otherwise Kinectron does not say.
+            let seen = position != CameraSpacePoint::default();
+            sdk.joints[index] = SdkJoint {
+                joint_type: index as i32,
+                position,
+                tracking_state: if seen { 2 } else { 0 },
+            };
+            sdk.orientations[index] = SdkJointOrientation {
+                joint_type: index as i32,
+                orientation: Vector4 {
+                    x: joint.orientation_x,
+                    y: joint.orientation_y,
+                    z: joint.orientation_z,
+                    w: joint.orientation_w,
                 },
             };
         }
@@ -98,10 +117,7 @@ pub fn parse(text: &str) -> Result<Vec<RawFrame>, TakeError> {
             floor_plane: None,
         });
         if !frame.bodies.iter().any(|b| b.tracking_id == tracking_id) {
-            frame.bodies.push(RawBody {
-                tracking_id,
-                joints,
-            });
+            frame.bodies.push(body_from_sdk(&sdk));
         }
     }
     Ok(frames.into_values().collect())

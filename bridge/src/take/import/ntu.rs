@@ -5,7 +5,7 @@
 //! orientationZ trackingState`, W first). Recorded with a Kinect v2 at 30 Hz.
 
 use glam::{Quat, Vec3};
-use shared::{JointId, TrackingState};
+use shared::{Hand, HandState, JointId, TrackingState};
 
 use crate::source::{RawBody, RawFrame, RawJoint};
 use crate::take::TakeError;
@@ -106,9 +106,19 @@ pub fn parse(text: &str) -> Result<Vec<RawFrame>, TakeError> {
                     state,
                 };
             }
+            // `handLeftConfidence handLeftState handRightConfidence handRightState`, the SDK's
+            // numbers; anything else is an unknown hand.
+            let hand = |confidence: &str, state: &str| Hand {
+                state: state
+                    .parse()
+                    .ok()
+                    .and_then(HandState::from_code)
+                    .unwrap_or_default(),
+                confident: confidence == "1",
+            };
             bodies.push(RawBody {
-                tracking_id,
-                joints,
+                hands: [hand(info[2], info[3]), hand(info[4], info[5])],
+                ..RawBody::new(tracking_id, joints)
             });
         }
         frames.push(RawFrame {

@@ -1,0 +1,103 @@
+//! The source the show asks for, as a backend the supervisor can open.
+
+use std::path::{Path, PathBuf};
+
+use shared::source::SourceChoice;
+
+use super::demo::DemoBackend;
+use super::k4abt::{K4aOptions, K4abtBackend};
+use super::replay::ReplayBackend;
+use super::{Backend, Source, SourceError};
+
+/// What the sensors need to be found: set on the command line.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SensorOptions {
+    /// Where the Azure Kinect / Femto libraries are.
+    pub k4a: K4aOptions,
+    /// Folders searched first for `Kinect20.dll` and `Kinect20.Face.dll` (the system's search
+    /// path, where the SDK installs them, comes after).
+    pub kinect2_dirs: Vec<PathBuf>,
+}
+
+impl Backend for Box<dyn Backend> {
+    fn name(&self) -> String {
+        self.as_ref().name()
+    }
+
+    fn rate_hz(&self) -> f32 {
+        self.as_ref().rate_hz()
+    }
+
+    fn open(&mut self) -> Result<Box<dyn Source>, SourceError> {
+        self.as_mut().open()
+    }
+}
+
+/// The backend for `choice`; takes are read from `takes_dir`.
+pub fn backend_for(
+    choice: &SourceChoice,
+    takes_dir: &Path,
+    sensors: &SensorOptions,
+) -> Box<dyn Backend> {
+    match choice {
+        SourceChoice::Demo { seed } => Box::new(DemoBackend { seed: *seed }),
+        SourceChoice::Take {
+            file,
+            speed,
+            looped,
+        } => Box::new(ReplayBackend {
+            path: takes_dir.join(file),
+            speed: *speed,
+            looped: *looped,
+            start_s: 0.0,
+        }),
+        SourceChoice::File {
+            path,
+            speed,
+            looped,
+        } => Box::new(ReplayBackend {
+            path: PathBuf::from(path),
+            speed: *speed,
+            looped: *looped,
+            start_s: 0.0,
+        }),
+        SourceChoice::AzureKinect { processing, device } => {
+            Box::new(K4abtBackend::new(sensors.k4a.clone(), *processing, *device))
+        }
+        SourceChoice::Kinect2 => kinect2(sensors),
+    }
+}
+
+#[cfg(windows)]
+fn kinect2(sensors: &SensorOptions) -> Box<dyn Backend> {
+    Box::new(super::kinect2::Kinect2Backend::new(
+        sensors.kinect2_dirs.clone(),
+    ))
+}
+
+#[cfg(not(windows))]
+fn kinect2(_sensors: &SensorOptions) -> Box<dyn Backend> {
+    Box::new(Unsupported {
+        name: "Kinect v2",
+        why: "the Kinect for Windows SDK 2.0 runs only on Windows: run the bridge on the Windows \
+              PC the Kinect is plugged into",
+    })
+}
+
+/// A source this build cannot open, and why: reported like any missing sensor.
+#[cfg(not(windows))]
+struct Unsupported {
+    name: &'static str,
+    why: &'static str,
+}
+
+#[cfg(not(windows))]
+impl Backend for Unsupported {
+    fn name(&self) -> String {
+        self.name.to_owned()
+    }
+
+    fn open(&mut self) -> Result<Box<dyn Source>, SourceError> {
+        Err(SourceError::Unavailable(self.why.to_owned()))
+    }
+}

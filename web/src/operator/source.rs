@@ -1,0 +1,283 @@
+//! The source panel: what feeds the stage and how it stands, the replay's transport, and the
+//! choice of source: the demo, the sensors the bridge found (with why the others cannot be
+//! used), and the recordings in the takes folder (with an upload).
+
+use egui::{Color32, RichText};
+use shared::protocol::BridgeStatus;
+use shared::show::{Command, ShowState};
+use shared::source::{
+    ProcessingMode, ReplayProgress, SensorKind, SensorReport, SourceChoice, SourceHealth,
+    SourceState, Transport,
+};
+
+use super::{Action, NOT_TRACKING_RED, OperatorView, TRACKING_GREEN};
+
+/// The source now, the replay's controls and the choice of source.
+pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let Some(show) = view.show.as_ref() else {
+        ui.label("Waiting for the show…");
+        return;
+    };
+    match &view.status {
+        Some(status) => health_ui(ui, status),
+        None => {
+            ui.label("Waiting for the bridge's status…");
+        }
+    }
+    let mut command = |c: Command| actions.push(Action::Command(c));
+    ui.add_enabled_ui(view.can_control(), |ui| {
+        let progress = view
+            .status
+            .as_ref()
+            .and_then(|s| s.source.replay)
+            .filter(|_| show.source.playback().is_some());
+        if let Some(progress) = progress {
+            transport_ui(ui, &show.source, &progress, &mut command);
+        }
+        ui.separator();
+        ui.label(RichText::new("Feed the stage from").size(20.0).strong());
+        choices_ui(ui, show, view.status.as_ref(), &mut command);
+    });
+}
+
+fn health_ui(ui: &mut egui::Ui, status: &BridgeStatus) {
+    let SourceHealth {
+        name,
+        state,
+        restarts,
+        ..
+    } = &status.source;
+    let (text, color) = match state {
+        SourceState::Starting => (format!("{name}: starting…"), Color32::YELLOW),
+        SourceState::Running => (
+            format!(
+                "{name}: running · {:.1} frames/s · newest frame {:.0} ms old",
+                status.source_frames_per_s, status.newest_frame_age_ms
+            ),
+            TRACKING_GREEN,
+        ),
+        SourceState::Retrying { reason, attempt } => (
+            format!("{name}: not working, trying again (attempt {attempt}): {reason}"),
+            NOT_TRACKING_RED,
+        ),
+        SourceState::Ended => (format!("{name}: played to its end"), Color32::YELLOW),
+    };
+    ui.label(RichText::new(text).size(20.0).color(color));
+    if *restarts > 0 {
+        ui.label(format!("It failed and was opened again {restarts} times."));
+    }
+    ui.label(format!(
+        "Bridge up for {}",
+        duration(status.uptime_s as u64)
+    ));
+}
+
+fn transport_ui(
+    ui: &mut egui::Ui,
+    source: &SourceChoice,
+    progress: &ReplayProgress,
+    command: &mut impl FnMut(Command),
+) {
+    ui.separator();
+    ui.label(format!(
+        "{} of {}{}",
+        duration(progress.position_s as u64),
+        duration(progress.duration_s as u64),
+        if progress.paused { " · paused" } else { "" }
+    ));
+    ui.horizontal_wrapped(|ui| {
+        let (label, transport) = if progress.paused {
+            ("Play", Transport::Play)
+        } else {
+            ("Pause", Transport::Pause)
+        };
+        if ui.button(label).clicked() {
+            command(Command::Transport(transport));
+        }
+        if ui.button("Back to the start").clicked() {
+            command(Command::Transport(Transport::Seek { at_s: 0.0 }));
+        }
+    });
+    let mut at_s = progress.position_s;
+    let seek = ui.add(
+        egui::Slider::new(&mut at_s, 0.0..=progress.duration_s.max(0.1))
+            .show_value(false)
+            .text("position"),
+    );
+    if seek.drag_stopped() || (seek.changed() && !seek.dragged()) {
+        command(Command::Transport(Transport::Seek { at_s }));
+    }
+    let Some((speed, looped)) = source.playback() else {
+        return;
+    };
+    let (mut new_speed, mut new_loop) = (speed, looped);
+    ui.horizontal_wrapped(|ui| {
+        for preset in [0.5, 1.0, 2.0, 4.0] {
+            ui.selectable_value(&mut new_speed, preset, format!("{preset}×"));
+        }
+        ui.toggle_value(&mut new_loop, "Loop");
+    });
+    if (new_speed, new_loop) != (speed, looped) {
+        let with = match source.clone() {
+            SourceChoice::Take { file, .. } => SourceChoice::Take {
+                file,
+                speed: new_speed,
+                looped: new_loop,
+            },
+            SourceChoice::File { path, .. } => SourceChoice::File {
+                path,
+                speed: new_speed,
+                looped: new_loop,
+            },
+            other => other,
+        };
+        command(Command::SetSource(with));
+    }
+}
+
+fn choices_ui(
+    ui: &mut egui::Ui,
+    show: &ShowState,
+    status: Option<&BridgeStatus>,
+    command: &mut impl FnMut(Command),
+) {
+    let current = &show.source;
+    let in_use = |choice: &SourceChoice| current.same_source(choice);
+    ui.horizontal_wrapped(|ui| {
+        let demo = SourceChoice::Demo { seed: 1 };
+        if ui
+            .add_enabled(
+                !matches!(current, SourceChoice::Demo { .. }),
+                egui::Button::new("Demo performers"),
+            )
+            .clicked()
+        {
+            command(Command::SetSource(demo));
+        }
+        if matches!(current, SourceChoice::Demo { .. }) {
+            ui.label(RichText::new("in use").color(TRACKING_GREEN));
+        }
+    });
+
+    let sensors = status.map_or(&[][..], |s| s.sensors.as_slice());
+    for kind in [SensorKind::Kinect2, SensorKind::AzureKinect] {
+        let report = sensors.iter().find(|r| r.kind == kind);
+        sensor_ui(ui, kind, report, current, command);
+    }
+
+    ui.label(RichText::new("Recordings in the takes folder").strong());
+    if show.takes.is_empty() {
+        ui.label("None yet: record one below, or upload a take or a Kinect recording.");
+    }
+    for take in &show.takes {
+        ui.horizontal_wrapped(|ui| {
+            let choice = SourceChoice::Take {
+                file: take.name.clone(),
+                speed: 1.0,
+                looped: true,
+            };
+            let usable = take.problem.is_none() && !in_use(&choice);
+            if ui
+                .add_enabled(usable, egui::Button::new(format!("Replay {}", take.name)))
+                .clicked()
+            {
+                command(Command::SetSource(choice.clone()));
+            }
+            match &take.problem {
+                Some(problem) => {
+                    ui.label(RichText::new(problem).color(NOT_TRACKING_RED));
+                }
+                None if in_use(&choice) => {
+                    ui.label(RichText::new("in use").color(TRACKING_GREEN));
+                }
+                None => {
+                    ui.label(format!(
+                        "{} · {} frames",
+                        duration(take.duration_s as u64),
+                        take.frames
+                    ));
+                }
+            }
+        });
+    }
+}
+
+fn sensor_ui(
+    ui: &mut egui::Ui,
+    kind: SensorKind,
+    report: Option<&SensorReport>,
+    current: &SourceChoice,
+    command: &mut impl FnMut(Command),
+) {
+    let detail_color = match report {
+        Some(r) if r.available => TRACKING_GREEN,
+        _ => Color32::from_gray(170),
+    };
+    let title = match kind {
+        SensorKind::Kinect2 => "Kinect v2",
+        SensorKind::AzureKinect => "Azure Kinect / Femto",
+    };
+    let detail = report.map_or("not looked for yet", |r| r.detail.as_str());
+    ui.label(RichText::new(format!("{title}: {detail}")).color(detail_color));
+    ui.horizontal_wrapped(|ui| match kind {
+        SensorKind::Kinect2 => {
+            let chosen = matches!(current, SourceChoice::Kinect2);
+            // Chosen even when not found: the bridge keeps trying, and takes it when plugged in.
+            if ui
+                .add_enabled(!chosen, egui::Button::new("Use the Kinect v2"))
+                .clicked()
+            {
+                command(Command::SetSource(SourceChoice::Kinect2));
+            }
+            if chosen {
+                ui.label(RichText::new("in use").color(TRACKING_GREEN));
+            }
+        }
+        SensorKind::AzureKinect => {
+            let id = ui.scope_id().with("azure-kinect-choice");
+            let (mut processing, mut device): (ProcessingMode, u32) = match current {
+                SourceChoice::AzureKinect { processing, device } => (*processing, *device),
+                _ => ui
+                    .data(|d| d.get_temp(id))
+                    .unwrap_or((ProcessingMode::Gpu, 0)),
+            };
+            egui::ComboBox::new(("processing", kind as u8), "processing")
+                .selected_text(processing.label())
+                .show_ui(ui, |ui| {
+                    for mode in ProcessingMode::ALL {
+                        ui.selectable_value(&mut processing, mode, mode.label());
+                    }
+                });
+            let devices = report.map_or(0, |r| r.devices.len()).max(1) as u32;
+            egui::ComboBox::new(("device", kind as u8), "sensor")
+                .selected_text(format!("#{device}"))
+                .show_ui(ui, |ui| {
+                    for index in 0..devices.max(device + 1) {
+                        ui.selectable_value(&mut device, index, format!("#{index}"));
+                    }
+                });
+            ui.data_mut(|d| d.insert_temp(id, (processing, device)));
+            let choice = SourceChoice::AzureKinect { processing, device };
+            let chosen = current == &choice;
+            if ui
+                .add_enabled(!chosen, egui::Button::new("Use this sensor"))
+                .clicked()
+            {
+                command(Command::SetSource(choice));
+            }
+            if chosen {
+                ui.label(RichText::new("in use").color(TRACKING_GREEN));
+            }
+        }
+    });
+}
+
+/// `h:mm:ss`.
+pub fn duration(seconds: u64) -> String {
+    format!(
+        "{}:{:02}:{:02}",
+        seconds / 3600,
+        seconds / 60 % 60,
+        seconds % 60
+    )
+}
