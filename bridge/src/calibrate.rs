@@ -109,6 +109,34 @@ impl StageFromSensor {
     }
 }
 
+impl StageFromSensor {
+    /// Where a face looks, in stage space, as the head's world rotation: identity is the
+    /// normalized T-pose's head, facing the audience. The sensor's face rotation is identity for
+    /// a face looking at the sensor, which faces the audience from the front of the stage. In
+    /// mirror mode `None`: a mirror image of a rotation is no rotation (the head follows the
+    /// neck).
+    pub fn transform_face(&self, face_in_sensor: Option<Quat>) -> Option<Quat> {
+        if self.mirror {
+            return None;
+        }
+        // A face looking at the sensor: its rotation in the sensor is identity, in the stage the
+        // sensor's own turn; a normalized head facing +Z is identity.
+        let facing_sensor = Quat::from_rotation_y(PI);
+        face_in_sensor
+            .map(|face| (self.rotation * face * facing_sensor.inverse()).normalize())
+            .filter(|q| q.is_finite())
+    }
+
+    /// The body's hands, left then right, as the stage sees them: swapped in mirror mode.
+    pub fn transform_hands(&self, hands: [shared::Hand; 2]) -> [shared::Hand; 2] {
+        if self.mirror {
+            [hands[1], hands[0]]
+        } else {
+            hands
+        }
+    }
+}
+
 /// The sensor's height, tilt and roll from a floor plane in its camera space (the Kinect SDK's
 /// `FloorClipPlane`: unit normal up from the floor, distance from the sensor).
 pub fn sensor_placement(floor_plane: Vec4) -> Option<SensorPlacement> {

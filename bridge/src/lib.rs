@@ -8,6 +8,7 @@ pub mod calibrate;
 pub mod clients;
 pub mod config;
 pub mod filter;
+pub mod hands;
 pub mod hub;
 pub mod pipeline;
 pub mod pose;
@@ -257,7 +258,8 @@ async fn run_pipeline(
     let mut second_started = Instant::now();
     let mut last_frame_at = Instant::now();
     let mut clock = source::clock::SensorClock::default();
-    let mut tick = tokio::time::interval(Duration::from_millis(100));
+    // While no frame comes, empty ones go out at the usual rate: the stage's fades stay smooth.
+    let mut tick = tokio::time::interval(Duration::from_micros(33_333));
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     loop {
         let raw = tokio::select! {

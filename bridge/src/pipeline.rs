@@ -8,9 +8,18 @@ use shared::{JointId, SLOT_COUNT, SlotFrame, SlotState, StageFrame, StageJoint};
 use crate::calibrate::{Calibration, StageFromSensor};
 use crate::filter::SlotFilters;
 use crate::filter::meter::FilterMeter;
+use crate::hands::HandShaper;
 use crate::pose::PoseSolver;
 use crate::source::{RawFrame, RawJoint};
 use crate::track::{SeenBody, SlotTracker};
+
+/// A body in stage space, as the pipeline uses it.
+struct StageBody {
+    tracking_id: u64,
+    joints: [RawJoint; JointId::COUNT],
+    hands: [shared::Hand; 2],
+    face: Option<glam::Quat>,
+}
 
 /// State carried from frame to frame.
 #[derive(Clone, Debug, Default)]
@@ -24,6 +33,8 @@ pub struct Pipeline {
     /// The floor plane, smoothed: the sensor re-estimates it every frame and it wobbles.
     floor_plane: Option<glam::Vec4>,
     held_poses: [Option<shared::humanoid::HumanoidPose>; SLOT_COUNT],
+    /// Each slot's hands, smoothed from the sensor's hand states.
+    hands: [[HandShaper; 2]; SLOT_COUNT],
     next_seq: u64,
     meter: FilterMeter,
 }
@@ -84,6 +95,7 @@ impl Pipeline {
         }
         self.held = Default::default();
         self.held_poses = Default::default();
+        self.hands = Default::default();
         self.floor_plane = None;
     }
 
@@ -94,6 +106,7 @@ impl Pipeline {
             self.held.swap(a, b);
             self.poses.swap(a, b);
             self.held_poses.swap(a, b);
+            self.hands.swap(a, b);
         }
     }
 
@@ -108,16 +121,21 @@ impl Pipeline {
             });
         }
         let stage_from_sensor = StageFromSensor::new(self.floor_plane, &self.calibration);
-        let bodies: Vec<(u64, [RawJoint; JointId::COUNT])> = raw
+        let bodies: Vec<StageBody> = raw
             .bodies
             .iter()
-            .map(|body| (body.tracking_id, stage_from_sensor.transform_body(body)))
+            .map(|body| StageBody {
+                tracking_id: body.tracking_id,
+                joints: stage_from_sensor.transform_body(body),
+                hands: stage_from_sensor.transform_hands(body.hands),
+                face: stage_from_sensor.transform_face(body.face),
+            })
             .collect();
         let seen: Vec<SeenBody<'_>> = bodies
             .iter()
-            .map(|(tracking_id, joints)| SeenBody {
-                tracking_id: *tracking_id,
-                joints,
+            .map(|body| SeenBody {
+                tracking_id: body.tracking_id,
+                joints: &body.joints,
             })
             .collect();
         let assignment = self.tracker.update(&seen, raw.sensor_time_micros);
@@ -126,18 +144,23 @@ impl Pipeline {
         for (index, slot) in assignment.iter().enumerate() {
             let slot_index = index as u8;
             let joints = match (slot.body.and_then(|i| bodies.get(i)), slot.tracking_id) {
-                (Some((tracking_id, unfiltered)), _) => {
-                    let mut joints = *unfiltered;
+                (Some(body), _) => {
+                    let mut joints = body.joints;
                     if slot.new_performer {
                         self.filters.clear(index);
                         self.poses[index].reset();
+                        self.hands[index] = Default::default();
                     }
-                    self.filters
-                        .apply(index, *tracking_id, &mut joints, raw.sensor_time_micros);
+                    self.filters.apply(
+                        index,
+                        body.tracking_id,
+                        &mut joints,
+                        raw.sensor_time_micros,
+                    );
                     self.meter.observe(
                         index,
-                        *tracking_id,
-                        unfiltered,
+                        body.tracking_id,
+                        &body.joints,
                         &joints,
                         raw.sensor_time_micros,
                     );
@@ -147,8 +170,15 @@ impl Pipeline {
                         state: joint.state,
                     });
                     self.held[index] = Some(joints);
-                    self.held_poses[index] =
-                        Some(self.poses[index].solve_with_orientations(&joints, &orientations));
+                    let mut pose = self.poses[index].solve_body(&joints, &orientations, body.face);
+                    for (shape, (shaper, hand)) in pose
+                        .hands
+                        .iter_mut()
+                        .zip(self.hands[index].iter_mut().zip(body.hands))
+                    {
+                        *shape = shaper.update(hand, raw.sensor_time_micros);
+                    }
+                    self.held_poses[index] = Some(pose);
                     Some(joints)
                 }
                 // Occluded or leaving: the avatar holds its last pose.
@@ -156,6 +186,7 @@ impl Pipeline {
                 (None, None) => {
                     self.filters.clear(index);
                     self.poses[index].reset();
+                    self.hands[index] = Default::default();
                     self.held[index] = None;
                     self.held_poses[index] = None;
                     None
@@ -247,5 +278,62 @@ mod tests {
         };
         let frame = pipeline.process(&empty, 0);
         assert!(frame.slots.iter().all(|s| s.state == SlotState::Empty));
+    }
+
+    #[test]
+    fn the_face_turns_the_head_and_the_hands_close() {
+        use shared::humanoid::HumanoidBone;
+        use shared::{Hand, HandState};
+        let scene = DemoScene::new(5);
+        let mut pipeline = Pipeline::default();
+        let mut frame = StageFrame::empty(0);
+        for i in 0..20 {
+            let mut raw = scene.frame_at(LIVE_START_FRAME + i);
+            for body in &mut raw.bodies {
+                // Turned 30° to the performer's left, as the Kinect's face tracker says it.
+                body.face = Some(glam::Quat::from_rotation_y(30f32.to_radians()));
+                body.hands = [
+                    Hand {
+                        state: HandState::Closed,
+                        confident: true,
+                    },
+                    Hand::default(),
+                ];
+            }
+            frame = pipeline.process(&raw, 0);
+        }
+        let pose = frame.slots[0].pose.unwrap();
+        let head = pose.bone_rotations[HumanoidBone::Head.index()];
+        let neck = pose.bone_rotations[HumanoidBone::Neck.index()];
+        let look = head * glam::Vec3::Z;
+        let body = neck * glam::Vec3::Z;
+        // Stage space: the performer's left is +X; the head looks 30° to the left of the body's
+        // facing at most (the neck leans a little).
+        let turned = look.x.atan2(look.z).to_degrees() - body.x.atan2(body.z).to_degrees();
+        assert!((turned - 30.0).abs() < 12.0, "the head turned {turned:.1}°");
+        assert!(
+            pose.hands[0].grip > 0.95 && pose.hands[1] == shared::humanoid::HandShape::OPEN,
+            "{:?}",
+            pose.hands
+        );
+        // In mirror mode the face is dropped and the hands swap.
+        pipeline.set_calibration(Calibration {
+            mirror: true,
+            ..Calibration::default()
+        });
+        let mut raw = scene.frame_at(LIVE_START_FRAME + 20);
+        for body in &mut raw.bodies {
+            body.hands = [
+                Hand {
+                    state: HandState::Closed,
+                    confident: true,
+                },
+                Hand::default(),
+            ];
+        }
+        let mirrored = pipeline.process(&raw, 0);
+        // The right hand, open so far, starts closing: the left fist is now its own.
+        let hands = mirrored.slots[0].pose.unwrap().hands;
+        assert!(hands[1].grip > 0.2, "{hands:?}");
     }
 }

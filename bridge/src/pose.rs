@@ -73,6 +73,17 @@ impl PoseSolver {
         joints: &[StageJoint; JointId::COUNT],
         orientations: &[Option<Quat>; JointId::COUNT],
     ) -> HumanoidPose {
+        self.solve_body(joints, orientations, None)
+    }
+
+    /// [`Self::solve_with_orientations`], with the head turned as the face tracker says where it
+    /// saw the face (`face`: the head's world rotation in stage space), within 80° of the neck.
+    pub fn solve_body(
+        &mut self,
+        joints: &[StageJoint; JointId::COUNT],
+        orientations: &[Option<Quat>; JointId::COUNT],
+        face: Option<Quat>,
+    ) -> HumanoidPose {
         use HumanoidBone::*;
         use JointId as J;
         let p = |j: JointId| joints[j.index()].position_m;
@@ -201,6 +212,17 @@ impl PoseSolver {
             world[bone.index()] = rotation;
         }
 
+        if let Some(face) = face.filter(|q| q.is_finite()) {
+            let neck = world[Neck.index()];
+            let turn = neck.inverse() * face;
+            let limit = 80f32.to_radians();
+            let (axis, angle) = turn.to_axis_angle();
+            world[Head.index()] = if angle.abs() > limit && axis.is_finite() {
+                neck * Quat::from_axis_angle(axis, limit.copysign(angle))
+            } else {
+                face
+            };
+        }
         if let Some(last) = self.last {
             for (q, previous) in world.iter_mut().zip(last) {
                 if q.dot(previous) < 0.0 {
@@ -217,8 +239,8 @@ impl PoseSolver {
         }
         self.last = Some(world);
         HumanoidPose {
-            hips_position_m: p(J::SpineBase),
             bone_rotations: world,
+            ..HumanoidPose::rest(p(J::SpineBase))
         }
     }
 }

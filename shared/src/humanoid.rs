@@ -154,6 +154,38 @@ impl HumanoidBone {
     }
 }
 
+/// What a hand's fingers do, smoothed: 0..1 each.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct HandShape {
+    /// 0 an open hand, 1 a fist.
+    pub grip: f32,
+    /// How far the index and middle fingers stay out of the fist (the Kinect's "lasso").
+    pub point: f32,
+}
+
+impl HandShape {
+    /// An open hand.
+    pub const OPEN: Self = Self {
+        grip: 0.0,
+        point: 0.0,
+    };
+    /// A fist.
+    pub const FIST: Self = Self {
+        grip: 1.0,
+        point: 0.0,
+    };
+    /// Index and middle finger out, the rest closed.
+    pub const LASSO: Self = Self {
+        grip: 1.0,
+        point: 1.0,
+    };
+
+    /// Whether both values are in 0..1.
+    pub fn is_valid(self) -> bool {
+        (0.0..=1.0).contains(&self.grip) && (0.0..=1.0).contains(&self.point)
+    }
+}
+
 /// A performer's pose, independent of any model.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HumanoidPose {
@@ -162,24 +194,28 @@ pub struct HumanoidPose {
     /// World rotation of each normalized bone, in [`HumanoidBone`] order; identity = T-pose
     /// facing +Z. Consecutive frames stay in one hemisphere (no sign flips).
     pub bone_rotations: [Quat; HumanoidBone::COUNT],
+    /// The left and right hand's fingers (rigs with finger bones curl them).
+    pub hands: [HandShape; 2],
 }
 
 impl HumanoidPose {
-    /// The T-pose at `hips_position_m`.
+    /// The T-pose at `hips_position_m`, hands open.
     pub fn rest(hips_position_m: Vec3) -> Self {
         Self {
             hips_position_m,
             bone_rotations: [Quat::IDENTITY; HumanoidBone::COUNT],
+            hands: [HandShape::OPEN; 2],
         }
     }
 
-    /// Whether every number is finite and every rotation a unit quaternion.
+    /// Whether every number is finite and in range, and every rotation a unit quaternion.
     pub fn is_valid(&self) -> bool {
         self.hips_position_m.is_finite()
             && self
                 .bone_rotations
                 .iter()
                 .all(|q| q.is_finite() && (q.length() - 1.0).abs() < 1e-3)
+            && self.hands.iter().all(|h| h.is_valid())
     }
 }
 

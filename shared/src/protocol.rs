@@ -415,7 +415,7 @@ impl Message for ServerMsg {
             }
             if slot.pose.is_some_and(|pose| !pose.is_valid()) {
                 return Err(DecodeError::Invalid(format!(
-                    "slot {i} has a pose with a non-finite number or a non-unit rotation"
+                    "slot {i} has a pose with a non-finite number, a non-unit rotation or a hand outside 0..1"
                 )));
             }
         }
@@ -456,6 +456,13 @@ mod tests {
                 bone_rotations: std::array::from_fn(|i| {
                     glam::Quat::from_rotation_y(i as f32 * 0.1).normalize()
                 }),
+                hands: [
+                    crate::humanoid::HandShape::FIST,
+                    crate::humanoid::HandShape {
+                        grip: 0.5,
+                        point: 0.25,
+                    },
+                ],
             }),
         };
         frame

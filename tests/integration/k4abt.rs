@@ -304,3 +304,88 @@ async fn wait_for_retry(addr: SocketAddr) -> anyhow::Result<String> {
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
 }
+
+/// Supervision: the sensor fails every other second for ten seconds. A watcher keeps its stream
+/// at about the frame rate the whole time, a dashboard sees the source go from running to
+/// retrying and back, and the bridge's memory stays flat.
+#[tokio::test]
+async fn a_sensor_that_fails_every_other_second_stops_no_one() -> anyhow::Result<()> {
+    let dir = temp_dir("k4abt-flaky");
+    let control = build_double(&dir, 11, "libk4abt.so.1.1")?;
+    let bridge = k4abt_bridge(&dir, ProcessingMode::Cpu).await?;
+    let addr = bridge.local_addr();
+    let mut watcher = connect_as(addr, Role::Preview).await?;
+    let mut dashboard = connect_as(addr, Role::Operator).await?;
+    frame_where(&mut watcher, Duration::from_secs(20), tracking).await?;
+    let rss_before = resident_kib();
+
+    let flipper = tokio::spawn({
+        let control = control.clone();
+        async move {
+            for second in 0..10 {
+                let state = if second % 2 == 0 { "absent" } else { "present" };
+                std::fs::write(&control, state).ok();
+                tokio::time::sleep(Duration::from_secs(1)).await;
+            }
+            std::fs::write(&control, "present").ok();
+        }
+    });
+    let started = Instant::now();
+    let (mut frames, mut states) = (0u32, Vec::<String>::new());
+    let mut last_seq = None;
+    while started.elapsed() < Duration::from_secs(10) {
+        tokio::select! {
+            message = next_msg(&mut watcher) => {
+                if let ServerMsg::Frame(frame) = message? {
+                    assert!(last_seq.is_none_or(|s| frame.seq > s), "the sequence went back");
+                    last_seq = Some(frame.seq);
+                    frames += 1;
+                }
+            }
+            message = next_msg(&mut dashboard) => {
+                if let ServerMsg::Status(status) = message? {
+                    let state = match status.source.state {
+                        shared::source::SourceState::Running => "running",
+                        shared::source::SourceState::Retrying { .. } => "retrying",
+                        _ => "other",
+                    };
+                    if states.last().map(String::as_str) != Some(state) {
+                        states.push(state.to_owned());
+                    }
+                }
+            }
+        }
+    }
+    flipper.await?;
+    let rss_after = resident_kib();
+    let rate = f64::from(frames) / started.elapsed().as_secs_f64();
+    println!(
+        "flaky sensor: {frames} frames in 10 s ({rate:.1}/s) to a watcher; the dashboard saw {states:?}; \
+         resident memory {rss_before} → {rss_after} KiB"
+    );
+    assert!(rate > 20.0, "the watcher got {rate:.1} frames/s");
+    let flips = states.windows(2).filter(|w| w[0] != w[1]).count();
+    assert!(flips >= 3, "the dashboard saw only {states:?}");
+    assert!(
+        rss_after < rss_before + 32 * 1024,
+        "resident memory grew from {rss_before} to {rss_after} KiB"
+    );
+    // And it comes back for good.
+    frame_where(&mut watcher, Duration::from_secs(5), tracking).await?;
+    bridge.shutdown().await?;
+    std::fs::remove_dir_all(&dir).ok();
+    Ok(())
+}
+
+/// This process's resident memory, KiB (Linux).
+fn resident_kib() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|status| {
+            status
+                .lines()
+                .find_map(|l| l.strip_prefix("VmRSS:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        })
+        .unwrap_or(0)
+}

@@ -12,7 +12,7 @@ use image::RgbaImage;
 use integration_tests::{repo_root, test_output_dir};
 use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use shared::avatar::model::AvatarModel;
-use shared::humanoid::{HumanoidBone, HumanoidPose};
+use shared::humanoid::{HandShape, HumanoidBone, HumanoidPose};
 use web::camera::StageCamera;
 use web::render::{AvatarDraw, StageRenderer};
 use web::scene::SceneDraw;
@@ -75,6 +75,15 @@ fn pose() -> HumanoidPose {
     pose
 }
 
+/// The camera of the reference picture: the whole figure.
+fn full_figure() -> StageCamera {
+    StageCamera {
+        eye_m: Vec3::new(0.0, 1.3, 0.6),
+        target_m: Vec3::new(0.0, 0.95, -2.0),
+        fov_y_rad: 45f32.to_radians(),
+    }
+}
+
 /// Renders `model` posed, in `color` times its own textures if `textured`.
 fn render(
     device: wgpu::Device,
@@ -82,6 +91,27 @@ fn render(
     model: &AvatarModel,
     textured: bool,
     color: [f32; 3],
+) -> anyhow::Result<RgbaImage> {
+    render_posed(
+        device,
+        queue,
+        model,
+        textured,
+        color,
+        &pose(),
+        &full_figure(),
+    )
+}
+
+/// Renders `model` in `pose`, seen by `camera`.
+fn render_posed(
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    model: &AvatarModel,
+    textured: bool,
+    color: [f32; 3],
+    pose: &HumanoidPose,
+    camera: &StageCamera,
 ) -> anyhow::Result<RgbaImage> {
     let format = wgpu::TextureFormat::Rgba8UnormSrgb;
     let target = device.create_texture(&wgpu::TextureDescriptor {
@@ -119,7 +149,7 @@ fn render(
             renderer.upload_mesh(m, texture)
         })
         .collect();
-    let palettes = model.palettes(&pose(), 0.9);
+    let palettes = model.palettes(pose, 0.9);
     let avatars: Vec<AvatarDraw<'_>> = palettes
         .iter()
         .zip(&meshes)
@@ -130,11 +160,6 @@ fn render(
             visibility: 1.0,
         })
         .collect();
-    let camera = StageCamera {
-        eye_m: Vec3::new(0.0, 1.3, 0.6),
-        target_m: Vec3::new(0.0, 0.95, -2.0),
-        fov_y_rad: 45f32.to_radians(),
-    };
     let aspect = SIZE.0 as f32 / SIZE.1 as f32;
     renderer.draw(
         &view,
@@ -259,6 +284,74 @@ async fn the_posed_default_avatar_renders_as_the_reference() -> anyhow::Result<(
         share * 100.0,
         reference_path.display(),
         out.display()
+    );
+    Ok(())
+}
+
+/// A closed hand makes a fist: the mannequin's raised right hand seen close up, open, closed
+/// and in the Kinect's lasso (two fingers out). Screenshots in `target/test-output/`.
+#[tokio::test]
+async fn a_closed_hand_makes_a_fist() -> anyhow::Result<()> {
+    let model = AvatarModel::load(&mannequin_glb([0.5; 3]), &|_| None)?;
+    // The raised right forearm's hand is at about (-0.46, 1.7..1.9, -2) in this pose.
+    let close_up = StageCamera {
+        eye_m: Vec3::new(-0.46, 1.78, -1.55),
+        target_m: Vec3::new(-0.46, 1.78, -2.0),
+        fov_y_rad: 30f32.to_radians(),
+    };
+    let mut images = Vec::new();
+    for (name, shape) in [
+        ("open", HandShape::OPEN),
+        ("fist", HandShape::FIST),
+        ("lasso", HandShape::LASSO),
+    ] {
+        let Some((device, queue, _)) = lavapipe().await? else {
+            return Ok(());
+        };
+        let mut posed = pose();
+        posed.hands = [shape; 2];
+        let image = render_posed(
+            device,
+            queue,
+            &model,
+            false,
+            SLOT_COLORS[0],
+            &posed,
+            &close_up,
+        )?;
+        image.save(test_output_dir().join(format!("render-hand-{name}.png")))?;
+        images.push(image);
+    }
+    let figure = |image: &RgbaImage| -> Vec<(u32, u32)> {
+        image
+            .enumerate_pixels()
+            .filter(|(_, _, p)| {
+                let [r, g, b, _] = p.0.map(i16::from);
+                r > 90 && r > g + 40 && r > b + 40
+            })
+            .map(|(x, y, _)| (x, y))
+            .collect()
+    };
+    let top = |pixels: &[(u32, u32)]| pixels.iter().map(|p| p.1).min().unwrap_or(u32::MAX);
+    let (open, fist, lasso) = (figure(&images[0]), figure(&images[1]), figure(&images[2]));
+    // Open, the fingers reach up from the palm; closed they curl down onto it (turning
+    // broadside to the camera): the hand's top comes down. The lasso's two fingers reach up
+    // again.
+    assert!(open.len() > 300, "only {} hand pixels", open.len());
+    assert!(
+        top(&fist) > top(&open) + 8,
+        "the fist's top is at row {}, the open hand's at {}",
+        top(&fist),
+        top(&open)
+    );
+    assert!(top(&lasso) < top(&fist), "the lasso's fingers do not point");
+    println!(
+        "hand close-up: open {} px (top row {}), fist {} px (top row {}), lasso top row {}",
+        open.len(),
+        top(&open),
+        fist.len(),
+        top(&fist),
+        top(&lasso)
     );
     Ok(())
 }

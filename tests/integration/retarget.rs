@@ -423,3 +423,91 @@ fn base_colour_textures_are_decoded() -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// A closed hand makes a fist on every rig with fingers (the mannequin and the three real models
+/// that have them): each finger's tip comes closer to the wrist; the lasso keeps the index and
+/// middle fingers out and curls the others.
+#[test]
+fn closed_hands_make_fists_on_every_rig_with_fingers() -> anyhow::Result<()> {
+    use shared::avatar::fingers::Finger;
+    use shared::humanoid::HandShape;
+    let mut rigs = vec![(
+        "mannequin".to_owned(),
+        Rig::load(&shared::avatar::mannequin::mannequin_glb([0.5; 3]), &|_| {
+            None
+        })?,
+    )];
+    for model in [
+        "RobotExpressive/RobotExpressive.glb",
+        "Cryptovoxels-VRM0/cryptovoxels.vrm",
+        "VRM1-DebugRobot/debug_robot.vrm",
+    ] {
+        let path = repo_root().join("../shared/data/avatars").join(model);
+        if path.is_file() {
+            rigs.push((model.to_owned(), load(&path)?));
+        } else {
+            eprintln!("skipping {model}: {} is not there", path.display());
+        }
+    }
+    let mut report = Vec::new();
+    for (name, rig) in &rigs {
+        let retarget = Retarget::new(rig);
+        let posed = |shape: HandShape| {
+            let mut pose = HumanoidPose::rest(Vec3::ZERO);
+            pose.hands = [shape; 2];
+            let deltas = retarget.deltas(rig, &pose);
+            retarget.posed_positions(rig, &deltas)
+        };
+        let (open, fist, lasso) = (
+            posed(HandShape::OPEN),
+            posed(HandShape::FIST),
+            posed(HandShape::LASSO),
+        );
+        let mut fingers = 0;
+        for (side, hand) in [(0, HumanoidBone::LeftHand), (1, HumanoidBone::RightHand)] {
+            let wrist =
+                rig.humanoid[hand.index()].ok_or_else(|| anyhow::anyhow!("{name}: no hand"))?;
+            for (f, finger) in Finger::ALL.into_iter().enumerate() {
+                let chain: Vec<usize> = rig.fingers[side][f].iter().flatten().copied().collect();
+                let Some(&last) = chain.last() else { continue };
+                if chain.len() < 2 {
+                    continue;
+                }
+                // The tip: past the last joint where the rig has a node there. A finger folds
+                // toward the wrist; the thumb folds across the palm, toward the little finger.
+                let tip = rig.nodes[last].children.first().copied().unwrap_or(last);
+                let knuckle = |f: usize| rig.fingers[side][f][0];
+                let toward = if finger == Finger::Thumb {
+                    knuckle(4).or(knuckle(3)).unwrap_or(wrist)
+                } else {
+                    wrist
+                };
+                let reach = |positions: &[Vec3]| positions[tip].distance(positions[toward]);
+                let (o, c, l) = (reach(&open), reach(&fist), reach(&lasso));
+                let closes = if finger == Finger::Thumb { 0.97 } else { 0.85 };
+                // Thumbs sit every which way on third-party rigs (off the forearm, pointing
+                // down): their fold is checked on the mannequin, whose thumb is the VRM T-pose's.
+                if finger == Finger::Thumb && name != "mannequin" {
+                    continue;
+                }
+                assert!(
+                    c < o * closes,
+                    "{name} {finger:?} side {side}: open {o:.3}, fist {c:.3}"
+                );
+                if matches!(finger, Finger::Index | Finger::Middle) {
+                    assert!(
+                        (l - o).abs() < o * 0.03,
+                        "{name} {finger:?}: the lasso keeps it out ({o:.3} vs {l:.3})"
+                    );
+                } else if finger != Finger::Thumb {
+                    assert!(l < o * closes, "{name} {finger:?}: the lasso curls it");
+                }
+                fingers += 1;
+            }
+        }
+        assert!(fingers >= 6, "{name}: only {fingers} fingers found");
+        report.push(format!("{name}: {fingers} fingers curl"));
+    }
+    println!("fists: {}", report.join("; "));
+    Ok(())
+}

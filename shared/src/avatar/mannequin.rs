@@ -1,6 +1,6 @@
 //! The default avatar: a rigged mannequin made by this code, written as a real `.glb` that the
-//! loader reads like any other model. T-pose facing +Z, 1.75 m, VRM humanoid bone names, one box
-//! per bone skinned rigidly to it, in one of six slot colours.
+//! loader reads like any other model. T-pose facing +Z, 1.75 m, VRM humanoid bone names (fingers
+//! too, so it makes a fist), one box per bone skinned rigidly to it, in one of six slot colours.
 
 use crate::humanoid::HumanoidBone;
 use glam::{Mat4, Vec3};
@@ -16,12 +16,109 @@ pub const SLOT_COLORS: [[f32; 3]; 6] = [
     [0.08, 0.70, 0.70],
 ];
 
-/// Bind position of each bone's head, and the half extents of its box (x, z) — the box runs from
-/// the bone's head to its tail.
-fn skeleton() -> Vec<(HumanoidBone, Vec3, Vec3, f32)> {
+/// One bone of the mannequin and its box, which runs from the bone's head to its tail.
+struct BoneBox {
+    name: String,
+    /// Index of the parent in the list.
+    parent: Option<usize>,
+    head: Vec3,
+    tail: Vec3,
+    half_thickness: f32,
+}
+
+/// The bones: the humanoid ones, then five fingers of three joints on each hand.
+fn skeleton() -> Vec<BoneBox> {
+    let mut bones: Vec<BoneBox> = humanoid_bones()
+        .into_iter()
+        .map(|(bone, head, tail, half_thickness)| BoneBox {
+            name: bone.vrm_name().to_owned(),
+            parent: None,
+            head,
+            tail,
+            half_thickness,
+        })
+        .collect();
+    let humanoid = humanoid_bones();
+    for (i, (bone, ..)) in humanoid.iter().enumerate() {
+        bones[i].parent = bone
+            .parent()
+            .and_then(|p| humanoid.iter().position(|(b, ..)| *b == p));
+    }
+    for (side, hand, x) in [
+        ("left", HumanoidBone::LeftHand, 1.0f32),
+        ("right", HumanoidBone::RightHand, -1.0),
+    ] {
+        let hand_index = humanoid.iter().position(|(b, ..)| *b == hand);
+        // (finger, base, direction, joint lengths, half thickness); the palm faces down and the
+        // thumb forward, as in the VRM T-pose.
+        let fingers = [
+            (
+                "Thumb",
+                Vec3::new(0.735, 1.415, 0.03),
+                Vec3::new(0.55, -0.1, 0.83),
+                [0.03, 0.026, 0.022],
+                0.0095,
+            ),
+            (
+                "Index",
+                Vec3::new(0.79, 1.42, 0.027),
+                Vec3::X,
+                [0.03, 0.022, 0.018],
+                0.0085,
+            ),
+            (
+                "Middle",
+                Vec3::new(0.79, 1.42, 0.009),
+                Vec3::X,
+                [0.034, 0.024, 0.019],
+                0.0085,
+            ),
+            (
+                "Ring",
+                Vec3::new(0.79, 1.42, -0.009),
+                Vec3::X,
+                [0.031, 0.022, 0.018],
+                0.0085,
+            ),
+            (
+                "Little",
+                Vec3::new(0.785, 1.42, -0.026),
+                Vec3::X,
+                [0.024, 0.017, 0.015],
+                0.0075,
+            ),
+        ];
+        for (finger, base, direction, lengths, half_thickness) in fingers {
+            let joints = if finger == "Thumb" {
+                ["Metacarpal", "Proximal", "Distal"]
+            } else {
+                ["Proximal", "Intermediate", "Distal"]
+            };
+            let mirror = Vec3::new(x, 1.0, 1.0);
+            let direction = (direction * mirror).normalize_or_zero();
+            let mut head = base * mirror;
+            let mut parent = hand_index;
+            for (joint, length) in joints.iter().zip(lengths) {
+                let tail = head + direction * length;
+                bones.push(BoneBox {
+                    name: format!("{side}{finger}{joint}"),
+                    parent,
+                    head,
+                    tail,
+                    half_thickness,
+                });
+                parent = Some(bones.len() - 1);
+                head = tail;
+            }
+        }
+    }
+    bones
+}
+
+/// The humanoid bones: head position, tail position, half thickness.
+fn humanoid_bones() -> Vec<(HumanoidBone, Vec3, Vec3, f32)> {
     use HumanoidBone::*;
     let v = Vec3::new;
-    // (bone, head position, tail position, half thickness)
     vec![
         (Hips, v(0.0, 0.95, 0.0), v(0.0, 1.08, 0.0), 0.13),
         (Spine, v(0.0, 1.08, 0.0), v(0.0, 1.25, 0.0), 0.12),
@@ -31,7 +128,7 @@ fn skeleton() -> Vec<(HumanoidBone, Vec3, Vec3, f32)> {
         (LeftShoulder, v(0.03, 1.42, 0.0), v(0.18, 1.42, 0.0), 0.05),
         (LeftUpperArm, v(0.18, 1.42, 0.0), v(0.46, 1.42, 0.0), 0.045),
         (LeftLowerArm, v(0.46, 1.42, 0.0), v(0.71, 1.42, 0.0), 0.04),
-        (LeftHand, v(0.71, 1.42, 0.0), v(0.86, 1.42, 0.0), 0.035),
+        (LeftHand, v(0.71, 1.42, 0.0), v(0.79, 1.42, 0.0), 0.035),
         (
             RightShoulder,
             v(-0.03, 1.42, 0.0),
@@ -50,7 +147,7 @@ fn skeleton() -> Vec<(HumanoidBone, Vec3, Vec3, f32)> {
             v(-0.71, 1.42, 0.0),
             0.04,
         ),
-        (RightHand, v(-0.71, 1.42, 0.0), v(-0.86, 1.42, 0.0), 0.035),
+        (RightHand, v(-0.71, 1.42, 0.0), v(-0.79, 1.42, 0.0), 0.035),
         (LeftUpperLeg, v(0.09, 0.92, 0.0), v(0.09, 0.50, 0.0), 0.07),
         (LeftLowerLeg, v(0.09, 0.50, 0.0), v(0.09, 0.08, 0.0), 0.055),
         (LeftFoot, v(0.09, 0.08, 0.0), v(0.09, 0.03, 0.18), 0.045),
@@ -84,7 +181,8 @@ pub fn mannequin_glb(color: [f32; 3]) -> Vec<u8> {
     let mut joints: Vec<[u16; 4]> = Vec::new();
     let mut weights: Vec<[f32; 4]> = Vec::new();
     let mut indices: Vec<u16> = Vec::new();
-    for (joint, (_, head, tail, half)) in bones.iter().enumerate() {
+    for (joint, bone) in bones.iter().enumerate() {
+        let (head, tail, half) = (&bone.head, &bone.tail, &bone.half_thickness);
         // A box from head to tail: its long axis along the bone, `half` thick either side.
         let axis = *tail - *head;
         let along = axis.normalize_or_zero();
@@ -149,7 +247,7 @@ pub fn mannequin_glb(color: [f32; 3]) -> Vec<u8> {
             });
     let inverse_binds: Vec<[f32; 16]> = bones
         .iter()
-        .map(|(_, head, _, _)| Mat4::from_translation(-*head).to_cols_array())
+        .map(|bone| Mat4::from_translation(-bone.head).to_cols_array())
         .collect();
     let position_view = push_view(bytemuck::cast_slice(&positions), Some(34962));
     let normal_view = push_view(bytemuck::cast_slice(&normals), Some(34962));
@@ -162,26 +260,22 @@ pub fn mannequin_glb(color: [f32; 3]) -> Vec<u8> {
     // Nodes: 0 = the mesh, 1.. = the bones, each parented to its humanoid parent, translations
     // relative to it.
     let mut nodes = vec![json!({"name": "mannequin", "mesh": 0, "skin": 0})];
-    let index_of = |bone: HumanoidBone| bones.iter().position(|(b, ..)| *b == bone);
-    for (bone, head, _, _) in &bones {
-        let parent_head = bone
-            .parent()
-            .and_then(index_of)
-            .map_or(Vec3::ZERO, |p| bones[p].1);
+    for (index, bone) in bones.iter().enumerate() {
+        let parent_head = bone.parent.map_or(Vec3::ZERO, |p| bones[p].head);
         let children: Vec<usize> = bones
             .iter()
             .enumerate()
-            .filter(|(_, (b, ..))| b.parent() == Some(*bone))
+            .filter(|(_, b)| b.parent == Some(index))
             .map(|(i, _)| i + 1)
             .collect();
         let mut node =
-            json!({"name": bone.vrm_name(), "translation": (*head - parent_head).to_array()});
+            json!({"name": bone.name, "translation": (bone.head - parent_head).to_array()});
         if !children.is_empty() {
             node["children"] = json!(children);
         }
         nodes.push(node);
     }
-    let hips_node = 1 + index_of(HumanoidBone::Hips).unwrap_or(0);
+    let hips_node = 1 + bones.iter().position(|b| b.parent.is_none()).unwrap_or(0);
     let document = json!({
         "asset": {"version": "2.0", "generator": "Kehastus mannequin"},
         "scene": 0,
@@ -245,6 +339,12 @@ mod tests {
             .map(|n| n.bind_position())
             .unwrap_or_default();
         assert!(hand.distance(Vec3::new(0.71, 1.42, 0.0)) < 1e-5, "{hand}");
+        // Fingers, three joints each, on both hands.
+        assert!(
+            rig.fingers.iter().flatten().flatten().all(Option::is_some),
+            "{:?}",
+            rig.fingers
+        );
     }
 
     #[test]

@@ -280,9 +280,11 @@ mod tests {
         let meshes = set.meshes;
         assert_eq!(meshes.len(), 1);
         let mesh = &meshes[0];
-        assert_eq!(mesh.joint_nodes.len(), 19);
-        assert_eq!(mesh.vertices.len(), 19 * 24);
-        assert_eq!(mesh.indices.len(), 19 * 36);
+        // The 19 humanoid bones and 15 finger joints on each hand.
+        let bones = 19 + 2 * 15;
+        assert_eq!(mesh.joint_nodes.len(), bones);
+        assert_eq!(mesh.vertices.len(), bones * 24);
+        assert_eq!(mesh.indices.len(), bones * 36);
         assert_eq!(mesh.base_color[..3], SLOT_COLORS[1]);
     }
 

@@ -19,6 +19,7 @@ use crate::JointId;
 use crate::humanoid::{HumanoidBone, HumanoidPose};
 use glam::{Mat3, Mat4, Quat, Vec3};
 
+use super::fingers::{self, Finger};
 use super::rig::Rig;
 
 /// What the retarget knows of a rig, computed once per model.
@@ -33,6 +34,18 @@ pub struct Retarget {
     order: Vec<usize>,
     /// Upper plus lower leg in the bind pose, model units.
     pub leg_length: f32,
+    /// For each finger joint node: its hand (0 left, 1 right), finger, joint from the hand, and
+    /// the axis it bends about toward the palm, model space.
+    finger_joints: Vec<Option<FingerJoint>>,
+}
+
+/// A finger joint of the rig, and how it bends.
+#[derive(Clone, Copy, Debug)]
+struct FingerJoint {
+    hand: usize,
+    finger: Finger,
+    segment: usize,
+    axis: Vec3,
 }
 
 fn child_bone(bone: HumanoidBone) -> Option<HumanoidBone> {
@@ -162,6 +175,7 @@ impl Retarget {
             .filter(|l| *l > 1e-6)
             .unwrap_or(1.0);
 
+        let finger_joints = finger_joints(rig, facing, &corrections);
         Self {
             facing,
             corrections,
@@ -169,6 +183,7 @@ impl Retarget {
             parents,
             order,
             leg_length,
+            finger_joints,
         }
     }
 
@@ -194,7 +209,18 @@ impl Retarget {
                     (self.facing * world * inverse_facing * self.corrections[bone.index()])
                         .normalize()
                 }
-                None => self.parents[node].map_or(Quat::IDENTITY, |p| deltas[p]),
+                None => {
+                    let carried = self.parents[node].map_or(Quat::IDENTITY, |p| deltas[p]);
+                    match self.finger_joints.get(node).copied().flatten() {
+                        // The bend, in the bind pose's frame, before the hand's own turn.
+                        Some(joint) => {
+                            let shape = pose.hands[joint.hand];
+                            let angle = fingers::bend_rad(shape, joint.finger, joint.segment);
+                            (carried * Quat::from_axis_angle(joint.axis, angle)).normalize()
+                        }
+                        None => carried,
+                    }
+                }
             };
         }
         deltas
@@ -237,6 +263,72 @@ impl Retarget {
             })
             .collect()
     }
+}
+
+/// Each finger joint node and how it bends toward the palm: about the axis across its own
+/// direction and the palm's normal (the T-pose's palms face down, turned as the rig's hand is).
+fn finger_joints(
+    rig: &Rig,
+    facing: Quat,
+    corrections: &[Quat; HumanoidBone::COUNT],
+) -> Vec<Option<FingerJoint>> {
+    let mut joints = vec![None; rig.nodes.len()];
+    for (hand, bone) in [(0, HumanoidBone::LeftHand), (1, HumanoidBone::RightHand)] {
+        // The palm's normal, from the rig where it can tell: across the knuckles (index to
+        // little finger) and along the hand; else the T-pose's palm down, turned as the rig's
+        // hand is (its correction undone).
+        let base = |finger: usize| {
+            rig.fingers[hand][finger]
+                .iter()
+                .flatten()
+                .next()
+                .map(|&n| rig.nodes[n].bind_position())
+        };
+        let wrist = rig.node(bone).map(|n| n.bind_position());
+        let knuckles = base(1).zip(base(4).or(base(3)));
+        let from_rig = knuckles.zip(wrist).and_then(|((index, little), wrist)| {
+            let along = ((index + little) * 0.5 - wrist).try_normalize()?;
+            let across = little - index;
+            let normal = across.cross(along);
+            (if hand == 0 { normal } else { -normal }).try_normalize()
+        });
+        let palm = from_rig
+            .unwrap_or_else(|| corrections[bone.index()].inverse() * (facing * Vec3::NEG_Y));
+        for (finger_index, finger) in Finger::ALL.into_iter().enumerate() {
+            let chain = rig.fingers[hand][finger_index];
+            for segment in 0..3 {
+                let Some(node) = chain[segment] else {
+                    continue;
+                };
+                let here = rig.nodes[node].bind_position();
+                let next = chain
+                    .get(segment + 1)
+                    .copied()
+                    .flatten()
+                    .or_else(|| rig.nodes[node].children.first().copied())
+                    .map(|n| rig.nodes[n].bind_position());
+                let from_parent = rig.nodes[node]
+                    .parent
+                    .map(|p| here - rig.nodes[p].bind_position());
+                let direction = next
+                    .map(|n| n - here)
+                    .or(from_parent)
+                    .and_then(Vec3::try_normalize);
+                let Some(axis) = direction.and_then(|d| d.cross(palm).try_normalize()) else {
+                    continue;
+                };
+                if let Some(slot) = joints.get_mut(node) {
+                    *slot = Some(FingerJoint {
+                        hand,
+                        finger,
+                        segment,
+                        axis,
+                    });
+                }
+            }
+        }
+    }
+    joints
 }
 
 /// The performer's leg length (hip to knee to ankle, mean of both sides) from stage joints.

@@ -46,6 +46,8 @@ pub struct Rig {
     pub humanoid: [Option<usize>; HumanoidBone::COUNT],
     /// How the humanoid bones were found.
     pub mapping: MappingSource,
+    /// The finger joints, where the rig has them.
+    pub fingers: super::fingers::FingerMap,
 }
 
 /// Resolves a buffer URI that is not inside the file (an external `.bin`); `None` if unknown.
@@ -161,10 +163,12 @@ impl Rig {
             }
         }
         let (humanoid, mapping) = humanoid_map::map(document, &nodes)?;
+        let fingers = super::fingers::map(document, &nodes, &humanoid);
         Ok(Self {
             nodes,
             humanoid,
             mapping,
+            fingers,
         })
     }
 

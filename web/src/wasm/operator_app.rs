@@ -173,6 +173,10 @@ impl OperatorApp {
                 ),
                 ("lastSeq", JsValue::from_f64(last_seq)),
                 ("repaints", JsValue::from_f64(repaints as f64)),
+                (
+                    "statusReceived",
+                    JsValue::from_bool(self.view.status.is_some()),
+                ),
                 // The layout's scale and size: points must be CSS pixels at any pixel ratio.
                 (
                     "pixelsPerPoint",

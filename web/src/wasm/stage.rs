@@ -390,6 +390,18 @@ impl StageApp {
                 frame.slots.iter().filter(|s| s.joints.is_some()).count()
             });
             let seq = self.link.latest.as_ref().map_or(-1.0, |f| f.seq as f64);
+            // Who is on which slot: the performers the source sees.
+            let slot_ids = self.link.latest.as_ref().map_or_else(String::new, |frame| {
+                frame
+                    .slots
+                    .iter()
+                    .map(|s| {
+                        s.tracking_id
+                            .map_or_else(|| "-".to_owned(), |id| id.to_string())
+                    })
+                    .collect::<Vec<_>>()
+                    .join(",")
+            });
             page::export(
                 "kehastusStage",
                 &[
@@ -410,6 +422,7 @@ impl StageApp {
                         JsValue::from_f64(f64::from(c.received_per_s)),
                     ),
                     ("lastSeq", JsValue::from_f64(seq)),
+                    ("slotIds", JsValue::from_str(&slot_ids)),
                     ("occupiedSlots", JsValue::from_f64(occupied as f64)),
                     ("cubes", JsValue::from_f64(draw.cubes.len() as f64)),
                     ("avatars", JsValue::from_f64(c.avatars_drawn as f64)),

@@ -107,7 +107,7 @@ impl std::fmt::Display for NotFound {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{} not found (looked in: {})",
+            "{} not found: {}",
             self.names.join(" or "),
             self.tried.join("; ")
         )
@@ -121,20 +121,37 @@ fn load_first(
     dirs: &[PathBuf],
 ) -> Result<(PathBuf, libloading::Library), NotFound> {
     let mut tried = Vec::new();
-    let candidates = dirs
-        .iter()
-        .flat_map(|dir| names.iter().map(move |name| dir.join(name)))
-        .chain(names.iter().map(PathBuf::from));
-    for path in candidates {
-        if path.components().count() > 1 && !path.exists() {
-            tried.push(format!("{}: no such file", path.display()));
-            continue;
+    let mut empty_dirs = Vec::new();
+    for dir in dirs {
+        let present: Vec<PathBuf> = names
+            .iter()
+            .map(|n| dir.join(n))
+            .filter(|p| p.exists())
+            .collect();
+        if present.is_empty() {
+            empty_dirs.push(dir.display().to_string());
         }
-        match open_library(&path) {
-            Ok(library) => return Ok((path, library)),
-            Err(err) => tried.push(format!("{}: {err}", path.display())),
+        for path in present {
+            match open_library(&path) {
+                Ok(library) => return Ok((path, library)),
+                Err(err) => tried.push(format!("{} would not load: {err}", path.display())),
+            }
         }
     }
+    if !empty_dirs.is_empty() {
+        tried.insert(0, format!("not in {}", empty_dirs.join(", ")));
+    }
+    let mut system = Vec::new();
+    for name in names {
+        match open_library(Path::new(name)) {
+            Ok(library) => return Ok((PathBuf::from(name), library)),
+            Err(err) => system.push(err.to_string()),
+        }
+    }
+    tried.push(format!(
+        "not on the system's library path ({})",
+        system.first().map_or("", String::as_str)
+    ));
     Err(NotFound {
         names: names.iter().map(|n| (*n).to_owned()).collect(),
         tried,

@@ -1,0 +1,147 @@
+//! The operator switches the source from the tablet: in one headless Chromium the dashboard's
+//! Source panel is opened and "Replay crowd.take" pressed where the native layout says they are;
+//! in another the stage, which drew the demo performers, draws the crowd's six.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use integration_tests::chromium::Chromium;
+use integration_tests::{
+    api_state, connect_with_token, next_msg, spawn_bridge_with, temp_dir, test_output_dir,
+};
+use serde_json::json;
+use shared::source::SourceChoice;
+use shared::{Role, ServerMsg};
+use web::operator::{LinkStatus, OperatorView, Panel, dashboard_ui};
+
+use crate::browser::{decode, prerequisites};
+
+const TABLET: egui::Vec2 = egui::vec2(1024.0, 768.0);
+
+/// A click at `at`: move, then press and release together, then the repaints that show it.
+async fn click(chromium: &mut Chromium, at: egui::Pos2) -> anyhow::Result<()> {
+    let event = |kind: &str| json!({"type": kind, "x": at.x, "y": at.y, "button": "left", "buttons": 1, "clickCount": 1});
+    chromium
+        .call(
+            "Input.dispatchMouseEvent",
+            json!({"type": "mouseMoved", "x": at.x, "y": at.y}),
+        )
+        .await?;
+    chromium
+        .wait_for_growth("kehastusOperator.repaints", 2.0, Duration::from_secs(10))
+        .await?;
+    chromium
+        .call_all(&[
+            ("Input.dispatchMouseEvent", event("mousePressed")),
+            ("Input.dispatchMouseEvent", event("mouseReleased")),
+        ])
+        .await?;
+    chromium
+        .wait_for_growth("kehastusOperator.repaints", 3.0, Duration::from_secs(10))
+        .await?;
+    Ok(())
+}
+
+#[tokio::test]
+async fn the_tablet_switches_the_stage_to_a_take() -> anyhow::Result<()> {
+    let Some(binary) = prerequisites()? else {
+        return Ok(());
+    };
+    let data = temp_dir("browser-source");
+    std::fs::create_dir_all(data.join("takes"))?;
+    bridge::take::write(
+        &data.join("takes").join("crowd.take"),
+        &bridge::source::demo::DemoScene::new(1).crowd_frames(900),
+    )?;
+    let bridge = spawn_bridge_with(SocketAddr::from(([127, 0, 0, 1], 0)), data).await?;
+    let addr = bridge.local_addr();
+    let token = bridge.token().to_owned();
+    let base = format!("http://{addr}");
+
+    let mut stage = Chromium::launch(&binary).await?;
+    stage.navigate(&format!("{base}/")).await?;
+    let demo_ids = stage
+        .wait_for(
+            "window.kehastusStage && kehastusStage.avatars >= 2 && kehastusStage.slotIds",
+            Duration::from_secs(60),
+        )
+        .await?;
+
+    let mut operator = Chromium::launch(&binary).await?;
+    operator
+        .call(
+            "Emulation.setDeviceMetricsOverride",
+            json!({"width": TABLET.x, "height": TABLET.y, "deviceScaleFactor": 1, "mobile": false}),
+        )
+        .await?;
+    operator
+        .navigate(&format!("{base}/operator?token={token}"))
+        .await?;
+    operator
+        .wait_for(
+            "window.kehastusOperator && kehastusOperator.access === 'control' \
+             && kehastusOperator.framesSinceConnect > 0 && kehastusOperator.statusReceived",
+            Duration::from_secs(60),
+        )
+        .await?;
+
+    // Where the tab and the button are: the same dashboard, with the bridge's own status.
+    let (mut ws, _, _) = connect_with_token(addr, Role::Operator, Some(&token)).await?;
+    let status = tokio::time::timeout(Duration::from_secs(10), async {
+        loop {
+            if let ServerMsg::Status(status) = next_msg(&mut ws).await? {
+                return anyhow::Ok(status);
+            }
+        }
+    })
+    .await??;
+    let view = OperatorView {
+        link: LinkStatus::Connected,
+        access: Some(shared::protocol::Access::Control),
+        show: Some(api_state(addr).await?),
+        status: Some(status),
+        bridge_version: Some(env!("CARGO_PKG_VERSION").to_owned()),
+        frames_per_s: 30.0,
+        ..OperatorView::default()
+    };
+    let mut layout = Harness::builder().with_size(TABLET).build_ui_state(
+        |ui, (view, panel): &mut (OperatorView, Panel)| {
+            dashboard_ui(ui, view, panel);
+        },
+        (view, Panel::Slots),
+    );
+    let tab = layout.get_by_label("Source & recording").rect();
+    layout.get_by_label("Source & recording").click();
+    layout.run();
+    let replay = layout.get_by_label("Replay crowd.take").rect();
+
+    click(&mut operator, tab.center()).await?;
+    click(&mut operator, replay.center()).await?;
+    let shot = decode(&operator.screenshot().await?)?;
+    shot.save(test_output_dir().join("operator-source-switched.png"))?;
+    let source = api_state(addr).await?.source;
+    assert!(
+        matches!(&source, SourceChoice::Take { file, .. } if file == "crowd.take"),
+        "the dashboard's click chose {source:?} (see operator-source-switched.png)"
+    );
+
+    // The stage draws the take's six performers, who are not the demo's.
+    let crowd_ids = stage
+        .wait_for(
+            "kehastusStage.occupiedSlots === 6 && kehastusStage.avatars >= 5 && kehastusStage.slotIds",
+            Duration::from_secs(40),
+        )
+        .await?;
+    assert_ne!(
+        crowd_ids, demo_ids,
+        "the stage still shows the demo's performers"
+    );
+    let shot = decode(&stage.screenshot().await?)?;
+    shot.save(test_output_dir().join("stage-source-switched.png"))?;
+    println!("source switched from the tablet: stage ids {demo_ids} → {crowd_ids}");
+    stage.close().await;
+    operator.close().await;
+    bridge.shutdown().await
+}
