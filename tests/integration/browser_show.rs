@@ -216,25 +216,32 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
                 operator.console()
             )
         })?;
-    // The new model is ready; slot 1's performer may be off stage at this moment of the demo's
-    // loop: wait until the stage draws slot 1, then a few frames more, before the shot.
-    stage
-        .wait_for(
-            "kehastusStage.drawnSlots.split(',').includes('0')",
-            Duration::from_secs(40),
-        )
-        .await?;
-    stage
-        .wait_for_growth("kehastusStage.framesDrawn", 5.0, Duration::from_secs(20))
-        .await?;
-    let after = decode(&stage.screenshot().await?)?;
+    // The new model is ready; slot 1's performer may be off stage, or fading, at this moment of
+    // the demo's loop: wait until the stage draws slot 1 fully shown, then until its pink is on
+    // screen (a loaded machine composites the page late).
+    let shown = "kehastusStage.drawnSlots.split(',').includes('0') \
+                 && Number(kehastusStage.slotVisibility.split(',')[0]) > 0.9";
+    stage.wait_for(shown, Duration::from_secs(40)).await?;
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(20);
+    let (after, pink) = loop {
+        stage
+            .wait_for_growth("kehastusStage.framesDrawn", 3.0, Duration::from_secs(20))
+            .await?;
+        let shot = decode(&stage.screenshot().await?)?;
+        let pink = pixels_of(&shot, PINK);
+        if pink > 300 || tokio::time::Instant::now() >= deadline {
+            break (shot, pink);
+        }
+    };
     after.save(test_output_dir().join("stage-show-changed.png"))?;
-    let pink = pixels_of(&after, PINK);
     let slot_2 = pixels_of(&after, SLOT_COLORS[1]);
     let slot_2_before = pixels_of(&before, SLOT_COLORS[1]);
+    let page = stage
+        .eval("[kehastusStage.drawnSlots, kehastusStage.slotVisibility].join(' / ')")
+        .await?;
     assert!(
         pink > 300,
-        "slot 1 in its new model: only {pink} pink pixels"
+        "slot 1 in its new model: only {pink} pink pixels (drawn / visibility: {page})"
     );
     assert!(
         slot_2 < 50,

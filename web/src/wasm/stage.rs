@@ -390,6 +390,14 @@ impl StageApp {
                 frame.slots.iter().filter(|s| s.joints.is_some()).count()
             });
             let seq = self.link.latest.as_ref().map_or(-1.0, |f| f.seq as f64);
+            let slot_visibility = self.link.latest.as_ref().map_or_else(String::new, |frame| {
+                frame
+                    .slots
+                    .iter()
+                    .map(|s| format!("{:.2}", s.visibility))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            });
             // Who is on which slot: the performers the source sees.
             let slot_ids = self.link.latest.as_ref().map_or_else(String::new, |frame| {
                 frame
@@ -423,6 +431,7 @@ impl StageApp {
                     ),
                     ("lastSeq", JsValue::from_f64(seq)),
                     ("slotIds", JsValue::from_str(&slot_ids)),
+                    ("slotVisibility", JsValue::from_str(&slot_visibility)),
                     ("occupiedSlots", JsValue::from_f64(occupied as f64)),
                     ("cubes", JsValue::from_f64(draw.cubes.len() as f64)),
                     ("avatars", JsValue::from_f64(c.avatars_drawn as f64)),
