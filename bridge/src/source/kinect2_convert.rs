@@ -317,6 +317,10 @@ mod tests {
             "{} angles, median {median:.1}°, p90 {p90:.1}°",
             angles.len()
         );
+        println!(
+            "Kinectron: orientation +Y against the bone over {} joints: median {median:.2}°, p90 {p90:.2}°",
+            angles.len()
+        );
         let states: Vec<(i64, i64)> = elements
             .iter()
             .filter(|e| e["tracked"] == true)
