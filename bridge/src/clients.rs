@@ -24,6 +24,9 @@ pub struct ClientInfo {
     pub frames_skipped: u64,
 }
 
+/// The most clients a status lists.
+pub const MAX_LISTED: usize = 64;
+
 /// All clients connected now. Cheap to clone.
 #[derive(Clone, Debug, Default)]
 pub struct Clients {
@@ -76,11 +79,23 @@ impl Clients {
         self.lock().clients.remove(&id);
     }
 
-    /// Every client, in connection order.
+    /// How many clients are connected.
+    pub fn count(&self) -> usize {
+        self.lock().clients.len()
+    }
+
+    /// The clients to list, at most [`MAX_LISTED`]: stages and dashboards first (the ones the
+    /// operator looks after), then the others, each in connection order. A crowd of previews
+    /// cannot make every dashboard's status (or `/healthz`) huge.
     pub fn summaries(&self) -> Vec<ClientSummary> {
-        self.lock()
-            .clients
-            .iter()
+        let registry = self.lock();
+        let mut listed: Vec<(&u64, &ClientInfo)> = registry.clients.iter().collect();
+        listed.sort_by_key(|(id, client)| {
+            (!matches!(client.role, Role::Stage | Role::Operator), **id)
+        });
+        listed
+            .into_iter()
+            .take(MAX_LISTED)
             .map(|(&id, client)| ClientSummary {
                 id,
                 role: client.role,

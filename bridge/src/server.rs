@@ -2,7 +2,8 @@
 //! the model library, `/api/state` the show as JSON, `POST /api/models` uploads, `/healthz`, and
 //! the static files of `www/`. The file servers cannot leave their folders.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
@@ -74,6 +75,7 @@ impl AppState {
                 .map_or(f32::MAX, |f| f.published_at.elapsed().as_secs_f32() * 1e3),
             uptime_s: self.started_at.elapsed().as_secs_f32(),
             clients: self.clients.summaries(),
+            clients_total: u32::try_from(self.clients.count()).unwrap_or(u32::MAX),
             filter: pipeline.filter,
             sensor: pipeline.sensor,
         }
@@ -88,8 +90,8 @@ impl AppState {
 
 /// The whole HTTP router, serving static files from `www_dir`.
 pub fn router(state: AppState, www_dir: PathBuf) -> Router {
-    let static_files = ServeDir::new(&www_dir).append_index_html_on_directories(false);
-    let models = ServeDir::new(state.show.models_dir()).append_index_html_on_directories(false);
+    let static_files = plain_files(&www_dir);
+    let models = plain_files(state.show.models_dir());
     Router::new()
         .route_service("/", ServeFile::new(www_dir.join("stage.html")))
         .route_service("/operator", ServeFile::new(www_dir.join("operator.html")))
@@ -110,6 +112,54 @@ pub fn router(state: AppState, www_dir: PathBuf) -> Router {
         .with_state(state)
 }
 
+/// The files of `dir`, served as they are, but only regular files reached without a link: a
+/// symbolic link in the models folder could otherwise serve `show.json` (with the token) or any
+/// file of the machine.
+fn plain_files(dir: &Path) -> Router {
+    let root: Arc<Path> = Arc::from(dir);
+    Router::new()
+        .fallback_service(ServeDir::new(dir).append_index_html_on_directories(false))
+        .layer(axum::middleware::from_fn_with_state(
+            root,
+            regular_files_only,
+        ))
+}
+
+async fn regular_files_only(
+    State(root): State<Arc<Path>>,
+    request: axum::extract::Request,
+    next: axum::middleware::Next,
+) -> Response {
+    if reaches_only_plain_files(&root, request.uri().path()).await {
+        next.run(request).await
+    } else {
+        StatusCode::NOT_FOUND.into_response()
+    }
+}
+
+/// Whether every step of `uri_path` under `root` is a plain folder or file (missing ones are
+/// the file server's 404). Anything it would decode or climb out with is refused outright: the
+/// files served have plain names.
+async fn reaches_only_plain_files(root: &Path, uri_path: &str) -> bool {
+    if uri_path.contains(['%', '\\']) {
+        return false;
+    }
+    let mut at = root.to_path_buf();
+    for part in uri_path.split('/').filter(|p| !p.is_empty()) {
+        if part == "." || part == ".." {
+            return false;
+        }
+        at.push(part);
+        match tokio::fs::symlink_metadata(&at).await {
+            Ok(meta) if meta.file_type().is_symlink() => return false,
+            Ok(meta) if !(meta.is_file() || meta.is_dir()) => return false,
+            Ok(_) => {}
+            Err(_) => return true,
+        }
+    }
+    true
+}
+
 async fn healthz(State(state): State<AppState>) -> Response {
     let pipeline = state.pipeline_status.borrow().clone();
     let latest = state.hub.latest();
@@ -127,6 +177,7 @@ async fn healthz(State(state): State<AppState>) -> Response {
         "frames_skipped_by_clients": state.hub.counters().frames_skipped.load(Ordering::Relaxed),
         "uptime_s": state.started_at.elapsed().as_secs_f64(),
         "clients": state.clients.summaries(),
+        "clients_total": state.clients.count(),
     });
     let status = if healthy {
         StatusCode::OK
@@ -152,9 +203,9 @@ async fn upload_model(
     State(state): State<AppState>,
     Query(query): Query<UploadQuery>,
     headers: HeaderMap,
-    body: Result<Bytes, axum::extract::rejection::BytesRejection>,
+    body: axum::body::Body,
 ) -> Response {
-    let body = match authorized_body(&state, &query, &headers, body, MAX_MODEL_BYTES) {
+    let body = match authorized_body(&state, &query, &headers, body, MAX_MODEL_BYTES).await {
         Ok(body) => body,
         Err(refused) => return refused,
     };
@@ -168,9 +219,9 @@ async fn upload_take(
     State(state): State<AppState>,
     Query(query): Query<UploadQuery>,
     headers: HeaderMap,
-    body: Result<Bytes, axum::extract::rejection::BytesRejection>,
+    body: axum::body::Body,
 ) -> Response {
-    let body = match authorized_body(&state, &query, &headers, body, MAX_TAKE_BYTES) {
+    let body = match authorized_body(&state, &query, &headers, body, MAX_TAKE_BYTES).await {
         Ok(body) => body,
         Err(refused) => return refused,
     };
@@ -178,12 +229,13 @@ async fn upload_take(
     upload_response(stored)
 }
 
-/// The upload's body, if the operator token came with it and it was whole and within `max`.
-fn authorized_body(
+/// The upload's body, read only once the operator token is checked (a request without it is
+/// answered before a byte of its body is kept), and only up to `max` bytes.
+async fn authorized_body(
     state: &AppState,
     query: &UploadQuery,
     headers: &HeaderMap,
-    body: Result<Bytes, axum::extract::rejection::BytesRejection>,
+    body: axum::body::Body,
     max: usize,
 ) -> Result<Bytes, Response> {
     let bearer = headers
@@ -201,12 +253,20 @@ fn authorized_body(
         };
         return Err((StatusCode::UNAUTHORIZED, reason).into_response());
     }
-    body.map_err(|rejection| {
-        let reason = format!(
-            "upload refused: the file is larger than {max} bytes or was cut off ({rejection})"
-        );
+    let declared = headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    let too_large = |detail: String| {
+        let reason = format!("upload refused: the file is larger than {max} bytes{detail}");
         (StatusCode::PAYLOAD_TOO_LARGE, reason).into_response()
-    })
+    };
+    if declared.is_some_and(|len| len > max as u64) {
+        return Err(too_large(String::new()));
+    }
+    axum::body::to_bytes(body, max)
+        .await
+        .map_err(|err| too_large(format!(" or was cut off ({err})")))
 }
 
 fn upload_response<T: serde::Serialize>(stored: Result<T, UploadError>) -> Response {
@@ -242,7 +302,9 @@ async fn ws_upgrade(
     Query(query): Query<WsQuery>,
     State(state): State<AppState>,
 ) -> Response {
+    // A frame is refused as soon as its header says it is too long, before anything is kept.
     ws.max_message_size(MAX_CLIENT_MESSAGE_BYTES)
+        .max_frame_size(MAX_CLIENT_MESSAGE_BYTES)
         .on_upgrade(move |socket| async move {
             let mut session = Session {
                 socket,

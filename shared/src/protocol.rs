@@ -17,6 +17,14 @@ use crate::source::{SensorReport, SourceHealth};
 /// The first four bytes of every binary message.
 pub const MAGIC: [u8; 4] = *b"KHST";
 
+/// The most problems a client may report at once, and the longest one, bytes: every
+/// dashboard's status carries them.
+pub const MAX_PROBLEMS: usize = 8;
+/// See [`MAX_PROBLEMS`].
+pub const MAX_PROBLEM_BYTES: usize = 300;
+/// The longest graphics backend name a client may report ("WebGPU", "WebGL2"), bytes.
+pub const MAX_BACKEND_BYTES: usize = 32;
+
 /// Bumped whenever a message changes shape; both sides must speak the same version.
 pub const PROTOCOL_VERSION: u16 = 4;
 
@@ -157,8 +165,10 @@ pub struct BridgeStatus {
     pub newest_frame_age_ms: f32,
     /// Seconds since the bridge started.
     pub uptime_s: f32,
-    /// Everyone connected.
+    /// The clients connected, stages and dashboards first, at most 64 of them.
     pub clients: Vec<ClientSummary>,
+    /// How many are connected in all.
+    pub clients_total: u32,
     /// The filter's live figures, over the last second of tracked joints.
     pub filter: Option<FilterReadout>,
     /// The sensor's placement from the floor plane, when the sensor reports one.
@@ -353,11 +363,22 @@ impl Message for ClientMsg {
                 DecodeError::Invalid("the operator token is longer than 200 bytes".to_owned()),
             ),
             Self::Stats(stats)
-                if stats.problems.len() > 12 || stats.problems.iter().any(|p| p.len() > 400) =>
+                if stats.problems.len() > MAX_PROBLEMS
+                    || stats.problems.iter().any(|p| p.len() > MAX_PROBLEM_BYTES) =>
             {
-                Err(DecodeError::Invalid(
-                    "at most 12 problems of 400 bytes each may be reported".to_owned(),
-                ))
+                Err(DecodeError::Invalid(format!(
+                    "at most {MAX_PROBLEMS} problems of {MAX_PROBLEM_BYTES} bytes each may be reported"
+                )))
+            }
+            Self::Stats(stats)
+                if stats
+                    .backend
+                    .as_ref()
+                    .is_some_and(|b| b.len() > MAX_BACKEND_BYTES) =>
+            {
+                Err(DecodeError::Invalid(format!(
+                    "a backend's name is at most {MAX_BACKEND_BYTES} bytes"
+                )))
             }
             Self::Stats(stats)
                 if ![
@@ -523,6 +544,7 @@ mod tests {
                 source_frames_per_s: 30.0,
                 newest_frame_age_ms: 3.0,
                 uptime_s: 12.0,
+                clients_total: 1,
                 clients: vec![ClientSummary {
                     id: 1,
                     role: Role::Stage,

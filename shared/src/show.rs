@@ -134,6 +134,10 @@ pub struct ShowState {
     /// The recordings in the takes folder, sorted by name (the bridge fills this).
     #[serde(default)]
     pub takes: Vec<TakeInfo>,
+    /// Set while the last change could not be saved (a full disk): why. The change is on stage
+    /// but would be lost in a restart; the bridge keeps trying to save it.
+    #[serde(default)]
+    pub unsaved: Option<String>,
 }
 
 /// What an operator asks the bridge to do.
@@ -229,6 +233,11 @@ pub enum CommandError {
     /// The client may watch but not change anything.
     #[error("this client cannot change the show: {0}")]
     NotAllowed(String),
+    /// Applied, but the show file could not be written.
+    #[error(
+        "done, but NOT SAVED: {0}. A restart now would lose it; the bridge keeps trying to save"
+    )]
+    NotSaved(String),
 }
 
 /// Checks that a model name is a plain file name the library could hold: 1 to 64 bytes of

@@ -18,7 +18,8 @@ fn loopback() -> SocketAddr {
 
 #[tokio::test]
 async fn two_dashboards_agree_and_a_viewer_changes_nothing() -> anyhow::Result<()> {
-    let bridge = spawn_bridge_with(loopback(), temp_dir("show-two")).await?;
+    let data = temp_dir("show-two");
+    let bridge = spawn_bridge_with(loopback(), data.clone()).await?;
     let addr = bridge.local_addr();
     let token = bridge.token().to_owned();
 
@@ -52,6 +53,19 @@ async fn two_dashboards_agree_and_a_viewer_changes_nothing() -> anyhow::Result<(
             status != 200 && !body.contains(&token),
             "{path}: {status} {body}"
         );
+    }
+
+    // Nor through a link put in the models folder.
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(data.join("show.json"), data.join("models/link.glb"))?;
+        let (status, body) =
+            http("GET", &format!("http://{addr}/models/link.glb"), &[], &[]).await?;
+        assert!(
+            status == 404 && !body.contains(&token),
+            "a link served: {status} {body}"
+        );
+        std::fs::remove_file(data.join("models/link.glb"))?;
     }
 
     // A assigns it and hides slot 2; B sees both.
@@ -259,5 +273,60 @@ async fn the_dashboard_records_a_take_into_the_takes_folder() -> anyhow::Result<
         tokio::time::sleep(std::time::Duration::from_millis(50)).await;
     };
     assert!(frames > 20, "{frames} frames in 1.5 s");
+    bridge.shutdown().await
+}
+
+/// A save that fails (here the show file's place is taken by a folder, as a full disk would
+/// fail it) is said: the reply, and the state every dashboard shows, until a retry saves it. A
+/// show file that is not even UTF-8 is set aside and the bridge starts with a new show.
+#[tokio::test]
+async fn a_save_that_fails_is_said_and_retried_and_a_damaged_file_never_stops_a_start()
+-> anyhow::Result<()> {
+    let data = temp_dir("show-unsaved");
+    let bridge = spawn_bridge_with(loopback(), data.clone()).await?;
+    let token = bridge.token().to_owned();
+    let (mut ws, _, _) =
+        connect_with_token(bridge.local_addr(), Role::Operator, Some(&token)).await?;
+    let show_file = data.join("show.json");
+    std::fs::remove_file(&show_file)?;
+    std::fs::create_dir_all(show_file.join("in-the-way"))?;
+    let hide = Command::SetVisible {
+        slot: 1,
+        visible: false,
+    };
+    let reply = command(&mut ws, 1, hide).await?;
+    assert!(
+        reply.as_ref().is_err_and(|e| e.contains("NOT SAVED")),
+        "{reply:?}"
+    );
+    let state = api_state(bridge.local_addr()).await?;
+    assert!(!state.slots[1].visible, "the change is on stage");
+    assert!(state.unsaved.is_some(), "the state says it is not saved");
+    // The disk has room again: the next retry saves it.
+    std::fs::remove_dir_all(&show_file)?;
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    while api_state(bridge.local_addr()).await?.unsaved.is_some() {
+        anyhow::ensure!(std::time::Instant::now() < deadline, "never saved again");
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
+    let saved = bridge::show::store::ShowFile::new(show_file.clone())
+        .load()?
+        .ok_or_else(|| anyhow::anyhow!("no show file"))?;
+    assert!(!saved.show.slots[1].visible);
+    bridge.shutdown().await?;
+
+    // One byte that is not UTF-8: set aside, a new show, the bridge up.
+    let mut bytes = std::fs::read(&show_file)?;
+    bytes[10] = 0xFF;
+    std::fs::write(&show_file, bytes)?;
+    let bridge = spawn_bridge_with(loopback(), data.clone()).await?;
+    assert!(
+        api_state(bridge.local_addr()).await?.slots[1].visible,
+        "a new show"
+    );
+    assert!(
+        data.join("show.unreadable-1.json").exists(),
+        "the damaged file was kept"
+    );
     bridge.shutdown().await
 }

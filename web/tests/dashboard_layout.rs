@@ -136,6 +136,7 @@ fn busy_view() -> OperatorView {
         source_frames_per_s: 30.0,
         newest_frame_age_ms: 4.0,
         uptime_s: 1000.0,
+        clients_total: 3,
         clients: vec![
             client(1, ClientRole::Stage, "Projector"),
             client(2, ClientRole::Operator, "operator"),

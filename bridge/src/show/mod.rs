@@ -299,7 +299,10 @@ impl ShowTask {
                         reply.send(stored).ok();
                     }
                 },
-                _ = rescan.tick() => self.rescan().await,
+                _ = rescan.tick() => {
+                    self.rescan().await;
+                    self.retry_save().await;
+                }
             }
         }
     }
@@ -354,17 +357,46 @@ impl ShowTask {
                 tracing::info!("recording stopped");
             }
         }
-        let saved = SavedShow::new(self.token.clone(), next.clone());
-        let file = self.file.clone();
-        let written = tokio::task::spawn_blocking(move || file.save(&saved)).await;
-        match written {
-            Ok(Ok(())) => {}
-            // The show goes on: the change stands in memory and the next save tries again.
-            Ok(Err(err)) => tracing::error!("the show could not be saved: {err}"),
-            Err(err) => tracing::error!("the show could not be saved: {err}"),
-        }
+        // The show goes on either way: the change is on stage; a save that failed is said in the
+        // reply and in the state (every dashboard shows it) and tried again every rescan.
+        next.unsaved = self.save(&next).await.err();
+        let unsaved = next.unsaved.clone();
         self.state.send_replace(Arc::new(next));
-        Ok(())
+        match unsaved {
+            None => Ok(()),
+            Some(reason) => Err(CommandError::NotSaved(reason)),
+        }
+    }
+
+    /// Writes `show` to the show file; the error says why not.
+    async fn save(&self, show: &ShowState) -> Result<(), String> {
+        let saved = SavedShow::new(self.token.clone(), show.clone());
+        let file = self.file.clone();
+        let written = tokio::task::spawn_blocking(move || file.save(&saved))
+            .await
+            .map_err(|err| err.to_string())
+            .and_then(|saved| saved.map_err(|err| err.to_string()));
+        if let Err(err) = &written {
+            tracing::error!("the show could not be saved: {err}");
+        }
+        written
+    }
+
+    /// Tries again to save a change that could not be saved.
+    async fn retry_save(&mut self) {
+        let current = self.state.borrow().clone();
+        if current.unsaved.is_none() {
+            return;
+        }
+        let unsaved = self.save(&current).await.err();
+        if unsaved.is_none() {
+            tracing::info!("the show is saved again");
+        }
+        if unsaved != current.unsaved {
+            let mut next = ShowState::clone(&current);
+            next.unsaved = unsaved;
+            self.state.send_replace(Arc::new(next));
+        }
     }
 
     async fn tell_pipeline(&self, control: PipelineControl) -> Result<(), CommandError> {

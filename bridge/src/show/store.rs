@@ -76,8 +76,8 @@ impl ShowFile {
 
     /// Reads the show; `Ok(None)` when there is none yet.
     pub fn load(&self) -> Result<Option<SavedShow>, StoreError> {
-        let text = match fs::read_to_string(&self.path) {
-            Ok(text) => text,
+        let bytes = match fs::read(&self.path) {
+            Ok(bytes) => bytes,
             Err(err) if err.kind() == std::io::ErrorKind::NotFound => return Ok(None),
             Err(source) => {
                 return Err(StoreError::Io {
@@ -90,6 +90,13 @@ impl ShowFile {
             path: self.path.clone(),
             reason,
         };
+        // Not UTF-8 is damage like any other: the caller sets the file aside.
+        let text = String::from_utf8(bytes).map_err(|err| {
+            unreadable(format!(
+                "byte {} is not UTF-8",
+                err.utf8_error().valid_up_to()
+            ))
+        })?;
         let saved: SavedShow =
             serde_json::from_str(&text).map_err(|e| unreadable(e.to_string()))?;
         if saved.format != FORMAT || saved.format_version != FORMAT_VERSION {
@@ -114,17 +121,26 @@ impl ShowFile {
         let mut saved = saved.clone();
         saved.show.models.clear();
         saved.show.recording = None;
+        saved.show.unsaved = None;
         // Pretty, so that a person can read it in an emergency.
         let text =
             serde_json::to_string_pretty(&saved).map_err(|e| io(std::io::Error::other(e)))?;
         let dir = self.path.parent().unwrap_or(Path::new("."));
         fs::create_dir_all(dir).map_err(io)?;
         let tmp = self.path.with_extension("json.tmp");
-        let mut file = File::create(&tmp).map_err(io)?;
-        file.write_all(text.as_bytes()).map_err(io)?;
-        file.sync_all().map_err(io)?;
-        drop(file);
-        fs::rename(&tmp, &self.path).map_err(io)?;
+        let written = (|| {
+            // The token is in it: for its owner's eyes only.
+            let mut file = create_private(&tmp)?;
+            file.write_all(text.as_bytes())?;
+            file.sync_all()?;
+            drop(file);
+            fs::rename(&tmp, &self.path)
+        })();
+        if let Err(err) = written {
+            // A full disk leaves no half-written file behind; the old show file stands.
+            fs::remove_file(&tmp).ok();
+            return Err(io(err));
+        }
         sync_dir(dir);
         Ok(())
     }
@@ -141,6 +157,24 @@ impl ShowFile {
             n += 1;
         }
     }
+}
+
+/// Creates (or truncates) a file only its owner may read and write.
+#[cfg(unix)]
+fn create_private(path: &Path) -> std::io::Result<File> {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .mode(0o600)
+        .open(path)
+}
+
+/// Creates (or truncates) a file; on Windows a user's data folder is private already.
+#[cfg(not(unix))]
+fn create_private(path: &Path) -> std::io::Result<File> {
+    File::create(path)
 }
 
 /// Makes a rename durable. Best effort: not every platform can open a folder for this.
@@ -171,7 +205,7 @@ mod tests {
         show.revision = 9;
         let saved = SavedShow::new("0123456789abcdef0123".to_owned(), show);
         file.save(&saved).expect("saved");
-        assert_eq!(file.load().expect("loads"), Some(saved));
+        assert_eq!(file.load().expect("loads"), Some(saved.clone()));
         assert!(!dir.join("show.json.tmp").exists());
 
         for bad in [
@@ -186,8 +220,28 @@ mod tests {
                 "{err}"
             );
         }
+        // A byte that is not UTF-8 is an unreadable file too, not an error that stops the start.
+        let mut damaged = serde_json::to_vec(&saved).expect("json");
+        damaged[20] = 0xFF;
+        fs::write(file.path(), damaged).expect("write");
+        let err = file.load().expect_err("refused");
+        assert!(
+            matches!(err, StoreError::Unreadable { .. }) && err.to_string().contains("UTF-8"),
+            "{err}"
+        );
         let aside = file.set_aside().expect("moved");
         assert!(aside.exists() && !file.path().exists());
+        // Saved private to its owner.
+        file.save(&saved).expect("saved");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt as _;
+            let mode = fs::metadata(file.path())
+                .expect("meta")
+                .permissions()
+                .mode();
+            assert_eq!(mode & 0o077, 0, "show.json is readable by others: {mode:o}");
+        }
         fs::remove_dir_all(&dir).ok();
     }
 }

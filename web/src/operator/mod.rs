@@ -232,6 +232,16 @@ pub fn link_ui(ui: &mut egui::Ui, view: &OperatorView) {
             .unwrap_or("this dashboard can watch but not change anything");
         ui.label(RichText::new(format!("View only: {note}")).color(Color32::YELLOW));
     }
+    if let Some(reason) = view.show.as_ref().and_then(|s| s.unsaved.as_ref()) {
+        ui.label(
+            RichText::new(format!(
+                "NOT SAVED: {reason}. The show runs, but a restart would lose the last changes; \
+                 the bridge keeps trying."
+            ))
+            .strong()
+            .color(NOT_TRACKING_RED),
+        );
+    }
     if let Some(notice) = &view.notice {
         let color = if notice.error {
             NOT_TRACKING_RED
@@ -305,6 +315,7 @@ pub(crate) mod test_support {
             newest_frame_age_ms: 4.0,
             uptime_s: 10.0,
             clients: Vec::new(),
+            clients_total: 0,
             filter: None,
             sensor: None,
         }

@@ -29,6 +29,12 @@ pub fn clients_ui(ui: &mut egui::Ui, view: &OperatorView) {
             ui.separator();
         }
     }
+    let unlisted = (status.clients_total as usize).saturating_sub(status.clients.len());
+    if unlisted > 0 {
+        ui.label(format!(
+            "… and {unlisted} more (previews and other clients)"
+        ));
+    }
     // What a stage could not do as asked (a model it cannot draw), where the operator looks.
     for client in &status.clients {
         for problem in client.stats.iter().flat_map(|s| &s.problems) {

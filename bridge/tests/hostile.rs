@@ -1,0 +1,301 @@
+//! Hostile clients against the real binary (issue 11): what an attacker on the same LAN, without
+//! the token, can send. For each attack, bounded in count and time on loopback: the bridge's
+//! peak resident memory (VmHWM of its process) stays bounded, a healthy watcher keeps about
+//! 30 frames a second during and after, and the show is unchanged.
+
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+use futures_util::{SinkExt as _, StreamExt as _};
+use shared::protocol::{ClientHello, ClientStats, Message as _, PROTOCOL_VERSION};
+use shared::{ClientMsg, Role, ServerMsg};
+use tokio::io::{AsyncBufReadExt as _, AsyncReadExt as _, AsyncWriteExt as _, BufReader};
+use tokio::net::TcpStream;
+use tokio_tungstenite::tungstenite::Message;
+
+type Ws = tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<TcpStream>>;
+
+/// The real bridge on a free loopback port, with its port, token and pid.
+struct Bridge {
+    child: tokio::process::Child,
+    port: u16,
+    pid: u32,
+    _dir: std::path::PathBuf,
+}
+
+async fn start_bridge(label: &str) -> anyhow::Result<Bridge> {
+    let dir = std::env::temp_dir().join(format!("kehastus-hostile-{label}-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_kehastus"))
+        .args(["--bind", "127.0.0.1", "--port", "0", "--data"])
+        .arg(&dir)
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .kill_on_drop(true)
+        .spawn()?;
+    let pid = child
+        .id()
+        .ok_or_else(|| anyhow::anyhow!("the bridge has no pid"))?;
+    let stdout = child
+        .stdout
+        .take()
+        .ok_or_else(|| anyhow::anyhow!("no stdout"))?;
+    let mut lines = BufReader::new(stdout).lines();
+    let port = tokio::time::timeout(Duration::from_secs(20), async {
+        loop {
+            let Some(line) = lines.next_line().await? else {
+                anyhow::bail!("the bridge printed no URL");
+            };
+            if let Some(rest) = line.trim().strip_prefix("stage:    http://127.0.0.1:") {
+                return Ok(rest.trim_end_matches('/').parse::<u16>()?);
+            }
+        }
+    })
+    .await??;
+    tokio::spawn(async move { while let Ok(Some(_)) = lines.next_line().await {} });
+    Ok(Bridge {
+        child,
+        port,
+        pid,
+        _dir: dir,
+    })
+}
+
+/// The bridge process's peak and current resident memory, MiB.
+fn memory_mib(pid: u32) -> (f64, f64) {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    let field = |name: &str| {
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix(name))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
+            .unwrap_or(0.0)
+            / 1024.0
+    };
+    (field("VmHWM:"), field("VmRSS:"))
+}
+
+async fn watcher(port: u16) -> anyhow::Result<Ws> {
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/ws")).await?;
+    let hello = ClientMsg::Hello(ClientHello {
+        protocol_version: PROTOCOL_VERSION,
+        role: Role::Preview,
+        name: "healthy".to_owned(),
+        token: None,
+    });
+    ws.send(Message::Binary(hello.encode().into())).await?;
+    Ok(ws)
+}
+
+/// Counts the frames a watcher gets while `attack` runs, per second; returns the lowest rate.
+async fn lowest_rate_during(ws: &mut Ws, attack: impl Future<Output = ()>) -> f64 {
+    tokio::pin!(attack);
+    let mut done = false;
+    let mut rates = Vec::new();
+    let mut window = Instant::now();
+    let mut frames = 0u32;
+    let deadline = Instant::now() + Duration::from_secs(30);
+    // At least three seconds, and until the attack is over.
+    while (!done || rates.len() < 3) && Instant::now() < deadline {
+        tokio::select! {
+            () = &mut attack, if !done => done = true,
+            message = ws.next() => {
+                if let Some(Ok(Message::Binary(bytes))) = message
+                    && let Ok(ServerMsg::Frame(_)) = ServerMsg::decode(&bytes)
+                {
+                    frames += 1;
+                }
+            }
+        }
+        if window.elapsed() >= Duration::from_secs(1) {
+            rates.push(f64::from(frames) / window.elapsed().as_secs_f64());
+            frames = 0;
+            window = Instant::now();
+        }
+    }
+    rates.into_iter().fold(f64::MAX, f64::min)
+}
+
+/// A WebSocket upgrade by hand, then one binary frame claiming `len` bytes, sent whole.
+async fn huge_frame(port: u16, len: usize) {
+    let Ok(mut stream) = TcpStream::connect(("127.0.0.1", port)).await else {
+        return;
+    };
+    let request = "GET /ws HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+         Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n";
+    if stream.write_all(request.as_bytes()).await.is_err() {
+        return;
+    }
+    let mut response = [0u8; 1024];
+    let _ = tokio::time::timeout(Duration::from_secs(5), stream.read(&mut response)).await;
+    // A masked binary frame with a 64-bit length.
+    let mut header = vec![0x82u8, 0x80 | 127];
+    header.extend_from_slice(&(len as u64).to_be_bytes());
+    header.extend_from_slice(&[1, 2, 3, 4]);
+    if stream.write_all(&header).await.is_err() {
+        return;
+    }
+    let chunk = vec![0x55u8; 1 << 20];
+    let mut sent = 0;
+    while sent < len {
+        let n = chunk.len().min(len - sent);
+        if stream.write_all(&chunk[..n]).await.is_err() {
+            return; // Refused: the bridge closed the connection.
+        }
+        sent += n;
+    }
+    let _ = tokio::time::timeout(Duration::from_secs(5), stream.read(&mut response)).await;
+}
+
+/// A token-less `POST /api/models` with a body of `len` bytes.
+async fn tokenless_upload(port: u16, len: usize) {
+    let Ok(mut stream) = TcpStream::connect(("127.0.0.1", port)).await else {
+        return;
+    };
+    let request = format!(
+        "POST /api/models?name=big.glb HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: {len}\r\n\r\n"
+    );
+    if stream.write_all(request.as_bytes()).await.is_err() {
+        return;
+    }
+    let chunk = vec![0u8; 1 << 20];
+    let mut sent = 0;
+    while sent < len {
+        let n = chunk.len().min(len - sent);
+        if stream.write_all(&chunk[..n]).await.is_err() {
+            break;
+        }
+        sent += n;
+    }
+    let mut response = Vec::new();
+    let _ = tokio::time::timeout(Duration::from_secs(10), stream.read_to_end(&mut response)).await;
+}
+
+/// A watcher that reports a 60 kB "backend" name and keeps its connection.
+async fn loud_watcher(port: u16) -> Option<Ws> {
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/ws"))
+        .await
+        .ok()?;
+    let hello = ClientMsg::Hello(ClientHello {
+        protocol_version: PROTOCOL_VERSION,
+        role: Role::Preview,
+        name: "loud".to_owned(),
+        token: None,
+    });
+    ws.send(Message::Binary(hello.encode().into())).await.ok()?;
+    let stats = ClientMsg::Stats(ClientStats {
+        backend: Some("x".repeat(60_000)),
+        ..ClientStats::default()
+    });
+    ws.send(Message::Binary(stats.encode().into())).await.ok()?;
+    Some(ws)
+}
+
+/// The show as `/api/state` serves it.
+async fn show_state(port: u16) -> String {
+    let Ok(mut stream) = TcpStream::connect(("127.0.0.1", port)).await else {
+        return String::new();
+    };
+    let request = "GET /api/state HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+    stream.write_all(request.as_bytes()).await.ok();
+    let mut response = Vec::new();
+    let _ = tokio::time::timeout(Duration::from_secs(10), stream.read_to_end(&mut response)).await;
+    let text = String::from_utf8_lossy(&response).into_owned();
+    text.split_once("\r\n\r\n")
+        .map(|(_, body)| body.to_owned())
+        .unwrap_or_default()
+}
+
+async fn healthz_bytes(port: u16) -> usize {
+    let Ok(mut stream) = TcpStream::connect(("127.0.0.1", port)).await else {
+        return 0;
+    };
+    let request = "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+    stream.write_all(request.as_bytes()).await.ok();
+    let mut response = Vec::new();
+    let _ = tokio::time::timeout(Duration::from_secs(10), stream.read_to_end(&mut response)).await;
+    response.len()
+}
+
+#[tokio::test]
+async fn hostile_clients_without_the_token_cannot_exhaust_the_bridge() -> anyhow::Result<()> {
+    let mut bridge = start_bridge("attacks").await?;
+    let port = bridge.port;
+    let mut healthy = watcher(port).await?;
+    let (base_peak, _) = memory_mib(bridge.pid);
+    let show_before = show_state(port).await;
+    assert!(show_before.contains("revision"), "{show_before}");
+    let mut report = Vec::new();
+
+    // 1. Twenty connections each send one 16 MiB WebSocket frame.
+    let frames = async {
+        let attacks: Vec<_> = (0..20)
+            .map(|_| tokio::spawn(huge_frame(port, 16 << 20)))
+            .collect();
+        for attack in attacks {
+            attack.await.ok();
+        }
+    };
+    let rate = lowest_rate_during(&mut healthy, frames).await;
+    let (peak, _) = memory_mib(bridge.pid);
+    report.push(format!(
+        "16 MiB frames ×20: peak {peak:.0} MiB (from {base_peak:.0}), watcher ≥ {rate:.1}/s"
+    ));
+    let frames_growth = peak - base_peak;
+
+    // 2. Eight token-less uploads of 60 MiB at once.
+    let uploads = async {
+        let attacks: Vec<_> = (0..8)
+            .map(|_| tokio::spawn(tokenless_upload(port, 60 << 20)))
+            .collect();
+        for attack in attacks {
+            attack.await.ok();
+        }
+    };
+    let before_uploads = memory_mib(bridge.pid).0;
+    let upload_rate = lowest_rate_during(&mut healthy, uploads).await;
+    let (peak, _) = memory_mib(bridge.pid);
+    report.push(format!(
+        "token-less 60 MiB uploads ×8: peak {peak:.0} MiB, watcher ≥ {upload_rate:.1}/s"
+    ));
+    let uploads_growth = peak - before_uploads;
+
+    // 3. A hundred watchers each report a 60 kB backend name.
+    let mut loud = Vec::new();
+    for _ in 0..100 {
+        if let Some(ws) = loud_watcher(port).await {
+            loud.push(ws);
+        }
+    }
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let health = healthz_bytes(port).await;
+    report.push(format!(
+        "100 watchers with 60 kB names: /healthz {health} bytes"
+    ));
+    drop(loud);
+
+    let after = lowest_rate_during(&mut healthy, tokio::time::sleep(Duration::from_secs(3))).await;
+    report.push(format!("after: watcher ≥ {after:.1}/s"));
+    println!("hostile clients: {}", report.join("; "));
+    let show_after = show_state(port).await;
+    bridge.child.kill().await.ok();
+    assert_eq!(show_after, show_before, "the show changed");
+
+    assert!(
+        frames_growth < 64.0,
+        "16 MiB frames grew the bridge by {frames_growth:.0} MiB"
+    );
+    assert!(
+        uploads_growth < 64.0,
+        "token-less uploads grew the bridge by {uploads_growth:.0} MiB"
+    );
+    assert!(health < 64 * 1024, "/healthz is {health} bytes");
+    for (what, rate) in [("frames", rate), ("uploads", upload_rate), ("after", after)] {
+        assert!(
+            rate > 20.0,
+            "the healthy watcher fell to {rate:.1} frames/s ({what})"
+        );
+    }
+    Ok(())
+}
