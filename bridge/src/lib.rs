@@ -7,11 +7,13 @@
 pub mod calibrate;
 pub mod clients;
 pub mod config;
+pub mod door;
 pub mod filter;
 pub mod hands;
 pub mod hub;
 pub mod pipeline;
 pub mod pose;
+pub mod rate_log;
 pub mod server;
 pub mod show;
 pub mod source;
@@ -23,7 +25,6 @@ use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::Context as _;
-use axum::serve::ListenerExt as _;
 use shared::protocol::FilterReadout;
 use shared::show::ShowState;
 use tokio::sync::{mpsc, oneshot, watch};
@@ -37,9 +38,6 @@ use crate::pipeline::Pipeline;
 use crate::show::{DataDir, PipelineControl, ShowService};
 use crate::source::SourceHandle;
 use crate::source::choose::SensorOptions;
-
-/// Kernel send buffer per client: about a dozen binary frames of six bodies.
-const CLIENT_SEND_BUFFER_BYTES: usize = 32 * 1024;
 
 /// A running bridge.
 #[derive(Debug)]
@@ -165,15 +163,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         .await
         .with_context(|| format!("could not listen on {}", config.listen))?;
     let local_addr = listener.local_addr()?;
-    let listener = listener.tap_io(|tcp| {
-        // Small frames should leave at once, and a slow client's backlog must stay short: the
-        // kernel's send buffer is a queue too, and grows to megabytes (seconds of frames) by
-        // default. With it capped, a slow client's sends block and the hub skips frames for it.
-        tcp.set_nodelay(true).ok();
-        socket2::SockRef::from(&*tcp)
-            .set_send_buffer_size(CLIENT_SEND_BUFFER_BYTES)
-            .ok();
-    });
+    let listener = door::Door::new(listener, door::Limits::default());
     let app = server::router(state, config.www_dir);
     let (shutdown_tx, shutdown_rx) = oneshot::channel::<()>();
     let server = tokio::spawn(async move {

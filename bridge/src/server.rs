@@ -26,8 +26,14 @@ use tower_http::services::{ServeDir, ServeFile};
 use crate::PipelineStatus;
 use crate::clients::Clients;
 use crate::hub::Hub;
+use crate::rate_log::{RateLimited, suppressed_note};
 use crate::show::ShowService;
 use crate::show::library::{MAX_MODEL_BYTES, MAX_TAKE_BYTES, UploadError};
+
+/// Log lines clients can cause: a few every ten seconds each.
+static IGNORED_MESSAGES: RateLimited = RateLimited::new(Duration::from_secs(10), 5);
+static REFUSED_CLIENTS: RateLimited = RateLimited::new(Duration::from_secs(10), 5);
+static COMINGS_AND_GOINGS: RateLimited = RateLimited::new(Duration::from_secs(10), 20);
 
 /// How long a client may take to say Hello.
 const HELLO_TIMEOUT: Duration = Duration::from_secs(5);
@@ -348,7 +354,9 @@ impl Session {
     /// Tells the client why it is refused, closes, and gives the reason back for the caller's
     /// `Err`.
     async fn refuse(&mut self, reason: String) -> String {
-        tracing::info!("refusing a client: {reason}");
+        if let Some(suppressed) = REFUSED_CLIENTS.allow() {
+            tracing::info!("refusing a client: {reason}{}", suppressed_note(suppressed));
+        }
         let refused = self.message(&ServerMsg::Refused {
             reason: reason.clone(),
         });
@@ -422,19 +430,24 @@ impl Session {
         let welcome = self.message(&ServerMsg::Access { access, note });
         self.send(welcome).await?;
         let id = state.clients.add(hello.role, hello.name.clone(), access);
-        tracing::info!(
-            "client {id} connected: {} {:?}, may {}",
-            hello.role.name(),
-            hello.name,
-            if access == Access::Control {
-                "control"
-            } else {
-                "watch"
-            }
-        );
+        if let Some(suppressed) = COMINGS_AND_GOINGS.allow() {
+            tracing::info!(
+                "client {id} connected: {} {:?}, may {}{}",
+                hello.role.name(),
+                hello.name,
+                if access == Access::Control {
+                    "control"
+                } else {
+                    "watch"
+                },
+                suppressed_note(suppressed)
+            );
+        }
         let result = self.stream(state, id, hello.role, access).await;
         state.clients.remove(id);
-        tracing::info!("client {id} left");
+        if let Some(suppressed) = COMINGS_AND_GOINGS.allow() {
+            tracing::info!("client {id} left{}", suppressed_note(suppressed));
+        }
         result
     }
 
@@ -526,8 +539,14 @@ impl Session {
                             tracing::debug!("client {id} said Hello twice; ignored");
                         }
                         Some(Err(reason)) => {
-                            // Bad input changes nothing; the client keeps its stream.
-                            tracing::warn!("client {id} sent a message that was ignored: {reason}");
+                            // Bad input changes nothing; the client keeps its stream, and a
+                            // flood of it does not flood the log.
+                            if let Some(suppressed) = IGNORED_MESSAGES.allow() {
+                                tracing::warn!(
+                                    "client {id} sent a message that was ignored: {reason}{}",
+                                    suppressed_note(suppressed)
+                                );
+                            }
                         }
                         None => {}
                     }

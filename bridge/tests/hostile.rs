@@ -4,6 +4,8 @@
 //! 30 frames a second during and after, and the show is unchanged.
 
 use std::process::Stdio;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use futures_util::{SinkExt as _, StreamExt as _};
@@ -20,16 +22,18 @@ struct Bridge {
     child: tokio::process::Child,
     port: u16,
     pid: u32,
+    logged: Arc<AtomicUsize>,
     _dir: std::path::PathBuf,
 }
 
 async fn start_bridge(label: &str) -> anyhow::Result<Bridge> {
     let dir = std::env::temp_dir().join(format!("kehastus-hostile-{label}-{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir)?;
     let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_kehastus"))
         .args(["--bind", "127.0.0.1", "--port", "0", "--data"])
         .arg(&dir)
-        .env("RUST_LOG", "warn")
+        .env("RUST_LOG", "info")
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .kill_on_drop(true)
@@ -53,13 +57,53 @@ async fn start_bridge(label: &str) -> anyhow::Result<Bridge> {
         }
     })
     .await??;
-    tokio::spawn(async move { while let Ok(Some(_)) = lines.next_line().await {} });
+    // The log goes to standard output, after the addresses: count its lines.
+    let logged = Arc::new(AtomicUsize::new(0));
+    let counter = logged.clone();
+    tokio::spawn(async move {
+        while let Ok(Some(_)) = lines.next_line().await {
+            counter.fetch_add(1, Ordering::Relaxed);
+        }
+    });
     Ok(Bridge {
         child,
         port,
         pid,
+        logged,
         _dir: dir,
     })
+}
+
+/// Lines the bridge has logged so far.
+fn log_lines(bridge: &Bridge) -> usize {
+    bridge.logged.load(Ordering::Relaxed)
+}
+
+/// The bridge process's open file descriptors.
+fn open_descriptors(pid: u32) -> usize {
+    std::fs::read_dir(format!("/proc/{pid}/fd")).map_or(0, |d| d.count())
+}
+
+/// A watcher connecting from another loopback address (another machine on the LAN).
+async fn watcher_from(local: [u8; 4], port: u16) -> anyhow::Result<Ws> {
+    let socket = tokio::net::TcpSocket::new_v4()?;
+    socket.bind(std::net::SocketAddr::from((local, 0)))?;
+    let stream = socket
+        .connect(std::net::SocketAddr::from(([127, 0, 0, 1], port)))
+        .await?;
+    let (mut ws, _) = tokio_tungstenite::client_async(
+        format!("ws://127.0.0.1:{port}/ws"),
+        tokio_tungstenite::MaybeTlsStream::Plain(stream),
+    )
+    .await?;
+    let hello = ClientMsg::Hello(ClientHello {
+        protocol_version: PROTOCOL_VERSION,
+        role: Role::Preview,
+        name: "another machine".to_owned(),
+        token: None,
+    });
+    ws.send(Message::Binary(hello.encode().into())).await?;
+    Ok(ws)
 }
 
 /// The bridge process's peak and current resident memory, MiB.
@@ -173,10 +217,22 @@ async fn tokenless_upload(port: u16, len: usize) {
 }
 
 /// A watcher that reports a 60 kB "backend" name and keeps its connection.
-async fn loud_watcher(port: u16) -> Option<Ws> {
-    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/ws"))
+async fn loud_watcher(port: u16, n: u8) -> Option<Ws> {
+    // Each from its own address, as a hundred machines would be (one address may hold 64).
+    let socket = tokio::net::TcpSocket::new_v4().ok()?;
+    socket
+        .bind(std::net::SocketAddr::from(([127, 0, 1, n], 0)))
+        .ok()?;
+    let stream = socket
+        .connect(std::net::SocketAddr::from(([127, 0, 0, 1], port)))
         .await
         .ok()?;
+    let (mut ws, _) = tokio_tungstenite::client_async(
+        format!("ws://127.0.0.1:{port}/ws"),
+        tokio_tungstenite::MaybeTlsStream::Plain(stream),
+    )
+    .await
+    .ok()?;
     let hello = ClientMsg::Hello(ClientHello {
         protocol_version: PROTOCOL_VERSION,
         role: Role::Preview,
@@ -263,11 +319,12 @@ async fn hostile_clients_without_the_token_cannot_exhaust_the_bridge() -> anyhow
 
     // 3. A hundred watchers each report a 60 kB backend name.
     let mut loud = Vec::new();
-    for _ in 0..100 {
-        if let Some(ws) = loud_watcher(port).await {
+    for n in 1..=100 {
+        if let Some(ws) = loud_watcher(port, n).await {
             loud.push(ws);
         }
     }
+    assert_eq!(loud.len(), 100, "not every loud watcher got in");
     tokio::time::sleep(Duration::from_millis(500)).await;
     let health = healthz_bytes(port).await;
     report.push(format!(
@@ -290,12 +347,59 @@ async fn hostile_clients_without_the_token_cannot_exhaust_the_bridge() -> anyhow
         uploads_growth < 64.0,
         "token-less uploads grew the bridge by {uploads_growth:.0} MiB"
     );
-    assert!(health < 64 * 1024, "/healthz is {health} bytes");
+    assert!(
+        health > 0 && health < 64 * 1024,
+        "/healthz is {health} bytes"
+    );
     for (what, rate) in [("frames", rate), ("uploads", upload_rate), ("after", after)] {
         assert!(
             rate > 20.0,
             "the healthy watcher fell to {rate:.1} frames/s ({what})"
         );
     }
+    Ok(())
+}
+
+#[tokio::test]
+async fn a_flood_of_connections_and_garbage_locks_no_one_out_and_fills_no_log() -> anyhow::Result<()>
+{
+    let mut bridge = start_bridge("flood").await?;
+    let port = bridge.port;
+    let descriptors_before = open_descriptors(bridge.pid);
+    // Three hundred idle connections from one address: the door keeps 64 of them.
+    let mut idle = Vec::new();
+    for _ in 0..300 {
+        if let Ok(stream) = TcpStream::connect(("127.0.0.1", port)).await {
+            idle.push(stream);
+        }
+    }
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let descriptors = open_descriptors(bridge.pid);
+    // Another machine still gets in, and gets the stream.
+    let mut other = watcher_from([127, 0, 0, 2], port).await?;
+    let rate = lowest_rate_during(&mut other, tokio::time::sleep(Duration::from_secs(2))).await;
+    drop(idle);
+
+    // One client sends a thousand messages that are not protocol: a few log lines.
+    let lines_before = log_lines(&bridge);
+    let mut noisy = watcher_from([127, 0, 0, 3], port).await?;
+    for _ in 0..1000 {
+        noisy.send(Message::Binary(vec![0u8; 64].into())).await?;
+    }
+    let still = lowest_rate_during(&mut noisy, tokio::time::sleep(Duration::from_secs(1))).await;
+    let logged = log_lines(&bridge) - lines_before;
+    println!(
+        "flood: 300 idle connections from one address held {} descriptors (from {descriptors_before}); \
+         another machine got ≥ {rate:.1} frames/s; 1000 bad messages made {logged} log lines, the \
+         noisy client still got ≥ {still:.1}/s",
+        descriptors - descriptors_before
+    );
+    bridge.child.kill().await.ok();
+    assert!(
+        descriptors < descriptors_before + 80,
+        "{descriptors} descriptors open"
+    );
+    assert!(rate > 20.0, "another machine got {rate:.1} frames/s");
+    assert!(logged < 20, "1000 bad messages made {logged} log lines");
     Ok(())
 }

@@ -244,13 +244,22 @@ pub enum CommandError {
 /// letters, digits, `-`, `_`, `.` and spaces, not starting with a dot, ending in `.glb`, `.gltf`
 /// or `.vrm`. Anything path-like (`../x.glb`, `a/b.glb`) fails.
 pub fn validate_model_name(name: &str) -> Result<(), CommandError> {
-    let bad = |why: &str| {
-        Err(CommandError::BadModelName(format!(
-            "model name {name:?} {why}"
-        )))
-    };
-    if name.is_empty() || name.len() > MAX_MODEL_NAME_LEN {
-        return bad(&format!("must be 1 to {MAX_MODEL_NAME_LEN} bytes long"));
+    validate_file_name("model", name, MAX_MODEL_NAME_LEN, &MODEL_EXTENSIONS)
+        .map_err(CommandError::BadModelName)
+}
+
+/// Checks that `name` is a plain file name a library folder could hold: 1 to `max_len` bytes of
+/// letters, digits, `-`, `_`, `.` and spaces, not starting with a dot or a space, ending in one
+/// of `extensions`. Anything path-like fails. `kind` names it in the sentence.
+pub fn validate_file_name(
+    kind: &str,
+    name: &str,
+    max_len: usize,
+    extensions: &[&str],
+) -> Result<(), String> {
+    let bad = |why: &str| Err(format!("{kind} name {name:?} {why}"));
+    if name.is_empty() || name.len() > max_len {
+        return bad(&format!("must be 1 to {max_len} bytes long"));
     }
     if name.starts_with('.') || name.starts_with(' ') || name.ends_with(' ') {
         return bad("must not start with a dot or a space");
@@ -262,8 +271,9 @@ pub fn validate_model_name(name: &str) -> Result<(), CommandError> {
     let extension = name
         .rsplit_once('.')
         .map(|(_, ext)| ext.to_ascii_lowercase());
-    if !extension.is_some_and(|ext| MODEL_EXTENSIONS.contains(&ext.as_str())) {
-        return bad("must end in .glb, .gltf or .vrm");
+    if !extension.is_some_and(|ext| extensions.contains(&ext.as_str())) {
+        let listed: Vec<String> = extensions.iter().map(|e| format!(".{e}")).collect();
+        return bad(&format!("must end in {}", listed.join(", ")));
     }
     Ok(())
 }

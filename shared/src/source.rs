@@ -124,24 +124,7 @@ impl SourceChoice {
 /// letters, digits, `-`, `_`, `.` and spaces, not starting with a dot or a space, ending in one of
 /// [`TAKE_EXTENSIONS`]. Anything path-like fails.
 pub fn validate_take_name(name: &str) -> Result<(), String> {
-    let bad = |why: &str| Err(format!("take name {name:?} {why}"));
-    if name.is_empty() || name.len() > MAX_TAKE_NAME_LEN {
-        return bad(&format!("must be 1 to {MAX_TAKE_NAME_LEN} bytes long"));
-    }
-    if name.starts_with('.') || name.starts_with(' ') || name.ends_with(' ') {
-        return bad("must not start with a dot or a space");
-    }
-    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.' | ' ');
-    if !name.chars().all(allowed) {
-        return bad("may hold only letters, digits, '-', '_', '.' and spaces");
-    }
-    let extension = name
-        .rsplit_once('.')
-        .map(|(_, ext)| ext.to_ascii_lowercase());
-    if !extension.is_some_and(|ext| TAKE_EXTENSIONS.contains(&ext.as_str())) {
-        return bad("must end in .take, .json, .csv or .skeleton");
-    }
-    Ok(())
+    crate::show::validate_file_name("take", name, MAX_TAKE_NAME_LEN, &TAKE_EXTENSIONS)
 }
 
 /// Where Microsoft's body tracking runs its network.

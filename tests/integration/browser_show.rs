@@ -9,7 +9,6 @@
 use std::net::SocketAddr;
 use std::time::Duration;
 
-use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use integration_tests::chromium::Chromium;
 use integration_tests::{
@@ -19,40 +18,13 @@ use serde_json::json;
 use shared::Role;
 use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use shared::show::Command;
-use web::operator::{LinkStatus, OperatorView, Panel, dashboard_ui};
 
 use crate::browser::{count, decode, hue_distance, pixel_hue, prerequisites, screen_hue};
+use crate::dashboard_page;
 
 /// A colour no slot has: the uploaded model's avatars are told apart by it.
 const PINK: [f32; 3] = [0.95, 0.25, 0.6];
 const TABLET: egui::Vec2 = egui::vec2(1024.0, 768.0);
-
-/// Moves the mouse to `at` and clicks there: the move after the dashboard has repainted (egui
-/// hovers on its next frame), press and release back to back (a press held longer than egui's
-/// 0.8 s is no click, and a loaded machine can take that long for a repaint), then waits for the
-/// repaints that show the result.
-async fn click(chromium: &mut Chromium, at: egui::Pos2) -> anyhow::Result<()> {
-    let event = |kind: &str| json!({"type": kind, "x": at.x, "y": at.y, "button": "left", "buttons": 1, "clickCount": 1});
-    let moved = json!({"type": "mouseMoved", "x": at.x, "y": at.y});
-    chromium.call("Input.dispatchMouseEvent", moved).await?;
-    repainted(chromium).await?;
-    chromium
-        .call_all(&[
-            ("Input.dispatchMouseEvent", event("mousePressed")),
-            ("Input.dispatchMouseEvent", event("mouseReleased")),
-        ])
-        .await?;
-    repainted(chromium).await?;
-    repainted(chromium).await
-}
-
-/// Waits until the dashboard has drawn two more frames.
-async fn repainted(chromium: &mut Chromium) -> anyhow::Result<()> {
-    chromium
-        .wait_for_growth("kehastusOperator.repaints", 2.0, Duration::from_secs(10))
-        .await?;
-    Ok(())
-}
 
 /// Pixels of the stage screenshot whose hue is `linear`'s.
 fn pixels_of(shot: &image::RgbaImage, linear: [f32; 3]) -> usize {
@@ -113,23 +85,10 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
         )
         .await?;
     // Laid out with the show and a frame: what the native layout below assumes.
-    repainted(&mut operator).await?;
+    dashboard_page::repainted(&mut operator).await?;
 
     // Where the controls are: the dashboard laid out natively on the same tablet.
-    let view = OperatorView {
-        link: LinkStatus::Connected,
-        access: Some(shared::protocol::Access::Control),
-        show: Some(api_state(addr).await?),
-        bridge_version: Some(env!("CARGO_PKG_VERSION").to_owned()),
-        frames_per_s: 30.0,
-        ..OperatorView::default()
-    };
-    let mut layout = Harness::builder().with_size(TABLET).build_ui_state(
-        |ui, (view, panel): &mut (OperatorView, Panel)| {
-            dashboard_ui(ui, view, panel);
-        },
-        (view, Panel::Slots),
-    );
+    let mut layout = dashboard_page::layout(addr, TABLET, None).await?;
     let picker = match layout.get_all_by_label("Model").next() {
         Some(node) => {
             node.click();
@@ -147,9 +106,9 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
         .map(|n| n.rect());
     let hide_slot_2 = hide_slot_2.ok_or_else(|| anyhow::anyhow!("no second Hide button"))?;
 
-    click(&mut operator, picker.center()).await?;
-    click(&mut operator, pink_item.center()).await?;
-    click(&mut operator, hide_slot_2.center()).await?;
+    dashboard_page::click(&mut operator, picker.center()).await?;
+    dashboard_page::click(&mut operator, pink_item.center()).await?;
+    dashboard_page::click(&mut operator, hide_slot_2.center()).await?;
     let shot = decode(&operator.screenshot().await?)?;
     shot.save(test_output_dir().join("operator-show-changed.png"))?;
     // The clicks reached the bridge: the show itself changed (else the stage has nothing to follow).

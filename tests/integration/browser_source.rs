@@ -5,7 +5,6 @@
 use std::net::SocketAddr;
 use std::time::Duration;
 
-use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use integration_tests::chromium::Chromium;
 use integration_tests::{
@@ -14,35 +13,11 @@ use integration_tests::{
 use serde_json::json;
 use shared::source::SourceChoice;
 use shared::{Role, ServerMsg};
-use web::operator::{LinkStatus, OperatorView, Panel, dashboard_ui};
 
 use crate::browser::{decode, prerequisites};
+use crate::dashboard_page;
 
 const TABLET: egui::Vec2 = egui::vec2(1024.0, 768.0);
-
-/// A click at `at`: move, then press and release together, then the repaints that show it.
-async fn click(chromium: &mut Chromium, at: egui::Pos2) -> anyhow::Result<()> {
-    let event = |kind: &str| json!({"type": kind, "x": at.x, "y": at.y, "button": "left", "buttons": 1, "clickCount": 1});
-    chromium
-        .call(
-            "Input.dispatchMouseEvent",
-            json!({"type": "mouseMoved", "x": at.x, "y": at.y}),
-        )
-        .await?;
-    chromium
-        .wait_for_growth("kehastusOperator.repaints", 2.0, Duration::from_secs(10))
-        .await?;
-    chromium
-        .call_all(&[
-            ("Input.dispatchMouseEvent", event("mousePressed")),
-            ("Input.dispatchMouseEvent", event("mouseReleased")),
-        ])
-        .await?;
-    chromium
-        .wait_for_growth("kehastusOperator.repaints", 3.0, Duration::from_secs(10))
-        .await?;
-    Ok(())
-}
 
 #[tokio::test]
 async fn the_tablet_switches_the_stage_to_a_take() -> anyhow::Result<()> {
@@ -97,28 +72,14 @@ async fn the_tablet_switches_the_stage_to_a_take() -> anyhow::Result<()> {
         }
     })
     .await??;
-    let view = OperatorView {
-        link: LinkStatus::Connected,
-        access: Some(shared::protocol::Access::Control),
-        show: Some(api_state(addr).await?),
-        status: Some(status),
-        bridge_version: Some(env!("CARGO_PKG_VERSION").to_owned()),
-        frames_per_s: 30.0,
-        ..OperatorView::default()
-    };
-    let mut layout = Harness::builder().with_size(TABLET).build_ui_state(
-        |ui, (view, panel): &mut (OperatorView, Panel)| {
-            dashboard_ui(ui, view, panel);
-        },
-        (view, Panel::Slots),
-    );
+    let mut layout = dashboard_page::layout(addr, TABLET, Some(status)).await?;
     let tab = layout.get_by_label("Source & recording").rect();
     layout.get_by_label("Source & recording").click();
     layout.run();
     let replay = layout.get_by_label("Replay crowd.take").rect();
 
-    click(&mut operator, tab.center()).await?;
-    click(&mut operator, replay.center()).await?;
+    dashboard_page::click(&mut operator, tab.center()).await?;
+    dashboard_page::click(&mut operator, replay.center()).await?;
     let shot = decode(&operator.screenshot().await?)?;
     shot.save(test_output_dir().join("operator-source-switched.png"))?;
     let source = api_state(addr).await?.source;

@@ -8,15 +8,14 @@
 use std::net::SocketAddr;
 use std::time::Duration;
 
-use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use integration_tests::chromium::Chromium;
 use integration_tests::{api_state, spawn_bridge_with, temp_dir, test_output_dir, upload};
 use serde_json::{Value, json};
 use shared::avatar::mannequin::mannequin_glb;
-use web::operator::{LinkStatus, OperatorView, Panel, dashboard_ui};
 
 use crate::browser::{decode, prerequisites};
+use crate::dashboard_page;
 
 /// CSS sizes of the devices an operator uses.
 const DEVICES: [(&str, u32, u32); 5] = [
@@ -126,22 +125,7 @@ async fn the_dashboard_is_sharp_and_whole_at_every_pixel_ratio() -> anyhow::Resu
 
     // A tap where slot 1's model picker is drawn, then on the model: positions from the same
     // dashboard laid out natively at the same size in points, which are CSS pixels.
-    let view = OperatorView {
-        link: LinkStatus::Connected,
-        access: Some(shared::protocol::Access::Control),
-        show: Some(api_state(addr).await?),
-        bridge_version: Some(env!("CARGO_PKG_VERSION").to_owned()),
-        frames_per_s: 30.0,
-        ..OperatorView::default()
-    };
-    let mut layout = Harness::builder()
-        .with_size(egui::vec2(1024.0, 768.0))
-        .build_ui_state(
-            |ui, (view, panel): &mut (OperatorView, Panel)| {
-                dashboard_ui(ui, view, panel);
-            },
-            (view, Panel::Slots),
-        );
+    let mut layout = dashboard_page::layout(addr, egui::vec2(1024.0, 768.0), None).await?;
     let picker = layout
         .get_all_by_label("Model")
         .next()

@@ -5,6 +5,7 @@ mod browser;
 mod browser_show;
 mod browser_source;
 mod browser_tablet;
+mod dashboard_page;
 mod handshake;
 mod k4abt;
 mod render;
