@@ -330,3 +330,36 @@ async fn a_save_that_fails_is_said_and_retried_and_a_damaged_file_never_stops_a_
     );
     bridge.shutdown().await
 }
+
+/// Broken files in the models folder never stop a start: the bridge listens, then lists each
+/// with its reason (a file of 10 001 nodes is refused by the limits, before anything is read).
+#[tokio::test]
+async fn broken_files_in_the_library_are_listed_and_never_stop_a_start() -> anyhow::Result<()> {
+    let data = temp_dir("show-broken-library");
+    std::fs::create_dir_all(data.join("models"))?;
+    std::fs::write(data.join("models/junk.glb"), b"not a model")?;
+    let nodes: Vec<serde_json::Value> = (0..10_001)
+        .map(|i| serde_json::json!({"name": format!("n{i}")}))
+        .collect();
+    let huge = serde_json::json!({"asset": {"version": "2.0"}, "nodes": nodes});
+    std::fs::write(data.join("models/huge.gltf"), huge.to_string())?;
+    let bridge = spawn_bridge_with(loopback(), data).await?;
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    let models = loop {
+        let models = api_state(bridge.local_addr()).await?.models;
+        if models.len() == 2 || std::time::Instant::now() > deadline {
+            break models;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    };
+    let problem = |name: &str| {
+        models
+            .iter()
+            .find(|m| m.name == name)
+            .and_then(|m| m.problem.clone())
+            .unwrap_or_default()
+    };
+    assert!(problem("huge.gltf").contains("10001 nodes"), "{models:?}");
+    assert!(problem("junk.glb").contains("not a readable"), "{models:?}");
+    bridge.shutdown().await
+}

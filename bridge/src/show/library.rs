@@ -257,6 +257,16 @@ impl<K: LibraryKind> Library<K> {
             return Err(io(err));
         }
         sync_dir(&self.dir);
+        // Checked once: the next scan finds this version of the file known.
+        if let Ok(meta) = fs::metadata(self.dir.join(name)) {
+            self.checked
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .insert(
+                    name.to_owned(),
+                    (meta.len(), meta.modified().ok(), Ok(summary.clone())),
+                );
+        }
         Ok(K::info(name.to_owned(), bytes.len() as u64, Ok(summary)))
     }
 }

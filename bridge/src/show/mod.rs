@@ -145,12 +145,12 @@ impl ShowService {
                 ShowState::default(),
             ),
         };
+        // The folders are scanned by the service task as soon as it runs, off the start: a
+        // large or broken library never delays or stops the bridge from listening.
         let library = ModelLibrary::new(data.models());
         std::fs::create_dir_all(library.dir()).ok();
-        show.models = library.scan();
         let takes = TakeLibrary::new(data.takes());
         std::fs::create_dir_all(takes.dir()).ok();
-        show.takes = takes.scan();
         if let Some(source) = source {
             show.source = source;
         }

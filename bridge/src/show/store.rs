@@ -41,7 +41,7 @@ pub struct SavedShow {
     format_version: u32,
     /// The operator token.
     pub token: String,
-    /// The show (its model list and recording are not kept: the folder and the moment decide).
+    /// The show (its recording is not kept: the moment decides; the libraries as last seen).
     pub show: ShowState,
 }
 
@@ -118,8 +118,9 @@ impl ShowFile {
             path: self.path.clone(),
             source,
         };
+        // The libraries are kept as last seen, so a restarted bridge serves them at once; its
+        // first scan, right after it listens, corrects them.
         let mut saved = saved.clone();
-        saved.show.models.clear();
         saved.show.recording = None;
         saved.show.unsaved = None;
         // Pretty, so that a person can read it in an emergency.

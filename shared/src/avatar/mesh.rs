@@ -70,6 +70,7 @@ pub fn load_skinned_meshes(
     bind_world: &[Mat4],
 ) -> Result<MeshSet, AvatarError> {
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|err| AvatarError::Parse(err.to_string()))?;
+    super::limits::check(&gltf.document)?;
     let buffers = load_buffers(&gltf, external)?;
     let get = |buffer: gltf::Buffer<'_>| buffers.get(buffer.index()).map(Vec::as_slice);
     let mut meshes = Vec::new();

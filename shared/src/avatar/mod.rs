@@ -7,6 +7,7 @@
 
 pub mod fingers;
 pub mod humanoid_map;
+pub mod limits;
 pub mod mannequin;
 pub mod mesh;
 pub mod model;
@@ -26,4 +27,7 @@ pub enum AvatarError {
     /// The rig has no recognisable humanoid skeleton.
     #[error("no humanoid skeleton found: {0}")]
     NotHumanoid(String),
+    /// The file asks for more than a stage draws (see [`limits`]).
+    #[error("too large to use: {0}")]
+    TooLarge(String),
 }

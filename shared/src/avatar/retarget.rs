@@ -143,19 +143,9 @@ impl Retarget {
             }
         }
         // Parents before children.
-        let depth = |mut n: usize| {
-            let mut d = 0usize;
-            while let Some(p) = parents[n] {
-                n = p;
-                d += 1;
-                if d > rig.nodes.len() {
-                    break;
-                }
-            }
-            d
-        };
+        let depths = depths(&parents);
         let mut order: Vec<usize> = (0..rig.nodes.len()).collect();
-        order.sort_by_key(|&n| depth(n));
+        order.sort_by_key(|&n| depths[n]);
 
         let leg = |upper: HumanoidBone, lower: HumanoidBone, foot: HumanoidBone| -> Option<f32> {
             let (a, b) = (position(upper)?, position(lower)?);
@@ -263,6 +253,33 @@ impl Retarget {
             })
             .collect()
     }
+}
+
+/// Each node's depth below its root, in one pass however long the chains (a 30 000-node chain
+/// walked to the root from every node took seconds); a loop, which no valid file has, ends at
+/// the length of the list.
+fn depths(parents: &[Option<usize>]) -> Vec<usize> {
+    const UNKNOWN: usize = usize::MAX;
+    let mut depth = vec![UNKNOWN; parents.len()];
+    let mut chain = Vec::new();
+    for start in 0..parents.len() {
+        chain.clear();
+        let mut at = start;
+        let base = loop {
+            if depth[at] != UNKNOWN {
+                break depth[at];
+            }
+            chain.push(at);
+            match parents[at] {
+                Some(parent) if chain.len() <= parents.len() => at = parent,
+                _ => break 0usize.wrapping_sub(1),
+            }
+        };
+        for (i, &node) in chain.iter().rev().enumerate() {
+            depth[node] = base.wrapping_add(1 + i).min(parents.len());
+        }
+    }
+    depth
 }
 
 /// Each finger joint node and how it bends toward the palm: about the axis across its own

@@ -96,6 +96,7 @@ impl Rig {
         let gltf =
             gltf::Gltf::from_slice(bytes).map_err(|err| AvatarError::Parse(err.to_string()))?;
         let document = &gltf.document;
+        super::limits::check(document)?;
         let buffers = load_buffers(&gltf, external)?;
 
         let count = document.nodes().count();

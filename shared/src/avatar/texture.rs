@@ -109,8 +109,14 @@ fn decode(
     _mime_type: &'static str,
     bytes: Vec<u8>,
 ) -> Result<TextureData, AvatarError> {
-    let decoded = image::load_from_memory(&bytes)
+    let unreadable = |err: image::ImageError| AvatarError::Parse(format!("image {index}: {err}"));
+    // The size from the header first: an 11 000² PNG of a few kB would take gigabytes decoded.
+    let reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
+        .with_guessed_format()
         .map_err(|err| AvatarError::Parse(format!("image {index}: {err}")))?;
+    let (width, height) = reader.into_dimensions().map_err(unreadable)?;
+    super::limits::check_image_size(index, width, height)?;
+    let decoded = image::load_from_memory(&bytes).map_err(unreadable)?;
     let mut rgba = decoded.to_rgba8();
     let (width, height) = rgba.dimensions();
     if width.max(height) > MAX_TEXTURE_SIDE {

@@ -1,0 +1,150 @@
+//! What a model may ask of whoever loads it: checked on the document before any vertex is read,
+//! in one pass linear in its size, so a small hostile file cannot make the bridge (which checks
+//! every upload) or a stage spend gigabytes or minutes. Real avatars stay far below these.
+
+use super::AvatarError;
+
+/// Nodes in a file (a VRM with spring bones has a few hundred).
+pub const MAX_NODES: usize = 10_000;
+/// Vertices once every node's mesh is counted (a node that reuses a mesh draws it again).
+pub const MAX_INSTANCED_VERTICES: usize = 2_000_000;
+/// Triangle corners, counted the same way.
+pub const MAX_INSTANCED_INDICES: usize = 6_000_000;
+/// Pixels of one image, before it is decoded (8192 × 8192).
+pub const MAX_IMAGE_PIXELS: u64 = 8192 * 8192;
+
+/// Checks `document` against the limits; the error says which and by how much.
+pub fn check(document: &gltf::Document) -> Result<(), AvatarError> {
+    let too_much = |what: &str, found: usize, most: usize| {
+        Err(AvatarError::TooLarge(format!(
+            "it has {found} {what}; at most {most} are accepted"
+        )))
+    };
+    let nodes = document.nodes().count();
+    if nodes > MAX_NODES {
+        return too_much("nodes", nodes, MAX_NODES);
+    }
+    // Each mesh's own size, once; then once more for every node that draws it.
+    let per_mesh: Vec<(usize, usize)> = document
+        .meshes()
+        .map(|mesh| {
+            mesh.primitives()
+                .fold((0usize, 0usize), |(vertices, indices), primitive| {
+                    let count = primitive
+                        .get(&gltf::Semantic::Positions)
+                        .map_or(0, |accessor| accessor.count());
+                    let corners = primitive
+                        .indices()
+                        .map_or(count, |accessor| accessor.count());
+                    (
+                        vertices.saturating_add(count),
+                        indices.saturating_add(corners),
+                    )
+                })
+        })
+        .collect();
+    let (mut vertices, mut indices) = (0usize, 0usize);
+    for node in document.nodes() {
+        if let Some((v, i)) = node.mesh().and_then(|mesh| per_mesh.get(mesh.index())) {
+            vertices = vertices.saturating_add(*v);
+            indices = indices.saturating_add(*i);
+        }
+    }
+    if vertices > MAX_INSTANCED_VERTICES {
+        return too_much(
+            "vertices drawn (meshes counted for every node that draws them)",
+            vertices,
+            MAX_INSTANCED_VERTICES,
+        );
+    }
+    if indices > MAX_INSTANCED_INDICES {
+        return too_much("triangle corners drawn", indices, MAX_INSTANCED_INDICES);
+    }
+    Ok(())
+}
+
+/// Checks an image's size before it is decoded, from its header (PNG or JPEG).
+pub fn check_image_size(index: usize, width: u32, height: u32) -> Result<(), AvatarError> {
+    let pixels = u64::from(width) * u64::from(height);
+    if pixels > MAX_IMAGE_PIXELS {
+        return Err(AvatarError::TooLarge(format!(
+            "image {index} is {width}×{height}; at most {MAX_IMAGE_PIXELS} pixels are accepted"
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
+
+    #[test]
+    fn the_mannequin_is_well_within_and_a_huge_image_is_not() {
+        let glb = mannequin_glb(SLOT_COLORS[0]);
+        let gltf = gltf::Gltf::from_slice(&glb).unwrap();
+        assert!(check(&gltf.document).is_ok());
+        assert!(check_image_size(0, 4096, 4096).is_ok());
+        let err = check_image_size(3, 11_000, 11_000).unwrap_err().to_string();
+        assert!(err.contains("image 3 is 11000×11000"), "{err}");
+    }
+
+    /// A glTF (JSON, its buffer a data URI) with `nodes` nodes, each the child of the one
+    /// before (a chain) or all at the root, each drawing the same mesh of `vertices` points.
+    fn hostile(nodes: usize, vertices: usize, chain: bool) -> Vec<u8> {
+        use base64::Engine as _;
+        let buffer = vec![0u8; vertices * 12];
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&buffer)
+        );
+        let node_list: Vec<serde_json::Value> = (0..nodes)
+            .map(|i| {
+                let mut node = serde_json::json!({"name": format!("n{i}"), "mesh": 0});
+                if chain && i + 1 < nodes {
+                    node["children"] = serde_json::json!([i + 1]);
+                }
+                node
+            })
+            .collect();
+        let roots: Vec<usize> = if chain { vec![0] } else { (0..nodes).collect() };
+        serde_json::json!({
+            "asset": {"version": "2.0"},
+            "scene": 0,
+            "scenes": [{"nodes": roots}],
+            "nodes": node_list,
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+            "accessors": [{"bufferView": 0, "componentType": 5126, "count": vertices, "type": "VEC3",
+                           "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 0.0]}],
+            "bufferViews": [{"buffer": 0, "byteLength": buffer.len()}],
+            "buffers": [{"byteLength": buffer.len(), "uri": uri}]
+        })
+        .to_string()
+        .into_bytes()
+    }
+
+    #[test]
+    fn hostile_files_are_refused_before_anything_is_read_and_long_chains_are_quick() {
+        use crate::avatar::model::AvatarModel;
+        // 3 000 nodes drawing one mesh of 1 000 vertices: 3 million drawn, from a 16 kB file.
+        let instanced = hostile(3_000, 1_000, false);
+        let started = std::time::Instant::now();
+        let err = AvatarModel::load(&instanced, &|_| None)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("3000000 vertices drawn"), "{err}");
+        let too_many = hostile(MAX_NODES + 1, 3, true);
+        let err = AvatarModel::load(&too_many, &|_| None)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("10001 nodes"), "{err}");
+        // A chain of 10 000 nodes is no humanoid, and it says so at once.
+        let chain = hostile(MAX_NODES, 3, true);
+        let err = AvatarModel::load(&chain, &|_| None)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("humanoid") || err.contains("skinned"), "{err}");
+        let took = started.elapsed();
+        assert!(took < std::time::Duration::from_secs(5), "{took:?}");
+    }
+}
