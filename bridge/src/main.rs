@@ -35,6 +35,13 @@ async fn run() -> anyhow::Result<()> {
     let Some(config) = cli.into_config() else {
         return Ok(());
     };
+    // Checked here, once: a source the show file could not hold would set the show aside at
+    // the next start.
+    if let Some(source) = &config.source {
+        source
+            .validate()
+            .map_err(|reason| anyhow::anyhow!("{reason}"))?;
+    }
     if !config.www_dir.join("pkg").is_dir() {
         tracing::warn!(
             "{} has no pkg/ folder: the pages will not load. Build them with `cargo xtask web`.",

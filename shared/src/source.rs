@@ -13,6 +13,10 @@ pub const MAX_TAKE_NAME_LEN: usize = 96;
 /// Replay speeds the operator may choose.
 pub const REPLAY_SPEEDS: std::ops::RangeInclusive<f32> = 0.1..=10.0;
 
+/// Replay speeds the command line may ask for a recording: up to a hundred times, for soak
+/// tests and for skimming a long take.
+pub const COMMAND_LINE_REPLAY_SPEEDS: std::ops::RangeInclusive<f32> = 0.1..=100.0;
+
 /// How many depth sensors one bridge may be asked to open by index.
 pub const MAX_DEVICE_INDEX: u32 = 7;
 
@@ -98,13 +102,17 @@ impl SourceChoice {
     /// Checks the values a dashboard may send: a take's name, the speed, the device index. The
     /// take's presence in the library is checked by the show.
     pub fn validate(&self) -> Result<(), String> {
+        let speeds = match self {
+            Self::File { .. } => COMMAND_LINE_REPLAY_SPEEDS,
+            _ => REPLAY_SPEEDS,
+        };
         if let Some((speed, _)) = self.playback()
-            && !(speed.is_finite() && REPLAY_SPEEDS.contains(&speed))
+            && !(speed.is_finite() && speeds.contains(&speed))
         {
             return Err(format!(
                 "replay speed must be between {} and {}, not {speed}",
-                REPLAY_SPEEDS.start(),
-                REPLAY_SPEEDS.end()
+                speeds.start(),
+                speeds.end()
             ));
         }
         match self {
@@ -312,6 +320,14 @@ mod tests {
         for speed in [0.0, -1.0, f32::NAN, f32::INFINITY, 11.0] {
             assert!(take("a.take", speed).validate().is_err(), "{speed}");
         }
+        // The command line may skim a recording faster than a dashboard may play a take.
+        let file = |speed: f32| SourceChoice::File {
+            path: "/shows/long.take".to_owned(),
+            speed,
+            looped: true,
+        };
+        assert!(file(100.0).validate().is_ok());
+        assert!(file(101.0).validate().is_err());
         let device = |device| SourceChoice::AzureKinect {
             processing: ProcessingMode::Cpu,
             device,
