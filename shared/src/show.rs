@@ -138,6 +138,10 @@ pub struct ShowState {
     /// but would be lost in a restart; the bridge keeps trying to save it.
     #[serde(default)]
     pub unsaved: Option<String>,
+    /// Why the last recording stopped by itself (the disk filled), and what its take keeps;
+    /// cleared when the next one starts. Not kept in the show file.
+    #[serde(default)]
+    pub recording_failed: Option<String>,
 }
 
 /// What an operator asks the bridge to do.
@@ -365,6 +369,7 @@ impl ShowState {
                         recording.file
                     )));
                 }
+                self.recording_failed = None;
                 Effect::StartRecording
             }
             Command::StopRecording => {

@@ -17,7 +17,7 @@ use tokio::sync::{mpsc, oneshot, watch};
 
 use self::library::{ModelLibrary, TakeLibrary, UploadError};
 use self::store::{SavedShow, ShowFile};
-use crate::take::{Recorder, RecorderHandle};
+use crate::take::{Recorder, RecorderHandle, RecordingWatch};
 
 /// How often the models folder is looked at for files copied in by hand.
 const RESCAN_EVERY: Duration = Duration::from_secs(2);
@@ -38,20 +38,9 @@ pub enum PipelineControl {
 /// Why the show service could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum ShowError {
-    /// The show file could not be read or written.
-    #[error(transparent)]
-    Store(#[from] store::StoreError),
-    /// No randomness for a token.
+    /// No randomness for a token. (The show file and the disk never stop a start.)
     #[error("could not make an operator token: {0}")]
     Random(getrandom::Error),
-    /// The take given on the command line could not be created.
-    #[error("cannot record to {path}: {source}")]
-    Record {
-        /// The take.
-        path: PathBuf,
-        /// What the system said.
-        source: std::io::Error,
-    },
 }
 
 /// Where the show keeps its files: `show.json`, `models/`, `takes/`.
@@ -123,20 +112,21 @@ impl ShowService {
         let file = ShowFile::new(data.show_file());
         let loaded = match file.load() {
             Ok(loaded) => loaded,
-            Err(store::StoreError::Unreadable { path, reason }) => {
-                // Never lose what a user made: the file is kept beside, and the show starts anew.
-                let aside = file.set_aside().map_err(|source| store::StoreError::Io {
-                    path: path.clone(),
-                    source,
-                })?;
-                tracing::error!(
-                    "{} is not a readable show file ({reason}); kept as {} and starting a new show",
-                    path.display(),
-                    aside.display()
-                );
+            Err(err) => {
+                // Never lose what a user made, and never fail to start over it: the file is
+                // kept beside (if it can be moved), and the show starts anew.
+                match file.set_aside() {
+                    Ok(aside) => tracing::error!(
+                        "{err}; kept as {} and starting a new show",
+                        aside.display()
+                    ),
+                    Err(move_err) => tracing::error!(
+                        "{err}; it cannot be moved aside either ({move_err}); starting a new \
+                         show, which is saved once the file can be replaced"
+                    ),
+                }
                 None
             }
-            Err(err) => return Err(err.into()),
         };
         let (token, mut show) = match loaded {
             Some(saved) => (saved.token, saved.show),
@@ -154,19 +144,32 @@ impl ShowService {
         if let Some(source) = source {
             show.source = source;
         }
-        file.save(&SavedShow::new(token.clone(), show.clone()))?;
+        // A full disk or a show file in the way never stops a start: the show runs, every
+        // dashboard says it is not saved, and the service keeps trying.
+        if let Err(err) = file.save(&SavedShow::new(token.clone(), show.clone())) {
+            tracing::error!("the show could not be saved: {err}; trying again every few seconds");
+            show.unsaved = Some(err.to_string());
+        }
 
+        let mut recording = None;
         if let Some(path) = record {
-            let handle = Recorder::start(path).map_err(|source| ShowError::Record {
-                path: path.to_owned(),
-                source,
-            })?;
-            show.recording = Some(RecordingStatus {
-                file: path.display().to_string(),
-                started_unix_micros: unix_time_micros(),
-            });
-            // The channel is new and empty: this cannot be full.
-            control.try_send(PipelineControl::Record(Some(handle))).ok();
+            match Recorder::start(path) {
+                Ok(handle) => {
+                    show.recording = Some(RecordingStatus {
+                        file: path.display().to_string(),
+                        started_unix_micros: unix_time_micros(),
+                    });
+                    recording = Some(handle.watch());
+                    // The channel is new and empty: this cannot be full.
+                    control.try_send(PipelineControl::Record(Some(handle))).ok();
+                }
+                Err(err) => {
+                    // The show comes up; the dashboards say it is not being recorded.
+                    let failure = format!("cannot record to {}: {err}", path.display());
+                    tracing::error!("{failure}");
+                    show.recording_failed = Some(failure);
+                }
+            }
         }
 
         let (state_tx, state_rx) = watch::channel(Arc::new(show));
@@ -178,6 +181,7 @@ impl ShowService {
             library: library.clone(),
             takes,
             control,
+            recording,
         };
         tokio::spawn(task.run(requests_rx));
         Ok(Self {
@@ -268,6 +272,8 @@ struct ShowTask {
     library: ModelLibrary,
     takes: TakeLibrary,
     control: mpsc::Sender<PipelineControl>,
+    /// The take being recorded, watched for a disk that fails.
+    recording: Option<RecordingWatch>,
 }
 
 impl ShowTask {
@@ -300,6 +306,7 @@ impl ShowTask {
                     }
                 },
                 _ = rescan.tick() => {
+                    self.check_recording().await;
                     self.rescan().await;
                     self.retry_save().await;
                 }
@@ -322,6 +329,22 @@ impl ShowTask {
             next.revision = next.revision.wrapping_add(1);
             self.state.send_replace(Arc::new(next));
         }
+    }
+
+    /// A take whose disk failed: the pipeline stops feeding it, and every dashboard says why
+    /// and what the take keeps (within one rescan, 2 s).
+    async fn check_recording(&mut self) {
+        let Some(failure) = self.recording.as_ref().and_then(RecordingWatch::failure) else {
+            return;
+        };
+        self.recording = None;
+        self.tell_pipeline(PipelineControl::Record(None)).await.ok();
+        let mut next = ShowState::clone(&self.state.borrow());
+        next.recording = None;
+        next.recording_failed = Some(failure);
+        next.revision = next.revision.wrapping_add(1);
+        next.unsaved = self.save(&next).await.err();
+        self.state.send_replace(Arc::new(next));
     }
 
     async fn command(&mut self, command: Command) -> Result<(), CommandError> {
@@ -349,10 +372,12 @@ impl ShowTask {
                     started_unix_micros: unix_time_micros(),
                 });
                 tracing::info!("recording to {}", path.display());
+                self.recording = Some(handle.watch());
                 self.tell_pipeline(PipelineControl::Record(Some(handle)))
                     .await?;
             }
             Effect::StopRecording => {
+                self.recording = None;
                 self.tell_pipeline(PipelineControl::Record(None)).await?;
                 tracing::info!("recording stopped");
             }

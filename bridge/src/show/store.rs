@@ -55,6 +55,18 @@ impl SavedShow {
             show,
         }
     }
+
+    /// The show file's text: what [`ShowFile::save`] writes and [`ShowFile::parse`] reads.
+    pub fn to_json(&self) -> serde_json::Result<String> {
+        // The libraries are kept as last seen, so a restarted bridge serves them at once; its
+        // first scan, right after it listens, corrects them.
+        let mut saved = self.clone();
+        saved.show.recording = None;
+        saved.show.unsaved = None;
+        saved.show.recording_failed = None;
+        // Pretty, so that a person can read it in an emergency.
+        serde_json::to_string_pretty(&saved)
+    }
 }
 
 /// Where the show lives on disk.
@@ -86,6 +98,11 @@ impl ShowFile {
                 });
             }
         };
+        self.parse(bytes).map(Some)
+    }
+
+    /// Reads a show file's content (`bytes`, as read from this file's path).
+    pub fn parse(&self, bytes: Vec<u8>) -> Result<SavedShow, StoreError> {
         let unreadable = |reason: String| StoreError::Unreadable {
             path: self.path.clone(),
             reason,
@@ -109,7 +126,7 @@ impl ShowFile {
             return Err(unreadable("its operator token is too short".to_owned()));
         }
         saved.show.validate().map_err(unreadable)?;
-        Ok(Some(saved))
+        Ok(saved)
     }
 
     /// Writes the show atomically.
@@ -118,14 +135,7 @@ impl ShowFile {
             path: self.path.clone(),
             source,
         };
-        // The libraries are kept as last seen, so a restarted bridge serves them at once; its
-        // first scan, right after it listens, corrects them.
-        let mut saved = saved.clone();
-        saved.show.recording = None;
-        saved.show.unsaved = None;
-        // Pretty, so that a person can read it in an emergency.
-        let text =
-            serde_json::to_string_pretty(&saved).map_err(|e| io(std::io::Error::other(e)))?;
+        let text = saved.to_json().map_err(|e| io(std::io::Error::other(e)))?;
         let dir = self.path.parent().unwrap_or(Path::new("."));
         fs::create_dir_all(dir).map_err(io)?;
         let tmp = self.path.with_extension("json.tmp");

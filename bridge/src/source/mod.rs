@@ -73,6 +73,49 @@ pub struct RawFrame {
     pub floor_plane: Option<Vec4>,
 }
 
+/// The most people a sensor reports at once (Kinect v2, Azure Kinect and Femto all track six).
+pub const MAX_BODIES: usize = 6;
+
+impl RawFrame {
+    /// Checks what the pipeline relies on: at most [`MAX_BODIES`] bodies with distinct ids,
+    /// every number finite. Readers of files call it on every frame, so a damaged or hostile
+    /// recording is refused with a reason instead of reaching the stage as NaN.
+    pub fn check(&self) -> Result<(), String> {
+        if self.bodies.len() > MAX_BODIES {
+            return Err(format!(
+                "{} bodies, at most {MAX_BODIES} are tracked",
+                self.bodies.len()
+            ));
+        }
+        for (i, body) in self.bodies.iter().enumerate() {
+            if self.bodies[..i]
+                .iter()
+                .any(|other| other.tracking_id == body.tracking_id)
+            {
+                return Err(format!(
+                    "two bodies share the tracking id {}",
+                    body.tracking_id
+                ));
+            }
+            for (joint, id) in body.joints.iter().zip(JointId::ALL) {
+                if !joint.position_m.is_finite() {
+                    return Err(format!("the {id:?} position is not a finite number"));
+                }
+                if joint.orientation.is_some_and(|q| !q.is_finite()) {
+                    return Err(format!("the {id:?} orientation is not a finite number"));
+                }
+            }
+            if body.face.is_some_and(|q| !q.is_finite()) {
+                return Err("a face rotation is not a finite number".to_owned());
+            }
+        }
+        if self.floor_plane.is_some_and(|plane| !plane.is_finite()) {
+            return Err("the floor plane is not a finite number".to_owned());
+        }
+        Ok(())
+    }
+}
+
 /// What a source has after a wait.
 #[derive(Debug)]
 pub enum Poll {

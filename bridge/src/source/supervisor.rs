@@ -22,6 +22,10 @@ const FIRST_RETRY: Duration = Duration::from_millis(250);
 /// The longest wait: a replugged sensor is back within this of being ready, plus its opening.
 const LONGEST_RETRY: Duration = Duration::from_secs(1);
 /// How often a waiting thread looks whether it should stop.
+/// Dropped frames are logged a few times a minute, with a count of the rest.
+static INVALID_FRAME_LOG: crate::rate_log::RateLimited =
+    crate::rate_log::RateLimited::new(Duration::from_secs(20), 3);
+
 const STOP_CHECK: Duration = Duration::from_millis(50);
 
 /// What the operator asks of a running source.
@@ -194,10 +198,21 @@ impl<B: Backend> Supervisor<B> {
             }
             match source.next_frame() {
                 Ok(Poll::Frame(frame)) => {
-                    if self.frames.blocking_send(frame).is_err() {
+                    // A sensor's one bad frame (a NaN from its SDK) is dropped, never recorded
+                    // into a take or drawn: the next frame is 33 ms away.
+                    if let Err(reason) = frame.check() {
+                        if let Some(suppressed) = INVALID_FRAME_LOG.allow() {
+                            tracing::warn!(
+                                "{} gave a frame that was dropped: {reason}{}",
+                                self.backend.name(),
+                                crate::rate_log::suppressed_note(suppressed)
+                            );
+                        }
+                    } else if self.frames.blocking_send(frame).is_err() {
                         return RunEnd::Stopped; // The pipeline is gone: shutting down.
+                    } else {
+                        self.health.send_modify(|h| h.frames += 1);
                     }
-                    self.health.send_modify(|h| h.frames += 1);
                 }
                 Ok(Poll::Idle) => {}
                 Ok(Poll::Ended) => {
@@ -317,6 +332,61 @@ mod tests {
         assert!(saw_retrying);
         let restarts = handle.health().restarts;
         assert!(restarts >= 3, "{restarts} restarts");
+    }
+
+    /// Plays its frames once, then stays idle.
+    struct Frames(Vec<RawFrame>);
+
+    struct FramesSource(std::vec::IntoIter<RawFrame>);
+
+    impl Source for FramesSource {
+        fn next_frame(&mut self) -> Result<Poll, SourceError> {
+            Ok(self.0.next().map_or(Poll::Idle, Poll::Frame))
+        }
+    }
+
+    impl Backend for Frames {
+        fn name(&self) -> String {
+            "frames".to_owned()
+        }
+
+        fn open(&mut self) -> Result<Box<dyn Source>, SourceError> {
+            Ok(Box::new(FramesSource(
+                std::mem::take(&mut self.0).into_iter(),
+            )))
+        }
+    }
+
+    #[tokio::test]
+    async fn a_frame_with_a_nan_is_dropped_and_the_rest_arrive() {
+        let frames: Vec<RawFrame> = (1..=6)
+            .map(|i| RawFrame {
+                sensor_time_micros: i * 33_333,
+                bodies: Vec::new(),
+                floor_plane: Some(if i % 3 == 0 {
+                    glam::Vec4::new(0.0, 1.0, 0.0, f32::NAN)
+                } else {
+                    glam::Vec4::new(0.0, 1.0, 0.0, 1.2)
+                }),
+            })
+            .collect();
+        let mut handle = spawn(Frames(frames)).unwrap();
+        let mut times = Vec::new();
+        while times.len() < 4 {
+            let frame = tokio::time::timeout(Duration::from_secs(5), handle.frames.recv())
+                .await
+                .expect("frames arrive")
+                .expect("the source runs");
+            times.push(frame.sensor_time_micros / 33_333);
+        }
+        assert_eq!(times, [1, 2, 4, 5]);
+        assert!(
+            tokio::time::timeout(Duration::from_millis(300), handle.frames.recv())
+                .await
+                .is_err(),
+            "frame 6 has a NaN and must not arrive"
+        );
+        assert_eq!(handle.health().frames, 4);
     }
 
     #[tokio::test]

@@ -23,7 +23,7 @@
 pub mod import;
 mod record;
 
-pub use record::{Recorder, RecorderHandle};
+pub use record::{Recorder, RecorderHandle, RecordingWatch};
 
 use std::io::Write as _;
 use std::path::Path;
@@ -84,9 +84,26 @@ pub enum TakeError {
         /// What is wrong.
         reason: String,
     },
+    /// An imported file parsed, but a frame in it breaks a rule (see [`RawFrame::check`]).
+    #[error("{format}, frame {frame}: {reason}")]
+    Invalid {
+        /// The format being read.
+        format: &'static str,
+        /// 0-based frame number.
+        frame: usize,
+        /// What is wrong.
+        reason: String,
+    },
     /// The file's kind could not be recognised.
     #[error("{0}")]
     UnknownFormat(String),
+    /// The file is read whole but holds no frame to play (a take stopped at once, or cut off
+    /// inside its first frame).
+    #[error("{path} holds no whole frame")]
+    Empty {
+        /// The file.
+        path: String,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -207,25 +224,17 @@ impl TakeFrame {
             }
             let mut joints = [RawJoint::default(); JointId::COUNT];
             for (out, joint) in joints.iter_mut().zip(body.joints) {
-                let position_m = Vec3::from_array(joint.position_m);
-                if !position_m.is_finite() {
-                    return Err("a joint position is not a finite number".to_owned());
-                }
                 *out = RawJoint {
-                    position_m,
+                    position_m: Vec3::from_array(joint.position_m),
                     orientation: joint.orientation.map(Quat::from_array),
                     state: state_from_code(joint.state)
                         .ok_or_else(|| format!("tracking state {} is unknown", joint.state))?,
                 };
             }
             let [left, right] = body.hands;
-            let face = body.face.map(Quat::from_array);
-            if face.is_some_and(|q| !q.is_finite()) {
-                return Err("a face rotation is not a finite number".to_owned());
-            }
             bodies.push(RawBody {
                 hands: [hand_from_code(left)?, hand_from_code(right)?],
-                face,
+                face: body.face.map(Quat::from_array),
                 ..RawBody::new(body.tracking_id, joints)
             });
         }
@@ -303,7 +312,9 @@ pub fn decode(bytes: &[u8]) -> Result<TakeContents, TakeError> {
             postcard::from_bytes(payload)
         }
         .map_err(|err| corrupt(err.to_string()))?;
-        frames.push(frame.into_raw().map_err(corrupt)?);
+        let frame = frame.into_raw().map_err(corrupt)?;
+        frame.check().map_err(corrupt)?;
+        frames.push(frame);
         at += 8 + len as usize;
     }
     Ok(TakeContents {
@@ -355,6 +366,11 @@ pub fn load_bytes(path: &Path, bytes: &[u8]) -> Result<Vec<RawFrame>, TakeError>
                 contents.truncated_tail_bytes,
                 contents.frames.len()
             );
+        }
+        if contents.frames.is_empty() {
+            return Err(TakeError::Empty {
+                path: path.display().to_string(),
+            });
         }
         return Ok(contents.frames);
     }

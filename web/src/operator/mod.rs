@@ -242,6 +242,13 @@ pub fn link_ui(ui: &mut egui::Ui, view: &OperatorView) {
             .color(NOT_TRACKING_RED),
         );
     }
+    if let Some(reason) = view.show.as_ref().and_then(|s| s.recording_failed.as_ref()) {
+        ui.label(
+            RichText::new(format!("RECORDING STOPPED: {reason}."))
+                .strong()
+                .color(NOT_TRACKING_RED),
+        );
+    }
     if let Some(notice) = &view.notice {
         let color = if notice.error {
             NOT_TRACKING_RED

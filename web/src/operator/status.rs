@@ -258,4 +258,22 @@ mod tests {
             vec![Action::Command(Command::StopRecording)]
         );
     }
+
+    #[test]
+    fn a_recording_the_disk_stopped_is_said_on_every_panel() {
+        let reason = "recording to take-1.take stopped: No space left on device (os error 28); \
+                      the take keeps 1234 frames (41.1 s)";
+        let mut view = live_view();
+        if let Some(show) = view.show.as_mut() {
+            show.recording_failed = Some(reason.to_owned());
+        }
+        for panel in [Panel::Source, Panel::Slots, Panel::Clients] {
+            let h = harness(view.clone(), panel, egui::vec2(1024.0, 768.0));
+            assert!(
+                h.query_by_label(&format!("RECORDING STOPPED: {reason}."))
+                    .is_some(),
+                "{panel:?}"
+            );
+        }
+    }
 }

@@ -27,19 +27,19 @@ pub fn import(path: &Path, bytes: &[u8]) -> Result<Vec<RawFrame>, TakeError> {
     let json_array_of_objects = trimmed
         .strip_prefix('[')
         .is_some_and(|rest| rest.trim_start().starts_with(['{', ']']));
-    let frames = if json_array_of_objects {
-        kinectron::parse(text)?
+    let (format, frames) = if json_array_of_objects {
+        ("Kinectron JSON", kinectron::parse(text)?)
     } else if trimmed.starts_with('{') {
-        azure::parse(text)?
+        ("Azure Kinect offline_processor JSON", azure::parse(text)?)
     } else if extension == "skeleton" {
-        ntu::parse(text)?
+        ("NTU RGB+D skeleton", ntu::parse(text)?)
     } else if extension == "csv"
         || trimmed
             .lines()
             .next()
             .is_some_and(|l| l.matches(',').count() >= 100)
     {
-        kinect_csv::parse(text)?
+        ("KinectReader CSV", kinect_csv::parse(text)?)
     } else {
         return Err(TakeError::UnknownFormat(format!(
             "{}: not a take, nor Kinectron JSON, Azure Kinect offline_processor JSON, \
@@ -47,11 +47,17 @@ pub fn import(path: &Path, bytes: &[u8]) -> Result<Vec<RawFrame>, TakeError> {
             path.display()
         )));
     };
+    for (frame, raw) in frames.iter().enumerate() {
+        raw.check().map_err(|reason| TakeError::Invalid {
+            format,
+            frame,
+            reason,
+        })?;
+    }
     if frames.is_empty() {
-        return Err(TakeError::UnknownFormat(format!(
-            "{} holds no frames",
-            path.display()
-        )));
+        return Err(TakeError::Empty {
+            path: path.display().to_string(),
+        });
     }
     Ok(frames)
 }
