@@ -3,163 +3,19 @@
 //! peak resident memory (VmHWM of its process) stays bounded, a healthy watcher keeps about
 //! 30 frames a second during and after, and the show is unchanged.
 
-use std::process::Stdio;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::{Duration, Instant};
+mod common;
 
-use futures_util::{SinkExt as _, StreamExt as _};
+use std::time::Duration;
+
+use common::{
+    Ws, lowest_rate_during, memory_mib, open_descriptors, start_bridge, watcher, watcher_from,
+};
+use futures_util::SinkExt as _;
 use shared::protocol::{ClientHello, ClientStats, Message as _, PROTOCOL_VERSION};
-use shared::{ClientMsg, Role, ServerMsg};
-use tokio::io::{AsyncBufReadExt as _, AsyncReadExt as _, AsyncWriteExt as _, BufReader};
+use shared::{ClientMsg, Role};
+use tokio::io::{AsyncReadExt as _, AsyncWriteExt as _};
 use tokio::net::TcpStream;
 use tokio_tungstenite::tungstenite::Message;
-
-type Ws = tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<TcpStream>>;
-
-/// The real bridge on a free loopback port, with its port, token and pid.
-struct Bridge {
-    child: tokio::process::Child,
-    port: u16,
-    pid: u32,
-    logged: Arc<AtomicUsize>,
-    _dir: std::path::PathBuf,
-}
-
-async fn start_bridge(label: &str) -> anyhow::Result<Bridge> {
-    let dir = std::env::temp_dir().join(format!("kehastus-hostile-{label}-{}", std::process::id()));
-    std::fs::remove_dir_all(&dir).ok();
-    std::fs::create_dir_all(&dir)?;
-    let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_kehastus"))
-        .args(["--bind", "127.0.0.1", "--port", "0", "--data"])
-        .arg(&dir)
-        .env("RUST_LOG", "info")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .kill_on_drop(true)
-        .spawn()?;
-    let pid = child
-        .id()
-        .ok_or_else(|| anyhow::anyhow!("the bridge has no pid"))?;
-    let stdout = child
-        .stdout
-        .take()
-        .ok_or_else(|| anyhow::anyhow!("no stdout"))?;
-    let mut lines = BufReader::new(stdout).lines();
-    let port = tokio::time::timeout(Duration::from_secs(20), async {
-        loop {
-            let Some(line) = lines.next_line().await? else {
-                anyhow::bail!("the bridge printed no URL");
-            };
-            if let Some(rest) = line.trim().strip_prefix("stage:    http://127.0.0.1:") {
-                return Ok(rest.trim_end_matches('/').parse::<u16>()?);
-            }
-        }
-    })
-    .await??;
-    // The log goes to standard output, after the addresses: count its lines.
-    let logged = Arc::new(AtomicUsize::new(0));
-    let counter = logged.clone();
-    tokio::spawn(async move {
-        while let Ok(Some(_)) = lines.next_line().await {
-            counter.fetch_add(1, Ordering::Relaxed);
-        }
-    });
-    Ok(Bridge {
-        child,
-        port,
-        pid,
-        logged,
-        _dir: dir,
-    })
-}
-
-/// Lines the bridge has logged so far.
-fn log_lines(bridge: &Bridge) -> usize {
-    bridge.logged.load(Ordering::Relaxed)
-}
-
-/// The bridge process's open file descriptors.
-fn open_descriptors(pid: u32) -> usize {
-    std::fs::read_dir(format!("/proc/{pid}/fd")).map_or(0, |d| d.count())
-}
-
-/// A watcher connecting from another loopback address (another machine on the LAN).
-async fn watcher_from(local: [u8; 4], port: u16) -> anyhow::Result<Ws> {
-    let socket = tokio::net::TcpSocket::new_v4()?;
-    socket.bind(std::net::SocketAddr::from((local, 0)))?;
-    let stream = socket
-        .connect(std::net::SocketAddr::from(([127, 0, 0, 1], port)))
-        .await?;
-    let (mut ws, _) = tokio_tungstenite::client_async(
-        format!("ws://127.0.0.1:{port}/ws"),
-        tokio_tungstenite::MaybeTlsStream::Plain(stream),
-    )
-    .await?;
-    let hello = ClientMsg::Hello(ClientHello {
-        protocol_version: PROTOCOL_VERSION,
-        role: Role::Preview,
-        name: "another machine".to_owned(),
-        token: None,
-    });
-    ws.send(Message::Binary(hello.encode().into())).await?;
-    Ok(ws)
-}
-
-/// The bridge process's peak and current resident memory, MiB.
-fn memory_mib(pid: u32) -> (f64, f64) {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
-    let field = |name: &str| {
-        status
-            .lines()
-            .find_map(|l| l.strip_prefix(name))
-            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
-            .unwrap_or(0.0)
-            / 1024.0
-    };
-    (field("VmHWM:"), field("VmRSS:"))
-}
-
-async fn watcher(port: u16) -> anyhow::Result<Ws> {
-    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/ws")).await?;
-    let hello = ClientMsg::Hello(ClientHello {
-        protocol_version: PROTOCOL_VERSION,
-        role: Role::Preview,
-        name: "healthy".to_owned(),
-        token: None,
-    });
-    ws.send(Message::Binary(hello.encode().into())).await?;
-    Ok(ws)
-}
-
-/// Counts the frames a watcher gets while `attack` runs, per second; returns the lowest rate.
-async fn lowest_rate_during(ws: &mut Ws, attack: impl Future<Output = ()>) -> f64 {
-    tokio::pin!(attack);
-    let mut done = false;
-    let mut rates = Vec::new();
-    let mut window = Instant::now();
-    let mut frames = 0u32;
-    let deadline = Instant::now() + Duration::from_secs(30);
-    // At least three seconds, and until the attack is over.
-    while (!done || rates.len() < 3) && Instant::now() < deadline {
-        tokio::select! {
-            () = &mut attack, if !done => done = true,
-            message = ws.next() => {
-                if let Some(Ok(Message::Binary(bytes))) = message
-                    && let Ok(ServerMsg::Frame(_)) = ServerMsg::decode(&bytes)
-                {
-                    frames += 1;
-                }
-            }
-        }
-        if window.elapsed() >= Duration::from_secs(1) {
-            rates.push(f64::from(frames) / window.elapsed().as_secs_f64());
-            frames = 0;
-            window = Instant::now();
-        }
-    }
-    rates.into_iter().fold(f64::MAX, f64::min)
-}
 
 /// A WebSocket upgrade by hand, then one binary frame claiming `len` bytes, sent whole.
 async fn huge_frame(port: u16, len: usize) {
@@ -248,18 +104,11 @@ async fn loud_watcher(port: u16, n: u8) -> Option<Ws> {
     Some(ws)
 }
 
-/// The show as `/api/state` serves it.
+/// The show as `/api/state` serves it, as text (to compare before and after).
 async fn show_state(port: u16) -> String {
-    let Ok(mut stream) = TcpStream::connect(("127.0.0.1", port)).await else {
-        return String::new();
-    };
-    let request = "GET /api/state HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
-    stream.write_all(request.as_bytes()).await.ok();
-    let mut response = Vec::new();
-    let _ = tokio::time::timeout(Duration::from_secs(10), stream.read_to_end(&mut response)).await;
-    let text = String::from_utf8_lossy(&response).into_owned();
-    text.split_once("\r\n\r\n")
-        .map(|(_, body)| body.to_owned())
+    common::http_get(port, "/api/state")
+        .await
+        .map(|(_, body)| body)
         .unwrap_or_default()
 }
 
@@ -381,13 +230,13 @@ async fn a_flood_of_connections_and_garbage_locks_no_one_out_and_fills_no_log() 
     drop(idle);
 
     // One client sends a thousand messages that are not protocol: a few log lines.
-    let lines_before = log_lines(&bridge);
+    let lines_before = bridge.output.lines();
     let mut noisy = watcher_from([127, 0, 0, 3], port).await?;
     for _ in 0..1000 {
         noisy.send(Message::Binary(vec![0u8; 64].into())).await?;
     }
     let still = lowest_rate_during(&mut noisy, tokio::time::sleep(Duration::from_secs(1))).await;
-    let logged = log_lines(&bridge) - lines_before;
+    let logged = bridge.output.lines() - lines_before;
     println!(
         "flood: 300 idle connections from one address held {} descriptors (from {descriptors_before}); \
          another machine got ≥ {rate:.1} frames/s; 1000 bad messages made {logged} log lines, the \
