@@ -3,8 +3,10 @@
 //! - `cargo xtask show [ARGS…]`: set up, build the pages, run the bridge on the demo performers.
 //! - `cargo xtask test`: set up (system packages, wasm toolchain) and run every check and test.
 //! - `cargo xtask web [--dev]`: build the three web bundles into `www/pkg`.
+//! - `cargo xtask fuzz [--seconds N] [TARGET…]`: run the fuzz targets (all by default, 60 s each).
 //! - `cargo xtask setup`: only install what the build needs.
 
+mod fuzz;
 mod system;
 mod test;
 mod toolchain;
@@ -61,8 +63,28 @@ fn run() -> anyhow::Result<()> {
             run_command(&mut cargo)
         }
         "test" => test::run_all(&root),
+        "fuzz" => {
+            let mut seconds = 60;
+            let mut targets: Vec<&str> = Vec::new();
+            let mut args = rest.iter();
+            while let Some(arg) = args.next() {
+                if arg == "--seconds" {
+                    seconds = args
+                        .next()
+                        .and_then(|s| s.parse().ok())
+                        .context("--seconds takes a whole number of seconds")?;
+                } else {
+                    targets.push(arg);
+                }
+            }
+            if targets.is_empty() {
+                targets = fuzz::TARGETS.to_vec();
+            }
+            fuzz::run(&root, seconds, &targets)
+        }
         _ => bail!(
-            "unknown command {command:?}; one of: show [bridge args], test, web [--dev], setup"
+            "unknown command {command:?}; one of: show [bridge args], test, \
+             fuzz [--seconds N] [target…], web [--dev], setup"
         ),
     }
 }

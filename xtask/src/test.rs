@@ -5,7 +5,7 @@ use std::process::Command;
 
 use anyhow::bail;
 
-use crate::{cargo, run_command, system, toolchain, web};
+use crate::{cargo, fuzz, run_command, system, toolchain, web};
 
 /// Crates that must never reach `shared` (it is built for both sides and stays platform-free).
 const DENIED_IN_SHARED: [&str; 5] = ["tokio", "wgpu", "egui", "axum", "web-sys"];
@@ -68,6 +68,8 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
             .env("KEHASTUS_REQUIRE_BROWSER", "1")
             .env("KEHASTUS_REQUIRE_GPU", "1"),
     )?;
+    // Short runs here; longer ones by hand (`cargo xtask fuzz`), reported in the closing notes.
+    fuzz::run(root, fuzz::CI_SECONDS, &fuzz::TARGETS)?;
     Ok(())
 }
 
