@@ -13,6 +13,37 @@ pub const MAX_INSTANCED_INDICES: usize = 6_000_000;
 /// Pixels of one image, before it is decoded (8192 × 8192).
 pub const MAX_IMAGE_PIXELS: u64 = 8192 * 8192;
 
+/// The 12-byte header of a binary glTF, then the JSON chunk's own 8-byte header.
+const GLB_HEADER_BYTES: u32 = 12;
+const GLB_CHUNK_HEADER_BYTES: u32 = 8;
+
+/// Parses a `.glb`, `.gltf` or `.vrm` file and checks it against the limits: the one way a
+/// model's bytes are read.
+///
+/// A binary file's stated length is checked first: gltf 1.4 subtracts its header from it
+/// unchecked (found by fuzzing: a length under 12 overflows, a panic where overflow checks
+/// are on).
+pub fn parse(bytes: &[u8]) -> Result<gltf::Gltf, AvatarError> {
+    if let Some(length) = bytes
+        .strip_prefix(b"glTF")
+        .and_then(|rest| rest.get(4..8))
+        .and_then(|field| <[u8; 4]>::try_from(field).ok())
+        .map(u32::from_le_bytes)
+    {
+        let least = GLB_HEADER_BYTES + GLB_CHUNK_HEADER_BYTES;
+        if length < least || length as usize > bytes.len() {
+            return Err(AvatarError::Parse(format!(
+                "its binary glTF header says it is {length} bytes, but it is {} bytes (and a \
+                 binary glTF is at least {least})",
+                bytes.len()
+            )));
+        }
+    }
+    let gltf = gltf::Gltf::from_slice(bytes).map_err(|err| AvatarError::Parse(err.to_string()))?;
+    check(&gltf.document)?;
+    Ok(gltf)
+}
+
 /// Checks `document` against the limits; the error says which and by how much.
 pub fn check(document: &gltf::Document) -> Result<(), AvatarError> {
     let too_much = |what: &str, found: usize, most: usize| {
@@ -121,6 +152,26 @@ mod tests {
         })
         .to_string()
         .into_bytes()
+    }
+
+    #[test]
+    fn a_binary_header_that_lies_about_its_length_is_refused() {
+        let glb = mannequin_glb(SLOT_COLORS[0]);
+        assert!(parse(&glb).is_ok());
+        for length in [0_u32, 11, 19, glb.len() as u32 + 1, u32::MAX] {
+            let mut lying = glb.clone();
+            lying[8..12].copy_from_slice(&length.to_le_bytes());
+            let err = parse(&lying)
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(
+                err.contains(&format!("says it is {length} bytes")),
+                "{length}: {err}"
+            );
+        }
+        // Too short to hold a length at all: gltf's own error.
+        assert!(parse(b"glTF\x02\0").is_err());
     }
 
     #[test]

@@ -69,8 +69,7 @@ pub fn load_skinned_meshes(
     external: ExternalLoader<'_>,
     bind_world: &[Mat4],
 ) -> Result<MeshSet, AvatarError> {
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(|err| AvatarError::Parse(err.to_string()))?;
-    super::limits::check(&gltf.document)?;
+    let gltf = super::limits::parse(bytes)?;
     let buffers = load_buffers(&gltf, external)?;
     let get = |buffer: gltf::Buffer<'_>| buffers.get(buffer.index()).map(Vec::as_slice);
     let mut meshes = Vec::new();

@@ -93,10 +93,8 @@ pub(crate) fn load_buffers(
 impl Rig {
     /// Reads the skeleton of a `.glb`, `.gltf` or `.vrm` file.
     pub fn load(bytes: &[u8], external: ExternalLoader<'_>) -> Result<Self, AvatarError> {
-        let gltf =
-            gltf::Gltf::from_slice(bytes).map_err(|err| AvatarError::Parse(err.to_string()))?;
+        let gltf = super::limits::parse(bytes)?;
         let document = &gltf.document;
-        super::limits::check(document)?;
         let buffers = load_buffers(&gltf, external)?;
 
         let count = document.nodes().count();
