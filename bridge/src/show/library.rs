@@ -185,7 +185,7 @@ impl<K: LibraryKind> Library<K> {
             ))
         } else {
             match fs::read(self.dir.join(name)) {
-                Ok(bytes) => K::check(name, &bytes),
+                Ok(bytes) => check_guarded::<K>(name, &bytes),
                 Err(err) => Err(format!("it cannot be read: {err}")),
             }
         };
@@ -235,7 +235,7 @@ impl<K: LibraryKind> Library<K> {
                 max: K::MAX_BYTES,
             });
         }
-        let summary = K::check(name, bytes).map_err(|reason| UploadError::Refused {
+        let summary = check_guarded::<K>(name, bytes).map_err(|reason| UploadError::Refused {
             name: name.to_owned(),
             reason,
         })?;
@@ -271,6 +271,15 @@ impl<K: LibraryKind> Library<K> {
     }
 }
 
+/// `K::check`, with a panic in a reader under it (a third-party decoder's bug: fuzzing found
+/// two in gltf) turned into the file's problem, so the file is listed as broken once instead
+/// of failing every scan and every upload without a word.
+fn check_guarded<K: LibraryKind>(name: &str, bytes: &[u8]) -> Result<K::Summary, String> {
+    std::panic::catch_unwind(|| K::check(name, bytes)).unwrap_or_else(|_| {
+        Err("reading it failed inside a decoder (a bug there, not in the file alone)".to_owned())
+    })
+}
+
 /// Loads the file as the stage will: glTF or GLB, every buffer inside the file, a humanoid
 /// skeleton, at least one skinned mesh.
 pub fn check_model(bytes: &[u8]) -> Result<(), String> {
@@ -287,6 +296,46 @@ mod tests {
     use shared::avatar::mannequin::mannequin_glb;
 
     use super::*;
+
+    /// A library whose reader panics on "boom", as a decoder with a bug would.
+    #[derive(Clone)]
+    struct Fragile;
+
+    impl LibraryKind for Fragile {
+        type Summary = ();
+        type Info = Result<(), String>;
+        const MAX_BYTES: usize = 1000;
+        fn validate_name(_: &str) -> Result<(), String> {
+            Ok(())
+        }
+        fn check(_: &str, bytes: &[u8]) -> Result<(), String> {
+            assert!(bytes != b"boom", "a decoder's bug");
+            Ok(())
+        }
+        fn info(_: String, _: u64, checked: Result<(), String>) -> Result<(), String> {
+            checked
+        }
+    }
+
+    #[test]
+    fn a_reader_that_panics_makes_a_broken_file_not_a_failed_scan() {
+        let dir = std::env::temp_dir().join(format!("kehastus-lib-fragile-{}", std::process::id()));
+        fs::remove_dir_all(&dir).ok();
+        let library = Library::<Fragile>::new(dir.clone());
+        assert!(library.store("fine", b"fine").is_ok());
+        let refused = library.store("bad", b"boom").err().map(|e| e.to_string());
+        assert!(refused.is_some_and(|e| e.contains("inside a decoder")));
+        fs::write(dir.join("copied"), b"boom").unwrap();
+        let listed = library.scan();
+        assert_eq!(listed.len(), 2, "{listed:?}");
+        assert!(
+            listed[0]
+                .as_ref()
+                .is_err_and(|e| e.contains("inside a decoder"))
+        );
+        assert!(listed[1].is_ok());
+        fs::remove_dir_all(&dir).ok();
+    }
 
     fn temp_library(name: &str) -> ModelLibrary {
         let dir = std::env::temp_dir().join(format!("kehastus-lib-{name}-{}", std::process::id()));

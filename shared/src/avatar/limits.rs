@@ -20,9 +20,10 @@ const GLB_CHUNK_HEADER_BYTES: u32 = 8;
 /// Parses a `.glb`, `.gltf` or `.vrm` file and checks it against the limits: the one way a
 /// model's bytes are read.
 ///
-/// A binary file's stated length is checked first: gltf 1.4 subtracts its header from it
-/// unchecked (found by fuzzing: a length under 12 overflows, a panic where overflow checks
-/// are on).
+/// Two checks come before gltf's own, each for a bug in gltf 1.4.1 that fuzzing found: a
+/// binary file's stated length (gltf subtracts its header from it unchecked: under 12 bytes
+/// overflows, a panic where overflow checks are on), and the mesh's position accessors (its
+/// validation indexes them unchecked: a panic in every build).
 pub fn parse(bytes: &[u8]) -> Result<gltf::Gltf, AvatarError> {
     if let Some(length) = bytes
         .strip_prefix(b"glTF")
@@ -39,9 +40,47 @@ pub fn parse(bytes: &[u8]) -> Result<gltf::Gltf, AvatarError> {
             )));
         }
     }
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(|err| AvatarError::Parse(err.to_string()))?;
+    let parse_error = |err: gltf::Error| AvatarError::Parse(err.to_string());
+    let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(parse_error)?;
+    let root = gltf.document.as_json();
+    check_position_accessors(root)?;
+    // gltf's own validation, as `Gltf::from_slice` runs it, now that it cannot panic.
+    let mut errors = Vec::new();
+    gltf::json::validation::Validate::validate(
+        root,
+        root,
+        gltf::json::Path::new,
+        &mut |path, error| {
+            errors.push((path(), error));
+        },
+    );
+    if !errors.is_empty() {
+        return Err(parse_error(gltf::Error::Validation(errors)));
+    }
     check(&gltf.document)?;
     Ok(gltf)
+}
+
+/// Every primitive's `POSITION` accessor exists: gltf-json 1.4.1's validation indexes it
+/// unchecked (found by fuzzing: a panic, in every build, on a one-line change to a file).
+fn check_position_accessors(root: &gltf::json::Root) -> Result<(), AvatarError> {
+    let accessors = root.accessors.len();
+    for (mesh_index, mesh) in root.meshes.iter().enumerate() {
+        for (primitive_index, primitive) in mesh.primitives.iter().enumerate() {
+            let position =
+                gltf::json::validation::Checked::Valid(gltf::json::mesh::Semantic::Positions);
+            if let Some(index) = primitive.attributes.get(&position)
+                && index.value() >= accessors
+            {
+                return Err(AvatarError::Parse(format!(
+                    "mesh {mesh_index}, primitive {primitive_index}: POSITION is accessor {}, \
+                     but the file has {accessors}",
+                    index.value()
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Checks `document` against the limits; the error says which and by how much.
@@ -155,7 +194,7 @@ mod tests {
     }
 
     #[test]
-    fn a_binary_header_that_lies_about_its_length_is_refused() {
+    fn files_that_crashed_gltf_are_refused() {
         let glb = mannequin_glb(SLOT_COLORS[0]);
         assert!(parse(&glb).is_ok());
         for length in [0_u32, 11, 19, glb.len() as u32 + 1, u32::MAX] {
@@ -170,6 +209,17 @@ mod tests {
                 "{length}: {err}"
             );
         }
+        // A mesh whose positions are an accessor the file does not have.
+        let err = parse(
+            br#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":3}}]}]}"#,
+        )
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+        assert!(
+            err.contains("POSITION is accessor 3, but the file has 0"),
+            "{err}"
+        );
         // Too short to hold a length at all: gltf's own error.
         assert!(parse(b"glTF\x02\0").is_err());
     }
