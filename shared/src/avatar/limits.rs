@@ -58,7 +58,146 @@ pub fn parse(bytes: &[u8]) -> Result<gltf::Gltf, AvatarError> {
         return Err(parse_error(gltf::Error::Validation(errors)));
     }
     check(&gltf.document)?;
+    check_accessors(&gltf.document)?;
     Ok(gltf)
+}
+
+/// Every accessor the stage reads is one gltf 1.4.1's readers take for granted (they panic
+/// otherwise — `unreachable!` on a component type, unchecked `count - 1` and offsets; found
+/// by fuzzing): the component type and shape the glTF spec allows for its use, at least one
+/// element, a stride no shorter than an element, and every element inside its buffer view.
+fn check_accessors(document: &gltf::Document) -> Result<(), AvatarError> {
+    use gltf::Semantic;
+    use gltf::accessor::{DataType as D, Dimensions};
+    let bad = |what: String| Err(AvatarError::Parse(what));
+    for mesh in document.meshes() {
+        for primitive in mesh.primitives() {
+            let at = || format!("mesh {}, primitive {}", mesh.index(), primitive.index());
+            let mut used: Vec<(String, gltf::Accessor<'_>, &[D], &[Dimensions])> = primitive
+                .attributes()
+                .map(|(semantic, accessor)| {
+                    let (types, shapes): (&[D], &[Dimensions]) = match semantic {
+                        Semantic::Positions | Semantic::Normals => (&[D::F32], &[Dimensions::Vec3]),
+                        Semantic::Tangents => (&[D::F32], &[Dimensions::Vec4]),
+                        Semantic::Colors(_) => (
+                            &[D::U8, D::U16, D::F32],
+                            &[Dimensions::Vec3, Dimensions::Vec4],
+                        ),
+                        Semantic::TexCoords(_) => (&[D::U8, D::U16, D::F32], &[Dimensions::Vec2]),
+                        Semantic::Joints(_) => (&[D::U8, D::U16], &[Dimensions::Vec4]),
+                        Semantic::Weights(_) => (&[D::U8, D::U16, D::F32], &[Dimensions::Vec4]),
+                    };
+                    (semantic.to_string(), accessor, types, shapes)
+                })
+                .collect();
+            if let Some(indices) = primitive.indices() {
+                used.push((
+                    "indices".to_owned(),
+                    indices,
+                    &[D::U8, D::U16, D::U32],
+                    &[Dimensions::Scalar],
+                ));
+            }
+            for (what, accessor, types, shapes) in used {
+                if !types.contains(&accessor.data_type())
+                    || !shapes.contains(&accessor.dimensions())
+                {
+                    return bad(format!(
+                        "{}: {what} is accessor {} of {:?} {:?}, which glTF does not allow for it",
+                        at(),
+                        accessor.index(),
+                        accessor.data_type(),
+                        accessor.dimensions()
+                    ));
+                }
+                check_accessor_range(&accessor)
+                    .or_else(|why| bad(format!("{}: {what} {why}", at())))?;
+            }
+        }
+    }
+    for skin in document.skins() {
+        if let Some(matrices) = skin.inverse_bind_matrices() {
+            if matrices.data_type() != D::F32 || matrices.dimensions() != Dimensions::Mat4 {
+                return bad(format!(
+                    "skin {}: its inverse bind matrices are not 4×4 floats",
+                    skin.index()
+                ));
+            }
+            check_accessor_range(&matrices).or_else(|why| {
+                bad(format!(
+                    "skin {}: inverse bind matrices {why}",
+                    skin.index()
+                ))
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// Whether `count` elements of `size` bytes, `stride` apart from `offset`, fit in `length`.
+fn fits(offset: usize, stride: Option<usize>, count: usize, size: usize, length: usize) -> bool {
+    let stride = stride.unwrap_or(size);
+    count >= 1
+        && stride >= size
+        && stride
+            .checked_mul(count - 1)
+            .and_then(|span| span.checked_add(offset))
+            .and_then(|start| start.checked_add(size))
+            .is_some_and(|end| end <= length)
+}
+
+fn check_accessor_range(accessor: &gltf::Accessor<'_>) -> Result<(), String> {
+    let index = accessor.index();
+    let view_fits = |view: &gltf::buffer::View<'_>| {
+        view.offset()
+            .checked_add(view.length())
+            .is_some_and(|end| end <= view.buffer().length())
+    };
+    if let Some(view) = accessor.view() {
+        if !view_fits(&view)
+            || !fits(
+                accessor.offset(),
+                view.stride(),
+                accessor.count(),
+                accessor.size(),
+                view.length(),
+            )
+        {
+            return Err(format!(
+                "(accessor {index}) does not fit in its buffer view"
+            ));
+        }
+    } else if accessor.count() == 0 {
+        return Err(format!("(accessor {index}) has no elements"));
+    }
+    if let Some(sparse) = accessor.sparse() {
+        let (indices, values, count) = (sparse.indices(), sparse.values(), sparse.count());
+        let (index_view, value_view) = (indices.view(), values.view());
+        let index_size = indices.index_type().size();
+        if count > accessor.count()
+            || !view_fits(&index_view)
+            || !view_fits(&value_view)
+            || !fits(
+                indices.offset(),
+                index_view.stride(),
+                count,
+                index_size,
+                index_view.length(),
+            )
+            || !fits(
+                values.offset(),
+                value_view.stride(),
+                count,
+                accessor.size(),
+                value_view.length(),
+            )
+        {
+            return Err(format!(
+                "(accessor {index}) has sparse values outside their views"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Every primitive's `POSITION` accessor exists: gltf-json 1.4.1's validation indexes it
