@@ -252,3 +252,170 @@ async fn a_flood_of_connections_and_garbage_locks_no_one_out_and_fills_no_log() 
     assert!(logged < 20, "1000 bad messages made {logged} log lines");
     Ok(())
 }
+
+/// A binary glTF of `json` and `bin`.
+fn glb(json: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
+    let mut json = json.to_string().into_bytes();
+    while !json.len().is_multiple_of(4) {
+        json.push(b' ');
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(bin);
+    out
+}
+
+/// `nodes` nodes drawing one mesh of `vertices` vertices, side by side or each the child of the
+/// one before (`chain`): the shapes of the issue's hostile models.
+fn hostile_model(nodes: usize, vertices: usize, chain: bool) -> Vec<u8> {
+    let bin = vec![0u8; vertices * 12];
+    let node_list: Vec<serde_json::Value> = (0..nodes)
+        .map(|i| {
+            let mut node = serde_json::json!({"mesh": 0});
+            if chain && i + 1 < nodes {
+                node["children"] = serde_json::json!([i + 1]);
+            }
+            node
+        })
+        .collect();
+    let roots: Vec<usize> = if chain { vec![0] } else { (0..nodes).collect() };
+    glb(
+        &serde_json::json!({
+            "asset": {"version": "2.0"},
+            "scene": 0,
+            "scenes": [{"nodes": roots}],
+            "nodes": node_list,
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+            "accessors": [{"bufferView": 0, "componentType": 5126, "count": vertices,
+                           "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 0.0]}],
+            "bufferViews": [{"buffer": 0, "byteLength": bin.len()}],
+            "buffers": [{"byteLength": bin.len()}]
+        }),
+        &bin,
+    )
+}
+
+/// An upload with the token: the status code and the body.
+async fn upload(port: u16, token: &str, name: &str, body: &[u8]) -> anyhow::Result<(u16, String)> {
+    let mut stream = TcpStream::connect(("127.0.0.1", port)).await?;
+    let head = format!(
+        "POST /api/models?name={name} HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer \
+         {token}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
+        body.len()
+    );
+    stream.write_all(head.as_bytes()).await?;
+    stream.write_all(body).await?;
+    let mut response = Vec::new();
+    tokio::time::timeout(Duration::from_secs(60), stream.read_to_end(&mut response)).await??;
+    let text = String::from_utf8_lossy(&response).into_owned();
+    let status = text
+        .split_whitespace()
+        .nth(1)
+        .and_then(|code| code.parse().ok())
+        .unwrap_or(0);
+    Ok((
+        status,
+        text.split_once("\r\n\r\n")
+            .map(|(_, b)| b.to_owned())
+            .unwrap_or_default(),
+    ))
+}
+
+/// The models of the issue, uploaded by an operator with the token (an unlucky technician, or a
+/// file from the internet): each refused with its reason, the bridge's memory bounded, the
+/// stage's frames and every other operator's commands never waiting for the check.
+#[tokio::test]
+async fn hostile_models_are_refused_and_nothing_waits_for_their_check() -> anyhow::Result<()> {
+    let mut bridge = start_bridge("models").await?;
+    let (port, token) = (bridge.port, bridge.token.clone());
+    let mut healthy = watcher(port).await?;
+    let mut operator =
+        common::client_from([127, 0, 0, 3], port, Role::Operator, Some(&token)).await?;
+    let models = [
+        // 3 000 nodes drawing one mesh of 1 000 vertices: 3 million drawn, from a 12 kB file.
+        (
+            "instanced",
+            hostile_model(3_000, 1_000, false),
+            "vertices drawn",
+        ),
+        // 30 000 nodes in a chain.
+        ("chain", hostile_model(30_000, 3, true), "30000 nodes"),
+        // The largest a check reads: 1.9 million vertices (22 MB), no skeleton.
+        ("big", hostile_model(1, 1_900_000, false), "humanoid"),
+    ];
+    let mut report = Vec::new();
+    let mut id: u32 = 100;
+    for (name, bytes, reason) in models {
+        let (before_peak, _) = memory_mib(bridge.pid);
+        let size = bytes.len();
+        let started = std::time::Instant::now();
+        let uploading = tokio::spawn({
+            let (token, file) = (token.clone(), format!("{name}.glb"));
+            async move {
+                let answer = upload(port, &token, &file, &bytes).await;
+                (answer, started.elapsed().as_secs_f64())
+            }
+        });
+        // Another operator changes the show all the while: each reply's wait, while the check
+        // was still running.
+        let mut waits = Vec::new();
+        let mut refused = Vec::new();
+        let rate = lowest_rate_during(&mut healthy, async {
+            while !uploading.is_finished() {
+                id += 1;
+                let sent = std::time::Instant::now();
+                let command = shared::show::Command::SetVisible {
+                    slot: 4,
+                    visible: id.is_multiple_of(2),
+                };
+                match common::command(&mut operator, id, command).await {
+                    Ok(Ok(())) => {}
+                    other => refused.push(format!("{other:?}")),
+                }
+                if !uploading.is_finished() {
+                    waits.push(sent.elapsed().as_secs_f64());
+                }
+                tokio::time::sleep(Duration::from_millis(20)).await;
+            }
+        })
+        .await;
+        let (answer, took) = uploading.await?;
+        let (status, body) = answer?;
+        let (peak, _) = memory_mib(bridge.pid);
+        let longest_wait = waits.iter().copied().fold(0.0, f64::max);
+        report.push(format!(
+            "{name} ({size} bytes): {status} in {took:.2} s, peak {peak:.0} MiB (from \
+             {before_peak:.0}), watcher ≥ {rate:.1}/s, {} commands answered meanwhile, the \
+             longest in {longest_wait:.3} s",
+            waits.len()
+        ));
+        assert_eq!(status, 422, "{name}: {body}");
+        assert!(body.contains(reason), "{name}: {body}");
+        assert!(refused.is_empty(), "{name}: commands refused: {refused:?}");
+        assert!(
+            rate > 20.0,
+            "{name}: the watcher fell to {rate:.1} frames/s"
+        );
+        assert!(
+            peak < before_peak.max(64.0) + 256.0,
+            "{name}: peak {peak:.0} MiB"
+        );
+    }
+    println!("hostile models: {}", report.join("; "));
+    let listed = common::api_state(port).await?;
+    assert!(
+        listed.models.is_empty(),
+        "a refused model was kept: {:?}",
+        listed.models
+    );
+    bridge.child.kill().await.ok();
+    Ok(())
+}

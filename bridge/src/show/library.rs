@@ -228,6 +228,12 @@ impl<K: LibraryKind> Library<K> {
     /// Checks an upload and, if it is usable, stores it under `name` (replacing a file of that
     /// name). On any error nothing is left in the folder.
     pub fn store(&self, name: &str, bytes: &[u8]) -> Result<K::Info, UploadError> {
+        let summary = Self::check_upload(name, bytes)?;
+        self.keep(name, bytes, summary)
+    }
+
+    /// Checks an upload as [`Library::store`] does, storing nothing.
+    pub fn check_upload(name: &str, bytes: &[u8]) -> Result<K::Summary, UploadError> {
         K::validate_name(name).map_err(UploadError::BadName)?;
         if bytes.len() > K::MAX_BYTES {
             return Err(UploadError::TooLarge {
@@ -235,17 +241,32 @@ impl<K: LibraryKind> Library<K> {
                 max: K::MAX_BYTES,
             });
         }
-        let summary = check_guarded::<K>(name, bytes).map_err(|reason| UploadError::Refused {
+        check_guarded::<K>(name, bytes).map_err(|reason| UploadError::Refused {
             name: name.to_owned(),
             reason,
-        })?;
+        })
+    }
+
+    /// Stores an upload [`Library::check_upload`] passed, by rename; on any error nothing is
+    /// left in the folder.
+    pub fn keep(
+        &self,
+        name: &str,
+        bytes: &[u8],
+        summary: K::Summary,
+    ) -> Result<K::Info, UploadError> {
+        static UPLOADS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         let io = |source| UploadError::Io {
             name: name.to_owned(),
             source,
         };
         fs::create_dir_all(&self.dir).map_err(io)?;
-        // A hidden temporary name: the scan skips it, so a half-written file is never listed.
-        let tmp = self.dir.join(format!(".upload-{}.tmp", std::process::id()));
+        // A hidden temporary name of its own (uploads are kept side by side): the scan skips
+        // it, so a half-written file is never listed.
+        let n = UPLOADS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = self
+            .dir
+            .join(format!(".upload-{}-{n}.tmp", std::process::id()));
         let written = (|| {
             let mut file = fs::File::create(&tmp)?;
             file.write_all(bytes)?;
@@ -272,7 +293,7 @@ impl<K: LibraryKind> Library<K> {
 }
 
 /// `K::check`, with a panic in a reader under it (a third-party decoder's bug: fuzzing found
-/// two in gltf) turned into the file's problem, so the file is listed as broken once instead
+/// three in gltf) turned into the file's problem, so the file is listed as broken once instead
 /// of failing every scan and every upload without a word.
 fn check_guarded<K: LibraryKind>(name: &str, bytes: &[u8]) -> Result<K::Summary, String> {
     std::panic::catch_unwind(|| K::check(name, bytes)).unwrap_or_else(|_| {

@@ -23,6 +23,12 @@ use crate::take::{Recorder, RecorderHandle, RecordingWatch};
 const RESCAN_EVERY: Duration = Duration::from_secs(2);
 /// Commands waiting for the service; a dashboard waits for its reply, so this never fills in use.
 const REQUEST_QUEUE: usize = 64;
+/// Uploads checked at once (each on a blocking thread); more wait their turn.
+const UPLOADS_AT_ONCE: usize = 2;
+/// The longest an upload's check may take. The limits keep checks far shorter (here: real
+/// avatars 1–13 ms, the hostile models refused in at most 0.12 s), so only a file
+/// nobody has thought of reaches it.
+const CHECK_TIME_LIMIT: Duration = Duration::from_secs(20);
 
 /// What the pipeline task is told to do.
 #[derive(Debug)]
@@ -72,6 +78,18 @@ enum Request {
     UploadTake(
         String,
         Vec<u8>,
+        oneshot::Sender<Result<TakeInfo, UploadError>>,
+    ),
+}
+
+/// An upload checked (and kept, if it passed), for the service to list and answer.
+enum Uploaded {
+    Model(
+        Result<ModelInfo, UploadError>,
+        oneshot::Sender<Result<ModelInfo, UploadError>>,
+    ),
+    Take(
+        Result<TakeInfo, UploadError>,
         oneshot::Sender<Result<TakeInfo, UploadError>>,
     ),
 }
@@ -280,6 +298,8 @@ impl ShowTask {
     async fn run(mut self, mut requests: mpsc::Receiver<Request>) {
         let mut rescan = tokio::time::interval(RESCAN_EVERY);
         rescan.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        let (uploaded_tx, mut uploaded) = mpsc::channel(UPLOADS_AT_ONCE);
+        let checks = Arc::new(tokio::sync::Semaphore::new(UPLOADS_AT_ONCE));
         loop {
             tokio::select! {
                 request = requests.recv() => match request {
@@ -289,15 +309,33 @@ impl ShowTask {
                         reply.send(result).ok();
                     }
                     Some(Request::UploadModel(name, bytes, reply)) => {
-                        let stored = store(self.library.clone(), name, bytes).await;
+                        let (library, done) = (self.library.clone(), uploaded_tx.clone());
+                        let checks = checks.clone();
+                        tokio::spawn(async move {
+                            let stored = store(library, checks, CHECK_TIME_LIMIT, name, bytes).await;
+                            done.send(Uploaded::Model(stored, reply)).await.ok();
+                        });
+                    }
+                    Some(Request::UploadTake(name, bytes, reply)) => {
+                        let (takes, done) = (self.takes.clone(), uploaded_tx.clone());
+                        let checks = checks.clone();
+                        tokio::spawn(async move {
+                            let stored = store(takes, checks, CHECK_TIME_LIMIT, name, bytes).await;
+                            done.send(Uploaded::Take(stored, reply)).await.ok();
+                        });
+                    }
+                },
+                // An upload checked (beside this loop, so no command waits for it): listed
+                // before its reply, so the uploader can choose it at once.
+                Some(uploaded) = uploaded.recv() => match uploaded {
+                    Uploaded::Model(stored, reply) => {
                         if let Ok(info) = &stored {
                             tracing::info!("model {} uploaded ({} bytes)", info.name, info.size_bytes);
                             self.rescan().await;
                         }
                         reply.send(stored).ok();
                     }
-                    Some(Request::UploadTake(name, bytes, reply)) => {
-                        let stored = store(self.takes.clone(), name, bytes).await;
+                    Uploaded::Take(stored, reply) => {
                         if let Ok(info) = &stored {
                             tracing::info!("recording {} uploaded ({} frames)", info.name, info.frames);
                             self.rescan().await;
@@ -429,21 +467,48 @@ impl ShowTask {
     }
 }
 
-/// Checks and stores an upload off the async runtime.
+/// Checks an upload off the async runtime, at most [`UPLOADS_AT_ONCE`] at a time and for at
+/// most `time_limit` ([`CHECK_TIME_LIMIT`]), then keeps it. A check that runs out of time keeps nothing (its
+/// thread finishes on its own, bounded by the limits, and its answer is dropped).
 async fn store<K: library::LibraryKind>(
     library: library::Library<K>,
+    checks: Arc<tokio::sync::Semaphore>,
+    time_limit: Duration,
     name: String,
     bytes: Vec<u8>,
 ) -> Result<K::Info, UploadError> {
-    let failed_name = name.clone();
-    tokio::task::spawn_blocking(move || library.store(&name, &bytes))
+    let failed = |name: &str, err: std::io::Error| UploadError::Io {
+        name: name.to_owned(),
+        source: err,
+    };
+    let Ok(_turn) = checks.acquire_owned().await else {
+        return Err(failed(
+            &name,
+            std::io::Error::other("the bridge is shutting down"),
+        ));
+    };
+    let bytes = Arc::new(bytes);
+    let checking = tokio::task::spawn_blocking({
+        let (name, bytes) = (name.clone(), bytes.clone());
+        move || library::Library::<K>::check_upload(&name, &bytes)
+    });
+    let summary = match tokio::time::timeout(time_limit, checking).await {
+        Ok(Ok(checked)) => checked?,
+        Ok(Err(join)) => return Err(failed(&name, std::io::Error::other(join))),
+        Err(_) => {
+            return Err(UploadError::Refused {
+                name,
+                reason: format!(
+                    "checking it took longer than {:.1} s, so it is not kept",
+                    time_limit.as_secs_f64()
+                ),
+            });
+        }
+    };
+    let for_error = name.clone();
+    tokio::task::spawn_blocking(move || library.keep(&name, &bytes, summary))
         .await
-        .unwrap_or_else(|err| {
-            Err(UploadError::Io {
-                name: failed_name,
-                source: std::io::Error::other(err),
-            })
-        })
+        .unwrap_or_else(|join| Err(failed(&for_error, std::io::Error::other(join))))
 }
 
 /// `takes/take-2026-12-12-103144.take`, with a number added if that exists.
@@ -497,5 +562,50 @@ mod tests {
         assert_eq!(utc_stamp(0), "1970-01-01-000000");
         assert_eq!(utc_stamp(1_797_071_504), "2026-12-12-103144");
         assert_eq!(utc_stamp(951_782_400), "2000-02-29-000000");
+    }
+
+    /// A library whose check takes 600 ms.
+    #[derive(Clone)]
+    struct Slow;
+
+    impl library::LibraryKind for Slow {
+        type Summary = ();
+        type Info = ();
+        const MAX_BYTES: usize = 100;
+        fn validate_name(_: &str) -> Result<(), String> {
+            Ok(())
+        }
+        fn check(_: &str, _: &[u8]) -> Result<(), String> {
+            std::thread::sleep(Duration::from_millis(600));
+            Ok(())
+        }
+        fn info(_: String, _: u64, _: Result<(), String>) {}
+    }
+
+    #[tokio::test]
+    async fn an_upload_whose_check_runs_out_of_time_is_refused_and_never_kept() {
+        let dir = std::env::temp_dir().join(format!("kehastus-slow-{}", std::process::id()));
+        std::fs::remove_dir_all(&dir).ok();
+        let library = library::Library::<Slow>::new(dir.clone());
+        let checks = Arc::new(tokio::sync::Semaphore::new(UPLOADS_AT_ONCE));
+        let short = Duration::from_millis(100);
+        let refused = store(library.clone(), checks.clone(), short, "a".into(), vec![1])
+            .await
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(refused.contains("longer than 0.1 s"), "{refused}");
+        // The check finishes on its own thread afterwards: still nothing is kept.
+        tokio::time::sleep(Duration::from_millis(900)).await;
+        assert!(!dir.join("a").exists());
+        // With time enough, the same upload is kept.
+        let long = Duration::from_secs(5);
+        assert!(
+            store(library, checks, long, "a".into(), vec![1])
+                .await
+                .is_ok()
+        );
+        assert!(dir.join("a").exists());
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
