@@ -153,9 +153,12 @@ impl JointId {
     }
 }
 
-/// How sure the sensor is of a joint (Kinect v2 `TrackingState`).
+/// How sure the sensor is of a joint (Kinect v2 `TrackingState`), ordered from least to most
+/// sure.
 #[repr(u8)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
 pub enum TrackingState {
     /// Not seen at all; the position is meaningless.
     #[default]

@@ -1,6 +1,7 @@
 //! The Kehastus data model and wire protocol, shared by the bridge (native) and the pages (wasm).
 //!
 //! - [`body`]: the Kinect v2 body model: 25 [`body::JointId`]s, their hierarchy, [`body::TrackingState`].
+//! - [`camera`]: what a camera page finds in a picture: BlazePose's 33 landmarks, checked.
 //! - [`frame`]: what the bridge broadcasts: a [`frame::StageFrame`] with one [`frame::SlotFrame`] per
 //!   avatar slot, joints already in stage space (metres, +Y up, floor at y = 0, +Z toward the audience).
 //! - [`avatar`]: any humanoid glTF / GLB / VRM model driven by the humanoid pose (used by the stage
@@ -16,6 +17,7 @@
 
 pub mod avatar;
 pub mod body;
+pub mod camera;
 pub mod filter;
 pub mod frame;
 pub mod humanoid;

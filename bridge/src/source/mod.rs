@@ -5,9 +5,11 @@
 //! the async pipeline through a bounded channel, reports the source's health, and opens it again
 //! with backoff when it fails or its device is unplugged — the bridge never stops for a sensor.
 
+pub mod camera;
 pub mod choose;
 pub mod clock;
 pub mod demo;
+pub mod face;
 pub mod k4abt;
 #[cfg(windows)]
 pub mod kinect2;

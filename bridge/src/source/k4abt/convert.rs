@@ -7,10 +7,10 @@
 //! Orientations are not carried over: their per-joint axes are undocumented (sensor brief
 //! §2.3); the pose is solved from positions.
 
-use glam::{Mat3, Quat, Vec3};
+use glam::{Quat, Vec3};
 use shared::{JointId, TrackingState};
 
-use crate::source::{RawBody, RawJoint};
+use crate::source::{RawBody, RawJoint, face};
 
 /// Joints in a k4abt skeleton.
 pub const K4ABT_JOINTS: usize = 32;
@@ -95,37 +95,17 @@ pub fn body_from_k4abt(tracking_id: u64, joints: &[K4abtJoint; K4ABT_JOINTS]) ->
     }
 }
 
-/// Where the face looks, from the ears (left–right) and the nose (forward), in Kinect v2 camera
-/// space: identity is a face looking straight at the sensor, upright. `None` when those joints
-/// are not seen or make no face.
+/// Where the face looks, from the ears, eyes and nose (see [`face::from_points`]). `None` when
+/// those joints are not seen or make no face.
 pub fn face_rotation(joints: &[K4abtJoint; K4ABT_JOINTS]) -> Option<Quat> {
     let seen =
         |i: usize| (joints[i].confidence >= 2).then(|| kinect_from_k4a(joints[i].position_mm));
-    let (ear_left, ear_right, nose) = (
+    face::from_points(
         seen(extra::EAR_LEFT)?,
         seen(extra::EAR_RIGHT)?,
         seen(extra::NOSE)?,
-    );
-    let eyes = seen(extra::EYE_LEFT).zip(seen(extra::EYE_RIGHT));
-    // The eyes, when seen, make the left–right line steadier.
-    let across = match eyes {
-        Some((eye_left, eye_right)) => (ear_left - ear_right) + (eye_left - eye_right),
-        None => ear_left - ear_right,
-    };
-    let left = across.try_normalize()?;
-    let ear_middle = (ear_left + ear_right) * 0.5;
-    // The nose tip sits below the ears and the eyes above them: between the two is level when
-    // the head is upright.
-    let front = eyes.map_or(nose, |(l, r)| ((l + r) * 0.5 + nose) * 0.5);
-    let ahead = front - ear_middle;
-    let forward = (ahead - left * ahead.dot(left)).try_normalize()?;
-    let up = forward.cross(left);
-    // At rest (facing the sensor, upright) the face's left is the sensor's −X, up +Y, and it
-    // looks along −Z: the rotation takes those axes to the ones seen.
-    let seen_axes = Mat3::from_cols(left, up, forward);
-    let rest_axes = Mat3::from_cols(Vec3::NEG_X, Vec3::Y, Vec3::NEG_Z);
-    let rotation = Quat::from_mat3(&(seen_axes * rest_axes.transpose())).normalize();
-    rotation.is_finite().then_some(rotation)
+        seen(extra::EYE_LEFT).zip(seen(extra::EYE_RIGHT)),
+    )
 }
 
 #[cfg(test)]

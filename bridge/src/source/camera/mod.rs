@@ -1,0 +1,12 @@
+//! A webcam as a source (issue 10): a `/camera` page runs BlazePose on the picture and sends
+//! each body found as a [`shared::camera::CameraPose`]; these pure steps make it a
+//! [`RawBody`](crate::source::RawBody) in Kinect v2 camera space, as a depth sensor's.
+//!
+//! - [`landmarks`]: BlazePose's 33 landmarks onto our 25 joints around the hips, tracking
+//!   states from visibility, the face from the nose, eyes and ears.
+//! - [`placement`]: where the body stands, from the picture position of its feet and the
+//!   camera's height, tilt and field of view ([`placement::CameraMount`]); the floor plane the
+//!   calibration uses.
+
+pub mod landmarks;
+pub mod placement;
