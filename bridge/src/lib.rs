@@ -128,9 +128,11 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     let hub = hub::Hub::new();
     let (sessions_shutdown, shutdown_rx) = watch::channel(false);
     let (status_tx, status_rx) = watch::channel(PipelineStatus::default());
+    let cameras = source::camera::feed::CameraFeeds::default();
     let feeds = Feeds {
         takes_dir: data.takes(),
         sensors: config.sensors.clone(),
+        cameras: cameras.clone(),
         start_at_s: config.start_at_s,
     };
     let pipeline = tokio::spawn(run_pipeline(
@@ -156,6 +158,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         sensors,
         hub,
         clients: clients::Clients::default(),
+        cameras,
         started_at: Instant::now(),
         shutdown: shutdown_rx,
     };
@@ -194,6 +197,8 @@ struct PipelineLinks {
 struct Feeds {
     takes_dir: std::path::PathBuf,
     sensors: SensorOptions,
+    /// Camera pages' pictures, from their sessions.
+    cameras: source::camera::feed::CameraFeeds,
     /// Where the first replay starts (the command line's `--from`), seconds.
     start_at_s: f32,
 }
@@ -201,7 +206,8 @@ struct Feeds {
 impl Feeds {
     /// Starts the source `choice` names; `None` if no thread could be made (logged).
     fn start(&mut self, choice: &SourceChoice) -> Option<SourceHandle> {
-        let mut backend = source::choose::backend_for(choice, &self.takes_dir, &self.sensors);
+        let mut backend =
+            source::choose::backend_for(choice, &self.takes_dir, &self.sensors, &self.cameras);
         if self.start_at_s > 0.0 {
             if let SourceChoice::File {
                 path,
@@ -287,6 +293,8 @@ async fn run_pipeline(
                     drop(feed.take());
                     feed = feeds.start(&next.source);
                     health = feed.as_ref().map(SourceHandle::subscribe_health);
+                } else if let SourceChoice::Cameras { mount } = &next.source {
+                    feeds.cameras.set_mount(*mount);
                 } else if next.source.playback() != show.source.playback()
                     && let (Some(feed), Some((speed, looped))) = (&feed, next.source.playback())
                 {

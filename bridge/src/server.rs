@@ -56,6 +56,8 @@ pub struct AppState {
     pub hub: Hub,
     /// Who is connected.
     pub clients: Clients,
+    /// Camera pages' pictures, for the camera source.
+    pub cameras: crate::source::camera::feed::CameraFeeds,
     /// The sensors found, refreshed every ten seconds.
     pub sensors: tokio::sync::watch::Receiver<Vec<shared::source::SensorReport>>,
     /// When the bridge started.
@@ -425,7 +427,28 @@ impl Session {
                         .to_owned(),
                 ),
             ),
+            None if hello.role == Role::Camera => (
+                Access::Watch,
+                Some(
+                    "no operator token: this camera's pictures are not used. Open the camera \
+                     page from the operator address (it ends in ?token=…)"
+                        .to_owned(),
+                ),
+            ),
             None => (Access::Watch, None),
+        };
+        // A camera with the token feeds the show, six at most.
+        let (access, note, camera) = if hello.role == Role::Camera && access == Access::Control {
+            match state.cameras.connect() {
+                Ok(camera) => (access, note, Some(camera)),
+                Err(full) => (
+                    Access::Watch,
+                    Some(format!("this camera's pictures are not used: {full}")),
+                    None,
+                ),
+            }
+        } else {
+            (access, note, None)
         };
         let welcome = self.message(&ServerMsg::Access { access, note });
         self.send(welcome).await?;
@@ -443,7 +466,10 @@ impl Session {
                 suppressed_note(suppressed)
             );
         }
-        let result = self.stream(state, id, hello.role, access).await;
+        let result = self.stream(state, id, hello.role, access, camera).await;
+        if let Some(camera) = camera {
+            state.cameras.disconnect(camera);
+        }
         state.clients.remove(id);
         if let Some(suppressed) = COMINGS_AND_GOINGS.allow() {
             tracing::info!("client {id} left{}", suppressed_note(suppressed));
@@ -457,6 +483,7 @@ impl Session {
         id: u64,
         role: Role,
         access: Access,
+        camera: Option<u64>,
     ) -> Result<(), String> {
         let mut frames = state.hub.subscribe();
         frames.mark_changed(); // Send the current frame at once, not only the next one.
@@ -538,6 +565,18 @@ impl Session {
                         Some(Ok(ClientMsg::Hello(_))) => {
                             tracing::debug!("client {id} said Hello twice; ignored");
                         }
+                        Some(Ok(ClientMsg::Camera(pose))) => match camera {
+                            Some(camera) => state.cameras.publish(camera, pose),
+                            None => {
+                                if let Some(suppressed) = IGNORED_MESSAGES.allow() {
+                                    tracing::warn!(
+                                        "client {id} sent a camera picture, ignored: it is not a \
+                                         camera with the operator token{}",
+                                        suppressed_note(suppressed)
+                                    );
+                                }
+                            }
+                        },
                         Some(Err(reason)) => {
                             // Bad input changes nothing; the client keeps its stream, and a
                             // flood of it does not flood the log.

@@ -62,20 +62,34 @@ pub struct Landmark {
     pub visibility: f32,
 }
 
-/// One body found in one picture.
+/// The picture widths over heights a camera may have (portrait phones to wide webcams).
+pub const ASPECTS: std::ops::RangeInclusive<f32> = 0.25..=4.0;
+
+/// What one picture showed: one body, or nobody (no landmarks).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CameraPose {
     /// When the picture was taken, on the page's clock, microseconds.
     pub t_micros: u64,
-    /// The 33 landmarks, in BlazePose order.
+    /// The picture's width over its height.
+    pub aspect: f32,
+    /// The 33 landmarks, in BlazePose order; none when nobody was found.
     pub landmarks: Vec<Landmark>,
 }
 
 impl CameraPose {
-    /// Checks what the conversion relies on: 33 landmarks, finite numbers, visibilities in
-    /// 0..1, image positions near the picture and world positions within a person's reach.
+    /// Checks what the conversion relies on: 33 landmarks (or none), finite numbers,
+    /// visibilities in 0..1, image positions near the picture and world positions within a
+    /// person's reach, a picture shape a camera has.
     pub fn validate(&self) -> Result<(), String> {
-        if self.landmarks.len() != BLAZEPOSE_LANDMARKS {
+        if !(self.aspect.is_finite() && ASPECTS.contains(&self.aspect)) {
+            return Err(format!(
+                "a picture's width over height is between {} and {}, not {}",
+                ASPECTS.start(),
+                ASPECTS.end(),
+                self.aspect
+            ));
+        }
+        if !self.landmarks.is_empty() && self.landmarks.len() != BLAZEPOSE_LANDMARKS {
             return Err(format!(
                 "a BlazePose body has {BLAZEPOSE_LANDMARKS} landmarks, not {}",
                 self.landmarks.len()
@@ -112,6 +126,63 @@ impl CameraPose {
     }
 }
 
+/// How a camera is mounted: measured by the operator and kept in the show.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CameraMount {
+    /// The lens above the floor, metres.
+    pub height_m: f32,
+    /// How far the camera looks down from level, degrees (negative: up).
+    pub tilt_down_deg: f32,
+    /// The picture's vertical field of view, degrees (a laptop camera: about 45–55).
+    pub vertical_fov_deg: f32,
+}
+
+impl Default for CameraMount {
+    /// A laptop on a table, or a webcam on a tripod at chest height, looking slightly down.
+    fn default() -> Self {
+        Self {
+            height_m: 1.1,
+            tilt_down_deg: 5.0,
+            vertical_fov_deg: 50.0,
+        }
+    }
+}
+
+/// The mounts the dashboard may set.
+pub mod mount_limits {
+    use std::ops::RangeInclusive;
+    /// Lens height, metres.
+    pub const HEIGHT_M: RangeInclusive<f32> = 0.2..=5.0;
+    /// Tilt down, degrees.
+    pub const TILT_DOWN_DEG: RangeInclusive<f32> = -30.0..=80.0;
+    /// Vertical field of view, degrees.
+    pub const VERTICAL_FOV_DEG: RangeInclusive<f32> = 20.0..=120.0;
+}
+
+impl CameraMount {
+    /// Checks the values against [`mount_limits`].
+    pub fn validate(&self) -> Result<(), String> {
+        for (what, value, range) in [
+            ("height", self.height_m, mount_limits::HEIGHT_M),
+            ("tilt", self.tilt_down_deg, mount_limits::TILT_DOWN_DEG),
+            (
+                "field of view",
+                self.vertical_fov_deg,
+                mount_limits::VERTICAL_FOV_DEG,
+            ),
+        ] {
+            if !(value.is_finite() && range.contains(&value)) {
+                return Err(format!(
+                    "a camera's {what} is between {} and {}, not {value}",
+                    range.start(),
+                    range.end()
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -119,6 +190,7 @@ mod tests {
     fn standing() -> CameraPose {
         CameraPose {
             t_micros: 1,
+            aspect: 16.0 / 9.0,
             landmarks: vec![
                 Landmark {
                     image: [0.5, 0.5],
@@ -139,6 +211,13 @@ mod tests {
             let err = pose.validate().err().unwrap_or_default();
             assert!(err.contains(says), "{err} (wanted {says:?})");
         };
+        let nobody = CameraPose {
+            landmarks: Vec::new(),
+            ..standing()
+        };
+        assert_eq!(nobody.validate(), Ok(()), "nobody in the picture");
+        refused(|p| p.aspect = 0.0, "not 0");
+        refused(|p| p.aspect = f32::NAN, "not NaN");
         refused(|p| p.landmarks.truncate(17), "33 landmarks, not 17");
         refused(|p| p.landmarks.push(Landmark::default()), "not 34");
         refused(

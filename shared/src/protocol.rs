@@ -26,7 +26,7 @@ pub const MAX_PROBLEM_BYTES: usize = 300;
 pub const MAX_BACKEND_BYTES: usize = 32;
 
 /// Bumped whenever a message changes shape; both sides must speak the same version.
-pub const PROTOCOL_VERSION: u16 = 5;
+pub const PROTOCOL_VERSION: u16 = 6;
 
 const HEADER_LEN: usize = MAGIC.len() + 2;
 
@@ -39,6 +39,8 @@ pub enum Role {
     Operator,
     /// A read-only preview of the stage.
     Preview,
+    /// A camera page: it finds bodies in its pictures and sends them (with the token).
+    Camera,
     /// Anything else (third-party clients, tests).
     Other,
 }
@@ -50,6 +52,7 @@ impl Role {
             Self::Stage => "stage",
             Self::Operator => "operator",
             Self::Preview => "preview",
+            Self::Camera => "camera",
             Self::Other => "other",
         }
     }
@@ -99,6 +102,8 @@ pub enum ClientMsg {
         /// What to do.
         command: Command,
     },
+    /// What a camera page found in its newest picture (a camera with the token only).
+    Camera(crate::camera::CameraPose),
 }
 
 /// What a client may do.
@@ -355,6 +360,7 @@ fn check_header(bytes: &[u8]) -> Result<&[u8], DecodeError> {
 impl Message for ClientMsg {
     fn validate(&self) -> Result<(), DecodeError> {
         match self {
+            Self::Camera(pose) => pose.validate().map_err(DecodeError::Invalid),
             Self::Hello(hello) if hello.name.len() > 200 => Err(DecodeError::Invalid(format!(
                 "client name is {} bytes long, at most 200 are allowed",
                 hello.name.len()
@@ -569,7 +575,13 @@ mod tests {
     }
 
     fn all_client_msgs() -> Vec<ClientMsg> {
-        let roles = [Role::Stage, Role::Operator, Role::Preview, Role::Other];
+        let roles = [
+            Role::Stage,
+            Role::Operator,
+            Role::Preview,
+            Role::Camera,
+            Role::Other,
+        ];
         let mut msgs: Vec<ClientMsg> = roles
             .into_iter()
             .map(|role| {
@@ -590,6 +602,18 @@ mod tests {
             problems: vec!["Slot 2: robot.glb cannot be shown".to_owned()],
         }));
         msgs.push(ClientMsg::Stats(ClientStats::default()));
+        msgs.push(ClientMsg::Camera(crate::camera::CameraPose {
+            t_micros: 99,
+            aspect: 1.5,
+            landmarks: vec![
+                crate::camera::Landmark {
+                    image: [0.25, 0.75],
+                    world_m: [0.1, -0.2, 0.3],
+                    visibility: 0.5,
+                };
+                crate::camera::BLAZEPOSE_LANDMARKS
+            ],
+        }));
         msgs.push(ClientMsg::Command {
             id: 1,
             command: Command::SetModel {
@@ -614,6 +638,24 @@ mod tests {
             assert_eq!(ClientMsg::decode(&msg.encode()), Ok(msg.clone()));
             assert_eq!(ClientMsg::from_json(&msg.to_json()), Ok(msg));
         }
+    }
+
+    #[test]
+    fn a_camera_picture_that_breaks_a_rule_is_refused_at_decoding() {
+        let mut pose = crate::camera::CameraPose {
+            t_micros: 1,
+            aspect: 1.5,
+            landmarks: vec![crate::camera::Landmark::default(); 33],
+        };
+        pose.landmarks[4].visibility = f32::NAN;
+        let msg = ClientMsg::Camera(pose);
+        let err = ClientMsg::decode(&msg.encode())
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(err.contains("landmark 4"), "{err}");
+        // JSON has no NaN: it is written as null, which no number field takes.
+        assert!(ClientMsg::from_json(&msg.to_json()).is_err());
     }
 
     #[test]

@@ -57,6 +57,11 @@ pub enum SourceChoice {
         /// Which device, from 0.
         device: u32,
     },
+    /// Camera pages (`/camera`): one performer per camera, all mounted alike.
+    Cameras {
+        /// How the cameras are mounted.
+        mount: crate::camera::CameraMount,
+    },
 }
 
 impl Default for SourceChoice {
@@ -76,6 +81,7 @@ impl SourceChoice {
             Self::AzureKinect { processing, device } => {
                 format!("Azure Kinect / Femto #{device} ({})", processing.label())
             }
+            Self::Cameras { .. } => "camera pages".to_owned(),
         }
     }
 
@@ -85,6 +91,8 @@ impl SourceChoice {
         match (self, other) {
             (Self::Take { file: a, .. }, Self::Take { file: b, .. }) => a == b,
             (Self::File { path: a, .. }, Self::File { path: b, .. }) => a == b,
+            // A new mount changes where the cameras' bodies stand, not who they are.
+            (Self::Cameras { .. }, Self::Cameras { .. }) => true,
             _ => self == other,
         }
     }
@@ -123,6 +131,7 @@ impl SourceChoice {
             Self::AzureKinect { device, .. } if *device > MAX_DEVICE_INDEX => Err(format!(
                 "there is no sensor #{device}: devices are numbered 0 to {MAX_DEVICE_INDEX}"
             )),
+            Self::Cameras { mount } => mount.validate(),
             _ => Ok(()),
         }
     }

@@ -4,6 +4,8 @@ use std::path::{Path, PathBuf};
 
 use shared::source::SourceChoice;
 
+use super::camera::feed::CameraFeeds;
+use super::camera::source::CameraBackend;
 use super::demo::DemoBackend;
 use super::k4abt::{K4aOptions, K4abtBackend};
 use super::replay::ReplayBackend;
@@ -33,11 +35,13 @@ impl Backend for Box<dyn Backend> {
     }
 }
 
-/// The backend for `choice`; takes are read from `takes_dir`.
+/// The backend for `choice`; takes are read from `takes_dir`, camera pages' pictures from
+/// `cameras`.
 pub fn backend_for(
     choice: &SourceChoice,
     takes_dir: &Path,
     sensors: &SensorOptions,
+    cameras: &CameraFeeds,
 ) -> Box<dyn Backend> {
     match choice {
         SourceChoice::Demo { seed } => Box::new(DemoBackend { seed: *seed }),
@@ -65,6 +69,12 @@ pub fn backend_for(
             Box::new(K4abtBackend::new(sensors.k4a.clone(), *processing, *device))
         }
         SourceChoice::Kinect2 => kinect2(sensors),
+        SourceChoice::Cameras { mount } => {
+            cameras.set_mount(*mount);
+            Box::new(CameraBackend {
+                feeds: cameras.clone(),
+            })
+        }
     }
 }
 

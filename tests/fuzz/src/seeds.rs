@@ -106,14 +106,14 @@ pub fn arms_forward_pose() -> HumanoidPose {
 }
 
 fn client_msgs() -> Vec<ClientMsg> {
-    let mut msgs: Vec<ClientMsg> = [Role::Stage, Role::Operator, Role::Preview]
+    let mut msgs: Vec<ClientMsg> = [Role::Stage, Role::Operator, Role::Preview, Role::Camera]
         .into_iter()
         .map(|role| {
             ClientMsg::Hello(ClientHello {
                 protocol_version: PROTOCOL_VERSION,
                 role,
                 name: format!("{} ünïcode", role.name()),
-                token: (role == Role::Operator).then(|| TOKEN.to_owned()),
+                token: matches!(role, Role::Operator | Role::Camera).then(|| TOKEN.to_owned()),
             })
         })
         .collect();
@@ -125,6 +125,24 @@ fn client_msgs() -> Vec<ClientMsg> {
         backend: Some("WebGPU".to_owned()),
         problems: vec!["Slot 2: robot.glb cannot be shown".to_owned()],
     }));
+    // A camera's picture: a body of 33 landmarks, and nobody.
+    let landmarks = (0..shared::camera::BLAZEPOSE_LANDMARKS)
+        .map(|i| shared::camera::Landmark {
+            image: [0.4 + i as f32 * 0.005, 0.2 + i as f32 * 0.02],
+            world_m: [0.01 * i as f32, 0.6 - 0.05 * i as f32, 0.02],
+            visibility: 0.9,
+        })
+        .collect();
+    let picture = shared::camera::CameraPose {
+        t_micros: 1_234_567,
+        aspect: 16.0 / 9.0,
+        landmarks,
+    };
+    msgs.push(ClientMsg::Camera(shared::camera::CameraPose {
+        landmarks: Vec::new(),
+        ..picture.clone()
+    }));
+    msgs.push(ClientMsg::Camera(picture));
     msgs.extend(
         sample_commands()
             .into_iter()
@@ -187,6 +205,9 @@ fn sample_commands() -> Vec<Command> {
         Command::Transport(Transport::Pause),
         Command::Transport(Transport::Seek { at_s: 1.5 }),
         Command::SetSource(SourceChoice::Demo { seed: 4 }),
+        Command::SetSource(SourceChoice::Cameras {
+            mount: shared::camera::CameraMount::default(),
+        }),
     ]
 }
 

@@ -155,7 +155,11 @@ fn track_settings_ui(ui: &mut egui::Ui, track: &mut TrackSettings) {
 
 /// A slider with its label: beside it where there is room, above it on a narrow screen (a
 /// phone), so neither reaches past the edge.
-fn slider_row(ui: &mut egui::Ui, label: impl Into<egui::WidgetText>, slider: Slider<'_>) {
+pub(super) fn slider_row(
+    ui: &mut egui::Ui,
+    label: impl Into<egui::WidgetText>,
+    slider: Slider<'_>,
+) {
     let label = label.into();
     let beside = ui.spacing().slider_width + 330.0;
     if ui.available_width() >= beside {

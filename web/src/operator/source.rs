@@ -10,6 +10,7 @@ use shared::source::{
     SourceState, Transport,
 };
 
+use super::settings::slider_row;
 use super::{Action, NOT_TRACKING_RED, OperatorView, TRACKING_GREEN};
 
 /// The source now, the replay's controls and the choice of source.
@@ -164,6 +165,7 @@ fn choices_ui(
         let report = sensors.iter().find(|r| r.kind == kind);
         sensor_ui(ui, kind, report, current, command);
     }
+    cameras_ui(ui, current, status, command);
 
     ui.label(RichText::new("Recordings in the takes folder").strong());
     if show.takes.is_empty() {
@@ -199,6 +201,86 @@ fn choices_ui(
                 }
             }
         });
+    }
+}
+
+/// Camera pages (`/camera`): how many are connected, and how they are mounted.
+fn cameras_ui(
+    ui: &mut egui::Ui,
+    current: &SourceChoice,
+    status: Option<&BridgeStatus>,
+    command: &mut impl FnMut(Command),
+) {
+    let cameras: Vec<_> = status
+        .map(|s| {
+            s.clients
+                .iter()
+                .filter(|c| c.role == shared::Role::Camera)
+                .collect()
+        })
+        .unwrap_or_default();
+    let rates: Vec<String> = cameras
+        .iter()
+        .map(|c| {
+            let rate = c.stats.as_ref().map_or(0.0, |s| s.frames_drawn_per_s);
+            format!("{} ({rate:.1} pictures/s)", c.name)
+        })
+        .collect();
+    let detail = if rates.is_empty() {
+        "none connected: open /camera on a machine with a webcam".to_owned()
+    } else {
+        rates.join(", ")
+    };
+    let color = if cameras.is_empty() {
+        Color32::from_gray(170)
+    } else {
+        TRACKING_GREEN
+    };
+    ui.label(RichText::new(format!("Camera pages: {detail}")).color(color));
+    let id = ui.scope_id().with("camera-mount");
+    let chosen = matches!(current, SourceChoice::Cameras { .. });
+    let mut mount = match current {
+        SourceChoice::Cameras { mount } => *mount,
+        _ => ui.data(|d| d.get_temp(id)).unwrap_or_default(),
+    };
+    let before = mount;
+    use shared::camera::mount_limits as limits;
+    egui::CollapsingHeader::new("How the cameras are mounted")
+        .id_salt(id)
+        .default_open(chosen)
+        .show(ui, |ui| {
+            slider_row(
+                ui,
+                "camera height (m)",
+                egui::Slider::new(&mut mount.height_m, limits::HEIGHT_M).fixed_decimals(2),
+            );
+            slider_row(
+                ui,
+                "tilt down (°)",
+                egui::Slider::new(&mut mount.tilt_down_deg, limits::TILT_DOWN_DEG)
+                    .fixed_decimals(0),
+            );
+            slider_row(
+                ui,
+                "field of view, vertical (°)",
+                egui::Slider::new(&mut mount.vertical_fov_deg, limits::VERTICAL_FOV_DEG)
+                    .fixed_decimals(0),
+            );
+        });
+    ui.data_mut(|d| d.insert_temp(id, mount));
+    ui.horizontal_wrapped(|ui| {
+        if ui
+            .add_enabled(!chosen, egui::Button::new("Use the camera pages"))
+            .clicked()
+        {
+            command(Command::SetSource(SourceChoice::Cameras { mount }));
+        }
+        if chosen {
+            ui.label(RichText::new("in use").color(TRACKING_GREEN));
+        }
+    });
+    if chosen && mount != before {
+        command(Command::SetSource(SourceChoice::Cameras { mount }));
     }
 }
 

@@ -67,6 +67,7 @@ impl ClientRow {
                 Role::Stage => "stage",
                 Role::Operator => "dashboard",
                 Role::Preview => "preview",
+                Role::Camera => "camera",
                 Role::Other => "other",
             },
             access: match client.access {
@@ -115,10 +116,9 @@ fn clients_table_ui(ui: &mut egui::Ui, rows: &[ClientRow]) {
         });
 }
 
-/// What feeds the stage, then record start/stop and the libraries' uploads.
+/// Record start/stop first (it must be at hand during a show), then what feeds the stage, then
+/// the libraries' uploads.
 pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
-    super::source::source_ui(ui, view, actions);
-    ui.separator();
     let recording = view.show.as_ref().and_then(|s| s.recording.as_ref());
     ui.add_enabled_ui(view.can_control(), |ui| match recording {
         Some(take) => {
@@ -152,6 +152,8 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
             }
         }
     });
+    ui.separator();
+    super::source::source_ui(ui, view, actions);
     ui.separator();
     ui.add_enabled_ui(view.can_control(), |ui| {
         let models = view.show.as_ref().map_or(0, |s| s.models.len());
@@ -227,17 +229,19 @@ mod tests {
 
     #[test]
     fn recording_starts_and_stops() {
+        // At the top of the panel: in reach on a tablet without scrolling.
         let mut h = harness(live_view(), Panel::Source, egui::vec2(1024.0, 768.0));
         h.get_by_label("Start recording").click();
-        h.get_by_label("Upload a model…").click();
         h.run();
         assert_eq!(
             h.state().actions,
-            vec![
-                Action::Command(Command::StartRecording),
-                Action::UploadModel
-            ]
+            vec![Action::Command(Command::StartRecording)]
         );
+        // The uploads come after the sources (the page scrolls to them).
+        let mut h = harness(live_view(), Panel::Source, egui::vec2(1024.0, 1600.0));
+        h.get_by_label("Upload a model…").click();
+        h.run();
+        assert_eq!(h.state().actions, vec![Action::UploadModel]);
         let mut view = live_view();
         if let Some(show) = view.show.as_mut() {
             show.recording = Some(RecordingStatus {

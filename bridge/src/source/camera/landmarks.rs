@@ -208,6 +208,7 @@ pub(crate) mod tests {
         }
         CameraPose {
             t_micros: 0,
+            aspect: 16.0 / 9.0,
             landmarks,
         }
     }

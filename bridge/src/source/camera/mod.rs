@@ -5,8 +5,13 @@
 //! - [`landmarks`]: BlazePose's 33 landmarks onto our 25 joints around the hips, tracking
 //!   states from visibility, the face from the nose, eyes and ears.
 //! - [`placement`]: where the body stands, from the picture position of its feet and the
-//!   camera's height, tilt and field of view ([`placement::CameraMount`]); the floor plane the
+//!   camera's height, tilt and field of view ([`placement::View`]); the floor plane the
 //!   calibration uses.
+//! - [`feed`]: the sessions of camera pages hand each camera's newest picture to the source.
+//! - [`source`]: the [`Backend`](crate::source::Backend) that makes every connected camera's
+//!   body one body of a frame.
 
+pub mod feed;
 pub mod landmarks;
 pub mod placement;
+pub mod source;

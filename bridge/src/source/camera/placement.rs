@@ -1,12 +1,12 @@
 //! Where a body seen by a camera stands, pure: the camera's height, tilt and field of view
-//! ([`CameraMount`]) turn the picture position of the feet into a point on the floor, in
+//! ([`CameraMount`], with the picture's shape a [`View`]) turn the picture position of the feet into a point on the floor, in
 //! Kinect v2 camera space (+X the camera's left, +Y up, +Z where it looks). BlazePose's world
 //! landmarks give the body's shape around its hips, not its distance; the feet on the floor
 //! give the distance.
 
 use glam::{Quat, Vec3, Vec4};
 use shared::JointId;
-use shared::camera::{CameraPose, landmark as lm};
+use shared::camera::{CameraMount, CameraPose, landmark as lm};
 
 use crate::source::RawJoint;
 
@@ -15,28 +15,31 @@ pub const MAX_FLOOR_DISTANCE_M: f32 = 15.0;
 /// A foot landmark at least this visible places the body.
 pub const FOOT_VISIBILITY: f32 = 0.5;
 
-/// How the camera is mounted: measured by the operator (or from a person of known height).
+/// What a camera sees: its mount and its picture's shape.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CameraMount {
-    /// The lens above the floor, metres.
-    pub height_m: f32,
-    /// How far the camera looks down from level, degrees (negative: up).
-    pub tilt_down_deg: f32,
-    /// The picture's vertical field of view, degrees (a laptop camera: about 45–55).
-    pub vertical_fov_deg: f32,
+pub struct View {
+    /// How the camera is mounted.
+    pub mount: CameraMount,
     /// The picture's width over its height.
     pub aspect: f32,
 }
 
-impl CameraMount {
-    /// Turns directions in camera space into a level frame (the same origin, +Y straight up).
-    fn level_from_camera(&self) -> Quat {
-        Quat::from_rotation_x(self.tilt_down_deg.to_radians())
-    }
+/// Turns directions in a camera's space into a level frame (the same origin, +Y straight up).
+fn level_from_camera(mount: &CameraMount) -> Quat {
+    Quat::from_rotation_x(mount.tilt_down_deg.to_radians())
+}
 
-    /// Half the picture's height and width at one metre in front of the lens.
+/// The floor in the camera's space in the form a Kinect gives it: `(normal, distance)`, a
+/// point `p` is `normal·p + distance` above the floor.
+pub fn floor_plane(mount: &CameraMount) -> Vec4 {
+    let up = level_from_camera(mount).inverse() * Vec3::Y;
+    up.extend(mount.height_m)
+}
+
+impl View {
+    /// Half the picture's width and height at one metre in front of the lens.
     fn half_extent(&self) -> (f32, f32) {
-        let half_height = (self.vertical_fov_deg.to_radians() * 0.5).tan();
+        let half_height = (self.mount.vertical_fov_deg.to_radians() * 0.5).tan();
         (half_height * self.aspect, half_height)
     }
 
@@ -67,19 +70,12 @@ impl CameraMount {
     /// [`MAX_FLOOR_DISTANCE_M`].
     pub fn floor_point(&self, image: [f32; 2]) -> Option<Vec3> {
         let ray = self.ray(image);
-        let down = -(self.level_from_camera() * ray).y;
+        let down = -(level_from_camera(&self.mount) * ray).y;
         if down <= 1e-4 {
             return None;
         }
-        let point = ray * (self.height_m / down);
+        let point = ray * (self.mount.height_m / down);
         (point.length() <= MAX_FLOOR_DISTANCE_M).then_some(point)
-    }
-
-    /// The floor in camera space in the form a Kinect gives it: `(normal, distance)`, a point
-    /// `p` is `normal·p + distance` above the floor.
-    pub fn floor_plane(&self) -> Vec4 {
-        let up = self.level_from_camera().inverse() * Vec3::Y;
-        up.extend(self.height_m)
     }
 }
 
@@ -90,7 +86,7 @@ impl CameraMount {
 pub fn place(
     joints: &mut [RawJoint; JointId::COUNT],
     pose: &CameraPose,
-    mount: &CameraMount,
+    view: &View,
 ) -> Option<()> {
     let feet: Vec<_> = [
         lm::LEFT_HEEL,
@@ -117,7 +113,7 @@ pub fn place(
         .map(|mark| super::landmarks::kinect_axes(mark.world_m))
         .sum::<Vec3>()
         / count;
-    let offset = mount.floor_point(image)? - around_hips;
+    let offset = view.floor_point(image)? - around_hips;
     for joint in joints.iter_mut() {
         joint.position_m += offset;
     }
@@ -129,11 +125,13 @@ mod tests {
     use super::*;
     use crate::source::camera::landmarks::{joints_around_hips, kinect_axes, tests::t_pose};
 
-    fn laptop(tilt_down_deg: f32) -> CameraMount {
-        CameraMount {
-            height_m: 1.1,
-            tilt_down_deg,
-            vertical_fov_deg: 50.0,
+    fn laptop(tilt_down_deg: f32) -> View {
+        View {
+            mount: CameraMount {
+                height_m: 1.1,
+                tilt_down_deg,
+                vertical_fov_deg: 50.0,
+            },
             aspect: 16.0 / 9.0,
         }
     }
@@ -142,9 +140,9 @@ mod tests {
     /// front of the camera and `across_m` to its left, as BlazePose would see it: world
     /// landmarks in the camera's axes (a tilted camera sees an upright person tilted), picture
     /// positions from the mount.
-    fn seen_at(mount: &CameraMount, distance_m: f32, across_m: f32) -> CameraPose {
+    fn seen_at(view: &View, distance_m: f32, across_m: f32) -> CameraPose {
         let mut pose = t_pose(0.0);
-        let camera_from_level = mount.level_from_camera().inverse();
+        let camera_from_level = level_from_camera(&view.mount).inverse();
         for mark in &mut pose.landmarks {
             let tilted = camera_from_level * kinect_axes(mark.world_m);
             mark.world_m = [-tilted.x, -tilted.y, tilted.z];
@@ -159,34 +157,34 @@ mod tests {
         .map(|&i| kinect_axes(pose.landmarks[i].world_m))
         .sum::<Vec3>()
             / 4.0;
-        let feet = camera_from_level * Vec3::new(across_m, -mount.height_m, distance_m);
+        let feet = camera_from_level * Vec3::new(across_m, -view.mount.height_m, distance_m);
         let hips = feet - feet_around_hips;
         for mark in &mut pose.landmarks {
-            mark.image = mount.project(hips + kinect_axes(mark.world_m)).unwrap();
+            mark.image = view.project(hips + kinect_axes(mark.world_m)).unwrap();
         }
         pose
     }
 
-    fn hips_at(mount: &CameraMount, pose: &CameraPose) -> Vec3 {
+    fn hips_at(view: &View, pose: &CameraPose) -> Vec3 {
         let (mut joints, _) = joints_around_hips(pose).unwrap();
-        place(&mut joints, pose, mount).unwrap();
+        place(&mut joints, pose, view).unwrap();
         joints[JointId::SpineBase.index()].position_m
     }
 
     #[test]
     fn a_person_twice_as_far_lands_twice_as_far() {
         for tilt in [0.0, 12.0] {
-            let mount = laptop(tilt);
-            let near = hips_at(&mount, &seen_at(&mount, 2.0, 0.3));
-            let far = hips_at(&mount, &seen_at(&mount, 4.0, 0.6));
+            let view = laptop(tilt);
+            let near = hips_at(&view, &seen_at(&view, 2.0, 0.3));
+            let far = hips_at(&view, &seen_at(&view, 4.0, 0.6));
             // In the level frame: along the floor from the point under the camera. The feet's
             // middle stood at (across, distance); the hips are 5 cm further back than the
             // middle of heels and toes. (The middle of the feet's picture positions is not
             // quite the picture of their middle: millimetres.)
-            let level = |p: Vec3| mount.level_from_camera() * p;
+            let level = |p: Vec3| level_from_camera(&view.mount) * p;
             let (near, far) = (level(near), level(far));
             for (hips, distance, across) in [(near, 2.0, 0.3), (far, 4.0, 0.6)] {
-                let expected = Vec3::new(across, 0.94 - mount.height_m, distance + 0.05);
+                let expected = Vec3::new(across, 0.94 - view.mount.height_m, distance + 0.05);
                 assert!(
                     hips.distance(expected) < 0.01 * distance,
                     "{hips} ≠ {expected}"
@@ -200,13 +198,13 @@ mod tests {
 
     #[test]
     fn the_floor_plane_holds_the_floor_points_and_the_horizon_places_nothing() {
-        let mount = laptop(15.0);
-        let plane = mount.floor_plane();
+        let view = laptop(15.0);
+        let plane = floor_plane(&view.mount);
         for image in [[0.5, 0.9], [0.1, 0.99], [0.8, 0.7]] {
-            let point = mount.floor_point(image).unwrap();
+            let point = view.floor_point(image).unwrap();
             let height = plane.truncate().dot(point) + plane.w;
             assert!(height.abs() < 1e-4, "{image:?}: {height}");
-            let back = mount.project(point).unwrap();
+            let back = view.project(point).unwrap();
             assert!((back[0] - image[0]).abs() < 1e-5 && (back[1] - image[1]).abs() < 1e-5);
         }
         // The camera's own height above the floor.
@@ -218,13 +216,13 @@ mod tests {
             &crate::calibrate::Calibration::default(),
         );
         for image in [[0.5, 0.9], [0.2, 0.8]] {
-            let on_stage = stage_from_camera.transform_point(mount.floor_point(image).unwrap());
+            let on_stage = stage_from_camera.transform_point(view.floor_point(image).unwrap());
             assert!(on_stage.y.abs() < 1e-4, "{image:?}: {on_stage}");
         }
         // A level camera sees no floor above the picture's middle.
         assert!(laptop(0.0).floor_point([0.5, 0.4]).is_none());
         // Feet not seen: the body is not placed.
-        let mut pose = seen_at(&mount, 3.0, 0.0);
+        let mut pose = seen_at(&view, 3.0, 0.0);
         for i in [
             lm::LEFT_HEEL,
             lm::RIGHT_HEEL,
@@ -235,7 +233,7 @@ mod tests {
         }
         let (mut joints, _) = joints_around_hips(&pose).unwrap();
         let before = joints;
-        assert!(place(&mut joints, &pose, &mount).is_none());
+        assert!(place(&mut joints, &pose, &view).is_none());
         assert_eq!(joints, before);
     }
 }

@@ -1,0 +1,204 @@
+//! The webcam source through the real binary (issue 10): camera clients on loopback send
+//! BlazePose bodies as a camera page does, and the stage's stream shows them as performers.
+//! What the page itself does (the camera, BlazePose) is tested in headless Chromium.
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use bridge::source::camera::placement::View;
+use common::{Ws, client_from, command, start_bridge, watcher};
+use futures_util::{SinkExt as _, StreamExt as _};
+use glam::Vec3;
+use shared::camera::{BLAZEPOSE_LANDMARKS, CameraMount, CameraPose, Landmark, landmark as lm};
+use shared::frame::{SlotState, StageFrame};
+use shared::protocol::Message as _;
+use shared::show::Command;
+use shared::source::SourceChoice;
+use shared::{ClientMsg, JointId, Role, ServerMsg};
+use tokio_tungstenite::tungstenite::Message;
+
+/// A person standing upright, arms down, `distance_m` in front of a level camera, as BlazePose
+/// would report them: world landmarks around the hips (MediaPipe axes) and picture positions.
+fn standing(view: &View, distance_m: f32) -> CameraPose {
+    // Person-centred, facing the camera: +X their left, +Y up, +Z toward the camera.
+    let body: [(usize, [f32; 3]); 25] = [
+        (lm::NOSE, [0.0, 0.62, 0.10]),
+        (lm::LEFT_EYE, [0.03, 0.66, 0.08]),
+        (lm::RIGHT_EYE, [-0.03, 0.66, 0.08]),
+        (lm::LEFT_EAR, [0.075, 0.64, 0.0]),
+        (lm::RIGHT_EAR, [-0.075, 0.64, 0.0]),
+        (lm::LEFT_SHOULDER, [0.19, 0.45, 0.0]),
+        (lm::RIGHT_SHOULDER, [-0.19, 0.45, 0.0]),
+        (lm::LEFT_ELBOW, [0.22, 0.17, 0.0]),
+        (lm::RIGHT_ELBOW, [-0.22, 0.17, 0.0]),
+        (lm::LEFT_WRIST, [0.24, -0.08, 0.02]),
+        (lm::RIGHT_WRIST, [-0.24, -0.08, 0.02]),
+        (lm::LEFT_INDEX, [0.25, -0.17, 0.03]),
+        (lm::RIGHT_INDEX, [-0.25, -0.17, 0.03]),
+        (lm::LEFT_PINKY, [0.26, -0.16, 0.0]),
+        (lm::RIGHT_PINKY, [-0.26, -0.16, 0.0]),
+        (lm::LEFT_HIP, [0.10, 0.0, 0.0]),
+        (lm::RIGHT_HIP, [-0.10, 0.0, 0.0]),
+        (lm::LEFT_KNEE, [0.10, -0.45, 0.0]),
+        (lm::RIGHT_KNEE, [-0.10, -0.45, 0.0]),
+        (lm::LEFT_ANKLE, [0.10, -0.88, 0.0]),
+        (lm::RIGHT_ANKLE, [-0.10, -0.88, 0.0]),
+        (lm::LEFT_HEEL, [0.10, -0.93, -0.05]),
+        (lm::RIGHT_HEEL, [-0.10, -0.93, -0.05]),
+        (lm::LEFT_FOOT_INDEX, [0.10, -0.95, 0.15]),
+        (lm::RIGHT_FOOT_INDEX, [-0.10, -0.95, 0.15]),
+    ];
+    let mut landmarks = vec![
+        Landmark {
+            image: [0.5, 0.5],
+            world_m: [0.0, -0.62, -0.1],
+            visibility: 0.95,
+        };
+        BLAZEPOSE_LANDMARKS
+    ];
+    // Hips in the camera's space (Kinect axes: +X the camera's left, +Y up, +Z ahead): the
+    // feet on the floor below a level camera.
+    let hips = Vec3::new(0.0, 0.94 - view.mount.height_m, distance_m);
+    for (i, [x, y, z]) in body {
+        landmarks[i].world_m = [x, -y, -z];
+    }
+    for mark in &mut landmarks {
+        let [x, y, z] = mark.world_m;
+        let in_camera = hips + Vec3::new(-x, -y, z);
+        mark.image = view.project(in_camera).unwrap_or([0.5, 0.5]);
+    }
+    CameraPose {
+        t_micros: 0,
+        aspect: view.aspect,
+        landmarks,
+    }
+}
+
+async fn send(ws: &mut Ws, pose: &CameraPose) -> anyhow::Result<()> {
+    let message = ClientMsg::Camera(pose.clone());
+    ws.send(Message::Binary(message.encode().into())).await?;
+    Ok(())
+}
+
+/// The next frame on `ws` for which `check` holds, within 10 s.
+async fn frame_where(
+    ws: &mut Ws,
+    check: impl Fn(&StageFrame) -> bool,
+) -> anyhow::Result<StageFrame> {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let message = tokio::time::timeout(left, ws.next())
+            .await
+            .map_err(|_| anyhow::anyhow!("no such frame within 10 s"))?;
+        if let Some(Ok(Message::Binary(bytes))) = message
+            && let Ok(ServerMsg::Frame(frame)) = ServerMsg::decode(&bytes)
+            && check(&frame)
+        {
+            return Ok(frame);
+        }
+    }
+}
+
+fn tracked(frame: &StageFrame) -> usize {
+    frame
+        .slots
+        .iter()
+        .filter(|s| s.state == SlotState::Tracked)
+        .count()
+}
+
+#[tokio::test]
+async fn camera_pages_with_the_token_put_their_performer_on_stage() -> anyhow::Result<()> {
+    let mut bridge = start_bridge("camera").await?;
+    let (port, token) = (bridge.port, bridge.token.clone());
+    let mount = CameraMount {
+        height_m: 1.2,
+        tilt_down_deg: 0.0,
+        vertical_fov_deg: 50.0,
+    };
+    let view = View {
+        mount,
+        aspect: 4.0 / 3.0,
+    };
+    let mut operator = client_from([127, 0, 0, 1], port, Role::Operator, Some(&token)).await?;
+    let reply = command(
+        &mut operator,
+        1,
+        Command::SetSource(SourceChoice::Cameras { mount }),
+    )
+    .await?;
+    assert_eq!(reply, Ok(()));
+    let mut stage = watcher(port).await?;
+    // The demo's performers are gone: nobody tracked until a camera sends.
+    frame_where(&mut stage, |f| tracked(f) == 0).await?;
+
+    // A camera without the token: told so, and its pictures change nothing.
+    let mut stranger = client_from([127, 0, 0, 2], port, Role::Camera, None).await?;
+    let note = loop {
+        let Some(Ok(Message::Binary(bytes))) = stranger.next().await else {
+            anyhow::bail!("no welcome");
+        };
+        if let Ok(ServerMsg::Access { note, .. }) = ServerMsg::decode(&bytes) {
+            break note.unwrap_or_default();
+        }
+    };
+    assert!(note.contains("not used"), "{note}");
+    for _ in 0..20 {
+        send(&mut stranger, &standing(&view, 2.0)).await?;
+        tokio::time::sleep(Duration::from_millis(33)).await;
+    }
+    let frame = frame_where(&mut stage, |_| true).await?;
+    assert_eq!(
+        tracked(&frame),
+        0,
+        "a camera without the token fed the stage"
+    );
+
+    // A camera with the token: a performer 2 m out, hips 0.94 m up.
+    let mut camera = client_from([127, 0, 0, 3], port, Role::Camera, Some(&token)).await?;
+    let sending = tokio::spawn(async move {
+        // Bad pictures among good ones are refused, and the stream goes on.
+        let mut broken = standing(&view, 2.0);
+        broken.landmarks[lm::LEFT_KNEE].world_m[1] = f32::NAN;
+        let mut short = standing(&view, 2.0);
+        short.landmarks.truncate(17);
+        for n in 0..150 {
+            let pose = match n % 10 {
+                3 => broken.clone(),
+                6 => short.clone(),
+                _ => standing(&view, 2.0),
+            };
+            if send(&mut camera, &pose).await.is_err() {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(33)).await;
+        }
+        camera
+    });
+    let frame = frame_where(&mut stage, |f| tracked(f) == 1).await?;
+    let slot = frame
+        .slots
+        .iter()
+        .find(|s| s.state == SlotState::Tracked)
+        .ok_or_else(|| anyhow::anyhow!("no tracked slot"))?;
+    let joints = slot.joints.ok_or_else(|| anyhow::anyhow!("no joints"))?;
+    let hips = joints[JointId::SpineBase.index()].position_m;
+    let head = joints[JointId::Head.index()].position_m;
+    println!("camera performer: hips at {hips}, head at {head}");
+    assert!((hips.y - 0.94).abs() < 0.05, "hips at {hips}");
+    assert!((hips.z.abs() - 2.0).abs() < 0.1, "hips at {hips}");
+    assert!(head.y > 1.5, "head at {head}");
+    // Still one performer after the bad pictures.
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    let later = frame_where(&mut stage, |_| true).await?;
+    assert_eq!(tracked(&later), 1, "{later:?}");
+    let mut camera = sending.await?;
+    // The camera closes: its performer leaves the stage.
+    camera.close(None).await.ok();
+    drop(camera);
+    frame_where(&mut stage, |f| tracked(f) == 0).await?;
+    bridge.child.kill().await.ok();
+    Ok(())
+}
