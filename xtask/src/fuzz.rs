@@ -30,8 +30,15 @@ const CARGO_FUZZ_VERSION: &str = "0.13.2";
 /// What `cargo xtask test` gives each target.
 pub const CI_SECONDS: u32 = 15;
 
-/// Builds the targets once, then fuzzes each of `targets` for `seconds`.
-pub fn run(root: &Path, seconds: u32, targets: &[&str]) -> anyhow::Result<()> {
+/// Where the seeds are written (by `tests/fuzz/tests/inputs.rs` when `KEHASTUS_FUZZ_SEEDS`
+/// names it).
+pub fn seeds_dir(root: &Path) -> PathBuf {
+    root.join("target/fuzz/seeds")
+}
+
+/// Builds the targets once, then fuzzes each of `targets` for `seconds`. `seeds_written`: the
+/// workspace's test run has just written the seeds (so they need no build of their own).
+pub fn run(root: &Path, seconds: u32, targets: &[&str], seeds_written: bool) -> anyhow::Result<()> {
     for name in targets {
         anyhow::ensure!(
             TARGETS.contains(name),
@@ -40,21 +47,23 @@ pub fn run(root: &Path, seconds: u32, targets: &[&str]) -> anyhow::Result<()> {
     }
     let cargo_fuzz = ensure_cargo_fuzz(root)?;
     let work = root.join("target/fuzz");
-    // The seeds come from the test that checks them, so they follow the formats.
-    run_command(
-        Command::new(cargo())
-            .current_dir(root)
-            .args([
-                "test",
-                "--package",
-                "fuzz",
-                "--test",
-                "inputs",
-                "--",
-                "every_seed_is_accepted_by_its_reader",
-            ])
-            .env("KEHASTUS_FUZZ_SEEDS", work.join("seeds")),
-    )?;
+    if !seeds_written {
+        // The seeds come from the test that checks them, so they follow the formats.
+        run_command(
+            Command::new(cargo())
+                .current_dir(root)
+                .args([
+                    "test",
+                    "--package",
+                    "fuzz",
+                    "--test",
+                    "inputs",
+                    "--",
+                    "every_seed_is_accepted_by_its_reader",
+                ])
+                .env("KEHASTUS_FUZZ_SEEDS", seeds_dir(root)),
+        )?;
+    }
     run_command(&mut cargo_fuzz_command(root, &cargo_fuzz, "build"))?;
     for name in targets {
         let corpus = work.join("corpus").join(name);
@@ -65,7 +74,7 @@ pub fn run(root: &Path, seconds: u32, targets: &[&str]) -> anyhow::Result<()> {
             .arg(name)
             // New inputs go to the first folder; the seeds are read only.
             .arg(&corpus)
-            .arg(work.join("seeds").join(name))
+            .arg(seeds_dir(root).join(name))
             .arg("--")
             .arg(format!("-max_total_time={seconds}"))
             // A model may hold a 64-megapixel texture (256 MB decoded); anything beyond 2 GB

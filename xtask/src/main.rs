@@ -80,7 +80,7 @@ fn run() -> anyhow::Result<()> {
             if targets.is_empty() {
                 targets = fuzz::TARGETS.to_vec();
             }
-            fuzz::run(&root, seconds, &targets)
+            fuzz::run(&root, seconds, &targets, false)
         }
         _ => bail!(
             "unknown command {command:?}; one of: show [bridge args], test, \

@@ -66,10 +66,12 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
             .args(["test", "--workspace"])
             // The page tests must run here, not skip: the bundles and Chromium are in place.
             .env("KEHASTUS_REQUIRE_BROWSER", "1")
-            .env("KEHASTUS_REQUIRE_GPU", "1"),
+            .env("KEHASTUS_REQUIRE_GPU", "1")
+            // The fuzz crate's seed test writes the seeds as it checks them: no second build.
+            .env("KEHASTUS_FUZZ_SEEDS", fuzz::seeds_dir(root)),
     )?;
     // Short runs here; longer ones by hand (`cargo xtask fuzz`), reported in the closing notes.
-    fuzz::run(root, fuzz::CI_SECONDS, &fuzz::TARGETS)?;
+    fuzz::run(root, fuzz::CI_SECONDS, &fuzz::TARGETS, true)?;
     Ok(())
 }
 
