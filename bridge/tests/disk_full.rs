@@ -66,11 +66,12 @@ async fn pid_file(path: &Path) -> anyhow::Result<u32> {
     }
 }
 
-/// Kills whatever bridges the script started when the test ends, passed or not: they are not
-/// the test's children, so nothing else would (and one left running holds the output open).
-struct KillBridges<'a>(&'a Path);
+/// When the test ends, passed or not: kills whatever bridges the script started (they are not
+/// the test's children, so nothing else would, and one left running would hold its output
+/// open), then removes the test's folder (after: the pid files are in it).
+struct Cleanup<'a>(&'a Path);
 
-impl Drop for KillBridges<'_> {
+impl Drop for Cleanup<'_> {
     fn drop(&mut self) {
         for name in ["pid-1", "pid-2"] {
             if let Ok(pid) = std::fs::read_to_string(self.0.join(name)) {
@@ -81,6 +82,7 @@ impl Drop for KillBridges<'_> {
                     .ok();
             }
         }
+        std::fs::remove_dir_all(self.0).ok();
     }
 }
 
@@ -108,7 +110,7 @@ async fn a_full_disk_stops_the_take_cleanly_and_is_said_and_a_restart_comes_up()
     let out = common::temp_dir("disk-full");
     let disk = out.join("disk");
     std::fs::create_dir_all(&disk)?;
-    let _kill_bridges = KillBridges(&out);
+    let _cleanup = Cleanup(&out);
     let mut script = tokio::process::Command::new("unshare")
         .args([
             "--user",
@@ -124,7 +126,8 @@ async fn a_full_disk_stops_the_take_cleanly_and_is_said_and_a_restart_comes_up()
         .env("OUT", &out)
         .env("RUST_LOG", "info")
         .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
+        // Never the test's own stderr: a bridge that outlived the test would hold it open.
+        .stderr(Stdio::null())
         .kill_on_drop(true)
         .spawn()?;
     let script_pid = script
@@ -241,7 +244,6 @@ async fn a_full_disk_stops_the_take_cleanly_and_is_said_and_a_restart_comes_up()
          {filled} bytes of filler"
     );
     script.kill().await.ok();
-    std::fs::remove_dir_all(&out).ok();
     for (when, rate) in [("filling", rate), ("full", during), ("restarted", after)] {
         assert!(rate > 20.0, "the stage fell to {rate:.1} frames/s ({when})");
     }

@@ -305,28 +305,12 @@ fn hostile_model(nodes: usize, vertices: usize, chain: bool) -> Vec<u8> {
 
 /// An upload with the token: the status code and the body.
 async fn upload(port: u16, token: &str, name: &str, body: &[u8]) -> anyhow::Result<(u16, String)> {
-    let mut stream = TcpStream::connect(("127.0.0.1", port)).await?;
     let head = format!(
         "POST /api/models?name={name} HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer \
          {token}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
         body.len()
     );
-    stream.write_all(head.as_bytes()).await?;
-    stream.write_all(body).await?;
-    let mut response = Vec::new();
-    tokio::time::timeout(Duration::from_secs(60), stream.read_to_end(&mut response)).await??;
-    let text = String::from_utf8_lossy(&response).into_owned();
-    let status = text
-        .split_whitespace()
-        .nth(1)
-        .and_then(|code| code.parse().ok())
-        .unwrap_or(0);
-    Ok((
-        status,
-        text.split_once("\r\n\r\n")
-            .map(|(_, b)| b.to_owned())
-            .unwrap_or_default(),
-    ))
+    common::http(port, &head, body, Duration::from_secs(60)).await
 }
 
 /// The models of the issue, uploaded by an operator with the token (an unlucky technician, or a

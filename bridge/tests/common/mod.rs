@@ -244,11 +244,23 @@ pub async fn lowest_rate_during(ws: &mut Ws, attack: impl Future<Output = ()>) -
 
 /// A `GET` on 127.0.0.1: the status code and the body.
 pub async fn http_get(port: u16, path: &str) -> anyhow::Result<(u16, String)> {
+    let head = format!("GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+    http(port, &head, &[], Duration::from_secs(10)).await
+}
+
+/// One HTTP/1.1 request on 127.0.0.1 (`head` ends in a blank line and closes the connection),
+/// answered within `timeout`: the status code and the body.
+pub async fn http(
+    port: u16,
+    head: &str,
+    body: &[u8],
+    timeout: Duration,
+) -> anyhow::Result<(u16, String)> {
     let mut stream = TcpStream::connect(("127.0.0.1", port)).await?;
-    let request = format!("GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
-    stream.write_all(request.as_bytes()).await?;
+    stream.write_all(head.as_bytes()).await?;
+    stream.write_all(body).await?;
     let mut response = Vec::new();
-    tokio::time::timeout(Duration::from_secs(10), stream.read_to_end(&mut response)).await??;
+    tokio::time::timeout(timeout, stream.read_to_end(&mut response)).await??;
     let text = String::from_utf8_lossy(&response).into_owned();
     let status = text
         .split_whitespace()
