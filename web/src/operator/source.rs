@@ -165,7 +165,6 @@ fn choices_ui(
         let report = sensors.iter().find(|r| r.kind == kind);
         sensor_ui(ui, kind, report, current, command);
     }
-    cameras_ui(ui, current, status, command);
 
     ui.label(RichText::new("Recordings in the takes folder").strong());
     if show.takes.is_empty() {
@@ -202,9 +201,10 @@ fn choices_ui(
             }
         });
     }
+    cameras_ui(ui, current, status, command);
 }
 
-/// Camera pages (`/camera`): how many are connected, and how they are mounted.
+/// Cameras (clients with the camera role): how many are connected, and how they are mounted.
 fn cameras_ui(
     ui: &mut egui::Ui,
     current: &SourceChoice,
@@ -227,7 +227,7 @@ fn cameras_ui(
         })
         .collect();
     let detail = if rates.is_empty() {
-        "none connected: open /camera on a machine with a webcam".to_owned()
+        "none connected".to_owned()
     } else {
         rates.join(", ")
     };
@@ -236,7 +236,7 @@ fn cameras_ui(
     } else {
         TRACKING_GREEN
     };
-    ui.label(RichText::new(format!("Camera pages: {detail}")).color(color));
+    ui.label(RichText::new(format!("Cameras: {detail}")).color(color));
     let id = ui.scope_id().with("camera-mount");
     let chosen = matches!(current, SourceChoice::Cameras { .. });
     let mut mount = match current {
@@ -270,7 +270,7 @@ fn cameras_ui(
     ui.data_mut(|d| d.insert_temp(id, mount));
     ui.horizontal_wrapped(|ui| {
         if ui
-            .add_enabled(!chosen, egui::Button::new("Use the camera pages"))
+            .add_enabled(!chosen, egui::Button::new("Use the cameras"))
             .clicked()
         {
             command(Command::SetSource(SourceChoice::Cameras { mount }));

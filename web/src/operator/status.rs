@@ -228,6 +228,47 @@ mod tests {
     }
 
     #[test]
+    fn recording_and_the_takes_are_in_reach_on_a_tablet_without_scrolling() {
+        use shared::source::{SensorKind, SensorReport};
+        let mut view = live_view();
+        // What a Linux bridge without sensors reports: a line and a row of controls each.
+        if let Some(status) = view.status.as_mut() {
+            status.sensors = [
+                (
+                    SensorKind::Kinect2,
+                    "the Kinect for Windows SDK 2.0 runs only on Windows",
+                ),
+                (
+                    SensorKind::AzureKinect,
+                    "the Azure Kinect Sensor SDK (or Orbbec's K4A wrapper) is not installed",
+                ),
+            ]
+            .map(|(kind, detail)| SensorReport {
+                kind,
+                available: false,
+                devices: Vec::new(),
+                detail: detail.to_owned(),
+            })
+            .to_vec();
+        }
+        if let Some(show) = view.show.as_mut() {
+            show.takes = vec![shared::source::TakeInfo {
+                name: "crowd.take".to_owned(),
+                size_bytes: 1000,
+                frames: 900,
+                duration_s: 30.0,
+                problem: None,
+            }];
+        }
+        let h = harness(view, Panel::Source, egui::vec2(1024.0, 768.0));
+        // With a row to spare: the page's own layout adds a line or two to this one.
+        for label in ["Start recording", "Replay crowd.take"] {
+            let bottom = h.get_by_label(label).rect().max.y;
+            assert!(bottom < 768.0 - 48.0, "{label} ends at {bottom} points");
+        }
+    }
+
+    #[test]
     fn recording_starts_and_stops() {
         // At the top of the panel: in reach on a tablet without scrolling.
         let mut h = harness(live_view(), Panel::Source, egui::vec2(1024.0, 768.0));
