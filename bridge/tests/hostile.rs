@@ -253,26 +253,6 @@ async fn a_flood_of_connections_and_garbage_locks_no_one_out_and_fills_no_log() 
     Ok(())
 }
 
-/// A binary glTF of `json` and `bin`.
-fn glb(json: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
-    let mut json = json.to_string().into_bytes();
-    while !json.len().is_multiple_of(4) {
-        json.push(b' ');
-    }
-    let total = 12 + 8 + json.len() + 8 + bin.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(bin);
-    out
-}
-
 /// `nodes` nodes drawing one mesh of `vertices` vertices, side by side or each the child of the
 /// one before (`chain`): the shapes of the hostile models.
 fn hostile_model(nodes: usize, vertices: usize, chain: bool) -> Vec<u8> {
@@ -287,7 +267,7 @@ fn hostile_model(nodes: usize, vertices: usize, chain: bool) -> Vec<u8> {
         })
         .collect();
     let roots: Vec<usize> = if chain { vec![0] } else { (0..nodes).collect() };
-    glb(
+    shared::avatar::mannequin::glb_bytes(
         &serde_json::json!({
             "asset": {"version": "2.0"},
             "scene": 0,

@@ -301,6 +301,11 @@ pub fn mannequin_glb(color: [f32; 3]) -> Vec<u8> {
         "bufferViews": views,
         "buffers": [{"byteLength": bin.len()}]
     });
+    glb_bytes(&document, &bin)
+}
+
+/// A binary glTF of `document` and its buffer `bin` (whose length is a multiple of four).
+pub fn glb_bytes(document: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
     let mut json_chunk = document.to_string().into_bytes();
     pad_to_four(&mut json_chunk, b' ');
     let total = 12 + 8 + json_chunk.len() + 8 + bin.len();
@@ -313,7 +318,7 @@ pub fn mannequin_glb(color: [f32; 3]) -> Vec<u8> {
     glb.extend_from_slice(&json_chunk);
     glb.extend_from_slice(&(bin.len() as u32).to_le_bytes());
     glb.extend_from_slice(b"BIN\0");
-    glb.extend_from_slice(&bin);
+    glb.extend_from_slice(bin);
     glb
 }
 
