@@ -106,6 +106,8 @@ fn print_urls(ip: IpAddr, port: u16, token: &str) {
         println!("  stage:    http://{host}:{port}/");
         println!("  operator: http://{host}:{port}/operator?token={token}");
     }
+    // Browsers give cameras only to https:// pages and to localhost.
+    println!("  a webcam on this machine: http://localhost:{port}/camera?token={token}");
     // The tablet is on the LAN, so the QR code carries the first LAN address, not localhost.
     let Some(lan) = hosts.iter().find(|h| *h != "localhost").or(hosts.first()) else {
         return;

@@ -103,6 +103,7 @@ pub fn router(state: AppState, www_dir: PathBuf) -> Router {
     Router::new()
         .route_service("/", ServeFile::new(www_dir.join("stage.html")))
         .route_service("/operator", ServeFile::new(www_dir.join("operator.html")))
+        .route_service("/camera", ServeFile::new(www_dir.join("camera.html")))
         .route("/ws", get(ws_upgrade))
         .route("/healthz", get(healthz))
         .route("/api/state", get(api_state))

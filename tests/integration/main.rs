@@ -2,6 +2,7 @@
 //! headless Chromium.
 
 mod browser;
+mod browser_camera;
 mod browser_show;
 mod browser_source;
 mod browser_tablet;

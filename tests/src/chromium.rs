@@ -65,6 +65,19 @@ pub fn find_chromium() -> Option<PathBuf> {
 impl Chromium {
     /// Starts Chromium with a fresh profile and opens a blank page.
     pub async fn launch(binary: &std::path::Path) -> anyhow::Result<Self> {
+        Self::launch_with(binary, &[]).await
+    }
+
+    /// [`Chromium::launch`], with `extra` flags (a fake camera, for one).
+    pub async fn launch_with(binary: &std::path::Path, extra: &[String]) -> anyhow::Result<Self> {
+        Self::launch_flags(binary, FLAGS, extra).await
+    }
+
+    async fn launch_flags(
+        binary: &std::path::Path,
+        flags: &[&str],
+        extra: &[String],
+    ) -> anyhow::Result<Self> {
         let profile_dir = std::env::temp_dir().join(format!(
             "kehastus-chromium-{}-{}",
             std::process::id(),
@@ -72,7 +85,8 @@ impl Chromium {
         ));
         std::fs::create_dir_all(&profile_dir)?;
         let mut child = Command::new(binary)
-            .args(FLAGS)
+            .args(flags)
+            .args(extra)
             .arg(format!("--user-data-dir={}", profile_dir.display()))
             .arg("about:blank")
             .stdin(Stdio::null())

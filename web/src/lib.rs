@@ -8,16 +8,18 @@
 //! - [`reconnect`]: when to try the bridge again after a lost connection;
 //! - `render` (feature `render`, in both stage bundles): the wgpu drawing into any colour target;
 //! - [`operator`]: the dashboard's panels as `_ui` functions on plain state;
+//! - [`picture`]: the camera page's MediaPipe results as the bridge's `CameraPose`;
 //! - [`stage_models`]: which model each stage slot draws, and why the default stands in.
 //!
 //! [`wasm`] (wasm32 only) holds the browser shell: entry points, the WebSocket client, the
 //! animation loop and the wgpu renderer. Which parts are in a bundle is chosen by features:
-//! `stage-webgpu`, `stage-webgl`, `operator`.
+//! `stage-webgpu`, `stage-webgl`, `operator`, `camera`.
 
 pub mod camera;
 pub mod frame_times;
 pub mod interpolate;
 pub mod operator;
+pub mod picture;
 pub mod reconnect;
 #[cfg(feature = "render")]
 pub mod render;

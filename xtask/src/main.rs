@@ -2,11 +2,13 @@
 //!
 //! - `cargo xtask show [ARGS…]`: set up, build the pages, run the bridge on the demo performers.
 //! - `cargo xtask test`: set up (system packages, wasm toolchain) and run every check and test.
-//! - `cargo xtask web [--dev]`: build the three web bundles into `www/pkg`.
+//! - `cargo xtask web [--dev]`: build the web bundles into `www/pkg` (and install `www`'s npm
+//!   packages).
 //! - `cargo xtask fuzz [--seconds N] [TARGET…]`: run the fuzz targets (all by default, 60 s each).
 //! - `cargo xtask setup`: only install what the build needs.
 
 mod fuzz;
+mod npm;
 mod system;
 mod test;
 mod toolchain;

@@ -21,18 +21,21 @@ pub enum Profile {
 }
 
 /// A bundle: its file name in `www/pkg` and the features it is built with.
-pub const BUNDLES: [(&str, &str); 3] = [
+pub const BUNDLES: [(&str, &str); 4] = [
     ("stage_webgpu", "stage-webgpu"),
     ("stage_webgl", "stage-webgl"),
     ("operator", "operator"),
+    ("camera", "camera"),
 ];
 
 /// Gzipped size budgets of the release bundles, bytes: what a projector PC or a tablet loads
 /// cold. A release build over budget fails (`cargo xtask web`, and so `cargo xtask test`).
-pub const GZIP_BUDGETS: [(&str, u64); 3] = [
+pub const GZIP_BUDGETS: [(&str, u64); 4] = [
     ("stage_webgpu", 400_000),
     ("stage_webgl", 1_300_000),
     ("operator", 2_000_000),
+    // The link and the checks only; BlazePose is @mediapipe/pose's (about 10 MB, cached).
+    ("camera", 150_000),
 ];
 
 /// The size of one built bundle.
@@ -56,6 +59,8 @@ pub fn build_all(
         Profile::Dev => ("dev", "debug"),
         Profile::Release => ("web-release", "web-release"),
     };
+    // The camera page serves BlazePose from www/node_modules.
+    crate::npm::ensure_packages(root)?;
     let out_dir = root.join("www").join("pkg");
     let staging = root.join("target").join("wasm-bundles");
     std::fs::create_dir_all(&out_dir)?;

@@ -169,6 +169,21 @@ impl Link {
         new_frame
     }
 
+    /// Sends a camera's picture, if connected (a picture is never queued: the next one is
+    /// newer). Whether it went.
+    pub fn send_camera(&mut self, pose: shared::camera::CameraPose) -> bool {
+        if self.status != LinkStatus::Connected {
+            return false;
+        }
+        let Some((sender, _)) = self.socket.as_mut() else {
+            return false;
+        };
+        sender.send(ewebsock::WsMessage::Binary(
+            ClientMsg::Camera(pose).encode(),
+        ));
+        true
+    }
+
     /// Sends health figures, if connected.
     pub fn send_stats(&mut self, stats: ClientStats) {
         if self.status != LinkStatus::Connected {

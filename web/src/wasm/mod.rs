@@ -3,8 +3,11 @@
 
 // A bundle holds the stage or the operator, and each uses part of the page and link code.
 #[cfg_attr(
-    not(feature = "operator"),
-    allow(dead_code, reason = "commands and status are the operator's")
+    not(all(feature = "operator", feature = "camera")),
+    allow(
+        dead_code,
+        reason = "commands and status are the operator's, pictures the camera's"
+    )
 )]
 mod link;
 #[cfg_attr(
@@ -24,8 +27,14 @@ mod stage;
 #[cfg(feature = "operator")]
 mod operator_app;
 
+#[cfg(feature = "camera")]
+mod camera_page;
+
 #[cfg(any(feature = "stage-webgpu", feature = "stage-webgl"))]
 pub use stage::start_stage;
 
 #[cfg(feature = "operator")]
 pub use operator_app::start_operator;
+
+#[cfg(feature = "camera")]
+pub use camera_page::{camera_pose, camera_status, start_camera};
