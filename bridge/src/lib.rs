@@ -110,12 +110,14 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
             .with_context(|| format!("cannot replay {path}"))?;
     }
     let (control_tx, control_rx) = mpsc::channel(16);
+    let cameras = source::camera::feed::CameraFeeds::default();
     let data = DataDir(config.data_dir.clone());
     let show = ShowService::start(
         &data,
         config.source.clone(),
         config.record.as_deref(),
         control_tx,
+        cameras.clone(),
     )
     .with_context(|| format!("cannot open the show in {}", config.data_dir.display()))?;
     tracing::info!(
@@ -128,7 +130,6 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     let hub = hub::Hub::new();
     let (sessions_shutdown, shutdown_rx) = watch::channel(false);
     let (status_tx, status_rx) = watch::channel(PipelineStatus::default());
-    let cameras = source::camera::feed::CameraFeeds::default();
     let feeds = Feeds {
         takes_dir: data.takes(),
         sensors: config.sensors.clone(),

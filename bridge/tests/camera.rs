@@ -202,3 +202,85 @@ async fn camera_pages_with_the_token_put_their_performer_on_stage() -> anyhow::R
     bridge.child.kill().await.ok();
     Ok(())
 }
+
+/// The "stand still for 3 s" helper through the real binary: a camera sends a person standing
+/// still on a mark; the operator's guessed tilt and field of view are replaced by measured
+/// ones, and every client sees the result in the show.
+#[tokio::test]
+async fn a_person_standing_still_on_a_mark_measures_the_cameras() -> anyhow::Result<()> {
+    use shared::camera::{MeasureStatus, MountMeasure};
+    let bridge = start_bridge("camera-measure").await?;
+    let (port, token) = (bridge.port, bridge.token.clone());
+    // The camera as it is: level, 50° of view. The operator guessed 20° down and 70°.
+    let truth = View {
+        mount: CameraMount {
+            height_m: 1.1,
+            tilt_down_deg: 0.0,
+            vertical_fov_deg: 50.0,
+        },
+        aspect: 16.0 / 9.0,
+    };
+    let guessed = CameraMount {
+        tilt_down_deg: 20.0,
+        vertical_fov_deg: 70.0,
+        ..truth.mount
+    };
+    let mut operator = client_from([127, 0, 0, 1], port, Role::Operator, Some(&token)).await?;
+    let ask = MountMeasure {
+        // The standing body's eyes are 1.60 m up: a 1.71 m person.
+        person_height_m: 1.71,
+        distance_m: 3.0,
+    };
+    let refused = command(&mut operator, 1, Command::MeasureCameras(ask)).await?;
+    assert!(
+        refused
+            .as_ref()
+            .is_err_and(|why| why.contains("use the cameras first")),
+        "{refused:?}"
+    );
+    let chosen = SourceChoice::Cameras { mount: guessed };
+    assert_eq!(
+        command(&mut operator, 2, Command::SetSource(chosen)).await?,
+        Ok(())
+    );
+    let mut camera = client_from([127, 0, 0, 3], port, Role::Camera, Some(&token)).await?;
+    let still = standing(&truth, 3.0);
+    let sending = tokio::spawn(async move {
+        for _ in 0..150 {
+            if send(&mut camera, &still).await.is_err() {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(40)).await;
+        }
+    });
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    assert_eq!(
+        command(&mut operator, 3, Command::MeasureCameras(ask)).await?,
+        Ok(())
+    );
+    let state = common::api_state(port).await?;
+    assert_eq!(state.camera_measure, Some(MeasureStatus::Measuring));
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let state = loop {
+        let state = common::api_state(port).await?;
+        if state.camera_measure != Some(MeasureStatus::Measuring) {
+            break state;
+        }
+        anyhow::ensure!(Instant::now() < deadline, "still measuring after 10 s");
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    };
+    sending.abort();
+    let Some(MeasureStatus::Measured(measured)) = state.camera_measure else {
+        anyhow::bail!("not measured: {:?}", state.camera_measure);
+    };
+    println!(
+        "measured {measured:?} (truth {:?}, guessed {guessed:?})",
+        truth.mount
+    );
+    assert_eq!(state.source, SourceChoice::Cameras { mount: measured });
+    assert!(
+        measured.tilt_down_deg.abs() < 1.0 && (measured.vertical_fov_deg - 50.0).abs() < 1.0,
+        "{measured:?}"
+    );
+    Ok(())
+}

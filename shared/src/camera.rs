@@ -183,6 +183,74 @@ impl CameraMount {
     }
 }
 
+/// What the "stand still for 3 s" helper is told: a person of known height stands still on a
+/// floor mark at a known distance; with the camera's height (in the mount) the bridge measures
+/// its tilt and field of view from where the person's eyes and ankles are in the picture.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MountMeasure {
+    /// The person's height, metres.
+    pub person_height_m: f32,
+    /// Along the floor from the point under the camera to the mark the person stands on, metres.
+    pub distance_m: f32,
+}
+
+impl Default for MountMeasure {
+    fn default() -> Self {
+        Self {
+            person_height_m: 1.70,
+            distance_m: 3.0,
+        }
+    }
+}
+
+/// The figures the helper accepts.
+pub mod measure_limits {
+    use std::ops::RangeInclusive;
+    /// A person's height, metres: a child to a very tall adult.
+    pub const PERSON_HEIGHT_M: RangeInclusive<f32> = 1.0..=2.3;
+    /// The mark's distance, metres: nearer, the feet leave a laptop camera's picture; further,
+    /// the person is too small in it.
+    pub const DISTANCE_M: RangeInclusive<f32> = 1.0..=10.0;
+}
+
+impl MountMeasure {
+    /// Checks the figures against [`measure_limits`].
+    pub fn validate(&self) -> Result<(), String> {
+        for (what, value, range) in [
+            (
+                "person's height",
+                self.person_height_m,
+                measure_limits::PERSON_HEIGHT_M,
+            ),
+            (
+                "mark's distance",
+                self.distance_m,
+                measure_limits::DISTANCE_M,
+            ),
+        ] {
+            if !(value.is_finite() && range.contains(&value)) {
+                return Err(format!(
+                    "the {what} is between {} and {} m, not {value}",
+                    range.start(),
+                    range.end()
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Where the helper stands, for every dashboard.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum MeasureStatus {
+    /// The person should stand still now.
+    Measuring,
+    /// The mount measured (and now in use).
+    Measured(CameraMount),
+    /// Why nothing was measured; the mount is unchanged.
+    Failed(String),
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

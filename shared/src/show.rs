@@ -142,6 +142,10 @@ pub struct ShowState {
     /// cleared when the next one starts. Not kept in the show file.
     #[serde(default)]
     pub recording_failed: Option<String>,
+    /// The cameras' "stand still" helper: under way, or its last result. Not kept in the show
+    /// file.
+    #[serde(default)]
+    pub camera_measure: Option<crate::camera::MeasureStatus>,
 }
 
 /// What an operator asks the bridge to do.
@@ -196,6 +200,9 @@ pub enum Command {
     SetSource(SourceChoice),
     /// Play, pause or seek the replay that feeds the stage.
     Transport(Transport),
+    /// Measure the cameras' tilt and field of view from a person standing still on a mark
+    /// (the "stand still for 3 s" helper); the result becomes the cameras' mount.
+    MeasureCameras(crate::camera::MountMeasure),
 }
 
 /// What the bridge must do beyond changing the state.
@@ -211,6 +218,14 @@ pub enum Effect {
     StopRecording,
     /// Play, pause or seek the running replay.
     Transport(Transport),
+    /// Watch the cameras for the helper's seconds, then measure; `mount` is the one in use
+    /// (its height is the operator's).
+    MeasureCameras {
+        /// The person and the mark.
+        ask: crate::camera::MountMeasure,
+        /// The mount now.
+        mount: crate::camera::CameraMount,
+    },
 }
 
 /// Why a command was refused. Every variant reads as a sentence for the operator.
@@ -421,6 +436,21 @@ impl ShowState {
                     )));
                 }
                 Effect::Transport(*transport)
+            }
+            Command::MeasureCameras(ask) => {
+                ask.validate().map_err(CommandError::OutOfRange)?;
+                let SourceChoice::Cameras { mount } = self.source else {
+                    return Err(CommandError::NotNow(
+                        "the cameras do not feed the stage: use the cameras first".to_owned(),
+                    ));
+                };
+                if self.camera_measure == Some(crate::camera::MeasureStatus::Measuring) {
+                    return Err(CommandError::NotNow(
+                        "the cameras are being measured already".to_owned(),
+                    ));
+                }
+                self.camera_measure = Some(crate::camera::MeasureStatus::Measuring);
+                Effect::MeasureCameras { ask: *ask, mount }
             }
         };
         self.revision = self.revision.wrapping_add(1);
@@ -669,6 +699,44 @@ mod tests {
         let mut state = ShowState::default();
         state.calibration.yaw_deg = f32::NAN;
         assert!(state.validate().is_err());
+    }
+
+    #[test]
+    fn the_cameras_are_measured_only_while_they_feed_the_stage_and_once_at_a_time() {
+        use crate::camera::{CameraMount, MeasureStatus, MountMeasure};
+        use crate::source::SourceChoice;
+        let ask = MountMeasure::default();
+        let mut state = ShowState::default();
+        let err = refused(&mut state, Command::MeasureCameras(ask));
+        assert!(err.to_string().contains("use the cameras first"), "{err}");
+        let mount = CameraMount::default();
+        state
+            .apply(&Command::SetSource(SourceChoice::Cameras { mount }))
+            .unwrap();
+        for bad in [
+            MountMeasure {
+                person_height_m: 0.3,
+                ..ask
+            },
+            MountMeasure {
+                distance_m: f32::NAN,
+                ..ask
+            },
+            MountMeasure {
+                distance_m: 40.0,
+                ..ask
+            },
+        ] {
+            let err = refused(&mut state, Command::MeasureCameras(bad));
+            assert!(matches!(err, CommandError::OutOfRange(_)), "{err}");
+        }
+        assert_eq!(
+            state.apply(&Command::MeasureCameras(ask)),
+            Ok(Effect::MeasureCameras { ask, mount })
+        );
+        assert_eq!(state.camera_measure, Some(MeasureStatus::Measuring));
+        let err = refused(&mut state, Command::MeasureCameras(ask));
+        assert!(err.to_string().contains("already"), "{err}");
     }
 
     #[test]

@@ -161,12 +161,36 @@ fn busy_view() -> OperatorView {
     }
 }
 
+/// [`busy_view`] fed by the cameras, the "stand still" helper open with a long failure.
+fn cameras_view() -> OperatorView {
+    let mut view = busy_view();
+    if let Some(show) = view.show.as_mut() {
+        show.source = SourceChoice::Cameras {
+            mount: shared::camera::CameraMount::default(),
+        };
+        show.camera_measure = Some(shared::camera::MeasureStatus::Failed(
+            "no camera at 1.10 m sees a 1.70 m person 3.0 m away like this: check the \
+             camera's height, the person's height and the mark's distance"
+                .to_owned(),
+        ));
+    }
+    view
+}
+
 fn harness(size: egui::Vec2, panel: Panel) -> Harness<'static, (OperatorView, Panel)> {
+    harness_of(busy_view(), size, panel)
+}
+
+fn harness_of(
+    view: OperatorView,
+    size: egui::Vec2,
+    panel: Panel,
+) -> Harness<'static, (OperatorView, Panel)> {
     let mut harness = Harness::builder().with_size(size).build_ui_state(
         |ui, (view, panel): &mut (OperatorView, Panel)| {
             dashboard_ui(ui, view, panel);
         },
-        (busy_view(), panel),
+        (view, panel),
     );
     harness.run();
     harness
@@ -196,8 +220,15 @@ fn breaks_a_word(rows: &[String]) -> bool {
 fn every_panel_fits_every_operator_device() {
     let mut problems = Vec::new();
     for (device, width, height) in DEVICES {
-        for panel in Panel::ALL {
-            let harness = harness(egui::vec2(width, height), panel);
+        let views = Panel::ALL
+            .map(|panel| (busy_view(), panel, false))
+            .into_iter()
+            .chain([(cameras_view(), Panel::Source, true)]);
+        for (view, panel, cameras) in views {
+            let harness = harness_of(view, egui::vec2(width, height), panel);
+            if cameras && harness.query_by_label("Measure: stand still 3 s").is_none() {
+                problems.push(format!("{device}: no \"stand still\" helper for the cameras"));
+            }
             for node in harness.query_all_by(|_| true) {
                 let Some(rect) = node.accesskit_node().bounding_box() else {
                     continue;

@@ -11,12 +11,15 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
+use shared::camera::{CameraMount, MeasureStatus};
 use shared::show::{Command, CommandError, Effect, ModelInfo, RecordingStatus, ShowState};
 use shared::source::{SourceChoice, TakeInfo, Transport};
 use tokio::sync::{mpsc, oneshot, watch};
 
 use self::library::{ModelLibrary, TakeLibrary, UploadError};
 use self::store::{SavedShow, ShowFile};
+use crate::source::camera::feed::CameraFeeds;
+use crate::source::camera::measure;
 use crate::take::{Recorder, RecorderHandle, RecordingWatch};
 
 /// How often the models folder is looked at for files copied in by hand.
@@ -126,6 +129,7 @@ impl ShowService {
         source: Option<SourceChoice>,
         record: Option<&Path>,
         control: mpsc::Sender<PipelineControl>,
+        cameras: CameraFeeds,
     ) -> Result<Self, ShowError> {
         let file = ShowFile::new(data.show_file());
         let loaded = match file.load() {
@@ -192,6 +196,7 @@ impl ShowService {
 
         let (state_tx, state_rx) = watch::channel(Arc::new(show));
         let (requests, requests_rx) = mpsc::channel(REQUEST_QUEUE);
+        let (measured, measured_rx) = mpsc::channel(1);
         let task = ShowTask {
             state: state_tx,
             file,
@@ -200,8 +205,10 @@ impl ShowService {
             takes,
             control,
             recording,
+            cameras,
+            measured,
         };
-        tokio::spawn(task.run(requests_rx));
+        tokio::spawn(task.run(requests_rx, measured_rx));
         Ok(Self {
             requests,
             state: state_rx,
@@ -292,10 +299,18 @@ struct ShowTask {
     control: mpsc::Sender<PipelineControl>,
     /// The take being recorded, watched for a disk that fails.
     recording: Option<RecordingWatch>,
+    /// The camera pages' pictures, for the "stand still" helper.
+    cameras: CameraFeeds,
+    /// Where a measurement of the cameras' mount ends.
+    measured: mpsc::Sender<Result<CameraMount, String>>,
 }
 
 impl ShowTask {
-    async fn run(mut self, mut requests: mpsc::Receiver<Request>) {
+    async fn run(
+        mut self,
+        mut requests: mpsc::Receiver<Request>,
+        mut measured: mpsc::Receiver<Result<CameraMount, String>>,
+    ) {
         let mut rescan = tokio::time::interval(RESCAN_EVERY);
         rescan.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
         let (uploaded_tx, mut uploaded) = mpsc::channel(UPLOADS_AT_ONCE);
@@ -343,6 +358,7 @@ impl ShowTask {
                         reply.send(stored).ok();
                     }
                 },
+                Some(result) = measured.recv() => self.camera_measured(result).await,
                 _ = rescan.tick() => {
                     self.check_recording().await;
                     self.rescan().await;
@@ -367,6 +383,30 @@ impl ShowTask {
             next.revision = next.revision.wrapping_add(1);
             self.state.send_replace(Arc::new(next));
         }
+    }
+
+    /// The helper's seconds are over: the measured mount feeds the cameras (if they still feed
+    /// the stage), and every dashboard says what came of it.
+    async fn camera_measured(&mut self, result: Result<CameraMount, String>) {
+        let mut next = ShowState::clone(&self.state.borrow());
+        let status = match (result, &next.source) {
+            (Ok(mount), SourceChoice::Cameras { .. }) => {
+                tracing::info!("the cameras' mount measured: {mount:?}");
+                next.source = SourceChoice::Cameras { mount };
+                MeasureStatus::Measured(mount)
+            }
+            (Ok(_), _) => MeasureStatus::Failed(
+                "the cameras stopped feeding the stage while they were measured".to_owned(),
+            ),
+            (Err(why), _) => {
+                tracing::info!("the cameras' mount was not measured: {why}");
+                MeasureStatus::Failed(why)
+            }
+        };
+        next.camera_measure = Some(status);
+        next.revision = next.revision.wrapping_add(1);
+        next.unsaved = self.save(&next).await.err();
+        self.state.send_replace(Arc::new(next));
     }
 
     /// A take whose disk failed: the pipeline stops feeding it, and every dashboard says why
@@ -418,6 +458,15 @@ impl ShowTask {
                 self.recording = None;
                 self.tell_pipeline(PipelineControl::Record(None)).await?;
                 tracing::info!("recording stopped");
+            }
+            Effect::MeasureCameras { ask, mount } => {
+                let (cameras, done) = (self.cameras.clone(), self.measured.clone());
+                tracing::info!("measuring the cameras' mount: {ask:?}");
+                tokio::task::spawn_blocking(move || {
+                    let pictures = cameras.collect(Duration::from_secs_f32(measure::MEASURE_S));
+                    done.blocking_send(measure::measure_pictures(&pictures, &ask, &mount))
+                        .ok();
+                });
             }
         }
         // The show goes on either way: the change is on stage; a save that failed is said in the

@@ -64,6 +64,7 @@ impl SavedShow {
         saved.show.recording = None;
         saved.show.unsaved = None;
         saved.show.recording_failed = None;
+        saved.show.camera_measure = None;
         // Pretty, so that a person can read it in an emergency.
         serde_json::to_string_pretty(&saved)
     }

@@ -208,6 +208,7 @@ fn sample_commands() -> Vec<Command> {
         Command::SetSource(SourceChoice::Cameras {
             mount: shared::camera::CameraMount::default(),
         }),
+        Command::MeasureCameras(shared::camera::MountMeasure::default()),
     ]
 }
 

@@ -201,16 +201,17 @@ fn choices_ui(
             }
         });
     }
-    cameras_ui(ui, current, status, command);
+    cameras_ui(ui, show, status, command);
 }
 
 /// Cameras (clients with the camera role): how many are connected, and how they are mounted.
 fn cameras_ui(
     ui: &mut egui::Ui,
-    current: &SourceChoice,
+    show: &ShowState,
     status: Option<&BridgeStatus>,
     command: &mut impl FnMut(Command),
 ) {
+    let current = &show.source;
     let cameras: Vec<_> = status
         .map(|s| {
             s.clients
@@ -266,6 +267,9 @@ fn cameras_ui(
                 egui::Slider::new(&mut mount.vertical_fov_deg, limits::VERTICAL_FOV_DEG)
                     .fixed_decimals(0),
             );
+            if chosen {
+                measure_ui(ui, show, command);
+            }
         });
     ui.data_mut(|d| d.insert_temp(id, mount));
     ui.horizontal_wrapped(|ui| {
@@ -282,6 +286,59 @@ fn cameras_ui(
     if chosen && mount != before {
         command(Command::SetSource(SourceChoice::Cameras { mount }));
     }
+}
+
+/// The "stand still for 3 s" helper: the bridge measures the tilt and field of view from a
+/// person of known height on a mark at a known distance (the camera's height is the slider's).
+fn measure_ui(ui: &mut egui::Ui, show: &ShowState, command: &mut impl FnMut(Command)) {
+    use shared::camera::{MeasureStatus, MountMeasure, measure_limits as limits};
+    let id = ui.scope_id().with("camera-measure");
+    let mut ask: MountMeasure = ui.data(|d| d.get_temp(id)).unwrap_or_default();
+    ui.label(
+        RichText::new(
+            "Or measure the tilt and field of view: a person stands still on a floor mark in \
+             the middle of the picture, facing the camera.",
+        )
+        .color(Color32::from_gray(170)),
+    );
+    slider_row(
+        ui,
+        "person's height (m)",
+        egui::Slider::new(&mut ask.person_height_m, limits::PERSON_HEIGHT_M).fixed_decimals(2),
+    );
+    slider_row(
+        ui,
+        "mark's distance from the camera (m)",
+        egui::Slider::new(&mut ask.distance_m, limits::DISTANCE_M).fixed_decimals(2),
+    );
+    ui.data_mut(|d| d.insert_temp(id, ask));
+    let measuring = show.camera_measure == Some(MeasureStatus::Measuring);
+    ui.horizontal_wrapped(|ui| {
+        if ui
+            .add_enabled(!measuring, egui::Button::new("Measure: stand still 3 s"))
+            .clicked()
+        {
+            command(Command::MeasureCameras(ask));
+        }
+        match &show.camera_measure {
+            None => {}
+            Some(MeasureStatus::Measuring) => {
+                ui.label(RichText::new("measuring: stand still…").color(TRACKING_GREEN));
+            }
+            Some(MeasureStatus::Measured(mount)) => {
+                ui.label(
+                    RichText::new(format!(
+                        "measured: tilt {:.1}° down, field of view {:.0}°",
+                        mount.tilt_down_deg, mount.vertical_fov_deg
+                    ))
+                    .color(TRACKING_GREEN),
+                );
+            }
+            Some(MeasureStatus::Failed(why)) => {
+                ui.label(RichText::new(format!("not measured: {why}")).color(NOT_TRACKING_RED));
+            }
+        }
+    });
 }
 
 fn sensor_ui(

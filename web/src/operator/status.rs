@@ -269,6 +269,47 @@ mod tests {
     }
 
     #[test]
+    fn the_cameras_are_measured_from_the_source_panel_and_it_says_how_it_went() {
+        use shared::camera::{CameraMount, MeasureStatus, MountMeasure};
+        let mut view = live_view();
+        if let Some(show) = view.show.as_mut() {
+            show.source = shared::source::SourceChoice::Cameras {
+                mount: CameraMount::default(),
+            };
+        }
+        let mut h = harness(view.clone(), Panel::Source, egui::vec2(1024.0, 1600.0));
+        h.get_by_label("Measure: stand still 3 s").click();
+        h.run();
+        assert_eq!(
+            h.state().actions,
+            vec![Action::Command(Command::MeasureCameras(
+                MountMeasure::default()
+            ))]
+        );
+        for (status, says) in [
+            (MeasureStatus::Measuring, "measuring: stand still…".to_owned()),
+            (
+                MeasureStatus::Measured(CameraMount {
+                    height_m: 1.1,
+                    tilt_down_deg: 12.34,
+                    vertical_fov_deg: 48.6,
+                }),
+                "measured: tilt 12.3° down, field of view 49°".to_owned(),
+            ),
+            (
+                MeasureStatus::Failed("the person moved".to_owned()),
+                "not measured: the person moved".to_owned(),
+            ),
+        ] {
+            if let Some(show) = view.show.as_mut() {
+                show.camera_measure = Some(status);
+            }
+            let h = harness(view.clone(), Panel::Source, egui::vec2(1024.0, 1600.0));
+            assert!(h.query_by_label(&says).is_some(), "{says}");
+        }
+    }
+
+    #[test]
     fn recording_starts_and_stops() {
         // At the top of the panel: in reach on a tablet without scrolling.
         let mut h = harness(live_view(), Panel::Source, egui::vec2(1024.0, 768.0));

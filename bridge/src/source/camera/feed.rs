@@ -10,6 +10,8 @@ use shared::camera::{CameraMount, CameraPose};
 
 /// Cameras that may feed at once: one performer each, six slots.
 pub const MAX_CAMERAS: usize = 6;
+/// The most pictures [`CameraFeeds::collect`] keeps: six cameras at 60 pictures/s for 5 s.
+pub const MAX_COLLECTED: usize = MAX_CAMERAS * 60 * 5;
 
 /// One camera's newest picture.
 #[derive(Clone, Debug)]
@@ -103,6 +105,30 @@ impl CameraFeeds {
             cameras.newest.values().flatten().cloned().collect(),
             cameras.mount,
         )
+    }
+
+    /// Every new picture of every camera for `duration`, with the camera's number, in order
+    /// (blocks; at most [`MAX_COLLECTED`]).
+    pub fn collect(&self, duration: Duration) -> Vec<(u64, CameraPose)> {
+        let until = Instant::now() + duration;
+        let mut seen = self.lock().arrivals;
+        let mut taken: BTreeMap<u64, Instant> = BTreeMap::new();
+        let mut pictures = Vec::new();
+        loop {
+            let left = until.saturating_duration_since(Instant::now());
+            if left.is_zero() || pictures.len() >= MAX_COLLECTED {
+                return pictures;
+            }
+            let Some((latest, _, arrivals)) = self.wait_after(seen, left) else {
+                return pictures;
+            };
+            seen = arrivals;
+            for picture in latest {
+                if taken.insert(picture.camera, picture.received) != Some(picture.received) {
+                    pictures.push((picture.camera, picture.pose));
+                }
+            }
+        }
     }
 
     /// Waits up to `timeout` for an arrival after `seen`; then every connected camera's newest

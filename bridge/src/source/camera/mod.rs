@@ -7,11 +7,14 @@
 //! - [`placement`]: where the body stands, from the picture position of its feet and the
 //!   camera's height, tilt and field of view ([`placement::View`]); the floor plane the
 //!   calibration uses.
+//! - [`measure`]: the "stand still for 3 s" helper: tilt and field of view from a person of
+//!   known height on a mark at a known distance.
 //! - [`feed`]: the sessions of camera pages hand each camera's newest picture to the source.
 //! - [`source`]: the [`Backend`](crate::source::Backend) that makes every connected camera's
 //!   body one body of a frame.
 
 pub mod feed;
 pub mod landmarks;
+pub mod measure;
 pub mod placement;
 pub mod source;
