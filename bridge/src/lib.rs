@@ -294,8 +294,11 @@ async fn run_pipeline(
                     drop(feed.take());
                     feed = feeds.start(&next.source);
                     health = feed.as_ref().map(SourceHandle::subscribe_health);
-                } else if let SourceChoice::Cameras { mount } = &next.source {
-                    feeds.cameras.set_mount(*mount);
+                } else if let SourceChoice::Cameras { mount, slots } = &next.source {
+                    feeds.cameras.set_setup(source::camera::feed::CameraSetup {
+                        mount: *mount,
+                        slots: slots.clone(),
+                    });
                 } else if next.source.playback() != show.source.playback()
                     && let (Some(feed), Some((speed, looped))) = (&feed, next.source.playback())
                 {
@@ -378,7 +381,15 @@ fn apply_show(pipeline: &mut Pipeline, show: &ShowState) {
     pipeline.set_filter_settings(show.filter);
     pipeline.set_track_settings(show.track);
     pipeline.set_calibration(Calibration::from(&show.calibration));
-    pipeline.set_pins(std::array::from_fn(|i| show.slots[i].pinned_tracking_id));
+    // A camera the operator put on a slot is pinned there (over a pin of the slot's own).
+    let cameras = match &show.source {
+        SourceChoice::Cameras { slots, .. } => slots.clone(),
+        _ => Default::default(),
+    };
+    pipeline.set_pins(std::array::from_fn(|i| match cameras[i] {
+        Some(_) => Some(source::camera::source::assigned_id(i)),
+        None => show.slots[i].pinned_tracking_id,
+    }));
 }
 
 fn unix_time_micros() -> u64 {

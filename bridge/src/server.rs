@@ -440,7 +440,7 @@ impl Session {
         };
         // A camera with the token feeds the show, six at most.
         let (access, note, camera) = if hello.role == Role::Camera && access == Access::Control {
-            match state.cameras.connect() {
+            match state.cameras.connect(&hello.name) {
                 Ok(camera) => (access, note, Some(camera)),
                 Err(full) => (
                     Access::Watch,

@@ -126,7 +126,10 @@ async fn camera_pages_with_the_token_put_their_performer_on_stage() -> anyhow::R
     let reply = command(
         &mut operator,
         1,
-        Command::SetSource(SourceChoice::Cameras { mount }),
+        Command::SetSource(SourceChoice::Cameras {
+            mount,
+            slots: Default::default(),
+        }),
     )
     .await?;
     assert_eq!(reply, Ok(()));
@@ -238,7 +241,10 @@ async fn a_person_standing_still_on_a_mark_measures_the_cameras() -> anyhow::Res
             .is_err_and(|why| why.contains("use the cameras first")),
         "{refused:?}"
     );
-    let chosen = SourceChoice::Cameras { mount: guessed };
+    let chosen = SourceChoice::Cameras {
+        mount: guessed,
+        slots: Default::default(),
+    };
     assert_eq!(
         command(&mut operator, 2, Command::SetSource(chosen)).await?,
         Ok(())
@@ -277,10 +283,89 @@ async fn a_person_standing_still_on_a_mark_measures_the_cameras() -> anyhow::Res
         "measured {measured:?} (truth {:?}, guessed {guessed:?})",
         truth.mount
     );
-    assert_eq!(state.source, SourceChoice::Cameras { mount: measured });
+    assert_eq!(
+        state.source,
+        SourceChoice::Cameras {
+            mount: measured,
+            slots: Default::default()
+        }
+    );
     assert!(
         measured.tilt_down_deg.abs() < 1.0 && (measured.vertical_fov_deg - 50.0).abs() < 1.0,
         "{measured:?}"
     );
+    Ok(())
+}
+
+/// The operator puts the camera page "right" on slot 5: its performer is there, the other
+/// camera's is where the tracker puts it (the lowest free slot), and both stay when the
+/// pictures go on.
+#[tokio::test]
+async fn the_operator_chooses_which_camera_feeds_which_slot() -> anyhow::Result<()> {
+    let bridge = start_bridge("camera-slots").await?;
+    let (port, token) = (bridge.port, bridge.token.clone());
+    let mount = CameraMount {
+        height_m: 1.2,
+        tilt_down_deg: 0.0,
+        vertical_fov_deg: 50.0,
+    };
+    let view = View {
+        mount,
+        aspect: 4.0 / 3.0,
+    };
+    let mut operator = client_from([127, 0, 0, 1], port, Role::Operator, Some(&token)).await?;
+    let mut slots: shared::camera::CameraSlots = Default::default();
+    slots[4] = Some("right".to_owned());
+    let chosen = SourceChoice::Cameras { mount, slots };
+    assert_eq!(
+        command(&mut operator, 1, Command::SetSource(chosen)).await?,
+        Ok(())
+    );
+    let mut stage = watcher(port).await?;
+    let mut senders = Vec::new();
+    for (local, name, distance_m) in [
+        ([127, 0, 0, 3], "left", 2.0),
+        ([127, 0, 0, 4], "right", 4.0),
+    ] {
+        let mut camera =
+            common::client_named(local, port, Role::Camera, Some(&token), name).await?;
+        let pose = standing(&view, distance_m);
+        senders.push(tokio::spawn(async move {
+            for _ in 0..120 {
+                if send(&mut camera, &pose).await.is_err() {
+                    break;
+                }
+                tokio::time::sleep(Duration::from_millis(33)).await;
+            }
+        }));
+    }
+    let frame = frame_where(&mut stage, |f| tracked(f) == 2).await?;
+    let out_m = |slot: usize| {
+        frame.slots[slot]
+            .joints
+            .map(|j| j[JointId::SpineBase.index()].position_m.z.abs())
+    };
+    println!("slot 1 at {:?} m, slot 5 at {:?} m", out_m(0), out_m(4));
+    assert_eq!(frame.slots[4].state, SlotState::Tracked, "{frame:?}");
+    assert!(
+        out_m(4).is_some_and(|z| (z - 4.0).abs() < 0.2),
+        "slot 5: {:?}",
+        out_m(4)
+    );
+    assert!(
+        out_m(0).is_some_and(|z| (z - 2.0).abs() < 0.2),
+        "slot 1: {:?}",
+        out_m(0)
+    );
+    // Two seconds on: the same two slots.
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    let later = frame_where(&mut stage, |_| true).await?;
+    assert_eq!(
+        (later.slots[0].state, later.slots[4].state),
+        (SlotState::Tracked, SlotState::Tracked)
+    );
+    for sender in senders {
+        sender.abort();
+    }
     Ok(())
 }

@@ -183,6 +183,42 @@ impl CameraMount {
     }
 }
 
+/// The longest camera page name (`/camera?name=…`), characters.
+pub const MAX_CAMERA_NAME_CHARS: usize = 60;
+
+/// Which camera page, by name, feeds each slot; a slot with none is the tracker's to fill
+/// (with the cameras not named here, or any other body).
+pub type CameraSlots = [Option<String>; crate::SLOT_COUNT];
+
+/// Puts the camera `name` on `slot` (`None`: back to the tracker's choice), taking it off any
+/// other slot: a camera feeds one slot at most.
+pub fn assign_camera(slots: &CameraSlots, name: &str, slot: Option<usize>) -> CameraSlots {
+    let mut next: CameraSlots =
+        std::array::from_fn(|i| slots[i].clone().filter(|assigned| assigned != name));
+    if let Some(at) = slot.and_then(|i| next.get_mut(i)) {
+        *at = Some(name.to_owned());
+    }
+    next
+}
+
+/// Checks what a dashboard may send: names of 1 to [`MAX_CAMERA_NAME_CHARS`] characters, each on
+/// one slot at most.
+pub fn validate_camera_slots(slots: &CameraSlots) -> Result<(), String> {
+    for (i, name) in slots.iter().enumerate() {
+        let Some(name) = name else { continue };
+        let chars = name.chars().count();
+        if chars == 0 || chars > MAX_CAMERA_NAME_CHARS {
+            return Err(format!(
+                "a camera's name has 1 to {MAX_CAMERA_NAME_CHARS} characters, not {chars}"
+            ));
+        }
+        if slots[..i].iter().flatten().any(|other| other == name) {
+            return Err(format!("the camera {name:?} can feed one slot only"));
+        }
+    }
+    Ok(())
+}
+
 /// What the "stand still for 3 s" helper is told: a person of known height stands still on a
 /// floor mark at a known distance; with the camera's height (in the mount) the bridge measures
 /// its tilt and field of view from where the person's eyes and ankles are in the picture.
@@ -268,6 +304,37 @@ mod tests {
                 BLAZEPOSE_LANDMARKS
             ],
         }
+    }
+
+    #[test]
+    fn a_camera_feeds_one_slot_at_most() {
+        let none: CameraSlots = Default::default();
+        let slots = assign_camera(&none, "left", Some(2));
+        assert_eq!(slots[2].as_deref(), Some("left"));
+        let moved = assign_camera(&slots, "left", Some(4));
+        assert_eq!(
+            (moved[2].as_deref(), moved[4].as_deref()),
+            (None, Some("left"))
+        );
+        let both = assign_camera(&moved, "right", Some(0));
+        assert_eq!(validate_camera_slots(&both), Ok(()));
+        assert_eq!(assign_camera(&both, "left", None)[4], None);
+        assert_eq!(
+            assign_camera(&both, "left", Some(9)),
+            assign_camera(&both, "left", None)
+        );
+        let mut twice = both.clone();
+        twice[5] = Some("right".to_owned());
+        assert!(
+            validate_camera_slots(&twice)
+                .unwrap_err()
+                .contains("one slot only")
+        );
+        let mut long = none.clone();
+        long[0] = Some("x".repeat(61));
+        assert!(validate_camera_slots(&long).unwrap_err().contains("not 61"));
+        long[0] = Some(String::new());
+        assert!(validate_camera_slots(&long).unwrap_err().contains("not 0"));
     }
 
     #[test]

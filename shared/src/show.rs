@@ -439,7 +439,7 @@ impl ShowState {
             }
             Command::MeasureCameras(ask) => {
                 ask.validate().map_err(CommandError::OutOfRange)?;
-                let SourceChoice::Cameras { mount } = self.source else {
+                let SourceChoice::Cameras { mount, .. } = self.source else {
                     return Err(CommandError::NotNow(
                         "the cameras do not feed the stage: use the cameras first".to_owned(),
                     ));
@@ -711,7 +711,10 @@ mod tests {
         assert!(err.to_string().contains("use the cameras first"), "{err}");
         let mount = CameraMount::default();
         state
-            .apply(&Command::SetSource(SourceChoice::Cameras { mount }))
+            .apply(&Command::SetSource(SourceChoice::Cameras {
+                mount,
+                slots: Default::default(),
+            }))
             .unwrap();
         for bad in [
             MountMeasure {

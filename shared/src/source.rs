@@ -61,6 +61,10 @@ pub enum SourceChoice {
     Cameras {
         /// How the cameras are mounted.
         mount: crate::camera::CameraMount,
+        /// The cameras the operator put on slots (shows saved before there was a choice have
+        /// none).
+        #[serde(default)]
+        slots: crate::camera::CameraSlots,
     },
 }
 
@@ -131,7 +135,10 @@ impl SourceChoice {
             Self::AzureKinect { device, .. } if *device > MAX_DEVICE_INDEX => Err(format!(
                 "there is no sensor #{device}: devices are numbered 0 to {MAX_DEVICE_INDEX}"
             )),
-            Self::Cameras { mount } => mount.validate(),
+            Self::Cameras { mount, slots } => {
+                mount.validate()?;
+                crate::camera::validate_camera_slots(slots)
+            }
             _ => Ok(()),
         }
     }

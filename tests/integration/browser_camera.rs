@@ -58,7 +58,10 @@ async fn a_person_in_front_of_a_webcam_is_a_performer_whose_knees_bend() -> anyh
     let reply = integration_tests::command(
         &mut operator,
         1,
-        Command::SetSource(SourceChoice::Cameras { mount }),
+        Command::SetSource(SourceChoice::Cameras {
+            mount,
+            slots: Default::default(),
+        }),
     )
     .await?;
     assert_eq!(reply, Ok(()));

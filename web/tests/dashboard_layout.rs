@@ -167,6 +167,7 @@ fn cameras_view() -> OperatorView {
     if let Some(show) = view.show.as_mut() {
         show.source = SourceChoice::Cameras {
             mount: shared::camera::CameraMount::default(),
+            slots: std::array::from_fn(|i| (i == 1).then(|| "stage left, by the door".to_owned())),
         };
         show.camera_measure = Some(shared::camera::MeasureStatus::Failed(
             "no camera at 1.10 m sees a 1.70 m person 3.0 m away like this: check the \
@@ -175,10 +176,6 @@ fn cameras_view() -> OperatorView {
         ));
     }
     view
-}
-
-fn harness(size: egui::Vec2, panel: Panel) -> Harness<'static, (OperatorView, Panel)> {
-    harness_of(busy_view(), size, panel)
 }
 
 fn harness_of(
@@ -227,7 +224,9 @@ fn every_panel_fits_every_operator_device() {
         for (view, panel, cameras) in views {
             let harness = harness_of(view, egui::vec2(width, height), panel);
             if cameras && harness.query_by_label("Measure: stand still 3 s").is_none() {
-                problems.push(format!("{device}: no \"stand still\" helper for the cameras"));
+                problems.push(format!(
+                    "{device}: no \"stand still\" helper for the cameras"
+                ));
             }
             for node in harness.query_all_by(|_| true) {
                 let Some(rect) = node.accesskit_node().bounding_box() else {

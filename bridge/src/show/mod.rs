@@ -389,10 +389,11 @@ impl ShowTask {
     /// the stage), and every dashboard says what came of it.
     async fn camera_measured(&mut self, result: Result<CameraMount, String>) {
         let mut next = ShowState::clone(&self.state.borrow());
-        let status = match (result, &next.source) {
-            (Ok(mount), SourceChoice::Cameras { .. }) => {
-                tracing::info!("the cameras' mount measured: {mount:?}");
-                next.source = SourceChoice::Cameras { mount };
+        let status = match (result, &mut next.source) {
+            (Ok(measured), SourceChoice::Cameras { mount, .. }) => {
+                tracing::info!("the cameras' mount measured: {measured:?}");
+                *mount = measured;
+                let mount = measured;
                 MeasureStatus::Measured(mount)
             }
             (Ok(_), _) => MeasureStatus::Failed(

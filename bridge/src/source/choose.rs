@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use shared::source::SourceChoice;
 
-use super::camera::feed::CameraFeeds;
+use super::camera::feed::{CameraFeeds, CameraSetup};
 use super::camera::source::CameraBackend;
 use super::demo::DemoBackend;
 use super::k4abt::{K4aOptions, K4abtBackend};
@@ -69,8 +69,11 @@ pub fn backend_for(
             Box::new(K4abtBackend::new(sensors.k4a.clone(), *processing, *device))
         }
         SourceChoice::Kinect2 => kinect2(sensors),
-        SourceChoice::Cameras { mount } => {
-            cameras.set_mount(*mount);
+        SourceChoice::Cameras { mount, slots } => {
+            cameras.set_setup(CameraSetup {
+                mount: *mount,
+                slots: slots.clone(),
+            });
             Box::new(CameraBackend {
                 feeds: cameras.clone(),
             })

@@ -161,6 +161,18 @@ pub async fn client_from(
     role: Role,
     token: Option<&str>,
 ) -> anyhow::Result<Ws> {
+    let name = format!("{} from {local:?}", role.name());
+    client_named(local, port, role, token, &name).await
+}
+
+/// [`client_from`], with the name it says hello with (a camera page's `?name=`).
+pub async fn client_named(
+    local: [u8; 4],
+    port: u16,
+    role: Role,
+    token: Option<&str>,
+    name: &str,
+) -> anyhow::Result<Ws> {
     let socket = tokio::net::TcpSocket::new_v4()?;
     socket.bind(std::net::SocketAddr::from((local, 0)))?;
     let stream = socket
@@ -174,7 +186,7 @@ pub async fn client_from(
     let hello = ClientMsg::Hello(ClientHello {
         protocol_version: PROTOCOL_VERSION,
         role,
-        name: format!("{} from {local:?}", role.name()),
+        name: name.to_owned(),
         token: token.map(str::to_owned),
     });
     ws.send(Message::Binary(hello.encode().into())).await?;

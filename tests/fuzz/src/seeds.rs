@@ -207,6 +207,7 @@ fn sample_commands() -> Vec<Command> {
         Command::SetSource(SourceChoice::Demo { seed: 4 }),
         Command::SetSource(SourceChoice::Cameras {
             mount: shared::camera::CameraMount::default(),
+            slots: std::array::from_fn(|i| (i == 2).then(|| "left".to_owned())),
         }),
         Command::MeasureCameras(shared::camera::MountMeasure::default()),
     ]

@@ -241,9 +241,16 @@ fn cameras_ui(
     let id = ui.scope_id().with("camera-mount");
     let chosen = matches!(current, SourceChoice::Cameras { .. });
     let mut mount = match current {
-        SourceChoice::Cameras { mount } => *mount,
+        SourceChoice::Cameras { mount, .. } => *mount,
         _ => ui.data(|d| d.get_temp(id)).unwrap_or_default(),
     };
+    let slots = match current {
+        SourceChoice::Cameras { slots, .. } => slots.clone(),
+        _ => Default::default(),
+    };
+    if chosen {
+        camera_slots_ui(ui, &cameras, mount, &slots, command);
+    }
     let before = mount;
     use shared::camera::mount_limits as limits;
     egui::CollapsingHeader::new("How the cameras are mounted")
@@ -277,14 +284,63 @@ fn cameras_ui(
             .add_enabled(!chosen, egui::Button::new("Use the cameras"))
             .clicked()
         {
-            command(Command::SetSource(SourceChoice::Cameras { mount }));
+            command(Command::SetSource(SourceChoice::Cameras {
+                mount,
+                slots: slots.clone(),
+            }));
         }
         if chosen {
             ui.label(RichText::new("in use").color(TRACKING_GREEN));
         }
     });
     if chosen && mount != before {
-        command(Command::SetSource(SourceChoice::Cameras { mount }));
+        command(Command::SetSource(SourceChoice::Cameras { mount, slots }));
+    }
+}
+
+/// Which camera feeds which slot: a row per camera (connected, or put on a slot), with its
+/// picture rate and a choice of "any slot" (the tracker's) or one slot.
+fn camera_slots_ui(
+    ui: &mut egui::Ui,
+    connected: &[&shared::protocol::ClientSummary],
+    mount: shared::camera::CameraMount,
+    slots: &shared::camera::CameraSlots,
+    command: &mut impl FnMut(Command),
+) {
+    let mut names: Vec<&str> = connected.iter().map(|c| c.name.as_str()).collect();
+    names.extend(slots.iter().flatten().map(String::as_str));
+    names.sort_unstable();
+    names.dedup();
+    let label =
+        |slot: Option<usize>| slot.map_or("any slot".to_owned(), |i| format!("slot {}", i + 1));
+    for name in names {
+        let rate = connected
+            .iter()
+            .find(|c| c.name == name)
+            .map(|c| c.stats.as_ref().map_or(0.0, |s| s.frames_drawn_per_s));
+        let now = slots.iter().position(|s| s.as_deref() == Some(name));
+        // The camera's name and rate beside its choice (the choice's own label, so it reads
+        // as one control).
+        let says = match rate {
+            Some(rate) => format!("{name}: {rate:.1} pictures/s"),
+            None => format!("{name}: not connected"),
+        };
+        ui.horizontal_wrapped(|ui| {
+            egui::ComboBox::new(("camera-slot", name), says)
+                .selected_text(label(now))
+                .show_ui(ui, |ui| {
+                    for choice in std::iter::once(None).chain((0..shared::SLOT_COUNT).map(Some)) {
+                        if ui.selectable_label(choice == now, label(choice)).clicked()
+                            && choice != now
+                        {
+                            command(Command::SetSource(SourceChoice::Cameras {
+                                mount,
+                                slots: shared::camera::assign_camera(slots, name, choice),
+                            }));
+                        }
+                    }
+                });
+        });
     }
 }
 

@@ -269,12 +269,57 @@ mod tests {
     }
 
     #[test]
+    fn the_operator_puts_a_camera_on_a_slot() {
+        use shared::camera::CameraMount;
+        let mut view = live_view();
+        if let Some(show) = view.show.as_mut() {
+            show.source = shared::source::SourceChoice::Cameras {
+                mount: CameraMount::default(),
+                slots: Default::default(),
+            };
+        }
+        let mut status = quiet_status();
+        {
+            status.clients.push(ClientSummary {
+                id: 9,
+                role: Role::Camera,
+                name: "squats".to_owned(),
+                access: Access::Control,
+                connected_s: 5.0,
+                stats: Some(ClientStats {
+                    frames_drawn_per_s: 14.2,
+                    ..ClientStats::default()
+                }),
+                frames_skipped: 0,
+            });
+        }
+        view.status = Some(status);
+        let mut h = harness(view, Panel::Source, egui::vec2(1024.0, 1600.0));
+        h.get_by_label("squats: 14.2 pictures/s").click();
+        h.run();
+        h.get_by_label("slot 3").click();
+        h.run();
+        let mut slots: shared::camera::CameraSlots = Default::default();
+        slots[2] = Some("squats".to_owned());
+        assert_eq!(
+            h.state().actions,
+            vec![Action::Command(Command::SetSource(
+                shared::source::SourceChoice::Cameras {
+                    mount: CameraMount::default(),
+                    slots,
+                }
+            ))]
+        );
+    }
+
+    #[test]
     fn the_cameras_are_measured_from_the_source_panel_and_it_says_how_it_went() {
         use shared::camera::{CameraMount, MeasureStatus, MountMeasure};
         let mut view = live_view();
         if let Some(show) = view.show.as_mut() {
             show.source = shared::source::SourceChoice::Cameras {
                 mount: CameraMount::default(),
+                slots: Default::default(),
             };
         }
         let mut h = harness(view.clone(), Panel::Source, egui::vec2(1024.0, 1600.0));
@@ -287,7 +332,10 @@ mod tests {
             ))]
         );
         for (status, says) in [
-            (MeasureStatus::Measuring, "measuring: stand still…".to_owned()),
+            (
+                MeasureStatus::Measuring,
+                "measuring: stand still…".to_owned(),
+            ),
             (
                 MeasureStatus::Measured(CameraMount {
                     height_m: 1.1,

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::sync::{Arc, Condvar, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
-use shared::camera::{CameraMount, CameraPose};
+use shared::camera::{CameraMount, CameraPose, CameraSlots};
 
 /// Cameras that may feed at once: one performer each, six slots.
 pub const MAX_CAMERAS: usize = 6;
@@ -18,16 +18,28 @@ pub const MAX_COLLECTED: usize = MAX_CAMERAS * 60 * 5;
 pub struct Latest {
     /// The camera's client number on this bridge.
     pub camera: u64,
+    /// The camera page's name (`?name=`).
+    pub name: Arc<str>,
     /// What its newest picture showed.
     pub pose: CameraPose,
     /// When that arrived, on the bridge's clock.
     pub received: Instant,
 }
 
+/// How the show wants the cameras: their mount, and which camera feeds which slot.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CameraSetup {
+    /// How the cameras are mounted.
+    pub mount: CameraMount,
+    /// The cameras the operator put on slots, by name.
+    pub slots: CameraSlots,
+}
+
 #[derive(Default)]
 struct Cameras {
-    newest: BTreeMap<u64, Option<Latest>>,
-    mount: CameraMount,
+    /// Each connected camera's name and newest picture.
+    newest: BTreeMap<u64, (Arc<str>, Option<Latest>)>,
+    setup: CameraSetup,
     /// The number the next camera to connect gets.
     next_camera: u64,
     /// Counts every arrival, so a waiting source knows whether anything is new.
@@ -46,13 +58,23 @@ impl std::fmt::Debug for CameraFeeds {
     }
 }
 
+impl Cameras {
+    fn pictures(&self) -> Vec<Latest> {
+        self.newest
+            .values()
+            .filter_map(|(_, latest)| latest.clone())
+            .collect()
+    }
+}
+
 impl CameraFeeds {
     fn lock(&self) -> std::sync::MutexGuard<'_, Cameras> {
         self.inner.0.lock().unwrap_or_else(PoisonError::into_inner)
     }
 
-    /// A camera connects: its number, or (beyond [`MAX_CAMERAS`]) why it cannot feed.
-    pub fn connect(&self) -> Result<u64, String> {
+    /// A camera named `name` connects: its number, or (beyond [`MAX_CAMERAS`]) why it cannot
+    /// feed.
+    pub fn connect(&self, name: &str) -> Result<u64, String> {
         let mut cameras = self.lock();
         if cameras.newest.len() >= MAX_CAMERAS {
             return Err(format!(
@@ -61,16 +83,17 @@ impl CameraFeeds {
         }
         cameras.next_camera += 1;
         let camera = cameras.next_camera;
-        cameras.newest.insert(camera, None);
+        cameras.newest.insert(camera, (Arc::from(name), None));
         Ok(camera)
     }
 
     /// A connected camera's newest picture (one not connected is ignored).
     pub fn publish(&self, camera: u64, pose: CameraPose) {
         let mut cameras = self.lock();
-        if let Some(slot) = cameras.newest.get_mut(&camera) {
+        if let Some((name, slot)) = cameras.newest.get_mut(&camera) {
             *slot = Some(Latest {
                 camera,
+                name: name.clone(),
                 pose,
                 received: Instant::now(),
             });
@@ -88,9 +111,9 @@ impl CameraFeeds {
         }
     }
 
-    /// How the cameras are mounted (the show's choice).
-    pub fn set_mount(&self, mount: CameraMount) {
-        self.lock().mount = mount;
+    /// How the cameras are mounted and put on slots (the show's choice).
+    pub fn set_setup(&self, setup: CameraSetup) {
+        self.lock().setup = setup;
     }
 
     /// How many cameras are connected.
@@ -98,13 +121,10 @@ impl CameraFeeds {
         self.lock().newest.len()
     }
 
-    /// Every connected camera's newest picture and the mount, now.
-    pub fn snapshot(&self) -> (Vec<Latest>, CameraMount) {
+    /// Every connected camera's newest picture and the setup, now.
+    pub fn snapshot(&self) -> (Vec<Latest>, CameraSetup) {
         let cameras = self.lock();
-        (
-            cameras.newest.values().flatten().cloned().collect(),
-            cameras.mount,
-        )
+        (cameras.pictures(), cameras.setup.clone())
     }
 
     /// Every new picture of every camera for `duration`, with the camera's number, in order
@@ -132,25 +152,20 @@ impl CameraFeeds {
     }
 
     /// Waits up to `timeout` for an arrival after `seen`; then every connected camera's newest
-    /// picture (those that sent one), the mount, and the arrival count to wait after next.
+    /// picture (those that sent one), the setup, and the arrival count to wait after next.
     /// `None` if nothing arrived in time.
     pub fn wait_after(
         &self,
         seen: u64,
         timeout: Duration,
-    ) -> Option<(Vec<Latest>, CameraMount, u64)> {
+    ) -> Option<(Vec<Latest>, CameraSetup, u64)> {
         let cameras = self.lock();
         let (cameras, _) = self
             .inner
             .1
             .wait_timeout_while(cameras, timeout, |c| c.arrivals == seen)
             .unwrap_or_else(PoisonError::into_inner);
-        (cameras.arrivals != seen).then(|| {
-            (
-                cameras.newest.values().flatten().cloned().collect(),
-                cameras.mount,
-                cameras.arrivals,
-            )
-        })
+        (cameras.arrivals != seen)
+            .then(|| (cameras.pictures(), cameras.setup.clone(), cameras.arrivals))
     }
 }

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use crate::source::{Backend, Poll, RawBody, RawFrame, Source, SourceError};
 
-use super::feed::{CameraFeeds, Latest};
+use super::feed::{CameraFeeds, CameraSetup, Latest};
 use super::landmarks::joints_around_hips;
 use super::placement::{View, floor_plane, place};
 
@@ -16,6 +16,14 @@ pub const STALE: Duration = Duration::from_secs(1);
 /// With nothing new for this long, the newest bodies go out again: a slow detector (a few
 /// pictures a second) still holds its avatar steady.
 const REPEAT_EVERY: Duration = Duration::from_millis(100);
+/// The tracking ids of bodies from cameras the operator put on slots: this plus the slot.
+/// (Other cameras' bodies have `camera << 20 | episode`, far below.)
+pub const ASSIGNED_ID_BASE: u64 = 1 << 62;
+
+/// The tracking id a camera on `slot` gives its body, pinned to that slot.
+pub fn assigned_id(slot: usize) -> u64 {
+    ASSIGNED_ID_BASE + slot as u64
+}
 
 /// Opens the camera source on the bridge's camera feeds.
 pub struct CameraBackend {
@@ -52,7 +60,8 @@ struct CameraSource {
 }
 
 impl CameraSource {
-    fn frame(&mut self, latest: &[Latest], mount: shared::camera::CameraMount) -> RawFrame {
+    fn frame(&mut self, latest: &[Latest], setup: &CameraSetup) -> RawFrame {
+        let mount = setup.mount;
         let now = Instant::now();
         let mut bodies = Vec::new();
         self.bodies
@@ -81,9 +90,18 @@ impl CameraSource {
                 seen.present = true;
                 seen.episode = seen.episode.wrapping_add(1);
             }
+            // A camera on a slot keeps one id, pinned there; a second page of the same name
+            // (the first has it) is the tracker's.
+            let assigned = setup
+                .slots
+                .iter()
+                .position(|name| name.as_deref() == Some(&*picture.name))
+                .map(assigned_id)
+                .filter(|id| bodies.iter().all(|b: &RawBody| b.tracking_id != *id));
+            let episode_id = picture.camera << 20 | u64::from(seen.episode);
             bodies.push(RawBody {
                 face,
-                ..RawBody::new(picture.camera << 20 | u64::from(seen.episode), joints)
+                ..RawBody::new(assigned.unwrap_or(episode_id), joints)
             });
         }
         RawFrame {
@@ -98,16 +116,16 @@ impl CameraSource {
 impl Source for CameraSource {
     fn next_frame(&mut self) -> Result<Poll, SourceError> {
         match self.feeds.wait_after(self.seen, REPEAT_EVERY) {
-            Some((latest, mount, arrivals)) => {
+            Some((latest, setup, arrivals)) => {
                 self.seen = arrivals;
-                Ok(Poll::Frame(self.frame(&latest, mount)))
+                Ok(Poll::Frame(self.frame(&latest, &setup)))
             }
             None => {
-                let (latest, mount) = self.feeds.snapshot();
+                let (latest, setup) = self.feeds.snapshot();
                 if latest.is_empty() {
                     Ok(Poll::Idle)
                 } else {
-                    Ok(Poll::Frame(self.frame(&latest, mount)))
+                    Ok(Poll::Frame(self.frame(&latest, &setup)))
                 }
             }
         }
@@ -153,7 +171,10 @@ mod tests {
     fn each_camera_is_a_body_that_stands_where_its_feet_are() {
         let feeds = CameraFeeds::default();
         let mount = CameraMount::default();
-        feeds.set_mount(mount);
+        feeds.set_setup(CameraSetup {
+            mount,
+            slots: Default::default(),
+        });
         let mut source = CameraBackend {
             feeds: feeds.clone(),
         }
@@ -163,7 +184,10 @@ mod tests {
             matches!(source.next_frame(), Ok(Poll::Idle)),
             "no camera yet"
         );
-        let (first, second) = (feeds.connect().unwrap(), feeds.connect().unwrap());
+        let (first, second) = (
+            feeds.connect("left").unwrap(),
+            feeds.connect("right").unwrap(),
+        );
         feeds.publish(first, seen_by(mount));
         let frame = next(&mut source);
         assert_eq!(frame.bodies.len(), 1);
@@ -208,8 +232,52 @@ mod tests {
         feeds.disconnect(second);
         assert_eq!(next(&mut source).bodies.len(), 1);
         for _ in 0..5 {
-            feeds.connect().unwrap();
+            feeds.connect("more").unwrap();
         }
-        assert!(feeds.connect().is_err(), "a seventh camera");
+        assert!(feeds.connect("seventh").is_err(), "a seventh camera");
+    }
+
+    #[test]
+    fn a_camera_on_a_slot_keeps_one_id_through_gaps_and_a_namesake_does_not_take_it() {
+        let feeds = CameraFeeds::default();
+        let mount = CameraMount::default();
+        let mut slots: shared::camera::CameraSlots = Default::default();
+        slots[3] = Some("left".to_owned());
+        feeds.set_setup(CameraSetup { mount, slots });
+        let mut source = CameraBackend {
+            feeds: feeds.clone(),
+        }
+        .open()
+        .unwrap();
+        let (left, right, namesake) = (
+            feeds.connect("left").unwrap(),
+            feeds.connect("right").unwrap(),
+            feeds.connect("left").unwrap(),
+        );
+        for camera in [left, right, namesake] {
+            feeds.publish(camera, seen_by(mount));
+        }
+        let ids =
+            |frame: &RawFrame| -> Vec<u64> { frame.bodies.iter().map(|b| b.tracking_id).collect() };
+        let frame = next(&mut source);
+        assert_eq!(frame.check(), Ok(()), "ids are unique");
+        let first = ids(&frame);
+        assert_eq!(first.len(), 3);
+        assert_eq!(
+            first.iter().filter(|&&id| id == assigned_id(3)).count(),
+            1,
+            "{first:?}"
+        );
+        // Nobody in front of the left camera for a while, then again: the same id.
+        feeds.publish(
+            left,
+            CameraPose {
+                landmarks: Vec::new(),
+                ..seen_by(mount)
+            },
+        );
+        assert!(!ids(&next(&mut source)).contains(&assigned_id(3)));
+        feeds.publish(left, seen_by(mount));
+        assert!(ids(&next(&mut source)).contains(&assigned_id(3)));
     }
 }
