@@ -10,9 +10,11 @@
 //! - [`measure`]: the "stand still for 3 s" helper: tilt and field of view from a person of
 //!   known height on a mark at a known distance.
 //! - [`feed`]: the sessions of camera pages hand each camera's newest picture to the source.
+//! - [`example`]: a person standing as BlazePose reports them, for tests and benchmarks.
 //! - [`source`]: the [`Backend`](crate::source::Backend) that makes every connected camera's
 //!   body one body of a frame.
 
+pub mod example;
 pub mod feed;
 pub mod landmarks;
 pub mod measure;
