@@ -39,6 +39,7 @@ const state = {
   link: '',
   access: '',
   note: null,
+  clockRoundTripMs: null,
   error: null,
   // What the page is doing, until pictures come: for the person at the camera, and for tests.
   phase: 'starting',
@@ -105,6 +106,8 @@ function draw(results) {
 }
 
 const recent = [];
+// When the picture BlazePose is looking at was taken (just before it was handed over).
+let takenMs = 0;
 function onResults(results) {
   const now = performance.now();
   state.pictures += 1;
@@ -118,7 +121,7 @@ function onResults(results) {
   if (found) state.withBody += 1;
   const clamp = (v) => Math.min(1, Math.max(0, v ?? 0));
   const sent = camera_pose(
-    now,
+    takenMs,
     video.videoWidth / video.videoHeight,
     new Float32Array(found ? marks.flatMap((m) => [m.x, m.y]) : []),
     new Float32Array(found ? world.flatMap((m) => [m.x, m.y, m.z]) : []),
@@ -132,7 +135,10 @@ function onResults(results) {
 function showStatus() {
   const status = camera_status(state.picturesPerSecond, state.model);
   if (!status) return;
-  Object.assign(state, { link: status.link, access: status.access, note: status.note });
+  Object.assign(state, {
+    link: status.link, access: status.access, note: status.note,
+    clockRoundTripMs: status.clockRoundTripMs,
+  });
   figures.textContent = state.phase !== 'running' ? `${state.phase}…`
     : `${state.camera} · BlazePose ${state.model} on the ${state.inference} · `
       + `${state.picturesPerSecond.toFixed(1)} pictures/s · ${state.sent} sent`;
@@ -147,7 +153,8 @@ function showStatus() {
 async function main() {
   await init();
   start_camera();
-  setInterval(showStatus, 250);
+  // Often: the link's answers (the bridge's clock among them) are read here.
+  setInterval(showStatus, 50);
   if (!navigator.mediaDevices?.getUserMedia) {
     fail('This browser gives cameras only to https:// pages and to http://localhost: open the '
       + 'camera page on the bridge\'s own machine (http://localhost:8420/camera?token=…).');
@@ -185,6 +192,7 @@ async function main() {
   for (;;) {
     if (video.readyState >= 2 && video.videoWidth > 0) {
       try {
+        takenMs = performance.now();
         await pose.send({ image: video });
       } catch (err) {
         fail(`BlazePose failed: ${err}`);

@@ -169,6 +169,32 @@ async fn reaches_only_plain_files(root: &Path, uri_path: &str) -> bool {
     true
 }
 
+/// Pings answered at most this often per client.
+const PONG_EVERY: Duration = Duration::from_millis(200);
+/// A picture older than this on arrival says the page's clock estimate is wrong, not its age.
+const MAX_PICTURE_AGE_MS: f32 = 10_000.0;
+
+/// The bridge's clock, microseconds since the Unix epoch.
+fn unix_micros() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX))
+}
+
+/// How old a picture taken at `taken_micros` (the bridge's clock, as the page reckons it; 0:
+/// not known) is at `now_micros`, milliseconds; `None` when unknown or not believable.
+fn picture_age(taken_micros: u64, now_micros: u64) -> Option<f32> {
+    if taken_micros == 0 {
+        return None;
+    }
+    // Within half a round trip a picture may seem to come from a moment ahead.
+    let age_ms = (now_micros as f64 - taken_micros as f64) / 1000.0;
+    let age_ms = age_ms as f32;
+    (-50.0..=MAX_PICTURE_AGE_MS)
+        .contains(&age_ms)
+        .then_some(age_ms.max(0.0))
+}
+
 async fn healthz(State(state): State<AppState>) -> Response {
     let pipeline = state.pipeline_status.borrow().clone();
     let latest = state.hub.latest();
@@ -495,6 +521,9 @@ impl Session {
         let mut last_seq: Option<u64> = None;
         let mut skipped = 0u64;
         let mut shutdown = state.shutdown.clone();
+        // A camera's newest picture's age on arrival, for its figures on the dashboard.
+        let mut picture_age_ms: Option<f32> = None;
+        let mut last_pong: Option<Instant> = None;
         loop {
             tokio::select! {
                 _ = shutdown.changed() => {
@@ -545,7 +574,27 @@ impl Session {
                         Some(Ok(message)) => message,
                     };
                     match self.decode(message) {
-                        Some(Ok(ClientMsg::Stats(stats))) => state.clients.update(id, Some(stats), skipped),
+                        Some(Ok(ClientMsg::Stats(mut stats))) => {
+                            // A camera's "newest frame age" is how old its newest picture was
+                            // when it reached the bridge (the bridge's clock says; the page
+                            // cannot know).
+                            if let Some(age_ms) = picture_age_ms {
+                                stats.newest_frame_age_ms = age_ms;
+                            }
+                            state.clients.update(id, Some(stats), skipped);
+                        }
+                        // Bounded: about five answers a second; more pings are dropped.
+                        Some(Ok(ClientMsg::Ping { sent_micros }))
+                            if last_pong.is_none_or(|at| at.elapsed() >= PONG_EVERY) =>
+                        {
+                            last_pong = Some(Instant::now());
+                            let pong = self.message(&ServerMsg::Pong {
+                                sent_micros,
+                                bridge_micros: unix_micros(),
+                            });
+                            self.send(pong).await?;
+                        }
+                        Some(Ok(ClientMsg::Ping { .. })) => {}
                         Some(Ok(ClientMsg::Command { id: command_id, command })) => {
                             let result = if access == Access::Control {
                                 state.show.command(command).await
@@ -567,7 +616,10 @@ impl Session {
                             tracing::debug!("client {id} said Hello twice; ignored");
                         }
                         Some(Ok(ClientMsg::Camera(pose))) => match camera {
-                            Some(camera) => state.cameras.publish(camera, pose),
+                            Some(camera) => {
+                                picture_age_ms = picture_age(pose.t_micros, unix_micros());
+                                state.cameras.publish(camera, pose);
+                            }
                             None => {
                                 if let Some(suppressed) = IGNORED_MESSAGES.allow() {
                                     tracing::warn!(
@@ -593,5 +645,28 @@ impl Session {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_picture_age_is_believed_only_within_reason() {
+        let now = 1_797_000_000_000_000;
+        assert_eq!(
+            picture_age(0, now),
+            None,
+            "the page does not know the clock yet"
+        );
+        assert_eq!(picture_age(now - 80_000, now), Some(80.0));
+        assert_eq!(
+            picture_age(now + 20_000, now),
+            Some(0.0),
+            "within a round trip"
+        );
+        assert_eq!(picture_age(now + 200_000, now), None, "from the future");
+        assert_eq!(picture_age(now - 60_000_000, now), None, "a minute old");
     }
 }

@@ -312,3 +312,84 @@ async fn the_operator_chooses_which_camera_feeds_which_slot() -> anyhow::Result<
     }
     Ok(())
 }
+
+/// The page learns the bridge's clock from pings (answered about five a second, no more), and
+/// stamps its pictures with it; the dashboard then shows how old a camera's pictures are when
+/// they arrive.
+#[tokio::test]
+async fn pictures_stamped_with_the_bridges_clock_show_their_age_on_the_dashboard()
+-> anyhow::Result<()> {
+    use shared::protocol::ClientStats;
+    let bridge = start_bridge("camera-clock").await?;
+    let (port, token) = (bridge.port, bridge.token.clone());
+    let unix_micros = || {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_micros() as u64)
+            .unwrap_or(0)
+    };
+    let mut camera =
+        common::client_named([127, 0, 0, 3], port, Role::Camera, Some(&token), "door").await?;
+    // Three pings at once: one answer, with the bridge's clock.
+    for sent_micros in [1, 2, 3] {
+        let ping = ClientMsg::Ping { sent_micros };
+        camera.send(Message::Binary(ping.encode().into())).await?;
+    }
+    let mut pongs = Vec::new();
+    let until = Instant::now() + Duration::from_secs(1);
+    while let Ok(Some(Ok(message))) = tokio::time::timeout(
+        until.saturating_duration_since(Instant::now()),
+        camera.next(),
+    )
+    .await
+    {
+        if let Message::Binary(bytes) = message
+            && let Ok(ServerMsg::Pong {
+                sent_micros,
+                bridge_micros,
+            }) = ServerMsg::decode(&bytes)
+        {
+            pongs.push((sent_micros, bridge_micros));
+        }
+    }
+    assert_eq!(pongs.len(), 1, "{pongs:?}");
+    assert_eq!(pongs[0].0, 1);
+    assert!(pongs[0].1.abs_diff(unix_micros()) < 2_000_000, "{pongs:?}");
+
+    // A picture taken 80 ms ago on the bridge's clock, then the page's figures.
+    let view = View {
+        mount: CameraMount::default(),
+        aspect: 16.0 / 9.0,
+    };
+    let pose = CameraPose {
+        t_micros: unix_micros() - 80_000,
+        ..standing(&view, 2.5)
+    };
+    send(&mut camera, &pose).await?;
+    let stats = ClientMsg::Stats(ClientStats {
+        frames_drawn_per_s: 12.0,
+        ..ClientStats::default()
+    });
+    camera.send(Message::Binary(stats.encode().into())).await?;
+    let mut operator = client_from([127, 0, 0, 1], port, Role::Operator, Some(&token)).await?;
+    let deadline = Instant::now() + Duration::from_secs(5);
+    let age_ms = loop {
+        anyhow::ensure!(Instant::now() < deadline, "no status with the camera's age");
+        let Some(Ok(Message::Binary(bytes))) = operator.next().await else {
+            continue;
+        };
+        if let Ok(ServerMsg::Status(status)) = ServerMsg::decode(&bytes)
+            && let Some(age) = status
+                .clients
+                .iter()
+                .find(|c| c.name == "door")
+                .and_then(|c| c.stats.as_ref())
+                .map(|s| s.newest_frame_age_ms)
+        {
+            break age;
+        }
+    };
+    println!("a picture taken 80 ms before it was sent: {age_ms:.1} ms old on arrival");
+    assert!((80.0..300.0).contains(&age_ms), "{age_ms}");
+    Ok(())
+}

@@ -68,7 +68,9 @@ pub const ASPECTS: std::ops::RangeInclusive<f32> = 0.25..=4.0;
 /// What one picture showed: one body, or nobody (no landmarks).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CameraPose {
-    /// When the picture was taken, on the page's clock, microseconds.
+    /// When the picture was taken, on the bridge's clock (microseconds since the Unix epoch)
+    /// as the page reckons it from [`crate::protocol::ClientMsg::Ping`]; 0 before the page
+    /// knows the bridge's clock.
     pub t_micros: u64,
     /// The picture's width over its height.
     pub aspect: f32,

@@ -18,6 +18,7 @@
 pub mod avatar;
 pub mod body;
 pub mod camera;
+pub mod clock;
 pub mod filter;
 pub mod frame;
 pub mod humanoid;

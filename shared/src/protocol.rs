@@ -104,6 +104,11 @@ pub enum ClientMsg {
     },
     /// What a camera page found in its newest picture (a camera with the token only).
     Camera(crate::camera::CameraPose),
+    /// The client's clock, for [`ServerMsg::Pong`] (the bridge answers about five a second).
+    Ping {
+        /// The client's clock when it sent this, microseconds (any origin).
+        sent_micros: u64,
+    },
 }
 
 /// What a client may do.
@@ -221,6 +226,14 @@ pub enum ServerMsg {
     Refused {
         /// Why, in words for a person.
         reason: String,
+    },
+    /// The answer to a [`ClientMsg::Ping`]: the client compares its clock with the bridge's
+    /// ([`crate::clock::ClockSync`]).
+    Pong {
+        /// The ping's own time, as it came.
+        sent_micros: u64,
+        /// The bridge's clock when it answered, microseconds since the Unix epoch.
+        bridge_micros: u64,
     },
 }
 
@@ -571,6 +584,10 @@ mod tests {
             ServerMsg::Refused {
                 reason: "wrong version".to_owned(),
             },
+            ServerMsg::Pong {
+                sent_micros: 12_345,
+                bridge_micros: 1_797_000_000_000_000,
+            },
         ]
     }
 
@@ -602,6 +619,9 @@ mod tests {
             problems: vec!["Slot 2: robot.glb cannot be shown".to_owned()],
         }));
         msgs.push(ClientMsg::Stats(ClientStats::default()));
+        msgs.push(ClientMsg::Ping {
+            sent_micros: u64::MAX,
+        });
         msgs.push(ClientMsg::Camera(crate::camera::CameraPose {
             t_micros: 99,
             aspect: 1.5,

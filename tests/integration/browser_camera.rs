@@ -131,6 +131,23 @@ async fn a_person_in_front_of_a_webcam_is_a_performer_whose_knees_bend() -> anyh
         integration_tests::test_output_dir().join("camera-page.png"),
         &shot,
     )?;
+    // The page knows the bridge's clock, so the dashboard says how old its pictures arrive
+    // (capture to the bridge: BlazePose's time on the picture, then the link).
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let picture_age_ms = loop {
+        anyhow::ensure!(Instant::now() < deadline, "no camera age in the status");
+        if let ServerMsg::Status(status) = next_msg(&mut operator).await?
+            && let Some(age) = status
+                .clients
+                .iter()
+                .find(|c| c.name == "squats")
+                .and_then(|c| c.stats.as_ref())
+                .map(|s| s.newest_frame_age_ms)
+                .filter(|age| *age > 0.0)
+        {
+            break age;
+        }
+    };
     page.close().await;
     let min = angles.iter().copied().fold(f32::MAX, f32::min);
     let max = angles.iter().copied().fold(f32::MIN, f32::max);
@@ -141,9 +158,15 @@ async fn a_person_in_front_of_a_webcam_is_a_performer_whose_knees_bend() -> anyh
     println!(
         "camera page: first results after {first_results_s:.1} s; page {page_state}; \
          {tracked_frames} of {frames} frames with a tracked performer; knee angle {min:.0}°–{max:.0}°; \
-         hips {low:.2}–{high:.2} m up"
+         hips {low:.2}–{high:.2} m up; pictures {picture_age_ms:.0} ms old on arrival"
     );
     assert_eq!(page_state["access"], "feeds the show", "{page_state}");
+    let round_trip_ms = page_state["clockRoundTripMs"].as_f64().unwrap_or(f64::NAN);
+    assert!(round_trip_ms < 1000.0, "the bridge's clock: {page_state}");
+    assert!(
+        (1.0..3000.0).contains(&picture_age_ms),
+        "pictures {picture_age_ms} ms old on arrival"
+    );
     assert!(
         page_state["withBody"].as_f64().unwrap_or(0.0)
             >= 0.8 * page_state["pictures"].as_f64().unwrap_or(1.0),

@@ -143,6 +143,9 @@ fn client_msgs() -> Vec<ClientMsg> {
         ..picture.clone()
     }));
     msgs.push(ClientMsg::Camera(picture));
+    msgs.push(ClientMsg::Ping {
+        sent_micros: 1_797_000_000_000_000,
+    });
     msgs.extend(
         sample_commands()
             .into_iter()

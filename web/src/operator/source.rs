@@ -314,15 +314,20 @@ fn camera_slots_ui(
     let label =
         |slot: Option<usize>| slot.map_or("any slot".to_owned(), |i| format!("slot {}", i + 1));
     for name in names {
-        let rate = connected
+        let stats = connected
             .iter()
             .find(|c| c.name == name)
-            .map(|c| c.stats.as_ref().map_or(0.0, |s| s.frames_drawn_per_s));
+            .map(|c| c.stats.clone().unwrap_or_default());
         let now = slots.iter().position(|s| s.as_deref() == Some(name));
         // The camera's name and rate beside its choice (the choice's own label, so it reads
         // as one control).
-        let says = match rate {
-            Some(rate) => format!("{name}: {rate:.1} pictures/s"),
+        // The age is the bridge's: how old the newest picture was when it arrived.
+        let says = match stats {
+            Some(s) if s.newest_frame_age_ms > 0.0 => format!(
+                "{name}: {:.1} pictures/s, {:.0} ms old on arrival",
+                s.frames_drawn_per_s, s.newest_frame_age_ms
+            ),
+            Some(s) => format!("{name}: {:.1} pictures/s", s.frames_drawn_per_s),
             None => format!("{name}: not connected"),
         };
         ui.horizontal_wrapped(|ui| {

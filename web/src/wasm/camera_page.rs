@@ -18,6 +18,7 @@ struct CameraPage {
     refused: u64,
     last_refusal: Option<String>,
     last_stats_ms: f64,
+    last_ping_ms: f64,
 }
 
 thread_local! {
@@ -39,12 +40,14 @@ pub fn start_camera() {
             refused: 0,
             last_refusal: None,
             last_stats_ms: 0.0,
+            last_ping_ms: 0.0,
         });
     });
 }
 
-/// One picture's result: `image` x, y per landmark, `world` x, y, z, `visibility` one each, all
-/// empty when nobody was found. Whether it was sent (not when the link is down or the result
+/// One picture's result: `t_ms` when it was taken (`performance.now()`; sent on the bridge's
+/// clock once the page knows it), `image` x, y per landmark, `world` x, y, z, `visibility` one
+/// each, all empty when nobody was found. Whether it was sent (not when the link is down or the result
 /// breaks a rule; the reason is in [`camera_status`]).
 #[wasm_bindgen]
 pub fn camera_pose(
@@ -60,7 +63,8 @@ pub fn camera_pose(
             return false;
         };
         match crate::picture::pose_from_arrays(t_ms, aspect, image, world, visibility) {
-            Ok(pose) => {
+            Ok(mut pose) => {
+                pose.t_micros = page.link.clock.to_remote(pose.t_micros).unwrap_or(0);
                 let went = page.link.send_camera(pose);
                 page.sent += u64::from(went);
                 went
@@ -75,7 +79,8 @@ pub fn camera_pose(
 }
 
 /// Polls the link and reports the page's figures (BlazePose's pictures per second, the model);
-/// returns what the page shows: `{link, access, note, sent, refused, refusal}`.
+/// returns what the page shows: `{link, access, note, sent, refused, clockRoundTripMs,
+/// refusal}` (the round trip the bridge's clock is known within half of; null before).
 #[wasm_bindgen]
 pub fn camera_status(pictures_per_s: f32, model: &str) -> JsValue {
     PAGE.with(|p| {
@@ -85,6 +90,10 @@ pub fn camera_status(pictures_per_s: f32, model: &str) -> JsValue {
         };
         let now = page::now_ms();
         page.link.poll(now);
+        if now - page.last_ping_ms >= 1000.0 {
+            page.last_ping_ms = now;
+            page.link.send_ping();
+        }
         if now - page.last_stats_ms >= 1000.0 {
             page.last_stats_ms = now;
             page.link.send_stats(ClientStats {
@@ -120,6 +129,13 @@ pub fn camera_status(pictures_per_s: f32, model: &str) -> JsValue {
             ),
             ("sent", JsValue::from_f64(page.sent as f64)),
             ("refused", JsValue::from_f64(page.refused as f64)),
+            (
+                "clockRoundTripMs",
+                page.link
+                    .clock
+                    .round_trip_micros()
+                    .map_or(JsValue::NULL, |us| JsValue::from_f64(us as f64 / 1000.0)),
+            ),
             (
                 "refusal",
                 page.last_refusal

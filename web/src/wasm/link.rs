@@ -44,6 +44,8 @@ pub struct Link {
     /// Replies not yet read by the page: command id and result.
     pub replies: Vec<(u32, Result<(), String>)>,
     next_command_id: u32,
+    /// The bridge's clock against this page's `performance.now()` (from [`Link::send_ping`]).
+    pub clock: shared::clock::ClockSync,
 }
 
 impl Link {
@@ -74,6 +76,20 @@ impl Link {
             bridge_status: None,
             replies: Vec::new(),
             next_command_id: 1,
+            clock: shared::clock::ClockSync::default(),
+        }
+    }
+
+    /// Asks the bridge for its clock, if connected; the answer goes into [`Link::clock`].
+    pub fn send_ping(&mut self) {
+        if self.status != LinkStatus::Connected {
+            return;
+        }
+        if let Some((sender, _)) = self.socket.as_mut() {
+            let sent_micros = page_micros();
+            sender.send(ewebsock::WsMessage::Binary(
+                ClientMsg::Ping { sent_micros }.encode(),
+            ));
         }
     }
 
@@ -147,6 +163,10 @@ impl Link {
                                 }
                                 self.replies.push((id, result));
                             }
+                            Ok(ServerMsg::Pong {
+                                sent_micros,
+                                bridge_micros,
+                            }) => self.clock.sample(sent_micros, bridge_micros, page_micros()),
                             Ok(ServerMsg::Refused { reason }) => {
                                 log::error!("the bridge refused this page: {reason}");
                                 self.status = LinkStatus::Refused { reason };
@@ -217,5 +237,15 @@ impl Link {
         }
         self.reconnects += 1;
         self.backoff.failed(now_ms);
+    }
+}
+
+/// This page's clock for [`shared::clock::ClockSync`]: `performance.now()`, microseconds.
+pub fn page_micros() -> u64 {
+    let micros = page::now_ms() * 1000.0;
+    if micros.is_finite() && micros > 0.0 {
+        micros as u64
+    } else {
+        0
     }
 }
