@@ -143,8 +143,9 @@ pub fn sensor_placement(floor_plane: Vec4) -> Option<SensorPlacement> {
     let (normal, height_m) = usable_floor(floor_plane)?;
     Some(SensorPlacement {
         height_m,
-        // A sensor looking down sees the floor's normal lean toward it (+Z).
-        tilt_deg: normal.z.atan2(normal.y).to_degrees(),
+        // A sensor looking down sees "up" lean back toward it (−Z): its forward axis points
+        // below level, so up is partly behind it.
+        tilt_deg: (-normal.z).atan2(normal.y).to_degrees(),
         roll_deg: (-normal.x).atan2(normal.y).to_degrees(),
     })
 }
@@ -211,12 +212,23 @@ mod tests {
 
     #[test]
     fn the_floor_plane_gives_the_sensors_height_and_tilt() {
+        // Looking 10° down: up, in the sensor's axes, leans back toward it.
         let tilt = 10f32.to_radians();
-        let plane = Vec4::new(0.0, tilt.cos(), tilt.sin(), 1.25);
+        let plane = Vec4::new(0.0, tilt.cos(), -tilt.sin(), 1.25);
         let placement = sensor_placement(plane).expect("a floor");
         assert!((placement.height_m - 1.25).abs() < 1e-6);
         assert!((placement.tilt_deg - 10.0).abs() < 1e-3, "{placement:?}");
         assert!(placement.roll_deg.abs() < 1e-3);
+        // The same from the camera source's floor, made from a mount tilted 12° down (an
+        // independent derivation: a rotation of the lens, not of the normal).
+        let mount = shared::camera::CameraMount {
+            height_m: 1.1,
+            tilt_down_deg: 12.0,
+            vertical_fov_deg: 50.0,
+        };
+        let placement = sensor_placement(crate::source::camera::placement::floor_plane(&mount))
+            .expect("a floor");
+        assert!((placement.tilt_deg - 12.0).abs() < 1e-3, "{placement:?}");
         assert_eq!(sensor_placement(Vec4::ZERO), None, "no floor found");
     }
 
