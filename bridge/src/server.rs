@@ -2,8 +2,7 @@
 //! the model library, `/api/state` the show as JSON, `POST /api/models` uploads, `/healthz`, and
 //! the static files of `www/`. The file servers cannot leave their folders.
 
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
@@ -21,10 +20,10 @@ use shared::protocol::{
 };
 use shared::show::CommandError;
 use shared::{Role, ServerMsg};
-use tower_http::services::{ServeDir, ServeFile};
 
 use crate::PipelineStatus;
 use crate::clients::Clients;
+use crate::files;
 use crate::hub::Hub;
 use crate::rate_log::{RateLimited, suppressed_note};
 use crate::show::ShowService;
@@ -98,12 +97,12 @@ impl AppState {
 
 /// The whole HTTP router, serving static files from `www_dir`.
 pub fn router(state: AppState, www_dir: PathBuf) -> Router {
-    let static_files = plain_files(&www_dir);
-    let models = plain_files(state.show.models_dir());
+    let static_files = files::pages(&www_dir);
+    let models = files::plain_files(state.show.models_dir());
     Router::new()
-        .route_service("/", ServeFile::new(www_dir.join("stage.html")))
-        .route_service("/operator", ServeFile::new(www_dir.join("operator.html")))
-        .route_service("/camera", ServeFile::new(www_dir.join("camera.html")))
+        .route_service("/", files::page(&www_dir.join("stage.html")))
+        .route_service("/operator", files::page(&www_dir.join("operator.html")))
+        .route_service("/camera", files::page(&www_dir.join("camera.html")))
         .route("/ws", get(ws_upgrade))
         .route("/healthz", get(healthz))
         .route("/api/state", get(api_state))
@@ -119,54 +118,6 @@ pub fn router(state: AppState, www_dir: PathBuf) -> Router {
         .nest_service("/models", models)
         .fallback_service(static_files)
         .with_state(state)
-}
-
-/// The files of `dir`, served as they are, but only regular files reached without a link: a
-/// symbolic link in the models folder could otherwise serve `show.json` (with the token) or any
-/// file of the machine.
-fn plain_files(dir: &Path) -> Router {
-    let root: Arc<Path> = Arc::from(dir);
-    Router::new()
-        .fallback_service(ServeDir::new(dir).append_index_html_on_directories(false))
-        .layer(axum::middleware::from_fn_with_state(
-            root,
-            regular_files_only,
-        ))
-}
-
-async fn regular_files_only(
-    State(root): State<Arc<Path>>,
-    request: axum::extract::Request,
-    next: axum::middleware::Next,
-) -> Response {
-    if reaches_only_plain_files(&root, request.uri().path()).await {
-        next.run(request).await
-    } else {
-        StatusCode::NOT_FOUND.into_response()
-    }
-}
-
-/// Whether every step of `uri_path` under `root` is a plain folder or file (missing ones are
-/// the file server's 404). Anything it would decode or climb out with is refused outright: the
-/// files served have plain names.
-async fn reaches_only_plain_files(root: &Path, uri_path: &str) -> bool {
-    if uri_path.contains(['%', '\\']) {
-        return false;
-    }
-    let mut at = root.to_path_buf();
-    for part in uri_path.split('/').filter(|p| !p.is_empty()) {
-        if part == "." || part == ".." {
-            return false;
-        }
-        at.push(part);
-        match tokio::fs::symlink_metadata(&at).await {
-            Ok(meta) if meta.file_type().is_symlink() => return false,
-            Ok(meta) if !(meta.is_file() || meta.is_dir()) => return false,
-            Ok(_) => {}
-            Err(_) => return true,
-        }
-    }
-    true
 }
 
 /// Pings answered at most this often per client.

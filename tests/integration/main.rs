@@ -12,5 +12,6 @@ mod k4abt;
 mod render;
 mod replay;
 mod retarget;
+mod served;
 mod show;
 mod stream;

@@ -47,6 +47,8 @@ pub struct BundleSize {
     pub raw_bytes: u64,
     /// Bytes of the `.wasm` after gzip -9, what a server would send.
     pub gzip_bytes: u64,
+    /// Bytes of its `.br` (release builds), what the bridge sends a browser that takes brotli.
+    pub brotli_bytes: Option<u64>,
 }
 
 /// Builds every bundle into `www/pkg` and reports their sizes.
@@ -102,21 +104,37 @@ pub fn build_all(
             name,
             raw_bytes: bytes.len() as u64,
             gzip_bytes: gzip_len(&bytes)?,
+            brotli_bytes: None,
         });
+    }
+    // Served precompressed (`bridge::files`): a release build writes `.br` and `.gz` beside
+    // every file of the folder; any other build removes them, so no stale variant is served.
+    let compressed = precompress(&out_dir, profile == Profile::Release)?;
+    for size in &mut sizes {
+        size.brotli_bytes = compressed
+            .iter()
+            .find(|(file, _)| *file == format!("{}_bg.wasm", size.name))
+            .map(|(_, bytes)| *bytes);
     }
     eprintln!("xtask: web bundles in {}:", out_dir.display());
     for size in &sizes {
         eprintln!(
-            "  {:<14} {:>9} bytes raw, {:>9} bytes gzip",
-            size.name, size.raw_bytes, size.gzip_bytes
+            "  {:<14} {:>9} bytes raw, {:>9} bytes gzip, {:>9} bytes brotli",
+            size.name,
+            size.raw_bytes,
+            size.gzip_bytes,
+            size.brotli_bytes.map_or("-".to_owned(), |b| b.to_string())
         );
     }
     let json: Vec<String> = sizes
         .iter()
         .map(|s| {
             format!(
-                "  {{\"bundle\": \"{}\", \"raw_bytes\": {}, \"gzip_bytes\": {}}}",
-                s.name, s.raw_bytes, s.gzip_bytes
+                "  {{\"bundle\": \"{}\", \"raw_bytes\": {}, \"gzip_bytes\": {}, \"brotli_bytes\": {}}}",
+                s.name,
+                s.raw_bytes,
+                s.gzip_bytes,
+                s.brotli_bytes.map_or("null".to_owned(), |b| b.to_string())
             )
         })
         .collect();
@@ -137,6 +155,68 @@ pub fn build_all(
             );
         }
         eprintln!("xtask: every bundle is within its size budget");
+    }
+    Ok(sizes)
+}
+
+/// The file in `www/pkg` that says which bytes the `.br` and `.gz` beside each file were made
+/// from (a hash per file), so a build that changed nothing compresses nothing (brotli's best
+/// takes minutes on a bundle; the show starts with `cargo xtask web`).
+const PRECOMPRESSED: &str = "precompressed.txt";
+
+/// Writes (`write`) or removes the `.br` and `.gz` of every `.js` and `.wasm` in `dir`; the
+/// brotli size of each.
+fn precompress(dir: &Path, write: bool) -> anyhow::Result<Vec<(String, u64)>> {
+    use std::hash::{Hash as _, Hasher as _};
+    let record = dir.join(PRECOMPRESSED);
+    let before = std::fs::read_to_string(&record).unwrap_or_default();
+    let mut after = String::new();
+    let mut sizes = Vec::new();
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if name.ends_with(".br") || name.ends_with(".gz") {
+            if !write || !path.with_extension("").is_file() {
+                std::fs::remove_file(&path)?;
+            }
+            continue;
+        }
+        if !write || !(name.ends_with(".js") || name.ends_with(".wasm")) {
+            continue;
+        }
+        let bytes = std::fs::read(&path)?;
+        let mut hasher = std::hash::DefaultHasher::new();
+        bytes.hash(&mut hasher);
+        let line = format!("{name} {:016x}", hasher.finish());
+        let (br, gz) = (
+            dir.join(format!("{name}.br")),
+            dir.join(format!("{name}.gz")),
+        );
+        let current = before.lines().any(|l| l == line) && br.is_file() && gz.is_file();
+        if !current {
+            let mut gzip = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+            gzip.write_all(&bytes)?;
+            std::fs::write(&gz, gzip.finish()?)?;
+            let mut brotli = Vec::new();
+            let params = brotli::enc::BrotliEncoderParams {
+                quality: 11,
+                lgwin: 24,
+                ..Default::default()
+            };
+            brotli::BrotliCompress(&mut bytes.as_slice(), &mut brotli, &params)?;
+            std::fs::write(&br, &brotli)?;
+        }
+        sizes.push((name, std::fs::metadata(&br)?.len()));
+        after.push_str(&line);
+        after.push('\n');
+    }
+    if write {
+        std::fs::write(&record, after)?;
+    } else if record.is_file() {
+        std::fs::remove_file(&record)?;
     }
     Ok(sizes)
 }
