@@ -91,13 +91,17 @@ impl CameraSource {
                 seen.episode = seen.episode.wrapping_add(1);
             }
             // A camera on a slot keeps one id, pinned there; a second page of the same name
-            // (the first has it) is the tracker's.
+            // is the tracker's (the first connected has the slot, body or not).
+            let owner = latest
+                .iter()
+                .find(|other| other.name == picture.name)
+                .is_some_and(|first| first.camera == picture.camera);
             let assigned = setup
                 .slots
                 .iter()
                 .position(|name| name.as_deref() == Some(&*picture.name))
                 .map(assigned_id)
-                .filter(|id| bodies.iter().all(|b: &RawBody| b.tracking_id != *id));
+                .filter(|_| owner);
             let episode_id = picture.camera << 20 | u64::from(seen.episode);
             bodies.push(RawBody {
                 face,
@@ -268,7 +272,8 @@ mod tests {
             1,
             "{first:?}"
         );
-        // Nobody in front of the left camera for a while, then again: the same id.
+        // Nobody in front of the left camera for a while (its namesake does not take the
+        // slot), then again: the same id.
         feeds.publish(
             left,
             CameraPose {
@@ -276,7 +281,9 @@ mod tests {
                 ..seen_by(mount)
             },
         );
-        assert!(!ids(&next(&mut source)).contains(&assigned_id(3)));
+        let gap = next(&mut source);
+        assert_eq!(gap.bodies.len(), 2);
+        assert!(!ids(&gap).contains(&assigned_id(3)), "{:?}", ids(&gap));
         feeds.publish(left, seen_by(mount));
         assert!(ids(&next(&mut source)).contains(&assigned_id(3)));
     }
