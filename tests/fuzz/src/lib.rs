@@ -163,7 +163,10 @@ pub fn show_commands(data: &[u8]) {
     let loaded = show_file_at()
         .parse(text.clone().into_bytes())
         .unwrap_or_else(|err| panic!("the saved show does not read back: {err}\n{text}"));
-    assert_eq!(loaded.show, state, "the show changed through its file");
+    // Except what the file does not keep: a measurement of the cameras under way.
+    let mut kept = state;
+    kept.camera_measure = None;
+    assert_eq!(loaded.show, kept, "the show changed through its file");
 }
 
 fn show_file_at() -> ShowFile {
