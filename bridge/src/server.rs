@@ -120,6 +120,9 @@ pub fn router(state: AppState, www_dir: PathBuf) -> Router {
         .with_state(state)
 }
 
+/// A session's WebSocket read buffer.
+const READ_BUFFER_BYTES: usize = 4 * 1024;
+
 /// Pings answered at most this often per client.
 const PONG_EVERY: Duration = Duration::from_millis(200);
 /// A picture older than this on arrival says the page's clock estimate is wrong, not its age.
@@ -289,8 +292,12 @@ async fn ws_upgrade(
     State(state): State<AppState>,
 ) -> Response {
     // A frame is refused as soon as its header says it is too long, before anything is kept.
+    // The read buffer is small: the library clears it every time a session polls for input,
+    // once per frame sent, and at 128 KiB (its default) that was half the bridge's CPU at 200
+    // clients. Clients send small messages; a longer one is read in several chunks.
     ws.max_message_size(MAX_CLIENT_MESSAGE_BYTES)
         .max_frame_size(MAX_CLIENT_MESSAGE_BYTES)
+        .read_buffer_size(READ_BUFFER_BYTES)
         .on_upgrade(move |socket| async move {
             let mut session = Session {
                 socket,

@@ -1,0 +1,338 @@
+//! Fan-out: the bridge streaming six performers at 30 frames/s to many clients, against the
+//! peer a user would pick instead in the same run: a Node.js relay on the `ws` package (npm,
+//! installed by this bench into `target/bench-node`) broadcasting the same frames, recorded from
+//! the bridge. The same clients (tokio-tungstenite, in this process) read both.
+//!
+//! Figures per server and client count: the server process's CPU per client-frame (from
+//! `/proc/PID/stat`), the spread of one frame's arrival across the clients (p50, p99), frames
+//! skipped per client, resident memory. `cargo bench -p integration_tests --bench fanout`
+//! (`-- 16 64` for other client counts).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+use futures_util::StreamExt as _;
+use integration_tests::{Ws, connect_as, repo_root, spawn_crowd_bridge};
+use shared::protocol::Message as _;
+use shared::{Role, ServerMsg};
+use tokio::io::{AsyncBufReadExt as _, BufReader};
+use tokio::process::{Child, Command};
+use tokio_tungstenite::tungstenite::Message;
+
+/// Seconds of each measurement, after the clients settle.
+const MEASURE_S: u64 = 10;
+/// The `ws` release the relay uses.
+const WS_VERSION: &str = "8.18.3";
+
+const RELAY_JS: &str = r#"
+const { WebSocketServer } = require('ws');
+const wss = new WebSocketServer({ host: '127.0.0.1', port: 0 });
+wss.on('listening', () => console.log('PORT ' + wss.address().port));
+wss.on('connection', (socket, request) => {
+  if (request.url === '/feed') {
+    socket.on('message', (data) => {
+      for (const client of wss.clients) {
+        if (client !== socket && client.readyState === 1) client.send(data);
+      }
+    });
+  }
+});
+"#;
+
+/// The server's CPU time so far (user + system), from `/proc/PID/stat`, and its resident
+/// memory, MiB.
+fn cpu_and_memory(pid: u32) -> anyhow::Result<(Duration, f64)> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat"))?;
+    let after = stat
+        .rsplit_once(')')
+        .map(|(_, rest)| rest)
+        .ok_or_else(|| anyhow::anyhow!("odd stat"))?;
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks: u64 = fields[11].parse::<u64>()? + fields[12].parse::<u64>()?;
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status"))?;
+    let rss_kib: f64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.0);
+    // USER_HZ is 100 on Linux.
+    Ok((Duration::from_millis(ticks * 10), rss_kib / 1024.0))
+}
+
+struct Figures {
+    server: &'static str,
+    clients: usize,
+    cpu_us_per_client_frame: f64,
+    cpu_percent: f64,
+    spread_p50_ms: f64,
+    spread_p99_ms: f64,
+    skipped_per_client: f64,
+    rss_mib: f64,
+}
+
+/// Connects `n` clients to `url` (`hello`: as the bridge's previews), reads for
+/// [`MEASURE_S`] seconds and returns the figures with the server's CPU over that time.
+async fn measure(
+    server: &'static str,
+    pid: u32,
+    n: usize,
+    connect: impl AsyncFn(usize) -> anyhow::Result<Ws>,
+) -> anyhow::Result<Figures> {
+    let mut clients = Vec::with_capacity(n);
+    for index in 0..n {
+        clients.push(connect(index).await?);
+    }
+    // Settle: a second of frames, read and dropped.
+    let started = Instant::now();
+    let mut tasks = Vec::new();
+    for mut ws in clients {
+        tasks.push(tokio::spawn(async move {
+            let mut arrivals: Vec<(u64, Instant)> = Vec::new();
+            let until = started + Duration::from_secs(1 + MEASURE_S);
+            while let Ok(Some(Ok(message))) = tokio::time::timeout_at(until.into(), ws.next()).await
+            {
+                let now = Instant::now();
+                if now < started + Duration::from_secs(1) {
+                    continue;
+                }
+                if let Message::Binary(bytes) = message
+                    && let Ok(ServerMsg::Frame(frame)) = ServerMsg::decode(&bytes)
+                {
+                    arrivals.push((frame.seq, now));
+                }
+            }
+            arrivals
+        }));
+    }
+    tokio::time::sleep_until((started + Duration::from_secs(1)).into()).await;
+    let (cpu_before, _) = cpu_and_memory(pid)?;
+    tokio::time::sleep(Duration::from_secs(MEASURE_S)).await;
+    let (cpu_after, rss_mib) = cpu_and_memory(pid)?;
+    let mut per_frame: BTreeMap<u64, (Instant, Instant, usize)> = BTreeMap::new();
+    let mut received = 0usize;
+    let mut skipped = 0u64;
+    for task in tasks {
+        let arrivals = task.await?;
+        received += arrivals.len();
+        for pair in arrivals.windows(2) {
+            skipped += pair[1].0.saturating_sub(pair[0].0).saturating_sub(1);
+        }
+        for (seq, at) in arrivals {
+            let entry = per_frame.entry(seq).or_insert((at, at, 0));
+            entry.0 = entry.0.min(at);
+            entry.1 = entry.1.max(at);
+            entry.2 += 1;
+        }
+    }
+    // Spread over frames every client got.
+    let mut spreads: Vec<f64> = per_frame
+        .values()
+        .filter(|(_, _, count)| *count == n)
+        .map(|(first, last, _)| last.duration_since(*first).as_secs_f64() * 1000.0)
+        .collect();
+    spreads.sort_by(f64::total_cmp);
+    let at = |p: f64| {
+        spreads
+            .get(((spreads.len().max(1) - 1) as f64 * p).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    let cpu = cpu_after.saturating_sub(cpu_before).as_secs_f64();
+    Ok(Figures {
+        server,
+        clients: n,
+        cpu_us_per_client_frame: cpu * 1e6 / received.max(1) as f64,
+        cpu_percent: cpu * 100.0 / MEASURE_S as f64,
+        spread_p50_ms: at(0.5),
+        spread_p99_ms: at(0.99),
+        skipped_per_client: skipped as f64 / n as f64,
+        rss_mib,
+    })
+}
+
+/// A WebSocket client to `port` from the `index`th client's own loopback address (the bridge
+/// takes at most 64 connections from one address), saying hello as a preview when `hello`.
+async fn client(port: u16, path: &str, index: usize, hello: bool) -> anyhow::Result<Ws> {
+    use futures_util::SinkExt as _;
+    let local = std::net::Ipv4Addr::new(127, 0, 1, u8::try_from(1 + index / 50)?);
+    let socket = tokio::net::TcpSocket::new_v4()?;
+    socket.bind(std::net::SocketAddr::from((local, 0)))?;
+    let stream = socket
+        .connect(std::net::SocketAddr::from(([127, 0, 0, 1], port)))
+        .await?;
+    let (mut ws, _) = tokio_tungstenite::client_async(
+        format!("ws://127.0.0.1:{port}{path}"),
+        tokio_tungstenite::MaybeTlsStream::Plain(stream),
+    )
+    .await?;
+    if hello {
+        let hello = shared::ClientMsg::Hello(shared::protocol::ClientHello {
+            protocol_version: shared::protocol::PROTOCOL_VERSION,
+            role: Role::Preview,
+            name: format!("fan-out {index}"),
+            token: None,
+        });
+        ws.send(Message::Binary(hello.encode().into())).await?;
+    }
+    Ok(ws)
+}
+
+/// Installs `ws` for the relay (once) and starts it; its port.
+async fn start_relay(dir: &Path) -> anyhow::Result<(Child, u16)> {
+    std::fs::create_dir_all(dir)?;
+    if !dir.join("node_modules/ws/package.json").is_file() {
+        let status = Command::new("npm")
+            .current_dir(dir)
+            .args(["install", "--no-audit", "--no-fund", "--no-save"])
+            .arg(format!("ws@{WS_VERSION}"))
+            .status()
+            .await?;
+        anyhow::ensure!(status.success(), "npm install ws failed");
+    }
+    std::fs::write(dir.join("relay.js"), RELAY_JS)?;
+    let mut node = Command::new("node");
+    node.current_dir(dir).arg("relay.js");
+    serving(node).await
+}
+
+/// Starts `command`, a server that prints `PORT n` when it listens; it and its port.
+async fn serving(mut command: Command) -> anyhow::Result<(Child, u16)> {
+    let mut child = command.stdout(Stdio::piped()).kill_on_drop(true).spawn()?;
+    let stdout = child
+        .stdout
+        .take()
+        .ok_or_else(|| anyhow::anyhow!("no stdout"))?;
+    let mut lines = BufReader::new(stdout).lines();
+    let port = loop {
+        let line = lines
+            .next_line()
+            .await?
+            .ok_or_else(|| anyhow::anyhow!("the server did not start"))?;
+        if let Some(port) = line.strip_prefix("PORT ") {
+            break port.trim().parse()?;
+        }
+    };
+    Ok((child, port))
+}
+
+/// The bridge in a process of its own (this bench, run with `--serve`), so its CPU is its own;
+/// its port.
+async fn start_bridge() -> anyhow::Result<(Child, u16)> {
+    let mut bench = Command::new(std::env::current_exe()?);
+    bench.arg("--serve");
+    serving(bench).await
+}
+
+#[tokio::main]
+async fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().is_some_and(|a| a == "--serve") {
+        let bridge = spawn_crowd_bridge().await?;
+        println!("PORT {}", bridge.local_addr().port());
+        std::future::pending::<()>().await;
+        return Ok(());
+    }
+    let counts: Vec<usize> = args.iter().filter_map(|a| a.parse().ok()).collect();
+    let counts = if counts.is_empty() {
+        vec![1, 16, 64, 200]
+    } else {
+        counts
+    };
+    let has_node = std::process::Command::new("node")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has_node {
+        println!("skipped: Node.js is not installed (apt-get install nodejs npm)");
+        return Ok(());
+    }
+
+    let (bridge, bridge_port) = start_bridge().await?;
+    let bridge_pid = bridge.id().ok_or_else(|| anyhow::anyhow!("no pid"))?;
+    let bridge_addr = std::net::SocketAddr::from(([127, 0, 0, 1], bridge_port));
+    // Until six performers are on stage, then 300 frames of them for the relay to send.
+    let mut recorder = connect_as(bridge_addr, Role::Preview).await?;
+    let mut frames = Vec::new();
+    while frames.len() < 300 {
+        let Some(Ok(Message::Binary(bytes))) = recorder.next().await else {
+            continue;
+        };
+        if let Ok(ServerMsg::Frame(frame)) = ServerMsg::decode(&bytes)
+            && (!frames.is_empty() || frame.slots.iter().all(|s| s.joints.is_some()))
+        {
+            frames.push(bytes);
+        }
+    }
+    drop(recorder);
+    let frame_bytes = frames.iter().map(|f| f.len()).sum::<usize>() / frames.len();
+
+    let (relay, relay_port) = start_relay(&repo_root().join("target/bench-node")).await?;
+    let relay_pid = relay.id().ok_or_else(|| anyhow::anyhow!("no pid"))?;
+    let (mut feed, _) =
+        tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{relay_port}/feed")).await?;
+    let feeding = tokio::spawn(async move {
+        use futures_util::SinkExt as _;
+        let mut tick = tokio::time::interval(Duration::from_micros(33_333));
+        for bytes in frames.iter().cycle() {
+            tick.tick().await;
+            if feed.send(Message::Binary(bytes.clone())).await.is_err() {
+                break;
+            }
+        }
+    });
+
+    let mut rows = Vec::new();
+    for &n in &counts {
+        rows.push(
+            measure("Node ws relay (baseline)", relay_pid, n, async |i| {
+                client(relay_port, "/", i, false).await
+            })
+            .await?,
+        );
+        rows.push(
+            measure("bridge", bridge_pid, n, async |i| {
+                client(bridge_port, "/ws", i, true).await
+            })
+            .await?,
+        );
+    }
+    feeding.abort();
+    println!(
+        "fan-out, six performers at 30 frames/s ({frame_bytes} bytes a frame), loopback, \
+         {MEASURE_S} s each"
+    );
+    println!(
+        "{:<26} {:>7} {:>12} {:>7} {:>10} {:>10} {:>9} {:>8} {:>9}",
+        "server",
+        "clients",
+        "µs/cl-frame",
+        "CPU %",
+        "spread p50",
+        "spread p99",
+        "skipped",
+        "RSS MiB",
+        "vs Node"
+    );
+    for pair in rows.chunks(2) {
+        let baseline = pair[0].cpu_us_per_client_frame;
+        for f in pair {
+            println!(
+                "{:<26} {:>7} {:>12.1} {:>7.1} {:>8.2}ms {:>8.2}ms {:>9.1} {:>8.1} {:>8.2}×",
+                f.server,
+                f.clients,
+                f.cpu_us_per_client_frame,
+                f.cpu_percent,
+                f.spread_p50_ms,
+                f.spread_p99_ms,
+                f.skipped_per_client,
+                f.rss_mib,
+                f.cpu_us_per_client_frame / baseline
+            );
+        }
+    }
+    drop((bridge, relay));
+    Ok(())
+}
