@@ -481,6 +481,16 @@ impl ShowState {
         }
         for take in &self.takes {
             crate::source::validate_take_name(&take.name)?;
+            // JSON has no infinity: a number that cannot be written must not be read.
+            if !(take.duration_s.is_finite() && take.duration_s >= 0.0) {
+                return Err(format!(
+                    "take {} lasts {} s, not a duration",
+                    take.name, take.duration_s
+                ));
+            }
+        }
+        if let Some(crate::camera::MeasureStatus::Measured(mount)) = &self.camera_measure {
+            mount.validate()?;
         }
         Ok(())
     }
