@@ -318,8 +318,17 @@ pub trait Message: Serialize + DeserializeOwned {
     fn from_json(text: &str) -> Result<Self, DecodeError> {
         // The header first, so that a client of another version gets the version error and not
         // a confusing one about a field.
-        let header: JsonHeader =
+        let value: serde_json::Value =
             serde_json::from_str(text).map_err(|err| DecodeError::Malformed(err.to_string()))?;
+        // Every number here fits a 32-bit float (or is an integer): a larger one would be
+        // read as infinity, which JSON cannot write back.
+        if beyond_f32(&value) {
+            return Err(DecodeError::Malformed(
+                "a number is larger than any the protocol carries".to_owned(),
+            ));
+        }
+        let header = JsonHeader::deserialize(&value)
+            .map_err(|err| DecodeError::Malformed(err.to_string()))?;
         if header.magic != MAGIC_STR {
             let mut found = [0u8; 4];
             for (slot, byte) in found.iter_mut().zip(header.magic.bytes()) {
@@ -332,14 +341,25 @@ pub trait Message: Serialize + DeserializeOwned {
                 found: header.version,
             });
         }
-        let envelope: JsonEnvelope<Self> =
-            serde_json::from_str(text).map_err(|err| DecodeError::Malformed(err.to_string()))?;
+        let envelope = JsonEnvelope::<Self>::deserialize(&value)
+            .map_err(|err| DecodeError::Malformed(err.to_string()))?;
         envelope.msg.validate()?;
         Ok(envelope.msg)
     }
 }
 
 const MAGIC_STR: &str = "KHST";
+
+/// Whether `value` holds a number beyond the largest finite `f32` (serde_json's nesting limit
+/// bounds the depth).
+fn beyond_f32(value: &serde_json::Value) -> bool {
+    match value {
+        serde_json::Value::Number(n) => n.as_f64().is_some_and(|f| f.abs() > f64::from(f32::MAX)),
+        serde_json::Value::Array(items) => items.iter().any(beyond_f32),
+        serde_json::Value::Object(fields) => fields.values().any(beyond_f32),
+        _ => false,
+    }
+}
 
 #[derive(Serialize, Deserialize)]
 struct JsonEnvelope<M> {
