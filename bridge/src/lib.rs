@@ -393,8 +393,9 @@ fn apply_show(pipeline: &mut Pipeline, show: &ShowState) {
     }));
 }
 
-fn unix_time_micros() -> u64 {
+/// The bridge's clock, microseconds since the Unix epoch: frames, takes and camera pictures.
+pub(crate) fn unix_time_micros() -> u64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_micros() as u64)
+        .map_or(0, |d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX))
 }

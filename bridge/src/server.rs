@@ -128,13 +128,6 @@ const PONG_EVERY: Duration = Duration::from_millis(200);
 /// A picture older than this on arrival says the page's clock estimate is wrong, not its age.
 const MAX_PICTURE_AGE_MS: f32 = 10_000.0;
 
-/// The bridge's clock, microseconds since the Unix epoch.
-fn unix_micros() -> u64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX))
-}
-
 /// How old a picture taken at `taken_micros` (the bridge's clock, as the page reckons it; 0:
 /// not known) is at `now_micros`, milliseconds; `None` when unknown or not believable.
 fn picture_age(taken_micros: u64, now_micros: u64) -> Option<f32> {
@@ -548,7 +541,7 @@ impl Session {
                             last_pong = Some(Instant::now());
                             let pong = self.message(&ServerMsg::Pong {
                                 sent_micros,
-                                bridge_micros: unix_micros(),
+                                bridge_micros: crate::unix_time_micros(),
                             });
                             self.send(pong).await?;
                         }
@@ -575,7 +568,7 @@ impl Session {
                         }
                         Some(Ok(ClientMsg::Camera(pose))) => match camera {
                             Some(camera) => {
-                                picture_age_ms = picture_age(pose.t_micros, unix_micros());
+                                picture_age_ms = picture_age(pose.t_micros, crate::unix_time_micros());
                                 state.cameras.publish(camera, pose);
                             }
                             None => {

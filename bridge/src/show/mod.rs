@@ -21,6 +21,7 @@ use self::store::{SavedShow, ShowFile};
 use crate::source::camera::feed::CameraFeeds;
 use crate::source::camera::measure;
 use crate::take::{Recorder, RecorderHandle, RecordingWatch};
+use crate::unix_time_micros;
 
 /// How often the models folder is looked at for files copied in by hand.
 const RESCAN_EVERY: Duration = Duration::from_secs(2);
@@ -595,12 +596,6 @@ fn utc_stamp(unix_s: u64) -> String {
         secs / 60 % 60,
         secs % 60
     )
-}
-
-fn unix_time_micros() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_micros() as u64)
 }
 
 #[cfg(test)]
