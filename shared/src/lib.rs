@@ -8,6 +8,7 @@
 //!   to draw and by the bridge to check uploads); the default mannequin.
 //! - [`protocol`]: [`protocol::ServerMsg`] / [`protocol::ClientMsg`], encoded as postcard behind a
 //!   magic and a protocol version, or as JSON for third-party clients.
+//! - [`compact`]: the quantized binary form of a stage frame (1.4 kB for six performers).
 //! - [`show`]: the show state the bridge owns, the operator's commands and their validation.
 //! - [`source`]: what feeds the stage (the operator's choice, the replay transport) and what the
 //!   bridge reports about the running source and the sensors it found.
@@ -19,6 +20,7 @@ pub mod avatar;
 pub mod body;
 pub mod camera;
 pub mod clock;
+pub mod compact;
 pub mod filter;
 pub mod frame;
 pub mod humanoid;

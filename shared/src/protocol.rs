@@ -1,7 +1,8 @@
 //! The messages between the bridge and its clients, and their two encodings.
 //!
 //! Binary (the default): `MAGIC` (4 bytes), `PROTOCOL_VERSION` (u16, little endian), then the
-//! message in postcard. JSON (`/ws?format=json`, for third-party clients): one text message per
+//! message in postcard, except a stage frame: its tag, then the frame in the quantized
+//! [`crate::compact`] form. JSON (`/ws?format=json`, for third-party clients): one text message per
 //! message, `{"magic":"KHST","version":1,"msg":{…}}` with serde's externally tagged enums.
 //!
 //! A connection starts with a Hello from each side; the bridge then says what the client may do
@@ -26,7 +27,7 @@ pub const MAX_PROBLEM_BYTES: usize = 300;
 pub const MAX_BACKEND_BYTES: usize = 32;
 
 /// Bumped whenever a message changes shape; both sides must speak the same version.
-pub const PROTOCOL_VERSION: u16 = 7;
+pub const PROTOCOL_VERSION: u16 = 8;
 
 const HEADER_LEN: usize = MAGIC.len() + 2;
 
@@ -437,7 +438,44 @@ impl Message for ClientMsg {
     }
 }
 
+/// Postcard's tag of [`ServerMsg::Frame`] (its variant index): a frame's binary form is the
+/// header, this byte, then the frame in [`crate::compact`] form instead of postcard.
+const FRAME_TAG: u8 = 1;
+
 impl Message for ServerMsg {
+    fn encode(&self) -> Vec<u8> {
+        let mut bytes = Vec::with_capacity(1_600);
+        bytes.extend_from_slice(&MAGIC);
+        bytes.extend_from_slice(&PROTOCOL_VERSION.to_le_bytes());
+        match self {
+            Self::Frame(frame) => {
+                bytes.push(FRAME_TAG);
+                crate::compact::encode_into(frame, bytes)
+            }
+            // Plain data into a Vec cannot fail (see the trait's own `encode`).
+            other => postcard::to_extend(other, bytes).unwrap_or_default(),
+        }
+    }
+
+    fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
+        let body = check_header(bytes)?;
+        let msg = match body.split_first() {
+            Some((&FRAME_TAG, frame)) => {
+                Self::Frame(crate::compact::decode(frame).map_err(DecodeError::Malformed)?)
+            }
+            _ => {
+                let (msg, rest) = postcard::take_from_bytes::<Self>(body)
+                    .map_err(|err| DecodeError::Malformed(err.to_string()))?;
+                if !rest.is_empty() {
+                    return Err(DecodeError::TrailingBytes { count: rest.len() });
+                }
+                msg
+            }
+        };
+        msg.validate()?;
+        Ok(msg)
+    }
+
     fn validate(&self) -> Result<(), DecodeError> {
         let frame = match self {
             Self::Frame(frame) => frame,
@@ -671,8 +709,16 @@ mod tests {
     #[test]
     fn every_message_round_trips_in_both_forms() {
         for msg in all_server_msgs() {
-            assert_eq!(ServerMsg::decode(&msg.encode()), Ok(msg.clone()));
-            assert_eq!(ServerMsg::from_json(&msg.to_json()), Ok(msg));
+            assert_eq!(ServerMsg::from_json(&msg.to_json()), Ok(msg.clone()));
+            let bytes = msg.encode();
+            match ServerMsg::decode(&bytes) {
+                // A frame's binary form is quantized (`compact` bounds the error): it reads
+                // back to a frame that encodes to the same bytes.
+                Ok(ServerMsg::Frame(frame)) if matches!(msg, ServerMsg::Frame(_)) => {
+                    assert_eq!(ServerMsg::Frame(frame).encode(), bytes);
+                }
+                other => assert_eq!(other, Ok(msg)),
+            }
         }
         for msg in all_client_msgs() {
             assert_eq!(ClientMsg::decode(&msg.encode()), Ok(msg.clone()));
@@ -716,11 +762,22 @@ mod tests {
 
     #[test]
     fn trailing_bytes_are_refused() {
-        let mut bytes = ServerMsg::Frame(sample_frame()).encode();
+        let mut bytes = ServerMsg::Refused {
+            reason: "no".to_owned(),
+        }
+        .encode();
         bytes.push(0);
         assert_eq!(
             ServerMsg::decode(&bytes),
             Err(DecodeError::TrailingBytes { count: 1 })
+        );
+        let mut bytes = ServerMsg::Frame(sample_frame()).encode();
+        bytes.push(0);
+        assert_eq!(
+            ServerMsg::decode(&bytes),
+            Err(DecodeError::Malformed(
+                "1 byte follows the frame".to_owned()
+            ))
         );
     }
 
@@ -799,38 +856,31 @@ mod tests {
 
     #[test]
     fn frames_breaking_the_rules_are_refused() {
+        // The binary form cannot carry these (six slots always, millimetres, unit rotations
+        // by construction): JSON can, and is checked.
+        let refused = |frame: StageFrame| {
+            matches!(
+                ServerMsg::from_json(&ServerMsg::Frame(frame).to_json()),
+                Err(DecodeError::Malformed(_) | DecodeError::Invalid(_))
+            )
+        };
         let mut frame = sample_frame();
         frame.slots.pop();
-        let bytes = ServerMsg::Frame(frame).encode();
-        assert!(matches!(
-            ServerMsg::decode(&bytes),
-            Err(DecodeError::Invalid(_))
-        ));
+        assert!(refused(frame));
 
         let mut frame = sample_frame();
-        frame.slots[2].visibility = f32::NAN;
-        assert!(matches!(
-            ServerMsg::from_json(&ServerMsg::Frame(frame).to_json()),
-            Err(DecodeError::Malformed(_) | DecodeError::Invalid(_))
-        ));
+        frame.slots[2].visibility = 1.5;
+        assert!(refused(frame));
 
         let mut frame = sample_frame();
         if let Some(pose) = frame.slots[2].pose.as_mut() {
             pose.bone_rotations[4] = glam::Quat::from_xyzw(0.0, 0.0, 0.0, 2.0);
         }
-        assert!(matches!(
-            ServerMsg::decode(&ServerMsg::Frame(frame).encode()),
-            Err(DecodeError::Invalid(_))
-        ));
+        assert!(refused(frame));
 
         let mut frame = sample_frame();
-        if let Some(joints) = frame.slots[2].joints.as_mut() {
-            joints[3].position_m.x = f32::INFINITY;
-        }
-        assert!(matches!(
-            ServerMsg::decode(&ServerMsg::Frame(frame).encode()),
-            Err(DecodeError::Invalid(_))
-        ));
+        frame.slots[3].index = 4;
+        assert!(refused(frame));
     }
 
     #[test]
