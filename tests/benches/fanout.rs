@@ -5,8 +5,9 @@
 //!
 //! Figures per server and client count: the server process's CPU per client-frame (from
 //! `/proc/PID/stat`), the spread of one frame's arrival across the clients (p50, p99), frames
-//! skipped per client, resident memory. `cargo bench -p integration_tests --bench fanout`
-//! (`-- 16 64` for other client counts).
+//! skipped per client, resident memory and its growth; then the count nearest 64 again with one
+//! more client that never reads. `cargo bench -p integration_tests --bench fanout` (`-- 16 64`
+//! for other client counts).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -65,25 +66,37 @@ fn cpu_and_memory(pid: u32) -> anyhow::Result<(Duration, f64)> {
 struct Figures {
     server: &'static str,
     clients: usize,
+    /// Whether one more client connected and never read.
+    stalled: bool,
     cpu_us_per_client_frame: f64,
     cpu_percent: f64,
     spread_p50_ms: f64,
     spread_p99_ms: f64,
     skipped_per_client: f64,
     rss_mib: f64,
+    /// How much the resident memory grew over the measurement.
+    rss_growth_mib: f64,
 }
 
 /// Connects `n` clients to `url` (`hello`: as the bridge's previews), reads for
-/// [`MEASURE_S`] seconds and returns the figures with the server's CPU over that time.
+/// [`MEASURE_S`] seconds and returns the figures with the server's CPU over that time. With
+/// `stalled`, one more client connects first and never reads (its receive buffer small, so the
+/// server's writes to it back up at once).
 async fn measure(
     server: &'static str,
     pid: u32,
     n: usize,
-    connect: impl AsyncFn(usize) -> anyhow::Result<Ws>,
+    stalled: bool,
+    connect: impl AsyncFn(usize, bool) -> anyhow::Result<Ws>,
 ) -> anyhow::Result<Figures> {
+    let stalled_client = if stalled {
+        Some(connect(n, true).await?)
+    } else {
+        None
+    };
     let mut clients = Vec::with_capacity(n);
     for index in 0..n {
-        clients.push(connect(index).await?);
+        clients.push(connect(index, false).await?);
     }
     // Settle: a second of frames, read and dropped.
     let started = Instant::now();
@@ -108,9 +121,10 @@ async fn measure(
         }));
     }
     tokio::time::sleep_until((started + Duration::from_secs(1)).into()).await;
-    let (cpu_before, _) = cpu_and_memory(pid)?;
+    let (cpu_before, rss_before_mib) = cpu_and_memory(pid)?;
     tokio::time::sleep(Duration::from_secs(MEASURE_S)).await;
     let (cpu_after, rss_mib) = cpu_and_memory(pid)?;
+    drop(stalled_client);
     let mut per_frame: BTreeMap<u64, (Instant, Instant, usize)> = BTreeMap::new();
     let mut received = 0usize;
     let mut skipped = 0u64;
@@ -144,21 +158,33 @@ async fn measure(
     Ok(Figures {
         server,
         clients: n,
+        stalled,
         cpu_us_per_client_frame: cpu * 1e6 / received.max(1) as f64,
         cpu_percent: cpu * 100.0 / MEASURE_S as f64,
         spread_p50_ms: at(0.5),
         spread_p99_ms: at(0.99),
         skipped_per_client: skipped as f64 / n as f64,
         rss_mib,
+        rss_growth_mib: rss_mib - rss_before_mib,
     })
 }
 
 /// A WebSocket client to `port` from the `index`th client's own loopback address (the bridge
-/// takes at most 64 connections from one address), saying hello as a preview when `hello`.
-async fn client(port: u16, path: &str, index: usize, hello: bool) -> anyhow::Result<Ws> {
+/// takes at most 64 connections from one address), saying hello as a preview when `hello`;
+/// with a 4 KiB receive buffer when it is to stall.
+async fn client(
+    port: u16,
+    path: &str,
+    index: usize,
+    hello: bool,
+    stall: bool,
+) -> anyhow::Result<Ws> {
     use futures_util::SinkExt as _;
     let local = std::net::Ipv4Addr::new(127, 0, 1, u8::try_from(1 + index / 50)?);
     let socket = tokio::net::TcpSocket::new_v4()?;
+    if stall {
+        socket.set_recv_buffer_size(4096)?;
+    }
     socket.bind(std::net::SocketAddr::from((local, 0)))?;
     let stream = socket
         .connect(std::net::SocketAddr::from(([127, 0, 0, 1], port)))
@@ -284,17 +310,31 @@ async fn main() -> anyhow::Result<()> {
         }
     });
 
+    // Every count, then the one nearest 64 again with a stalled client beside.
+    let stalled_at = counts
+        .iter()
+        .copied()
+        .min_by_key(|n| n.abs_diff(64))
+        .unwrap_or(64);
+    let runs = counts
+        .iter()
+        .map(|&n| (n, false))
+        .chain([(stalled_at, true)]);
     let mut rows = Vec::new();
-    for &n in &counts {
+    for (n, stalled) in runs {
         rows.push(
-            measure("Node ws relay (baseline)", relay_pid, n, async |i| {
-                client(relay_port, "/", i, false).await
-            })
+            measure(
+                "Node ws relay (baseline)",
+                relay_pid,
+                n,
+                stalled,
+                async |i, stall| client(relay_port, "/", i, false, stall).await,
+            )
             .await?,
         );
         rows.push(
-            measure("bridge", bridge_pid, n, async |i| {
-                client(bridge_port, "/ws", i, true).await
+            measure("bridge", bridge_pid, n, stalled, async |i, stall| {
+                client(bridge_port, "/ws", i, true, stall).await
             })
             .await?,
         );
@@ -305,7 +345,7 @@ async fn main() -> anyhow::Result<()> {
          {MEASURE_S} s each"
     );
     println!(
-        "{:<26} {:>7} {:>12} {:>7} {:>10} {:>10} {:>9} {:>8} {:>9}",
+        "{:<26} {:>9} {:>12} {:>7} {:>10} {:>10} {:>9} {:>8} {:>9} {:>9}",
         "server",
         "clients",
         "µs/cl-frame",
@@ -314,21 +354,28 @@ async fn main() -> anyhow::Result<()> {
         "spread p99",
         "skipped",
         "RSS MiB",
+        "RSS grew",
         "vs Node"
     );
     for pair in rows.chunks(2) {
         let baseline = pair[0].cpu_us_per_client_frame;
         for f in pair {
+            let clients = if f.stalled {
+                format!("{}+stall", f.clients)
+            } else {
+                f.clients.to_string()
+            };
             println!(
-                "{:<26} {:>7} {:>12.1} {:>7.1} {:>8.2}ms {:>8.2}ms {:>9.1} {:>8.1} {:>8.2}×",
+                "{:<26} {:>9} {:>12.2} {:>7.1} {:>8.2}ms {:>8.2}ms {:>9.1} {:>8.1} {:>8.2}M {:>8.2}×",
                 f.server,
-                f.clients,
+                clients,
                 f.cpu_us_per_client_frame,
                 f.cpu_percent,
                 f.spread_p50_ms,
                 f.spread_p99_ms,
                 f.skipped_per_client,
                 f.rss_mib,
+                f.rss_growth_mib,
                 f.cpu_us_per_client_frame / baseline
             );
         }
