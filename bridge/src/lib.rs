@@ -8,6 +8,7 @@ pub mod calibrate;
 pub mod clients;
 pub mod config;
 pub mod door;
+pub mod fanout;
 pub mod files;
 pub mod filter;
 pub mod hands;
@@ -129,6 +130,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     );
 
     let hub = hub::Hub::new();
+    let clients = clients::Clients::default();
     let (sessions_shutdown, shutdown_rx) = watch::channel(false);
     let (status_tx, status_rx) = watch::channel(PipelineStatus::default());
     let feeds = Feeds {
@@ -154,12 +156,14 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     )
     .context("could not start looking for sensors")?;
 
+    let fanout = fanout::Fanout::spawn(hub.clone(), clients.clone(), shutdown_rx.clone());
     let state = server::AppState {
+        fanout,
         show: show.clone(),
         pipeline_status: status_rx,
         sensors,
         hub,
-        clients: clients::Clients::default(),
+        clients,
         cameras,
         started_at: Instant::now(),
         shutdown: shutdown_rx,

@@ -23,6 +23,7 @@ use shared::{Role, ServerMsg};
 
 use crate::PipelineStatus;
 use crate::clients::Clients;
+use crate::fanout::{ClientLink, Fanout, Format, SEND_TIMEOUT};
 use crate::files;
 use crate::hub::Hub;
 use crate::rate_log::{RateLimited, suppressed_note};
@@ -36,8 +37,6 @@ static COMINGS_AND_GOINGS: RateLimited = RateLimited::new(Duration::from_secs(10
 
 /// How long a client may take to say Hello.
 const HELLO_TIMEOUT: Duration = Duration::from_secs(5);
-/// A client that cannot take one frame in this long is gone (its TCP buffers are full).
-const SEND_TIMEOUT: Duration = Duration::from_secs(10);
 /// No client message is anywhere near this; larger ones are refused by the socket.
 const MAX_CLIENT_MESSAGE_BYTES: usize = 64 * 1024;
 /// The bridge reports itself stalled when the newest frame is older than this.
@@ -51,8 +50,10 @@ const WRONG_TOKEN: &str = "the operator token is wrong: this client can watch bu
 /// What every handler can reach.
 #[derive(Clone, Debug)]
 pub struct AppState {
-    /// The frame fan-out.
+    /// The newest frame.
     pub hub: Hub,
+    /// Writes every frame, and every message after the handshake, to the streaming clients.
+    pub fanout: Fanout,
     /// Who is connected.
     pub clients: Clients,
     /// Camera pages' pictures, for the camera source.
@@ -265,14 +266,6 @@ fn upload_response<T: serde::Serialize>(stored: Result<T, UploadError>) -> Respo
     }
 }
 
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-enum Format {
-    #[default]
-    Binary,
-    Json,
-}
-
 #[derive(Debug, Deserialize)]
 struct WsQuery {
     #[serde(default)]
@@ -292,7 +285,7 @@ async fn ws_upgrade(
         .max_frame_size(MAX_CLIENT_MESSAGE_BYTES)
         .read_buffer_size(READ_BUFFER_BYTES)
         .on_upgrade(move |socket| async move {
-            let mut session = Session {
+            let session = Session {
                 socket,
                 format: query.format,
             };
@@ -300,6 +293,15 @@ async fn ws_upgrade(
                 tracing::debug!("client session ended: {reason}");
             }
         })
+}
+
+/// A client's message, if it is one of the protocol's (pings, pongs and closes are the socket's).
+fn decode(message: Message) -> Option<Result<ClientMsg, String>> {
+    match message {
+        Message::Binary(bytes) => Some(ClientMsg::decode(&bytes).map_err(|e| e.to_string())),
+        Message::Text(text) => Some(ClientMsg::from_json(&text).map_err(|e| e.to_string())),
+        Message::Ping(_) | Message::Pong(_) | Message::Close(_) => None,
+    }
 }
 
 struct Session {
@@ -312,14 +314,6 @@ impl Session {
         match self.format {
             Format::Binary => Message::Binary(msg.encode().into()),
             Format::Json => Message::Text(msg.to_json().into()),
-        }
-    }
-
-    fn decode(&self, message: Message) -> Option<Result<ClientMsg, String>> {
-        match message {
-            Message::Binary(bytes) => Some(ClientMsg::decode(&bytes).map_err(|e| e.to_string())),
-            Message::Text(text) => Some(ClientMsg::from_json(&text).map_err(|e| e.to_string())),
-            Message::Ping(_) | Message::Pong(_) | Message::Close(_) => None,
         }
     }
 
@@ -369,7 +363,7 @@ impl Session {
                 Ok(None | Some(Err(_))) => return Err("closed before Hello".to_owned()),
                 Ok(Some(Ok(message))) => message,
             };
-            match self.decode(incoming) {
+            match decode(incoming) {
                 None => continue,
                 Some(Ok(ClientMsg::Hello(hello))) if hello.protocol_version == PROTOCOL_VERSION => {
                     return Ok(hello);
@@ -392,7 +386,7 @@ impl Session {
         }
     }
 
-    async fn run(&mut self, state: &AppState) -> Result<(), String> {
+    async fn run(mut self, state: &AppState) -> Result<(), String> {
         let hello = self.hello(state).await?;
         let (access, note) = match &hello.token {
             Some(token) if state.show.token_matches(token) => (Access::Control, None),
@@ -455,76 +449,56 @@ impl Session {
         result
     }
 
+    /// After the handshake: the socket's writer goes to the fan-out, which sends the frames;
+    /// this task reads the client and queues its own messages (show, status, replies) there.
     async fn stream(
-        &mut self,
+        self,
         state: &AppState,
         id: u64,
         role: Role,
         access: Access,
         camera: Option<u64>,
     ) -> Result<(), String> {
-        let mut frames = state.hub.subscribe();
-        frames.mark_changed(); // Send the current frame at once, not only the next one.
+        use futures_util::StreamExt as _;
+        let format = self.format;
+        let message = |msg: &ServerMsg| match format {
+            Format::Binary => Message::Binary(msg.encode().into()),
+            Format::Json => Message::Text(msg.to_json().into()),
+        };
+        let (sink, mut incoming) = self.socket.split();
+        let (link, mut gone): (ClientLink, _) = state.fanout.join(id, sink, format).await?;
         let mut show = state.show.subscribe();
-        show.mark_changed(); // And the show as it is now.
+        show.mark_changed(); // The show as it is now.
         let mut status = tokio::time::interval(STATUS_EVERY);
         status.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-        let mut last_seq: Option<u64> = None;
-        let mut skipped = 0u64;
         let mut shutdown = state.shutdown.clone();
         // A camera's newest picture's age on arrival, for its figures on the dashboard.
         let mut picture_age_ms: Option<f32> = None;
         let mut last_pong: Option<Instant> = None;
         loop {
             tokio::select! {
-                _ = shutdown.changed() => {
-                    // Tell the page at once, so it starts reconnecting to the next bridge.
-                    let close = Message::Close(Some(CloseFrame {
-                        code: close_code::AWAY,
-                        reason: "the bridge is shutting down".into(),
-                    }));
-                    self.send(close).await.ok();
-                    return Ok(());
+                reason = &mut gone => {
+                    return Err(reason.unwrap_or_else(|_| "the bridge is shutting down".to_owned()));
                 }
+                // The fan-out says goodbye to every client.
+                _ = shutdown.changed() => return Ok(()),
                 changed = show.changed() => {
                     if changed.is_err() {
                         return Ok(());
                     }
                     let current = show.borrow_and_update().clone();
-                    let message = self.message(&ServerMsg::Show(Box::new(current.as_ref().clone())));
-                    self.send(message).await?;
+                    link.send(message(&ServerMsg::Show(Box::new(current.as_ref().clone())))).await?;
                 }
                 _ = status.tick(), if role == Role::Operator => {
-                    let message = self.message(&ServerMsg::Status(state.status()));
-                    self.send(message).await?;
+                    link.send(message(&ServerMsg::Status(state.status()))).await?;
                 }
-                changed = frames.changed() => {
-                    if changed.is_err() {
-                        return Ok(()); // The bridge is shutting down.
-                    }
-                    let Some(frame) = frames.borrow_and_update().clone() else { continue };
-                    if let Some(last) = last_seq {
-                        let gap = frame.seq.saturating_sub(last).saturating_sub(1);
-                        if gap > 0 {
-                            skipped += gap;
-                            state.hub.counters().frames_skipped.fetch_add(gap, Ordering::Relaxed);
-                            state.clients.update(id, None, skipped);
-                        }
-                    }
-                    last_seq = Some(frame.seq);
-                    let message = match self.format {
-                        Format::Binary => Message::Binary(frame.binary()),
-                        Format::Json => Message::Text(frame.json()),
-                    };
-                    self.send(message).await?;
-                }
-                incoming = self.socket.recv() => {
-                    let message = match incoming {
+                incoming = incoming.next() => {
+                    let received = match incoming {
                         None | Some(Err(_)) => return Ok(()),
                         Some(Ok(Message::Close(_))) => return Ok(()),
-                        Some(Ok(message)) => message,
+                        Some(Ok(received)) => received,
                     };
-                    match self.decode(message) {
+                    match decode(received) {
                         Some(Ok(ClientMsg::Stats(mut stats))) => {
                             // A camera's "newest frame age" is how old its newest picture was
                             // when it reached the bridge (the bridge's clock says; the page
@@ -532,18 +506,18 @@ impl Session {
                             if let Some(age_ms) = picture_age_ms {
                                 stats.newest_frame_age_ms = age_ms;
                             }
-                            state.clients.update(id, Some(stats), skipped);
+                            state.clients.update(id, Some(stats), link.skipped.load(Ordering::Relaxed));
                         }
                         // Bounded: about five answers a second; more pings are dropped.
                         Some(Ok(ClientMsg::Ping { sent_micros }))
                             if last_pong.is_none_or(|at| at.elapsed() >= PONG_EVERY) =>
                         {
                             last_pong = Some(Instant::now());
-                            let pong = self.message(&ServerMsg::Pong {
+                            let pong = message(&ServerMsg::Pong {
                                 sent_micros,
                                 bridge_micros: crate::unix_time_micros(),
                             });
-                            self.send(pong).await?;
+                            link.send(pong).await?;
                         }
                         Some(Ok(ClientMsg::Ping { .. })) => {}
                         Some(Ok(ClientMsg::Command { id: command_id, command })) => {
@@ -557,11 +531,11 @@ impl Session {
                             if let Err(err) = &result {
                                 tracing::info!("client {id}: command refused: {err}");
                             }
-                            let reply = self.message(&ServerMsg::Reply {
+                            let reply = message(&ServerMsg::Reply {
                                 id: command_id,
                                 result: result.map_err(|e| e.to_string()),
                             });
-                            self.send(reply).await?;
+                            link.send(reply).await?;
                         }
                         Some(Ok(ClientMsg::Hello(_))) => {
                             tracing::debug!("client {id} said Hello twice; ignored");

@@ -244,6 +244,77 @@ async fn serving(mut command: Command) -> anyhow::Result<(Child, u16)> {
     Ok((child, port))
 }
 
+/// The least any server can spend: one thread, each frame's WebSocket bytes made once, then one
+/// non-blocking write per client (a client whose socket is full skips that frame); nothing read,
+/// no tasks, no timers. Run as `--floor FILE` (the recorded frames, each after its u32 length),
+/// in a process of its own; prints `PORT n`.
+fn serve_floor(frames_file: &Path) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    use tokio_tungstenite::tungstenite::protocol::frame::Frame;
+    use tokio_tungstenite::tungstenite::protocol::frame::coding::{Data, OpCode};
+    let recorded = std::fs::read(frames_file)?;
+    let mut framed = Vec::new();
+    let mut rest = recorded.as_slice();
+    while let Some((len, tail)) = rest.split_first_chunk::<4>() {
+        let len = u32::from_le_bytes(*len) as usize;
+        anyhow::ensure!(tail.len() >= len, "a recorded frame is cut short");
+        let mut bytes = Vec::with_capacity(len + 10);
+        Frame::message(tail[..len].to_vec(), OpCode::Data(Data::Binary), true)
+            .format(&mut bytes)?;
+        framed.push(bytes);
+        rest = &tail[len..];
+    }
+    anyhow::ensure!(!framed.is_empty(), "no frames recorded");
+    let listener = std::net::TcpListener::bind("127.0.0.1:0")?;
+    println!("PORT {}", listener.local_addr()?.port());
+    let clients = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let accepted = clients.clone();
+    std::thread::Builder::new()
+        .name("floor accept".to_owned())
+        .spawn(move || {
+            for stream in listener.incoming().flatten() {
+                let Ok(mut ws) = tokio_tungstenite::tungstenite::accept(stream) else {
+                    continue;
+                };
+                ws.flush().ok();
+                let socket = ws.into_inner();
+                if socket.set_nonblocking(true).is_ok()
+                    && let Ok(mut list) = accepted.lock()
+                {
+                    list.push(socket);
+                }
+            }
+        })?;
+    let mut next = Instant::now();
+    for bytes in framed.iter().cycle() {
+        next += Duration::from_micros(33_333);
+        std::thread::sleep(next.saturating_duration_since(Instant::now()));
+        let Ok(mut list) = clients.lock() else {
+            anyhow::bail!("the accept thread panicked");
+        };
+        // A client that has gone, or took part of a frame (its stream is broken), is dropped.
+        list.retain_mut(|socket| match socket.write(bytes) {
+            Ok(n) => n == bytes.len(),
+            Err(err) => err.kind() == std::io::ErrorKind::WouldBlock,
+        });
+    }
+    Ok(())
+}
+
+/// Writes the recorded frames for [`serve_floor`].
+fn record_frames(
+    frames: &[tokio_tungstenite::tungstenite::Bytes],
+    file: &Path,
+) -> anyhow::Result<()> {
+    let mut out = Vec::new();
+    for frame in frames {
+        out.extend_from_slice(&u32::try_from(frame.len())?.to_le_bytes());
+        out.extend_from_slice(frame);
+    }
+    std::fs::write(file, out)?;
+    Ok(())
+}
+
 /// The bridge in a process of its own (this bench, run with `--serve`), so its CPU is its own;
 /// its port.
 async fn start_bridge() -> anyhow::Result<(Child, u16)> {
@@ -255,6 +326,11 @@ async fn start_bridge() -> anyhow::Result<(Child, u16)> {
 #[tokio::main]
 async fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if let [flag, file] = args.as_slice()
+        && flag == "--floor"
+    {
+        return serve_floor(Path::new(file));
+    }
     if args.first().is_some_and(|a| a == "--serve") {
         let bridge = spawn_crowd_bridge().await?;
         println!("PORT {}", bridge.local_addr().port());
@@ -295,7 +371,16 @@ async fn main() -> anyhow::Result<()> {
     drop(recorder);
     let frame_bytes = frames.iter().map(|f| f.len()).sum::<usize>() / frames.len();
 
-    let (relay, relay_port) = start_relay(&repo_root().join("target/bench-node")).await?;
+    let node_dir = repo_root().join("target/bench-node");
+    std::fs::create_dir_all(&node_dir)?;
+    let frames_file = node_dir.join("frames.bin");
+    record_frames(&frames, &frames_file)?;
+    let mut floor = Command::new(std::env::current_exe()?);
+    floor.arg("--floor").arg(&frames_file);
+    let (floor, floor_port) = serving(floor).await?;
+    let floor_pid = floor.id().ok_or_else(|| anyhow::anyhow!("no pid"))?;
+
+    let (relay, relay_port) = start_relay(&node_dir).await?;
     let relay_pid = relay.id().ok_or_else(|| anyhow::anyhow!("no pid"))?;
     let (mut feed, _) =
         tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{relay_port}/feed")).await?;
@@ -322,6 +407,19 @@ async fn main() -> anyhow::Result<()> {
         .chain([(stalled_at, true)]);
     let mut rows = Vec::new();
     for (n, stalled) in runs {
+        // The floor drops a client whose socket fills mid-frame: no stalled row for it.
+        if !stalled {
+            rows.push(
+                measure(
+                    "floor: one thread, write()",
+                    floor_pid,
+                    n,
+                    false,
+                    async |i, stall| client(floor_port, "/", i, false, stall).await,
+                )
+                .await?,
+            );
+        }
         rows.push(
             measure(
                 "Node ws relay (baseline)",
@@ -357,9 +455,14 @@ async fn main() -> anyhow::Result<()> {
         "RSS grew",
         "vs Node"
     );
-    for pair in rows.chunks(2) {
-        let baseline = pair[0].cpu_us_per_client_frame;
-        for f in pair {
+    for f in &rows {
+        let baseline = rows
+            .iter()
+            .find(|r| {
+                r.server.starts_with("Node") && (r.clients, r.stalled) == (f.clients, f.stalled)
+            })
+            .map_or(f64::NAN, |r| r.cpu_us_per_client_frame);
+        {
             let clients = if f.stalled {
                 format!("{}+stall", f.clients)
             } else {
@@ -380,6 +483,6 @@ async fn main() -> anyhow::Result<()> {
             );
         }
     }
-    drop((bridge, relay));
+    drop((bridge, relay, floor));
     Ok(())
 }
