@@ -161,14 +161,11 @@ mod tests {
 
     #[test]
     fn fields_of_every_width_read_back() {
+        // A fixed pattern's top `bits` bits, as a `bits`-bit number.
+        let sample = |bits: u32| 0xdead_beef_u32 >> (32 - bits);
         let mut writer = BitWriter::new(Vec::new());
         for bits in 1..=32u32 {
-            let value = 0xdead_beef_u32
-                & if bits == 32 {
-                    u32::MAX
-                } else {
-                    (1 << bits) - 1
-                };
+            let value = sample(bits);
             writer.put(value, bits);
             writer.signed(-(bits as i32) / 2, bits.max(2));
         }
@@ -178,13 +175,7 @@ mod tests {
         let bytes = writer.finish();
         let mut reader = BitReader::new(&bytes);
         for bits in 1..=32u32 {
-            let value = 0xdead_beef_u32
-                & if bits == 32 {
-                    u32::MAX
-                } else {
-                    (1 << bits) - 1
-                };
-            assert_eq!(reader.get(bits), Ok(value), "{bits} bits");
+            assert_eq!(reader.get(bits), Ok(sample(bits)), "{bits} bits");
             assert_eq!(reader.signed(bits.max(2)), Ok(-(bits as i32) / 2));
         }
         for value in [0, 1, 127, 128, 300, u64::from(u32::MAX), u64::MAX] {
