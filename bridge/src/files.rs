@@ -1,8 +1,9 @@
 //! The files the bridge serves: the pages of `www/` and the model library. Only regular files
 //! reached without a link are served. The pages' bundles go out precompressed (brotli or gzip,
 //! as `cargo xtask web` wrote them beside each file and the browser accepts) with validators
-//! (`ETag`, `Last-Modified`) and `Cache-Control: no-cache`, so a reload costs a 304 per file, not
-//! the 6 MB dashboard over the theatre's Wi-Fi.
+//! (`ETag`, `Last-Modified`). A bundle named after its content is cached for good (`immutable`);
+//! everything else is `no-cache`, so a reload costs a 304 for the page and the bundles' loaders
+//! and nothing for the bundles, not the dashboard over the theatre's Wi-Fi again.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -128,7 +129,10 @@ async fn with_validators(
     }
     let headers = response.headers_mut();
     headers.insert(header::VARY, HeaderValue::from_static("accept-encoding"));
-    headers.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    headers.insert(
+        header::CACHE_CONTROL,
+        HeaderValue::from_static(cache_control(relative)),
+    );
     let suffix = match headers
         .get(header::CONTENT_ENCODING)
         .map(HeaderValue::as_bytes)
@@ -162,10 +166,66 @@ async fn with_validators(
     response
 }
 
+/// How long a browser may keep a file without asking: a bundle named after its content
+/// (`pkg/operator-0123456789abcdef_bg.wasm`, as `cargo xtask web` writes them) for good, as its
+/// name changes with every byte; anything else only after asking (a 304 when unchanged).
+fn cache_control(relative: &str) -> &'static str {
+    let Some(file) = relative.strip_prefix("pkg/") else {
+        return "no-cache";
+    };
+    let stem = file
+        .strip_suffix("_bg.wasm")
+        .or_else(|| file.strip_suffix(".js"));
+    let hashed = stem
+        .and_then(|stem| stem.rsplit_once('-'))
+        .is_some_and(|(name, hash)| {
+            !name.is_empty()
+                && !name.contains('/')
+                && hash.len() == 16
+                && hash.bytes().all(|b| b.is_ascii_hexdigit())
+        });
+    if hashed {
+        "public, max-age=31536000, immutable"
+    } else {
+        "no-cache"
+    }
+}
+
 /// `"size-mtime"` of a file, both hexadecimal, the modification time in nanoseconds: a file
 /// rewritten with other bytes gets another tag.
 async fn entity_tag(file: &Path) -> Option<String> {
     let meta = tokio::fs::metadata(file).await.ok()?;
     let modified = meta.modified().ok()?.duration_since(UNIX_EPOCH).ok()?;
     Some(format!("\"{:x}-{:x}\"", meta.len(), modified.as_nanos()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::cache_control;
+
+    #[test]
+    fn only_bundles_named_after_their_content_are_kept_for_good() {
+        let forever = "public, max-age=31536000, immutable";
+        assert_eq!(
+            cache_control("pkg/operator-0123456789abcdef_bg.wasm"),
+            forever
+        );
+        assert_eq!(
+            cache_control("pkg/stage_webgl-fedcba9876543210.js"),
+            forever
+        );
+        for other in [
+            "pkg/operator.js",
+            "pkg/operator_bg.wasm",
+            "pkg/operator-0123456789abcde_bg.wasm",
+            "pkg/operator-0123456789abcdeg.js",
+            "pkg/-0123456789abcdef.js",
+            "pkg/sizes.json",
+            "stage-0123456789abcdef.js",
+            "style.css",
+            "operator",
+        ] {
+            assert_eq!(cache_control(other), "no-cache", "{other}");
+        }
+    }
 }

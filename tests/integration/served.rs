@@ -1,7 +1,8 @@
 //! The pages' files as the bridge serves them (issue 12): each bundle precompressed in the
 //! encoding the browser accepts (brotli, else gzip, else as it is), with an `ETag` that turns a
-//! revalidation into a 304 without the body; and what a first load and a reload of each page
-//! really transfer in headless Chromium.
+//! revalidation into a 304 without the body, kept for good under its content's name and loaded
+//! through a revalidated loader; and what a first load and a reload of each page really
+//! transfer in headless Chromium.
 
 use std::time::Duration;
 
@@ -61,13 +62,35 @@ async fn get(port: u16, path: &str, headers: &[(&str, &str)]) -> anyhow::Result<
     })
 }
 
+/// The file a bundle's loader (`pkg/{name}.js`) imports: the bundle under its content's name.
+fn hashed_module(name: &str) -> Option<String> {
+    let loader = std::fs::read_to_string(repo_root().join(format!("www/pkg/{name}.js"))).ok()?;
+    let start = loader.find("from './")? + "from './".len();
+    let end = start + loader[start..].find('\'')?;
+    Some(loader[start..end].to_owned())
+}
+
+/// A bundle's `.wasm` under its content's name, when a release build wrote its `.br`.
+fn precompressed_wasm(name: &str) -> Option<String> {
+    let module = hashed_module(name)?;
+    let wasm = format!("{}_bg.wasm", module.strip_suffix(".js")?);
+    repo_root()
+        .join(format!("www/pkg/{wasm}.br"))
+        .is_file()
+        .then_some(wasm)
+}
+
 #[tokio::test]
 async fn bundles_are_served_precompressed_and_revalidated_with_a_304() -> anyhow::Result<()> {
     if prerequisites()?.is_none() {
         return Ok(());
     }
     let pkg = repo_root().join("www/pkg");
-    if !pkg.join("operator_bg.wasm.br").is_file() {
+    let (Some(operator_wasm), Some(stage_wasm), Some(webgl_module)) = (
+        precompressed_wasm("operator"),
+        precompressed_wasm("stage_webgpu"),
+        hashed_module("stage_webgl"),
+    ) else {
         // A dev build of the bundles (`cargo xtask web --dev`) writes no compressed variants.
         anyhow::ensure!(
             std::env::var("KEHASTUS_REQUIRE_BROWSER").is_err(),
@@ -76,10 +99,18 @@ async fn bundles_are_served_precompressed_and_revalidated_with_a_304() -> anyhow
         );
         eprintln!("skipping: no precompressed bundles (a dev build)");
         return Ok(());
-    }
+    };
     let bridge = spawn_bridge().await?;
     let port = bridge.local_addr().port();
-    for file in ["operator_bg.wasm", "stage_webgpu_bg.wasm", "stage_webgl.js"] {
+    // The bundles are named after their content and kept for good; their loaders, which the
+    // pages import, are asked for again each time.
+    let forever = "public, max-age=31536000, immutable";
+    for (file, cache_control) in [
+        (operator_wasm.as_str(), forever),
+        (stage_wasm.as_str(), forever),
+        (webgl_module.as_str(), forever),
+        ("operator.js", "no-cache"),
+    ] {
         let path = format!("/pkg/{file}");
         let raw = std::fs::read(pkg.join(file))?;
         for (accepts, encoding, suffix) in [
@@ -100,7 +131,7 @@ async fn bundles_are_served_precompressed_and_revalidated_with_a_304() -> anyhow
                 "{path} ({accepts}): not the {suffix} file"
             );
             assert_eq!(reply.header("vary"), Some("accept-encoding"));
-            assert_eq!(reply.header("cache-control"), Some("no-cache"));
+            assert_eq!(reply.header("cache-control"), Some(cache_control), "{path}");
             let tag = reply
                 .header("etag")
                 .ok_or_else(|| anyhow::anyhow!("{path}: no ETag"))?
@@ -144,7 +175,7 @@ async fn a_reload_transfers_a_small_part_of_a_first_load() -> anyhow::Result<()>
     let Some(binary) = prerequisites()? else {
         return Ok(());
     };
-    if !repo_root().join("www/pkg/operator_bg.wasm.br").is_file() {
+    if precompressed_wasm("operator").is_none() {
         eprintln!("skipping: no precompressed bundles (a dev build)");
         return Ok(());
     }

@@ -1,5 +1,6 @@
 //! The web bundles: each a build of the `web` crate with one feature set, run through
-//! wasm-bindgen into `www/pkg/`.
+//! wasm-bindgen into `www/pkg/` under a name made from its content (`operator-<hash>.js` and
+//! `operator-<hash>_bg.wasm`), with a loader under the plain name (`operator.js`) for the pages.
 //!
 //! wasm-opt is not run: Debian's Binaryen 108 mis-writes the table export of wasm-bindgen's
 //! output (browsers refuse the module), and wasm-bindgen cannot read Binaryen's output of rustc's.
@@ -43,6 +44,8 @@ pub const GZIP_BUDGETS: [(&str, u64); 4] = [
 pub struct BundleSize {
     /// The bundle's name.
     pub name: &'static str,
+    /// Its `.wasm` in `www/pkg`, named after its content.
+    pub wasm_file: String,
     /// Bytes of the `.wasm`.
     pub raw_bytes: u64,
     /// Bytes of the `.wasm` after gzip -9, what a server would send.
@@ -88,20 +91,34 @@ pub fn build_all(
         let input = staging.join(format!("{name}.wasm"));
         std::fs::copy(&built, &input)
             .with_context(|| format!("copying {} to {}", built.display(), input.display()))?;
+        // The bundle goes out under a name made from its content, so browsers may keep it for
+        // good (`bridge::files`); `{name}.js`, which the pages import, is a two-line loader of
+        // it, revalidated on every load.
+        let hashed = format!("{name}-{:016x}", content_hash(&std::fs::read(&input)?));
+        remove_old_builds(&out_dir, name, &hashed)?;
         wasm_bindgen_cli_support::Bindgen::new()
             .input_path(&input)
             .web(true)?
             .typescript(false)
             // The library defaults to omitting it; the pages rely on it to find their .wasm.
             .omit_default_module_path(false)
-            .out_name(name)
+            .out_name(&hashed)
             .generate(&out_dir)
             .with_context(|| format!("wasm-bindgen on {name}"))?;
-        let output = out_dir.join(format!("{name}_bg.wasm"));
+        write_if_changed(
+            &out_dir.join(format!("{name}.js")),
+            &format!(
+                "// Written by `cargo xtask web`: the {name} bundle under its content's name.\n\
+                 export * from './{hashed}.js';\n\
+                 export {{ default }} from './{hashed}.js';\n"
+            ),
+        )?;
+        let output = out_dir.join(format!("{hashed}_bg.wasm"));
         let bytes =
             std::fs::read(&output).with_context(|| format!("reading {}", output.display()))?;
         sizes.push(BundleSize {
             name,
+            wasm_file: format!("{hashed}_bg.wasm"),
             raw_bytes: bytes.len() as u64,
             gzip_bytes: gzip_len(&bytes)?,
             brotli_bytes: None,
@@ -113,7 +130,7 @@ pub fn build_all(
     for size in &mut sizes {
         size.brotli_bytes = compressed
             .iter()
-            .find(|(file, _)| *file == format!("{}_bg.wasm", size.name))
+            .find(|(file, _)| *file == size.wasm_file)
             .map(|(_, bytes)| *bytes);
     }
     eprintln!("xtask: web bundles in {}:", out_dir.display());
@@ -219,6 +236,49 @@ fn precompress(dir: &Path, write: bool) -> anyhow::Result<Vec<(String, u64)>> {
         std::fs::remove_file(&record)?;
     }
     Ok(sizes)
+}
+
+/// A hash of `bytes` for a file name: the same bytes, the same name (with this toolchain).
+fn content_hash(bytes: &[u8]) -> u64 {
+    use std::hash::{Hash as _, Hasher as _};
+    let mut hasher = std::hash::DefaultHasher::new();
+    bytes.hash(&mut hasher);
+    hasher.finish()
+}
+
+/// Removes `name`'s bundles of other builds from `dir` (their `.br` and `.gz` go with them in
+/// [`precompress`]), and the unhashed files of the layout before hashed names.
+fn remove_old_builds(dir: &Path, name: &str, keep: &str) -> anyhow::Result<()> {
+    let prefix = format!("{name}-");
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        let file = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let Some(stem) = file
+            .strip_suffix("_bg.wasm")
+            .or_else(|| file.strip_suffix(".js"))
+        else {
+            continue;
+        };
+        let other_build = stem.strip_prefix(&prefix).is_some_and(|hash| {
+            stem != keep && hash.len() == 16 && hash.bytes().all(|b| b.is_ascii_hexdigit())
+        });
+        if other_build || file == format!("{name}_bg.wasm") {
+            std::fs::remove_file(&path)?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes `text` to `path` unless it already holds it (so its modification time, and with it
+/// the file's `ETag`, changes only with its content).
+fn write_if_changed(path: &Path, text: &str) -> anyhow::Result<()> {
+    if std::fs::read_to_string(path).is_ok_and(|old| old == text) {
+        return Ok(());
+    }
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
 fn gzip_len(bytes: &[u8]) -> anyhow::Result<u64> {
