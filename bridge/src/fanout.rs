@@ -23,7 +23,9 @@ use serde::Deserialize;
 use tokio::sync::{mpsc, oneshot, watch};
 
 use crate::clients::Clients;
-use crate::hub::Hub;
+use crate::hub::{EncodedFrame, Hub};
+use shared::ServerMsg;
+use shared::protocol::Message as _;
 
 /// A client that cannot take one write in this long is gone (its TCP buffers are full).
 pub const SEND_TIMEOUT: Duration = Duration::from_secs(10);
@@ -41,6 +43,24 @@ pub enum Format {
     Binary,
     /// The same messages as JSON text, full precision.
     Json,
+}
+
+impl Format {
+    /// `msg` as this client reads it.
+    pub fn message(self, msg: &ServerMsg) -> Message {
+        match self {
+            Self::Binary => Message::Binary(msg.encode().into()),
+            Self::Json => Message::Text(msg.to_json().into()),
+        }
+    }
+
+    /// A frame as this client reads it, from the hub's encodings (made once per frame).
+    fn frame(self, frame: &EncodedFrame) -> Message {
+        match self {
+            Self::Binary => Message::Binary(frame.binary()),
+            Self::Json => Message::Text(frame.json()),
+        }
+    }
 }
 
 /// The writer half of a client's socket.
@@ -289,7 +309,7 @@ async fn run(
                         // The current frame at once, not only the next one.
                         if let Some(frame) = hub.latest() {
                             client.last_seq = Some(frame.seq);
-                            let message = frame_message(&frame, format);
+                            let message = format.frame(&frame);
                             if let Err(reason) = client.offer(&message, &mut cx) {
                                 let_go(&mut client, reason);
                                 continue;
@@ -330,11 +350,13 @@ async fn run(
                     if client.gone.as_ref().is_none_or(oneshot::Sender::is_closed) {
                         return false;
                     }
-                    let message = match client.format {
-                        Format::Binary => binary
-                            .get_or_insert_with(|| Message::Binary(frame.binary())),
-                        Format::Json => json.get_or_insert_with(|| Message::Text(frame.json())),
-                    };
+                    // One message per form, shared by every client of that form.
+                    let format = client.format;
+                    let message = match format {
+                        Format::Binary => &mut binary,
+                        Format::Json => &mut json,
+                    }
+                    .get_or_insert_with(|| format.frame(&frame));
                     match deliver(client, message, frame.seq, now, &mut cx) {
                         Ok(None) => true,
                         Ok(Some(skipped)) => {
@@ -389,13 +411,6 @@ fn deliver(
         .map_or(0, |last| seq.saturating_sub(last).saturating_sub(1));
     client.last_seq = Some(seq);
     Ok((gap > 0).then_some(gap))
-}
-
-fn frame_message(frame: &crate::hub::EncodedFrame, format: Format) -> Message {
-    match format {
-        Format::Binary => Message::Binary(frame.binary()),
-        Format::Json => Message::Text(frame.json()),
-    }
 }
 
 /// Tells the session why its client is let go; dropping the client closes the writer half.

@@ -311,10 +311,7 @@ struct Session {
 
 impl Session {
     fn message(&self, msg: &ServerMsg) -> Message {
-        match self.format {
-            Format::Binary => Message::Binary(msg.encode().into()),
-            Format::Json => Message::Text(msg.to_json().into()),
-        }
+        self.format.message(msg)
     }
 
     async fn send(&mut self, message: Message) -> Result<(), String> {
@@ -461,10 +458,7 @@ impl Session {
     ) -> Result<(), String> {
         use futures_util::StreamExt as _;
         let format = self.format;
-        let message = |msg: &ServerMsg| match format {
-            Format::Binary => Message::Binary(msg.encode().into()),
-            Format::Json => Message::Text(msg.to_json().into()),
-        };
+        let message = |msg: &ServerMsg| format.message(msg);
         let (sink, mut incoming) = self.socket.split();
         let (link, mut gone): (ClientLink, _) = state.fanout.join(id, sink, format).await?;
         let mut show = state.show.subscribe();
