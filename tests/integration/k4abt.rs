@@ -310,6 +310,7 @@ async fn wait_for_retry(addr: SocketAddr) -> anyhow::Result<String> {
 /// retrying and back, and the bridge's memory stays flat.
 #[tokio::test]
 async fn a_sensor_that_fails_every_other_second_stops_no_one() -> anyhow::Result<()> {
+    let _memory = integration_tests::PROCESS_MEMORY.lock().await;
     let dir = temp_dir("k4abt-flaky");
     let control = build_double(&dir, 11, "libk4abt.so.1.1")?;
     let bridge = k4abt_bridge(&dir, ProcessingMode::Cpu).await?;

@@ -215,6 +215,7 @@ fn render_posed(
 
 #[tokio::test]
 async fn the_posed_default_avatar_renders_as_the_reference() -> anyhow::Result<()> {
+    let _memory = integration_tests::PROCESS_MEMORY.lock().await;
     let Some((device, queue, adapter)) = lavapipe().await? else {
         return Ok(());
     };
@@ -292,6 +293,7 @@ async fn the_posed_default_avatar_renders_as_the_reference() -> anyhow::Result<(
 /// and in the Kinect's lasso (two fingers out). Screenshots in `target/test-output/`.
 #[tokio::test]
 async fn a_closed_hand_makes_a_fist() -> anyhow::Result<()> {
+    let _memory = integration_tests::PROCESS_MEMORY.lock().await;
     let model = AvatarModel::load(&mannequin_glb([0.5; 3]), &|_| None)?;
     // The raised right forearm's hand is at about (-0.46, 1.7..1.9, -2) in this pose.
     let close_up = StageCamera {
@@ -360,6 +362,7 @@ async fn a_closed_hand_makes_a_fist() -> anyhow::Result<()> {
 /// model drawn flat: the texture path (decode, upload, UVs, sampling) works on the GPU.
 #[tokio::test]
 async fn a_textured_model_is_drawn_with_its_texture() -> anyhow::Result<()> {
+    let _memory = integration_tests::PROCESS_MEMORY.lock().await;
     let path = repo_root().join("../shared/data/avatars/CesiumMan/CesiumMan.glb");
     if !path.is_file() {
         eprintln!("skipping: {} is not there", path.display());

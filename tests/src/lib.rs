@@ -20,6 +20,11 @@ use tokio_tungstenite::{MaybeTlsStream, WebSocketStream};
 /// A WebSocket client connection.
 pub type Ws = WebSocketStream<MaybeTlsStream<TcpStream>>;
 
+/// Held by a test that measures this process's resident memory and by one that makes a lot of
+/// it (a lavapipe device, whose driver keeps tens of MiB): in the one test binary the two must
+/// not overlap, or the first sees the second's memory as its own growth.
+pub static PROCESS_MEMORY: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
 /// The checkout's root folder.
 pub fn repo_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
