@@ -17,7 +17,11 @@ pub(crate) fn prerequisites() -> anyhow::Result<Option<std::path::PathBuf>> {
     let pkg = repo_root().join("www/pkg");
     let missing = match find_chromium() {
         None => Some("Chromium is not installed (apt-get install chromium)".to_owned()),
-        Some(_) if !pkg.join("stage_webgl.js").is_file() || !pkg.join("operator.js").is_file() => {
+        Some(_)
+            if ["stage_webgpu", "stage_webgl", "operator", "operator_compat"]
+                .iter()
+                .any(|bundle| !pkg.join(format!("{bundle}.js")).is_file()) =>
+        {
             Some(format!(
                 "{} has no bundles (cargo xtask web)",
                 pkg.display()
@@ -242,8 +246,16 @@ async fn check_stage_with(
     }))
 }
 
-async fn check_operator(chromium: &mut Chromium, base: &str) -> anyhow::Result<Value> {
-    chromium.navigate(&format!("{base}/operator")).await?;
+/// The dashboard at `{base}/operator{query}`, which must load `bundle`.
+async fn check_operator(
+    chromium: &mut Chromium,
+    base: &str,
+    query: &str,
+    bundle: &str,
+) -> anyhow::Result<Value> {
+    chromium
+        .navigate(&format!("{base}/operator{query}"))
+        .await?;
     // The slots are known once a frame has arrived, not when the socket opened: six "Not
     // Tracking" is what a dashboard shows before it has heard of anyone (issue 16).
     let ready = "window.kehastusOperator && kehastusOperator.status === 'connected' \
@@ -259,6 +271,7 @@ async fn check_operator(chromium: &mut Chromium, base: &str) -> anyhow::Result<V
         })?;
     let slots = slots.as_str().unwrap_or_default().to_owned();
     assert_eq!(slots.split(',').count(), 6, "{slots}");
+    assert_eq!(chromium.eval("kehastusOperatorBundle").await?, bundle);
     // Who is where depends on the moment in the demo's loop: at least two are on stage, but one
     // may be hidden behind another for a moment (held, not Tracking). Wait for two to be seen.
     let slots = chromium
@@ -281,7 +294,7 @@ async fn check_operator(chromium: &mut Chromium, base: &str) -> anyhow::Result<V
         .wait_for_growth("kehastusOperator.repaints", 3.0, Duration::from_secs(10))
         .await?;
     let shot = decode(&chromium.screenshot().await?)?;
-    shot.save(test_output_dir().join("operator.png"))?;
+    shot.save(test_output_dir().join(format!("{bundle}.png")))?;
     // egui draws into a canvas: the seed's green and red must be on screen.
     let green = count(&shot, |p| {
         let [r, g, b, _] = p.0;
@@ -294,6 +307,7 @@ async fn check_operator(chromium: &mut Chromium, base: &str) -> anyhow::Result<V
     assert!(green > 200, "only {green} Tracking-green pixels");
     assert!(red > 200, "only {red} Not-Tracking-red pixels");
     Ok(json!({
+        "bundle": bundle,
         "slots": slots,
         "frames_received_per_s": operator_rate,
         "green_pixels": green,
@@ -372,7 +386,10 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
         View::Skeleton,
     )
     .await?;
-    let operator = check_operator(&mut chromium, &base).await?;
+    // The build without wasm SIMD (for browsers that lack it) works as the one with it.
+    let operator_compat =
+        check_operator(&mut chromium, &base, "?bundle=compat", "operator_compat").await?;
+    let operator = check_operator(&mut chromium, &base, "", "operator").await?;
 
     // The bridge restarts under the open dashboard: it notices and comes back by itself.
     let addr = bridge.local_addr();
@@ -419,7 +436,8 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
         )
         .await?;
 
-    let figures = json!({"stage": [webgpu, webgl, skeleton], "operator": operator});
+    let figures =
+        json!({"stage": [webgpu, webgl, skeleton], "operator": [operator, operator_compat]});
     let path = test_output_dir().join("browser-figures.json");
     std::fs::write(&path, serde_json::to_string_pretty(&figures)?)?;
     println!("browser figures: {figures}");

@@ -28,12 +28,15 @@ pub(crate) async fn layout(
         frames_per_s: 30.0,
         ..OperatorView::default()
     };
-    let mut harness = Harness::builder().with_size(size).build_ui_state(
-        |ui, (view, panel): &mut (OperatorView, Panel)| {
-            dashboard_ui(ui, view, panel);
-        },
-        (view, Panel::Slots),
-    );
+    let mut harness = Harness::builder()
+        .with_size(size)
+        .with_context_setup(|ctx| ctx.set_fonts(web::operator::fonts::definitions()))
+        .build_ui_state(
+            |ui, (view, panel): &mut (OperatorView, Panel)| {
+                dashboard_ui(ui, view, panel);
+            },
+            (view, Panel::Slots),
+        );
     harness.run();
     Ok(harness)
 }

@@ -183,12 +183,15 @@ fn harness_of(
     size: egui::Vec2,
     panel: Panel,
 ) -> Harness<'static, (OperatorView, Panel)> {
-    let mut harness = Harness::builder().with_size(size).build_ui_state(
-        |ui, (view, panel): &mut (OperatorView, Panel)| {
-            dashboard_ui(ui, view, panel);
-        },
-        (view, panel),
-    );
+    let mut harness = Harness::builder()
+        .with_size(size)
+        .with_context_setup(|ctx| ctx.set_fonts(web::operator::fonts::definitions()))
+        .build_ui_state(
+            |ui, (view, panel): &mut (OperatorView, Panel)| {
+                dashboard_ui(ui, view, panel);
+            },
+            (view, panel),
+        );
     harness.run();
     harness
 }
@@ -284,6 +287,7 @@ fn every_panel_fits_every_operator_device() {
 #[test]
 fn a_word_broken_across_lines_is_caught() {
     let harness = Harness::builder()
+        .with_context_setup(|ctx| ctx.set_fonts(web::operator::fonts::definitions()))
         .with_size(egui::vec2(400.0, 200.0))
         .build_ui(|ui| {
             ui.allocate_ui(egui::vec2(30.0, 100.0), |ui| ui.label("Model"));

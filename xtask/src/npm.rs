@@ -1,17 +1,18 @@
-//! The JavaScript packages the pages serve (`www/package.json`, pinned by
-//! `www/package-lock.json`): installed into `www/node_modules` from the npm registry by
-//! `npm ci`, again only when the lock file changed. Nothing is fetched at run time.
+//! npm packages, each folder's pinned by its `package-lock.json` and installed into its
+//! `node_modules` from the npm registry by `npm ci`, again only when the lock file changed:
+//! what the pages serve (`www`: BlazePose) and the build's tools (`xtask/tools`: Binaryen's
+//! wasm-opt). Nothing is fetched at run time.
 
 use std::path::Path;
 use std::process::Command;
 
 use crate::{run_command, system};
 
-/// Installs `www`'s packages if they are missing or older than the lock file.
-pub fn ensure_packages(root: &Path) -> anyhow::Result<()> {
-    let www = root.join("www");
-    let lock = www.join("package-lock.json");
-    let installed = www.join("node_modules").join(".package-lock.json");
+/// Installs the packages of `dir` (a folder with a `package.json` and its lock file) if they
+/// are missing or older than the lock file.
+pub fn ensure_packages(dir: &Path) -> anyhow::Result<()> {
+    let lock = dir.join("package-lock.json");
+    let installed = dir.join("node_modules").join(".package-lock.json");
     let modified = |path: &Path| std::fs::metadata(path).and_then(|m| m.modified()).ok();
     let current = match (modified(&lock), modified(&installed)) {
         (Some(lock), Some(installed)) => installed >= lock,
@@ -28,7 +29,7 @@ pub fn ensure_packages(root: &Path) -> anyhow::Result<()> {
     if !has_npm {
         system::apt_install(&["nodejs", "npm"])?;
     }
-    run_command(Command::new("npm").current_dir(&www).args([
+    run_command(Command::new("npm").current_dir(dir).args([
         "ci",
         "--no-audit",
         "--no-fund",

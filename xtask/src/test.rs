@@ -30,7 +30,10 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
         "-D",
         "warnings",
     ]))?;
-    let all_web_features = web::BUNDLES.map(|(_, features)| features).join(",");
+    let mut all_web_features: Vec<&str> = web::BUNDLES.iter().map(|b| b.features).collect();
+    all_web_features.sort_unstable();
+    all_web_features.dedup();
+    let all_web_features = all_web_features.join(",");
     let lint = if wasm.has_clippy() { "clippy" } else { "check" };
     let mut wasm_lint = wasm.cargo(lint);
     wasm_lint

@@ -2,11 +2,15 @@
 //! wasm-bindgen into `www/pkg/` under a name made from its content (`operator-<hash>.js` and
 //! `operator-<hash>_bg.wasm`), with a loader under the plain name (`operator.js`) for the pages.
 //!
-//! wasm-opt is not run: Debian's Binaryen 108 mis-writes the table export of wasm-bindgen's
-//! output (browsers refuse the module), and wasm-bindgen cannot read Binaryen's output of rustc's.
+//! Release builds then go through Binaryen's `wasm-opt` (the npm package, pinned in
+//! `xtask/tools`: Debian's Binaryen 108 mis-writes the table export of wasm-bindgen's output),
+//! and the bundles for browsers that have wasm SIMD are built with it: egui's glyph rasterizer
+//! (vello_cpu, on fearless_simd) emulates every vector lane by lane without it, a third of the
+//! dashboard's code.
 
 use std::io::Write as _;
 use std::path::Path;
+use std::process::Command;
 
 use anyhow::Context as _;
 
@@ -17,33 +21,103 @@ use crate::toolchain::Toolchain;
 pub enum Profile {
     /// Fast to build, large and slow.
     Dev,
-    /// `web-release`: small and fast, what a show runs.
+    /// `web-release`, then wasm-opt: small and fast, what a show runs.
     Release,
 }
 
-/// A bundle: its file name in `www/pkg` and the features it is built with.
-pub const BUNDLES: [(&str, &str); 4] = [
-    ("stage_webgpu", "stage-webgpu"),
-    ("stage_webgl", "stage-webgl"),
-    ("operator", "operator"),
-    ("camera", "camera"),
+/// A bundle: its file name in `www/pkg`, the features it is built with, and what a release
+/// build of it may weigh (over budget fails `cargo xtask web`, and so `cargo xtask test`).
+#[derive(Clone, Copy, Debug)]
+pub struct Bundle {
+    /// Its name in `www/pkg` (`{name}.js`, the loader the pages import).
+    pub name: &'static str,
+    /// The `web` crate's features.
+    pub features: &'static str,
+    /// Built with wasm SIMD (`+simd128`, in every browser since 2023: Chrome 91, Firefox 89,
+    /// Safari 16.4); each page loads a bundle without it where the browser lacks it.
+    pub simd: bool,
+    /// Run through wasm-opt in a release build (minutes for a large bundle without SIMD).
+    pub optimize: bool,
+    /// Most bytes of the `.wasm` after gzip -9.
+    pub gzip_budget: u64,
+    /// Most bytes of its `.br`, as served.
+    pub brotli_budget: Option<u64>,
+    /// Most bytes of the `.wasm` itself (what the browser compiles).
+    pub raw_budget: Option<u64>,
+}
+
+/// Every bundle the pages load.
+pub const BUNDLES: [Bundle; 5] = [
+    // Every browser with WebGPU has wasm SIMD.
+    Bundle {
+        name: "stage_webgpu",
+        features: "stage-webgpu",
+        simd: true,
+        optimize: true,
+        gzip_budget: 400_000,
+        brotli_budget: None,
+        raw_budget: Some(1_200_000),
+    },
+    // The stage for everything else: as old a browser as WebGL2 allows.
+    Bundle {
+        name: "stage_webgl",
+        features: "stage-webgl",
+        simd: false,
+        optimize: true,
+        gzip_budget: 1_300_000,
+        brotli_budget: None,
+        raw_budget: None,
+    },
+    // The dashboard, on a tablet over the theatre's Wi-Fi.
+    Bundle {
+        name: "operator",
+        features: "operator",
+        simd: true,
+        optimize: true,
+        gzip_budget: 1_400_000,
+        brotli_budget: Some(1_000_000),
+        raw_budget: None,
+    },
+    // The dashboard for a browser without wasm SIMD (an iPad that stopped at iOS 15): not
+    // optimized, as wasm-opt takes five minutes on it for 8 % less with brotli.
+    Bundle {
+        name: "operator_compat",
+        features: "operator",
+        simd: false,
+        optimize: false,
+        gzip_budget: 2_000_000,
+        brotli_budget: None,
+        raw_budget: None,
+    },
+    // The link and the checks only; BlazePose is @mediapipe/pose's (about 10 MB, cached).
+    Bundle {
+        name: "camera",
+        features: "camera",
+        simd: false,
+        optimize: true,
+        gzip_budget: 150_000,
+        brotli_budget: None,
+        raw_budget: None,
+    },
 ];
 
-/// Gzipped size budgets of the release bundles, bytes: what a projector PC or a tablet loads
-/// cold. A release build over budget fails (`cargo xtask web`, and so `cargo xtask test`).
-pub const GZIP_BUDGETS: [(&str, u64); 4] = [
-    ("stage_webgpu", 400_000),
-    ("stage_webgl", 1_300_000),
-    ("operator", 2_000_000),
-    // The link and the checks only; BlazePose is @mediapipe/pose's (about 10 MB, cached).
-    ("camera", 150_000),
+/// What wasm-opt is asked for: the smallest code, with the features rustc's wasm32 target
+/// uses (named, so that it introduces no others: a bundle for older browsers stays runnable).
+const WASM_OPT_ARGS: [&str; 7] = [
+    "-Oz",
+    "--enable-bulk-memory",
+    "--enable-mutable-globals",
+    "--enable-nontrapping-float-to-int",
+    "--enable-sign-ext",
+    "--enable-reference-types",
+    "--enable-multivalue",
 ];
 
 /// The size of one built bundle.
 #[derive(Clone, Debug)]
 pub struct BundleSize {
-    /// The bundle's name.
-    pub name: &'static str,
+    /// The bundle.
+    pub bundle: Bundle,
     /// Its `.wasm` in `www/pkg`, named after its content.
     pub wasm_file: String,
     /// Bytes of the `.wasm`.
@@ -65,23 +139,35 @@ pub fn build_all(
         Profile::Release => ("web-release", "web-release"),
     };
     // The camera page serves BlazePose from www/node_modules.
-    crate::npm::ensure_packages(root)?;
+    crate::npm::ensure_packages(&root.join("www"))?;
+    let wasm_opt = match profile {
+        Profile::Release => Some(WasmOpt::install(root)?),
+        Profile::Dev => None,
+    };
     let out_dir = root.join("www").join("pkg");
     let staging = root.join("target").join("wasm-bundles");
     std::fs::create_dir_all(&out_dir)?;
     std::fs::create_dir_all(&staging)?;
     let mut sizes = Vec::new();
-    for (name, features) in BUNDLES {
+    for bundle in &BUNDLES {
+        let name = bundle.name;
         let mut cargo = wasm.cargo("build");
         cargo.current_dir(root).args([
             "--package",
             "web",
             "--lib",
             "--features",
-            features,
+            bundle.features,
             "--profile",
             profile_name,
         ]);
+        // Cargo keeps both builds of each dependency, so switching costs a link, not a build.
+        if bundle.simd {
+            cargo.env(
+                "CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUSTFLAGS",
+                "-Ctarget-feature=+simd128",
+            );
+        }
         crate::run_command(&mut cargo)?;
         let built = root
             .join("target/wasm32-unknown-unknown")
@@ -91,20 +177,42 @@ pub fn build_all(
         let input = staging.join(format!("{name}.wasm"));
         std::fs::copy(&built, &input)
             .with_context(|| format!("copying {} to {}", built.display(), input.display()))?;
-        // The bundle goes out under a name made from its content, so browsers may keep it for
-        // good (`bridge::files`); `{name}.js`, which the pages import, is a two-line loader of
-        // it, revalidated on every load.
-        let hashed = format!("{name}-{:016x}", content_hash(&std::fs::read(&input)?));
+        // The bundle goes out under a name made from its content and from how it was
+        // optimized, so browsers may keep it for good (`bridge::files`); `{name}.js`, which the
+        // pages import, is a two-line loader of it, revalidated on every load.
+        let wasm_opt = wasm_opt.as_ref().filter(|_| bundle.optimize);
+        let recipe = wasm_opt.map(|w| w.recipe(bundle)).unwrap_or_default();
+        let hashed = format!(
+            "{name}-{:016x}",
+            content_hash(&[std::fs::read(&input)?.as_slice(), recipe.as_bytes()])
+        );
+        let (output, glue) = (
+            out_dir.join(format!("{hashed}_bg.wasm")),
+            out_dir.join(format!("{hashed}.js")),
+        );
         remove_old_builds(&out_dir, name, &hashed)?;
-        wasm_bindgen_cli_support::Bindgen::new()
-            .input_path(&input)
-            .web(true)?
-            .typescript(false)
-            // The library defaults to omitting it; the pages rely on it to find their .wasm.
-            .omit_default_module_path(false)
-            .out_name(&hashed)
-            .generate(&out_dir)
-            .with_context(|| format!("wasm-bindgen on {name}"))?;
+        // A build that changed nothing keeps its optimized bundle (wasm-opt takes minutes).
+        // Both files are made in the staging folder and moved in when done, the `.wasm` last,
+        // so an interrupted build is made again, never served half optimized.
+        if !(output.is_file() && glue.is_file()) {
+            let made = staging.join("bindgen");
+            std::fs::create_dir_all(&made)?;
+            wasm_bindgen_cli_support::Bindgen::new()
+                .input_path(&input)
+                .web(true)?
+                .typescript(false)
+                // The library defaults to omitting it; the pages rely on it to find their .wasm.
+                .omit_default_module_path(false)
+                .out_name(&hashed)
+                .generate(&made)
+                .with_context(|| format!("wasm-bindgen on {name}"))?;
+            let made_wasm = made.join(format!("{hashed}_bg.wasm"));
+            if let Some(wasm_opt) = wasm_opt {
+                wasm_opt.optimize(bundle, &made_wasm)?;
+            }
+            std::fs::rename(made.join(format!("{hashed}.js")), &glue)?;
+            std::fs::rename(&made_wasm, &output)?;
+        }
         write_if_changed(
             &out_dir.join(format!("{name}.js")),
             &format!(
@@ -113,11 +221,10 @@ pub fn build_all(
                  export {{ default }} from './{hashed}.js';\n"
             ),
         )?;
-        let output = out_dir.join(format!("{hashed}_bg.wasm"));
         let bytes =
             std::fs::read(&output).with_context(|| format!("reading {}", output.display()))?;
         sizes.push(BundleSize {
-            name,
+            bundle: *bundle,
             wasm_file: format!("{hashed}_bg.wasm"),
             raw_bytes: bytes.len() as u64,
             gzip_bytes: gzip_len(&bytes)?,
@@ -136,8 +243,8 @@ pub fn build_all(
     eprintln!("xtask: web bundles in {}:", out_dir.display());
     for size in &sizes {
         eprintln!(
-            "  {:<14} {:>9} bytes raw, {:>9} bytes gzip, {:>9} bytes brotli",
-            size.name,
+            "  {:<16} {:>9} bytes raw, {:>9} bytes gzip, {:>9} bytes brotli",
+            size.bundle.name,
             size.raw_bytes,
             size.gzip_bytes,
             size.brotli_bytes.map_or("-".to_owned(), |b| b.to_string())
@@ -148,7 +255,7 @@ pub fn build_all(
         .map(|s| {
             format!(
                 "  {{\"bundle\": \"{}\", \"raw_bytes\": {}, \"gzip_bytes\": {}, \"brotli_bytes\": {}}}",
-                s.name,
+                s.bundle.name,
                 s.raw_bytes,
                 s.gzip_bytes,
                 s.brotli_bytes.map_or("null".to_owned(), |b| b.to_string())
@@ -161,19 +268,89 @@ pub fn build_all(
     )?;
     if profile == Profile::Release {
         for size in &sizes {
-            let Some((_, budget)) = GZIP_BUDGETS.iter().find(|(name, _)| *name == size.name) else {
-                continue;
-            };
-            anyhow::ensure!(
-                size.gzip_bytes <= *budget,
-                "{} is {} bytes gzipped, over its budget of {budget}",
-                size.name,
-                size.gzip_bytes
-            );
+            size.check_budget()?;
         }
         eprintln!("xtask: every bundle is within its size budget");
     }
     Ok(sizes)
+}
+
+impl BundleSize {
+    /// Fails when the bundle weighs more than its budget allows.
+    fn check_budget(&self) -> anyhow::Result<()> {
+        let Bundle { name, .. } = self.bundle;
+        let over = |what: &str, bytes: Option<u64>, budget: Option<u64>| match (bytes, budget) {
+            (Some(bytes), Some(budget)) if bytes > budget => Err(anyhow::anyhow!(
+                "{name} is {bytes} bytes {what}, over its budget of {budget}"
+            )),
+            (None, Some(_)) => Err(anyhow::anyhow!("{name} has no {what} file to measure")),
+            _ => Ok(()),
+        };
+        over(
+            "gzipped",
+            Some(self.gzip_bytes),
+            Some(self.bundle.gzip_budget),
+        )?;
+        over("with brotli", self.brotli_bytes, self.bundle.brotli_budget)?;
+        over("raw", Some(self.raw_bytes), self.bundle.raw_budget)
+    }
+}
+
+/// Binaryen's wasm-opt from the npm package pinned in `xtask/tools` (a Node.js program).
+struct WasmOpt {
+    program: std::path::PathBuf,
+    version: String,
+}
+
+impl WasmOpt {
+    /// Installs the pinned package if needed and asks it its version.
+    fn install(root: &Path) -> anyhow::Result<Self> {
+        let tools = root.join("xtask").join("tools");
+        crate::npm::ensure_packages(&tools)?;
+        let program = tools.join("node_modules/binaryen/bin/wasm-opt");
+        let output = Command::new("node")
+            .arg(&program)
+            .arg("--version")
+            .output()
+            .with_context(|| format!("running {}", program.display()))?;
+        anyhow::ensure!(
+            output.status.success(),
+            "{} --version failed: {}",
+            program.display(),
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let version = String::from_utf8_lossy(&output.stdout).trim().to_owned();
+        Ok(Self { program, version })
+    }
+
+    /// Its arguments for `bundle`.
+    fn args(bundle: &Bundle) -> Vec<&'static str> {
+        let mut args = WASM_OPT_ARGS.to_vec();
+        if bundle.simd {
+            args.push("--enable-simd");
+        }
+        args
+    }
+
+    /// What it does to `bundle`, for the bundle's name.
+    fn recipe(&self, bundle: &Bundle) -> String {
+        format!("{} {}", self.version, Self::args(bundle).join(" "))
+    }
+
+    /// Optimizes `wasm`, a build of `bundle`, in place.
+    fn optimize(&self, bundle: &Bundle, wasm: &Path) -> anyhow::Result<()> {
+        let optimized = wasm.with_extension("opt.wasm");
+        crate::run_command(
+            Command::new("node")
+                .arg(&self.program)
+                .args(Self::args(bundle))
+                .arg(wasm)
+                .arg("-o")
+                .arg(&optimized),
+        )?;
+        std::fs::rename(&optimized, wasm)
+            .with_context(|| format!("replacing {} with its optimized build", wasm.display()))
+    }
 }
 
 /// The file in `www/pkg` that says which bytes the `.br` and `.gz` beside each file were made
@@ -238,11 +415,11 @@ fn precompress(dir: &Path, write: bool) -> anyhow::Result<Vec<(String, u64)>> {
     Ok(sizes)
 }
 
-/// A hash of `bytes` for a file name: the same bytes, the same name (with this toolchain).
-fn content_hash(bytes: &[u8]) -> u64 {
+/// A hash of `parts` for a file name: the same bytes, the same name (with this toolchain).
+fn content_hash(parts: &[&[u8]]) -> u64 {
     use std::hash::{Hash as _, Hasher as _};
     let mut hasher = std::hash::DefaultHasher::new();
-    bytes.hash(&mut hasher);
+    parts.hash(&mut hasher);
     hasher.finish()
 }
 

@@ -4,6 +4,7 @@
 //! Tablet first: big text and touch targets, and a layout that works at 1024×768 in portrait
 //! and landscape. Without the operator token every control is shown but disabled.
 
+pub mod fonts;
 mod settings;
 mod slots;
 mod source;
@@ -294,19 +295,22 @@ pub(crate) mod test_support {
         panel: Panel,
         size: egui::Vec2,
     ) -> Harness<'static, Dashboard> {
-        Harness::builder().with_size(size).build_ui_state(
-            |ui, state: &mut Dashboard| {
-                let mut panel = state.panel;
-                let actions = operator_ui(ui, &state.view, &mut panel);
-                state.panel = panel;
-                state.actions.extend(actions);
-            },
-            Dashboard {
-                view,
-                panel,
-                actions: Vec::new(),
-            },
-        )
+        Harness::builder()
+            .with_size(size)
+            .with_context_setup(|ctx| ctx.set_fonts(fonts::definitions()))
+            .build_ui_state(
+                |ui, state: &mut Dashboard| {
+                    let mut panel = state.panel;
+                    let actions = operator_ui(ui, &state.view, &mut panel);
+                    state.panel = panel;
+                    state.actions.extend(actions);
+                },
+                Dashboard {
+                    view,
+                    panel,
+                    actions: Vec::new(),
+                },
+            )
     }
 
     /// The bridge's status for a demo run with nobody else connected and nothing measured.
