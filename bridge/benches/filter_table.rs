@@ -6,7 +6,7 @@
 //!
 //! Run: `cargo bench -p bridge --bench filter_table`.
 
-use bridge::filter::eval::{Figures, evaluate_recording, evaluate_seeds};
+use bridge::eval::filters::{Figures, evaluate_recording, evaluate_seeds};
 use shared::JointId;
 use shared::filter::{FilterSettings, PositionFilterKind};
 

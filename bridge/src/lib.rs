@@ -8,6 +8,7 @@ pub mod calibrate;
 pub mod clients;
 pub mod config;
 pub mod door;
+pub mod eval;
 pub mod fanout;
 pub mod files;
 pub mod filter;

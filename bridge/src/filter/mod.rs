@@ -2,7 +2,6 @@
 //! smoothing for Inferred joints, and a reset whenever a slot changes performer. Pure: time comes
 //! from the sensor's timestamps.
 
-pub mod eval;
 pub mod holt;
 pub mod meter;
 pub mod moving_average;

@@ -7,8 +7,6 @@
 //! slot's performer vanished, with the same body proportions, gets that slot back. The operator
 //! can pin an id to a slot and swap two slots. Pure: time comes from the sensor's clock.
 
-pub mod eval;
-
 use std::collections::BTreeMap;
 
 use glam::Vec3;

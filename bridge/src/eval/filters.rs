@@ -6,7 +6,7 @@ use glam::Vec3;
 use shared::TrackingState;
 use shared::filter::FilterSettings;
 
-use super::JointFilter;
+use crate::filter::JointFilter;
 
 /// Frame period of the synthetic signal (the Kinect v2's 30 Hz).
 pub const DT_S: f32 = 1.0 / 30.0;

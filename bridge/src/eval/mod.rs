@@ -1,0 +1,7 @@
+//! Evaluation: the pipeline run over recordings and scenarios and scored, for the figures in
+//! docs/BENCHMARKS.md and the thresholds of the tests. Nothing the pipeline runs imports these
+//! modules; they import the pipeline.
+
+pub mod filters;
+pub mod identity;
+pub mod pose_fidelity;
