@@ -299,7 +299,9 @@ mod tests {
             set(hip, Vec3::new(side * 0.09, 0.96, 0.0));
             set(kn, Vec3::new(side * 0.09, 0.52, 0.0));
             set(an, Vec3::new(side * 0.09, 0.10, 0.0));
-            set(ft, Vec3::new(side * 0.09, 0.10, 0.13));
+            // The foot at rest: its ball lower than the ankle.
+            let foot = HumanoidBone::LeftFoot.rest_direction();
+            set(ft, Vec3::new(side * 0.09, 0.10, 0.0) + 0.13 * foot);
         }
         joints
     }

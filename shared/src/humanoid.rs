@@ -141,7 +141,10 @@ impl HumanoidBone {
         }
     }
 
-    /// The bone's direction in the T-pose facing +Z (the model's left is +X).
+    /// The bone's direction in the T-pose facing +Z (the model's left is +X). A foot points
+    /// from the ankle to the ball of the foot, [`FOOT_PITCH_DEG`] below the horizontal: so a
+    /// performer standing as usual has feet at rest, which is how a VRM or Unity rig's feet
+    /// stand in their rest pose (flat, not toes into the floor).
     pub fn rest_direction(self) -> Vec3 {
         use HumanoidBone::*;
         match self {
@@ -149,10 +152,18 @@ impl HumanoidBone {
             LeftShoulder | LeftUpperArm | LeftLowerArm | LeftHand => Vec3::X,
             RightShoulder | RightUpperArm | RightLowerArm | RightHand => Vec3::NEG_X,
             LeftUpperLeg | LeftLowerLeg | RightUpperLeg | RightLowerLeg => Vec3::NEG_Y,
-            LeftFoot | RightFoot => Vec3::Z,
+            LeftFoot | RightFoot => {
+                let (sin, cos) = FOOT_PITCH_DEG.to_radians().sin_cos();
+                Vec3::new(0.0, -sin, cos)
+            }
         }
     }
 }
+
+/// How far below the hips' horizontal a performer's ankle-to-foot line points as they stand,
+/// degrees: the median over the four real Kinect v2 recordings in ../shared/data/skeletons
+/// (1 628 foot-frames; each recording's own median lies between 14 and 43). The feet's rest.
+pub const FOOT_PITCH_DEG: f32 = 31.0;
 
 /// What a hand's fingers do, smoothed: 0..1 each.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]

@@ -16,3 +16,4 @@ mod retarget;
 mod served;
 mod show;
 mod stream;
+mod three_vrm;

@@ -1,12 +1,13 @@
 //! Retarget fidelity on every real model in ../shared/data/avatars: pose the rig natively from
 //! the real Kinectron recording and from the demo scenario, and compare each mapped bone's posed
-//! direction (from posed joint positions) with the input bone. Figures go to
+//! direction (from posed joint positions) with the input bone (VRMs: three_vrm.rs). Figures go to
 //! `target/test-output/retarget-figures.json` and docs/BENCHMARKS.md.
 
 use std::path::Path;
 
 use glam::Vec3;
 use integration_tests::{repo_root, test_output_dir};
+use shared::avatar::humanoid_map::MappingSource;
 use shared::avatar::retarget::Retarget;
 use shared::avatar::rig::Rig;
 use shared::humanoid::{HumanoidBone, HumanoidPose};
@@ -50,6 +51,7 @@ struct Errors {
     samples: u32,
     sum_deg: f64,
     worst_deg: f32,
+    worst_bone: &'static str,
 }
 
 fn measure(
@@ -77,8 +79,7 @@ fn measure(
             }
             let observed = (joints[tail.index()].position_m - joints[head.index()].position_m)
                 .normalize_or_zero();
-            // The posed bone: toward the mapped child bone, else the mean of the node's children.
-            let child = bone_child_position(rig, bone, node, &positions);
+            let child = bone_child_position(rig, bone, node, &positions, &deltas);
             let Some(posed) = child.map(|c| stage_from_model * (c - positions[node])) else {
                 continue;
             };
@@ -88,33 +89,55 @@ fn measure(
                 .to_degrees();
             errors.samples += 1;
             errors.sum_deg += f64::from(angle);
+            if angle > errors.worst_deg {
+                errors.worst_bone = bone.vrm_name();
+            }
             errors.worst_deg = errors.worst_deg.max(angle);
         }
     }
     errors
 }
 
+/// Where the posed bone points to: its mapped child bone; for an end bone, what the rig says of
+/// it (a foot's toes: its one child or the one named so; a head's or a hand's line from the
+/// bone above it, turned as the bone is turned).
 fn bone_child_position(
     rig: &Rig,
     bone: HumanoidBone,
     node: usize,
     positions: &[Vec3],
+    deltas: &[glam::Quat],
 ) -> Option<Vec3> {
-    let child_bone = HumanoidBone::ALL.into_iter().find(|b| {
+    // The next bone of the chain (the head continues the neck's line past the Kinect's head
+    // joint, so it is the neck's next bone too).
+    let child_bone = HumanoidBone::ALL.into_iter().find(|&b| {
         b.parent() == Some(bone)
-            && b.kinect_joints().0 == bone.kinect_joints().1
+            && (b.kinect_joints().0 == bone.kinect_joints().1 || b == HumanoidBone::Head)
             && rig.humanoid[b.index()].is_some()
     });
     if let Some(child) = child_bone.and_then(|b| rig.humanoid[b.index()]) {
         return Some(positions[child]);
     }
-    let children = &rig.nodes[node].children;
-    (!children.is_empty())
-        .then(|| children.iter().map(|&c| positions[c]).sum::<Vec3>() / children.len() as f32)
+    if matches!(bone, HumanoidBone::LeftFoot | HumanoidBone::RightFoot) {
+        let children = &rig.nodes[node].children;
+        let toes = match children.as_slice() {
+            [only] => Some(*only),
+            _ => children
+                .iter()
+                .copied()
+                .find(|&c| rig.nodes[c].name.to_ascii_lowercase().contains("toe")),
+        };
+        return toes.map(|t| positions[t]);
+    }
+    let above = std::iter::successors(bone.parent(), |b| b.parent()).find_map(|b| rig.node(b))?;
+    let line = rig.nodes[node].bind_position() - above.bind_position();
+    Some(positions[node] + deltas[node] * line)
 }
 
 #[test]
 fn every_model_follows_the_pose_bone_for_bone() -> anyhow::Result<()> {
+    // Hundreds of MiB of rigs and poses: not while another test measures its memory.
+    let _memory = integration_tests::PROCESS_MEMORY.blocking_lock();
     let data = repo_root().join("../shared/data");
     if !data.exists() {
         eprintln!("skipping: {} is not here", data.display());
@@ -136,6 +159,9 @@ fn every_model_follows_the_pose_bone_for_bone() -> anyhow::Result<()> {
     for model in MODELS {
         rigs.push((model.to_owned(), load(&data.join("avatars").join(model))?));
     }
+    // A VRM turns its bones from the rest pose its file declares, not from the directions of
+    // its nodes: three_vrm.rs holds those to three-vrm's.
+    rigs.retain(|(_, rig)| !matches!(rig.mapping, MappingSource::Vrm0 | MappingSource::Vrm1));
     for (model, rig) in &rigs {
         let rig = rig.clone();
         let retarget = Retarget::new(&rig);

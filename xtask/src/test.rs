@@ -62,6 +62,8 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
     check_shared_dependencies(root)?;
 
     web::build_all(root, &wasm, web::Profile::Release)?;
+    // The peers some tests compare with (three-vrm), from the npm registry.
+    crate::npm::ensure_packages(&root.join("tests").join("node"))?;
 
     run_command(
         Command::new(cargo())

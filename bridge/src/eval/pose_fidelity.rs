@@ -94,6 +94,56 @@ mod tests {
         );
     }
 
+    /// A performer standing as usual has feet at rest, so a rig's feet stand flat as in its
+    /// rest pose instead of pointing their toes into the floor: over the real recordings, the
+    /// median pitch of the feet below the hips' horizontal is the rest's. (Each recording's own
+    /// median lies between 14 and 43 degrees: the sensor's foot joint is not steady enough for
+    /// more without a contact model.)
+    #[test]
+    fn standing_feet_are_at_rest_on_real_recordings() {
+        let mut pitches: Vec<f32> = Vec::new();
+        for name in [
+            "kinectron/recorded_skeleton.json",
+            "msr-labanotation/Ges01_wavehand.csv",
+            "msr-labanotation/Ges02_balancinghands.csv",
+            "msr-labanotation/Ges03_drawlines.csv",
+        ] {
+            let Some(path) = crate::take::import::shared_data(&format!("skeletons/{name}")) else {
+                return;
+            };
+            let frames = crate::take::load_any(&path).unwrap();
+            let mut pipeline = crate::pipeline::Pipeline::default();
+            let mut these: Vec<f32> = Vec::new();
+            for raw in &frames {
+                let frame = pipeline.process(raw, 0);
+                let Some(pose) = frame.slots[0].pose else {
+                    continue;
+                };
+                let hips = pose.bone_rotations[HumanoidBone::Hips.index()];
+                for foot in [HumanoidBone::LeftFoot, HumanoidBone::RightFoot] {
+                    let toes =
+                        hips.inverse() * pose.bone_rotations[foot.index()] * foot.rest_direction();
+                    these.push((-toes.y).clamp(-1.0, 1.0).asin().to_degrees());
+                }
+            }
+            these.sort_by(f32::total_cmp);
+            eprintln!(
+                "{name}: feet {:.1} deg below the hips' horizontal (median of {})",
+                these[these.len() / 2],
+                these.len()
+            );
+            pitches.extend(these);
+        }
+        pitches.sort_by(f32::total_cmp);
+        let median = pitches[pitches.len() / 2];
+        eprintln!("all: {median:.1} deg");
+        assert!(pitches.len() > 1000, "{} samples", pitches.len());
+        assert!(
+            (median - shared::humanoid::FOOT_PITCH_DEG).abs() < 3.0,
+            "{median} deg"
+        );
+    }
+
     #[test]
     fn the_demo_is_posed_faithfully() {
         let scene = crate::source::demo::DemoScene::new(1);

@@ -1,10 +1,15 @@
 //! The normalized humanoid pose onto a rig. For every node, a rotation change from its bind
 //! pose (`delta`), in model space:
 //!
-//! - the model's facing `F` (canonical T-pose axes → model axes: left, up, forward) comes from
-//!   its bind pose: up from the hips to the head, left from the right to the left arm (or leg);
-//! - each mapped bone's bind direction `d` comes from the bind positions of the bone and its
-//!   child, and `Q` turns the T-pose direction `F·r` onto it (an A-pose's arms, a foot's tilt);
+//! - the model's facing `F` (canonical T-pose axes → model axes: left, up, forward): a VRM's
+//!   from its spec (y up, facing +z in 1.0, -z in 0.x); any other's from its bind pose: up from
+//!   the hips to the head, left from the right to the left arm (or leg);
+//! - a VRM's rest pose is its nodes as the file states them (the spec's T-pose), so `Q` only
+//!   turns each bone from its skin's bind pose to that rest: posed as three-vrm poses it;
+//! - any other rig's bones: a bind direction `d` from the bind positions of the bone and its
+//!   next bone (a foot's toes; a head or a hand along its parent's line, never toward unrelated
+//!   children), and `Q` turns the T-pose direction `F·r` onto it (an A-pose's arms, a foot's
+//!   tilt);
 //! - a mapped bone turns by `delta = F·W·F⁻¹·Q⁻¹`, with `W` the pose's world rotation; so its
 //!   direction becomes `delta·d = F·W·r`, the pose's bone, whatever the rig's own axes;
 //! - unmapped nodes turn with their parent; bones the rig lacks are skipped.
@@ -20,6 +25,7 @@ use crate::humanoid::{HumanoidBone, HumanoidPose};
 use glam::{Mat3, Mat4, Quat, Vec3};
 
 use super::fingers::{self, Finger};
+use super::humanoid_map::MappingSource;
 use super::rig::Rig;
 
 /// What the retarget knows of a rig, computed once per model.
@@ -82,43 +88,34 @@ impl Retarget {
         let up = top
             .and_then(|t| (t - hips).try_normalize())
             .unwrap_or(Vec3::Y);
-        let across = match (position(LeftUpperArm), position(RightUpperArm)) {
-            (Some(l), Some(r)) => Some(l - r),
-            _ => match (position(LeftUpperLeg), position(RightUpperLeg)) {
-                (Some(l), Some(r)) => Some(l - r),
-                _ => None,
-            },
-        };
-        let left = across
-            .and_then(|a| (a - up * a.dot(up)).try_normalize())
-            .unwrap_or_else(|| up.any_orthonormal_vector());
-        let forward = left.cross(up);
-        let facing = Quat::from_mat3(&Mat3::from_cols(left, up, forward)).normalize();
-
-        let mut corrections = [Quat::IDENTITY; HumanoidBone::COUNT];
-        let mut has_direction = [false; HumanoidBone::COUNT];
-        for bone in HumanoidBone::ALL {
-            let Some(node) = rig.humanoid[bone.index()] else {
-                continue;
-            };
-            let here = rig.nodes[node].bind_position();
-            let target = child_bone(bone).and_then(position).or_else(|| {
-                // A leaf bone (hand, head, foot): toward the mean of its children, if any.
-                let children = &rig.nodes[node].children;
-                (!children.is_empty()).then(|| {
-                    children
-                        .iter()
-                        .map(|&c| rig.nodes[c].bind_position())
-                        .sum::<Vec3>()
-                        / children.len() as f32
-                })
-            });
-            if let Some(direction) = target.and_then(|t| (t - here).try_normalize()) {
-                let rest = facing * bone.rest_direction();
-                corrections[bone.index()] = Quat::from_rotation_arc(rest, direction).inverse();
-                has_direction[bone.index()] = true;
+        let (facing, corrections, has_direction) = match rig.mapping {
+            // The VRM spec defines the rest pose: the nodes as the file states them are the
+            // T-pose, y up, facing +z (1.0) or -z (0.x). Every bone turns from there as the
+            // stream says, as in three-vrm and every other VRM application, whatever the shape
+            // of its nodes; the correction only turns it from its skin's bind pose to the rest.
+            MappingSource::Vrm1 | MappingSource::Vrm0 => {
+                let facing = if rig.mapping == MappingSource::Vrm0 {
+                    Quat::from_rotation_y(std::f32::consts::PI)
+                } else {
+                    Quat::IDENTITY
+                };
+                let mut corrections = [Quat::IDENTITY; HumanoidBone::COUNT];
+                let mut has_direction = [false; HumanoidBone::COUNT];
+                for bone in HumanoidBone::ALL {
+                    if let Some(node) = rig.node(bone) {
+                        corrections[bone.index()] =
+                            (node.rest_rotation() * node.bind_rotation().inverse()).normalize();
+                        has_direction[bone.index()] = true;
+                    }
+                }
+                (facing, corrections, has_direction)
             }
-        }
+            MappingSource::Names | MappingSource::Topology => {
+                let facing = facing_from_bind(rig, up);
+                let (corrections, has_direction) = corrections_from_bind(rig, facing);
+                (facing, corrections, has_direction)
+            }
+        };
 
         let mut parents: Vec<Option<usize>> = rig.nodes.iter().map(|n| n.parent).collect();
         let is_ancestor = |ancestor: usize, mut n: usize| {
@@ -253,6 +250,79 @@ impl Retarget {
             })
             .collect()
     }
+}
+
+/// A rig's facing from its bind pose: up from the hips to the head, left from the right to
+/// the left arm (or leg).
+fn facing_from_bind(rig: &Rig, up: Vec3) -> Quat {
+    use HumanoidBone::*;
+    let position = |bone: HumanoidBone| rig.node(bone).map(|n| n.bind_position());
+    let across = match (position(LeftUpperArm), position(RightUpperArm)) {
+        (Some(l), Some(r)) => Some(l - r),
+        _ => match (position(LeftUpperLeg), position(RightUpperLeg)) {
+            (Some(l), Some(r)) => Some(l - r),
+            _ => None,
+        },
+    };
+    let left = across
+        .and_then(|a| (a - up * a.dot(up)).try_normalize())
+        .unwrap_or_else(|| up.any_orthonormal_vector());
+    let forward = left.cross(up);
+    Quat::from_mat3(&Mat3::from_cols(left, up, forward)).normalize()
+}
+
+/// Each mapped bone's correction (its T-pose direction onto its bind direction, inverted) for
+/// a rig without a declared rest pose, and whether its direction is known. A bone points at
+/// its mapped child; an end bone, which has none, at what the rig says of it: a foot at its
+/// toes (the one child, or the one named so), a head or a hand along the line from its parent
+/// bone, as that bone does — never at the mean of unrelated children (a stray node beside
+/// `Head_End` tilted heads by 20 degrees).
+fn corrections_from_bind(
+    rig: &Rig,
+    facing: Quat,
+) -> ([Quat; HumanoidBone::COUNT], [bool; HumanoidBone::COUNT]) {
+    use HumanoidBone::*;
+    let position = |bone: HumanoidBone| rig.node(bone).map(|n| n.bind_position());
+    let mut corrections = [Quat::IDENTITY; HumanoidBone::COUNT];
+    let mut has_direction = [false; HumanoidBone::COUNT];
+    for bone in HumanoidBone::ALL {
+        let Some(node) = rig.humanoid[bone.index()] else {
+            continue;
+        };
+        let here = rig.nodes[node].bind_position();
+        let direction = match (bone, child_bone(bone).and_then(position)) {
+            (_, Some(child)) => child - here,
+            (LeftFoot | RightFoot, None) => {
+                let children = &rig.nodes[node].children;
+                let toes = match children.as_slice() {
+                    [only] => Some(*only),
+                    _ => children
+                        .iter()
+                        .copied()
+                        .find(|&c| rig.nodes[c].name.to_ascii_lowercase().contains("toe")),
+                };
+                match toes {
+                    Some(toes) => rig.nodes[toes].bind_position() - here,
+                    None => continue,
+                }
+            }
+            (_, None) => {
+                // The nearest mapped bone above (the neck, else the chest…).
+                let parent =
+                    std::iter::successors(bone.parent(), |b| b.parent()).find_map(position);
+                match parent {
+                    Some(parent) => here - parent,
+                    None => continue,
+                }
+            }
+        };
+        if let Some(direction) = direction.try_normalize() {
+            let rest = facing * bone.rest_direction();
+            corrections[bone.index()] = Quat::from_rotation_arc(rest, direction).inverse();
+            has_direction[bone.index()] = true;
+        }
+    }
+    (corrections, has_direction)
 }
 
 /// Each node's depth below its root, in one pass however long the chains (a 30 000-node chain

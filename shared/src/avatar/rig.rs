@@ -20,6 +20,9 @@ pub struct RigNode {
     pub children: Vec<usize>,
     /// World transform in the bind pose (model file space).
     pub bind_world: Mat4,
+    /// World transform of the node hierarchy as the file states it: the bind pose too, except
+    /// for skin joints whose inverse bind matrices say another (the VRM spec's rest pose).
+    pub rest_world: Mat4,
     /// Whether some skin uses this node as a joint.
     pub is_joint: bool,
 }
@@ -33,6 +36,12 @@ impl RigNode {
     /// Bind-pose rotation (scale removed), model space.
     pub fn bind_rotation(&self) -> Quat {
         let (_, rotation, _) = self.bind_world.to_scale_rotation_translation();
+        rotation.normalize()
+    }
+
+    /// Rest-pose rotation (scale removed), model space.
+    pub fn rest_rotation(&self) -> Quat {
+        let (_, rotation, _) = self.rest_world.to_scale_rotation_translation();
         rotation.normalize()
     }
 }
@@ -105,6 +114,7 @@ impl Rig {
                 parent: None,
                 children: node.children().map(|c| c.index()).collect(),
                 bind_world: Mat4::IDENTITY,
+                rest_world: Mat4::IDENTITY,
                 is_joint: false,
             })
             .collect();
@@ -137,6 +147,7 @@ impl Rig {
                     .parent
                     .map_or(Mat4::IDENTITY, |p| nodes[p].bind_world);
                 nodes[n].bind_world = parent_world * locals[n];
+                nodes[n].rest_world = nodes[n].bind_world;
                 done[n] = true;
             }
         }
