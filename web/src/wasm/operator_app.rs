@@ -27,7 +27,7 @@ pub async fn start_operator(canvas_id: String) -> Result<(), JsValue> {
             Box::new(move |cc| {
                 // A dark dashboard: it sits beside a dark stage and must not glare.
                 cc.egui_ctx.set_theme(egui::Theme::Dark);
-                cc.egui_ctx.set_fonts(crate::operator::fonts::definitions());
+                cc.egui_ctx.set_fonts(operator::fonts::definitions());
                 let ctx = cc.egui_ctx.clone();
                 let wake_up: Arc<dyn Fn() + Send + Sync> = Arc::new(move || ctx.request_repaint());
                 Ok(Box::new(OperatorApp {
