@@ -14,6 +14,7 @@ pub mod files;
 pub mod filter;
 pub mod hands;
 pub mod hub;
+pub mod output;
 pub mod pipeline;
 pub mod pose;
 pub mod rate_log;
@@ -131,6 +132,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     );
 
     let hub = hub::Hub::new();
+    let frames = output::FrameBus::default();
     let clients = clients::Clients::default();
     let (sessions_shutdown, shutdown_rx) = watch::channel(false);
     let (status_tx, status_rx) = watch::channel(PipelineStatus::default());
@@ -142,7 +144,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     };
     let pipeline = tokio::spawn(run_pipeline(
         Pipeline::default(),
-        hub.clone(),
+        frames.clone(),
         PipelineLinks {
             show: show.subscribe(),
             control: control_rx,
@@ -157,6 +159,10 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     )
     .context("could not start looking for sensors")?;
 
+    // The outputs, each fed the newest frame: the stage's stream, VMC.
+    output::websocket::spawn(&frames, hub.clone(), shutdown_rx.clone());
+    let vmc = Arc::new(output::OutputCounters::default());
+    output::spawn_vmc(&frames, show.subscribe(), vmc.clone(), shutdown_rx.clone());
     let fanout = fanout::Fanout::spawn(hub.clone(), clients.clone(), shutdown_rx.clone());
     let state = server::AppState {
         fanout,
@@ -164,6 +170,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         pipeline_status: status_rx,
         sensors,
         hub,
+        vmc,
         clients,
         cameras,
         started_at: Instant::now(),
@@ -248,7 +255,7 @@ const SOURCE_SILENT: Duration = Duration::from_millis(200);
 
 async fn run_pipeline(
     mut pipeline: Pipeline,
-    hub: hub::Hub,
+    frames: output::FrameBus,
     mut links: PipelineLinks,
     mut feeds: Feeds,
 ) {
@@ -346,7 +353,7 @@ async fn run_pipeline(
                 frames_this_second += 1;
             }
             let frame = pipeline.process(&raw, unix_time_micros());
-            hub.publish(frame);
+            frames.publish(frame);
         }
         let elapsed = second_started.elapsed();
         if elapsed >= Duration::from_secs(1) {

@@ -52,6 +52,8 @@ const WRONG_TOKEN: &str = "the operator token is wrong: this client can watch bu
 pub struct AppState {
     /// The newest frame.
     pub hub: Hub,
+    /// The VMC output's health.
+    pub vmc: std::sync::Arc<crate::output::OutputCounters>,
     /// Writes every frame, and every message after the handshake, to the streaming clients.
     pub fanout: Fanout,
     /// Who is connected.
@@ -86,6 +88,7 @@ impl AppState {
             clients_total: u32::try_from(self.clients.count()).unwrap_or(u32::MAX),
             filter: pipeline.filter,
             sensor: pipeline.sensor,
+            outputs: vec![self.vmc.health("VMC")],
         }
     }
 

@@ -24,6 +24,7 @@ pub mod compact;
 pub mod filter;
 pub mod frame;
 pub mod humanoid;
+pub mod output;
 pub mod protocol;
 pub mod show;
 pub mod source;

@@ -3,7 +3,8 @@
 //! Binary (the default): `MAGIC` (4 bytes), `PROTOCOL_VERSION` (u16, little endian), then the
 //! message in postcard, except a stage frame: its tag, then the frame in the quantized
 //! [`crate::compact`] form. JSON (`/ws?format=json`, for third-party clients): one text message per
-//! message, `{"magic":"KHST","version":1,"msg":{…}}` with serde's externally tagged enums.
+//! message, `{"magic":"KHST","version":N,"msg":{…}}` (N the `PROTOCOL_VERSION`) with serde's
+//! externally tagged enums.
 //!
 //! A connection starts with a Hello from each side; the bridge then says what the client may do
 //! ([`ServerMsg::Access`]: control needs the operator token), sends the show state and streams. The bridge answers a client whose magic or
@@ -27,7 +28,7 @@ pub const MAX_PROBLEM_BYTES: usize = 300;
 pub const MAX_BACKEND_BYTES: usize = 32;
 
 /// Bumped whenever a message changes shape; both sides must speak the same version.
-pub const PROTOCOL_VERSION: u16 = 8;
+pub const PROTOCOL_VERSION: u16 = 9;
 
 const HEADER_LEN: usize = MAGIC.len() + 2;
 
@@ -184,6 +185,8 @@ pub struct BridgeStatus {
     pub filter: Option<FilterReadout>,
     /// The sensor's placement from the floor plane, when the sensor reports one.
     pub sensor: Option<SensorPlacement>,
+    /// How each output beside the stream is doing.
+    pub outputs: Vec<crate::output::OutputHealth>,
 }
 
 /// The bridge's first message.
@@ -637,6 +640,13 @@ mod tests {
                     tilt_deg: 8.0,
                     roll_deg: 0.5,
                 }),
+                outputs: vec![crate::output::OutputHealth {
+                    name: "VMC".to_owned(),
+                    enabled: true,
+                    packets_per_s: 60.0,
+                    errors: 1,
+                    last_error: Some("slot 1 to 10.0.0.2:39539: refused".to_owned()),
+                }],
             }),
             ServerMsg::Frame(StageFrame::empty(0)),
             ServerMsg::Refused {
@@ -847,10 +857,11 @@ mod tests {
         assert!(text.contains(&expected), "{text}");
 
         // JSON of another version is refused on the version, even if its body is unknown.
-        let json = r#"{"magic":"KHST","version":9,"msg":{"SomethingNew":{}}}"#;
+        let other = PROTOCOL_VERSION + 1;
+        let json = format!(r#"{{"magic":"KHST","version":{other},"msg":{{"SomethingNew":{{}}}}}}"#);
         assert_eq!(
-            ClientMsg::from_json(json),
-            Err(DecodeError::UnsupportedVersion { found: 9 })
+            ClientMsg::from_json(&json),
+            Err(DecodeError::UnsupportedVersion { found: other })
         );
     }
 

@@ -146,6 +146,10 @@ pub struct ShowState {
     /// file.
     #[serde(default)]
     pub camera_measure: Option<crate::camera::MeasureStatus>,
+    /// The outputs beside the stage's stream (VMC…); shows saved before there were any send
+    /// nothing.
+    #[serde(default)]
+    pub outputs: crate::output::OutputSettings,
 }
 
 /// What an operator asks the bridge to do.
@@ -203,6 +207,8 @@ pub enum Command {
     /// Measure the cameras' tilt and field of view from a person standing still on a mark
     /// (the "stand still for 3 s" helper); the result becomes the cameras' mount.
     MeasureCameras(crate::camera::MountMeasure),
+    /// Where and how fast the VMC output sends each slot's performer.
+    SetVmc(crate::output::VmcSettings),
 }
 
 /// What the bridge must do beyond changing the state.
@@ -452,6 +458,11 @@ impl ShowState {
                 self.camera_measure = Some(crate::camera::MeasureStatus::Measuring);
                 Effect::MeasureCameras { ask: *ask, mount }
             }
+            Command::SetVmc(settings) => {
+                settings.validate().map_err(CommandError::OutOfRange)?;
+                self.outputs.vmc = settings.clone();
+                Effect::None
+            }
         };
         self.revision = self.revision.wrapping_add(1);
         Ok(effect)
@@ -492,6 +503,7 @@ impl ShowState {
         if let Some(crate::camera::MeasureStatus::Measured(mount)) = &self.camera_measure {
             mount.validate()?;
         }
+        self.outputs.validate()?;
         Ok(())
     }
 

@@ -17,3 +17,4 @@ mod served;
 mod show;
 mod stream;
 mod three_vrm;
+mod vmc;

@@ -148,6 +148,13 @@ fn busy_view() -> OperatorView {
             lag_ms: 16.0,
         }),
         sensor: None,
+        outputs: vec![shared::output::OutputHealth {
+            name: "VMC".to_owned(),
+            enabled: true,
+            packets_per_s: 60.0,
+            errors: 2,
+            last_error: Some("slot 2 to 192.168.1.20:39539: network unreachable".to_owned()),
+        }],
     };
     OperatorView {
         link: LinkStatus::Connected,

@@ -9,6 +9,7 @@
 
 mod fuzz;
 mod npm;
+mod python;
 mod system;
 mod test;
 mod toolchain;
@@ -34,7 +35,7 @@ fn run() -> anyhow::Result<()> {
     match command.as_str() {
         "setup" => {
             toolchain::ensure_wasm(&root)?;
-            Ok(())
+            test::ensure_test_tools(&root)
         }
         "web" => {
             let wasm = toolchain::ensure_wasm(&root)?;

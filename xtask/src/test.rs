@@ -62,8 +62,7 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
     check_shared_dependencies(root)?;
 
     web::build_all(root, &wasm, web::Profile::Release)?;
-    // The peers some tests compare with (three-vrm), from the npm registry.
-    crate::npm::ensure_packages(&root.join("tests").join("node"))?;
+    ensure_test_tools(root)?;
 
     run_command(
         Command::new(cargo())
@@ -78,6 +77,13 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
     // Short runs here; longer ones by hand (`cargo xtask fuzz`), reported in the closing notes.
     fuzz::run(root, fuzz::CI_SECONDS, &fuzz::TARGETS, true)?;
     Ok(())
+}
+
+/// The peers some tests compare with (three-vrm) and the decoders they read our outputs with
+/// (python-osc), from the npm registry and PyPI.
+pub fn ensure_test_tools(root: &Path) -> anyhow::Result<()> {
+    crate::npm::ensure_packages(&root.join("tests").join("node"))?;
+    crate::python::ensure_venv(root)
 }
 
 fn check_shared_dependencies(root: &Path) -> anyhow::Result<()> {

@@ -329,6 +329,7 @@ pub(crate) mod test_support {
             clients_total: 0,
             filter: None,
             sensor: None,
+            outputs: Vec::new(),
         }
     }
 
