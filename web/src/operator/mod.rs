@@ -5,6 +5,7 @@
 //! and landscape. Without the operator token every control is shown but disabled.
 
 pub mod fonts;
+mod outputs;
 mod settings;
 mod slots;
 mod source;

@@ -177,6 +177,8 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
             actions.push(Action::UploadTake);
         }
     });
+    ui.separator();
+    super::outputs::outputs_ui(ui, view, actions);
 }
 
 #[cfg(test)]
