@@ -213,6 +213,14 @@ fn sample_commands() -> Vec<Command> {
             slots: std::array::from_fn(|i| (i == 2).then(|| "left".to_owned())),
         }),
         Command::MeasureCameras(shared::camera::MountMeasure::default()),
+        Command::SetVmc(shared::output::VmcSettings {
+            enabled: true,
+            targets: std::array::from_fn(|i| {
+                let host = 20 + u8::try_from(i).unwrap_or(0);
+                Some(std::net::SocketAddr::from(([192, 168, 1, host], 39539)))
+            }),
+            max_rate_hz: 30,
+        }),
     ]
 }
 
