@@ -119,15 +119,7 @@ fn bone_child_position(
         return Some(positions[child]);
     }
     if matches!(bone, HumanoidBone::LeftFoot | HumanoidBone::RightFoot) {
-        let children = &rig.nodes[node].children;
-        let toes = match children.as_slice() {
-            [only] => Some(*only),
-            _ => children
-                .iter()
-                .copied()
-                .find(|&c| rig.nodes[c].name.to_ascii_lowercase().contains("toe")),
-        };
-        return toes.map(|t| positions[t]);
+        return rig.toes(node).map(|t| positions[t]);
     }
     let above = std::iter::successors(bone.parent(), |b| b.parent()).find_map(|b| rig.node(b))?;
     let line = rig.nodes[node].bind_position() - above.bind_position();

@@ -292,20 +292,10 @@ fn corrections_from_bind(
         let here = rig.nodes[node].bind_position();
         let direction = match (bone, child_bone(bone).and_then(position)) {
             (_, Some(child)) => child - here,
-            (LeftFoot | RightFoot, None) => {
-                let children = &rig.nodes[node].children;
-                let toes = match children.as_slice() {
-                    [only] => Some(*only),
-                    _ => children
-                        .iter()
-                        .copied()
-                        .find(|&c| rig.nodes[c].name.to_ascii_lowercase().contains("toe")),
-                };
-                match toes {
-                    Some(toes) => rig.nodes[toes].bind_position() - here,
-                    None => continue,
-                }
-            }
+            (LeftFoot | RightFoot, None) => match rig.toes(node) {
+                Some(toes) => rig.nodes[toes].bind_position() - here,
+                None => continue,
+            },
             (_, None) => {
                 // The nearest mapped bone above (the neck, else the chest…).
                 let parent =

@@ -186,4 +186,17 @@ impl Rig {
     pub fn node(&self, bone: HumanoidBone) -> Option<&RigNode> {
         self.humanoid[bone.index()].and_then(|n| self.nodes.get(n))
     }
+
+    /// A foot node's toes: its one child, or the child named so; none if neither.
+    pub fn toes(&self, foot: usize) -> Option<usize> {
+        let children = &self.nodes.get(foot)?.children;
+        match children.as_slice() {
+            [only] => Some(*only),
+            _ => children.iter().copied().find(|&c| {
+                self.nodes
+                    .get(c)
+                    .is_some_and(|n| n.name.to_ascii_lowercase().contains("toe"))
+            }),
+        }
+    }
 }
