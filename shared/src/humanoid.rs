@@ -91,6 +91,32 @@ impl HumanoidBone {
         }
     }
 
+    /// The Unity `HumanBodyBones` name (`LeftUpperArm`): the bone names of VMC and of our BVH.
+    pub fn unity_name(self) -> &'static str {
+        use HumanoidBone::*;
+        match self {
+            Hips => "Hips",
+            Spine => "Spine",
+            Chest => "Chest",
+            Neck => "Neck",
+            Head => "Head",
+            LeftShoulder => "LeftShoulder",
+            LeftUpperArm => "LeftUpperArm",
+            LeftLowerArm => "LeftLowerArm",
+            LeftHand => "LeftHand",
+            RightShoulder => "RightShoulder",
+            RightUpperArm => "RightUpperArm",
+            RightLowerArm => "RightLowerArm",
+            RightHand => "RightHand",
+            LeftUpperLeg => "LeftUpperLeg",
+            LeftLowerLeg => "LeftLowerLeg",
+            LeftFoot => "LeftFoot",
+            RightUpperLeg => "RightUpperLeg",
+            RightLowerLeg => "RightLowerLeg",
+            RightFoot => "RightFoot",
+        }
+    }
+
     /// The parent bone; `None` for the hips.
     pub const fn parent(self) -> Option<Self> {
         use HumanoidBone::*;
@@ -138,6 +164,16 @@ impl HumanoidBone {
             RightUpperLeg => (J::HipRight, J::KneeRight),
             RightLowerLeg => (J::KneeRight, J::AnkleRight),
             RightFoot => (J::AnkleRight, J::FootRight),
+        }
+    }
+
+    /// The Kinect joint at the bone's root, where it turns: the first of
+    /// [`Self::kinect_joints`], except the head's, which is the Kinect's head joint (the head's
+    /// direction runs on from the neck, but it turns where the neck ends).
+    pub const fn start_joint(self) -> JointId {
+        match self {
+            Self::Head => JointId::Head,
+            other => other.kinect_joints().0,
         }
     }
 

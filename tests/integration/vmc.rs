@@ -18,33 +18,13 @@ use bridge::output::vmc;
 use glam::{Quat, Vec3};
 use integration_tests::{
     api_state, command, connect_with_token, next_msg, repo_root, spawn_bridge_with, temp_dir,
+    venv_python,
 };
 use serde_json::Value;
 use shared::humanoid::{HumanoidBone, HumanoidPose};
 use shared::output::VmcSettings;
 use shared::show::Command as ShowCommand;
 use shared::{JointId, Role, ServerMsg, SlotFrame, SlotState};
-
-/// The venv's Python with python-osc, or why it is missing.
-fn python() -> anyhow::Result<Option<PathBuf>> {
-    let python = repo_root().join("target/tools/python/bin/python");
-    let ready = Command::new(&python)
-        .args(["-c", "import pythonosc"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    let required = std::env::var("KEHASTUS_REQUIRE_BROWSER").is_ok_and(|v| v == "1");
-    match (ready, required) {
-        (true, _) => Ok(Some(python)),
-        (false, true) => anyhow::bail!(
-            "the VMC tests must run, but {} has no python-osc (cargo xtask test makes it)",
-            python.display()
-        ),
-        (false, false) => {
-            eprintln!("skipping: no python-osc in target/tools/python (cargo xtask test)");
-            Ok(None)
-        }
-    }
-}
 
 /// One OSC message as python-osc read it.
 type Received = (String, Vec<Value>);
@@ -159,7 +139,7 @@ fn demo_slots(count: usize) -> Vec<SlotFrame> {
 
 #[test]
 fn every_bone_of_a_posed_frame_arrives_with_its_values() -> anyhow::Result<()> {
-    let Some(python) = python()? else {
+    let Some(python) = venv_python("pythonosc")? else {
         return Ok(());
     };
     let mut slots = demo_slots(8);
@@ -207,7 +187,7 @@ fn every_bone_of_a_posed_frame_arrives_with_its_values() -> anyhow::Result<()> {
         // Compose the received locals down the hierarchy, as a receiver does, in Unity's axes.
         let mut world: HashMap<HumanoidBone, (Vec3, Quat)> = HashMap::new();
         for bone in HumanoidBone::ALL {
-            let (p, q) = bones[vmc::unity_name(bone)];
+            let (p, q) = bones[bone.unity_name()];
             let composed = match bone.parent() {
                 None => (p, q),
                 Some(parent) => {
@@ -259,7 +239,7 @@ fn every_bone_of_a_posed_frame_arrives_with_its_values() -> anyhow::Result<()> {
 
 #[tokio::test]
 async fn the_bridge_sends_each_slot_to_its_receiver_until_told_to_stop() -> anyhow::Result<()> {
-    let Some(python) = python()? else {
+    let Some(python) = venv_python("pythonosc")? else {
         return Ok(());
     };
     let receiver = OscReceiver::start(&python, 10_000, 3.0)?;

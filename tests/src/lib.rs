@@ -99,6 +99,30 @@ pub async fn spawn_crowd_bridge() -> anyhow::Result<bridge::Bridge> {
     .await
 }
 
+/// The test venv's Python (`target/tools/python`, made by `cargo xtask test` from
+/// `tests/python/requirements.txt`) if it can import `module`; `None`, said on stderr, when it
+/// cannot and the run does not require it (`KEHASTUS_REQUIRE_BROWSER=1`, as CI sets, makes it
+/// an error).
+pub fn venv_python(module: &str) -> anyhow::Result<Option<PathBuf>> {
+    let python = repo_root().join("target/tools/python/bin/python");
+    let ready = std::process::Command::new(&python)
+        .args(["-c", &format!("import {module}")])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let required = std::env::var("KEHASTUS_REQUIRE_BROWSER").is_ok_and(|v| v == "1");
+    match (ready, required) {
+        (true, _) => Ok(Some(python)),
+        (false, true) => bail!(
+            "this test must run, but {} cannot import {module} (cargo xtask test makes it)",
+            python.display()
+        ),
+        (false, false) => {
+            eprintln!("skipping: {module} is not in target/tools/python (cargo xtask test)");
+            Ok(None)
+        }
+    }
+}
+
 /// A new empty folder for one test's files, under the system's temporary folder.
 pub fn temp_dir(label: &str) -> PathBuf {
     static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);

@@ -16,32 +16,6 @@ use rosc::{OscBundle, OscMessage, OscPacket, OscTime, OscType};
 use shared::humanoid::{HumanoidBone, HumanoidPose};
 use shared::{JointId, SlotFrame, SlotState, StageJoint};
 
-/// The Unity `HumanBodyBones` name of a bone.
-pub fn unity_name(bone: HumanoidBone) -> &'static str {
-    use HumanoidBone::*;
-    match bone {
-        Hips => "Hips",
-        Spine => "Spine",
-        Chest => "Chest",
-        Neck => "Neck",
-        Head => "Head",
-        LeftShoulder => "LeftShoulder",
-        LeftUpperArm => "LeftUpperArm",
-        LeftLowerArm => "LeftLowerArm",
-        LeftHand => "LeftHand",
-        RightShoulder => "RightShoulder",
-        RightUpperArm => "RightUpperArm",
-        RightLowerArm => "RightLowerArm",
-        RightHand => "RightHand",
-        LeftUpperLeg => "LeftUpperLeg",
-        LeftLowerLeg => "LeftLowerLeg",
-        LeftFoot => "LeftFoot",
-        RightUpperLeg => "RightUpperLeg",
-        RightLowerLeg => "RightLowerLeg",
-        RightFoot => "RightFoot",
-    }
-}
-
 /// A stage point in Unity's axes.
 pub fn unity_point(p: Vec3) -> Vec3 {
     Vec3::new(-p.x, p.y, p.z)
@@ -50,15 +24,6 @@ pub fn unity_point(p: Vec3) -> Vec3 {
 /// A stage rotation in Unity's axes.
 pub fn unity_rotation(q: Quat) -> Quat {
     Quat::from_xyzw(q.x, -q.y, -q.z, q.w)
-}
-
-/// Where a bone starts: the joint at its root (the head at the Kinect's head joint, as its
-/// bone runs on from the neck's).
-fn start_joint(bone: HumanoidBone) -> JointId {
-    match bone {
-        HumanoidBone::Head => JointId::Head,
-        other => other.kinect_joints().0,
-    }
 }
 
 /// Each bone's local transform (Unity axes): position, rotation.
@@ -73,8 +38,8 @@ pub fn local_transforms(
             None => (pose.hips_position_m, world),
             Some(parent) => {
                 let parent_world = pose.bone_rotations[parent.index()];
-                let offset = joints[start_joint(bone).index()].position_m
-                    - joints[start_joint(parent).index()].position_m;
+                let offset = joints[bone.start_joint().index()].position_m
+                    - joints[parent.start_joint().index()].position_m;
                 (
                     parent_world.inverse() * offset,
                     (parent_world.inverse() * world).normalize(),
@@ -116,7 +81,7 @@ pub fn bundle(slot: &SlotFrame, time_s: f32) -> OscPacket {
         for bone in HumanoidBone::ALL {
             content.push(transform_message(
                 "/VMC/Ext/Bone/Pos",
-                unity_name(bone),
+                bone.unity_name(),
                 local[bone.index()],
             ));
         }
