@@ -119,6 +119,15 @@ pub enum SourceCommand {
         #[arg(long, short)]
         output: PathBuf,
     },
+    /// Export every performer of a take (or any recording `replay` reads) as a BVH file per
+    /// slot, solved with the show's calibration, tracking and filter; then exit.
+    Export {
+        /// The take or recording.
+        take: PathBuf,
+        /// The folder to write into (`<take>-slot<N>.bvh`; existing files are never replaced).
+        #[arg(long, short)]
+        output: PathBuf,
+    },
 }
 
 impl Cli {
@@ -133,8 +142,8 @@ impl Cli {
         }
     }
 
-    /// The configuration this command line asks for; `None` for `import` and `sensors`, which
-    /// are not a show.
+    /// The configuration this command line asks for; `None` for `import`, `export` and
+    /// `sensors`, which are not a show.
     pub fn into_config(self) -> Option<Config> {
         let sensors = self.sensor_options();
         let mut start_at_s = 0.0;
@@ -160,7 +169,11 @@ impl Cli {
             Some(SourceCommand::AzureKinect { processing, device }) => {
                 Some(SourceChoice::AzureKinect { processing, device })
             }
-            Some(SourceCommand::Import { .. } | SourceCommand::Sensors) => return None,
+            Some(
+                SourceCommand::Import { .. }
+                | SourceCommand::Export { .. }
+                | SourceCommand::Sensors,
+            ) => return None,
         };
         Some(Config {
             listen: SocketAddr::new(self.bind, self.port),

@@ -9,6 +9,7 @@ pub mod clients;
 pub mod config;
 pub mod door;
 pub mod eval;
+pub mod export;
 pub mod fanout;
 pub mod files;
 pub mod filter;

@@ -25,6 +25,9 @@ async fn run() -> anyhow::Result<()> {
         Some(bridge::config::SourceCommand::Import { file, output }) => {
             return import(file, output);
         }
+        Some(bridge::config::SourceCommand::Export { take, output }) => {
+            return export(take, output, &cli.data);
+        }
         Some(bridge::config::SourceCommand::Sensors) => {
             let probes = bridge::source::probe::probe_all(&cli.sensor_options(), None, true);
             print!("{}", bridge::source::probe::describe(&probes));
@@ -79,6 +82,51 @@ fn import(file: &std::path::Path, output: &std::path::Path) -> anyhow::Result<()
         file.display(),
         output.display()
     );
+    Ok(())
+}
+
+fn export(
+    take: &std::path::Path,
+    out_dir: &std::path::Path,
+    data: &std::path::Path,
+) -> anyhow::Result<()> {
+    let show_file =
+        bridge::show::store::ShowFile::new(bridge::show::DataDir(data.to_owned()).show_file());
+    let show = match show_file.load()? {
+        Some(saved) => {
+            println!(
+                "Solving with the show's settings in {}.",
+                show_file.path().display()
+            );
+            saved.show
+        }
+        None => {
+            println!(
+                "No show in {}: solving with the default calibration, tracking and filter.",
+                data.display()
+            );
+            shared::show::ShowState::default()
+        }
+    };
+    let written = bridge::export::export_bvh(take, &show, out_dir)
+        .with_context(|| format!("cannot export {}", take.display()))?;
+    for file in &written {
+        println!(
+            "Slot {}: {} frames at {:.2} frames/s (seen in {}) → {}",
+            file.slot + 1,
+            file.frames,
+            1.0 / file.frame_time_s,
+            file.seen_frames,
+            file.path.display()
+        );
+        if !file.unseen.is_empty() {
+            let names: Vec<&str> = file.unseen.iter().map(|b| b.unity_name()).collect();
+            println!(
+                "  never seen, so sized as the default mannequin's: {}",
+                names.join(", ")
+            );
+        }
+    }
     Ok(())
 }
 

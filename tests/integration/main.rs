@@ -6,6 +6,7 @@ mod browser_camera;
 mod browser_show;
 mod browser_source;
 mod browser_tablet;
+mod bvh;
 mod compact_frames;
 mod dashboard_page;
 mod handshake;

@@ -167,6 +167,16 @@ fn humanoid_bones() -> Vec<(HumanoidBone, Vec3, Vec3, f32)> {
     ]
 }
 
+/// Where each humanoid bone of the mannequin starts in its T-pose, metres, in
+/// [`HumanoidBone`] order: a 1.75 m adult's proportions, for a bone a recording never shows.
+pub fn rest_heads_m() -> [Vec3; HumanoidBone::COUNT] {
+    let mut heads = [Vec3::ZERO; HumanoidBone::COUNT];
+    for (bone, head, ..) in humanoid_bones() {
+        heads[bone.index()] = head;
+    }
+    heads
+}
+
 fn pad_to_four(bytes: &mut Vec<u8>, with: u8) {
     while !bytes.len().is_multiple_of(4) {
         bytes.push(with);
