@@ -15,6 +15,8 @@ pub mod files;
 pub mod filter;
 pub mod hands;
 pub mod hub;
+pub mod metrics;
+pub mod osc_in;
 pub mod output;
 pub mod pipeline;
 pub mod pose;
@@ -164,6 +166,14 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     output::websocket::spawn(&frames, hub.clone(), shutdown_rx.clone());
     let vmc = Arc::new(output::OutputCounters::default());
     output::spawn_vmc(&frames, show.subscribe(), vmc.clone(), shutdown_rx.clone());
+    // Cues from QLab and other OSC senders, when the operator turns them on.
+    let osc_in = Arc::new(output::OutputCounters::default());
+    osc_in::spawn_osc_in(
+        config.listen.ip(),
+        show.clone(),
+        osc_in.clone(),
+        shutdown_rx.clone(),
+    );
     let fanout = fanout::Fanout::spawn(hub.clone(), clients.clone(), shutdown_rx.clone());
     let state = server::AppState {
         fanout,
@@ -172,6 +182,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         sensors,
         hub,
         vmc,
+        osc_in,
         clients,
         cameras,
         started_at: Instant::now(),

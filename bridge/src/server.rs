@@ -54,6 +54,8 @@ pub struct AppState {
     pub hub: Hub,
     /// The VMC output's health.
     pub vmc: std::sync::Arc<crate::output::OutputCounters>,
+    /// How the OSC cues in are doing.
+    pub osc_in: std::sync::Arc<crate::output::OutputCounters>,
     /// Writes every frame, and every message after the handshake, to the streaming clients.
     pub fanout: Fanout,
     /// Who is connected.
@@ -88,7 +90,10 @@ impl AppState {
             clients_total: u32::try_from(self.clients.count()).unwrap_or(u32::MAX),
             filter: pipeline.filter,
             sensor: pipeline.sensor,
-            outputs: vec![self.vmc.health("VMC")],
+            outputs: vec![
+                self.vmc.health("VMC"),
+                self.osc_in.health(shared::control::OSC_IN_NAME),
+            ],
         }
     }
 
@@ -109,6 +114,7 @@ pub fn router(state: AppState, www_dir: PathBuf) -> Router {
         .route_service("/camera", files::page(&www_dir.join("camera.html")))
         .route("/ws", get(ws_upgrade))
         .route("/healthz", get(healthz))
+        .route("/metrics", get(metrics))
         .route("/api/state", get(api_state))
         .route(
             "/api/models",
@@ -144,6 +150,34 @@ fn picture_age(taken_micros: u64, now_micros: u64) -> Option<f32> {
     (-50.0..=MAX_PICTURE_AGE_MS)
         .contains(&age_ms)
         .then_some(age_ms.max(0.0))
+}
+
+/// `GET /metrics`: the figures in Prometheus' text format, for anyone on the network (like
+/// `/api/state`, it shows nothing a preview cannot see).
+async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
+    let snapshot = crate::metrics::Snapshot {
+        status: state.status(),
+        frames_out: state.hub.latest().map_or(0, |f| f.seq + 1),
+        outputs: [
+            ("VMC", &state.vmc),
+            (shared::control::OSC_IN_NAME, &state.osc_in),
+        ]
+        .into_iter()
+        .map(|(name, counters)| crate::metrics::OutputTotals {
+            name: name.to_owned(),
+            packets: counters.packets(),
+            errors: counters.errors(),
+        })
+        .collect(),
+        saves: state.show.save_figures(),
+    };
+    (
+        [(
+            header::CONTENT_TYPE,
+            "text/plain; version=0.0.4; charset=utf-8",
+        )],
+        crate::metrics::render(&snapshot),
+    )
 }
 
 async fn healthz(State(state): State<AppState>) -> Response {

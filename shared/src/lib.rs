@@ -21,6 +21,7 @@ pub mod body;
 pub mod camera;
 pub mod clock;
 pub mod compact;
+pub mod control;
 pub mod filter;
 pub mod frame;
 pub mod humanoid;

@@ -150,6 +150,9 @@ pub struct ShowState {
     /// nothing.
     #[serde(default)]
     pub outputs: crate::output::OutputSettings,
+    /// OSC cues from other tools (QLab…); shows saved before there were any take none.
+    #[serde(default)]
+    pub osc_in: crate::control::OscInSettings,
 }
 
 /// What an operator asks the bridge to do.
@@ -209,6 +212,8 @@ pub enum Command {
     MeasureCameras(crate::camera::MountMeasure),
     /// Where and how fast the VMC output sends each slot's performer.
     SetVmc(crate::output::VmcSettings),
+    /// Whether OSC cues come in, on which port, and from which machines.
+    SetOscIn(crate::control::OscInSettings),
 }
 
 /// What the bridge must do beyond changing the state.
@@ -463,6 +468,11 @@ impl ShowState {
                 self.outputs.vmc = settings.clone();
                 Effect::None
             }
+            Command::SetOscIn(settings) => {
+                settings.validate().map_err(CommandError::OutOfRange)?;
+                self.osc_in = settings.clone();
+                Effect::None
+            }
         };
         self.revision = self.revision.wrapping_add(1);
         Ok(effect)
@@ -504,6 +514,7 @@ impl ShowState {
             mount.validate()?;
         }
         self.outputs.validate()?;
+        self.osc_in.validate()?;
         Ok(())
     }
 

@@ -10,6 +10,7 @@ use shared::output::OutputHealth;
 pub struct OutputCounters {
     enabled: AtomicBool,
     packets_per_s_bits: AtomicU32,
+    packets: AtomicU64,
     errors: AtomicU64,
     last_error: Mutex<Option<String>>,
 }
@@ -20,10 +21,21 @@ impl OutputCounters {
         self.enabled.store(enabled, Ordering::Relaxed);
     }
 
-    /// The packets sent over the last second.
-    pub fn set_packets_per_s(&self, rate: f32) {
+    /// The packets sent over the last second (they count into the total too).
+    pub fn set_packets_per_s(&self, count: u32) {
         self.packets_per_s_bits
-            .store(rate.to_bits(), Ordering::Relaxed);
+            .store((count as f32).to_bits(), Ordering::Relaxed);
+        self.packets.fetch_add(u64::from(count), Ordering::Relaxed);
+    }
+
+    /// Packets sent since the bridge started, counted at the end of each second.
+    pub fn packets(&self) -> u64 {
+        self.packets.load(Ordering::Relaxed)
+    }
+
+    /// Errors since the bridge started.
+    pub fn errors(&self) -> u64 {
+        self.errors.load(Ordering::Relaxed)
     }
 
     /// A packet that could not be sent, and why.

@@ -46,7 +46,7 @@ pub fn spawn_vmc(
                     counters.set_enabled(settings.enabled);
                 }
                 _ = second.tick() => {
-                    counters.set_packets_per_s(sent_this_second as f32);
+                    counters.set_packets_per_s(sent_this_second);
                     sent_this_second = 0;
                 }
                 changed = frames.changed() => {

@@ -9,6 +9,7 @@ pub mod token;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use shared::camera::{CameraMount, MeasureStatus};
@@ -119,6 +120,7 @@ pub struct ShowService {
     state: watch::Receiver<Arc<ShowState>>,
     token: Arc<str>,
     models_dir: PathBuf,
+    saves: Arc<SaveCounters>,
 }
 
 impl ShowService {
@@ -198,6 +200,7 @@ impl ShowService {
         let (state_tx, state_rx) = watch::channel(Arc::new(show));
         let (requests, requests_rx) = mpsc::channel(REQUEST_QUEUE);
         let (measured, measured_rx) = mpsc::channel(1);
+        let saves = Arc::new(SaveCounters::default());
         let task = ShowTask {
             state: state_tx,
             file,
@@ -208,6 +211,7 @@ impl ShowService {
             recording,
             cameras,
             measured,
+            saves: saves.clone(),
         };
         tokio::spawn(task.run(requests_rx, measured_rx));
         Ok(Self {
@@ -215,6 +219,7 @@ impl ShowService {
             state: state_rx,
             token: token.into(),
             models_dir: library.dir().to_owned(),
+            saves,
         })
     }
 
@@ -236,6 +241,11 @@ impl ShowService {
     /// The operator token, for the URL the bridge prints.
     pub fn token(&self) -> &str {
         &self.token
+    }
+
+    /// How the show file's saves go.
+    pub fn save_figures(&self) -> SaveFigures {
+        self.saves.figures()
     }
 
     /// The models folder, served under `/models/`.
@@ -304,6 +314,53 @@ struct ShowTask {
     cameras: CameraFeeds,
     /// Where a measurement of the cameras' mount ends.
     measured: mpsc::Sender<Result<CameraMount, String>>,
+    /// How saving goes.
+    saves: Arc<SaveCounters>,
+}
+
+/// How the show file's saves go, for `/metrics`: every change is saved before it is answered,
+/// so a slow disk is a slow dashboard.
+#[derive(Debug, Default)]
+pub struct SaveCounters {
+    saves: AtomicU64,
+    failures: AtomicU64,
+    last_micros: AtomicU64,
+    max_micros: AtomicU64,
+}
+
+/// A reading of [`SaveCounters`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SaveFigures {
+    /// Saves attempted since the bridge started.
+    pub saves: u64,
+    /// Of those, how many failed.
+    pub failures: u64,
+    /// How long the last one took, microseconds.
+    pub last_micros: u64,
+    /// The longest, microseconds.
+    pub max_micros: u64,
+}
+
+impl SaveCounters {
+    fn record(&self, took: Duration, failed: bool) {
+        let micros = u64::try_from(took.as_micros()).unwrap_or(u64::MAX);
+        self.saves.fetch_add(1, Ordering::Relaxed);
+        if failed {
+            self.failures.fetch_add(1, Ordering::Relaxed);
+        }
+        self.last_micros.store(micros, Ordering::Relaxed);
+        self.max_micros.fetch_max(micros, Ordering::Relaxed);
+    }
+
+    /// The figures now.
+    pub fn figures(&self) -> SaveFigures {
+        SaveFigures {
+            saves: self.saves.load(Ordering::Relaxed),
+            failures: self.failures.load(Ordering::Relaxed),
+            last_micros: self.last_micros.load(Ordering::Relaxed),
+            max_micros: self.max_micros.load(Ordering::Relaxed),
+        }
+    }
 }
 
 impl ShowTask {
@@ -486,10 +543,12 @@ impl ShowTask {
     async fn save(&self, show: &ShowState) -> Result<(), String> {
         let saved = SavedShow::new(self.token.clone(), show.clone());
         let file = self.file.clone();
+        let started = std::time::Instant::now();
         let written = tokio::task::spawn_blocking(move || file.save(&saved))
             .await
             .map_err(|err| err.to_string())
             .and_then(|saved| saved.map_err(|err| err.to_string()));
+        self.saves.record(started.elapsed(), written.is_err());
         if let Err(err) = &written {
             tracing::error!("the show could not be saved: {err}");
         }

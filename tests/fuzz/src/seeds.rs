@@ -221,6 +221,14 @@ fn sample_commands() -> Vec<Command> {
             }),
             max_rate_hz: 30,
         }),
+        Command::SetOscIn(shared::control::OscInSettings {
+            enabled: true,
+            port: 53100,
+            allowed_senders: vec![
+                std::net::IpAddr::from([192, 168, 1, 30]),
+                std::net::IpAddr::from([0u16, 0, 0, 0, 0, 0, 0, 1]),
+            ],
+        }),
     ]
 }
 

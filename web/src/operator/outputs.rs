@@ -1,11 +1,12 @@
-//! The outputs beside the stage (VMC to VSeeFace, Warudo, VNyan…): how each is doing, and its
-//! settings. A receiver's address is typed; it is sent when it reads as one (Enter or leaving
+//! The outputs beside the stage (VMC to VSeeFace, Warudo, VNyan…) and the OSC cues coming in:
+//! how each is doing, and its settings. A receiver's address is typed; it is sent when it reads as one (Enter or leaving
 //! the field), and the bridge checks it again.
 
-use std::net::SocketAddr;
+use std::net::{IpAddr, SocketAddr};
 
 use egui::{Color32, RichText, Slider, TextEdit};
 use shared::SLOT_COUNT;
+use shared::control::OSC_IN_DEFAULT_PORT;
 use shared::output::{OutputHealth, VMC_DEFAULT_PORT, VmcSettings};
 use shared::show::Command;
 
@@ -63,12 +64,18 @@ pub fn health_line(health: &OutputHealth) -> (String, Color32) {
     (text, colour)
 }
 
-/// One slot's receiver: a field that keeps what is typed until it reads as an address (or is
-/// emptied), then changes `target`.
-fn target_ui(ui: &mut egui::Ui, slot: usize, target: &mut Option<SocketAddr>) {
-    let id = ui.make_persistent_id(("vmc target", slot));
-    let current = target.map(|t| t.to_string()).unwrap_or_default();
-    // What is being typed, and the value it started from (another dashboard may change it).
+/// A field that keeps what is typed until it is left (Enter, Tab, a tap elsewhere), then gives
+/// what it reads as; while it does not read, `wrong` says what it should be. `current` is the
+/// value in the show now (another dashboard may change it while nobody types here).
+fn typed_field<T>(
+    ui: &mut egui::Ui,
+    id: egui::Id,
+    current: String,
+    hint: &str,
+    wrong: &str,
+    parse: impl Fn(&str) -> Result<T, ()>,
+) -> Option<T> {
+    // What is being typed, and the value it started from.
     let (mut origin, mut text) = ui
         .data_mut(|d| d.get_temp::<(String, String)>(id))
         .unwrap_or_else(|| (current.clone(), current.clone()));
@@ -76,31 +83,105 @@ fn target_ui(ui: &mut egui::Ui, slot: usize, target: &mut Option<SocketAddr>) {
     if origin != current && !editing {
         (origin, text) = (current.clone(), current.clone());
     }
-    let mut wrong = false;
+    let field = ui.add(
+        TextEdit::singleline(&mut text)
+            .id(id.with("field"))
+            .hint_text(hint)
+            .min_size(egui::vec2(240.0, 44.0))
+            .font(egui::TextStyle::Body),
+    );
+    let done = field.lost_focus();
+    let parsed = parse(&text);
+    if parsed.is_err() {
+        ui.label(RichText::new(wrong).color(Color32::YELLOW));
+    }
+    ui.data_mut(|d| d.insert_temp(id, (origin, text)));
+    parsed.ok().filter(|_| done)
+}
+
+/// One slot's VMC receiver.
+fn target_ui(ui: &mut egui::Ui, slot: usize, target: &mut Option<SocketAddr>) {
+    let id = ui.make_persistent_id(("vmc target", slot));
     ui.horizontal_wrapped(|ui| {
         ui.label(format!("Slot {} to", slot + 1));
-        let field = ui.add(
-            TextEdit::singleline(&mut text)
-                .id(id.with("field"))
-                .hint_text(format!("address:{VMC_DEFAULT_PORT}"))
-                .min_size(egui::vec2(240.0, 44.0))
-                .font(egui::TextStyle::Body),
-        );
-        let done = field.lost_focus();
-        let parsed = parse_target(&text);
-        match parsed {
-            Ok(parsed) if done => *target = parsed,
-            Ok(_) => {}
-            Err(()) => wrong = true,
-        }
-        if wrong {
-            ui.label(
-                RichText::new("an IP address and port, e.g. 192.168.1.20:39539")
-                    .color(Color32::YELLOW),
-            );
+        if let Some(parsed) = typed_field(
+            ui,
+            id,
+            target.map(|t| t.to_string()).unwrap_or_default(),
+            &format!("address:{VMC_DEFAULT_PORT}"),
+            "an IP address and port, e.g. 192.168.1.20:39539",
+            parse_target,
+        ) {
+            *target = parsed;
         }
     });
-    ui.data_mut(|d| d.insert_temp(id, (origin, text)));
+}
+
+/// The OSC cues section: its health is among the outputs'; here whether cues come in, on which
+/// port and from whom.
+pub fn cues_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    ui.label(
+        RichText::new("Cues in (OSC: QLab, TouchOSC…)")
+            .size(20.0)
+            .strong(),
+    );
+    let Some(show) = &view.show else {
+        return;
+    };
+    let before = show.osc_in.clone();
+    let mut cues = before.clone();
+    ui.add_enabled_ui(view.can_control(), |ui| {
+        ui.checkbox(
+            &mut cues.enabled,
+            "Take cues (/kehastus/slot/1/model, /kehastus/record/start…) from the machines below",
+        );
+        ui.horizontal_wrapped(|ui| {
+            ui.label("UDP port");
+            if let Some(port) = typed_field(
+                ui,
+                ui.make_persistent_id("cue port"),
+                cues.port.to_string(),
+                &OSC_IN_DEFAULT_PORT.to_string(),
+                "a port from 1 to 65535",
+                |text| text.trim().parse::<u16>().ok().filter(|p| *p > 0).ok_or(()),
+            ) {
+                cues.port = port;
+            }
+        });
+        ui.horizontal_wrapped(|ui| {
+            ui.label("Allowed senders");
+            if let Some(senders) = typed_field(
+                ui,
+                ui.make_persistent_id("cue senders"),
+                join_senders(&cues.allowed_senders),
+                "192.168.1.30, 127.0.0.1",
+                "IP addresses separated by commas",
+                parse_senders,
+            ) {
+                cues.allowed_senders = senders;
+            }
+        });
+    });
+    if cues != before {
+        actions.push(Action::Command(Command::SetOscIn(cues)));
+    }
+}
+
+/// The allow-list as it is typed.
+fn join_senders(senders: &[IpAddr]) -> String {
+    senders
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// An allow-list from what was typed: IP addresses separated by commas or spaces.
+fn parse_senders(text: &str) -> Result<Vec<IpAddr>, ()> {
+    text.split([',', ' '])
+        .filter(|part| !part.trim().is_empty())
+        .map(|part| part.trim().parse::<IpAddr>().map_err(|_| ()))
+        .collect()
 }
 
 /// A receiver's address from what was typed: empty is none; a bare IP gets the VMC port.
@@ -112,7 +193,7 @@ fn parse_target(text: &str) -> Result<Option<SocketAddr>, ()> {
     if let Ok(addr) = text.parse::<SocketAddr>() {
         return Ok(Some(addr));
     }
-    text.parse::<std::net::IpAddr>()
+    text.parse::<IpAddr>()
         .map(|ip| Some(SocketAddr::new(ip, VMC_DEFAULT_PORT)))
         .map_err(|_| ())
 }
@@ -134,6 +215,65 @@ mod tests {
         );
         assert_eq!(parse_target("[::1]:40000"), Ok("[::1]:40000".parse().ok()));
         assert_eq!(parse_target("stage-pc:39539"), Err(()));
+    }
+
+    #[test]
+    fn an_allow_list_is_read_from_addresses_and_commas() {
+        assert_eq!(parse_senders(""), Ok(vec![]));
+        assert_eq!(
+            parse_senders("192.168.1.30,  127.0.0.1 ::1"),
+            Ok(vec![
+                "192.168.1.30".parse().unwrap(),
+                "127.0.0.1".parse().unwrap(),
+                "::1".parse().unwrap()
+            ])
+        );
+        assert_eq!(parse_senders("qlab-mac"), Err(()));
+        let list = parse_senders("10.0.0.2, 10.0.0.3").unwrap();
+        assert_eq!(parse_senders(&join_senders(&list)), Ok(list));
+    }
+
+    #[test]
+    fn the_panel_turns_cues_on_from_a_typed_sender() {
+        let mut h = harness(live_view(), Panel::Source, egui::vec2(1024.0, 1800.0));
+        h.run();
+        let fields: Vec<_> = h
+            .get_all_by_role(egui::accesskit::Role::TextInput)
+            .collect();
+        // Six VMC receivers, then the cues' port and senders.
+        assert_eq!(fields.len(), SLOT_COUNT + 2);
+        fields[SLOT_COUNT + 1].focus();
+        fields[SLOT_COUNT + 1].type_text("127.0.0.1, 10.0.0.5");
+        h.run();
+        h.key_press(egui::Key::Tab);
+        h.run();
+        let sent: Vec<_> = h
+            .state()
+            .actions
+            .iter()
+            .filter_map(|a| match a {
+                Action::Command(Command::SetOscIn(settings)) => Some(settings.clone()),
+                _ => None,
+            })
+            .collect();
+        assert!(!sent.is_empty(), "{:?}", h.state().actions);
+        assert_eq!(
+            sent[0].allowed_senders,
+            vec![
+                "127.0.0.1".parse::<IpAddr>().unwrap(),
+                "10.0.0.5".parse().unwrap()
+            ]
+        );
+        h.state_mut().actions.clear();
+        h.get_by_label(
+            "Take cues (/kehastus/slot/1/model, /kehastus/record/start…) from the machines below",
+        )
+        .click();
+        h.run();
+        assert!(h.state().actions.iter().any(|a| matches!(
+            a,
+            Action::Command(Command::SetOscIn(settings)) if settings.enabled
+        )));
     }
 
     #[test]
@@ -178,7 +318,7 @@ mod tests {
         let fields: Vec<_> = h
             .get_all_by_role(egui::accesskit::Role::TextInput)
             .collect();
-        assert_eq!(fields.len(), SLOT_COUNT);
+        assert_eq!(fields.len(), SLOT_COUNT + 2);
         fields[0].focus();
         fields[0].type_text("10.0.0.7");
         h.run();

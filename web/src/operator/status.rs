@@ -179,6 +179,8 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
     });
     ui.separator();
     super::outputs::outputs_ui(ui, view, actions);
+    ui.separator();
+    super::outputs::cues_ui(ui, view, actions);
 }
 
 #[cfg(test)]
