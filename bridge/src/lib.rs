@@ -162,10 +162,17 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     )
     .context("could not start looking for sensors")?;
 
-    // The outputs, each fed the newest frame: the stage's stream, VMC.
+    // The outputs, each fed the newest frame: the stage's stream, VMC, OSC.
     output::websocket::spawn(&frames, hub.clone(), shutdown_rx.clone());
     let vmc = Arc::new(output::OutputCounters::default());
     output::spawn_vmc(&frames, show.subscribe(), vmc.clone(), shutdown_rx.clone());
+    let osc_out = Arc::new(output::OutputCounters::default());
+    output::spawn_osc(
+        &frames,
+        show.subscribe(),
+        osc_out.clone(),
+        shutdown_rx.clone(),
+    );
     // Cues from QLab and other OSC senders, when the operator turns them on.
     let osc_in = Arc::new(output::OutputCounters::default());
     osc_in::spawn_osc_in(
@@ -182,6 +189,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         sensors,
         hub,
         vmc,
+        osc_out,
         osc_in,
         clients,
         cameras,

@@ -35,6 +35,9 @@ static IGNORED_MESSAGES: RateLimited = RateLimited::new(Duration::from_secs(10),
 static REFUSED_CLIENTS: RateLimited = RateLimited::new(Duration::from_secs(10), 5);
 static COMINGS_AND_GOINGS: RateLimited = RateLimited::new(Duration::from_secs(10), 20);
 
+/// The OSC output's name in the status.
+const OSC_OUT_NAME: &str = "OSC";
+
 /// How long a client may take to say Hello.
 const HELLO_TIMEOUT: Duration = Duration::from_secs(5);
 /// No client message is anywhere near this; larger ones are refused by the socket.
@@ -54,6 +57,8 @@ pub struct AppState {
     pub hub: Hub,
     /// The VMC output's health.
     pub vmc: std::sync::Arc<crate::output::OutputCounters>,
+    /// The OSC output's health.
+    pub osc_out: std::sync::Arc<crate::output::OutputCounters>,
     /// How the OSC cues in are doing.
     pub osc_in: std::sync::Arc<crate::output::OutputCounters>,
     /// Writes every frame, and every message after the handshake, to the streaming clients.
@@ -92,6 +97,7 @@ impl AppState {
             sensor: pipeline.sensor,
             outputs: vec![
                 self.vmc.health("VMC"),
+                self.osc_out.health(OSC_OUT_NAME),
                 self.osc_in.health(shared::control::OSC_IN_NAME),
             ],
         }

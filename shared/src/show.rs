@@ -212,6 +212,8 @@ pub enum Command {
     MeasureCameras(crate::camera::MountMeasure),
     /// Where and how fast the VMC output sends each slot's performer.
     SetVmc(crate::output::VmcSettings),
+    /// Where and how the OSC output sends every performer's joints.
+    SetOscOut(crate::output::OscOutSettings),
     /// Whether OSC cues come in, on which port, and from which machines.
     SetOscIn(crate::control::OscInSettings),
 }
@@ -466,6 +468,11 @@ impl ShowState {
             Command::SetVmc(settings) => {
                 settings.validate().map_err(CommandError::OutOfRange)?;
                 self.outputs.vmc = settings.clone();
+                Effect::None
+            }
+            Command::SetOscOut(settings) => {
+                settings.validate().map_err(CommandError::OutOfRange)?;
+                self.outputs.osc = settings.clone();
                 Effect::None
             }
             Command::SetOscIn(settings) => {

@@ -14,6 +14,7 @@ mod handshake;
 mod k4abt;
 mod metrics;
 mod osc_in;
+mod osc_out;
 mod render;
 mod replay;
 mod retarget;

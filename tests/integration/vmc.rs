@@ -6,94 +6,20 @@
 //! sentence, reports its packets, and stops when told.
 
 use std::collections::HashMap;
-use std::io::{BufRead as _, BufReader};
 use std::net::{SocketAddr, UdpSocket};
-use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use anyhow::Context as _;
 use bridge::output::vmc;
 use glam::{Quat, Vec3};
+use integration_tests::osc::{OscReceiver, Received};
 use integration_tests::{
-    api_state, command, connect_with_token, next_msg, repo_root, spawn_bridge_with, temp_dir,
-    venv_python,
+    api_state, command, connect_with_token, next_msg, spawn_bridge_with, temp_dir, venv_python,
 };
 use serde_json::Value;
 use shared::humanoid::{HumanoidBone, HumanoidPose};
 use shared::output::VmcSettings;
 use shared::show::Command as ShowCommand;
 use shared::{JointId, Role, ServerMsg, SlotFrame, SlotState};
-
-/// One OSC message as python-osc read it.
-type Received = (String, Vec<Value>);
-
-/// python-osc listening on a loopback port; what it read, a datagram per entry.
-struct OscReceiver {
-    child: Child,
-    port: u16,
-    datagrams: mpsc::Receiver<Vec<Received>>,
-}
-
-impl OscReceiver {
-    /// Starts a receiver that takes at most `count` datagrams and gives up after `idle_s`
-    /// seconds without one.
-    fn start(python: &PathBuf, count: usize, idle_s: f32) -> anyhow::Result<Self> {
-        let mut child = Command::new(python)
-            .arg(repo_root().join("tests/python/osc_receive.py"))
-            .args([count.to_string(), idle_s.to_string()])
-            .stdout(Stdio::piped())
-            .spawn()
-            .context("starting python")?;
-        let mut stdout = BufReader::new(child.stdout.take().context("python's stdout")?);
-        let mut first = String::new();
-        stdout.read_line(&mut first)?;
-        let port: u16 = first.trim().parse().context("the receiver's port")?;
-        let (tx, datagrams) = mpsc::channel();
-        std::thread::Builder::new()
-            .name("osc-receiver".to_owned())
-            .spawn(move || {
-                for line in stdout.lines().map_while(Result::ok) {
-                    let Ok(parsed) = serde_json::from_str::<Vec<Received>>(&line) else {
-                        continue;
-                    };
-                    if tx.send(parsed).is_err() {
-                        return;
-                    }
-                }
-            })?;
-        Ok(Self {
-            child,
-            port,
-            datagrams,
-        })
-    }
-
-    fn addr(&self) -> SocketAddr {
-        SocketAddr::from(([127, 0, 0, 1], self.port))
-    }
-
-    /// Up to `count` datagrams, waiting at most `within` (without blocking the runtime).
-    async fn collect(&self, count: usize, within: Duration) -> Vec<Vec<Received>> {
-        let deadline = Instant::now() + within;
-        let mut out = Vec::new();
-        while out.len() < count && Instant::now() < deadline {
-            match self.datagrams.try_recv() {
-                Ok(datagram) => out.push(datagram),
-                Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
-            }
-        }
-        out
-    }
-}
-
-impl Drop for OscReceiver {
-    fn drop(&mut self) {
-        self.child.kill().ok();
-        self.child.wait().ok();
-    }
-}
 
 fn float(value: &Value) -> f32 {
     value.as_f64().unwrap_or(f64::NAN) as f32
@@ -115,14 +41,6 @@ fn bones(datagram: &[Received]) -> HashMap<String, (Vec3, Quat)> {
             )
         })
         .collect()
-}
-
-/// Where a bone starts among the performer's joints, as a receiver reads the hierarchy.
-fn start(bone: HumanoidBone) -> JointId {
-    match bone {
-        HumanoidBone::Head => JointId::Head,
-        other => other.kinect_joints().0,
-    }
 }
 
 /// Slot 1's tracked frames of the demo, through the real pipeline.
@@ -210,7 +128,7 @@ fn every_bone_of_a_posed_frame_arrives_with_its_values() -> anyhow::Result<()> {
             let expected = match bone {
                 HumanoidBone::Hips => hips,
                 _ => {
-                    hips + joints[start(bone).index()].position_m
+                    hips + joints[bone.start_joint().index()].position_m
                         - joints[JointId::SpineBase.index()].position_m
                 }
             };

@@ -2,6 +2,7 @@
 //! driven over the DevTools protocol.
 
 pub mod chromium;
+pub mod osc;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;

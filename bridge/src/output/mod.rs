@@ -7,10 +7,14 @@
 
 mod bus;
 mod health;
+pub mod osc;
+mod osc_sender;
+mod udp;
 pub mod vmc;
 mod vmc_sender;
 pub mod websocket;
 
 pub use self::bus::FrameBus;
 pub use self::health::OutputCounters;
+pub use self::osc_sender::spawn_osc;
 pub use self::vmc_sender::spawn_vmc;

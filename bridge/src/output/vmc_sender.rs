@@ -2,17 +2,16 @@
 //! the show's rate. Sends never wait: a datagram the socket cannot take now is counted as an
 //! error and the next frame goes out as usual.
 
-use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use shared::SLOT_COUNT;
 use shared::output::VmcSettings;
 use shared::show::ShowState;
-use tokio::net::UdpSocket;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
 
+use super::udp::Sockets;
 use super::{FrameBus, OutputCounters, vmc};
 
 /// The largest bundle we send is about 1.7 kB (19 bones); a buffer for one.
@@ -90,37 +89,4 @@ pub fn spawn_vmc(
 fn due(last: Option<Instant>, now: Instant, settings: &VmcSettings) -> bool {
     let period = Duration::from_secs_f32(0.9 / f32::from(settings.max_rate_hz.max(1)));
     last.is_none_or(|last| now.duration_since(last) >= period)
-}
-
-/// One socket per address family, bound on first use to any port.
-#[derive(Default)]
-struct Sockets {
-    v4: Option<UdpSocket>,
-    v6: Option<UdpSocket>,
-}
-
-impl Sockets {
-    async fn send(&mut self, bytes: &[u8], target: SocketAddr) -> Result<(), String> {
-        let (slot, any): (&mut Option<UdpSocket>, SocketAddr) = if target.is_ipv4() {
-            (&mut self.v4, SocketAddr::from(([0, 0, 0, 0], 0)))
-        } else {
-            (&mut self.v6, SocketAddr::from(([0u16; 8], 0)))
-        };
-        if slot.is_none() {
-            let socket = UdpSocket::bind(any)
-                .await
-                .map_err(|err| format!("cannot open a UDP socket: {err}"))?;
-            *slot = Some(socket);
-        }
-        let Some(socket) = slot.as_ref() else {
-            return Err("no socket".to_owned());
-        };
-        match socket.try_send_to(bytes, target) {
-            Ok(_) => Ok(()),
-            Err(err) if err.kind() == std::io::ErrorKind::WouldBlock => {
-                Err("the network did not take the bundle (skipped)".to_owned())
-            }
-            Err(err) => Err(err.to_string()),
-        }
-    }
 }

@@ -221,6 +221,12 @@ fn sample_commands() -> Vec<Command> {
             }),
             max_rate_hz: 30,
         }),
+        Command::SetOscOut(shared::output::OscOutSettings {
+            enabled: true,
+            target: Some(std::net::SocketAddr::from(([10, 0, 0, 4], 7000))),
+            profile: shared::output::OscProfile::Flat,
+            max_rate_hz: 30,
+        }),
         Command::SetOscIn(shared::control::OscInSettings {
             enabled: true,
             port: 53100,

@@ -1,4 +1,5 @@
-//! The outputs beside the stage (VMC to VSeeFace, Warudo, VNyan…) and the OSC cues coming in:
+//! The outputs beside the stage (VMC to VSeeFace, Warudo, VNyan…, OSC joints to TouchDesigner,
+//! Isadora, Vuo) and the OSC cues coming in:
 //! how each is doing, and its settings. A receiver's address is typed; it is sent when it reads as one (Enter or leaving
 //! the field), and the bridge checks it again.
 
@@ -7,7 +8,9 @@ use std::net::{IpAddr, SocketAddr};
 use egui::{Color32, RichText, Slider, TextEdit};
 use shared::SLOT_COUNT;
 use shared::control::OSC_IN_DEFAULT_PORT;
-use shared::output::{OutputHealth, VMC_DEFAULT_PORT, VmcSettings};
+use shared::output::{
+    NI_MATE_DEFAULT_PORT, OscProfile, OutputHealth, VMC_DEFAULT_PORT, VmcSettings,
+};
 use shared::show::Command;
 
 use super::settings::slider_row;
@@ -41,6 +44,41 @@ pub fn outputs_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Acti
     });
     if vmc != before {
         actions.push(Action::Command(Command::SetVmc(vmc)));
+    }
+
+    let before = show.outputs.osc.clone();
+    let mut osc = before.clone();
+    ui.add_enabled_ui(view.can_control(), |ui| {
+        ui.checkbox(
+            &mut osc.enabled,
+            "Send OSC: every performer's joints to one receiver (TouchDesigner, Isadora, Vuo)",
+        );
+        ui.horizontal_wrapped(|ui| {
+            ui.label("To");
+            if let Some(parsed) = typed_field(
+                ui,
+                ui.make_persistent_id("osc target"),
+                osc.target.map(|t| t.to_string()).unwrap_or_default(),
+                &format!("address:{NI_MATE_DEFAULT_PORT}"),
+                "an IP address and port, e.g. 192.168.1.20:7000",
+                |text| parse_address(text, NI_MATE_DEFAULT_PORT),
+            ) {
+                osc.target = parsed;
+            }
+        });
+        ui.horizontal_wrapped(|ui| {
+            for profile in OscProfile::ALL {
+                ui.radio_value(&mut osc.profile, profile, profile.label());
+            }
+        });
+        slider_row(
+            ui,
+            "OSC frames a second, at most",
+            Slider::new(&mut osc.max_rate_hz, VmcSettings::RATES_HZ),
+        );
+    });
+    if osc != before {
+        actions.push(Action::Command(Command::SetOscOut(osc)));
     }
 }
 
@@ -110,7 +148,7 @@ fn target_ui(ui: &mut egui::Ui, slot: usize, target: &mut Option<SocketAddr>) {
             target.map(|t| t.to_string()).unwrap_or_default(),
             &format!("address:{VMC_DEFAULT_PORT}"),
             "an IP address and port, e.g. 192.168.1.20:39539",
-            parse_target,
+            |text| parse_address(text, VMC_DEFAULT_PORT),
         ) {
             *target = parsed;
         }
@@ -184,8 +222,8 @@ fn parse_senders(text: &str) -> Result<Vec<IpAddr>, ()> {
         .collect()
 }
 
-/// A receiver's address from what was typed: empty is none; a bare IP gets the VMC port.
-fn parse_target(text: &str) -> Result<Option<SocketAddr>, ()> {
+/// A receiver's address from what was typed: empty is none; a bare IP gets `default_port`.
+fn parse_address(text: &str, default_port: u16) -> Result<Option<SocketAddr>, ()> {
     let text = text.trim();
     if text.is_empty() {
         return Ok(None);
@@ -194,7 +232,7 @@ fn parse_target(text: &str) -> Result<Option<SocketAddr>, ()> {
         return Ok(Some(addr));
     }
     text.parse::<IpAddr>()
-        .map(|ip| Some(SocketAddr::new(ip, VMC_DEFAULT_PORT)))
+        .map(|ip| Some(SocketAddr::new(ip, default_port)))
         .map_err(|_| ())
 }
 
@@ -208,13 +246,20 @@ mod tests {
 
     #[test]
     fn an_address_is_read_with_or_without_its_port() {
-        assert_eq!(parse_target(""), Ok(None));
+        assert_eq!(parse_address("", VMC_DEFAULT_PORT), Ok(None));
         assert_eq!(
-            parse_target(" 192.168.1.20 "),
+            parse_address(" 192.168.1.20 ", VMC_DEFAULT_PORT),
             Ok("192.168.1.20:39539".parse().ok())
         );
-        assert_eq!(parse_target("[::1]:40000"), Ok("[::1]:40000".parse().ok()));
-        assert_eq!(parse_target("stage-pc:39539"), Err(()));
+        assert_eq!(
+            parse_address("10.0.0.3", NI_MATE_DEFAULT_PORT),
+            Ok("10.0.0.3:7000".parse().ok())
+        );
+        assert_eq!(
+            parse_address("[::1]:40000", VMC_DEFAULT_PORT),
+            Ok("[::1]:40000".parse().ok())
+        );
+        assert_eq!(parse_address("stage-pc:39539", VMC_DEFAULT_PORT), Err(()));
     }
 
     #[test]
@@ -240,10 +285,10 @@ mod tests {
         let fields: Vec<_> = h
             .get_all_by_role(egui::accesskit::Role::TextInput)
             .collect();
-        // Six VMC receivers, then the cues' port and senders.
-        assert_eq!(fields.len(), SLOT_COUNT + 2);
-        fields[SLOT_COUNT + 1].focus();
-        fields[SLOT_COUNT + 1].type_text("127.0.0.1, 10.0.0.5");
+        // Six VMC receivers, the OSC receiver, then the cues' port and senders.
+        assert_eq!(fields.len(), SLOT_COUNT + 3);
+        fields[SLOT_COUNT + 2].focus();
+        fields[SLOT_COUNT + 2].type_text("127.0.0.1, 10.0.0.5");
         h.run();
         h.key_press(egui::Key::Tab);
         h.run();
@@ -274,6 +319,27 @@ mod tests {
             a,
             Action::Command(Command::SetOscIn(settings)) if settings.enabled
         )));
+    }
+
+    #[test]
+    fn the_panel_sends_osc_joints_in_the_flat_profile() {
+        let mut h = harness(live_view(), Panel::Source, egui::vec2(1024.0, 1800.0));
+        h.run();
+        h.get_by_label(OscProfile::Flat.label()).click();
+        h.run();
+        let sent: Vec<_> = h
+            .state()
+            .actions
+            .iter()
+            .filter_map(|a| match a {
+                Action::Command(Command::SetOscOut(settings)) => Some(settings.clone()),
+                _ => None,
+            })
+            .collect();
+        assert!(
+            !sent.is_empty() && sent.iter().all(|s| s.profile == OscProfile::Flat),
+            "{sent:?}"
+        );
     }
 
     #[test]
@@ -318,7 +384,7 @@ mod tests {
         let fields: Vec<_> = h
             .get_all_by_role(egui::accesskit::Role::TextInput)
             .collect();
-        assert_eq!(fields.len(), SLOT_COUNT + 2);
+        assert_eq!(fields.len(), SLOT_COUNT + 3);
         fields[0].focus();
         fields[0].type_text("10.0.0.7");
         h.run();
