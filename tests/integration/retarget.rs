@@ -483,8 +483,10 @@ fn closed_hands_make_fists_on_every_rig_with_fingers() -> anyhow::Result<()> {
         );
         let mut fingers = 0;
         for (side, hand) in [(0, HumanoidBone::LeftHand), (1, HumanoidBone::RightHand)] {
-            let wrist =
-                rig.humanoid[hand.index()].ok_or_else(|| anyhow::anyhow!("{name}: no hand"))?;
+            // The hand, or where a rig without a hand bone hangs its palms: the forearm.
+            let wrist = rig.humanoid[hand.index()]
+                .or_else(|| hand.parent().and_then(|arm| rig.humanoid[arm.index()]))
+                .ok_or_else(|| anyhow::anyhow!("{name}: no hand and no forearm"))?;
             for (f, finger) in Finger::ALL.into_iter().enumerate() {
                 let chain: Vec<usize> = rig.fingers[side][f].iter().flatten().copied().collect();
                 let Some(&last) = chain.last() else { continue };
@@ -495,10 +497,14 @@ fn closed_hands_make_fists_on_every_rig_with_fingers() -> anyhow::Result<()> {
                 // toward the wrist; the thumb folds across the palm, toward the little finger.
                 let tip = rig.nodes[last].children.first().copied().unwrap_or(last);
                 let knuckle = |f: usize| rig.fingers[side][f][0];
+                // A finger folds toward the node it hangs off: the hand, or a palm bone.
+                let base = knuckle(f)
+                    .and_then(|k| rig.nodes[k].parent)
+                    .unwrap_or(wrist);
                 let toward = if finger == Finger::Thumb {
                     knuckle(4).or(knuckle(3)).unwrap_or(wrist)
                 } else {
-                    wrist
+                    base
                 };
                 let reach = |positions: &[Vec3]| positions[tip].distance(positions[toward]);
                 let (o, c, l) = (reach(&open), reach(&fist), reach(&lasso));

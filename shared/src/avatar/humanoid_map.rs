@@ -34,7 +34,16 @@ pub fn map(
     if let Some(mapping) = from_vrm0(document, nodes.len()) {
         return Ok((mapping, MappingSource::Vrm0));
     }
-    let by_names = from_names(nodes);
+    // Skin joints first: a mesh's own node may carry a bone's name (RobotExpressive's
+    // `Hand.L` mesh beside its `LowerArm.L` joint), and posing it moves nothing.
+    let joints: Vec<bool> = nodes.iter().map(|n| n.is_joint).collect();
+    if joints.contains(&true) {
+        let by_joint_names = from_names(nodes, &joints);
+        if usable(&by_joint_names) {
+            return Ok((by_joint_names, MappingSource::Names));
+        }
+    }
+    let by_names = from_names(nodes, &vec![true; nodes.len()]);
     if usable(&by_names) {
         return Ok((by_names, MappingSource::Names));
     }
@@ -158,7 +167,8 @@ fn side_and_base(name: &str) -> (Option<Side>, String, Vec<String>) {
     (side, base.concat(), all)
 }
 
-fn from_names(nodes: &[RigNode]) -> Mapping {
+/// Bones by their nodes' names, among the nodes `allowed`.
+fn from_names(nodes: &[RigNode], allowed: &[bool]) -> Mapping {
     use HumanoidBone::*;
     let mut mapping = [None; HumanoidBone::COUNT];
     // Candidates per bone, best word first.
@@ -226,6 +236,7 @@ fn from_names(nodes: &[RigNode]) -> Mapping {
                 .enumerate()
                 .find(|(i, (side, base, skipped))| {
                     !skipped
+                        && allowed[*i]
                         && *side == wanted_side
                         && base == candidate
                         && !taken.contains(&Some(*i))

@@ -361,7 +361,11 @@ fn finger_joints(
                 .next()
                 .map(|&n| rig.nodes[n].bind_position())
         };
-        let wrist = rig.node(bone).map(|n| n.bind_position());
+        // A rig without a hand bone hangs its palms off the forearm: the hand runs along it.
+        let wrist = rig
+            .node(bone)
+            .or_else(|| bone.parent().and_then(|arm| rig.node(arm)))
+            .map(|n| n.bind_position());
         let knuckles = base(1).zip(base(4).or(base(3)));
         let from_rig = knuckles.zip(wrist).and_then(|((index, little), wrist)| {
             let along = ((index + little) * 0.5 - wrist).try_normalize()?;
