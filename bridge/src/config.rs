@@ -120,13 +120,22 @@ pub enum SourceCommand {
         output: PathBuf,
     },
     /// Export every performer of a take (or any recording `replay` reads) as a BVH file per
-    /// slot, solved with the show's calibration, tracking and filter; then exit.
+    /// slot, and with `--glb` as a model carrying the motion, solved with the show's
+    /// calibration, tracking and filter; then exit.
     Export {
         /// The take or recording.
         take: PathBuf,
-        /// The folder to write into (`<take>-slot<N>.bvh`; existing files are never replaced).
+        /// The folder to write into (`<take>-slot<N>.bvh`, `<take>-slot<N>-<model>.glb`;
+        /// existing files are never replaced).
         #[arg(long, short)]
         output: PathBuf,
+        /// Also a `.glb` per performer of this model (a file, or a name in the show's model
+        /// library) carrying the motion as a glTF animation.
+        #[arg(long, value_name = "MODEL")]
+        glb: Option<PathBuf>,
+        /// Write only the `.glb` files.
+        #[arg(long, requires = "glb")]
+        no_bvh: bool,
     },
 }
 

@@ -25,8 +25,13 @@ async fn run() -> anyhow::Result<()> {
         Some(bridge::config::SourceCommand::Import { file, output }) => {
             return import(file, output);
         }
-        Some(bridge::config::SourceCommand::Export { take, output }) => {
-            return export(take, output, &cli.data);
+        Some(bridge::config::SourceCommand::Export {
+            take,
+            output,
+            glb,
+            no_bvh,
+        }) => {
+            return export(take, output, glb.as_deref(), *no_bvh, &cli.data);
         }
         Some(bridge::config::SourceCommand::Sensors) => {
             let probes = bridge::source::probe::probe_all(&cli.sensor_options(), None, true);
@@ -88,10 +93,33 @@ fn import(file: &std::path::Path, output: &std::path::Path) -> anyhow::Result<()
 fn export(
     take: &std::path::Path,
     out_dir: &std::path::Path,
+    glb: Option<&std::path::Path>,
+    no_bvh: bool,
     data: &std::path::Path,
 ) -> anyhow::Result<()> {
-    let show_file =
-        bridge::show::store::ShowFile::new(bridge::show::DataDir(data.to_owned()).show_file());
+    let data_dir = bridge::show::DataDir(data.to_owned());
+    let mut formats = Vec::new();
+    if !no_bvh {
+        formats.push(bridge::export::Format::Bvh);
+    }
+    if let Some(model) = glb {
+        // A file, else a name in the show's model library.
+        let path = if model.is_file() {
+            model.to_owned()
+        } else {
+            data_dir.models().join(model)
+        };
+        let bytes = std::fs::read(&path)
+            .with_context(|| format!("cannot read the model {}", model.display()))?;
+        let model_name = path
+            .file_stem()
+            .map_or_else(|| "model".to_owned(), |s| s.to_string_lossy().into_owned());
+        formats.push(bridge::export::Format::Glb {
+            model_name,
+            model: bytes,
+        });
+    }
+    let show_file = bridge::show::store::ShowFile::new(data_dir.show_file());
     let show = match show_file.load()? {
         Some(saved) => {
             println!(
@@ -108,7 +136,7 @@ fn export(
             shared::show::ShowState::default()
         }
     };
-    let written = bridge::export::export_bvh(take, &show, out_dir)
+    let written = bridge::export::export(take, &show, out_dir, &formats)
         .with_context(|| format!("cannot export {}", take.display()))?;
     for file in &written {
         println!(

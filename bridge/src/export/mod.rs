@@ -1,11 +1,13 @@
-//! Turning a recorded take into files other tools read: a BVH per performer, for Blender,
-//! MotionBuilder or three.js. `kehastus export TAKE -o DIR` runs it.
+//! Turning a recorded take into files other tools read: a BVH per performer (Blender,
+//! MotionBuilder, three.js), and a library model carrying each performer's motion as a glTF
+//! animation (`.glb`). `kehastus export TAKE -o DIR [--glb MODEL]` runs it.
 //!
 //! [`timeline`] runs the take through the pipeline with the show's settings and puts each
-//! slot on a steady clock, [`skeleton`] measures each performer, [`bvh`] writes the file; this
-//! module is the shell that reads the take and writes the files.
+//! slot on a steady clock, [`skeleton`] measures each performer, [`bvh`] and [`glb`] write the
+//! files; this module is the shell that reads the take and the model and writes the files.
 
 pub mod bvh;
+pub mod glb;
 pub mod skeleton;
 pub mod timeline;
 
@@ -21,6 +23,9 @@ use crate::take::TakeError;
 /// Why an export wrote nothing.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
+    /// The model cannot carry the motion.
+    #[error("{0}")]
+    Model(#[from] glb::GlbError),
     /// The take could not be read.
     #[error("cannot read the take: {0}")]
     Take(#[from] TakeError),
@@ -37,6 +42,20 @@ pub enum ExportError {
         path: PathBuf,
         /// Why.
         source: std::io::Error,
+    },
+}
+
+/// What to write for each performer.
+#[derive(Clone, Debug)]
+pub enum Format {
+    /// A BVH file.
+    Bvh,
+    /// The model (a file's bytes, and its name for the output's) carrying the motion.
+    Glb {
+        /// The model file's name without its extension.
+        model_name: String,
+        /// Its bytes.
+        model: Vec<u8>,
     },
 }
 
@@ -57,51 +76,91 @@ pub struct Exported {
     pub unseen: Vec<HumanoidBone>,
 }
 
-/// The file a slot's BVH goes to: `DIR/<take's name>-slot<N>.bvh`, N counted from 1 as on the
-/// stage.
-pub fn bvh_path(take: &Path, out_dir: &Path, slot: usize) -> PathBuf {
+/// The file a slot's export goes to: `DIR/<take>-slot<N>.bvh` or
+/// `DIR/<take>-slot<N>-<model>.glb`, N counted from 1 as on the stage.
+pub fn output_path(take: &Path, out_dir: &Path, slot: usize, format: &Format) -> PathBuf {
     let stem = take
         .file_stem()
         .map_or_else(|| "take".into(), |s| s.to_string_lossy());
-    out_dir.join(format!("{stem}-slot{}.bvh", slot + 1))
+    let n = slot + 1;
+    out_dir.join(match format {
+        Format::Bvh => format!("{stem}-slot{n}.bvh"),
+        Format::Glb { model_name, .. } => format!("{stem}-slot{n}-{model_name}.glb"),
+    })
 }
 
 /// Exports every performer of `take` (a take, or any recording the bridge imports) as a BVH
-/// into `out_dir`, solved with `show`'s calibration, tracking and filter. Writes nothing if any
-/// file exists already; each file appears whole or not at all.
+/// into `out_dir`, solved with `show`'s calibration, tracking and filter.
 pub fn export_bvh(
     take: &Path,
     show: &ShowState,
     out_dir: &Path,
 ) -> Result<Vec<Exported>, ExportError> {
+    export(take, show, out_dir, &[Format::Bvh])
+}
+
+/// Exports every performer of `take` in each of `formats` into `out_dir`, solved with `show`'s
+/// calibration, tracking and filter. Writes nothing if the take or a model cannot be used or any
+/// file exists already; each file appears whole or not at all.
+pub fn export(
+    take: &Path,
+    show: &ShowState,
+    out_dir: &Path,
+    formats: &[Format],
+) -> Result<Vec<Exported>, ExportError> {
+    for format in formats {
+        if let Format::Glb { model, .. } = format {
+            glb::check(model)?;
+        }
+    }
     let frames = crate::take::load_any(take)?;
     let motions = timeline::slot_motions(&timeline::solve(&frames, show));
     if motions.is_empty() {
         return Err(ExportError::Empty);
     }
-    let paths: Vec<PathBuf> = motions
+    let jobs: Vec<(&timeline::SlotMotion, &Format, PathBuf)> = motions
         .iter()
-        .map(|m| bvh_path(take, out_dir, m.slot))
+        .flat_map(|m| {
+            formats
+                .iter()
+                .map(move |f| (m, f, output_path(take, out_dir, m.slot, f)))
+        })
         .collect();
-    if let Some(existing) = paths.iter().find(|p| p.exists()) {
+    if let Some((.., existing)) = jobs.iter().find(|(.., p)| p.exists()) {
         return Err(ExportError::Exists(existing.clone()));
     }
     fs::create_dir_all(out_dir).map_err(|source| ExportError::Io {
         path: out_dir.to_owned(),
         source,
     })?;
-    let mut written = Vec::with_capacity(motions.len());
-    for (motion, path) in motions.into_iter().zip(paths) {
-        write_whole(&path, |out| {
-            bvh::write(out, &motion.skeleton, motion.frame_time_s, &motion.poses)
-        })?;
+    let stem = take
+        .file_stem()
+        .map_or_else(|| "take".into(), |s| s.to_string_lossy());
+    let mut written = Vec::with_capacity(jobs.len());
+    for (motion, format, path) in jobs {
+        match format {
+            Format::Bvh => write_whole(&path, |out| {
+                bvh::write(out, &motion.skeleton, motion.frame_time_s, &motion.poses)
+            })?,
+            Format::Glb { model, .. } => {
+                let name = format!("{stem} slot {}", motion.slot + 1);
+                let bytes = glb::animate(
+                    model,
+                    &motion.poses,
+                    motion.frame_time_s,
+                    motion.leg_m,
+                    &name,
+                )?;
+                write_whole(&path, |out| out.write_all(&bytes))?;
+            }
+        }
         written.push(Exported {
             path,
             slot: motion.slot,
             frames: motion.poses.len(),
             frame_time_s: motion.frame_time_s,
             seen_frames: motion.seen_frames,
-            unseen: motion.skeleton.unseen,
+            unseen: motion.skeleton.unseen.clone(),
         });
     }
     crate::show::store::sync_dir(out_dir);
@@ -114,7 +173,9 @@ fn write_whole(
     path: &Path,
     contents: impl FnOnce(&mut BufWriter<fs::File>) -> std::io::Result<()>,
 ) -> Result<(), ExportError> {
-    let partial = path.with_extension("bvh.partial");
+    let mut partial = path.as_os_str().to_owned();
+    partial.push(".partial");
+    let partial = PathBuf::from(partial);
     let io = |source| ExportError::Io {
         path: path.to_owned(),
         source,

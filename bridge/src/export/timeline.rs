@@ -18,6 +18,9 @@ use crate::source::RawFrame;
 /// The frame period used when a take has a single frame, microseconds (30 frames/s).
 const FALLBACK_PERIOD_MICROS: u64 = 33_333;
 
+/// The default mannequin's leg, hip to knee to ankle, metres.
+const MANNEQUIN_LEG_M: f32 = 0.84;
+
 /// What the pipeline made of one slot in one frame.
 #[derive(Clone, Debug)]
 pub struct SlotSample {
@@ -76,6 +79,9 @@ pub struct SlotMotion {
     pub skeleton: Skeleton,
     /// How many of the take's frames had this slot's performer seen.
     pub seen_frames: usize,
+    /// The performer's leg (hip to knee to ankle), the median over the frames they were seen,
+    /// metres: a model is scaled to it, as on the stage.
+    pub leg_m: f32,
 }
 
 /// The take's frame period: the median gap between its frames, microseconds.
@@ -141,12 +147,23 @@ pub fn slot_motions(solved: &Solved) -> Vec<SlotMotion> {
             poses.push(held);
         }
         let seen: Vec<&SlotSample> = track.iter().flatten().filter(|s| s.seen).collect();
+        let mut legs: Vec<f32> = seen
+            .iter()
+            .map(|s| shared::avatar::retarget::performer_leg_m(&s.joints))
+            .collect();
+        legs.sort_by(f32::total_cmp);
+        // A performer never seen (only held) gets the mannequin's legs.
+        let leg_m = legs
+            .get(legs.len().saturating_sub(1) / 2)
+            .copied()
+            .unwrap_or(MANNEQUIN_LEG_M);
         motions.push(SlotMotion {
             slot,
             frame_time_s: period as f64 / 1e6,
             poses,
             skeleton: Skeleton::measure(seen.iter().map(|s| (&s.pose, &s.joints))),
             seen_frames: seen.len(),
+            leg_m,
         });
     }
     motions
