@@ -16,6 +16,7 @@ mod k4abt;
 mod metrics;
 mod osc_in;
 mod osc_out;
+mod outputs_stall;
 mod render;
 mod replay;
 mod retarget;
