@@ -137,6 +137,29 @@ pub enum SourceCommand {
         #[arg(long, requires = "glb")]
         no_bvh: bool,
     },
+    /// Render a take (or any recording `replay` reads) as a film: every frame drawn offscreen
+    /// by the stage's renderer from the stage's camera, with the show's models, as PNGs in a new
+    /// folder, and a video where ffmpeg is installed; then exit.
+    Render {
+        /// The take or recording.
+        take: PathBuf,
+        /// The folder for the frames (new or empty).
+        #[arg(long, short)]
+        output: PathBuf,
+        /// One model for every slot (a file, or a name in the show's model library); by default
+        /// each slot's model from the show.
+        #[arg(long, value_name = "MODEL")]
+        model: Option<PathBuf>,
+        /// Width, pixels.
+        #[arg(long, default_value_t = 1920)]
+        width: u32,
+        /// Height, pixels.
+        #[arg(long, default_value_t = 1080)]
+        height: u32,
+        /// Frames a second.
+        #[arg(long, default_value_t = 30)]
+        fps: u32,
+    },
 }
 
 impl Cli {
@@ -151,8 +174,8 @@ impl Cli {
         }
     }
 
-    /// The configuration this command line asks for; `None` for `import`, `export` and
-    /// `sensors`, which are not a show.
+    /// The configuration this command line asks for; `None` for `import`, `export`,
+    /// `render` and `sensors`, which are not a show.
     pub fn into_config(self) -> Option<Config> {
         let sensors = self.sensor_options();
         let mut start_at_s = 0.0;
@@ -181,6 +204,7 @@ impl Cli {
             Some(
                 SourceCommand::Import { .. }
                 | SourceCommand::Export { .. }
+                | SourceCommand::Render { .. }
                 | SourceCommand::Sensors,
             ) => return None,
         };

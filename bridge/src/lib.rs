@@ -12,6 +12,8 @@ pub mod eval;
 pub mod export;
 pub mod fanout;
 pub mod files;
+#[cfg(feature = "film")]
+pub mod film;
 pub mod filter;
 pub mod hands;
 pub mod hub;

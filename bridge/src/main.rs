@@ -33,6 +33,23 @@ async fn run() -> anyhow::Result<()> {
         }) => {
             return export(take, output, glb.as_deref(), *no_bvh, &cli.data);
         }
+        Some(bridge::config::SourceCommand::Render {
+            take,
+            output,
+            model,
+            width,
+            height,
+            fps,
+        }) => {
+            return render(
+                take,
+                output,
+                model.as_deref(),
+                (*width, *height, *fps),
+                &cli.data,
+            )
+            .await;
+        }
         Some(bridge::config::SourceCommand::Sensors) => {
             let probes = bridge::source::probe::probe_all(&cli.sensor_options(), None, true);
             print!("{}", bridge::source::probe::describe(&probes));
@@ -90,6 +107,94 @@ fn import(file: &std::path::Path, output: &std::path::Path) -> anyhow::Result<()
     Ok(())
 }
 
+/// The show in `data`, or a new one (said on the terminal either way).
+fn load_show(data: &bridge::show::DataDir) -> anyhow::Result<shared::show::ShowState> {
+    let show_file = bridge::show::store::ShowFile::new(data.show_file());
+    Ok(match show_file.load()? {
+        Some(saved) => {
+            println!(
+                "Using the show's settings in {}.",
+                show_file.path().display()
+            );
+            saved.show
+        }
+        None => {
+            println!(
+                "No show in {}: the default calibration, tracking, filter and models.",
+                data.0.display()
+            );
+            shared::show::ShowState::default()
+        }
+    })
+}
+
+/// A model named on the command line: a file, else a name in the show's model library; its
+/// name (without extension) and bytes.
+fn read_model(
+    model: &std::path::Path,
+    data: &bridge::show::DataDir,
+) -> anyhow::Result<(String, Vec<u8>)> {
+    let path = if model.is_file() {
+        model.to_owned()
+    } else {
+        data.models().join(model)
+    };
+    let bytes = std::fs::read(&path)
+        .with_context(|| format!("cannot read the model {}", model.display()))?;
+    let name = path
+        .file_stem()
+        .map_or_else(|| "model".to_owned(), |s| s.to_string_lossy().into_owned());
+    Ok((name, bytes))
+}
+
+#[cfg(feature = "film")]
+async fn render(
+    take: &std::path::Path,
+    out_dir: &std::path::Path,
+    model: Option<&std::path::Path>,
+    (width, height, fps): (u32, u32, u32),
+    data: &std::path::Path,
+) -> anyhow::Result<()> {
+    let data_dir = bridge::show::DataDir(data.to_owned());
+    let show = load_show(&data_dir)?;
+    let settings = bridge::film::FilmSettings {
+        width,
+        height,
+        fps,
+        model: model.map(|m| read_model(m, &data_dir)).transpose()?,
+        models_dir: data_dir.models(),
+    };
+    let film = bridge::film::render(take, &show, &settings, out_dir, |done, total| {
+        eprint!("\rframe {done} of {total}");
+    })
+    .await
+    .with_context(|| format!("cannot render {}", take.display()))?;
+    eprintln!();
+    println!(
+        "{} frames of {width}×{height} at {fps} frames/s in {} (drawn on {}).",
+        film.frames.len(),
+        out_dir.display(),
+        film.adapter
+    );
+    match (&film.video, &film.no_video) {
+        (Some(video), _) => println!("Video: {}", video.display()),
+        (None, Some(why)) => println!("No video: {why}."),
+        (None, None) => {}
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "film"))]
+async fn render(
+    _take: &std::path::Path,
+    _out_dir: &std::path::Path,
+    _model: Option<&std::path::Path>,
+    _size: (u32, u32, u32),
+    _data: &std::path::Path,
+) -> anyhow::Result<()> {
+    anyhow::bail!("this kehastus was built without films: build it with --features film")
+}
+
 fn export(
     take: &std::path::Path,
     out_dir: &std::path::Path,
@@ -103,39 +208,10 @@ fn export(
         formats.push(bridge::export::Format::Bvh);
     }
     if let Some(model) = glb {
-        // A file, else a name in the show's model library.
-        let path = if model.is_file() {
-            model.to_owned()
-        } else {
-            data_dir.models().join(model)
-        };
-        let bytes = std::fs::read(&path)
-            .with_context(|| format!("cannot read the model {}", model.display()))?;
-        let model_name = path
-            .file_stem()
-            .map_or_else(|| "model".to_owned(), |s| s.to_string_lossy().into_owned());
-        formats.push(bridge::export::Format::Glb {
-            model_name,
-            model: bytes,
-        });
+        let (model_name, model) = read_model(model, &data_dir)?;
+        formats.push(bridge::export::Format::Glb { model_name, model });
     }
-    let show_file = bridge::show::store::ShowFile::new(data_dir.show_file());
-    let show = match show_file.load()? {
-        Some(saved) => {
-            println!(
-                "Solving with the show's settings in {}.",
-                show_file.path().display()
-            );
-            saved.show
-        }
-        None => {
-            println!(
-                "No show in {}: solving with the default calibration, tracking and filter.",
-                data.display()
-            );
-            shared::show::ShowState::default()
-        }
-    };
+    let show = load_show(&data_dir)?;
     let written = bridge::export::export(take, &show, out_dir, &formats)
         .with_context(|| format!("cannot export {}", take.display()))?;
     for file in &written {

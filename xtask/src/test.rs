@@ -13,8 +13,9 @@ const DENIED_IN_SHARED: [&str; 5] = ["tokio", "wgpu", "egui", "axum", "web-sys"]
 /// Runs every check and test.
 pub fn run_all(root: &Path) -> anyhow::Result<()> {
     // Headless Chromium for the page tests (Debian's: it carries SwiftShader for WebGPU/WebGL2).
-    // Chromium for the pages; lavapipe (a CPU Vulkan) for the offscreen render test.
-    system::apt_install(&["chromium", "mesa-vulkan-drivers"])?;
+    // Chromium for the pages; lavapipe (a CPU Vulkan) for the offscreen render test; ffmpeg for
+    // a film's video (and ffprobe, which reads it back).
+    system::apt_install(&["chromium", "mesa-vulkan-drivers", "ffmpeg"])?;
     let wasm = toolchain::ensure_wasm(root)?;
 
     run_command(
@@ -52,9 +53,11 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
         "check"
     };
     let mut windows_check = windows.cargo(windows_lint);
+    // Without films (their renderer is the same wgpu code the native tests build): checking
+    // wgpu for Windows would cost minutes and check nothing of ours.
     windows_check
         .current_dir(root)
-        .args(["--package", "bridge"]);
+        .args(["--package", "bridge", "--no-default-features"]);
     if windows.has_clippy() {
         windows_check.args(["--", "-D", "warnings"]);
     }

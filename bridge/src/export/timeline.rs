@@ -30,6 +30,8 @@ pub struct SlotSample {
     pub joints: [StageJoint; JointId::COUNT],
     /// Whether the performer was seen in this frame (not held while occluded or leaving).
     pub seen: bool,
+    /// How visible the avatar is (0..1: fading in and out), as the stage draws it.
+    pub visibility: f32,
 }
 
 /// A whole take through the pipeline.
@@ -59,6 +61,7 @@ pub fn solve(frames: &[RawFrame], show: &ShowState) -> Solved {
                     pose,
                     joints,
                     seen: state.is_tracking(),
+                    visibility: slot.visibility,
                 }),
             });
         }
@@ -75,6 +78,9 @@ pub struct SlotMotion {
     pub frame_time_s: f64,
     /// One pose per frame over the whole take.
     pub poses: Vec<HumanoidPose>,
+    /// How visible the avatar is in each frame (0 while the slot is empty), as the stage fades
+    /// it.
+    pub visibility: Vec<f32>,
     /// The performer's skeleton, measured over the frames they were seen.
     pub skeleton: Skeleton,
     /// How many of the take's frames had this slot's performer seen.
@@ -115,11 +121,16 @@ fn interpolate(a: &HumanoidPose, b: &HumanoidPose, f: f32) -> HumanoidPose {
 
 /// Every slot that had a performer, on a steady clock at the take's frame rate.
 pub fn slot_motions(solved: &Solved) -> Vec<SlotMotion> {
+    slot_motions_every(solved, frame_period_micros(&solved.t_micros))
+}
+
+/// Every slot that had a performer, one pose every `period` microseconds (a film's rate).
+pub fn slot_motions_every(solved: &Solved, period: u64) -> Vec<SlotMotion> {
     let times = &solved.t_micros;
     let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
         return Vec::new();
     };
-    let period = frame_period_micros(times);
+    let period = period.max(1);
     let count = (last.saturating_sub(first) / period) as usize + 1;
     let mut motions = Vec::new();
     for (slot, track) in solved.slots.iter().enumerate() {
@@ -127,24 +138,28 @@ pub fn slot_motions(solved: &Solved) -> Vec<SlotMotion> {
             continue;
         };
         let mut poses = Vec::with_capacity(count);
+        let mut visibility = Vec::with_capacity(count);
         for k in 0..count {
             let t = first + k as u64 * period;
             // The last frame at or before t.
             let i = times.partition_point(|&ti| ti <= t).saturating_sub(1);
+            let mut shown = 0.0;
             if let Some(a) = &track[i] {
+                shown = a.visibility;
                 held = match track
                     .get(i + 1)
                     .and_then(|b| b.as_ref().map(|b| (b, times[i + 1])))
                 {
-                    Some((b, tb)) if tb > times[i] => interpolate(
-                        &a.pose,
-                        &b.pose,
-                        (t - times[i]) as f32 / (tb - times[i]) as f32,
-                    ),
+                    Some((b, tb)) if tb > times[i] => {
+                        let f = (t - times[i]) as f32 / (tb - times[i]) as f32;
+                        shown = a.visibility + (b.visibility - a.visibility) * f;
+                        interpolate(&a.pose, &b.pose, f)
+                    }
                     _ => a.pose,
                 };
             }
             poses.push(held);
+            visibility.push(shown);
         }
         let seen: Vec<&SlotSample> = track.iter().flatten().filter(|s| s.seen).collect();
         let mut legs: Vec<f32> = seen
@@ -161,6 +176,7 @@ pub fn slot_motions(solved: &Solved) -> Vec<SlotMotion> {
             slot,
             frame_time_s: period as f64 / 1e6,
             poses,
+            visibility,
             skeleton: Skeleton::measure(seen.iter().map(|s| (&s.pose, &s.joints))),
             seen_frames: seen.len(),
             leg_m,
@@ -186,6 +202,7 @@ mod tests {
                 state: shared::TrackingState::NotTracked,
             }; JointId::COUNT],
             seen: true,
+            visibility: 1.0,
         })
     }
 
@@ -211,6 +228,8 @@ mod tests {
         let xs: Vec<f32> = motion.poses.iter().map(|p| p.hips_position_m.x).collect();
         // Held before the first frame, held over the empty frame, interpolated over the drop.
         assert_eq!(xs, vec![1.0, 1.0, 1.0, 3.0, 4.0, 5.0]);
+        // Hidden before the performer came and while the slot was empty.
+        assert_eq!(motion.visibility, vec![0.0, 1.0, 0.0, 1.0, 1.0, 1.0]);
         let between = motion.poses[4].bone_rotations[0];
         assert!(between.angle_between(Quat::from_rotation_y(1.5)) < 1e-5);
         assert_eq!(motion.seen_frames, 3);

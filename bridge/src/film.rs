@@ -1,0 +1,378 @@
+//! `kehastus render`: a recorded take as a film — every frame drawn offscreen by the stage's
+//! own `StageRenderer` (on a GPU, or lavapipe on a machine without one) from the stage's own
+//! camera, with the show's models and visibility, written as a PNG sequence, and as a video
+//! where an `ffmpeg` binary is installed. The same take, settings and driver give the same
+//! pixels: nothing depends on a clock.
+
+use std::path::{Path, PathBuf};
+
+use shared::SLOT_COUNT;
+use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
+use shared::avatar::model::AvatarModel;
+use shared::show::ShowState;
+use web::camera::StageCamera;
+use web::render::{AvatarDraw, MeshId, StageRenderer};
+use web::scene::SceneDraw;
+
+use crate::export::timeline;
+
+/// The largest film side, pixels (8K).
+pub const MAX_SIDE_PX: u32 = 7680;
+/// The frame rates a film may have.
+pub const FPS: std::ops::RangeInclusive<u32> = 1..=120;
+
+/// What a film is to be.
+#[derive(Clone, Debug)]
+pub struct FilmSettings {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// Frames a second.
+    pub fps: u32,
+    /// The model for every slot (its name and bytes); `None`: each slot's model from the show,
+    /// the mannequin in the slot's colour where it has none.
+    pub model: Option<(String, Vec<u8>)>,
+    /// Where the show's library models are.
+    pub models_dir: PathBuf,
+}
+
+/// Why no film was made.
+#[derive(Debug, thiserror::Error)]
+pub enum FilmError {
+    /// A setting out of range.
+    #[error("{0}")]
+    Settings(String),
+    /// The take could not be read.
+    #[error("cannot read the take: {0}")]
+    Take(#[from] crate::take::TakeError),
+    /// A model could not be loaded.
+    #[error("cannot use the model {name}: {reason}")]
+    Model {
+        /// Which.
+        name: String,
+        /// Why.
+        reason: String,
+    },
+    /// No GPU and no lavapipe.
+    #[error("no graphics adapter (install mesa-vulkan-drivers for lavapipe): {0}")]
+    Adapter(String),
+    /// The folder has frames in it already.
+    #[error("{} has files in it already; films are never written over", .0.display())]
+    NotEmpty(PathBuf),
+    /// Writing failed.
+    #[error("cannot write {}: {reason}", path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// What was made.
+#[derive(Clone, Debug)]
+pub struct Film {
+    /// The PNG files, in order.
+    pub frames: Vec<PathBuf>,
+    /// The video, if ffmpeg made one.
+    pub video: Option<PathBuf>,
+    /// Why there is no video, if there is none.
+    pub no_video: Option<String>,
+    /// The adapter it was drawn on.
+    pub adapter: String,
+}
+
+impl FilmSettings {
+    fn validate(&self) -> Result<(), FilmError> {
+        let sides = 16..=MAX_SIDE_PX;
+        if !sides.contains(&self.width) || !sides.contains(&self.height) {
+            return Err(FilmError::Settings(format!(
+                "a film of {}×{} pixels: each side 16 to {MAX_SIDE_PX}",
+                self.width, self.height
+            )));
+        }
+        if !FPS.contains(&self.fps) {
+            return Err(FilmError::Settings(format!(
+                "a film at {} frames a second: choose {} to {}",
+                self.fps,
+                FPS.start(),
+                FPS.end()
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// A slot's model on the GPU: its meshes, and whether it keeps its own colours.
+struct SlotModel {
+    model: AvatarModel,
+    meshes: Vec<MeshId>,
+    own_colors: bool,
+}
+
+fn load_model(name: &str, bytes: &[u8]) -> Result<AvatarModel, FilmError> {
+    AvatarModel::load(bytes, &|_| None).map_err(|err| FilmError::Model {
+        name: name.to_owned(),
+        reason: err.to_string(),
+    })
+}
+
+fn upload(renderer: &mut StageRenderer, model: AvatarModel, own_colors: bool) -> SlotModel {
+    let textures: Vec<_> = model
+        .textures
+        .iter()
+        .filter_map(shared::avatar::texture::TextureData::rgba)
+        .map(|t| renderer.upload_texture(t))
+        .collect();
+    let meshes = model
+        .meshes
+        .iter()
+        .map(|m| {
+            let texture = m.texture.and_then(|t| textures.get(t).copied());
+            renderer.upload_mesh(m, texture)
+        })
+        .collect();
+    SlotModel {
+        model,
+        meshes,
+        own_colors,
+    }
+}
+
+/// Draws every frame of `take` into `out_dir` (made if missing; it must hold no files), calling
+/// `progress(done, total)` after each.
+pub async fn render(
+    take: &Path,
+    show: &ShowState,
+    settings: &FilmSettings,
+    out_dir: &Path,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<Film, FilmError> {
+    settings.validate()?;
+    let write_error = |path: &Path, reason: String| FilmError::Write {
+        path: path.to_owned(),
+        reason,
+    };
+    if std::fs::read_dir(out_dir).is_ok_and(|mut entries| entries.next().is_some()) {
+        return Err(FilmError::NotEmpty(out_dir.to_owned()));
+    }
+    // Every model before the first frame: a broken one stops nothing half-way.
+    let mut models: Vec<(AvatarModel, bool)> = Vec::with_capacity(SLOT_COUNT);
+    for slot in &show.slots {
+        models.push(match (&settings.model, &slot.model) {
+            (Some((name, bytes)), _) => (load_model(name, bytes)?, true),
+            (None, Some(name)) => {
+                let bytes = std::fs::read(settings.models_dir.join(name)).map_err(|err| {
+                    FilmError::Model {
+                        name: name.clone(),
+                        reason: err.to_string(),
+                    }
+                })?;
+                (load_model(name, &bytes)?, true)
+            }
+            (None, None) => (load_model("mannequin", &mannequin_glb([1.0; 3]))?, false),
+        });
+    }
+    let frames = crate::take::load_any(take)?;
+    let solved = timeline::solve(&frames, show);
+    let period_micros = (1e6 / f64::from(settings.fps)).round() as u64;
+    let motions = timeline::slot_motions_every(&solved, period_micros);
+    let count = motions.first().map_or(0, |m| m.poses.len());
+
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: wgpu::Backends::PRIMARY,
+        ..wgpu::InstanceDescriptor::new_without_display_handle()
+    });
+    let adapter = instance
+        .request_adapter(&wgpu::RequestAdapterOptions::default())
+        .await
+        .map_err(|err| FilmError::Adapter(err.to_string()))?;
+    let adapter_name = adapter.get_info().name;
+    let (device, queue) = adapter
+        .request_device(&wgpu::DeviceDescriptor {
+            label: Some("film"),
+            required_limits: wgpu::Limits::downlevel_webgl2_defaults()
+                .using_resolution(adapter.limits()),
+            ..Default::default()
+        })
+        .await
+        .map_err(|err| FilmError::Adapter(err.to_string()))?;
+    let format = wgpu::TextureFormat::Rgba8UnormSrgb;
+    let size = (settings.width, settings.height);
+    let target = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("film frame"),
+        size: wgpu::Extent3d {
+            width: size.0,
+            height: size.1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = target.create_view(&wgpu::TextureViewDescriptor::default());
+    let mut renderer = StageRenderer::new(device, queue, format, size);
+    let slots: Vec<SlotModel> = models
+        .into_iter()
+        .map(|(model, own)| upload(&mut renderer, model, own))
+        .collect();
+    let row = size.0 * 4;
+    let padded = row.div_ceil(256) * 256;
+    let readback = renderer.device().create_buffer(&wgpu::BufferDescriptor {
+        label: Some("film readback"),
+        size: u64::from(padded * size.1),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let camera = StageCamera::default();
+    let clip_from_world = camera.clip_from_world(size.0 as f32 / size.1 as f32);
+
+    std::fs::create_dir_all(out_dir).map_err(|err| write_error(out_dir, err.to_string()))?;
+    let mut written = Vec::with_capacity(count);
+    for k in 0..count {
+        let mut palettes = Vec::new();
+        for motion in &motions {
+            let visibility = motion.visibility[k];
+            if visibility <= 0.0 || !show.slots[motion.slot].visible {
+                continue;
+            }
+            let slot = &slots[motion.slot];
+            let per_mesh = slot.model.palettes(&motion.poses[k], motion.leg_m);
+            for ((palette, mesh), gpu) in per_mesh
+                .into_iter()
+                .zip(&slot.model.meshes)
+                .zip(&slot.meshes)
+            {
+                let color = if slot.own_colors {
+                    [mesh.base_color[0], mesh.base_color[1], mesh.base_color[2]]
+                } else {
+                    SLOT_COLORS[motion.slot % SLOT_COLORS.len()]
+                };
+                palettes.push((*gpu, palette, color, visibility));
+            }
+        }
+        let avatars: Vec<AvatarDraw<'_>> = palettes
+            .iter()
+            .map(|(mesh, palette, color, visibility)| AvatarDraw {
+                mesh: *mesh,
+                palette,
+                color: *color,
+                visibility: *visibility,
+            })
+            .collect();
+        renderer.draw(&view, clip_from_world, &SceneDraw::default(), &avatars);
+        let pixels = read_frame(&renderer, &target, &readback, size, padded)
+            .map_err(|reason| write_error(out_dir, reason))?;
+        let path = out_dir.join(format!("frame_{:05}.png", k + 1));
+        image::save_buffer_with_format(
+            &path,
+            &pixels,
+            size.0,
+            size.1,
+            image::ExtendedColorType::Rgba8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|err| write_error(&path, err.to_string()))?;
+        written.push(path);
+        progress(k + 1, count);
+    }
+    let (video, no_video) = encode_video(take, out_dir, settings.fps);
+    Ok(Film {
+        frames: written,
+        video,
+        no_video,
+        adapter: adapter_name,
+    })
+}
+
+/// The frame just drawn, as tightly packed RGBA rows.
+fn read_frame(
+    renderer: &StageRenderer,
+    target: &wgpu::Texture,
+    readback: &wgpu::Buffer,
+    size: (u32, u32),
+    padded: u32,
+) -> Result<Vec<u8>, String> {
+    let device = renderer.device();
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    encoder.copy_texture_to_buffer(
+        target.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: readback,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(size.1),
+            },
+        },
+        target.size(),
+    );
+    renderer.queue().submit([encoder.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    readback
+        .slice(..)
+        .map_async(wgpu::MapMode::Read, move |result| {
+            tx.send(result).ok();
+        });
+    device
+        .poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: None,
+        })
+        .map_err(|err| format!("the GPU did not finish: {err}"))?;
+    rx.recv()
+        .map_err(|_| "the frame was never read back".to_owned())?
+        .map_err(|err| format!("cannot read the frame back: {err}"))?;
+    let row = (size.0 * 4) as usize;
+    let mut pixels = Vec::with_capacity(row * size.1 as usize);
+    {
+        let data = readback
+            .slice(..)
+            .get_mapped_range()
+            .map_err(|err| format!("cannot read the frame back: {err:?}"))?;
+        for y in 0..size.1 as usize {
+            let start = y * padded as usize;
+            pixels.extend_from_slice(&data[start..start + row]);
+        }
+    }
+    readback.unmap();
+    Ok(pixels)
+}
+
+/// `DIR/<take>.mp4` from the frames, with ffmpeg (H.264, yuv420p: what every player plays) if
+/// one is installed; otherwise why not.
+fn encode_video(take: &Path, out_dir: &Path, fps: u32) -> (Option<PathBuf>, Option<String>) {
+    let stem = take
+        .file_stem()
+        .map_or_else(|| "film".into(), |s| s.to_string_lossy());
+    let video = out_dir.join(format!("{stem}.mp4"));
+    let result = std::process::Command::new("ffmpeg")
+        .args(["-hide_banner", "-loglevel", "error", "-n", "-framerate"])
+        .arg(fps.to_string())
+        .arg("-i")
+        .arg(out_dir.join("frame_%05d.png"))
+        // yuv420p wants even sides: an odd one gets a black line.
+        .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2"])
+        .args(["-c:v", "libx264", "-pix_fmt", "yuv420p"])
+        .arg(&video)
+        .output();
+    match result {
+        Ok(out) if out.status.success() => (Some(video), None),
+        Ok(out) => (
+            None,
+            Some(format!(
+                "ffmpeg failed: {}",
+                String::from_utf8_lossy(&out.stderr).trim()
+            )),
+        ),
+        Err(err) if err.kind() == std::io::ErrorKind::NotFound => (
+            None,
+            Some("no ffmpeg installed (apt-get install ffmpeg for a video)".to_owned()),
+        ),
+        Err(err) => (None, Some(format!("cannot run ffmpeg: {err}"))),
+    }
+}
