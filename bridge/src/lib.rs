@@ -193,6 +193,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         vmc,
         osc_out,
         osc_in,
+        exports: Arc::new(tokio::sync::Semaphore::new(1)),
         clients,
         cameras,
         started_at: Instant::now(),

@@ -59,6 +59,8 @@ pub struct AppState {
     pub vmc: std::sync::Arc<crate::output::OutputCounters>,
     /// The OSC output's health.
     pub osc_out: std::sync::Arc<crate::output::OutputCounters>,
+    /// One take export at a time (each reads a whole take and runs the pipeline over it).
+    pub exports: std::sync::Arc<tokio::sync::Semaphore>,
     /// How the OSC cues in are doing.
     pub osc_in: std::sync::Arc<crate::output::OutputCounters>,
     /// Writes every frame, and every message after the handshake, to the streaming clients.
@@ -131,6 +133,7 @@ pub fn router(state: AppState, www_dir: PathBuf) -> Router {
             "/api/takes",
             post(upload_take).layer(DefaultBodyLimit::max(MAX_TAKE_BYTES + 1)),
         )
+        .route("/api/takes/{take}/{file}", get(export_take))
         .nest_service("/models", models)
         .fallback_service(static_files)
         .with_state(state)
@@ -255,6 +258,116 @@ async fn upload_take(
     upload_response(stored)
 }
 
+/// The operator token from `Authorization: Bearer …` or `?token=`, checked; the refusal to
+/// send if it is missing or wrong (`what` names the request in it).
+fn check_token(
+    state: &AppState,
+    query_token: Option<&str>,
+    headers: &HeaderMap,
+    what: &str,
+) -> Result<(), Response> {
+    let bearer = headers
+        .get(header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.strip_prefix("Bearer "));
+    let authorized = bearer
+        .or(query_token)
+        .is_some_and(|token| state.show.token_matches(token));
+    if authorized {
+        return Ok(());
+    }
+    let reason = if bearer.is_some() || query_token.is_some() {
+        format!("{what} refused: the operator token is wrong")
+    } else {
+        format!("{what} refused: {what}s need the operator token")
+    };
+    Err((StatusCode::UNAUTHORIZED, reason).into_response())
+}
+
+/// The query of a download: the token, if not in a header.
+#[derive(Debug, serde::Deserialize)]
+struct TokenQuery {
+    token: Option<String>,
+}
+
+/// `GET /api/takes/{take}/slot{N}.bvh` with the operator token: one performer of a take in the
+/// takes folder as a BVH, solved with the show's settings (what `kehastus export` writes). One
+/// export at a time: a second while one runs is told to wait.
+async fn export_take(
+    State(state): State<AppState>,
+    axum::extract::Path((take, file)): axum::extract::Path<(String, String)>,
+    Query(query): Query<TokenQuery>,
+    headers: HeaderMap,
+) -> Response {
+    if let Err(refused) = check_token(&state, query.token.as_deref(), &headers, "export") {
+        return refused;
+    }
+    if let Err(why) = shared::source::validate_take_name(&take) {
+        return (StatusCode::BAD_REQUEST, why).into_response();
+    }
+    let slot = file
+        .strip_prefix("slot")
+        .and_then(|rest| rest.strip_suffix(".bvh"))
+        .and_then(|n| n.parse::<usize>().ok())
+        .filter(|n| (1..=shared::SLOT_COUNT).contains(n));
+    let Some(slot) = slot else {
+        return (
+            StatusCode::NOT_FOUND,
+            format!(
+                "{file:?}: a take's exports are slot1.bvh to slot{}.bvh",
+                shared::SLOT_COUNT
+            ),
+        )
+            .into_response();
+    };
+    let path = state.show.takes_dir().join(&take);
+    if !path.is_file() {
+        return (
+            StatusCode::NOT_FOUND,
+            format!("there is no take {take:?} in the takes folder"),
+        )
+            .into_response();
+    }
+    let Ok(_one_at_a_time) = state.exports.clone().try_acquire_owned() else {
+        return (
+            StatusCode::SERVICE_UNAVAILABLE,
+            "another export is running; try again when it is done",
+        )
+            .into_response();
+    };
+    let show = state.show.current();
+    let solved =
+        tokio::task::spawn_blocking(move || crate::export::bvh_of_slot(&path, &show, slot - 1))
+            .await;
+    match solved {
+        Ok(Ok(bytes)) => {
+            let stem = take
+                .rsplit_once('.')
+                .map_or(take.as_str(), |(stem, _)| stem);
+            let disposition = format!("attachment; filename=\"{stem}-slot{slot}.bvh\"");
+            (
+                [
+                    (header::CONTENT_TYPE, "text/plain; charset=utf-8".to_owned()),
+                    (header::CONTENT_DISPOSITION, disposition),
+                ],
+                bytes,
+            )
+                .into_response()
+        }
+        Ok(Err(crate::export::ExportError::EmptySlot(_) | crate::export::ExportError::Empty)) => (
+            StatusCode::NOT_FOUND,
+            format!("nobody was in slot {slot} in {take}"),
+        )
+            .into_response(),
+        Ok(Err(err)) => (StatusCode::UNPROCESSABLE_ENTITY, err.to_string()).into_response(),
+        Err(err) => (
+            StatusCode::INTERNAL_SERVER_ERROR,
+            format!("the export failed: {err}"),
+        )
+            .into_response(),
+    }
+}
+
 /// The upload's body, read only once the operator token is checked (a request without it is
 /// answered before a byte of its body is kept), and only up to `max` bytes.
 async fn authorized_body(
@@ -264,21 +377,7 @@ async fn authorized_body(
     body: axum::body::Body,
     max: usize,
 ) -> Result<Bytes, Response> {
-    let bearer = headers
-        .get(header::AUTHORIZATION)
-        .and_then(|v| v.to_str().ok())
-        .and_then(|v| v.strip_prefix("Bearer "));
-    let authorized = bearer
-        .or(query.token.as_deref())
-        .is_some_and(|token| state.show.token_matches(token));
-    if !authorized {
-        let reason = if bearer.is_some() || query.token.is_some() {
-            "upload refused: the operator token is wrong"
-        } else {
-            "upload refused: uploads need the operator token"
-        };
-        return Err((StatusCode::UNAUTHORIZED, reason).into_response());
-    }
+    check_token(state, query.token.as_deref(), headers, "upload")?;
     let declared = headers
         .get(header::CONTENT_LENGTH)
         .and_then(|v| v.to_str().ok())

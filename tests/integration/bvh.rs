@@ -2,7 +2,9 @@
 //! venv `cargo xtask test` makes; `tests/python/bvh_forward_kinematics.py`): every joint of
 //! every frame of the real recordings' performers is where our own forward kinematics of the
 //! exported motion puts it, within 1 mm; the file's rate and length are the take's; the
-//! skeleton stands close to the sensor's joints; and an export never replaces a file.
+//! skeleton stands close to the sensor's joints; an export never replaces a file; and the
+//! dashboard's download (`GET /api/takes/{take}/slot{N}.bvh`) gives the same file with the
+//! operator token and a sentence without it.
 
 use std::path::Path;
 use std::process::Command;
@@ -151,4 +153,61 @@ fn a_file_that_is_not_a_take_is_refused_and_nothing_is_written() {
     assert!(matches!(err, ExportError::Take(_)), "{err}");
     assert!(!out_dir.exists());
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[tokio::test]
+async fn the_dashboard_downloads_a_takes_performer_with_the_token_only() -> anyhow::Result<()> {
+    let bridge = integration_tests::spawn_crowd_bridge().await?;
+    let addr = bridge.local_addr();
+    let token = bridge.token().to_owned();
+    let url = |path: &str| format!("http://{addr}{path}");
+    let bearer = format!("Bearer {token}");
+    let auth = [("Authorization", bearer.as_str())];
+    let (status, body) =
+        integration_tests::http("GET", &url("/api/takes/crowd.take/slot3.bvh"), &auth, &[]).await?;
+    assert_eq!(status, 200, "{body}");
+    // What `kehastus export` writes for the slot, from the same take and show.
+    let show = integration_tests::api_state(addr).await?;
+    let take = bridge.show().takes_dir().join("crowd.take");
+    let expected = bridge::export::bvh_of_slot(&take, &show, 2)?;
+    assert_eq!(body.as_bytes(), expected.as_slice());
+    assert!(body.starts_with("HIERARCHY\nROOT Hips"));
+
+    for (path, headers, wanted, says) in [
+        (
+            "/api/takes/crowd.take/slot3.bvh",
+            &[][..],
+            401,
+            "need the operator token",
+        ),
+        (
+            "/api/takes/crowd.take/slot3.bvh",
+            &[("Authorization", "Bearer nope")][..],
+            401,
+            "token is wrong",
+        ),
+        (
+            "/api/takes/crowd.take/slot9.bvh",
+            &auth[..],
+            404,
+            "slot1.bvh to slot6.bvh",
+        ),
+        (
+            "/api/takes/missing.take/slot1.bvh",
+            &auth[..],
+            404,
+            "no take",
+        ),
+        (
+            "/api/takes/..%2Fshow.json/slot1.bvh",
+            &auth[..],
+            400,
+            "take name",
+        ),
+    ] {
+        let (status, body) = integration_tests::http("GET", &url(path), headers, &[]).await?;
+        assert_eq!(status, wanted, "{path}: {body}");
+        assert!(body.contains(says), "{path}: {body}");
+    }
+    bridge.shutdown().await
 }

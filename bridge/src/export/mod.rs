@@ -32,6 +32,9 @@ pub enum ExportError {
     /// Nobody was ever tracked in the take.
     #[error("nobody is tracked in this take, so there is nothing to export")]
     Empty,
+    /// Nobody was in this slot in the take.
+    #[error("nobody was in slot {} in this take", .0 + 1)]
+    EmptySlot(usize),
     /// A file to write is there already.
     #[error("{} exists already; exports never overwrite a file", .0.display())]
     Exists(PathBuf),
@@ -165,6 +168,28 @@ pub fn export(
     }
     crate::show::store::sync_dir(out_dir);
     Ok(written)
+}
+
+/// One slot's BVH of `take`, in memory (for a download), solved with `show`'s settings.
+pub fn bvh_of_slot(take: &Path, show: &ShowState, slot: usize) -> Result<Vec<u8>, ExportError> {
+    let frames = crate::take::load_any(take)?;
+    let motions = timeline::slot_motions(&timeline::solve(&frames, show));
+    let motion = motions
+        .iter()
+        .find(|m| m.slot == slot)
+        .ok_or(ExportError::EmptySlot(slot))?;
+    let mut bytes = Vec::new();
+    bvh::write(
+        &mut bytes,
+        &motion.skeleton,
+        motion.frame_time_s,
+        &motion.poses,
+    )
+    .map_err(|source| ExportError::Io {
+        path: take.to_owned(),
+        source,
+    })?;
+    Ok(bytes)
 }
 
 /// Writes `path` through a temporary file beside it, synced and renamed into place, so a

@@ -120,6 +120,7 @@ pub struct ShowService {
     state: watch::Receiver<Arc<ShowState>>,
     token: Arc<str>,
     models_dir: PathBuf,
+    takes_dir: PathBuf,
     saves: Arc<SaveCounters>,
 }
 
@@ -219,6 +220,7 @@ impl ShowService {
             state: state_rx,
             token: token.into(),
             models_dir: library.dir().to_owned(),
+            takes_dir: data.takes(),
             saves,
         })
     }
@@ -246,6 +248,11 @@ impl ShowService {
     /// How the show file's saves go.
     pub fn save_figures(&self) -> SaveFigures {
         self.saves.figures()
+    }
+
+    /// The takes folder.
+    pub fn takes_dir(&self) -> &Path {
+        &self.takes_dir
     }
 
     /// The models folder, served under `/models/`.

@@ -110,6 +110,9 @@ pub enum Action {
     UploadModel,
     /// Pick a recording and upload it to the takes folder.
     UploadTake,
+    /// Fetch this path from the bridge with the operator token and save what comes (the page
+    /// does it; a refusal's sentence shows like an upload's).
+    Download(String),
 }
 
 /// The dashboard's own state: which panel is open.

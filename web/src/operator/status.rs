@@ -273,6 +273,40 @@ mod tests {
     }
 
     #[test]
+    fn a_takes_performer_is_downloaded_as_bvh() {
+        let mut view = live_view();
+        if let Some(show) = view.show.as_mut() {
+            show.takes = vec![shared::source::TakeInfo {
+                name: "act 1.take".to_owned(),
+                size_bytes: 1000,
+                frames: 900,
+                duration_s: 30.0,
+                problem: None,
+            }];
+        }
+        let mut h = harness(view, Panel::Source, egui::vec2(1024.0, 2400.0));
+        h.run();
+        h.get_by_label("slot 2").click();
+        h.run();
+        let downloads: Vec<&String> = h
+            .state()
+            .actions
+            .iter()
+            .filter_map(|a| match a {
+                Action::Download(path) => Some(path),
+                _ => None,
+            })
+            .collect();
+        assert!(
+            !downloads.is_empty()
+                && downloads
+                    .iter()
+                    .all(|p| *p == "/api/takes/act%201.take/slot2.bvh"),
+            "{downloads:?}"
+        );
+    }
+
+    #[test]
     fn the_operator_puts_a_camera_on_a_slot() {
         use shared::camera::CameraMount;
         let mut view = live_view();

@@ -130,6 +130,24 @@ pub fn call_global(name: &str) {
     }
 }
 
+/// Calls `window[name](argument)`, a function the page's own script defines.
+pub fn call_global_with(name: &str, argument: &str) {
+    let Some(window) = web_sys::window() else {
+        return;
+    };
+    let function = js_sys::Reflect::get(&window, &JsValue::from_str(name))
+        .ok()
+        .and_then(|f| f.dyn_into::<js_sys::Function>().ok());
+    match function {
+        Some(function) => {
+            if let Err(err) = function.call1(&window, &JsValue::from_str(argument)) {
+                log::error!("{name}({argument}) failed: {err:?}");
+            }
+        }
+        None => log::error!("the page has no {name}()"),
+    }
+}
+
 /// `window.kehastusUpload`: the state ("uploading", "done", "error") and message of the last
 /// model upload, which the page's script performs.
 pub fn upload_outcome() -> Option<(String, String)> {
