@@ -220,14 +220,6 @@ pub async fn render(
         .into_iter()
         .map(|(model, own)| upload(&mut renderer, model, own))
         .collect();
-    let row = size.0 * 4;
-    let padded = row.div_ceil(256) * 256;
-    let readback = renderer.device().create_buffer(&wgpu::BufferDescriptor {
-        label: Some("film readback"),
-        size: u64::from(padded * size.1),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
     let camera = StageCamera::default();
     let clip_from_world = camera.clip_from_world(size.0 as f32 / size.1 as f32);
 
@@ -265,7 +257,8 @@ pub async fn render(
             })
             .collect();
         renderer.draw(&view, clip_from_world, &SceneDraw::default(), &avatars);
-        let pixels = read_frame(&renderer, &target, &readback, size, padded)
+        let pixels = renderer
+            .read_pixels(&target)
             .map_err(|reason| write_error(out_dir, reason))?;
         let path = out_dir.join(format!("frame_{:05}.png", k + 1));
         image::save_buffer_with_format(
@@ -287,60 +280,6 @@ pub async fn render(
         no_video,
         adapter: adapter_name,
     })
-}
-
-/// The frame just drawn, as tightly packed RGBA rows.
-fn read_frame(
-    renderer: &StageRenderer,
-    target: &wgpu::Texture,
-    readback: &wgpu::Buffer,
-    size: (u32, u32),
-    padded: u32,
-) -> Result<Vec<u8>, String> {
-    let device = renderer.device();
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
-    encoder.copy_texture_to_buffer(
-        target.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: readback,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(size.1),
-            },
-        },
-        target.size(),
-    );
-    renderer.queue().submit([encoder.finish()]);
-    let (tx, rx) = std::sync::mpsc::channel();
-    readback
-        .slice(..)
-        .map_async(wgpu::MapMode::Read, move |result| {
-            tx.send(result).ok();
-        });
-    device
-        .poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: None,
-        })
-        .map_err(|err| format!("the GPU did not finish: {err}"))?;
-    rx.recv()
-        .map_err(|_| "the frame was never read back".to_owned())?
-        .map_err(|err| format!("cannot read the frame back: {err}"))?;
-    let row = (size.0 * 4) as usize;
-    let mut pixels = Vec::with_capacity(row * size.1 as usize);
-    {
-        let data = readback
-            .slice(..)
-            .get_mapped_range()
-            .map_err(|err| format!("cannot read the frame back: {err:?}"))?;
-        for y in 0..size.1 as usize {
-            let start = y * padded as usize;
-            pixels.extend_from_slice(&data[start..start + row]);
-        }
-    }
-    readback.unmap();
-    Ok(pixels)
 }
 
 /// `DIR/<take>.mp4` from the frames, with ffmpeg (H.264, yuv420p: what every player plays) if

@@ -169,7 +169,7 @@ async fn the_dashboard_downloads_a_takes_performer_with_the_token_only() -> anyh
     // What `kehastus export` writes for the slot, from the same take and show.
     let show = integration_tests::api_state(addr).await?;
     let take = bridge.show().takes_dir().join("crowd.take");
-    let expected = bridge::export::bvh_of_slot(&take, &show, 2)?;
+    let expected = export::bvh_of_slot(&take, &show, 2)?;
     assert_eq!(body.as_bytes(), expected.as_slice());
     assert!(body.starts_with("HIERARCHY\nROOT Hips"));
 

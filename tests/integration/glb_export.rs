@@ -7,14 +7,13 @@
 //! the same way (within 1°).
 
 use std::collections::BTreeSet;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::path::Path;
+use std::process::Command;
 
 use anyhow::Context as _;
 use bridge::export::{self, Format, timeline};
 use glam::Vec3;
-use integration_tests::{repo_root, temp_dir};
+use integration_tests::{node_packages, repo_root, run_with_input, temp_dir};
 use serde_json::Value;
 use shared::avatar::retarget::Retarget;
 use shared::avatar::rig::Rig;
@@ -24,59 +23,20 @@ use shared::show::ShowState;
 /// The worst a bone's direction may differ from the pose's, degrees.
 const WORST_DEG: f32 = 1.0;
 
-/// `tests/node` with its packages, or why it cannot run.
-fn node_dir() -> anyhow::Result<Option<PathBuf>> {
-    let dir = repo_root().join("tests/node");
-    let installed = ["three", "gltf-validator"].iter().all(|p| {
-        dir.join("node_modules")
-            .join(p)
-            .join("package.json")
-            .is_file()
-    });
-    let node = Command::new("node")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    let required = std::env::var("KEHASTUS_REQUIRE_BROWSER").is_ok_and(|v| v == "1");
-    match (node && installed, required) {
-        (true, _) => Ok(Some(dir)),
-        (false, true) => anyhow::bail!(
-            "the GLB checks must run, but Node.js or tests/node/node_modules is missing"
-        ),
-        (false, false) => {
-            eprintln!("skipping: Node.js or tests/node/node_modules is missing (cargo xtask test)");
-            Ok(None)
-        }
-    }
-}
-
 fn node(dir: &Path, script: &str, args: &[&str], stdin: &str) -> anyhow::Result<Value> {
-    let mut child = Command::new("node")
-        .arg(dir.join(script))
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .context("starting node")?;
-    child
-        .stdin
-        .take()
-        .context("stdin")?
-        .write_all(stdin.as_bytes())?;
-    let out = child.wait_with_output()?;
-    anyhow::ensure!(
-        out.status.success(),
-        "{script} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    Ok(serde_json::from_slice(&out.stdout)?)
+    let out = run_with_input(
+        Command::new("node")
+            .arg(dir.join(script))
+            .args(args)
+            .current_dir(dir),
+        stdin.as_bytes().to_vec(),
+    )?;
+    Ok(serde_json::from_slice(&out)?)
 }
 
 #[test]
 fn every_model_carries_the_take_as_an_animation_three_js_plays_right() -> anyhow::Result<()> {
-    let Some(dir) = node_dir()? else {
+    let Some(dir) = node_packages(&["three", "gltf-validator"])? else {
         return Ok(());
     };
     let take = repo_root().join("../shared/data/skeletons/kinectron/recorded_skeleton.json");

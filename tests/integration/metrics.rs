@@ -3,16 +3,15 @@
 //! values are the running bridge's — frames in and out, the source, a client's skips under the
 //! name it gave (quotes and all), an output's packets, the show file's saves.
 
-use std::io::Write as _;
 use std::net::{SocketAddr, UdpSocket};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
 use anyhow::Context as _;
 use futures_util::SinkExt as _;
 use integration_tests::{
-    command, connect, connect_with_token, http, next_msg, repo_root, spawn_bridge_with, temp_dir,
-    venv_python,
+    command, connect, connect_with_token, http, next_msg, repo_root, run_with_input,
+    spawn_bridge_with, temp_dir, venv_python,
 };
 use serde_json::Value;
 use shared::output::VmcSettings;
@@ -22,24 +21,12 @@ use shared::{ClientMsg, Role, ServerMsg};
 use tokio_tungstenite::tungstenite::Message;
 
 fn parse(python: &std::path::Path, text: &str) -> anyhow::Result<Value> {
-    let mut child = Command::new(python)
-        .arg(repo_root().join("tests/python/prometheus_parse.py"))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()?;
-    child
-        .stdin
-        .take()
-        .context("stdin")?
-        .write_all(text.as_bytes())?;
-    let out = child.wait_with_output()?;
-    anyhow::ensure!(
-        out.status.success(),
-        "prometheus_client could not parse /metrics: {}\n{text}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    Ok(serde_json::from_slice(&out.stdout)?)
+    let out = run_with_input(
+        Command::new(python).arg(repo_root().join("tests/python/prometheus_parse.py")),
+        text.as_bytes().to_vec(),
+    )
+    .with_context(|| format!("prometheus_client could not parse /metrics:\n{text}"))?;
+    Ok(serde_json::from_slice(&out)?)
 }
 
 /// The value of the sample `name` whose labels include `labels`.

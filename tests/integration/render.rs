@@ -168,48 +168,9 @@ fn render_posed(
         &avatars,
     );
 
-    // Rows of a copy are padded to 256 bytes.
-    let row = SIZE.0 * 4;
-    let padded = row.div_ceil(256) * 256;
-    let device = renderer.device();
-    let readback = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: u64::from(padded * SIZE.1),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
-    encoder.copy_texture_to_buffer(
-        target.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: &readback,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(SIZE.1),
-            },
-        },
-        target.size(),
-    );
-    renderer.queue().submit([encoder.finish()]);
-    readback.slice(..).map_async(wgpu::MapMode::Read, |result| {
-        if let Err(err) = result {
-            eprintln!("mapping the readback failed: {err}");
-        }
-    });
-    device.poll(wgpu::PollType::Wait {
-        submission_index: None,
-        timeout: None,
-    })?;
-    let data = readback
-        .slice(..)
-        .get_mapped_range()
-        .map_err(|err| anyhow::anyhow!("cannot read the render back: {err:?}"))?;
-    let mut pixels = Vec::with_capacity((row * SIZE.1) as usize);
-    for y in 0..SIZE.1 {
-        let start = (y * padded) as usize;
-        pixels.extend_from_slice(&data[start..start + row as usize]);
-    }
+    let pixels = renderer
+        .read_pixels(&target)
+        .map_err(|err| anyhow::anyhow!(err))?;
     RgbaImage::from_raw(SIZE.0, SIZE.1, pixels).ok_or_else(|| anyhow::anyhow!("bad image size"))
 }
 

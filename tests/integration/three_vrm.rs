@@ -4,13 +4,12 @@
 //! end up turned the same way in both — head, hands and feet included, the bones whose
 //! direction no child defines. Figures go to `target/test-output/three-vrm-figures.json`.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 use anyhow::Context as _;
 use glam::Quat;
-use integration_tests::{repo_root, test_output_dir};
+use integration_tests::{node_packages, repo_root, run_with_input, test_output_dir};
 use serde_json::{Value, json};
 use shared::avatar::retarget::Retarget;
 use shared::avatar::rig::Rig;
@@ -19,29 +18,9 @@ use shared::humanoid::{HumanoidBone, HumanoidPose};
 /// The worst a bone may differ from three-vrm's, degrees: what single-precision maths leaves.
 const WORST_DEG: f32 = 0.5;
 
-/// The Node script and its packages, or why they are missing.
+/// The Node script, if Node.js and its packages are installed.
 fn three_vrm() -> anyhow::Result<Option<PathBuf>> {
-    let dir = repo_root().join("tests/node");
-    let installed = dir
-        .join("node_modules/@pixiv/three-vrm/package.json")
-        .is_file();
-    let node = Command::new("node")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    let required = std::env::var("KEHASTUS_REQUIRE_BROWSER").is_ok_and(|v| v == "1");
-    match (node && installed, required) {
-        (true, _) => Ok(Some(dir.join("three_vrm_pose.mjs"))),
-        (false, true) => anyhow::bail!(
-            "the three-vrm comparison must run, but Node.js or {} is missing (cargo xtask test \
-             installs them)",
-            dir.join("node_modules").display()
-        ),
-        (false, false) => {
-            eprintln!("skipping: Node.js or tests/node/node_modules is missing (cargo xtask test)");
-            Ok(None)
-        }
-    }
+    Ok(node_packages(&["@pixiv/three-vrm", "three"])?.map(|dir| dir.join("three_vrm_pose.mjs")))
 }
 
 /// Poses of slot 1 from a recording run through the real pipeline, every `step`th.
@@ -82,31 +61,12 @@ fn posed_by_three_vrm(
                 .into()
         })
         .collect();
-    let mut child = Command::new("node")
-        .arg(script)
-        .arg(model)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .context("starting node")?;
-    let mut stdin = child.stdin.take().context("node's stdin")?;
-    let text = serde_json::to_vec(&input)?;
-    // Written from a thread: node answers only once it has read everything.
-    let writer = std::thread::Builder::new()
-        .name("three-vrm-stdin".to_owned())
-        .spawn(move || stdin.write_all(&text))?;
-    let output = child.wait_with_output()?;
-    writer
-        .join()
-        .map_err(|_| anyhow::anyhow!("the writer panicked"))??;
-    anyhow::ensure!(
-        output.status.success(),
-        "three-vrm failed on {}: {}",
-        model.display(),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let frames: Vec<serde_json::Map<String, Value>> = serde_json::from_slice(&output.stdout)?;
+    let stdout = run_with_input(
+        Command::new("node").arg(script).arg(model),
+        serde_json::to_vec(&input)?,
+    )
+    .with_context(|| format!("three-vrm failed on {}", model.display()))?;
+    let frames: Vec<serde_json::Map<String, Value>> = serde_json::from_slice(&stdout)?;
     anyhow::ensure!(frames.len() == poses.len(), "{} frames back", frames.len());
     Ok(frames)
 }

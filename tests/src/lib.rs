@@ -124,6 +124,69 @@ pub fn venv_python(module: &str) -> anyhow::Result<Option<PathBuf>> {
     }
 }
 
+/// `tests/node` if Node.js runs and each of `packages` is installed in its `node_modules`
+/// (`cargo xtask test` installs them); `None`, said on stderr, when not and the run does not
+/// require it (`KEHASTUS_REQUIRE_BROWSER=1` makes it an error).
+pub fn node_packages(packages: &[&str]) -> anyhow::Result<Option<PathBuf>> {
+    let dir = repo_root().join("tests/node");
+    let installed = packages.iter().all(|package| {
+        dir.join("node_modules")
+            .join(package)
+            .join("package.json")
+            .is_file()
+    });
+    let node = std::process::Command::new("node")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let required = std::env::var("KEHASTUS_REQUIRE_BROWSER").is_ok_and(|v| v == "1");
+    match (node && installed, required) {
+        (true, _) => Ok(Some(dir)),
+        (false, true) => bail!(
+            "this test must run, but Node.js or {packages:?} in {} is missing (cargo xtask test \
+             installs them)",
+            dir.join("node_modules").display()
+        ),
+        (false, false) => {
+            eprintln!(
+                "skipping: Node.js or {packages:?} in tests/node is missing (cargo xtask test)"
+            );
+            Ok(None)
+        }
+    }
+}
+
+/// Runs `command` with `input` on its stdin (written from a thread, so a program that answers
+/// before it has read everything cannot deadlock), and gives its stdout; an error with its
+/// stderr if it fails.
+pub fn run_with_input(
+    command: &mut std::process::Command,
+    input: Vec<u8>,
+) -> anyhow::Result<Vec<u8>> {
+    use std::io::Write as _;
+    use std::process::Stdio;
+    let mut child = command
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .with_context(|| format!("starting {command:?}"))?;
+    let mut stdin = child.stdin.take().context("the child's stdin")?;
+    let writer = std::thread::Builder::new()
+        .name("child-stdin".to_owned())
+        .spawn(move || stdin.write_all(&input))?;
+    let output = child.wait_with_output()?;
+    writer
+        .join()
+        .map_err(|_| anyhow::anyhow!("the writer panicked"))??;
+    anyhow::ensure!(
+        output.status.success(),
+        "{command:?} failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    Ok(output.stdout)
+}
+
 /// A new empty folder for one test's files, under the system's temporary folder.
 pub fn temp_dir(label: &str) -> PathBuf {
     static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);

@@ -112,39 +112,33 @@ pub fn export(name: &str, fields: &[(&str, JsValue)]) {
     js_sys::Reflect::set(&window, &JsValue::from_str(name), &object).ok();
 }
 
-/// Calls `window[name]()`, a function the page's own script defines (e.g. the file chooser).
-pub fn call_global(name: &str) {
-    let Some(window) = web_sys::window() else {
-        return;
-    };
+/// `window[name]`, a function the page's own script defines; logged when it is missing.
+fn global_function(name: &str) -> Option<(web_sys::Window, js_sys::Function)> {
+    let window = web_sys::window()?;
     let function = js_sys::Reflect::get(&window, &JsValue::from_str(name))
         .ok()
         .and_then(|f| f.dyn_into::<js_sys::Function>().ok());
-    match function {
-        Some(function) => {
-            if let Err(err) = function.call0(&window) {
-                log::error!("{name}() failed: {err:?}");
-            }
-        }
-        None => log::error!("the page has no {name}()"),
+    if function.is_none() {
+        log::error!("the page has no {name}()");
+    }
+    Some((window, function?))
+}
+
+/// Calls `window[name]()` (e.g. the file chooser).
+pub fn call_global(name: &str) {
+    if let Some((window, function)) = global_function(name)
+        && let Err(err) = function.call0(&window)
+    {
+        log::error!("{name}() failed: {err:?}");
     }
 }
 
-/// Calls `window[name](argument)`, a function the page's own script defines.
+/// Calls `window[name](argument)`.
 pub fn call_global_with(name: &str, argument: &str) {
-    let Some(window) = web_sys::window() else {
-        return;
-    };
-    let function = js_sys::Reflect::get(&window, &JsValue::from_str(name))
-        .ok()
-        .and_then(|f| f.dyn_into::<js_sys::Function>().ok());
-    match function {
-        Some(function) => {
-            if let Err(err) = function.call1(&window, &JsValue::from_str(argument)) {
-                log::error!("{name}({argument}) failed: {err:?}");
-            }
-        }
-        None => log::error!("the page has no {name}()"),
+    if let Some((window, function)) = global_function(name)
+        && let Err(err) = function.call1(&window, &JsValue::from_str(argument))
+    {
+        log::error!("{name}({argument}) failed: {err:?}");
     }
 }
 
