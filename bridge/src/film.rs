@@ -11,7 +11,7 @@ use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use shared::avatar::model::AvatarModel;
 use shared::show::ShowState;
 use web::camera::StageCamera;
-use web::render::{AvatarDraw, MeshId, StageRenderer};
+use web::render::{AvatarDraw, MeshId, OFFSCREEN_FORMAT, StageRenderer};
 use web::scene::SceneDraw;
 
 use crate::export::timeline;
@@ -198,24 +198,10 @@ pub async fn render(
         })
         .await
         .map_err(|err| FilmError::Adapter(err.to_string()))?;
-    let format = wgpu::TextureFormat::Rgba8UnormSrgb;
     let size = (settings.width, settings.height);
-    let target = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("film frame"),
-        size: wgpu::Extent3d {
-            width: size.0,
-            height: size.1,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+    let mut renderer = StageRenderer::new(device, queue, OFFSCREEN_FORMAT, size);
+    let target = renderer.offscreen_target();
     let view = target.create_view(&wgpu::TextureViewDescriptor::default());
-    let mut renderer = StageRenderer::new(device, queue, format, size);
     let slots: Vec<SlotModel> = models
         .into_iter()
         .map(|(model, own)| upload(&mut renderer, model, own))

@@ -14,7 +14,7 @@ use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use shared::avatar::model::AvatarModel;
 use shared::humanoid::{HandShape, HumanoidBone, HumanoidPose};
 use web::camera::StageCamera;
-use web::render::{AvatarDraw, StageRenderer};
+use web::render::{AvatarDraw, OFFSCREEN_FORMAT, StageRenderer};
 use web::scene::SceneDraw;
 
 const SIZE: (u32, u32) = (160, 120);
@@ -113,23 +113,9 @@ fn render_posed(
     pose: &HumanoidPose,
     camera: &StageCamera,
 ) -> anyhow::Result<RgbaImage> {
-    let format = wgpu::TextureFormat::Rgba8UnormSrgb;
-    let target = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("offscreen"),
-        size: wgpu::Extent3d {
-            width: SIZE.0,
-            height: SIZE.1,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+    let mut renderer = StageRenderer::new(device, queue, OFFSCREEN_FORMAT, SIZE);
+    let target = renderer.offscreen_target();
     let view = target.create_view(&wgpu::TextureViewDescriptor::default());
-    let mut renderer = StageRenderer::new(device, queue, format, SIZE);
 
     // Natively the loader decodes textures (feature decode-textures).
     let textures: Vec<_> = model

@@ -14,6 +14,9 @@ use crate::scene::{self, CubeInstance, LineVertex, SceneDraw};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MeshId(usize);
 
+/// The format of offscreen renders (films, tests): 8-bit RGBA, sRGB encoded by the GPU.
+pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
 /// One skinned mesh of an avatar to draw this frame.
 pub struct AvatarDraw<'a> {
     /// Which mesh.
@@ -480,6 +483,26 @@ impl StageRenderer {
             self.size = (width, height);
             self.depth = create_depth(&self.device, width, height);
         }
+    }
+
+    /// A texture to draw into offscreen and read back with [`StageRenderer::read_pixels`]: the
+    /// renderer's size, in [`OFFSCREEN_FORMAT`] (the renderer must have been made for it).
+    pub fn offscreen_target(&self) -> wgpu::Texture {
+        let (width, height) = self.size();
+        self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("offscreen"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: OFFSCREEN_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        })
     }
 
     /// The pixels of `target` (an RGBA8 texture of [`StageRenderer::size`], made with

@@ -175,26 +175,28 @@ impl Rig {
         // A node below a skin joint that is not one itself (an `_end` tip, a toe) hangs off
         // that joint's bind pose, not the scene's: where a mesh node carries a transform (an
         // armature exported at 100 times its size) the two differ, and mixing them puts a
-        // finger's tip metres from its finger.
-        for start in 0..count {
-            let mut chain = vec![start];
-            while let Some(parent) = chain.last().and_then(|&n| nodes[n].parent) {
-                if chain.contains(&parent) || chain.len() > count {
-                    break;
+        // finger's tip metres from its finger. Parents first, once each (a hostile file's
+        // chain of thousands of nodes stays linear).
+        let mut order: Vec<usize> = (0..count).filter(|&n| nodes[n].parent.is_none()).collect();
+        let mut next = 0;
+        while next < order.len() && order.len() <= count {
+            for &child in &nodes[order[next]].children {
+                if child < count && nodes[child].parent == Some(order[next]) {
+                    order.push(child);
                 }
-                chain.push(parent);
             }
-            if !nodes[start].is_joint && chain[1..].iter().any(|&n| nodes[n].is_joint) {
-                // Re-derive down from the nearest joint above, through non-joints.
-                let Some(top) = chain.iter().position(|&n| nodes[n].is_joint) else {
-                    continue;
-                };
-                let mut world = nodes[chain[top]].bind_world;
-                for &n in chain[..top].iter().rev() {
-                    world *= locals[n];
-                }
-                nodes[start].bind_world = world;
+            next += 1;
+        }
+        let mut below_joint = vec![false; count];
+        for &n in &order {
+            let Some(parent) = nodes[n].parent else {
+                continue;
+            };
+            if nodes[n].is_joint || !(nodes[parent].is_joint || below_joint[parent]) {
+                continue;
             }
+            below_joint[n] = true;
+            nodes[n].bind_world = nodes[parent].bind_world * locals[n];
         }
         let (humanoid, mapping) = humanoid_map::map(document, &nodes)?;
         let fingers = super::fingers::map(document, &nodes, &humanoid);
