@@ -290,9 +290,10 @@ struct TokenQuery {
     token: Option<String>,
 }
 
-/// `GET /api/takes/{take}/slot{N}.bvh` with the operator token: one performer of a take in the
-/// takes folder as a BVH, solved with the show's settings (what `kehastus export` writes). One
-/// export at a time: a second while one runs is told to wait.
+/// `GET /api/takes/{take}/slot{N}.bvh` (or `.glb`) with the operator token: one performer of a
+/// take in the takes folder as a BVH, or on the slot's model as an animated GLB, solved with the
+/// show's settings (what `kehastus export` writes). One export at a time: a second while one
+/// runs is told to wait.
 async fn export_take(
     State(state): State<AppState>,
     axum::extract::Path((take, file)): axum::extract::Path<(String, String)>,
@@ -305,17 +306,21 @@ async fn export_take(
     if let Err(why) = shared::source::validate_take_name(&take) {
         return (StatusCode::BAD_REQUEST, why).into_response();
     }
-    let slot = file
-        .strip_prefix("slot")
-        .and_then(|rest| rest.strip_suffix(".bvh"))
-        .and_then(|n| n.parse::<usize>().ok())
-        .filter(|n| (1..=shared::SLOT_COUNT).contains(n));
-    let Some(slot) = slot else {
+    let parsed = file.strip_prefix("slot").and_then(|rest| {
+        let (n, kind) = rest.split_once('.')?;
+        let n = n
+            .parse::<usize>()
+            .ok()
+            .filter(|n| (1..=shared::SLOT_COUNT).contains(n))?;
+        matches!(kind, "bvh" | "glb").then_some((n, kind == "glb"))
+    });
+    let Some((slot, glb)) = parsed else {
         return (
             StatusCode::NOT_FOUND,
             format!(
-                "{file:?}: a take's exports are slot1.bvh to slot{}.bvh",
-                shared::SLOT_COUNT
+                "{file:?}: a take's exports are slot1.bvh to slot{n}.bvh and slot1.glb to \
+                 slot{n}.glb",
+                n = shared::SLOT_COUNT
             ),
         )
             .into_response();
@@ -336,21 +341,20 @@ async fn export_take(
             .into_response();
     };
     let show = state.show.current();
-    let solved =
-        tokio::task::spawn_blocking(move || crate::export::bvh_of_slot(&path, &show, slot - 1))
-            .await;
+    let models_dir = state.show.models_dir().to_owned();
+    let solved = tokio::task::spawn_blocking(move || {
+        crate::export::download(&path, &show, slot - 1, glb, &models_dir)
+    })
+    .await;
     match solved {
-        Ok(Ok(bytes)) => {
-            let stem = take
-                .rsplit_once('.')
-                .map_or(take.as_str(), |(stem, _)| stem);
-            let disposition = format!("attachment; filename=\"{stem}-slot{slot}.bvh\"");
+        Ok(Ok(download)) => {
+            let disposition = format!("attachment; filename=\"{}\"", download.file_name);
             (
                 [
-                    (header::CONTENT_TYPE, "text/plain; charset=utf-8".to_owned()),
+                    (header::CONTENT_TYPE, download.content_type.to_owned()),
                     (header::CONTENT_DISPOSITION, disposition),
                 ],
-                bytes,
+                download.bytes,
             )
                 .into_response()
         }

@@ -173,6 +173,24 @@ async fn the_dashboard_downloads_a_takes_performer_with_the_token_only() -> anyh
     assert_eq!(body.as_bytes(), expected.as_slice());
     assert!(body.starts_with("HIERARCHY\nROOT Hips"));
 
+    // The GLB: the slot's model as the show has it (none: the mannequin), read by the gltf crate
+    // with its animation.
+    let (status, _) =
+        integration_tests::http("GET", &url("/api/takes/crowd.take/slot3.glb"), &auth, &[]).await?;
+    assert_eq!(status, 200);
+    let glb = integration_tests::http_bytes(&url("/api/takes/crowd.take/slot3.glb"), &auth).await?;
+    let expected = export::download(&take, &show, 2, true, bridge.show().models_dir())?;
+    assert_eq!(glb, expected.bytes);
+    assert_eq!(expected.file_name, "crowd-slot3-mannequin.glb");
+    let parsed = gltf::Gltf::from_slice(&glb)?;
+    assert_eq!(
+        parsed
+            .animations()
+            .next()
+            .and_then(|a| a.name().map(str::to_owned)),
+        Some("crowd slot 3".to_owned())
+    );
+
     for (path, headers, wanted, says) in [
         (
             "/api/takes/crowd.take/slot3.bvh",

@@ -309,6 +309,29 @@ pub async fn http(
     headers: &[(&str, &str)],
     body: &[u8],
 ) -> anyhow::Result<(u16, String)> {
+    let (status, body) = http_raw(method, url, headers, body).await?;
+    Ok((status, String::from_utf8_lossy(&body).into_owned()))
+}
+
+/// `GET url` with `headers`: the body's bytes, which must come with status 200.
+pub async fn http_bytes(url: &str, headers: &[(&str, &str)]) -> anyhow::Result<Vec<u8>> {
+    let (status, body) = http_raw("GET", url, headers, &[]).await?;
+    anyhow::ensure!(
+        status == 200,
+        "GET {url}: {status} {}",
+        String::from_utf8_lossy(&body)
+    );
+    Ok(body)
+}
+
+/// One HTTP/1.1 request on its own connection: the status and the body's bytes (the bridge
+/// sends a length, never chunks, for these).
+async fn http_raw(
+    method: &str,
+    url: &str,
+    headers: &[(&str, &str)],
+    body: &[u8],
+) -> anyhow::Result<(u16, Vec<u8>)> {
     use tokio::io::{AsyncReadExt as _, AsyncWriteExt as _};
     let rest = url.strip_prefix("http://").unwrap_or(url);
     let (host, path) = rest.split_once('/').unwrap_or((rest, ""));
@@ -325,15 +348,18 @@ pub async fn http(
     // A server may answer (and close) before it has read a refused body: that is fine.
     stream.write_all(body).await.ok();
     let mut response = Vec::new();
-    tokio::time::timeout(Duration::from_secs(10), stream.read_to_end(&mut response)).await??;
-    let response = String::from_utf8_lossy(&response);
-    let status = response
+    tokio::time::timeout(Duration::from_secs(30), stream.read_to_end(&mut response)).await??;
+    let split = response
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .context("no end of the HTTP head")?;
+    let head = String::from_utf8_lossy(&response[..split]);
+    let status = head
         .split_whitespace()
         .nth(1)
         .and_then(|code| code.parse().ok())
         .context("no HTTP status line")?;
-    let body = response.split_once("\r\n\r\n").map_or("", |(_, b)| b);
-    Ok((status, body.to_owned()))
+    Ok((status, response[split + 4..].to_vec()))
 }
 
 /// The show as `GET /api/state` gives it.

@@ -192,6 +192,89 @@ pub fn bvh_of_slot(take: &Path, show: &ShowState, slot: usize) -> Result<Vec<u8>
     Ok(bytes)
 }
 
+/// One slot's performer on `model` as an animated GLB of `take`, in memory (for a download).
+pub fn glb_of_slot(
+    take: &Path,
+    show: &ShowState,
+    slot: usize,
+    model: &[u8],
+) -> Result<Vec<u8>, ExportError> {
+    glb::check(model)?;
+    let frames = crate::take::load_any(take)?;
+    let motions = timeline::slot_motions(&timeline::solve(&frames, show));
+    let motion = motions
+        .iter()
+        .find(|m| m.slot == slot)
+        .ok_or(ExportError::EmptySlot(slot))?;
+    let stem = take
+        .file_stem()
+        .map_or_else(|| "take".into(), |s| s.to_string_lossy());
+    let name = format!("{stem} slot {}", slot + 1);
+    Ok(glb::animate(
+        model,
+        &motion.poses,
+        motion.frame_time_s,
+        motion.leg_m,
+        &name,
+    )?)
+}
+
+/// A file for the dashboard to save.
+#[derive(Clone, Debug)]
+pub struct Download {
+    /// Its bytes.
+    pub bytes: Vec<u8>,
+    /// The name to save it under.
+    pub file_name: String,
+    /// Its media type.
+    pub content_type: &'static str,
+}
+
+/// Slot `slot`'s performer of `take` as a BVH, or (`glb`) on the slot's model as the show has
+/// it (a name in `models_dir`; the mannequin in the slot's colour where it has none) as an
+/// animated GLB.
+pub fn download(
+    take: &Path,
+    show: &ShowState,
+    slot: usize,
+    glb: bool,
+    models_dir: &Path,
+) -> Result<Download, ExportError> {
+    let stem = take
+        .file_stem()
+        .map_or_else(|| "take".into(), |s| s.to_string_lossy());
+    let n = slot + 1;
+    if !glb {
+        return Ok(Download {
+            bytes: bvh_of_slot(take, show, slot)?,
+            file_name: format!("{stem}-slot{n}.bvh"),
+            content_type: "text/plain; charset=utf-8",
+        });
+    }
+    let (name, model) = match show.slots.get(slot).and_then(|s| s.model.as_ref()) {
+        Some(name) => {
+            let path = models_dir.join(name);
+            let bytes = fs::read(&path).map_err(|source| ExportError::Io { path, source })?;
+            let stem = Path::new(name)
+                .file_stem()
+                .map_or_else(|| name.clone(), |s| s.to_string_lossy().into_owned());
+            (stem, bytes)
+        }
+        None => (
+            "mannequin".to_owned(),
+            shared::avatar::mannequin::mannequin_glb(
+                shared::avatar::mannequin::SLOT_COLORS
+                    [slot % shared::avatar::mannequin::SLOT_COLORS.len()],
+            ),
+        ),
+    };
+    Ok(Download {
+        bytes: glb_of_slot(take, show, slot, &model)?,
+        file_name: format!("{stem}-slot{n}-{name}.glb"),
+        content_type: "model/gltf-binary",
+    })
+}
+
 /// Writes `path` through a temporary file beside it, synced and renamed into place, so a
 /// crash or a full disk never leaves half a file under the real name; refuses to replace one.
 fn write_whole(

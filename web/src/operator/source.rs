@@ -42,28 +42,36 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
     ui.add_enabled_ui(view.can_control(), |ui| exports_ui(ui, show, actions));
 }
 
-/// The path of a take's BVH download for slot `n` (counted from 1).
-pub fn bvh_download_path(take: &str, n: usize) -> String {
+/// The path of a take's download for slot `n` (counted from 1): `kind` "bvh" or "glb".
+pub fn download_path(take: &str, n: usize, kind: &str) -> String {
     // Take names are plain (letters, digits, '-', '_', '.', spaces): only spaces need escaping.
-    format!("/api/takes/{}/slot{n}.bvh", take.replace(' ', "%20"))
+    format!("/api/takes/{}/slot{n}.{kind}", take.replace(' ', "%20"))
 }
 
-/// Each usable take's performers as BVH files to download, one slot at a time.
+/// Each usable take's performers to download, one slot at a time: as BVH, or on the slot's
+/// model as an animated GLB.
 fn exports_ui(ui: &mut egui::Ui, show: &ShowState, actions: &mut Vec<Action>) {
     let usable: Vec<_> = show.takes.iter().filter(|t| t.problem.is_none()).collect();
     if usable.is_empty() {
         return;
     }
-    ui.label(RichText::new("Download a performer as BVH (Blender, MotionBuilder)").strong());
+    ui.label(
+        RichText::new(
+            "Download a performer: BVH (Blender, MotionBuilder), or GLB on the slot's model",
+        )
+        .strong(),
+    );
     for take in usable {
-        ui.horizontal_wrapped(|ui| {
-            ui.label(&take.name);
-            for n in 1..=shared::SLOT_COUNT {
-                if ui.button(format!("slot {n}")).clicked() {
-                    actions.push(Action::Download(bvh_download_path(&take.name, n)));
+        for (kind, label) in [("bvh", "BVH"), ("glb", "GLB")] {
+            ui.horizontal_wrapped(|ui| {
+                ui.label(format!("{} {label}:", take.name));
+                for n in 1..=shared::SLOT_COUNT {
+                    if ui.button(format!("{label} {n}")).clicked() {
+                        actions.push(Action::Download(download_path(&take.name, n, kind)));
+                    }
                 }
-            }
-        });
+            });
+        }
     }
 }
 

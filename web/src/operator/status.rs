@@ -273,7 +273,7 @@ mod tests {
     }
 
     #[test]
-    fn a_takes_performer_is_downloaded_as_bvh() {
+    fn a_takes_performer_is_downloaded_as_bvh_or_glb() {
         let mut view = live_view();
         if let Some(show) = view.show.as_mut() {
             show.takes = vec![shared::source::TakeInfo {
@@ -286,7 +286,9 @@ mod tests {
         }
         let mut h = harness(view, Panel::Source, egui::vec2(1024.0, 2400.0));
         h.run();
-        h.get_by_label("slot 2").click();
+        h.get_by_label("BVH 2").click();
+        h.run();
+        h.get_by_label("GLB 3").click();
         h.run();
         let downloads: Vec<&String> = h
             .state()
@@ -298,10 +300,11 @@ mod tests {
             })
             .collect();
         assert!(
-            !downloads.is_empty()
+            downloads.contains(&&"/api/takes/act%201.take/slot2.bvh".to_owned())
+                && downloads.contains(&&"/api/takes/act%201.take/slot3.glb".to_owned())
                 && downloads
                     .iter()
-                    .all(|p| *p == "/api/takes/act%201.take/slot2.bvh"),
+                    .all(|p| p.ends_with("slot2.bvh") || p.ends_with("slot3.glb")),
             "{downloads:?}"
         );
     }
