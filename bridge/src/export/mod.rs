@@ -82,9 +82,7 @@ pub struct Exported {
 /// The file a slot's export goes to: `DIR/<take>-slot<N>.bvh` or
 /// `DIR/<take>-slot<N>-<model>.glb`, N counted from 1 as on the stage.
 pub fn output_path(take: &Path, out_dir: &Path, slot: usize, format: &Format) -> PathBuf {
-    let stem = take
-        .file_stem()
-        .map_or_else(|| "take".into(), |s| s.to_string_lossy());
+    let stem = take_stem(take);
     let n = slot + 1;
     out_dir.join(match format {
         Format::Bvh => format!("{stem}-slot{n}.bvh"),
@@ -136,9 +134,7 @@ pub fn export(
         path: out_dir.to_owned(),
         source,
     })?;
-    let stem = take
-        .file_stem()
-        .map_or_else(|| "take".into(), |s| s.to_string_lossy());
+    let stem = take_stem(take);
     let mut written = Vec::with_capacity(jobs.len());
     for (motion, format, path) in jobs {
         match format {
@@ -170,14 +166,28 @@ pub fn export(
     Ok(written)
 }
 
+/// A take's file name without its extension, which names its exports.
+fn take_stem(take: &Path) -> String {
+    take.file_stem()
+        .map_or_else(|| "take".to_owned(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Slot `slot`'s performer of `take` on the take's steady clock.
+fn slot_motion(
+    take: &Path,
+    show: &ShowState,
+    slot: usize,
+) -> Result<timeline::SlotMotion, ExportError> {
+    let frames = crate::take::load_any(take)?;
+    timeline::slot_motions(&timeline::solve(&frames, show))
+        .into_iter()
+        .find(|m| m.slot == slot)
+        .ok_or(ExportError::EmptySlot(slot))
+}
+
 /// One slot's BVH of `take`, in memory (for a download), solved with `show`'s settings.
 pub fn bvh_of_slot(take: &Path, show: &ShowState, slot: usize) -> Result<Vec<u8>, ExportError> {
-    let frames = crate::take::load_any(take)?;
-    let motions = timeline::slot_motions(&timeline::solve(&frames, show));
-    let motion = motions
-        .iter()
-        .find(|m| m.slot == slot)
-        .ok_or(ExportError::EmptySlot(slot))?;
+    let motion = slot_motion(take, show, slot)?;
     let mut bytes = Vec::new();
     bvh::write(
         &mut bytes,
@@ -200,15 +210,8 @@ pub fn glb_of_slot(
     model: &[u8],
 ) -> Result<Vec<u8>, ExportError> {
     glb::check(model)?;
-    let frames = crate::take::load_any(take)?;
-    let motions = timeline::slot_motions(&timeline::solve(&frames, show));
-    let motion = motions
-        .iter()
-        .find(|m| m.slot == slot)
-        .ok_or(ExportError::EmptySlot(slot))?;
-    let stem = take
-        .file_stem()
-        .map_or_else(|| "take".into(), |s| s.to_string_lossy());
+    let motion = slot_motion(take, show, slot)?;
+    let stem = take_stem(take);
     let name = format!("{stem} slot {}", slot + 1);
     Ok(glb::animate(
         model,
@@ -240,9 +243,7 @@ pub fn download(
     glb: bool,
     models_dir: &Path,
 ) -> Result<Download, ExportError> {
-    let stem = take
-        .file_stem()
-        .map_or_else(|| "take".into(), |s| s.to_string_lossy());
+    let stem = take_stem(take);
     let n = slot + 1;
     if !glb {
         return Ok(Download {
