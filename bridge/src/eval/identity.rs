@@ -21,6 +21,9 @@ pub struct TrackFigures {
     pub wrong_avatar_frames: u32,
     /// Frames in which a performer on stage had no visible avatar.
     pub missing_frames: u32,
+    /// Times a visible avatar went from one performer to another: what the audience sees as an
+    /// avatar jumping to another actor.
+    pub switches: u32,
 }
 
 /// Runs `frames` demo frames with `settings` and scores them.
@@ -33,6 +36,9 @@ pub fn evaluate(scene: &DemoScene, settings: TrackSettings, frames: u64) -> Trac
     let mut right = 0u32;
     let mut wrong_avatar_frames = 0u32;
     let mut missing_frames = 0u32;
+    let mut switches = 0u32;
+    // Who each slot's avatar last visibly showed.
+    let mut last_visible: [Option<usize>; SLOT_COUNT] = [None; SLOT_COUNT];
     for frame_index in 0..frames {
         let truth = scene.truth_at(frame_index);
         for t in &truth {
@@ -55,6 +61,12 @@ pub fn evaluate(scene: &DemoScene, settings: TrackSettings, frames: u64) -> Trac
                     all_right = false;
                     wrong_avatar_frames += 1;
                 }
+                if let Some(performer) = shown[index] {
+                    if last_visible[index].is_some_and(|last| last != performer) {
+                        switches += 1;
+                    }
+                    last_visible[index] = Some(performer);
+                }
             }
         }
         if truth
@@ -73,6 +85,7 @@ pub fn evaluate(scene: &DemoScene, settings: TrackSettings, frames: u64) -> Trac
         all_right: right as f32 / scored.max(1) as f32,
         wrong_avatar_frames,
         missing_frames,
+        switches,
     }
 }
 
@@ -82,6 +95,24 @@ mod tests {
 
     use super::*;
     use crate::source::demo::loop_frames;
+
+    fn policies(scene: &DemoScene, frames: u64) -> (TrackFigures, TrackFigures) {
+        let seed = evaluate(
+            scene,
+            TrackSettings {
+                policy: TrackPolicy::Seed,
+                ..TrackSettings::default()
+            },
+            frames,
+        );
+        (seed, evaluate(scene, TrackSettings::default(), frames))
+    }
+
+    #[test]
+    fn identity_through_the_crossings() {
+        let (seed, default) = policies(&DemoScene::crossings(1), 2 * loop_frames());
+        eprintln!("crossings seed    {seed:?}\ncrossings default {default:?}");
+    }
 
     #[test]
     fn the_default_policy_keeps_performers_on_their_avatars_far_better_than_the_seed() {

@@ -13,6 +13,20 @@ use shared::{Hand, HandState, JointId, TrackingState};
 
 use super::{RawBody, RawFrame, RawJoint, Source};
 
+mod scripts;
+
+/// Which scripted scene the demo plays.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Scenario {
+    /// The show demo: performers of different heights, entrances, exits, brief occlusions.
+    #[default]
+    Show,
+    /// The tracker's hard case: performers of nearly one height crossing in pairs and threes,
+    /// hidden behind each other for seconds, leaving at one side and returning at the other, and
+    /// swapping places while hidden.
+    Crossings,
+}
+
 /// Frames per second of the demo (the Kinect v2's rate).
 pub const DEMO_RATE_HZ: f64 = 30.0;
 
@@ -150,113 +164,23 @@ pub fn loop_frames() -> u64 {
     (f64::from(LOOP_S) * DEMO_RATE_HZ).round() as u64
 }
 
-fn scripts() -> Vec<Performer> {
-    use Action::*;
-    vec![
-        Performer {
-            height_m: 1.80,
-            path: vec![
-                key(0.0, 3.6, -2.2),
-                key(4.0, 0.9, -2.2),
-                key(10.0, 0.9, -2.2),
-                key(14.0, -0.6, -2.4),
-                key(24.0, -0.6, -2.4),
-                key(30.0, -3.6, -2.4),
-                key(36.0, -3.6, -2.4),
-                key(40.0, -1.2, -2.6),
-                key(50.0, -1.2, -2.6),
-                key(55.0, 1.2, -2.3),
-                key(60.0, 3.6, -2.2),
-            ],
-            actions: vec![
-                (4.5, 9.5, Wave),
-                (14.5, 18.5, TurnBack),
-                (19.5, 23.5, Crouch),
-            ],
-        },
-        Performer {
-            height_m: 1.65,
-            path: vec![
-                key(0.0, -3.6, -3.6),
-                key(2.0, -3.6, -3.6),
-                key(12.0, 3.6, -3.6),
-                key(20.0, 3.6, -3.0),
-                key(26.0, 0.0, -3.0),
-                key(36.0, 0.0, -3.0),
-                key(42.0, -3.6, -3.4),
-                key(60.0, -3.6, -3.6),
-            ],
-            actions: vec![(27.0, 32.0, Wave), (32.5, 35.5, TurnBack)],
-        },
-        Performer {
-            height_m: 1.72,
-            path: vec![
-                key(0.0, 1.1, -2.0),
-                key(5.0, 1.1, -2.0),
-                key(11.0, -1.0, -2.0),
-                key(24.0, -1.0, -2.0),
-                key(30.0, 1.0, -1.6),
-                key(40.0, 1.0, -1.6),
-                key(44.0, 1.1, -2.0),
-                key(60.0, 1.1, -2.0),
-            ],
-            actions: vec![
-                (16.0, 20.0, TurnBack),
-                (32.0, 36.0, Crouch),
-                (48.0, 53.0, Wave),
-            ],
-        },
-        Performer {
-            height_m: 1.58,
-            path: vec![
-                key(0.0, -3.6, -4.0),
-                key(15.0, -3.6, -4.0),
-                key(20.0, -1.8, -4.0),
-                key(25.0, -1.8, -4.0),
-                key(33.0, 2.0, -4.0),
-                key(36.0, 3.6, -4.0),
-                key(40.0, 3.6, -5.5),
-                key(56.0, -3.6, -5.5),
-                key(60.0, -3.6, -4.0),
-            ],
-            actions: vec![(20.5, 24.5, Wave)],
-        },
-        Performer {
-            height_m: 1.92,
-            path: vec![
-                key(0.0, 0.3, -4.9),
-                key(8.0, 0.3, -4.9),
-                key(12.0, 0.3, -3.3),
-                key(20.0, 0.3, -3.3),
-                key(24.0, -1.2, -3.0),
-                key(32.0, -1.2, -3.0),
-                key(40.0, 0.3, -4.9),
-                key(60.0, 0.3, -4.9),
-            ],
-            actions: vec![(13.0, 17.0, TurnBack), (26.0, 30.0, Crouch)],
-        },
-        Performer {
-            height_m: 1.70,
-            path: vec![
-                key(0.0, 3.6, -2.8),
-                key(40.0, 3.6, -2.8),
-                key(45.0, 1.5, -2.8),
-                key(50.0, 1.5, -2.8),
-                key(54.0, -1.8, -3.2),
-                key(56.0, -3.6, -3.0),
-                key(57.0, -3.6, -5.5),
-                key(59.5, 3.6, -5.5),
-                key(60.0, 3.6, -2.8),
-            ],
-            actions: vec![(45.5, 49.5, Wave)],
-        },
-    ]
-}
-
 impl DemoScene {
-    /// The demo with noise from `seed`.
+    /// The show demo with noise from `seed`.
     pub fn new(seed: u64) -> Self {
-        let performers = scripts();
+        Self::of(Scenario::Show, seed)
+    }
+
+    /// The tracker's hard case with noise from `seed` (see [`Scenario::Crossings`]).
+    pub fn crossings(seed: u64) -> Self {
+        Self::of(Scenario::Crossings, seed)
+    }
+
+    /// `scenario` with noise from `seed`.
+    pub fn of(scenario: Scenario, seed: u64) -> Self {
+        let performers = match scenario {
+            Scenario::Show => scripts::show(),
+            Scenario::Crossings => scripts::crossings(),
+        };
         let frames = loop_frames() as usize;
         let mut seen = Vec::with_capacity(frames);
         for frame in 0..frames {
@@ -811,6 +735,79 @@ mod tests {
             "{inferred_frames} frames with Inferred joints"
         );
         assert!(crouched, "somebody crouches");
+    }
+
+    /// Each performer's spans unseen by the sensor within one loop: (first, last) frame, with the
+    /// floor positions where they vanished and where they came back.
+    fn hidden_spans(scene: &DemoScene) -> Vec<Vec<(usize, usize, Vec3, Vec3)>> {
+        let frames = loop_frames() as usize;
+        let at = |performer: usize, frame: usize| {
+            let t_s = (frame % frames) as f32 / DEMO_RATE_HZ as f32;
+            place(&scene.performers[performer], t_s).position_m
+        };
+        (0..scene.performers.len())
+            .map(|p| {
+                let seen = |frame: usize| scene.seen[frame % frames][p] != Seen::No;
+                // Start at a frame where they are seen, so spans across the seam stay whole.
+                let Some(first_seen) = (0..frames).find(|&f| seen(f)) else {
+                    return Vec::new();
+                };
+                let mut spans = Vec::new();
+                let mut frame = first_seen;
+                while frame < first_seen + frames {
+                    if !seen(frame) {
+                        let start = frame;
+                        while !seen(frame) {
+                            frame += 1;
+                        }
+                        spans.push((start, frame - 1, at(p, start - 1), at(p, frame)));
+                    }
+                    frame += 1;
+                }
+                spans
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_crossings_hide_similar_performers_for_seconds_and_swap_two() {
+        let scene = DemoScene::crossings(1);
+        let heights: Vec<f32> = scene.performers.iter().map(|p| p.height_m).collect();
+        let spread = heights.iter().copied().fold(0.0, f32::max)
+            - heights.iter().copied().fold(f32::MAX, f32::min);
+        assert!(spread <= 0.05, "heights {heights:?}");
+        let spans = hidden_spans(&scene);
+        let seconds = |(a, b, _, _): &(usize, usize, Vec3, Vec3)| (b + 1 - a) as f32 / 30.0;
+        for (p, list) in spans.iter().enumerate() {
+            for span in list {
+                eprintln!(
+                    "performer {p}: unseen {:.2}–{:.2} s ({:.2} s), from {:.2?} to {:.2?}",
+                    span.0 as f32 / 30.0,
+                    span.1 as f32 / 30.0,
+                    seconds(span),
+                    span.2,
+                    span.3
+                );
+            }
+        }
+        let all: Vec<_> = spans.iter().flatten().collect();
+        let behind = all
+            .iter()
+            .filter(|s| (1.0..=3.2).contains(&seconds(s)))
+            .count();
+        assert!(behind >= 3, "{behind} spans of 1–3 s behind someone");
+        let other_side = all
+            .iter()
+            .filter(|s| s.2.x * s.3.x < 0.0 && s.2.x.abs() > 1.0 && s.3.x.abs() > 1.0)
+            .count();
+        assert!(other_side >= 4, "{other_side} returns at the other side");
+        // Two hidden at once who come back each on the side the other left.
+        let swapped = spans[2].iter().any(|a| {
+            spans[3]
+                .iter()
+                .any(|b| a.0.max(b.0) <= a.1.min(b.1) && a.2.x > b.2.x && a.3.x < b.3.x)
+        });
+        assert!(swapped, "2 and 3 swap places while hidden");
     }
 
     #[test]
