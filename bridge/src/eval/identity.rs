@@ -96,45 +96,62 @@ mod tests {
     use super::*;
     use crate::source::demo::loop_frames;
 
-    fn policies(scene: &DemoScene, frames: u64) -> (TrackFigures, TrackFigures) {
-        let seed = evaluate(
-            scene,
-            TrackSettings {
-                policy: TrackPolicy::Seed,
-                ..TrackSettings::default()
-            },
-            frames,
-        );
-        (seed, evaluate(scene, TrackSettings::default(), frames))
+    /// Today's (session 8) default tracker on these scenarios, seed 1, two loops, measured at
+    /// 07093ee before the global assignment replaced it: the figures to stay ahead of.
+    const SESSION_8_SHOW_UNSHOWN_FRAMES: u32 = 254;
+
+    fn seed_rule() -> TrackSettings {
+        TrackSettings {
+            policy: TrackPolicy::Seed,
+            ..TrackSettings::default()
+        }
     }
 
     #[test]
-    fn identity_through_the_crossings() {
-        let (seed, default) = policies(&DemoScene::crossings(1), 2 * loop_frames());
-        eprintln!("crossings seed    {seed:?}\ncrossings default {default:?}");
-    }
-
-    #[test]
-    fn the_default_policy_keeps_performers_on_their_avatars_far_better_than_the_seed() {
-        let scene = DemoScene::new(1);
+    fn the_default_keeps_everyone_on_their_own_avatar_in_the_show_demo() {
         let frames = 2 * loop_frames();
-        let seed = evaluate(
-            &scene,
-            TrackSettings {
-                policy: TrackPolicy::Seed,
-                ..TrackSettings::default()
-            },
-            frames,
-        );
+        let scene = DemoScene::new(1);
+        let seed = evaluate(&scene, seed_rule(), frames);
         let default = evaluate(&scene, TrackSettings::default(), frames);
-        eprintln!("seed    {seed:?}\ndefault {default:?}");
+        eprintln!("show seed rule {seed:?}\nshow default   {default:?}");
+        assert!(default.all_right >= 0.99, "{default:?}");
         assert!(
-            default.all_right > seed.all_right + 0.3,
+            default.all_right > seed.all_right + 0.5,
             "{default:?} vs {seed:?}"
         );
-        assert!(default.all_right > 0.85, "{default:?}");
-        // The price of never showing someone on another's avatar: a newcomer who may be an
-        // absent owner waits unseen for up to 2 s. Keep that rare.
+        assert!(
+            default.missing_frames < SESSION_8_SHOW_UNSHOWN_FRAMES,
+            "{default:?}: a newcomer who may be an absent owner waits unseen, but less than before"
+        );
+    }
+
+    #[test]
+    fn the_default_keeps_everyone_on_their_own_avatar_through_the_crossings() {
+        let frames = 2 * loop_frames();
+        let scene = DemoScene::crossings(1);
+        let seed = evaluate(&scene, seed_rule(), frames);
+        let default = evaluate(&scene, TrackSettings::default(), frames);
+        eprintln!("crossings seed rule {seed:?}\ncrossings default   {default:?}");
+        assert!(default.all_right >= 0.97, "{default:?}");
+        assert!(default.switches <= 2, "{default:?}");
         assert!(default.missing_frames < frames as u32 / 10, "{default:?}");
+    }
+
+    #[test]
+    fn the_figures_hold_for_other_noise() {
+        // The scenarios' sensor noise and outliers from other seeds: no tuning to one.
+        for seed in 2..=4 {
+            for (name, scene, least) in [
+                ("show", DemoScene::new(seed), 0.99),
+                ("crossings", DemoScene::crossings(seed), 0.97),
+            ] {
+                let figures = evaluate(&scene, TrackSettings::default(), 2 * loop_frames());
+                eprintln!("seed {seed} {name}: {figures:?}");
+                assert!(
+                    figures.all_right >= least,
+                    "seed {seed} {name}: {figures:?}"
+                );
+            }
+        }
     }
 }

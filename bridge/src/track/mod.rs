@@ -3,96 +3,66 @@
 //!
 //! Two policies. The seed's: a new tracking id takes the lowest free slot; a lost one frees its
 //! slot at once. The default adds a grace period and re-identification: a Kinect gives a person
-//! lost behind someone a *new* id when it finds them again, so a new id that appears near where a
-//! slot's performer vanished, with the same body proportions, gets that slot back. The operator
-//! can pin an id to a slot and swap two slots. Pure: time comes from the sensor's clock.
+//! lost behind someone a *new* id when it finds them again, so every new id is matched against
+//! every missing performer at once (the Hungarian method over all candidates, not first come
+//! first served), by where that performer should be by now ([`motion`]: their path extrapolated,
+//! with a doubt that grows while they are hidden, and counts for nothing once they have been gone
+//! long enough to have crossed behind the set) and by their body proportions ([`proportions`],
+//! learnt over the performance). A match that is not clear waits unseen while the newcomer is
+//! measured, and the measured newcomers are then matched again to the absent owners on
+//! proportions alone. The operator can pin an id to a slot and swap two slots, and both override
+//! everything. Pure: time comes from the sensor's clock.
+
+pub mod assign;
+pub mod motion;
+pub mod proportions;
 
 use std::collections::BTreeMap;
 
-use glam::Vec3;
 use shared::track::{TrackPolicy, TrackSettings};
-use shared::{JointId, SLOT_COUNT, SlotState, TrackingState};
+use shared::{JointId, SLOT_COUNT, SlotState};
 
 use crate::source::RawJoint;
-
-/// A body measured for re-identification: lengths that do not change when a person moves.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Proportions {
-    /// Spine base to head, metres.
-    pub torso_m: f32,
-    /// Shoulder to shoulder, metres.
-    pub shoulders_m: f32,
-    /// Upper plus lower arm, mean of both sides, metres.
-    pub arm_m: f32,
-    /// Thigh plus shin, mean of both sides, metres.
-    pub leg_m: f32,
-}
-
-impl Proportions {
-    /// Measures a body from its Tracked joints; `None` when too few are tracked.
-    pub fn measure(joints: &[RawJoint; JointId::COUNT]) -> Option<Self> {
-        use JointId::*;
-        let length = |chain: &[JointId]| -> Option<f32> {
-            let mut total = 0.0;
-            for pair in chain.windows(2) {
-                let (a, b) = (joints[pair[0].index()], joints[pair[1].index()]);
-                if a.state != TrackingState::Tracked || b.state != TrackingState::Tracked {
-                    return None;
-                }
-                total += a.position_m.distance(b.position_m);
-            }
-            Some(total)
-        };
-        let mean = |a: Option<f32>, b: Option<f32>| match (a, b) {
-            (Some(a), Some(b)) => Some((a + b) / 2.0),
-            (one, other) => one.or(other),
-        };
-        Some(Self {
-            torso_m: length(&[SpineBase, SpineMid, SpineShoulder, Neck, Head])?,
-            shoulders_m: length(&[ShoulderLeft, ShoulderRight])?,
-            arm_m: mean(
-                length(&[ShoulderLeft, ElbowLeft, WristLeft]),
-                length(&[ShoulderRight, ElbowRight, WristRight]),
-            )?,
-            leg_m: mean(
-                length(&[HipLeft, KneeLeft, AnkleLeft]),
-                length(&[HipRight, KneeRight, AnkleRight]),
-            )?,
-        })
-    }
-
-    /// Mean relative difference of the lengths (0.1 = 10 %).
-    pub fn difference(&self, other: &Self) -> f32 {
-        let rel = |a: f32, b: f32| (a - b).abs() / a.max(b).max(1e-3);
-        (rel(self.torso_m, other.torso_m)
-            + rel(self.shoulders_m, other.shoulders_m)
-            + rel(self.arm_m, other.arm_m)
-            + rel(self.leg_m, other.leg_m))
-            / 4.0
-    }
-
-    fn blend(&mut self, new: &Self, weight: f32) {
-        let mix = |a: &mut f32, b: f32| *a += (b - *a) * weight;
-        mix(&mut self.torso_m, new.torso_m);
-        mix(&mut self.shoulders_m, new.shoulders_m);
-        mix(&mut self.arm_m, new.arm_m);
-        mix(&mut self.leg_m, new.leg_m);
-    }
-}
+use assign::FORBIDDEN;
+use motion::FloorPath;
+pub use proportions::Proportions;
+use proportions::{SIGNATURE_FRAMES, Signature};
 
 /// Bodies whose proportions differ by more than this are not the same person.
 const MAX_PROPORTION_DIFFERENCE: f32 = 0.10;
 /// A newcomer whose proportions match a slot's owner this well is that owner back.
-const OWNER_MATCH: f32 = 0.025;
+const OWNER_MATCH: f32 = 0.02;
 /// Frames of measurement before a newcomer's proportions are trusted.
 const MEASURED_FRAMES: u32 = 8;
+/// Frames of measurement before a newcomer is taken for an absent owner while a slot nobody
+/// owns is free (they may be someone new, of a build close to that owner's).
+const MEASURED_FRAMES_AGAINST_NEW: u32 = 24;
 /// While a newcomer might be an absent owner, their avatar waits unseen this long at most, so the
 /// audience never sees someone on another performer's avatar, seconds.
 const WAIT_UNSEEN_S: f32 = 2.0;
-/// How fast a hidden performer may have walked from where they vanished, m/s.
+/// How fast a hidden performer may have walked from where they were expected, m/s.
 const HIDDEN_WALK_M_S: f32 = 1.0;
 /// A newcomer is the slot's owner after this long without a better match, seconds.
 const PROVISIONAL_S: f32 = 8.0;
+/// Where a performer reappears tells who they are for this long after they vanished, seconds...
+const POSITION_TRUSTED_S: f32 = 2.0;
+/// ...and nothing this much later: by then they may have crossed behind the set, seconds.
+const POSITION_FORGOTTEN_S: f32 = 5.0;
+/// The cost of "someone new" against re-identifying a missing performer.
+const NEW_PERFORMER_COST: f64 = 2.3;
+/// A re-identification this much cheaper than the next choice is shown at once; a closer call
+/// waits unseen while the newcomer is measured.
+const CLEAR_MARGIN: f64 = 0.5;
+/// Newcomers are moved to other owners only when that lowers their summed proportion
+/// difference by this much (noise must not shuffle people of one build).
+const SETTLE_MARGIN: f32 = 0.004;
+/// A proportion difference this large costs as much as a prediction's whole doubt.
+const BUILD_SCALE: f32 = 0.03;
+/// How much one frame's proportions scatter (relative, a Kinect v2's joints at 3 m).
+const BUILD_NOISE_PER_FRAME: f32 = 0.015;
+/// A newcomer is taken for the owner they match best once the next owner matches worse by this
+/// many standard errors of the measurement.
+const CLEAR_SIGMAS: f32 = 2.5;
 
 /// A body seen this frame, in stage space.
 #[derive(Clone, Copy, Debug)]
@@ -125,15 +95,35 @@ struct Slot {
     visibility: f32,
     lost_at_micros: u64,
     freed_at_micros: Option<u64>,
-    last_root_m: Option<Vec3>,
-    /// The current performer's proportions, and over how many frames they were measured.
-    proportions: Option<Proportions>,
-    measured_frames: u32,
+    /// The current performer's recent path on the floor.
+    path: FloorPath,
+    /// The current performer's proportions as measured so far.
+    signature: Signature,
     /// The proportions of the performer this slot belongs to: kept while they are off stage,
     /// so they get their own avatar back whenever they return.
     owner: Option<Proportions>,
     /// Set while a newcomer holds the slot without being recognised: from when.
     provisional_since_micros: Option<u64>,
+}
+
+impl Slot {
+    /// Whether this slot's performer is away: lost and held, fading, or gone with an owner kept.
+    fn is_missing(&self) -> bool {
+        match self.state {
+            SlotState::Occluded | SlotState::Leaving => true,
+            SlotState::Empty => self.owner.is_some(),
+            SlotState::Entering | SlotState::Tracked => false,
+        }
+    }
+
+    /// Who this slot's performer is, by build: the owner once the slot is empty, else whoever
+    /// was last on it.
+    fn signature(&self) -> Option<Proportions> {
+        match self.state {
+            SlotState::Empty => self.owner,
+            _ => self.signature.estimate().or(self.owner),
+        }
+    }
 }
 
 /// The slot tracker.
@@ -203,6 +193,10 @@ impl SlotTracker {
         std::array::from_fn(|i| self.slots[i].tracking_id)
     }
 
+    fn pinned_slots(&self) -> Vec<usize> {
+        self.pins.values().copied().collect()
+    }
+
     /// Updates every slot with the bodies seen at `time_micros`.
     pub fn update(
         &mut self,
@@ -224,7 +218,7 @@ impl SlotTracker {
                 continue;
             };
             if self.slots[slot].tracking_id != Some(body.tracking_id) {
-                self.start(slot, body, &mut out, false);
+                self.start(slot, body, &mut out, Start::Afresh);
             }
             placed[i] = true;
             out[slot].body = Some(i);
@@ -243,28 +237,30 @@ impl SlotTracker {
                 out[slot].body = Some(i);
             }
         }
-        // New ids: a returning performer (default policy), else the lowest free slot.
-        for (i, body) in bodies.iter().enumerate() {
-            if placed[i] {
-                continue;
+        // New ids: missing performers found again (default policy), else the lowest free slot.
+        let newcomers: Vec<usize> = (0..bodies.len()).filter(|&i| !placed[i]).collect();
+        let mut someone_new = newcomers.clone();
+        if !seed && !newcomers.is_empty() {
+            someone_new.clear();
+            for (i, choice) in self.reidentify(bodies, &newcomers, time_micros, &out) {
+                match choice {
+                    Some((slot, how)) => {
+                        self.start(slot, &bodies[i], &mut out, how);
+                        out[slot].body = Some(i);
+                    }
+                    None => someone_new.push(i),
+                }
             }
-            let pinned_slots: Vec<usize> = self.pins.values().copied().collect();
-            let recognised = if seed {
-                None
-            } else {
-                self.recognise(body, time_micros, &out, &pinned_slots)
-            };
-            let slot = recognised.map(|slot| (slot, true)).or_else(|| {
-                self.free_slot(time_micros, &out, &pinned_slots)
-                    .map(|s| (s, false))
-            });
-            if let Some((slot, returning)) = slot {
-                self.start(slot, body, &mut out, returning);
-                placed[i] = true;
+        }
+        let pinned = self.pinned_slots();
+        for i in someone_new {
+            if let Some(slot) = self.free_slot(time_micros, &out, &pinned) {
+                self.start(slot, &bodies[i], &mut out, Start::Afresh);
                 out[slot].body = Some(i);
             }
         }
 
+        let pinned = self.pinned_slots();
         let owned_empty: Vec<bool> = self
             .slots
             .iter()
@@ -276,17 +272,14 @@ impl SlotTracker {
                 Some(body) => {
                     slot.lost_at_micros = time_micros;
                     slot.freed_at_micros = None;
-                    slot.last_root_m = Some(body.joints[JointId::SpineBase.index()].position_m);
+                    slot.path.push(
+                        time_micros,
+                        body.joints[JointId::SpineBase.index()].position_m,
+                    );
                     if let Some(measured) = Proportions::measure(body.joints) {
-                        slot.measured_frames += 1;
-                        // A running mean at first, then a slow average.
-                        let weight = (1.0 / slot.measured_frames as f32).max(0.05);
-                        match slot.proportions.as_mut() {
-                            Some(known) => known.blend(&measured, weight),
-                            None => slot.proportions = Some(measured),
-                        }
+                        slot.signature.add(measured);
                         if slot.provisional_since_micros.is_none() {
-                            slot.owner = slot.proportions;
+                            slot.owner = slot.signature.mean();
                         }
                     }
                     slot.state = match slot.state {
@@ -296,10 +289,14 @@ impl SlotTracker {
                         }
                         SlotState::Tracked | SlotState::Occluded => SlotState::Tracked,
                     };
-                    let confusable = owned_empty
-                        .iter()
-                        .enumerate()
-                        .any(|(j, &owned)| owned && j != index);
+                    // Unseen while the newcomer could be meant for this slot's owner or another
+                    // absent one (not on the operator's pinned slot).
+                    let confusable = !pinned.contains(&index)
+                        && (slot.owner.is_some()
+                            || owned_empty
+                                .iter()
+                                .enumerate()
+                                .any(|(j, &owned)| owned && j != index));
                     let waiting = slot.provisional_since_micros.is_some_and(|since| {
                         confusable
                             && (time_micros.saturating_sub(since) as f32 * 1e-6) < WAIT_UNSEEN_S
@@ -342,23 +339,128 @@ impl SlotTracker {
             assignment.tracking_id = slot.tracking_id;
         }
         if !seed {
-            for slot in 0..SLOT_COUNT {
-                if out[slot].body.is_some() {
-                    self.settle_newcomer(slot, time_micros, &mut out);
-                }
-            }
+            self.settle_newcomers(time_micros, &mut out);
         }
         out
     }
 
+    /// Matches the new ids `newcomers` to the missing performers all at once: for each, the slot
+    /// it should go to and how, or `None` for "someone new".
+    fn reidentify(
+        &self,
+        bodies: &[SeenBody<'_>],
+        newcomers: &[usize],
+        time_micros: u64,
+        out: &[SlotAssignment; SLOT_COUNT],
+    ) -> Vec<(usize, Option<(usize, Start)>)> {
+        let pinned = self.pinned_slots();
+        let candidates: Vec<usize> = (0..SLOT_COUNT)
+            .filter(|&j| out[j].body.is_none() && !pinned.contains(&j))
+            .filter(|&j| self.slots[j].is_missing())
+            .collect();
+        // Rows: newcomers. Columns: the candidates, then one "someone new" per newcomer.
+        let costs: Vec<Vec<f64>> = newcomers
+            .iter()
+            .map(|&i| {
+                let mut row: Vec<f64> = candidates
+                    .iter()
+                    .map(|&j| self.return_cost(&bodies[i], j, time_micros).0)
+                    .collect();
+                row.extend(std::iter::repeat_n(NEW_PERFORMER_COST, newcomers.len()));
+                row
+            })
+            .collect();
+        let columns = assign::minimum_cost(&costs);
+        newcomers
+            .iter()
+            .zip(&costs)
+            .zip(columns)
+            .map(|((&i, row), column)| {
+                let Some(&slot) = candidates.get(column) else {
+                    return (i, None);
+                };
+                let (cost, informed) = self.return_cost(&bodies[i], slot, time_micros);
+                if cost >= FORBIDDEN {
+                    return (i, None);
+                }
+                // How clear the call is: against this newcomer's next best choice.
+                let next_best = row
+                    .iter()
+                    .enumerate()
+                    .filter(|&(c, _)| c != column)
+                    .map(|(_, &c)| c)
+                    .fold(f64::INFINITY, f64::min);
+                // A choice not made on where they were expected is a guess, however cheap.
+                let how = if informed && next_best - cost >= CLEAR_MARGIN {
+                    Start::Returning
+                } else {
+                    Start::Provisional
+                };
+                (i, Some((slot, how)))
+            })
+            .collect()
+    }
+
+    /// How unlike the missing performer of `slot` a new body is: distance from where they should
+    /// be by now (in units of the prediction's doubt, weighed down the longer they were gone),
+    /// plus the difference of build. [`FORBIDDEN`] where it cannot be them. Also whether the
+    /// cost rests on evidence enough to decide at once: where they were expected.
+    fn return_cost(&self, body: &SeenBody<'_>, slot: usize, time_micros: u64) -> (f64, bool) {
+        let entry = &self.slots[slot];
+        let hidden_s = time_micros.saturating_sub(entry.lost_at_micros) as f32 * 1e-6;
+        let window_micros = (self.settings.reid_window_s * 1e6) as u64;
+        let beyond_window = entry.state == SlotState::Empty
+            && entry
+                .freed_at_micros
+                .is_none_or(|at| time_micros.saturating_sub(at) > window_micros);
+        let weight = if beyond_window {
+            0.0
+        } else {
+            1.0 - ((hidden_s - POSITION_TRUSTED_S) / (POSITION_FORGOTTEN_S - POSITION_TRUSTED_S))
+                .clamp(0.0, 1.0)
+        };
+        let root = body.joints[JointId::SpineBase.index()]
+            .position_m
+            .with_y(0.0);
+        // In units of the prediction's doubt, 0..2; what is forgotten counts as an average guess.
+        let position = match entry.path.predict(hidden_s) {
+            Some(prediction) if weight > 0.0 => {
+                let distance = prediction.position_m.distance(root);
+                // Within the trusted time, a body farther than a walk from the prediction is
+                // someone else.
+                let reach = self.settings.reid_radius_m + HIDDEN_WALK_M_S * hidden_s;
+                if weight >= 1.0 && distance > reach {
+                    return (FORBIDDEN, false);
+                }
+                weight * (distance / prediction.uncertainty_m).min(2.0) + (1.0 - weight)
+            }
+            _ => 1.0,
+        };
+        let difference = Proportions::measure(body.joints)
+            .zip(entry.signature())
+            .and_then(|(measured, known)| measured.difference(&known));
+        let build = match difference {
+            Some(difference) if difference > MAX_PROPORTION_DIFFERENCE => {
+                return (FORBIDDEN, false);
+            }
+            Some(difference) => Some((difference / BUILD_SCALE).min(3.0)),
+            // Nothing comparable in view: build unknown, neither for nor against.
+            None => None,
+        };
+        // One frame's build is too noisy to decide on; a trusted place is not.
+        let informed = weight >= 0.5;
+        (f64::from(position + build.unwrap_or(1.0)), informed)
+    }
+
     /// Puts `body` into `slot`: a returning performer keeps what the slot knows of them, anyone
-    /// else starts afresh. An id is in one slot only.
+    /// else starts afresh (a provisional one keeps the slot's owner, to be checked against). An
+    /// id is in one slot only.
     fn start(
         &mut self,
         slot: usize,
         body: &SeenBody<'_>,
         out: &mut [SlotAssignment; SLOT_COUNT],
-        returning: bool,
+        how: Start,
     ) {
         for (index, other) in self.slots.iter_mut().enumerate() {
             if index != slot && other.tracking_id == Some(body.tracking_id) {
@@ -367,11 +469,11 @@ impl SlotTracker {
             }
         }
         let entry = &mut self.slots[slot];
-        if !returning {
+        if how != Start::Returning {
             let state = if entry.state == SlotState::Empty {
                 SlotState::Empty
             } else {
-                // Someone else's avatar is taken over (a pin): it enters anew.
+                // Someone else's avatar is taken over: it enters anew.
                 SlotState::Leaving
             };
             *entry = Slot {
@@ -386,107 +488,137 @@ impl SlotTracker {
         out[slot].new_performer = true;
     }
 
-    /// A newcomer in `slot` whose measured proportions are another empty slot's owner's moves
-    /// there; one who is nobody else's becomes the slot's owner.
-    fn settle_newcomer(
-        &mut self,
-        slot: usize,
-        time_micros: u64,
-        out: &mut [SlotAssignment; SLOT_COUNT],
-    ) {
-        let entry = &self.slots[slot];
-        let (Some(since), Some(measured)) = (entry.provisional_since_micros, entry.proportions)
-        else {
-            return;
-        };
-        if entry.measured_frames < MEASURED_FRAMES {
+    /// Newcomers measured long enough are matched again to the slots whose owners are away, on
+    /// build alone, all at once (two newcomers on each other's owners' slots swap); one who is
+    /// nobody else's becomes the slot's owner.
+    fn settle_newcomers(&mut self, time_micros: u64, out: &mut [SlotAssignment; SLOT_COUNT]) {
+        let pinned = self.pinned_slots();
+        let measured: Vec<(usize, Proportions)> = (0..SLOT_COUNT)
+            .filter(|&j| out[j].body.is_some() && !pinned.contains(&j))
+            .filter_map(|j| {
+                let slot = &self.slots[j];
+                slot.provisional_since_micros?;
+                (slot.signature.frames() >= MEASURED_FRAMES).then_some((j, slot.signature.mean()?))
+            })
+            .collect();
+        if measured.is_empty() {
             return;
         }
-        let own = entry
-            .owner
-            .map_or(f32::MAX, |owner| owner.difference(&measured));
-        let pinned: Vec<usize> = self.pins.values().copied().collect();
-        let better = (0..SLOT_COUNT)
+        let away: Vec<usize> = (0..SLOT_COUNT)
             .filter(|&j| {
-                j != slot && self.slots[j].state == SlotState::Empty && !pinned.contains(&j)
+                let slot = &self.slots[j];
+                // Owned slots whose performer is away, and slots nobody owns yet.
+                slot.state == SlotState::Empty && out[j].body.is_none() && !pinned.contains(&j)
             })
-            .filter_map(|j| Some((j, self.slots[j].owner?.difference(&measured))))
-            .filter(|&(_, difference)| difference < OWNER_MATCH && difference < own)
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        if let Some((target, _)) = better {
-            let owner_here = self.slots[slot].owner;
-            let mut moved = std::mem::take(&mut self.slots[slot]);
-            moved.owner = self.slots[target].owner;
-            moved.provisional_since_micros = None;
-            self.slots[target] = moved;
-            self.slots[slot] = Slot {
-                owner: owner_here,
-                freed_at_micros: Some(time_micros),
-                ..Slot::default()
-            };
-            out[target] = SlotAssignment {
-                new_performer: true,
-                ..out[slot]
-            };
-            out[slot] = SlotAssignment::default();
-            return;
-        }
-        let waited_s = time_micros.saturating_sub(since) as f32 * 1e-6;
-        if own < OWNER_MATCH || entry.owner.is_none() || waited_s > PROVISIONAL_S {
-            let entry = &mut self.slots[slot];
-            entry.provisional_since_micros = None;
-            entry.owner = Some(measured);
-        }
-    }
-
-    /// The held or recently freed slot whose performer this new body most likely is.
-    fn recognise(
-        &self,
-        body: &SeenBody<'_>,
-        time_micros: u64,
-        out: &[SlotAssignment; SLOT_COUNT],
-        pinned: &[usize],
-    ) -> Option<usize> {
-        let root = body.joints[JointId::SpineBase.index()].position_m;
-        let measured = Proportions::measure(body.joints);
-        let window_micros = (self.settings.reid_window_s * 1e6) as u64;
-        self.slots
+            .collect();
+        let columns: Vec<usize> = measured.iter().map(|m| m.0).chain(away).collect();
+        // An ownerless slot fits anyone as well as a just-good-enough owner; an owner who
+        // differs by more than that is somebody else, and fits worse than nobody.
+        let difference = |proportions: &Proportions, slot: usize| match self.slots[slot]
+            .owner
+            .and_then(|owner| owner.difference(proportions))
+        {
+            Some(d) if d <= OWNER_MATCH => d,
+            Some(d) => OWNER_MATCH + d,
+            None => OWNER_MATCH,
+        };
+        let costs: Vec<Vec<f64>> = measured
             .iter()
-            .enumerate()
-            .filter(|(i, _)| out[*i].body.is_none() && !pinned.contains(i))
-            .filter(|(_, slot)| match slot.state {
-                SlotState::Occluded | SlotState::Leaving => true,
-                SlotState::Empty => slot
-                    .freed_at_micros
-                    .is_some_and(|at| time_micros.saturating_sub(at) <= window_micros),
-                SlotState::Entering | SlotState::Tracked => false,
+            .map(|(_, m)| {
+                columns
+                    .iter()
+                    .map(|&c| f64::from(difference(m, c)))
+                    .collect()
             })
-            .filter_map(|(i, slot)| {
-                let distance = slot.last_root_m?.with_y(0.0).distance(root.with_y(0.0));
-                // Hidden people walk on: the longer they were gone, the farther they may be.
-                let hidden_s = time_micros.saturating_sub(slot.lost_at_micros) as f32 * 1e-6;
-                // Without proportions to compare (a newcomer half in view), only nearness counts,
-                // and only the plain radius.
-                let difference = match (measured, slot.proportions) {
-                    (Some(a), Some(b)) => Some(a.difference(&b)),
-                    _ => None,
+            .collect();
+        let chosen = assign::minimum_cost(&costs);
+        let staying: f32 = measured.iter().map(|(j, m)| difference(m, *j)).sum();
+        let moving: f32 = measured
+            .iter()
+            .zip(&chosen)
+            .map(|((_, m), &c)| difference(m, columns[c]))
+            .sum();
+        let owners: [Option<Proportions>; SLOT_COUNT] =
+            std::array::from_fn(|j| self.slots[j].owner);
+        if moving < staying - SETTLE_MARGIN {
+            let moves: Vec<(usize, usize)> = measured
+                .iter()
+                .zip(&chosen)
+                .map(|((from, _), &c)| (*from, columns[c]))
+                .filter(|(from, to)| from != to)
+                .collect();
+            let taken: Vec<(Slot, SlotAssignment)> = moves
+                .iter()
+                .map(|&(from, _)| (std::mem::take(&mut self.slots[from]), out[from]))
+                .collect();
+            for &(from, _) in &moves {
+                self.slots[from] = Slot {
+                    owner: owners[from],
+                    freed_at_micros: Some(time_micros),
+                    ..Slot::default()
                 };
-                let radius = match difference {
-                    Some(_) => (self.settings.reid_radius_m + HIDDEN_WALK_M_S * hidden_s).min(2.0),
-                    None => self.settings.reid_radius_m,
+                out[from] = SlotAssignment::default();
+            }
+            for (&(_, to), (mut slot, assignment)) in moves.iter().zip(taken) {
+                slot.owner = owners[to];
+                self.slots[to] = slot;
+                out[to] = SlotAssignment {
+                    new_performer: true,
+                    ..assignment
                 };
-                if distance > radius {
-                    return None;
-                }
-                let difference = difference.unwrap_or(0.0);
-                if difference > MAX_PROPORTION_DIFFERENCE {
-                    return None;
-                }
-                let score = distance / radius.max(1e-3) + difference / MAX_PROPORTION_DIFFERENCE;
-                Some((i, score))
+            }
+        }
+        // Whoever is now where they fit best: their slot's owner if the slot had none, if they
+        // match it clearly better than every other absent owner (by more than the measurement's
+        // own noise, which shrinks as frames add up), or after long enough without anyone better.
+        let unowned_free = (0..SLOT_COUNT).any(|j| {
+            self.slots[j].state == SlotState::Empty
+                && self.slots[j].owner.is_none()
+                && out[j].body.is_none()
+                && !pinned.contains(&j)
+        });
+        // Owners not known to be on stage: of empty slots, and of slots a newcomer holds
+        // unconfirmed.
+        let away_owners: Vec<(usize, Proportions)> = (0..SLOT_COUNT)
+            .filter(|&j| {
+                let slot = &self.slots[j];
+                (slot.state == SlotState::Empty && out[j].body.is_none())
+                    || slot.provisional_since_micros.is_some()
             })
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|(i, _)| i)
+            .filter_map(|j| Some((j, self.slots[j].owner?)))
+            .collect();
+        for (j, (entry, assignment)) in self.slots.iter_mut().zip(out.iter()).enumerate() {
+            let (Some(since), Some(proportions)) =
+                (entry.provisional_since_micros, entry.signature.mean())
+            else {
+                continue;
+            };
+            if entry.signature.frames() < MEASURED_FRAMES || assignment.body.is_none() {
+                continue;
+            }
+            let waited_s = time_micros.saturating_sub(since) as f32 * 1e-6;
+            let settled = match entry.owner {
+                None => true,
+                Some(owner) => {
+                    let own = owner.difference(&proportions).unwrap_or(f32::MAX);
+                    let nearest_other = away_owners
+                        .iter()
+                        .filter(|(k, _)| *k != j)
+                        .filter_map(|(_, other)| other.difference(&proportions))
+                        .fold(f32::MAX, f32::min);
+                    let frames = (entry.signature.frames() as f32).min(SIGNATURE_FRAMES);
+                    let noise = BUILD_NOISE_PER_FRAME / frames.sqrt();
+                    let enough =
+                        !unowned_free || entry.signature.frames() >= MEASURED_FRAMES_AGAINST_NEW;
+                    (enough && own < OWNER_MATCH && nearest_other - own > CLEAR_SIGMAS * noise)
+                        || waited_s > PROVISIONAL_S
+                }
+            };
+            if settled {
+                entry.provisional_since_micros = None;
+                entry.owner = Some(proportions);
+            }
+        }
     }
 
     /// A free slot for a newcomer: the lowest one nobody owns yet, else the one free the longest
@@ -518,8 +650,22 @@ impl SlotTracker {
     }
 }
 
+/// How a body goes into a slot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Start {
+    /// Someone new (or the operator's pin): the slot starts afresh.
+    Afresh,
+    /// Probably the slot's missing performer, but not clearly: afresh, checked on measurement,
+    /// unseen meanwhile while someone else could be meant.
+    Provisional,
+    /// Clearly the slot's missing performer back: everything the slot knows of them is kept.
+    Returning,
+}
+
 #[cfg(test)]
 mod tests {
+    use glam::Vec3;
+    use shared::TrackingState;
     use shared::track::TrackPolicy;
 
     use super::*;
