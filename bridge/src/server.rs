@@ -646,6 +646,11 @@ impl Session {
                             if let Some(age_ms) = picture_age_ms {
                                 stats.newest_frame_age_ms = age_ms;
                             }
+                            // A page's clock can be off; a figure no stage could measure is
+                            // dropped rather than shown.
+                            stats.sensor_to_screen_ms = stats
+                                .sensor_to_screen_ms
+                                .filter(|ms| ms.is_finite() && (-1000.0..=60_000.0).contains(ms));
                             state.clients.update(id, Some(stats), link.skipped.load(Ordering::Relaxed));
                         }
                         // Bounded: about five answers a second; more pings are dropped.

@@ -28,7 +28,7 @@ pub const MAX_PROBLEM_BYTES: usize = 300;
 pub const MAX_BACKEND_BYTES: usize = 32;
 
 /// Bumped whenever a message changes shape; both sides must speak the same version.
-pub const PROTOCOL_VERSION: u16 = 10;
+pub const PROTOCOL_VERSION: u16 = 11;
 
 const HEADER_LEN: usize = MAGIC.len() + 2;
 
@@ -88,6 +88,44 @@ pub struct ClientStats {
     pub backend: Option<String>,
     /// What the client cannot do as asked, in sentences (a model it cannot draw).
     pub problems: Vec<String>,
+    /// A stage's latency: from the bridge taking the sensor's frame to the refresh that shows
+    /// it, on the bridge's clock (the page's clock compared by pings), milliseconds; the mean
+    /// over the last report's refreshes. What the sensor and its driver take before the bridge
+    /// has the frame is not in it.
+    pub sensor_to_screen_ms: Option<f32>,
+    /// How a stage times what it draws.
+    pub timing: Option<StageTiming>,
+}
+
+/// How a stage turns 30 Hz frames into what each refresh of the display shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StageTiming {
+    /// One frame period late, blended between the two frames around that moment (smooth, and a
+    /// frame period behind).
+    Delay,
+    /// The newest frame carried forward to now along the last frame's motion, at most one frame
+    /// period ahead.
+    #[default]
+    Predict,
+}
+
+impl StageTiming {
+    /// Reads `delay` or `predict` (the stage's `?timing=`).
+    pub fn parse(text: &str) -> Option<Self> {
+        match text {
+            "delay" => Some(Self::Delay),
+            "predict" => Some(Self::Predict),
+            _ => None,
+        }
+    }
+
+    /// The name [`StageTiming::parse`] reads.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Delay => "delay",
+            Self::Predict => "predict",
+        }
+    }
 }
 
 /// Messages from a client to the bridge.
@@ -685,6 +723,8 @@ mod tests {
             reconnects: 3,
             backend: Some("WebGPU".to_owned()),
             problems: vec!["Slot 2: robot.glb cannot be shown".to_owned()],
+            sensor_to_screen_ms: Some(41.5),
+            timing: Some(StageTiming::Predict),
         }));
         msgs.push(ClientMsg::Stats(ClientStats::default()));
         msgs.push(ClientMsg::Ping {

@@ -444,3 +444,89 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
     chromium.close().await;
     bridge.shutdown().await
 }
+
+/// The stage measures how old what it draws is on the bridge's clock (pings), reports it, and
+/// the dashboard's client list has it; predicting takes the frame period off that delay adds.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_stage_reports_its_sensor_to_screen_latency() -> anyhow::Result<()> {
+    use integration_tests::{connect_with_token, next_msg};
+    use shared::Role;
+    use shared::protocol::{ServerMsg, StageTiming};
+
+    let Some(binary) = prerequisites()? else {
+        return Ok(());
+    };
+    let bridge = spawn_bridge().await?;
+    let addr = bridge.local_addr();
+    let base = format!("http://{addr}");
+    let (mut operator, _, _) =
+        connect_with_token(addr, Role::Operator, Some(bridge.token())).await?;
+    let mut chromium = Chromium::launch(&binary).await?;
+    let mut figures = Vec::new();
+    for timing in [StageTiming::Delay, StageTiming::Predict] {
+        let name = format!("latency-{}", timing.name());
+        chromium
+            .navigate(&format!("{base}/?timing={}&name={name}", timing.name()))
+            .await?;
+        chromium
+            .wait_for(
+                &format!(
+                    "window.kehastusStage && kehastusStage.timing === '{}' \
+                     && kehastusStage.framesDrawn > 30 && kehastusStage.sensorToScreenMs !== null",
+                    timing.name()
+                ),
+                Duration::from_secs(60),
+            )
+            .await
+            .map_err(|err| {
+                anyhow::anyhow!("no latency from the stage: {err:#}\n{}", chromium.console())
+            })?;
+        // Three reports' worth (each the mean of two seconds of refreshes).
+        let mut page_ms = Vec::new();
+        for _ in 0..3 {
+            tokio::time::sleep(Duration::from_millis(2100)).await;
+            let ms = chromium.eval("kehastusStage.sensorToScreenMs").await?;
+            page_ms.push(ms.as_f64().unwrap_or(f64::NAN));
+        }
+        let mean_ms = page_ms.iter().sum::<f64>() / page_ms.len() as f64;
+        // The bridge lists it for the dashboard, with the timing.
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
+        let listed = loop {
+            anyhow::ensure!(
+                tokio::time::Instant::now() < deadline,
+                "the status never listed {name}'s latency"
+            );
+            if let ServerMsg::Status(status) = next_msg(&mut operator).await?
+                && let Some(stats) = status
+                    .clients
+                    .iter()
+                    .find(|c| c.name == name)
+                    .and_then(|c| c.stats.clone())
+                && let Some(ms) = stats.sensor_to_screen_ms
+            {
+                assert_eq!(stats.timing, Some(timing));
+                break ms;
+            }
+        };
+        for ms in page_ms.iter().copied().chain([f64::from(listed)]) {
+            assert!(
+                (-20.0..1000.0).contains(&ms),
+                "{name}: {ms} ms is no latency a local stage has"
+            );
+        }
+        figures.push((timing, mean_ms, listed));
+    }
+    let (delay, predict) = (figures[0].1, figures[1].1);
+    println!(
+        "sensor to screen: delay {delay:.1} ms, predict {predict:.1} ms (ratio {:.2}); listed {:.1} / {:.1} ms",
+        predict / delay,
+        figures[0].2,
+        figures[1].2
+    );
+    assert!(
+        predict < delay,
+        "predicting ({predict:.1} ms) is not ahead of drawing a frame late ({delay:.1} ms)"
+    );
+    chromium.close().await;
+    bridge.shutdown().await
+}

@@ -23,6 +23,7 @@ mod replay;
 mod retarget;
 mod served;
 mod show;
+mod stage_timing;
 mod stream;
 mod three_vrm;
 mod vmc;

@@ -99,6 +99,8 @@ fn busy_view() -> OperatorView {
             reconnects: 0,
             backend: Some("WebGPU".to_owned()),
             problems: vec!["Slot 3: broken.glb cannot be shown: not a glTF file".to_owned()],
+            sensor_to_screen_ms: Some(48.0),
+            timing: Some(shared::protocol::StageTiming::Predict),
         }),
         frames_skipped: 3,
     };

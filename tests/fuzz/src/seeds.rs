@@ -124,6 +124,8 @@ fn client_msgs() -> Vec<ClientMsg> {
         reconnects: 3,
         backend: Some("WebGPU".to_owned()),
         problems: vec!["Slot 2: robot.glb cannot be shown".to_owned()],
+        sensor_to_screen_ms: Some(41.5),
+        timing: Some(shared::protocol::StageTiming::Delay),
     }));
     // A camera's picture: a body of 33 landmarks, and nobody.
     let landmarks = (0..shared::camera::BLAZEPOSE_LANDMARKS)

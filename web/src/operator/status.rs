@@ -76,7 +76,13 @@ impl ClientRow {
             },
             drawn: figure(&|s| format!("{:.0} {backend}", s.frames_drawn_per_s)),
             received: figure(&|s| format!("{:.0}", s.frames_received_per_s)),
-            latency: figure(&|s| format!("{:.0} ms", s.newest_frame_age_ms)),
+            // A stage's sensor-to-screen latency where it measured one (it needs the bridge's
+            // clock), else how old the newest frame was when drawn.
+            latency: figure(&|s| match (s.sensor_to_screen_ms, s.timing) {
+                (Some(ms), Some(timing)) => format!("{ms:.0} ms {}", timing.name()),
+                (Some(ms), None) => format!("{ms:.0} ms"),
+                _ => format!("{:.0} ms", s.newest_frame_age_ms),
+            }),
             skipped: client.frames_skipped.to_string(),
         }
     }
@@ -96,7 +102,14 @@ fn clients_table_ui(ui: &mut egui::Ui, rows: &[ClientRow]) {
                 "Latency",
                 "Skipped",
             ] {
-                ui.label(RichText::new(title).strong());
+                let header = ui.label(RichText::new(title).strong());
+                if title == "Latency" {
+                    header.on_hover_text(
+                        "A stage's: from the bridge taking the sensor's frame to the refresh \
+                         that shows it, and the stage's timing (predict or delay). Others': how \
+                         old the newest frame was when drawn.",
+                    );
+                }
             }
             ui.end_row();
             for row in rows {
@@ -211,6 +224,8 @@ mod tests {
                     reconnects: 0,
                     backend: Some("WebGPU".to_owned()),
                     problems: vec!["Slot 2: bad.glb cannot be shown".to_owned()],
+                    sensor_to_screen_ms: Some(52.0),
+                    timing: Some(shared::protocol::StageTiming::Predict),
                 }),
                 frames_skipped: 3,
             }],
@@ -222,7 +237,7 @@ mod tests {
             "stage",
             "watch",
             "60 WebGPU",
-            "41 ms",
+            "52 ms predict",
             "Projector: Slot 2: bad.glb cannot be shown",
         ] {
             assert!(h.query_by_label(text).is_some(), "{text}");

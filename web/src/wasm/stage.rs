@@ -20,7 +20,7 @@ use wasm_bindgen_futures::JsFuture;
 
 use crate::camera::StageCamera;
 use crate::frame_times::FrameTimes;
-use crate::interpolate::FrameHistory;
+use crate::interpolate::{FrameHistory, Sample, Timing};
 use crate::operator::LinkStatus;
 use crate::scene;
 use crate::stage_models::{SlotModel, StageModels};
@@ -67,6 +67,17 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     };
     // ?view=avatars (default), skeleton, or both.
     let view = page::query_param("view").unwrap_or_default();
+    // ?timing=predict (default) or delay.
+    let mut problems = Vec::new();
+    let timing = match page::query_param("timing") {
+        None => Timing::default(),
+        Some(text) => Timing::parse(&text).unwrap_or_else(|| {
+            problems.push(format!(
+                "timing={text} is neither predict nor delay: predicting"
+            ));
+            Timing::default()
+        }),
+    };
     let app = Rc::new(RefCell::new(StageApp {
         default_model,
         models: StageModels::default(),
@@ -74,7 +85,9 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
         decoded,
         next_generation: 1,
         show_revision: None,
+        page_problems: problems,
         problems: Vec::new(),
+        timing,
         problems_box: problems_box.dyn_into::<web_sys::HtmlElement>()?,
         show_avatars: view != "skeleton",
         show_skeleton: view == "skeleton" || view == "both",
@@ -190,6 +203,9 @@ struct StageApp {
     next_generation: u64,
     show_revision: Option<u64>,
     problems: Vec<String>,
+    /// What is wrong with the page's own address, always among the problems.
+    page_problems: Vec<String>,
+    timing: Timing,
     problems_box: web_sys::HtmlElement,
     show_avatars: bool,
     show_skeleton: bool,
@@ -221,6 +237,12 @@ struct Counters {
     avatar_meshes_drawn: usize,
     frame_times: FrameTimes,
     textures_decoded: u32,
+    last_ping_ms: f64,
+    /// Sensor-to-screen latencies of the refreshes since the last report: sum and count.
+    latency_sum_ms: f64,
+    latency_count: u32,
+    /// The mean of the last report's refreshes.
+    sensor_to_screen_ms: Option<f32>,
 }
 
 impl StageApp {
@@ -233,8 +255,15 @@ impl StageApp {
             }
         }
         self.follow_show();
-        // What to draw now: one frame period late, blended between the two frames around it.
-        let shown = self.history.sample(now_ms);
+        // The bridge's clock, so that the page can say how old what it draws is.
+        if now_ms - self.counters.last_ping_ms >= 1000.0 {
+            self.counters.last_ping_ms = now_ms;
+            self.link.send_ping();
+        }
+        // What to draw now, as the page's timing says.
+        let sample = self.history.sample(now_ms, self.timing);
+        let shown_bridge_micros = sample.as_ref().map(|s| s.shown_bridge_micros);
+        let shown = sample.map(|Sample { frame, .. }| frame);
         let show = self.link.show.clone().unwrap_or_default();
         let (width, height) = page::backing_store_size(&self.canvas);
         if (width, height) != self.renderer.size() {
@@ -316,6 +345,14 @@ impl StageApp {
             self.counters.frames_drawn += 1;
             self.counters.drawn_in_window += 1;
             self.counters.newest_frame_age_ms = (now_ms - self.counters.newest_frame_at_ms) as f32;
+            if let (Some(offset), Some(shown)) =
+                (self.link.clock.offset_micros(), shown_bridge_micros)
+                && shown > 0.0
+            {
+                let bridge_now = super::link::page_micros() as f64 + offset as f64;
+                self.counters.latency_sum_ms += (bridge_now - shown) / 1000.0;
+                self.counters.latency_count += 1;
+            }
         }
         self.place_labels(&draw);
         self.counters
@@ -366,6 +403,12 @@ impl StageApp {
         }
         if now_ms - c.last_stats_sent_ms >= 2000.0 {
             c.last_stats_sent_ms = now_ms;
+            if c.latency_count > 0 {
+                c.sensor_to_screen_ms =
+                    Some((c.latency_sum_ms / f64::from(c.latency_count)) as f32);
+            }
+            c.latency_sum_ms = 0.0;
+            c.latency_count = 0;
             let stats = ClientStats {
                 frames_drawn_per_s: c.drawn_per_s,
                 frames_received_per_s: c.received_per_s,
@@ -373,6 +416,8 @@ impl StageApp {
                 reconnects: self.link.reconnects,
                 backend: Some(BACKEND_NAME.to_owned()),
                 problems: self.problems.clone(),
+                sensor_to_screen_ms: c.sensor_to_screen_ms,
+                timing: Some(self.timing),
             };
             self.link.send_stats(stats);
         }
@@ -454,6 +499,12 @@ impl StageApp {
                         JsValue::from_f64(f64::from(self.link.reconnects)),
                     ),
                     ("slotModels", JsValue::from_str(&slot_models)),
+                    ("timing", JsValue::from_str(self.timing.name())),
+                    (
+                        "sensorToScreenMs",
+                        c.sensor_to_screen_ms
+                            .map_or(JsValue::NULL, |ms| JsValue::from_f64(f64::from(ms))),
+                    ),
                     ("problems", JsValue::from_str(&self.problems.join("\n"))),
                     (
                         "texturesDecoded",
@@ -530,12 +581,10 @@ impl StageApp {
                 _ => {} // The model was replaced or freed meanwhile.
             }
         }
-        let problems = self
-            .link
-            .show
-            .as_ref()
-            .map(|show| self.models.problems(show))
-            .unwrap_or_default();
+        let mut problems = self.page_problems.clone();
+        if let Some(show) = self.link.show.as_ref() {
+            problems.extend(self.models.problems(show));
+        }
         if problems != self.problems {
             self.problems_box
                 .set_text_content(Some(&problems.join("\n")));
