@@ -110,6 +110,12 @@ impl Pipeline {
         }
     }
 
+    /// The transform the last frame was put on the stage with (the calibration and the
+    /// smoothed floor plane), for evaluations that compare with the sensor's own figures.
+    pub fn stage_from_sensor(&self) -> StageFromSensor {
+        StageFromSensor::new(self.floor_plane, &self.calibration)
+    }
+
     /// Runs one raw frame through every step.
     pub fn process(&mut self, raw: &RawFrame, bridge_time_micros: u64) -> StageFrame {
         // Only a plane that looks like one updates the smoothed plane; an all-zero plane is the

@@ -15,11 +15,19 @@ use shared::{JointId, StageJoint, TrackingState};
 
 /// Below this (sine of the angle) a bend plane is too flat to say anything about twist.
 const MIN_BEND_SIN: f32 = 0.26;
+/// A Kinect v2 now and then reports a bone's roll half a turn round, for a frame or for a
+/// second (the Kinectron take's wrists: 19 times in 286 frames), its thumbs with it. The pose
+/// follows such a reversal only once it has lasted this many frames...
+const SENSOR_FLIP_FRAMES: u32 = 5;
+/// ...and then turns over in steps of at most this much a frame, never a snap, radians.
+const REVERSAL_STEP_RAD: f32 = std::f32::consts::FRAC_PI_3;
 
 /// One slot's pose solver; it remembers the last good rotations.
 #[derive(Clone, Debug)]
 pub struct PoseSolver {
     last: Option<[Quat; HumanoidBone::COUNT]>,
+    /// Per bone, frames the sensor's roll has been half a turn from the pose's.
+    sensor_reversed_frames: [u32; HumanoidBone::COUNT],
     /// Rotation smoothing: 0 = none, up to 1 = heavy.
     pub smoothing: f32,
 }
@@ -41,6 +49,34 @@ fn perpendicular(v: Vec3, axis: Vec3) -> Option<Vec3> {
     (p.length() > MIN_BEND_SIN).then_some(p)
 }
 
+/// The roll to pose a bone with from the sensor's `target` axis (perpendicular to `direction`),
+/// given the roll it had last frame: the sensor's own motion is followed as it is; a reversal
+/// (more than a quarter turn from last frame's roll, which no arm does in a frame) is ignored
+/// until it lasts, then turned over in steps.
+fn sensor_roll(target: Vec3, last: Option<Vec3>, direction: Vec3, reversed: &mut u32) -> Vec3 {
+    let (Some(target), Some(last)) = (
+        target.try_normalize(),
+        last.and_then(|l| perpendicular(l, direction))
+            .and_then(Vec3::try_normalize),
+    ) else {
+        *reversed = 0;
+        return target;
+    };
+    if last.dot(target) >= 0.0 {
+        *reversed = 0;
+        return target;
+    }
+    *reversed += 1;
+    if *reversed < SENSOR_FLIP_FRAMES {
+        return -target;
+    }
+    let angle = direction.dot(last.cross(target)).atan2(last.dot(target));
+    Quat::from_axis_angle(
+        direction,
+        angle.clamp(-REVERSAL_STEP_RAD, REVERSAL_STEP_RAD),
+    ) * last
+}
+
 impl Default for PoseSolver {
     fn default() -> Self {
         Self::new()
@@ -52,13 +88,23 @@ impl PoseSolver {
     pub fn new() -> Self {
         Self {
             last: None,
+            sensor_reversed_frames: [0; HumanoidBone::COUNT],
             smoothing: 0.5,
+        }
+    }
+
+    /// A solver with rotation `smoothing` (0 = none, up to 1 = heavy).
+    pub fn with_smoothing(smoothing: f32) -> Self {
+        Self {
+            smoothing,
+            ..Self::new()
         }
     }
 
     /// Forgets the last pose (a new performer).
     pub fn reset(&mut self) {
         self.last = None;
+        self.sensor_reversed_frames = [0; HumanoidBone::COUNT];
     }
 
     /// Solves the pose of one body from positions alone.
@@ -104,6 +150,10 @@ impl PoseSolver {
             let sensor_z = orientations[tail.index()]
                 .filter(|_| seen(tail))
                 .and_then(|q| perpendicular(q * Vec3::Z, direction));
+            // The roll the sensor drives (arms), kept from its reversals.
+            let last_z = self.last.map(|last| last[bone.index()] * Vec3::Z);
+            let reversed = &mut self.sensor_reversed_frames[bone.index()];
+            let mut continuous = |v: Vec3| sensor_roll(v, last_z, direction, reversed);
             let line = |left: JointId, right: JointId| {
                 (seen(left) && seen(right)).then(|| p(left) - p(right))
             };
@@ -142,6 +192,11 @@ impl PoseSolver {
                             z.cross(direction)
                         }
                     });
+                    let from_sensor = if bend.is_none() {
+                        from_sensor.map(&mut continuous)
+                    } else {
+                        None
+                    };
                     (Vec3::Z, bend.or(from_sensor))
                 }
                 LeftLowerArm | RightLowerArm | LeftHand | RightHand => {
@@ -155,7 +210,7 @@ impl PoseSolver {
                     let roll = (seen(wrist) && seen(thumb))
                         .then(|| perpendicular(p(thumb) - p(wrist), direction))
                         .flatten();
-                    (Vec3::Z, sensor_z.or(roll))
+                    (Vec3::Z, sensor_z.map(&mut continuous).or(roll))
                 }
                 LeftUpperLeg | RightUpperLeg => {
                     let (knee, ankle) = if bone == LeftUpperLeg {
@@ -357,14 +412,8 @@ mod sensor_twist_tests {
         };
         let frames = crate::take::load_any(&path).unwrap();
         let transform = StageFromSensor::new(None, &Calibration::default());
-        let mut positions_only = PoseSolver {
-            last: None,
-            smoothing: 0.0,
-        };
-        let mut with_sensor = PoseSolver {
-            last: None,
-            smoothing: 0.0,
-        };
+        let mut positions_only = PoseSolver::with_smoothing(0.0);
+        let mut with_sensor = PoseSolver::with_smoothing(0.0);
         let bones = [
             HumanoidBone::LeftUpperArm,
             HumanoidBone::RightUpperArm,
@@ -418,11 +467,7 @@ mod sensor_twist_tests {
         let bone_frame = Quat::from_rotation_arc(Vec3::Y, Vec3::X); // Sensor +Y along the bone.
         let mut orientations = [None; JointId::COUNT];
         orientations[JointId::ElbowLeft.index()] = Some(roll * bone_frame);
-        let pose = PoseSolver {
-            last: None,
-            smoothing: 0.0,
-        }
-        .solve_with_orientations(&joints, &orientations);
+        let pose = PoseSolver::with_smoothing(0.0).solve_with_orientations(&joints, &orientations);
         let upper_arm = pose.bone_rotations[HumanoidBone::LeftUpperArm.index()];
         assert!(
             (upper_arm * Vec3::X).distance(Vec3::X) < 1e-4,

@@ -5,3 +5,4 @@
 pub mod filters;
 pub mod identity;
 pub mod pose_fidelity;
+pub mod twist;
