@@ -211,6 +211,9 @@ pub async fn render(
 
     std::fs::create_dir_all(out_dir).map_err(|err| write_error(out_dir, err.to_string()))?;
     let mut written = Vec::with_capacity(count);
+    // Each slot's foot lock, as the stage keeps one (a slot holds one performer in a take's
+    // motion).
+    let mut locks: [shared::avatar::feet::FootLock; SLOT_COUNT] = Default::default();
     for k in 0..count {
         let mut palettes = Vec::new();
         for motion in &motions {
@@ -219,7 +222,15 @@ pub async fn render(
                 continue;
             }
             let slot = &slots[motion.slot];
-            let per_mesh = slot.model.palettes(&motion.poses[k], motion.leg_m);
+            let sole_m = motion.soles_m.get(k).copied().unwrap_or(0.0);
+            let planted = motion.planted.get(k).copied().unwrap_or_default();
+            let t_micros = k as u64 * period_micros;
+            let per_mesh = slot.model.palettes_placed(
+                &motion.poses[k],
+                motion.leg_m,
+                sole_m,
+                Some((&mut locks[motion.slot], t_micros, planted)),
+            );
             for ((palette, mesh), gpu) in per_mesh
                 .into_iter()
                 .zip(&slot.model.meshes)

@@ -510,7 +510,8 @@ async fn the_stage_reports_its_sensor_to_screen_latency() -> anyhow::Result<()> 
         };
         for ms in page_ms.iter().copied().chain([f64::from(listed)]) {
             assert!(
-                (-20.0..1000.0).contains(&ms),
+                // A page's clock is compared to the bridge's within half a ping's round trip.
+                (-30.0..1000.0).contains(&ms),
                 "{name}: {ms} ms is no latency a local stage has"
             );
         }

@@ -33,7 +33,9 @@ async fn the_example_client_draws_the_demo_from_the_json_stream() -> anyhow::Res
         .await?;
     let frames = chromium
         .wait_for(
-            "Number(document.body.dataset.frames) >= 30 && Number(document.body.dataset.shown) >= 2 \
+            // The page may have no body yet right after navigating (it raced under load).
+            "document.body && Number(document.body.dataset.frames) >= 30 \
+             && Number(document.body.dataset.shown) >= 2 \
              && document.getElementById('status').textContent",
             Duration::from_secs(15),
         )

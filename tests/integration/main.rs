@@ -10,6 +10,7 @@ mod bvh;
 mod compact_frames;
 mod dashboard_page;
 mod examples;
+mod feet;
 mod film;
 mod glb_export;
 mod handshake;

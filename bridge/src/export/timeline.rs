@@ -88,6 +88,12 @@ pub struct SlotMotion {
     /// The performer's leg (hip to knee to ankle), the median over the frames they were seen,
     /// metres: a model is scaled to it, as on the stage.
     pub leg_m: f32,
+    /// How high the performer's soles are in each frame (0 on the floor), metres: a model's
+    /// lowest foot goes there, as on the stage.
+    pub soles_m: Vec<f32>,
+    /// Which of the performer's feet (left, right) are planted in each frame: a model's foot is
+    /// held there, as on the stage.
+    pub planted: Vec<[bool; 2]>,
 }
 
 /// The take's frame period: the median gap between its frames, microseconds.
@@ -139,6 +145,11 @@ pub fn slot_motions_every(solved: &Solved, period: u64) -> Vec<SlotMotion> {
         };
         let mut poses = Vec::with_capacity(count);
         let mut visibility = Vec::with_capacity(count);
+        let mut soles_m = Vec::with_capacity(count);
+        let mut sole_m = 0.0;
+        let mut planted = Vec::with_capacity(count);
+        let mut detector = shared::avatar::feet::PlantDetector::default();
+        let mut feet = [false; 2];
         for k in 0..count {
             let t = first + k as u64 * period;
             // The last frame at or before t.
@@ -146,6 +157,8 @@ pub fn slot_motions_every(solved: &Solved, period: u64) -> Vec<SlotMotion> {
             let mut shown = 0.0;
             if let Some(a) = &track[i] {
                 shown = a.visibility;
+                sole_m = shared::avatar::feet::sole_height_m(&a.joints);
+                feet = detector.update(t, &a.joints);
                 held = match track
                     .get(i + 1)
                     .and_then(|b| b.as_ref().map(|b| (b, times[i + 1])))
@@ -160,6 +173,8 @@ pub fn slot_motions_every(solved: &Solved, period: u64) -> Vec<SlotMotion> {
             }
             poses.push(held);
             visibility.push(shown);
+            soles_m.push(sole_m);
+            planted.push(feet);
         }
         let seen: Vec<&SlotSample> = track.iter().flatten().filter(|s| s.seen).collect();
         let mut legs: Vec<f32> = seen
@@ -180,6 +195,8 @@ pub fn slot_motions_every(solved: &Solved, period: u64) -> Vec<SlotMotion> {
             skeleton: Skeleton::measure(seen.iter().map(|s| (&s.pose, &s.joints))),
             seen_frames: seen.len(),
             leg_m,
+            soles_m,
+            planted,
         });
     }
     motions

@@ -5,6 +5,7 @@
 //! - [`retarget`]: the pose onto the rig, as one rotation change per node; facing and scale
 //!   detected, so the same pose looks the same on every model.
 
+pub mod feet;
 pub mod fingers;
 pub mod humanoid_map;
 pub mod limits;

@@ -5,6 +5,7 @@ use crate::humanoid::HumanoidPose;
 use glam::{Mat4, Vec3};
 
 use super::AvatarError;
+use super::feet::{FeetVertices, FootLock};
 use super::mesh::{MeshSet, SkinnedMesh, load_skinned_meshes};
 use super::retarget::Retarget;
 use super::rig::{ExternalLoader, Rig};
@@ -23,6 +24,8 @@ pub struct AvatarModel {
     pub textures: Vec<TextureData>,
     /// What of the file could not be used without making the model unusable.
     pub warnings: Vec<String>,
+    /// Its feet, to stand it on the floor.
+    pub feet: FeetVertices,
 }
 
 impl AvatarModel {
@@ -41,12 +44,14 @@ impl AvatarModel {
             ));
         }
         let retarget = Retarget::new(&rig);
+        let feet = FeetVertices::find(&rig, &meshes);
         Ok(Self {
             rig,
             retarget,
             meshes,
             textures,
             warnings,
+            feet,
         })
     }
 
@@ -69,6 +74,49 @@ impl AvatarModel {
                     .collect()
             })
             .collect()
+    }
+}
+
+impl AvatarModel {
+    /// [`AvatarModel::palettes`] with the model raised or lowered so that its lowest foot is
+    /// `sole_height_m` above the floor (see [`super::feet::sole_height_m`]); a model without
+    /// feet stands by its hips alone.
+    pub fn palettes_on_floor(
+        &self,
+        pose: &HumanoidPose,
+        performer_leg_m: f32,
+        sole_height_m: f32,
+    ) -> Vec<Vec<Mat4>> {
+        self.palettes_placed(pose, performer_leg_m, sole_height_m, None)
+    }
+
+    /// [`AvatarModel::palettes_on_floor`], and with `lock` (the slot's [`FootLock`], fed which
+    /// of the performer's feet are `planted` at `t_micros`) keeping a planted foot in place.
+    pub fn palettes_placed(
+        &self,
+        pose: &HumanoidPose,
+        performer_leg_m: f32,
+        sole_height_m: f32,
+        lock: Option<(&mut FootLock, u64, [bool; 2])>,
+    ) -> Vec<Vec<Mat4>> {
+        let mut palettes = self.palettes(pose, performer_leg_m);
+        let Some(lowest) = self
+            .feet
+            .lowest_y(&self.meshes, &palettes)
+            .filter(|y| y.is_finite())
+        else {
+            return palettes;
+        };
+        let mut shift = Vec3::Y * (sole_height_m - lowest);
+        if let Some((lock, t_micros, planted)) = lock {
+            let feet = self.feet.centres(&self.meshes, &palettes);
+            shift += lock.update(t_micros, planted, feet);
+        }
+        let placed = Mat4::from_translation(shift);
+        for matrix in palettes.iter_mut().flatten() {
+            *matrix = placed * *matrix;
+        }
+        palettes
     }
 }
 

@@ -7,6 +7,7 @@ use std::rc::Rc;
 
 use glam::Vec2;
 use shared::Role;
+use shared::avatar::feet::{FootLock, PlantDetector, sole_height_m};
 use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use shared::avatar::model::AvatarModel;
 use shared::avatar::retarget::performer_leg_m;
@@ -98,6 +99,7 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
         history: FrameHistory::default(),
         camera: StageCamera::default(),
         counters: Counters::default(),
+        feet: Default::default(),
     }));
     run_animation_loop(move |now_ms| app.borrow_mut().frame(now_ms));
     Ok(())
@@ -216,6 +218,17 @@ struct StageApp {
     history: FrameHistory,
     camera: StageCamera,
     counters: Counters,
+    feet: [SlotFeet; shared::SLOT_COUNT],
+}
+
+/// A slot's feet on the floor: which of its performer's feet are planted, and the lock that
+/// holds the model's planted foot; for one performer on one loaded model.
+#[derive(Default)]
+struct SlotFeet {
+    /// (tracking id, model load generation, whether the slot's own model).
+    key: Option<(u64, u64, bool)>,
+    detector: PlantDetector,
+    lock: FootLock,
 }
 
 /// Rates measured over the last whole second.
@@ -255,8 +268,11 @@ impl StageApp {
             }
         }
         self.follow_show();
-        // The bridge's clock, so that the page can say how old what it draws is.
-        if now_ms - self.counters.last_ping_ms >= 1000.0 {
+        // The bridge's clock, so that the page can say how old what it draws is: four pings a
+        // second for the first five seconds (the fastest answer of the last eight counts), one
+        // a second after.
+        let ping_every_ms = if now_ms < 5_000.0 { 250.0 } else { 1000.0 };
+        if now_ms - self.counters.last_ping_ms >= ping_every_ms {
             self.counters.last_ping_ms = now_ms;
             self.link.send_ping();
         }
@@ -309,7 +325,24 @@ impl StageApp {
                 SlotModel::Model(model) => (model, true),
                 SlotModel::Default | SlotModel::Fallback(_) => (&self.default_model, false),
             };
-            let per_mesh = loaded.model.palettes(pose, performer_leg_m(joints));
+            // Scaled to the performer's legs, its lowest foot where their soles are, a planted
+            // foot held where it was planted (the state is one performer's on one model).
+            let feet = &mut self.feet[index];
+            let key = (slot.tracking_id.unwrap_or(0), loaded.generation, own_colors);
+            if feet.key != Some(key) {
+                *feet = SlotFeet {
+                    key: Some(key),
+                    ..SlotFeet::default()
+                };
+            }
+            let t_micros = (now_ms * 1000.0).max(0.0) as u64;
+            let planted = feet.detector.update(t_micros, joints);
+            let per_mesh = loaded.model.palettes_placed(
+                pose,
+                performer_leg_m(joints),
+                sole_height_m(joints),
+                Some((&mut feet.lock, t_micros, planted)),
+            );
             slots_drawn += 1;
             drawn_slots.push(index);
             for ((palette, mesh), gpu) in per_mesh
