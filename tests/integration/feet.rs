@@ -13,9 +13,8 @@ use glam::Vec3;
 use integration_tests::repo_root;
 use shared::avatar::feet::{FootLock, PlantDetector, sole_height_m};
 use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
-use shared::avatar::model::{AvatarModel, skin_position};
+use shared::avatar::model::AvatarModel;
 use shared::avatar::retarget::performer_leg_m;
-use shared::humanoid::HumanoidBone;
 use shared::{JointId, StageFrame};
 
 const MODELS: [&str; 5] = [
@@ -45,45 +44,6 @@ struct FeetFigures {
     drift_m_s: f64,
 }
 
-/// The vertices of each foot (left, right): those skinned mostly to the foot or its children.
-fn foot_vertices(model: &AvatarModel) -> [Vec<(usize, usize)>; 2] {
-    let subtree = |bone: HumanoidBone| -> Vec<usize> {
-        let Some(root) = model.rig.humanoid[bone.index()] else {
-            return Vec::new();
-        };
-        let mut nodes = vec![root];
-        let mut k = 0;
-        while k < nodes.len() {
-            nodes.extend(model.rig.nodes[nodes[k]].children.iter().copied());
-            k += 1;
-        }
-        nodes
-    };
-    [HumanoidBone::LeftFoot, HumanoidBone::RightFoot].map(|foot| {
-        let nodes = subtree(foot);
-        let mut picked = Vec::new();
-        for (m, mesh) in model.meshes.iter().enumerate() {
-            for (v, vertex) in mesh.vertices.iter().enumerate() {
-                let weight: f32 = vertex
-                    .joints
-                    .iter()
-                    .zip(vertex.weights)
-                    .filter(|(j, _)| {
-                        mesh.joint_nodes
-                            .get(**j as usize)
-                            .is_some_and(|n| nodes.contains(n))
-                    })
-                    .map(|(_, w)| w)
-                    .sum();
-                if weight > 0.5 {
-                    picked.push((m, v));
-                }
-            }
-        }
-        picked
-    })
-}
-
 /// How a model is placed: by its hips alone (sessions 1–8), or with its lowest foot where the
 /// performer's soles are (the stage's placement now).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -95,7 +55,6 @@ enum Placement {
 }
 
 fn measure(model: &AvatarModel, frames: &[StageFrame], placement: Placement) -> FeetFigures {
-    let feet = foot_vertices(model);
     let (mut heights, mut slides) = (Vec::new(), Vec::new());
     let (mut drift_m, mut planted_s) = (0.0f64, 0.0f64);
     // Per slot and foot: the last frame's planted foot (tracking id, time, vertex centroid),
@@ -160,10 +119,7 @@ fn measure(model: &AvatarModel, frames: &[StageFrame], placement: Placement) -> 
                     last[s][k] = None;
                     continue;
                 }
-                let points: Vec<Vec3> = feet[k]
-                    .iter()
-                    .map(|&(m, v)| skin_position(&palettes[m], &model.meshes[m].vertices[v]))
-                    .collect();
+                let points = model.feet.posed(k, &model.meshes, &palettes);
                 let lowest = points.iter().map(|p| p.y).fold(f32::MAX, f32::min);
                 let centroid = points.iter().copied().sum::<Vec3>() / points.len() as f32;
                 heights.push(f64::from(lowest.abs()));

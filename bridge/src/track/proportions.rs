@@ -106,19 +106,25 @@ pub struct Signature {
 }
 
 impl Signature {
+    /// Each length's values over the recent frames, sorted.
+    fn recent_values(&self, k: usize) -> Vec<f32> {
+        let mut values: Vec<f32> = self
+            .recent
+            .iter()
+            .flatten()
+            .filter_map(|p| p.lengths_m[k])
+            .collect();
+        values.sort_by(f32::total_cmp);
+        values
+    }
+
     /// Adds one frame's measurement.
     pub fn add(&mut self, measured: Proportions) {
         self.recent[self.next] = Some(measured);
         self.next = (self.next + 1) % MEDIAN_FRAMES;
         let median = Proportions {
             lengths_m: std::array::from_fn(|k| {
-                let mut values: Vec<f32> = self
-                    .recent
-                    .iter()
-                    .flatten()
-                    .filter_map(|p| p.lengths_m[k])
-                    .collect();
-                values.sort_by(f32::total_cmp);
+                let values = self.recent_values(k);
                 // A median of fewer than three is no guard against one outlier.
                 (values.len() >= 3).then(|| values[values.len() / 2])
             }),
@@ -144,13 +150,7 @@ impl Signature {
     pub fn estimate(&self) -> Option<Proportions> {
         self.mean.or_else(|| {
             let lengths_m = std::array::from_fn(|k| {
-                let mut values: Vec<f32> = self
-                    .recent
-                    .iter()
-                    .flatten()
-                    .filter_map(|p| p.lengths_m[k])
-                    .collect();
-                values.sort_by(f32::total_cmp);
+                let values = self.recent_values(k);
                 values.get(values.len().saturating_sub(1) / 2).copied()
             });
             let guess = Proportions { lengths_m };
