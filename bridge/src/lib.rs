@@ -11,6 +11,7 @@ pub mod door;
 pub mod eval;
 pub mod export;
 pub mod fanout;
+pub mod feet;
 pub mod files;
 #[cfg(feature = "film")]
 pub mod film;

@@ -6,6 +6,7 @@ use shared::track::TrackSettings;
 use shared::{JointId, SLOT_COUNT, SlotFrame, SlotState, StageFrame, StageJoint};
 
 use crate::calibrate::{Calibration, StageFromSensor};
+use crate::feet::PlantedFeet;
 use crate::filter::SlotFilters;
 use crate::filter::meter::FilterMeter;
 use crate::hands::HandShaper;
@@ -37,6 +38,8 @@ pub struct Pipeline {
     hands: [[HandShaper; 2]; SLOT_COUNT],
     next_seq: u64,
     meter: FilterMeter,
+    /// Each slot's planted feet, held against jitter.
+    feet: [PlantedFeet; SLOT_COUNT],
 }
 
 impl Pipeline {
@@ -156,6 +159,7 @@ impl Pipeline {
                         self.filters.clear(index);
                         self.poses[index].reset();
                         self.hands[index] = Default::default();
+                        self.feet[index] = PlantedFeet::default();
                     }
                     self.filters.apply(
                         index,
@@ -170,6 +174,7 @@ impl Pipeline {
                         &joints,
                         raw.sensor_time_micros,
                     );
+                    self.feet[index].hold(raw.sensor_time_micros, &mut joints);
                     let orientations = joints.map(|joint| joint.orientation);
                     let joints = joints.map(|joint| StageJoint {
                         position_m: joint.position_m,

@@ -207,7 +207,7 @@ fn planted_feet_of_every_model_touch_the_floor_and_stay() -> anyhow::Result<()> 
                 floor.drift_m_s * 100.0
             );
             eprintln!(
-                "{name} | {recording} | {} | {:.1} / {:.1} cm | {:.1} / {:.1} cm | {:.1} / {:.1} cm/s | {:.1} / {:.1} cm/s",
+                "{name} | {recording} | {} | {:.1} / {:.1} cm | {:.1} / {:.1} cm | {:.1} / {:.1} cm/s | {:.2} / {:.2} cm/s",
                 after.planted_frames,
                 before.mean_height_m * 100.0,
                 after.mean_height_m * 100.0,
@@ -224,10 +224,11 @@ fn planted_feet_of_every_model_touch_the_floor_and_stay() -> anyhow::Result<()> 
                 "{name} {recording}: a planted foot {:.1} cm off the floor on average",
                 after.mean_height_m * 100.0
             );
-            // The lock holds the foot planted first; the other of two planted feet can still
-            // slip where the model's legs are not the performer's (RobotExpressive: 1.1 cm/s).
+            // The lock holds the foot planted first, the pipeline the performer's planted
+            // joints; the other of two planted feet can still slip a little where the model's
+            // legs are not the performer's (RobotExpressive: 0.99 cm/s).
             assert!(
-                after.drift_m_s < 0.012,
+                after.drift_m_s < 0.010,
                 "{name} {recording}: planted feet skate {:.1} cm/s",
                 after.drift_m_s * 100.0
             );
