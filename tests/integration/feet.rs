@@ -10,25 +10,14 @@
 use std::path::Path;
 
 use glam::Vec3;
-use integration_tests::repo_root;
-use shared::avatar::feet::{FootLock, PlantDetector, sole_height_m};
+use integration_tests::{AVATAR_FILES, repo_root};
+use shared::avatar::feet::{
+    FootLock, PLANTED_BELOW_M, PLANTED_SLOWER_M_S, PlantDetector, sole_height_m,
+};
 use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use shared::avatar::model::AvatarModel;
 use shared::avatar::retarget::performer_leg_m;
 use shared::{JointId, StageFrame};
-
-const MODELS: [&str; 5] = [
-    "CesiumMan/CesiumMan.glb",
-    "RobotExpressive/RobotExpressive.glb",
-    "Cryptovoxels-VRM0/cryptovoxels.vrm",
-    "VRM1-DebugRobot/debug_robot.vrm",
-    "Kenney-MiniCharacter/character-female-a.glb",
-];
-
-/// A performer's foot counts as planted below this height of the sensor's foot joint...
-const PLANTED_BELOW_M: f32 = 0.08;
-/// ...moving slower than this on the floor, m/s.
-const PLANTED_SLOWER_M_S: f32 = 0.2;
 
 #[derive(Clone, Copy, Debug, Default)]
 struct FeetFigures {
@@ -160,7 +149,7 @@ fn models() -> anyhow::Result<Vec<(String, AvatarModel)>> {
         AvatarModel::load(&mannequin_glb(SLOT_COLORS[0]), &|_| None)?,
     )];
     let data = repo_root().join("../shared/data/avatars");
-    for name in MODELS {
+    for name in AVATAR_FILES {
         let path: &Path = &data.join(name);
         let Ok(bytes) = std::fs::read(path) else {
             eprintln!("skipping {}: not here", path.display());

@@ -6,20 +6,12 @@
 use std::path::Path;
 
 use glam::Vec3;
-use integration_tests::{repo_root, test_output_dir};
+use integration_tests::{AVATAR_FILES, repo_root, test_output_dir};
 use shared::avatar::humanoid_map::MappingSource;
 use shared::avatar::retarget::Retarget;
 use shared::avatar::rig::Rig;
 use shared::humanoid::{HumanoidBone, HumanoidPose};
 use shared::{JointId, StageJoint, TrackingState};
-
-const MODELS: [&str; 5] = [
-    "CesiumMan/CesiumMan.glb",
-    "RobotExpressive/RobotExpressive.glb",
-    "Cryptovoxels-VRM0/cryptovoxels.vrm",
-    "VRM1-DebugRobot/debug_robot.vrm",
-    "Kenney-MiniCharacter/character-female-a.glb",
-];
 
 fn load(path: &Path) -> anyhow::Result<Rig> {
     let bytes = std::fs::read(path)?;
@@ -148,7 +140,7 @@ fn every_model_follows_the_pose_bone_for_bone() -> anyhow::Result<()> {
             None
         })?,
     )];
-    for model in MODELS {
+    for model in AVATAR_FILES {
         rigs.push((model.to_owned(), load(&data.join("avatars").join(model))?));
     }
     // A VRM turns its bones from the rest pose its file declares, not from the directions of
@@ -192,7 +184,7 @@ fn every_model_is_mapped_with_both_sides() -> anyhow::Result<()> {
         eprintln!("skipping: {} is not here", data.display());
         return Ok(());
     }
-    for model in MODELS {
+    for model in AVATAR_FILES {
         let rig = load(&data.join(model))?;
         for bone in [
             HumanoidBone::Hips,

@@ -26,6 +26,15 @@ pub type Ws = WebSocketStream<MaybeTlsStream<TcpStream>>;
 /// not overlap, or the first sees the second's memory as its own growth.
 pub static PROCESS_MEMORY: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
 
+/// The real models in ../shared/data/avatars the tests pose, as paths inside it.
+pub const AVATAR_FILES: [&str; 5] = [
+    "CesiumMan/CesiumMan.glb",
+    "RobotExpressive/RobotExpressive.glb",
+    "Cryptovoxels-VRM0/cryptovoxels.vrm",
+    "VRM1-DebugRobot/debug_robot.vrm",
+    "Kenney-MiniCharacter/character-female-a.glb",
+];
+
 /// The checkout's root folder.
 pub fn repo_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
