@@ -116,8 +116,40 @@ fn run_command(command: &mut Command) -> anyhow::Result<()> {
         .with_context(|| format!("could not start {line}"))?;
     // Build times are part of what CI must keep small: print them.
     eprintln!("xtask: took {:.1} s: {line}", start.elapsed().as_secs_f64());
+    // So is disk: a cold run once filled the disk, and the log should say where it went.
+    report_disk();
     if !status.success() {
         bail!("{line} failed ({status})");
     }
     Ok(())
+}
+
+/// Prints how much `target/` holds and how much the disk has left, by `du` and `df` (best
+/// effort: a report, not a check).
+fn report_disk() {
+    let Ok(root) = workspace_root() else {
+        return;
+    };
+    let held = number_printed(Command::new("du").arg("-sk").arg(root.join("target")), 0, 0);
+    let free = number_printed(Command::new("df").arg("-Pk").arg(&root), 1, 3);
+    let gigabytes = |kilobytes: Option<u64>| {
+        kilobytes.map_or_else(|| "?".to_owned(), |k| format!("{:.1}", k as f64 / 1e6))
+    };
+    eprintln!(
+        "xtask: target/ holds {} GB; {} GB free",
+        gigabytes(held),
+        gigabytes(free)
+    );
+}
+
+/// The number in column `column` of line `line` of what `command` prints.
+fn number_printed(command: &mut Command, line: usize, column: usize) -> Option<u64> {
+    let output = command.stderr(std::process::Stdio::null()).output().ok()?;
+    let text = String::from_utf8_lossy(&output.stdout).into_owned();
+    text.lines()
+        .nth(line)?
+        .split_whitespace()
+        .nth(column)?
+        .parse()
+        .ok()
 }
