@@ -10,9 +10,10 @@ use shared::SLOT_COUNT;
 use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use shared::avatar::model::AvatarModel;
 use shared::show::ShowState;
-use web::camera::StageCamera;
-use web::render::{AvatarDraw, MeshId, OFFSCREEN_FORMAT, StageRenderer};
+use web::draw_plan::SlotDraw;
+use web::render::{AvatarDraw, MeshId, OFFSCREEN_FORMAT, StageRenderer, StageView};
 use web::scene::SceneDraw;
+use web::stage_look::{Look, TargetLook};
 
 use crate::export::timeline;
 
@@ -206,8 +207,14 @@ pub async fn render(
         .into_iter()
         .map(|(model, own)| upload(&mut renderer, model, own))
         .collect();
-    let camera = StageCamera::default();
-    let clip_from_world = camera.clip_from_world(size.0 as f32 / size.1 as f32);
+    // Drawn as the stage's main output shows the show: its framing, background, light and
+    // shadows, each slot's look.
+    let (output, _) = show.stage_outputs.for_page(shared::look::MAIN_OUTPUT);
+    let look = Look::reached(&TargetLook::of(show, &output));
+    let viewport = look.framing.viewport(size.0, size.1);
+    let clip_from_world = look
+        .camera
+        .clip_from_world_mirrored(viewport[2] / viewport[3].max(1.0), look.mirror);
 
     std::fs::create_dir_all(out_dir).map_err(|err| write_error(out_dir, err.to_string()))?;
     let mut written = Vec::with_capacity(count);
@@ -216,11 +223,17 @@ pub async fn render(
     let mut locks: [shared::avatar::feet::FootLock; SLOT_COUNT] = Default::default();
     for k in 0..count {
         let mut palettes = Vec::new();
+        let mut shadows = Vec::new();
         for motion in &motions {
-            let visibility = motion.visibility[k];
-            if visibility <= 0.0 || !show.slots[motion.slot].visible {
+            let drawn =
+                SlotDraw::avatar(motion.slot, look.slots[motion.slot], motion.visibility[k]);
+            if drawn.visibility <= 0.0 {
                 continue;
             }
+            let visibility = drawn.visibility;
+            let hips_m = motion.poses[k].hips_position_m;
+            let stage_from_performer = drawn.stage_from_performer(hips_m);
+            shadows.extend(drawn.shadow(hips_m, look.shadows));
             let slot = &slots[motion.slot];
             let sole_m = motion.soles_m.get(k).copied().unwrap_or(0.0);
             let planted = motion.planted.get(k).copied().unwrap_or_default();
@@ -241,7 +254,8 @@ pub async fn render(
                 } else {
                     SLOT_COLORS[motion.slot % SLOT_COLORS.len()]
                 };
-                palettes.push((*gpu, palette, color, visibility));
+                let palette: Vec<_> = palette.iter().map(|m| stage_from_performer * *m).collect();
+                palettes.push((*gpu, palette, drawn.tinted(color), visibility));
             }
         }
         let avatars: Vec<AvatarDraw<'_>> = palettes
@@ -253,7 +267,16 @@ pub async fn render(
                 visibility: *visibility,
             })
             .collect();
-        renderer.draw(&view, clip_from_world, &SceneDraw::default(), &avatars);
+        let stage_view = StageView {
+            clip_from_world,
+            mirror: look.mirror,
+            viewport,
+            background: look.background,
+            lights: look.lights,
+            grid: look.grid,
+            shadows,
+        };
+        renderer.draw(&view, &stage_view, &SceneDraw::default(), &avatars);
         let pixels = renderer
             .read_pixels(&target)
             .map_err(|reason| write_error(out_dir, reason))?;

@@ -9,6 +9,8 @@
 //! - [`protocol`]: [`protocol::ServerMsg`] / [`protocol::ClientMsg`], encoded as postcard behind a
 //!   magic and a protocol version, or as JSON for third-party clients.
 //! - [`compact`]: the quantized binary form of a stage frame (1.4 kB for six performers).
+//! - [`look`]: how the stage looks: each output's framing, background, light; each slot's look.
+//! - [`cue`]: the cue list the operator runs the show with.
 //! - [`show`]: the show state the bridge owns, the operator's commands and their validation.
 //! - [`source`]: what feeds the stage (the operator's choice, the replay transport) and what the
 //!   bridge reports about the running source and the sensors it found.
@@ -22,9 +24,11 @@ pub mod camera;
 pub mod clock;
 pub mod compact;
 pub mod control;
+pub mod cue;
 pub mod filter;
 pub mod frame;
 pub mod humanoid;
+pub mod look;
 pub mod output;
 pub mod protocol;
 pub mod show;

@@ -7,8 +7,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::cue::{Cue, CueList, CueSlot, CueTarget};
 use crate::filter::FilterSettings;
 use crate::frame::SLOT_COUNT;
+use crate::look::{SlotLook, StageOutput, StageOutputs};
 use crate::source::{SourceChoice, TakeInfo, Transport};
 use crate::track::TrackSettings;
 
@@ -19,7 +21,7 @@ pub const MAX_MODEL_NAME_LEN: usize = 64;
 pub const MODEL_EXTENSIONS: [&str; 3] = ["glb", "gltf", "vrm"];
 
 /// What the operator chose for one avatar slot.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SlotSettings {
     /// A file of the model library, or `None` for the default mannequin in the slot's colour.
     pub model: Option<String>,
@@ -29,6 +31,10 @@ pub struct SlotSettings {
     pub skeleton: bool,
     /// A tracking id kept on this slot whatever the tracker would do.
     pub pinned_tracking_id: Option<u64>,
+    /// Scale, offset, tint, label (shows saved before there were looks: as they were drawn,
+    /// but without the label).
+    #[serde(default)]
+    pub look: SlotLook,
 }
 
 impl Default for SlotSettings {
@@ -38,6 +44,7 @@ impl Default for SlotSettings {
             visible: true,
             skeleton: false,
             pinned_tracking_id: None,
+            look: SlotLook::default(),
         }
     }
 }
@@ -153,6 +160,13 @@ pub struct ShowState {
     /// OSC cues from other tools (QLab…); shows saved before there were any take none.
     #[serde(default)]
     pub osc_in: crate::control::OscInSettings,
+    /// The stage outputs (projectors…), `main` first; shows saved before there were any have
+    /// `main` alone.
+    #[serde(default)]
+    pub stage_outputs: StageOutputs,
+    /// The cue list; shows saved before there were cues have none.
+    #[serde(default)]
+    pub cues: CueList,
 }
 
 /// What an operator asks the bridge to do.
@@ -216,6 +230,50 @@ pub enum Command {
     SetOscOut(crate::output::OscOutSettings),
     /// Whether OSC cues come in, on which port, and from which machines.
     SetOscIn(crate::control::OscInSettings),
+    /// A slot's scale, offset, tint and label.
+    SetSlotLook {
+        /// Slot 0..6.
+        slot: u8,
+        /// The new look.
+        look: SlotLook,
+    },
+    /// Adds a stage output, or replaces the one of its name (boxed: a command is otherwise
+    /// the size of its largest kind).
+    SetStageOutput(Box<StageOutput>),
+    /// Removes a stage output (never `main`).
+    RemoveStageOutput {
+        /// Its name.
+        name: String,
+    },
+    /// Stores a cue as number `number` (from 1): replacing that cue, or after the last one.
+    StoreCue {
+        /// 1 to the cue count + 1.
+        number: u16,
+        /// What it sets (the dashboard stores the look on stage: [`ShowState::cue_of_now`]).
+        cue: Box<Cue>,
+    },
+    /// Removes a cue from the list.
+    DeleteCue {
+        /// From 1.
+        number: u16,
+    },
+    /// GO: runs a cue, which the stage fades to over the cue's time.
+    Go(CueTarget),
+}
+
+impl Command {
+    /// Whether it changes what the stage shows (the look a cue would store).
+    pub fn changes_look(&self) -> bool {
+        matches!(
+            self,
+            Self::SetModel { .. }
+                | Self::SetVisible { .. }
+                | Self::SetSkeleton { .. }
+                | Self::SetSlotLook { .. }
+                | Self::SetStageOutput(_)
+                | Self::RemoveStageOutput { .. }
+        )
+    }
 }
 
 /// What the bridge must do beyond changing the state.
@@ -318,19 +376,7 @@ impl ShowState {
             Command::SetModel { slot, model } => {
                 let slot = self.slot_index(*slot)?;
                 if let Some(name) = model {
-                    validate_model_name(name)?;
-                    match self.models.iter().find(|m| &m.name == name) {
-                        None => return Err(CommandError::UnknownModel(name.clone())),
-                        Some(ModelInfo {
-                            problem: Some(problem),
-                            ..
-                        }) => {
-                            return Err(CommandError::NotNow(format!(
-                                "{name} cannot be used: {problem}"
-                            )));
-                        }
-                        Some(_) => {}
-                    }
+                    self.usable_model(name)?;
                 }
                 self.slots[slot].model = model.clone();
                 Effect::None
@@ -480,7 +526,100 @@ impl ShowState {
                 self.osc_in = settings.clone();
                 Effect::None
             }
+            Command::SetSlotLook { slot, look } => {
+                let slot = self.slot_index(*slot)?;
+                look.validate()
+                    .map_err(|e| CommandError::OutOfRange(format!("slot {}: {e}", slot + 1)))?;
+                self.slots[slot].look = *look;
+                Effect::None
+            }
+            Command::SetStageOutput(output) => {
+                self.stage_outputs
+                    .set(StageOutput::clone(output))
+                    .map_err(CommandError::OutOfRange)?;
+                Effect::None
+            }
+            Command::RemoveStageOutput { name } => {
+                self.stage_outputs
+                    .remove(name)
+                    .map_err(CommandError::NotNow)?;
+                Effect::None
+            }
+            Command::StoreCue { number, cue } => {
+                cue.validate().map_err(CommandError::OutOfRange)?;
+                for (i, slot) in cue.slots.iter().enumerate() {
+                    if let Some(name) = &slot.model {
+                        self.usable_model(name).map_err(|e| {
+                            CommandError::NotNow(format!("slot {} of the cue: {e}", i + 1))
+                        })?;
+                    }
+                }
+                let count = self.cues.cues.len();
+                match usize::from(*number) {
+                    n @ 1.. if n <= count => self.cues.cues[n - 1] = Cue::clone(cue),
+                    n if n == count + 1 && count < crate::cue::MAX_CUES => {
+                        self.cues.cues.push(Cue::clone(cue));
+                    }
+                    _ if count >= crate::cue::MAX_CUES => {
+                        return Err(CommandError::NotNow(format!(
+                            "a show holds at most {} cues: replace or delete one",
+                            crate::cue::MAX_CUES
+                        )));
+                    }
+                    n => {
+                        return Err(CommandError::OutOfRange(format!(
+                            "cue {n} cannot be stored: store as 1 to {}",
+                            count + 1
+                        )));
+                    }
+                }
+                // Storing changes no look on stage: the fade of the last GO still holds.
+                self.revision = self.revision.wrapping_add(1);
+                return Ok(Effect::None);
+            }
+            Command::DeleteCue { number } => {
+                let index = self
+                    .cues
+                    .find(&CueTarget::Number(*number))
+                    .map_err(CommandError::NotNow)?;
+                self.cues.cues.remove(index);
+                self.cues.current = match self.cues.current.map(usize::from) {
+                    Some(current) if current == index => None,
+                    Some(current) if current > index => u16::try_from(current - 1).ok(),
+                    other => other.and_then(|c| u16::try_from(c).ok()),
+                };
+                self.revision = self.revision.wrapping_add(1);
+                return Ok(Effect::None);
+            }
+            Command::Go(target) => {
+                let index = self.cues.find(target).map_err(CommandError::NotNow)?;
+                let cue = self.cues.cues[index].clone();
+                // The outputs first, on a copy: a cue that cannot run changes nothing.
+                let mut outputs = self.stage_outputs.clone();
+                for output in &cue.outputs {
+                    outputs.set(output.clone()).map_err(|why| {
+                        CommandError::NotNow(format!("cue {} cannot run: {why}", index + 1))
+                    })?;
+                }
+                self.stage_outputs = outputs;
+                // A model since gone from the library is still set: the stage shows the default
+                // avatar in its place and says why, and the show goes on.
+                for (slot, cued) in self.slots.iter_mut().zip(&cue.slots) {
+                    slot.model = cued.model.clone();
+                    slot.visible = cued.visible;
+                    slot.skeleton = cued.skeleton;
+                    slot.look = cued.look;
+                }
+                self.cues.current = u16::try_from(index).ok();
+                self.cues.fade_s = cue.fade_s;
+                self.revision = self.revision.wrapping_add(1);
+                return Ok(Effect::None);
+            }
         };
+        // Any other change of the look is seen at once; only a GO fades.
+        if command.changes_look() {
+            self.cues.fade_s = 0.0;
+        }
         self.revision = self.revision.wrapping_add(1);
         Ok(effect)
     }
@@ -522,7 +661,47 @@ impl ShowState {
         }
         self.outputs.validate()?;
         self.osc_in.validate()?;
-        Ok(())
+        for (i, slot) in self.slots.iter().enumerate() {
+            slot.look
+                .validate()
+                .map_err(|e| format!("slot {}: {e}", i + 1))?;
+        }
+        self.stage_outputs.validate()?;
+        self.cues.validate()
+    }
+
+    /// Checks that `name` is a model of the library that can be drawn.
+    fn usable_model(&self, name: &str) -> Result<(), CommandError> {
+        validate_model_name(name)?;
+        match self.models.iter().find(|m| m.name == name) {
+            None => Err(CommandError::UnknownModel(name.to_owned())),
+            Some(ModelInfo {
+                problem: Some(problem),
+                ..
+            }) => Err(CommandError::NotNow(format!(
+                "{name} cannot be used: {problem}"
+            ))),
+            Some(_) => Ok(()),
+        }
+    }
+
+    /// The look on stage now as a cue: every slot's model, visibility, skeleton view and look,
+    /// and every output.
+    pub fn cue_of_now(&self, name: &str, fade_s: f32) -> Cue {
+        Cue {
+            name: name.to_owned(),
+            fade_s,
+            slots: std::array::from_fn(|i| {
+                let slot = &self.slots[i];
+                CueSlot {
+                    model: slot.model.clone(),
+                    visible: slot.visible,
+                    skeleton: slot.skeleton,
+                    look: slot.look,
+                }
+            }),
+            outputs: self.stage_outputs.all().to_vec(),
+        }
     }
 
     fn slot_index(&self, slot: u8) -> Result<usize, CommandError> {
@@ -863,5 +1042,231 @@ mod tests {
             Ok(Effect::None)
         );
         assert_eq!(state.validate(), Ok(()));
+    }
+
+    #[test]
+    fn hostile_looks_outputs_and_cues_are_refused_and_change_nothing() {
+        use crate::look::{Framing, Projection};
+        let mut state = with_models(&["robot.glb"]);
+        let nan_camera = StageOutput {
+            framing: Framing {
+                eye_m: [f32::NAN, 1.0, 2.0],
+                ..Framing::default()
+            },
+            ..StageOutput::named("side")
+        };
+        let flat_zero = StageOutput {
+            framing: Framing {
+                projection: Projection::Perspective { fov_y_deg: 0.0 },
+                ..Framing::default()
+            },
+            ..StageOutput::named(crate::look::MAIN_OUTPUT)
+        };
+        for (command, words) in [
+            (Command::SetStageOutput(Box::new(nan_camera)), "camera's x"),
+            (
+                Command::SetStageOutput(Box::new(flat_zero)),
+                "field of view",
+            ),
+            (
+                Command::SetStageOutput(Box::new(StageOutput::named("Side Screen"))),
+                "output name",
+            ),
+            (
+                Command::RemoveStageOutput {
+                    name: "main".into(),
+                },
+                "cannot be removed",
+            ),
+            (
+                Command::SetSlotLook {
+                    slot: 0,
+                    look: SlotLook {
+                        scale: 0.0,
+                        ..SlotLook::default()
+                    },
+                },
+                "scale",
+            ),
+            (
+                Command::SetSlotLook {
+                    slot: 1,
+                    look: SlotLook {
+                        scale: 1000.0,
+                        ..SlotLook::default()
+                    },
+                },
+                "slot 2",
+            ),
+            (
+                Command::SetSlotLook {
+                    slot: 6,
+                    look: SlotLook::default(),
+                },
+                "no slot 7",
+            ),
+            (Command::Go(CueTarget::Next), "no cues"),
+            (Command::DeleteCue { number: 1 }, "no cues"),
+        ] {
+            let error = refused(&mut state, command.clone()).to_string();
+            assert!(error.contains(words), "{command:?}: {error}");
+        }
+        let mut missing = state.cue_of_now("Forest", 2.0);
+        missing.slots[3].model = Some("tree.glb".into());
+        let error = refused(
+            &mut state,
+            Command::StoreCue {
+                number: 1,
+                cue: Box::new(missing),
+            },
+        )
+        .to_string();
+        assert!(
+            error.contains("slot 4") && error.contains("tree.glb"),
+            "{error}"
+        );
+        let far = Command::StoreCue {
+            number: 3,
+            cue: Box::new(state.cue_of_now("Later", 0.0)),
+        };
+        assert!(refused(&mut state, far).to_string().contains("1 to 1"));
+        let mut slow = state.cue_of_now("Slow", 0.0);
+        slow.fade_s = 600.0;
+        refused(
+            &mut state,
+            Command::StoreCue {
+                number: 1,
+                cue: Box::new(slow),
+            },
+        );
+    }
+
+    #[test]
+    fn go_runs_a_stored_look_and_only_a_go_fades() {
+        let mut state = with_models(&["robot.glb", "child.vrm"]);
+        // Cue 1: the empty stage as it is.
+        let open = state.cue_of_now("Open", 0.0);
+        assert_eq!(
+            state.apply(&Command::StoreCue {
+                number: 1,
+                cue: Box::new(open)
+            }),
+            Ok(Effect::None)
+        );
+        // Cue 2: a robot and a child, a second framing, set up by hand and stored.
+        let setup = [
+            Command::SetModel {
+                slot: 0,
+                model: Some("robot.glb".into()),
+            },
+            Command::SetModel {
+                slot: 1,
+                model: Some("child.vrm".into()),
+            },
+            Command::SetSlotLook {
+                slot: 1,
+                look: SlotLook {
+                    scale: 0.6,
+                    tint: [255, 200, 200],
+                    ..SlotLook::default()
+                },
+            },
+            Command::SetVisible {
+                slot: 5,
+                visible: false,
+            },
+            Command::SetStageOutput(Box::new(StageOutput {
+                framing: crate::look::FramingPreset::Flat.framing(),
+                ..StageOutput::named("side")
+            })),
+        ];
+        for command in &setup {
+            assert_eq!(state.apply(command), Ok(Effect::None), "{command:?}");
+            assert_eq!(state.cues.fade_s, 0.0);
+        }
+        let forest = state.cue_of_now("Forest", 3.0);
+        assert_eq!(
+            state.apply(&Command::StoreCue {
+                number: 2,
+                cue: Box::new(forest.clone())
+            }),
+            Ok(Effect::None)
+        );
+        assert_eq!(state.cues.cues.len(), 2);
+
+        assert_eq!(
+            state.apply(&Command::Go(CueTarget::Number(1))),
+            Ok(Effect::None)
+        );
+        assert_eq!(state.slots[0].model, None);
+        assert_eq!(state.slots[1].look, SlotLook::default());
+        assert!(state.slots[5].visible);
+        // An output the cue does not name stays as it is.
+        assert_eq!(state.stage_outputs.all().len(), 2);
+        assert_eq!(state.cues.current, Some(0));
+        assert_eq!(state.cues.fade_s, 0.0);
+
+        assert_eq!(state.apply(&Command::Go(CueTarget::Next)), Ok(Effect::None));
+        assert_eq!(state.slots[0].model.as_deref(), Some("robot.glb"));
+        assert_eq!(state.slots[1].look.scale, 0.6);
+        assert!(!state.slots[5].visible);
+        assert_eq!(state.cues.current, Some(1));
+        assert_eq!(state.cues.fade_s, 3.0);
+        // A setting that is not the look keeps the fade; an edit of the look ends it.
+        let filter = Command::SetFilter(state.filter);
+        assert_eq!(state.apply(&filter), Ok(Effect::None));
+        assert_eq!(state.cues.fade_s, 3.0);
+        let hide = Command::SetVisible {
+            slot: 0,
+            visible: false,
+        };
+        assert_eq!(state.apply(&hide), Ok(Effect::None));
+        assert_eq!(state.cues.fade_s, 0.0);
+        assert!(
+            refused(&mut state, Command::Go(CueTarget::Next))
+                .to_string()
+                .contains("last")
+        );
+
+        // A model gone from the library since: the cue still runs (the stage shows why).
+        state.models.retain(|m| m.name != "child.vrm");
+        assert_eq!(
+            state.apply(&Command::Go(CueTarget::Name("Forest".into()))),
+            Ok(Effect::None)
+        );
+        assert_eq!(state.slots[1].model.as_deref(), Some("child.vrm"));
+        assert_eq!(state.validate(), Ok(()));
+
+        // Deleting the running cue forgets where the show was; an earlier one moves it.
+        assert_eq!(
+            state.apply(&Command::DeleteCue { number: 1 }),
+            Ok(Effect::None)
+        );
+        assert_eq!(state.cues.current, Some(0));
+        assert_eq!(
+            state.apply(&Command::DeleteCue { number: 1 }),
+            Ok(Effect::None)
+        );
+        assert_eq!(state.cues.current, None);
+    }
+
+    #[test]
+    fn a_show_saved_before_looks_and_cues_reads_with_their_defaults() {
+        let mut state = ShowState::default();
+        state.cues.cues.push(state.cue_of_now("Open", 1.0));
+        let mut json: serde_json::Value = serde_json::to_value(&state).unwrap_or_default();
+        let object = json.as_object_mut().map(|o| {
+            o.remove("stage_outputs");
+            o.remove("cues");
+        });
+        assert!(object.is_some());
+        for slot in json["slots"].as_array_mut().into_iter().flatten() {
+            slot.as_object_mut().map(|s| s.remove("look"));
+        }
+        let old: ShowState = serde_json::from_value(json).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(old.stage_outputs, StageOutputs::default());
+        assert_eq!(old.cues, CueList::default());
+        assert_eq!(old.slots[0].look, SlotLook::default());
+        assert_eq!(old.validate(), Ok(()));
     }
 }

@@ -183,18 +183,25 @@ async fn check_stage_with(
         "{expected_backend}: {drawn} frames drawn in {seconds:.1} s"
     );
     assert!(after["seq"].as_f64() > before["seq"].as_f64());
+    // The audience sees no slot numbers unless the show asks for them.
+    let labels = after_labels(chromium).await?;
+    match view {
+        View::Avatars => assert_eq!(labels, 0.0, "{expected_backend}: labels over avatars"),
+        View::Skeleton => assert!(labels >= 1.0, "{expected_backend}: no labels"),
+    }
 
     // The pixels: avatars in two or more slot colours (or green skeletons), white slot labels,
     // and movement between the two shots.
     let mut colours_seen = 0;
     for (shot, image) in [("first", &first), ("second", &second)] {
-        let white = count(image, is_label_white);
-        assert!(
-            white > 300,
-            "{expected_backend} {shot} shot: only {white} label pixels"
-        );
         match view {
             View::Skeleton => {
+                // The operator's skeleton view labels every slot.
+                let white = count(image, is_label_white);
+                assert!(
+                    white > 300,
+                    "{expected_backend} {shot} shot: only {white} label pixels"
+                );
                 let green = count(image, is_skeleton_green);
                 assert!(
                     green > 300,
@@ -244,6 +251,15 @@ async fn check_stage_with(
         "frames_received_per_s": (received_per_s * 10.0).round() / 10.0,
         "skeleton_pixels": count(&second, is_skeleton_green),
     }))
+}
+
+/// How many slot labels the stage shows now.
+async fn after_labels(chromium: &mut Chromium) -> anyhow::Result<f64> {
+    Ok(chromium
+        .eval("kehastusStage.labelsShown")
+        .await?
+        .as_f64()
+        .unwrap_or(-1.0))
 }
 
 /// The dashboard at `{base}/operator{query}`, which must load `bundle`.

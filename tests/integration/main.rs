@@ -20,6 +20,7 @@ mod osc_in;
 mod osc_out;
 mod outputs_stall;
 mod render;
+mod render_looks;
 mod replay;
 mod retarget;
 mod served;

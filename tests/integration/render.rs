@@ -14,16 +14,16 @@ use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use shared::avatar::model::AvatarModel;
 use shared::humanoid::{HandShape, HumanoidBone, HumanoidPose};
 use web::camera::StageCamera;
-use web::render::{AvatarDraw, OFFSCREEN_FORMAT, StageRenderer};
+use web::render::{AvatarDraw, OFFSCREEN_FORMAT, StageRenderer, StageView};
 use web::scene::SceneDraw;
 
-const SIZE: (u32, u32) = (160, 120);
+pub(crate) const SIZE: (u32, u32) = (160, 120);
 /// A pixel differs when a channel is off by more than this (lavapipe versions round differently).
 const CHANNEL_TOLERANCE: u8 = 24;
 /// The render matches when at most this share of its pixels differ.
 const MAX_DIFFERING: f64 = 0.01;
 
-async fn lavapipe() -> anyhow::Result<Option<(wgpu::Device, wgpu::Queue, String)>> {
+pub(crate) async fn lavapipe() -> anyhow::Result<Option<(wgpu::Device, wgpu::Queue, String)>> {
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
         backends: wgpu::Backends::VULKAN,
         ..wgpu::InstanceDescriptor::new_without_display_handle()
@@ -58,7 +58,7 @@ async fn lavapipe() -> anyhow::Result<Option<(wgpu::Device, wgpu::Queue, String)
 }
 
 /// The mannequin facing the audience, its left arm lowered 60° and its right forearm raised.
-fn pose() -> HumanoidPose {
+pub(crate) fn pose() -> HumanoidPose {
     let mut pose = HumanoidPose::rest(Vec3::new(0.0, 0.95, -2.0));
     let down = Quat::from_rotation_z(-PI / 3.0);
     for bone in [
@@ -80,7 +80,9 @@ fn full_figure() -> StageCamera {
     StageCamera {
         eye_m: Vec3::new(0.0, 1.3, 0.6),
         target_m: Vec3::new(0.0, 0.95, -2.0),
-        fov_y_rad: 45f32.to_radians(),
+        projection: web::camera::CameraProjection::Perspective {
+            fov_y_rad: 45f32.to_radians(),
+        },
     }
 }
 
@@ -113,6 +115,24 @@ fn render_posed(
     pose: &HumanoidPose,
     camera: &StageCamera,
 ) -> anyhow::Result<RgbaImage> {
+    let aspect = SIZE.0 as f32 / SIZE.1 as f32;
+    let stage_view = StageView::plain(camera.clip_from_world(aspect), SIZE);
+    render_look(device, queue, model, textured, pose, &stage_view, &|_| {
+        (glam::Mat4::IDENTITY, color)
+    })
+}
+
+/// Renders `model` in `pose` as `stage_view` asks, each mesh placed and coloured by `place`
+/// (given the mesh's base colour).
+pub(crate) fn render_look(
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    model: &AvatarModel,
+    textured: bool,
+    pose: &HumanoidPose,
+    stage_view: &StageView,
+    place: &dyn Fn([f32; 3]) -> (glam::Mat4, [f32; 3]),
+) -> anyhow::Result<RgbaImage> {
     let mut renderer = StageRenderer::new(device, queue, OFFSCREEN_FORMAT, SIZE);
     let target = renderer.offscreen_target();
     let view = target.create_view(&wgpu::TextureViewDescriptor::default());
@@ -135,24 +155,28 @@ fn render_posed(
             renderer.upload_mesh(m, texture)
         })
         .collect();
-    let palettes = model.palettes(pose, 0.9);
-    let avatars: Vec<AvatarDraw<'_>> = palettes
+    let placed: Vec<(Vec<glam::Mat4>, [f32; 3])> = model
+        .palettes(pose, 0.9)
+        .into_iter()
+        .zip(&model.meshes)
+        .map(|(palette, mesh)| {
+            let [r, g, b, _] = mesh.base_color;
+            let (stage_from_performer, color) = place([r, g, b]);
+            let palette = palette.iter().map(|m| stage_from_performer * *m).collect();
+            (palette, color)
+        })
+        .collect();
+    let avatars: Vec<AvatarDraw<'_>> = placed
         .iter()
         .zip(&meshes)
-        .map(|(palette, mesh)| AvatarDraw {
+        .map(|((palette, color), mesh)| AvatarDraw {
             mesh: *mesh,
             palette,
-            color,
+            color: *color,
             visibility: 1.0,
         })
         .collect();
-    let aspect = SIZE.0 as f32 / SIZE.1 as f32;
-    renderer.draw(
-        &view,
-        camera.clip_from_world(aspect),
-        &SceneDraw::default(),
-        &avatars,
-    );
+    renderer.draw(&view, stage_view, &SceneDraw::default(), &avatars);
 
     let pixels = renderer
         .read_pixels(&target)
@@ -168,9 +192,6 @@ async fn the_posed_default_avatar_renders_as_the_reference() -> anyhow::Result<(
     };
     let model = AvatarModel::load(&mannequin_glb([0.5; 3]), &|_| None)?;
     let image = render(device, queue, &model, false, SLOT_COLORS[0])?;
-    let out = test_output_dir().join("render-mannequin.png");
-    image.save(&out)?;
-
     // Whatever the reference says: the avatar is there, in its colour, standing up.
     let red: Vec<(u32, u32)> = image
         .enumerate_pixels()
@@ -193,7 +214,19 @@ async fn the_posed_default_avatar_renders_as_the_reference() -> anyhow::Result<(
         "{width}×{height}: not a standing figure with a lowered arm"
     );
 
-    let reference_path = repo_root().join("tests/reference/render-mannequin.png");
+    matches_reference(&image, "render-mannequin.png", &adapter)
+}
+
+/// Checks `image` against `tests/reference/{name}` (written instead with
+/// `KEHASTUS_UPDATE_REFERENCE=1`); the render itself is in `target/test-output/{name}`.
+pub(crate) fn matches_reference(
+    image: &RgbaImage,
+    name: &str,
+    adapter: &str,
+) -> anyhow::Result<()> {
+    let out = test_output_dir().join(name);
+    image.save(&out)?;
+    let reference_path = repo_root().join("tests/reference").join(name);
     if std::env::var("KEHASTUS_UPDATE_REFERENCE").is_ok_and(|v| v == "1") {
         image.save(&reference_path)?;
         println!("reference written: {}", reference_path.display());
@@ -221,12 +254,13 @@ async fn the_posed_default_avatar_renders_as_the_reference() -> anyhow::Result<(
                 .any(|(x, y)| x.abs_diff(y) > CHANNEL_TOLERANCE)
         })
         .count();
-    let share = differing as f64 / f64::from(SIZE.0 * SIZE.1);
+    let (width, height) = image.dimensions();
+    let share = differing as f64 / f64::from(width * height);
     println!(
-        "render on {adapter}: {differing} of {} pixels differ from the reference",
-        SIZE.0 * SIZE.1
+        "{name} on {adapter}: {differing} of {} pixels differ from the reference",
+        width * height
     );
-    assert!(
+    anyhow::ensure!(
         share <= MAX_DIFFERING,
         "{differing} pixels ({:.1} %) differ from {}: see {}",
         share * 100.0,
@@ -246,7 +280,9 @@ async fn a_closed_hand_makes_a_fist() -> anyhow::Result<()> {
     let close_up = StageCamera {
         eye_m: Vec3::new(-0.46, 1.78, -1.55),
         target_m: Vec3::new(-0.46, 1.78, -2.0),
-        fov_y_rad: 30f32.to_radians(),
+        projection: web::camera::CameraProjection::Perspective {
+            fov_y_rad: 30f32.to_radians(),
+        },
     };
     let mut images = Vec::new();
     for (name, shape) in [

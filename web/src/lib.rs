@@ -9,13 +9,16 @@
 //! - `render` (feature `render`, in both stage bundles): the wgpu drawing into any colour target;
 //! - [`operator`]: the dashboard's panels as `_ui` functions on plain state;
 //! - [`picture`]: the camera page's MediaPipe results as the bridge's `CameraPose`;
-//! - [`stage_models`]: which model each stage slot draws, and why the default stands in.
+//! - [`stage_models`]: which model each stage slot draws, and why the default stands in;
+//! - [`stage_look`]: an output's look at a moment (framing, background, light, slot looks),
+//!   faded over a cue's time; [`draw_plan`]: what each slot draws this refresh.
 //!
 //! [`wasm`] (wasm32 only) holds the browser shell: entry points, the WebSocket client, the
 //! animation loop and the wgpu renderer. Which parts are in a bundle is chosen by features:
 //! `stage-webgpu`, `stage-webgl`, `operator`, `camera`.
 
 pub mod camera;
+pub mod draw_plan;
 pub mod frame_times;
 pub mod interpolate;
 pub mod operator;
@@ -24,6 +27,7 @@ pub mod reconnect;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod scene;
+pub mod stage_look;
 pub mod stage_models;
 
 #[cfg(target_arch = "wasm32")]

@@ -18,9 +18,12 @@
 //! | `/kehastus/source/azure-kinect` | processing (`gpu`), device (0) | an Azure Kinect / Femto |
 //! | `/kehastus/play`, `/kehastus/pause` | — | the replay |
 //! | `/kehastus/seek` | seconds | the replay |
+//! | `/kehastus/go`, `/kehastus/cue/go` | cue number or name (none: the next cue) | GO |
+//! | `/kehastus/cue/next`, `/kehastus/cue/previous` | — | GO on the next or previous cue |
 
 use rosc::{OscMessage, OscType};
 use shared::SLOT_COUNT;
+use shared::cue::CueTarget;
 use shared::show::{Command, CommandError};
 use shared::source::{ProcessingMode, SourceChoice, Transport};
 
@@ -260,6 +263,32 @@ pub fn command(message: &OscMessage) -> Result<Command, String> {
             };
             Command::Transport(Transport::Seek { at_s })
         }
+        ["go"] | ["cue", "go"] => {
+            args.at_most(1)?;
+            let target = match args.args.first() {
+                None => CueTarget::Next,
+                // A number in any OSC type is the cue's number; other text is its name.
+                Some(OscType::String(text)) if text.trim().parse::<i64>().is_err() => {
+                    CueTarget::Name(text.clone())
+                }
+                Some(_) => {
+                    let number = args.whole(0, "the cue")?.unwrap_or(0);
+                    CueTarget::Number(
+                        u16::try_from(number)
+                            .map_err(|_| format!("{address}: there is no cue {number}"))?,
+                    )
+                }
+            };
+            Command::Go(target)
+        }
+        ["cue", "next"] => {
+            args.at_most(0)?;
+            Command::Go(CueTarget::Next)
+        }
+        ["cue", "previous"] => {
+            args.at_most(0)?;
+            Command::Go(CueTarget::Previous)
+        }
         _ => return Err(unknown()),
     };
     Ok(command)
@@ -331,6 +360,27 @@ mod tests {
                 Command::StartRecording,
             ),
             (cue("/kehastus/record/stop", vec![]), Command::StopRecording),
+            (cue("/kehastus/go", vec![]), Command::Go(CueTarget::Next)),
+            (
+                cue("/kehastus/cue/go", vec![Int(3)]),
+                Command::Go(CueTarget::Number(3)),
+            ),
+            (
+                cue("/kehastus/go", vec![S(" 4".into())]),
+                Command::Go(CueTarget::Number(4)),
+            ),
+            (
+                cue("/kehastus/cue/go", vec![S("Forest".into())]),
+                Command::Go(CueTarget::Name("Forest".into())),
+            ),
+            (
+                cue("/kehastus/cue/previous", vec![]),
+                Command::Go(CueTarget::Previous),
+            ),
+            (
+                cue("/kehastus/cue/next", vec![]),
+                Command::Go(CueTarget::Next),
+            ),
             (
                 cue("/kehastus/source/demo", vec![]),
                 Command::SetSource(SourceChoice::Demo { seed: 1 }),
@@ -397,6 +447,13 @@ mod tests {
                 "not one of",
             ),
             ("/kehastus/seek", vec![S("soon".into())], "not a number"),
+            ("/kehastus/go", vec![Int(-2)], "no cue -2"),
+            (
+                "/kehastus/go",
+                vec![OscType::Float(1.5)],
+                "not a whole number",
+            ),
+            ("/kehastus/cue/next", vec![Int(1)], "at most 0"),
             ("/kehastus/record/begin", vec![], "not a Kehastus cue"),
         ] {
             let error = cue(address, args).unwrap_err();

@@ -80,11 +80,22 @@ pub fn show_with_libraries() -> ShowState {
             problem: name.starts_with("broken").then(|| "damaged".to_owned()),
         })
         .collect();
-    ShowState {
+    let mut show = ShowState {
         models,
         takes,
         ..ShowState::default()
-    }
+    };
+    // A second output and a cue, so that the fuzzers start from a show that has them.
+    let side = shared::look::StageOutput {
+        framing: shared::look::FramingPreset::High.framing(),
+        ..shared::look::StageOutput::named("side")
+    };
+    show.stage_outputs.set(side).ok();
+    show.slots[2].look.scale = 0.6;
+    let cue = show.cue_of_now("Open", 1.5);
+    show.cues.cues.push(cue);
+    show.cues.current = Some(0);
+    show
 }
 
 /// A pose away from the rest pose: arms forward, head turned, fists.
@@ -237,6 +248,34 @@ fn sample_commands() -> Vec<Command> {
                 std::net::IpAddr::from([0u16, 0, 0, 0, 0, 0, 0, 1]),
             ],
         }),
+        Command::SetSlotLook {
+            slot: 1,
+            look: shared::look::SlotLook {
+                scale: 0.6,
+                offset_m: [0.5, 0.0, -0.2],
+                tint: [255, 200, 180],
+                label: true,
+            },
+        },
+        Command::SetStageOutput(Box::new(shared::look::StageOutput {
+            framing: shared::look::Framing {
+                mirror: true,
+                aspect: Some(16.0 / 9.0),
+                safe_area: 0.9,
+                ..shared::look::FramingPreset::Flat.framing()
+            },
+            ..shared::look::StageOutput::named("side")
+        })),
+        Command::RemoveStageOutput {
+            name: "side".to_owned(),
+        },
+        Command::StoreCue {
+            number: 1,
+            cue: Box::new(ShowState::default().cue_of_now("Open", 2.5)),
+        },
+        Command::Go(shared::cue::CueTarget::Next),
+        Command::Go(shared::cue::CueTarget::Name("Open".to_owned())),
+        Command::DeleteCue { number: 1 },
     ]
 }
 

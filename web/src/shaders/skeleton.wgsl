@@ -1,6 +1,6 @@
 // The seed's skeleton view: lit cubes at the joints (instanced) and lines along the bones.
 // One uniform block, no storage buffers: the same shader runs on WebGPU and WebGL2.
-// `Globals`, `globals` and `srgb_from_linear` come from common.wgsl.
+// `Globals`, `globals` and `encoded` come from common.wgsl.
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
@@ -17,7 +17,7 @@ fn vs_cube(
 ) -> VsOut {
     var out: VsOut;
     let world = centre + corner * half_size;
-    let light = 0.4 + 0.6 * max(dot(normal, normalize(globals.light_dir.xyz)), 0.0);
+    let light = 0.4 + 0.6 * max(dot(normal, normalize(globals.key_light.xyz)), 0.0);
     out.clip = globals.clip_from_world * vec4<f32>(world, 1.0);
     out.color = vec4<f32>(color.rgb * light, color.a);
     return out;
@@ -33,8 +33,5 @@ fn vs_line(@location(0) position: vec3<f32>, @location(1) color: vec4<f32>) -> V
 
 @fragment
 fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
-    if (globals.params.x > 0.5) {
-        return vec4<f32>(srgb_from_linear(in.color.rgb), in.color.a);
-    }
-    return in.color;
+    return encoded(in.color.rgb, in.color.a);
 }

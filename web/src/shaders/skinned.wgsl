@@ -1,7 +1,8 @@
 // Skinned avatars: one uniform palette of 256 joint matrices per avatar (16 KiB, the most a
 // WebGL2 uniform binding holds), four joints per vertex, base colour factor times texture,
-// alpha mask, simple lambert light, fade toward the background with the slot's visibility.
-// `Globals`, `globals` and `srgb_from_linear` come from common.wgsl.
+// alpha mask, the key and fill lights, fade toward the background behind it with the slot's
+// visibility. `Globals`, `globals`, `light_on`, `background_at` and `encoded` come from
+// common.wgsl. `Material` is `web::render::material::Material`.
 
 struct Palette {
     stage_from_bind: array<mat4x4<f32>, 256>,
@@ -56,11 +57,7 @@ fn fs_skinned(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec
     if (!front) {
         n = -n;
     }
-    let light = 0.35 + 0.65 * max(dot(n, normalize(globals.light_dir.xyz)), 0.0);
-    let lit = material.color.rgb * texel.rgb * light;
-    let faded = mix(globals.params.yzw, lit, clamp(material.color.a, 0.0, 1.0));
-    if (globals.params.x > 0.5) {
-        return vec4<f32>(srgb_from_linear(faded), 1.0);
-    }
-    return vec4<f32>(faded, 1.0);
+    let lit = material.color.rgb * texel.rgb * light_on(n);
+    let faded = mix(background_at(in.clip.y), lit, clamp(material.color.a, 0.0, 1.0));
+    return encoded(faded, 1.0);
 }

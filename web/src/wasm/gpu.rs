@@ -1,11 +1,10 @@
 //! The stage's canvas: a wgpu surface on WebGPU or WebGL2, whichever the bundle has, around the
 //! [`StageRenderer`] that does the drawing.
 
-use glam::Mat4;
 use shared::avatar::mesh::SkinnedMesh;
 use shared::avatar::texture::Texture;
 
-use crate::render::{AvatarDraw, MeshId, StageRenderer, TextureId};
+use crate::render::{AvatarDraw, MeshId, StageRenderer, StageView, TextureId};
 use crate::scene::SceneDraw;
 
 // Module-level choice of backend: each bundle is built with one (see the crate's features).
@@ -122,7 +121,7 @@ impl Renderer {
     /// Draws one frame and presents it; returns whether anything was presented.
     pub fn render(
         &mut self,
-        clip_from_world: Mat4,
+        stage_view: &StageView,
         draw: &SceneDraw,
         avatars: &[AvatarDraw<'_>],
     ) -> bool {
@@ -138,7 +137,7 @@ impl Renderer {
         let view = surface_texture
             .texture
             .create_view(&wgpu::TextureViewDescriptor::default());
-        self.stage.draw(&view, clip_from_world, draw, avatars);
+        self.stage.draw(&view, stage_view, draw, avatars);
         self.stage.queue().present(surface_texture);
         true
     }

@@ -1,6 +1,8 @@
-//! The stage page: draws the newest frame on every animation frame as the show says (each
-//! slot's model, hidden or shown, skeleton view), with the slot numbers as HTML labels over the
-//! heads, and reports its figures to the bridge and to `window.kehastusStage`.
+//! The stage page: draws the newest frame on every animation frame as the show says for its
+//! output (`?output=`: camera, background, light, slots; each slot's model, look, skeleton view,
+//! label), fading over a GO's time, and reports its figures to the bridge and to
+//! `window.kehastusStage`. What to draw is decided by `stage_look` and `draw_plan`; this is the
+//! page's glue.
 
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -13,14 +15,15 @@ use shared::avatar::model::AvatarModel;
 use shared::avatar::retarget::performer_leg_m;
 use shared::avatar::texture::{MAX_TEXTURE_SIDE, Texture, TextureData};
 use shared::protocol::ClientStats;
-use shared::show::ShowState;
 use shared::{SlotFrame, StageFrame};
 use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen_futures::JsFuture;
 
-use crate::camera::StageCamera;
+use crate::draw_plan::{self, PageView};
 use crate::frame_times::FrameTimes;
+use crate::stage_look::{Look, LookFade, TargetLook};
+use shared::look::{MAIN_OUTPUT, validate_output_name};
 use crate::interpolate::{FrameHistory, Sample, Timing};
 use crate::operator::LinkStatus;
 use crate::scene;
@@ -29,7 +32,7 @@ use crate::stage_models::{SlotModel, StageModels};
 use super::gpu::{BACKEND_NAME, Renderer};
 use super::link::Link;
 use super::page;
-use crate::render::{AvatarDraw, MeshId, TextureId};
+use crate::render::{AvatarDraw, MeshId, StageView, TextureId};
 
 /// Starts the stage in the canvas with id `canvas_id`; labels go into the element `labels_id`.
 #[wasm_bindgen]
@@ -79,6 +82,17 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
             Timing::default()
         }),
     };
+    // ?output=side: one of the show's outputs (its camera, background, light, slots).
+    let output = match page::query_param("output") {
+        None => MAIN_OUTPUT.to_owned(),
+        Some(name) => match validate_output_name(&name) {
+            Ok(()) => name,
+            Err(why) => {
+                problems.push(format!("{why}: showing {MAIN_OUTPUT:?}"));
+                MAIN_OUTPUT.to_owned()
+            }
+        },
+    };
     let app = Rc::new(RefCell::new(StageApp {
         default_model,
         models: StageModels::default(),
@@ -90,14 +104,20 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
         problems: Vec::new(),
         timing,
         problems_box: problems_box.dyn_into::<web_sys::HtmlElement>()?,
-        show_avatars: view != "skeleton",
-        show_skeleton: view == "skeleton" || view == "both",
         renderer,
         canvas,
         labels,
+        labels_shown: std::cell::Cell::new(0),
         link: Link::new(role, name, None, None),
         history: FrameHistory::default(),
-        camera: StageCamera::default(),
+        output,
+        output_problem: None,
+        look_fade: LookFade::default(),
+        look: None,
+        view: PageView {
+            avatars: view != "skeleton",
+            skeleton: view == "skeleton" || view == "both",
+        },
         counters: Counters::default(),
         feet: Default::default(),
     }));
@@ -209,14 +229,21 @@ struct StageApp {
     page_problems: Vec<String>,
     timing: Timing,
     problems_box: web_sys::HtmlElement,
-    show_avatars: bool,
-    show_skeleton: bool,
     renderer: Renderer,
     canvas: web_sys::HtmlCanvasElement,
     labels: Vec<web_sys::HtmlElement>,
+    /// How many labels the last refresh showed.
+    labels_shown: std::cell::Cell<usize>,
     link: Link,
     history: FrameHistory,
-    camera: StageCamera,
+    /// The output this page shows (`?output=`, `main` without).
+    output: String,
+    /// Why it shows another, if it does.
+    output_problem: Option<String>,
+    look_fade: LookFade,
+    /// The look of the last refresh.
+    look: Option<Look>,
+    view: PageView,
     counters: Counters,
     feet: [SlotFeet; shared::SLOT_COUNT],
 }
@@ -256,6 +283,10 @@ struct Counters {
     latency_count: u32,
     /// The mean of the last report's refreshes.
     sensor_to_screen_ms: Option<f32>,
+    /// Whether the look is fading (a GO under way).
+    fading: bool,
+    /// The background drawn, linear RGB top and bottom.
+    background: [[f32; 3]; 2],
 }
 
 impl StageApp {
@@ -287,40 +318,63 @@ impl StageApp {
             self.canvas.set_height(height);
             self.renderer.resize(width, height);
         }
-        // Labels for every slot drawn in some way; cubes and lines for the skeleton slots.
-        let page_skeleton = self.show_skeleton;
-        let page_avatars = self.show_avatars;
-        let labelled = shown
+        // This output's look now (faded toward the show's over the last GO's time), and what
+        // each slot draws with it.
+        let (output, output_problem) = show.stage_outputs.for_page(&self.output);
+        self.output_problem = output_problem;
+        self.look_fade
+            .aim(TargetLook::of(&show, &output), show.cues.fade_s, now_ms);
+        let look = self
+            .look_fade
+            .at(now_ms)
+            .unwrap_or_else(|| Look::reached(&TargetLook::of(&show, &output)));
+        let plan = shown
             .as_ref()
-            .map(|f| only_slots(f, |s| slot_shown(&show, s, page_avatars, page_skeleton)));
-        let draw = labelled
+            .map(|f| draw_plan::plan(&show, &look, f, self.view))
+            .unwrap_or_default();
+        let planned = |keep: &dyn Fn(&draw_plan::SlotDraw) -> bool| {
+            shown.as_ref().map(|f| {
+                only_slots(f, |s| {
+                    plan.iter()
+                        .any(|d| d.index == usize::from(s.index) && keep(d))
+                })
+            })
+        };
+        // Labels where the plan asks, moved with their avatars; cubes and lines for skeletons.
+        let mut draw = planned(&|d| d.label)
             .as_ref()
             .map(scene::skeleton_scene)
             .unwrap_or_default();
-        let skeleton_frame = shown
-            .as_ref()
-            .map(|f| only_slots(f, |s| page_skeleton || slot_settings(&show, s).skeleton));
+        for label in &mut draw.labels {
+            let hips = shown
+                .as_ref()
+                .and_then(|f| f.slots.get(usize::from(label.slot_index)))
+                .and_then(|s| s.pose.as_ref())
+                .map(|p| p.hips_position_m);
+            let drawn = plan.iter().find(|d| d.index == usize::from(label.slot_index));
+            if let (Some(hips), Some(drawn)) = (hips, drawn) {
+                label.anchor_m = drawn.stage_from_performer(hips).transform_point3(label.anchor_m);
+            }
+        }
         let skeleton = scene::SceneDraw {
-            labels: draw.labels.clone(),
-            ..skeleton_frame
+            labels: Vec::new(),
+            ..planned(&|d| d.skeleton)
                 .as_ref()
                 .map(scene::skeleton_scene)
                 .unwrap_or_default()
         };
         let mut palettes: Vec<(MeshId, Vec<glam::Mat4>, [f32; 3], f32)> = Vec::new();
+        let mut shadows = Vec::new();
         let mut slots_drawn = 0;
         let mut drawn_slots = Vec::new();
-        for slot in shown.iter().flat_map(|f| &f.slots) {
-            if !page_avatars || !slot_settings(&show, slot).visible {
+        for drawn in plan.iter().filter(|d| d.avatar) {
+            let Some(slot) = shown.as_ref().and_then(|f| f.slots.get(drawn.index)) else {
                 continue;
-            }
+            };
             let (Some(pose), Some(joints)) = (slot.pose.as_ref(), slot.joints.as_ref()) else {
                 continue;
             };
-            if slot.visibility <= 0.0 {
-                continue;
-            }
-            let index = usize::from(slot.index);
+            let index = drawn.index;
             let (loaded, own_colors) = match self.models.slot(&show, index) {
                 SlotModel::Model(model) => (model, true),
                 SlotModel::Default | SlotModel::Fallback(_) => (&self.default_model, false),
@@ -343,6 +397,9 @@ impl StageApp {
                 sole_height_m(joints),
                 Some((&mut feet.lock, t_micros, planted)),
             );
+            // Then the slot's own look: scaled from the floor under the performer, moved.
+            let stage_from_performer = drawn.stage_from_performer(pose.hips_position_m);
+            shadows.extend(drawn.shadow(pose.hips_position_m, look.shadows));
             slots_drawn += 1;
             drawn_slots.push(index);
             for ((palette, mesh), gpu) in per_mesh
@@ -355,7 +412,8 @@ impl StageApp {
                 } else {
                     SLOT_COLORS[index % SLOT_COLORS.len()]
                 };
-                palettes.push((*gpu, palette, color, slot.visibility));
+                let palette = palette.iter().map(|m| stage_from_performer * *m).collect();
+                palettes.push((*gpu, palette, drawn.tinted(color), drawn.visibility));
             }
         }
         let avatars: Vec<AvatarDraw<'_>> = palettes
@@ -367,11 +425,19 @@ impl StageApp {
                 visibility: *visibility,
             })
             .collect();
-        let aspect = width as f32 / height.max(1) as f32;
-        if self
-            .renderer
-            .render(self.camera.clip_from_world(aspect), &skeleton, &avatars)
-        {
+        let viewport = look.framing.viewport(width, height);
+        let stage_view = StageView {
+            clip_from_world: look
+                .camera
+                .clip_from_world_mirrored(viewport[2] / viewport[3].max(1.0), look.mirror),
+            mirror: look.mirror,
+            viewport,
+            background: look.background,
+            lights: look.lights,
+            grid: look.grid,
+            shadows,
+        };
+        if self.renderer.render(&stage_view, &skeleton, &avatars) {
             self.counters.avatars_drawn = slots_drawn;
             self.counters.drawn_slots = drawn_slots;
             self.counters.avatar_meshes_drawn = avatars.len();
@@ -387,6 +453,9 @@ impl StageApp {
                 self.counters.latency_count += 1;
             }
         }
+        self.counters.fading = self.look_fade.fading(now_ms);
+        self.counters.background = look.background;
+        self.look = Some(look);
         self.place_labels(&draw);
         self.counters
             .frame_times
@@ -399,15 +468,25 @@ impl StageApp {
             self.canvas.client_width() as f32,
             self.canvas.client_height() as f32,
         );
+        let mut shown = 0;
         for (index, label) in self.labels.iter().enumerate() {
             let style = label.style();
-            let placed = draw
-                .labels
-                .iter()
-                .find(|l| usize::from(l.slot_index) == index)
-                .and_then(|l| Some((self.camera.project(l.anchor_m, css_size)?, l.opacity)));
+            let placed = self.look.as_ref().and_then(|look| {
+                let at = draw
+                    .labels
+                    .iter()
+                    .find(|l| usize::from(l.slot_index) == index)?;
+                // The picture's own rectangle in CSS pixels, mirrored as it is drawn.
+                let [x, y, w, h] = look
+                    .framing
+                    .viewport(css_size.x.max(1.0) as u32, css_size.y.max(1.0) as u32);
+                let inside = look.camera.project(at.anchor_m, Vec2::new(w, h))?;
+                let inside_x = if look.mirror { w - inside.x } else { inside.x };
+                Some((Vec2::new(x + inside_x, y + inside.y), at.opacity))
+            });
             match placed {
                 Some((at, opacity)) => {
+                    shown += 1;
                     style.set_property("display", "block").ok();
                     style
                         .set_property("transform", &format!("translate({}px, {}px)", at.x, at.y))
@@ -419,6 +498,7 @@ impl StageApp {
                 }
             }
         }
+        self.labels_shown.set(shown);
     }
 
     fn tick_counters(&mut self, now_ms: f64, draw: &scene::SceneDraw) {
@@ -532,6 +612,23 @@ impl StageApp {
                         JsValue::from_f64(f64::from(self.link.reconnects)),
                     ),
                     ("slotModels", JsValue::from_str(&slot_models)),
+                    ("output", JsValue::from_str(&self.output)),
+                    ("fading", JsValue::from_bool(c.fading)),
+                    (
+                        "background",
+                        JsValue::from_str(
+                            &c.background
+                                .iter()
+                                .flatten()
+                                .map(|v| format!("{v:.4}"))
+                                .collect::<Vec<_>>()
+                                .join(","),
+                        ),
+                    ),
+                    (
+                        "labelsShown",
+                        JsValue::from_f64(self.labels_shown.get() as f64),
+                    ),
                     ("timing", JsValue::from_str(self.timing.name())),
                     (
                         "sensorToScreenMs",
@@ -615,6 +712,7 @@ impl StageApp {
             }
         }
         let mut problems = self.page_problems.clone();
+        problems.extend(self.output_problem.clone());
         if let Some(show) = self.link.show.as_ref() {
             problems.extend(self.models.problems(show));
         }
@@ -646,17 +744,6 @@ impl StageApp {
             })
             .collect()
     }
-}
-
-/// The operator's settings for a frame's slot (defaults before the show arrives).
-fn slot_settings<'a>(show: &'a ShowState, slot: &SlotFrame) -> &'a shared::show::SlotSettings {
-    &show.slots[usize::from(slot.index) % shared::SLOT_COUNT]
-}
-
-/// Whether a slot is drawn in some way (its label then shows too).
-fn slot_shown(show: &ShowState, slot: &SlotFrame, avatars: bool, skeleton: bool) -> bool {
-    let settings = slot_settings(show, slot);
-    (avatars && settings.visible) || skeleton || settings.skeleton
 }
 
 /// A copy of `frame` with the slots `keep` rejects emptied.

@@ -2,13 +2,22 @@
 //! into a colour target the caller gives (the canvas's surface in the browser, an offscreen
 //! texture in tests). Only WebGL2's limits are assumed: uniforms, no storage buffers.
 
-use glam::{Mat4, Vec4};
+mod background;
+mod material;
+mod shadows;
+pub mod view;
+
+use glam::Mat4;
 use wgpu::util::DeviceExt as _;
 
 use shared::avatar::mesh::{MAX_JOINTS, SkinnedMesh, SkinnedVertex};
 use shared::avatar::texture::Texture;
 
 use crate::scene::{self, CubeInstance, LineVertex, SceneDraw};
+use background::BackgroundDraw;
+use material::Material;
+use shadows::ShadowDraw;
+pub use view::{ContactShadow, Globals, StageView};
 
 /// A skinned mesh uploaded to the GPU, by [`StageRenderer::upload_mesh`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,19 +60,11 @@ struct DrawUniforms {
     bind_group: wgpu::BindGroup,
 }
 
-const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
+pub(crate) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
 /// Six bodies of 25 joints.
 const MAX_CUBES: usize = 6 * 25;
 /// Six bodies of 24 bones, two vertices each.
 const MAX_LINE_VERTICES: usize = 6 * 24 * 2;
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Globals {
-    clip_from_world: [[f32; 4]; 4],
-    light_dir: [f32; 4],
-    params: [f32; 4],
-}
 
 /// Everything needed to draw the stage on one device.
 pub struct StageRenderer {
@@ -74,14 +75,18 @@ pub struct StageRenderer {
     encode_srgb: bool,
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
-    cube_pipeline: wgpu::RenderPipeline,
+    /// Culled pipelines come in pairs: the plain one and the mirrored one (whose triangles
+    /// wind the other way on screen).
+    cube_pipelines: [wgpu::RenderPipeline; 2],
     line_pipeline: wgpu::RenderPipeline,
+    background: BackgroundDraw,
+    shadows: ShadowDraw,
     cube_vertices: wgpu::Buffer,
     cube_instances: wgpu::Buffer,
     line_vertices: wgpu::Buffer,
     grid: wgpu::Buffer,
     grid_vertex_count: u32,
-    skinned_pipeline: wgpu::RenderPipeline,
+    skinned_pipelines: [wgpu::RenderPipeline; 2],
     /// For double-sided materials (hair, cloth): nothing culled.
     skinned_two_sided_pipeline: wgpu::RenderPipeline,
     avatar_layout: wgpu::BindGroupLayout,
@@ -110,8 +115,8 @@ impl StageRenderer {
             label: Some("skeleton.wgsl"),
             source: wgpu::ShaderSource::Wgsl(
                 concat!(
-                    include_str!("shaders/common.wgsl"),
-                    include_str!("shaders/skeleton.wgsl")
+                    include_str!("../shaders/common.wgsl"),
+                    include_str!("../shaders/skeleton.wgsl")
                 )
                 .into(),
             ),
@@ -168,20 +173,27 @@ impl StageRenderer {
                 },
             ],
         })];
-        let cube_pipeline = create_pipeline(
-            &device,
-            format,
-            &PipelineSpec {
-                label: "cubes",
-                layout: &pipeline_layout,
-                module: &shader,
-                vertex_entry: "vs_cube",
-                fragment_entry: "fs_main",
-                buffers: &cube_layouts,
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                cull: true,
-            },
-        );
+        let cube_spec = PipelineSpec {
+            label: "cubes",
+            layout: &pipeline_layout,
+            module: &shader,
+            vertex_entry: "vs_cube",
+            fragment_entry: "fs_main",
+            buffers: &cube_layouts,
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            cull: true,
+            mirrored: false,
+        };
+        let cube_pipelines = [false, true].map(|mirrored| {
+            create_pipeline(
+                &device,
+                format,
+                &PipelineSpec {
+                    mirrored,
+                    ..cube_spec
+                },
+            )
+        });
         let line_pipeline = create_pipeline(
             &device,
             format,
@@ -194,6 +206,7 @@ impl StageRenderer {
                 buffers: &line_layouts,
                 topology: wgpu::PrimitiveTopology::LineList,
                 cull: false,
+                mirrored: false,
             },
         );
 
@@ -201,8 +214,8 @@ impl StageRenderer {
             label: Some("skinned.wgsl"),
             source: wgpu::ShaderSource::Wgsl(
                 concat!(
-                    include_str!("shaders/common.wgsl"),
-                    include_str!("shaders/skinned.wgsl")
+                    include_str!("../shaders/common.wgsl"),
+                    include_str!("../shaders/skinned.wgsl")
                 )
                 .into(),
             ),
@@ -251,8 +264,18 @@ impl StageRenderer {
             buffers: &skinned_buffers,
             topology: wgpu::PrimitiveTopology::TriangleList,
             cull: true,
+            mirrored: false,
         };
-        let skinned_pipeline = create_pipeline(&device, format, &skinned_spec);
+        let skinned_pipelines = [false, true].map(|mirrored| {
+            create_pipeline(
+                &device,
+                format,
+                &PipelineSpec {
+                    mirrored,
+                    ..skinned_spec
+                },
+            )
+        });
         let skinned_two_sided_pipeline = create_pipeline(
             &device,
             format,
@@ -296,6 +319,9 @@ impl StageRenderer {
             usage: wgpu::BufferUsages::VERTEX,
         });
 
+        let background = BackgroundDraw::new(&device, format, &layout);
+        let shadows = ShadowDraw::new(&device, format, &layout);
+
         Self {
             device,
             queue,
@@ -304,14 +330,16 @@ impl StageRenderer {
             encode_srgb,
             globals,
             bind_group,
-            cube_pipeline,
+            cube_pipelines,
             line_pipeline,
+            background,
+            shadows,
             cube_vertices,
             cube_instances,
             line_vertices,
             grid,
             grid_vertex_count: grid_lines.len() as u32,
-            skinned_pipeline,
+            skinned_pipelines,
             skinned_two_sided_pipeline,
             avatar_layout,
             texture_layout,
@@ -562,25 +590,17 @@ impl StageRenderer {
         Ok(pixels)
     }
 
-    /// Draws one frame into `target` (of [`StageRenderer::size`]): the floor, the avatars and,
-    /// if wanted, the skeleton view; submits the work.
+    /// Draws one frame into `target` (of [`StageRenderer::size`]) as `view` asks: the
+    /// background, the floor grid, the shadows, the avatars and, if wanted, the skeleton view;
+    /// submits the work.
     pub fn draw(
         &mut self,
         target: &wgpu::TextureView,
-        clip_from_world: Mat4,
+        view: &StageView,
         draw: &SceneDraw,
         avatars: &[AvatarDraw<'_>],
     ) {
-        let globals = Globals {
-            clip_from_world: clip_from_world.to_cols_array_2d(),
-            light_dir: Vec4::new(0.4, 0.9, 0.6, 0.0).to_array(),
-            params: [
-                if self.encode_srgb { 1.0 } else { 0.0 },
-                scene::BACKGROUND[0] as f32,
-                scene::BACKGROUND[1] as f32,
-                scene::BACKGROUND[2] as f32,
-            ],
-        };
+        let globals = Globals::new(view, self.encode_srgb);
         self.draw_uniforms(avatars.len());
         for (avatar, slot) in avatars.iter().zip(&self.draw_uniforms) {
             let count = avatar.palette.len().min(MAX_JOINTS);
@@ -590,20 +610,18 @@ impl StageRenderer {
                 .collect();
             self.queue
                 .write_buffer(&slot.palette, 0, bytemuck::cast_slice(&matrices));
-            let [r, g, b] = avatar.color;
             let cutoff = self
                 .meshes
                 .get(avatar.mesh.0)
                 .and_then(Option::as_ref)
                 .map_or(0.0, |m| m.alpha_cutoff);
-            self.queue.write_buffer(
-                &slot.material,
-                0,
-                bytemuck::cast_slice(&[r, g, b, avatar.visibility, cutoff, 0.0, 0.0, 0.0]),
-            );
+            let material = Material::new(avatar.color, avatar.visibility, cutoff);
+            self.queue
+                .write_buffer(&slot.material, 0, bytemuck::bytes_of(&material));
         }
         self.queue
             .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        let shadow_count = self.shadows.write(&self.queue, &view.shadows);
         let cubes = &draw.cubes[..draw.cubes.len().min(MAX_CUBES)];
         let lines = &draw.lines[..draw.lines.len().min(MAX_LINE_VERTICES)];
         if !cubes.is_empty() {
@@ -614,6 +632,13 @@ impl StageRenderer {
             self.queue
                 .write_buffer(&self.line_vertices, 0, bytemuck::cast_slice(lines));
         }
+        let mirrored = usize::from(view.mirror);
+        let (width, height) = (self.size.0 as f32, self.size.1 as f32);
+        let [x, y, w, h] = view.viewport;
+        // Inside the target, at least a pixel (wgpu refuses anything else).
+        let x = x.clamp(0.0, width - 1.0);
+        let y = y.clamp(0.0, height - 1.0);
+        let (w, h) = (w.clamp(1.0, width - x), h.clamp(1.0, height - y));
 
         let mut encoder = self
             .device
@@ -621,18 +646,6 @@ impl StageRenderer {
                 label: Some("stage"),
             });
         {
-            // The clear colour is written as it is: on a non-sRGB target, encode it as the
-            // shaders encode their output, so both backends show the same black.
-            let encode = |c: f64| {
-                if !self.encode_srgb {
-                    c
-                } else if c <= 0.003_130_8 {
-                    c * 12.92
-                } else {
-                    1.055 * c.powf(1.0 / 2.4) - 0.055
-                }
-            };
-            let [r, g, b] = scene::BACKGROUND.map(encode);
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("stage"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -640,7 +653,8 @@ impl StageRenderer {
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a: 1.0 }),
+                        // Black outside the picture (letterbox and safe area).
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
                         store: wgpu::StoreOp::Store,
                     },
                 })],
@@ -656,11 +670,17 @@ impl StageRenderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
+            pass.set_viewport(x, y, w, h, 0.0, 1.0);
             pass.set_bind_group(0, &self.bind_group, &[]);
-            pass.set_pipeline(&self.line_pipeline);
-            pass.set_vertex_buffer(0, self.grid.slice(..));
-            pass.draw(0..self.grid_vertex_count, 0..1);
+            self.background.draw(&mut pass);
+            if view.grid {
+                pass.set_pipeline(&self.line_pipeline);
+                pass.set_vertex_buffer(0, self.grid.slice(..));
+                pass.draw(0..self.grid_vertex_count, 0..1);
+            }
+            self.shadows.draw(&mut pass, shadow_count);
             if !lines.is_empty() {
+                pass.set_pipeline(&self.line_pipeline);
                 pass.set_vertex_buffer(0, self.line_vertices.slice(..));
                 pass.draw(0..lines.len() as u32, 0..1);
             }
@@ -672,7 +692,7 @@ impl StageRenderer {
                     pass.set_pipeline(if mesh.double_sided {
                         &self.skinned_two_sided_pipeline
                     } else {
-                        &self.skinned_pipeline
+                        &self.skinned_pipelines[mirrored]
                     });
                     pass.set_bind_group(2, &mesh.texture_bind_group, &[]);
                     pass.set_vertex_buffer(0, mesh.vertices.slice(..));
@@ -683,7 +703,7 @@ impl StageRenderer {
                 pass.set_bind_group(0, &self.bind_group, &[]);
             }
             if !cubes.is_empty() {
-                pass.set_pipeline(&self.cube_pipeline);
+                pass.set_pipeline(&self.cube_pipelines[mirrored]);
                 pass.set_vertex_buffer(0, self.cube_vertices.slice(..));
                 pass.set_vertex_buffer(1, self.cube_instances.slice(..));
                 pass.draw(0..36, 0..cubes.len() as u32);
@@ -718,6 +738,8 @@ struct PipelineSpec<'a> {
     topology: wgpu::PrimitiveTopology,
     /// Cull back faces (triangles only).
     cull: bool,
+    /// For a mirrored camera: front faces wind clockwise on screen.
+    mirrored: bool,
 }
 
 /// One render pipeline: depth tested and written, back faces culled if asked.
@@ -737,6 +759,11 @@ fn create_pipeline(
         },
         primitive: wgpu::PrimitiveState {
             topology: spec.topology,
+            front_face: if spec.mirrored {
+                wgpu::FrontFace::Cw
+            } else {
+                wgpu::FrontFace::Ccw
+            },
             cull_mode: spec.cull.then_some(wgpu::Face::Back),
             ..Default::default()
         },
