@@ -651,6 +651,10 @@ impl Session {
                             stats.sensor_to_screen_ms = stats
                                 .sensor_to_screen_ms
                                 .filter(|ms| ms.is_finite() && (-1000.0..=60_000.0).contains(ms));
+                            // So is an output name no page could have been given.
+                            stats.output = stats.output.filter(|name| {
+                                shared::look::validate_output_name(name).is_ok()
+                            });
                             state.clients.update(id, Some(stats), link.skipped.load(Ordering::Relaxed));
                         }
                         // Bounded: about five answers a second; more pings are dropped.

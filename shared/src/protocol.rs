@@ -95,6 +95,8 @@ pub struct ClientStats {
     pub sensor_to_screen_ms: Option<f32>,
     /// How a stage times what it draws.
     pub timing: Option<StageTiming>,
+    /// The stage output a stage page shows (`?output=`), for the dashboard's list of outputs.
+    pub output: Option<String>,
 }
 
 /// How a stage turns 30 Hz frames into what each refresh of the display shows.
@@ -725,6 +727,7 @@ mod tests {
             problems: vec!["Slot 2: robot.glb cannot be shown".to_owned()],
             sensor_to_screen_ms: Some(41.5),
             timing: Some(StageTiming::Predict),
+            output: Some("side".to_owned()),
         }));
         msgs.push(ClientMsg::Stats(ClientStats::default()));
         msgs.push(ClientMsg::Ping {

@@ -171,6 +171,29 @@ async fn cues_from_an_allowed_sender_run_the_show_and_others_are_ignored() -> an
         SourceChoice::Demo { seed: 1 }
     );
 
+    // The cue list, as QLab runs it: by number, by name, GO on, back.
+    let now = api_state(addr).await?;
+    let mut forest = now.cue_of_now("Forest", 2.0);
+    forest.slots[0].model = Some("actor.glb".to_owned());
+    for (id, number, cue) in [(5, 1, now.cue_of_now("Open", 0.0)), (6, 2, forest)] {
+        let store = ShowCommand::StoreCue {
+            number,
+            cue: Box::new(cue),
+        };
+        assert_eq!(command(&mut operator, id, store).await?, Ok(()));
+    }
+    sender.ok("/kehastus/cue/go", json!([2]))?;
+    let state = api_state(addr).await?;
+    assert_eq!(state.cues.current, Some(1));
+    assert_eq!(state.slots[0].model.as_deref(), Some("actor.glb"));
+    assert_eq!(state.cues.fade_s, 2.0);
+    sender.ok("/kehastus/cue/previous", json!([]))?;
+    assert_eq!(api_state(addr).await?.slots[0].model, None);
+    sender.ok("/kehastus/go", json!([]))?;
+    assert_eq!(api_state(addr).await?.cues.current, Some(1));
+    sender.ok("/kehastus/go", json!(["Open"]))?;
+    assert_eq!(api_state(addr).await?.cues.current, Some(0));
+
     // Bad cues: the dashboard's sentence, nothing changed.
     let before = api_state(addr).await?;
     let dashboard = command(
@@ -210,6 +233,12 @@ async fn cues_from_an_allowed_sender_run_the_show_and_others_are_ignored() -> an
             "there is no take",
         ),
         ("/kehastus/slot/1/visible", json!(["maybe"]), "takes 1 or 0"),
+        (
+            "/kehastus/cue/go",
+            json!([7]),
+            "there is no cue 7: cues are 1 to 2",
+        ),
+        ("/kehastus/go", json!(["Sea"]), "no cue named \"Sea\""),
         ("/cue/1/start", json!([]), "not a Kehastus cue"),
     ] {
         let reply = sender.cue(address, args)?;

@@ -229,7 +229,41 @@ async fn a_restarted_bridge_brings_the_show_back() -> anyhow::Result<()> {
     for (id, c) in commands.into_iter().enumerate() {
         assert_eq!(command(&mut ws, id as u32, c).await?, Ok(()));
     }
+    // The stagecraft too: a second output, a slot's look, two cues, the second run.
+    let side = shared::look::StageOutput {
+        framing: shared::look::FramingPreset::Flat.framing(),
+        grid: true,
+        ..shared::look::StageOutput::named("side")
+    };
+    let look = shared::look::SlotLook {
+        scale: 0.6,
+        tint: [255, 180, 120],
+        label: true,
+        ..shared::look::SlotLook::default()
+    };
+    let stagecraft = [
+        Command::SetStageOutput(Box::new(side)),
+        Command::SetSlotLook { slot: 2, look },
+    ];
+    for (id, c) in stagecraft.into_iter().enumerate() {
+        assert_eq!(command(&mut ws, 10 + id as u32, c).await?, Ok(()));
+    }
+    let now = api_state(addr).await?;
+    for (number, name) in [(1, "Open"), (2, "Forest")] {
+        let store = Command::StoreCue {
+            number,
+            cue: Box::new(now.cue_of_now(name, 2.0)),
+        };
+        assert_eq!(
+            command(&mut ws, 20 + u32::from(number), store).await?,
+            Ok(())
+        );
+    }
+    let go = Command::Go(shared::cue::CueTarget::Name("Forest".to_owned()));
+    assert_eq!(command(&mut ws, 30, go).await?, Ok(()));
     let before = api_state(addr).await?;
+    assert_eq!(before.cues.cues.len(), 2);
+    assert_eq!(before.stage_outputs.all().len(), 2);
     drop(ws);
     bridge.shutdown().await?;
 
@@ -239,6 +273,8 @@ async fn a_restarted_bridge_brings_the_show_back() -> anyhow::Result<()> {
     assert_eq!(after.slots, before.slots);
     assert_eq!(after.filter, before.filter);
     assert_eq!(after.models, before.models);
+    assert_eq!(after.stage_outputs, before.stage_outputs);
+    assert_eq!(after.cues, before.cues);
     bridge.shutdown().await
 }
 

@@ -86,6 +86,15 @@ fn busy_view() -> OperatorView {
             .collect(),
         ..ShowState::default()
     };
+    // A show under way: two outputs, three cues (one with a long name), the second on stage.
+    let mut show = show;
+    let side = shared::look::StageOutput::named("rear-projector-left");
+    show.stage_outputs.set(side).ok();
+    for name in ["Open", "Forest at night", "The storm comes in from the sea"] {
+        let cue = show.cue_of_now(name, 3.0);
+        show.cues.cues.push(cue);
+    }
+    show.cues.current = Some(1);
     let client = |id: u64, role: ClientRole, name: &str| ClientSummary {
         id,
         role,
@@ -101,6 +110,7 @@ fn busy_view() -> OperatorView {
             problems: vec!["Slot 3: broken.glb cannot be shown: not a glTF file".to_owned()],
             sensor_to_screen_ms: Some(48.0),
             timing: Some(shared::protocol::StageTiming::Predict),
+            output: Some("rear-projector-left".to_owned()),
         }),
         frames_skipped: 3,
     };

@@ -68,14 +68,16 @@ pub const BUNDLES: [Bundle; 5] = [
         brotli_budget: None,
         raw_budget: None,
     },
-    // The dashboard, on a tablet over the theatre's Wi-Fi.
+    // The dashboard, on a tablet over the theatre's Wi-Fi. 1.0 MB until the cue list and the
+    // look panels (13 kB with brotli); egui's own text stack (skrifa, harfrust, vello_cpu) is
+    // most of it and not ours to cut.
     Bundle {
         name: "operator",
         features: "operator",
         simd: true,
         optimize: true,
         gzip_budget: 1_400_000,
-        brotli_budget: Some(1_000_000),
+        brotli_budget: Some(1_050_000),
         raw_budget: None,
     },
     // The dashboard for a browser without wasm SIMD (an iPad that stopped at iOS 15): not

@@ -137,6 +137,7 @@ fn client_msgs() -> Vec<ClientMsg> {
         problems: vec!["Slot 2: robot.glb cannot be shown".to_owned()],
         sensor_to_screen_ms: Some(41.5),
         timing: Some(shared::protocol::StageTiming::Delay),
+        output: Some("main".to_owned()),
     }));
     // A camera's picture: a body of 33 landmarks, and nobody.
     let landmarks = (0..shared::camera::BLAZEPOSE_LANDMARKS)

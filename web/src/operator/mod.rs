@@ -4,7 +4,9 @@
 //! Tablet first: big text and touch targets, and a layout that works at 1024×768 in portrait
 //! and landscape. Without the operator token every control is shown but disabled.
 
+mod cues;
 pub mod fonts;
+mod looks;
 mod outputs;
 mod settings;
 mod slots;
@@ -17,6 +19,8 @@ use shared::protocol::{Access, BridgeStatus};
 use shared::show::{Command, ShowState};
 use shared::{SLOT_COUNT, StageFrame};
 
+pub use self::cues::cues_ui;
+pub use self::looks::looks_ui;
 pub use self::settings::{calibration_ui, filters_ui};
 pub use self::slots::{slot_card_ui, slots_ui, state_name};
 pub use self::stage_map::stage_map_ui;
@@ -121,6 +125,10 @@ pub enum Panel {
     /// The six slot cards.
     #[default]
     Slots,
+    /// The cue list: GO, back, storing looks.
+    Cues,
+    /// The outputs' framing, background, light; each slot's look.
+    Looks,
     /// The top-down map.
     StageMap,
     /// Filter and tracking settings.
@@ -135,8 +143,10 @@ pub enum Panel {
 
 impl Panel {
     /// Every panel, in tab order.
-    pub const ALL: [Self; 6] = [
+    pub const ALL: [Self; 8] = [
         Self::Slots,
+        Self::Cues,
+        Self::Looks,
         Self::StageMap,
         Self::Filters,
         Self::Calibration,
@@ -148,6 +158,8 @@ impl Panel {
     pub fn label(self) -> &'static str {
         match self {
             Self::Slots => "Slots",
+            Self::Cues => "Cues",
+            Self::Looks => "Look",
             Self::StageMap => "Stage map",
             Self::Filters => "Filters",
             Self::Calibration => "Calibration",
@@ -178,6 +190,8 @@ pub fn operator_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) ->
     ui.separator();
     match panel {
         Panel::Slots => slots_ui(ui, view, &mut actions),
+        Panel::Cues => cues_ui(ui, view, &mut actions),
+        Panel::Looks => looks_ui(ui, view, &mut actions),
         Panel::StageMap => stage_map_ui(ui, view),
         Panel::Filters => filters_ui(ui, view, &mut actions),
         Panel::Calibration => calibration_ui(ui, view, &mut actions),
@@ -412,6 +426,8 @@ mod tests {
         for size in [egui::vec2(1024.0, 768.0), egui::vec2(768.0, 1024.0)] {
             let mut h = harness(live_view(), Panel::Slots, size);
             for (tab, expected) in [
+                ("Cues", "No cues yet"),
+                ("Look", "Each slot's look"),
                 ("Stage map", "sensor"),
                 ("Filters", "Position filter"),
                 ("Calibration", "Sensor height"),

@@ -1,9 +1,11 @@
-//! The top-down stage map: the sensor, its field of view (70°, 0.5–4.5 m) and each performer as
-//! a dot with its slot number, ringed when they are about to leave the tracked area.
+//! The top-down stage map: the sensor, its field of view (70°, 0.5–4.5 m), each output camera's
+//! view across the floor, and each performer as a dot with its slot number, ringed when they are
+//! about to leave the tracked area.
 
 use egui::{Color32, Pos2, RichText, Stroke, Vec2};
 use glam::Vec2 as V2;
 use shared::avatar::mannequin::SLOT_COLORS;
+use shared::look::{Framing, Projection};
 use shared::show::CalibrationSettings;
 use shared::{JointId, SlotState};
 
@@ -43,6 +45,37 @@ pub fn near_an_edge(calibration: &CalibrationSettings, point: V2) -> bool {
     range < RANGE_M.0 + EDGE_WARNING_M
         || range > RANGE_M.1 - EDGE_WARNING_M
         || to_side_m < EDGE_WARNING_M
+}
+
+/// The aspect a frustum is drawn for when the output's picture fills whatever it is shown on.
+const ASSUMED_ASPECT: f32 = 16.0 / 9.0;
+
+/// An output camera's view on the floor, seen from above: where the eye is and its picture's
+/// left and right edges as lines `(from, to)` in stage space (x, z), `length_m` long.
+pub fn frustum_on_floor(framing: &Framing, length_m: f32) -> [(V2, V2); 2] {
+    let eye = V2::new(framing.eye_m[0], framing.eye_m[2]);
+    let target = V2::new(framing.target_m[0], framing.target_m[2]);
+    let ahead = (target - eye).try_normalize().unwrap_or(V2::new(0.0, -1.0));
+    let side = V2::new(-ahead.y, ahead.x);
+    let aspect = framing.aspect.unwrap_or(ASSUMED_ASPECT);
+    // A mirrored picture shows the same part of the stage.
+    match framing.projection {
+        Projection::Perspective { fov_y_deg } => {
+            let half = ((fov_y_deg.to_radians() / 2.0).tan() * aspect).atan();
+            let (s, c) = half.sin_cos();
+            [
+                (eye, eye + (ahead * c + side * s) * length_m),
+                (eye, eye + (ahead * c - side * s) * length_m),
+            ]
+        }
+        Projection::Orthographic { height_m } => {
+            let half_width = height_m * aspect / 2.0;
+            [1.0, -1.0].map(|sign| {
+                let from = eye + side * half_width * sign;
+                (from, from + ahead * length_m)
+            })
+        }
+    }
 }
 
 /// The map and a line per performer below it.
@@ -100,6 +133,27 @@ pub fn stage_map_ui(ui: &mut egui::Ui, view: &OperatorView) {
             .map(|i| to_screen(sensor + dir(i as f32 / steps as f32) * RANGE_M.0)),
     );
     painter.add(egui::Shape::closed_line(outline, edge));
+    // Each output's camera: its picture's edges across the floor, named where it looks.
+    let clipped = painter.with_clip_rect(rect);
+    let outputs = view
+        .show
+        .as_ref()
+        .map(|s| s.stage_outputs.all().to_vec())
+        .unwrap_or_default();
+    for output in &outputs {
+        let stroke = Stroke::new(2.0, Color32::from_rgb(230, 180, 60));
+        for (from, to) in frustum_on_floor(&output.framing, 14.0) {
+            clipped.line_segment([to_screen(from), to_screen(to)], stroke);
+        }
+        let target = V2::new(output.framing.target_m[0], output.framing.target_m[2]);
+        clipped.text(
+            to_screen(target),
+            egui::Align2::CENTER_BOTTOM,
+            format!("{} camera", output.name),
+            egui::FontId::proportional(15.0),
+            Color32::from_rgb(230, 180, 60),
+        );
+    }
     painter.circle_filled(to_screen(sensor), 9.0, Color32::WHITE);
     painter.text(
         to_screen(sensor) + Vec2::new(0.0, 16.0),
@@ -222,5 +276,20 @@ mod tests {
             h.query_by_label_contains("about to leave the tracked area")
                 .is_some()
         );
+    }
+
+    #[test]
+    fn an_output_camera_s_view_opens_toward_its_target() {
+        let front = shared::look::FramingPreset::Front.framing();
+        let [left, right] = frustum_on_floor(&front, 10.0);
+        // From the eye (z 3.2) upstage, spreading to both sides symmetrically.
+        assert_eq!(left.0, V2::new(0.0, 3.2));
+        assert!(left.1.y < -4.0 && right.1.y < -4.0);
+        assert!((left.1.x + right.1.x).abs() < 1e-4 && left.1.x.abs() > 3.0);
+        // A flat view's edges are parallel, its picture's width apart.
+        let flat = shared::look::FramingPreset::Flat.framing();
+        let [a, b] = frustum_on_floor(&flat, 10.0);
+        assert!(((a.0 - b.0).length() - 2.6 * 16.0 / 9.0).abs() < 1e-4);
+        assert!(((a.1 - a.0) - (b.1 - b.0)).length() < 1e-4);
     }
 }

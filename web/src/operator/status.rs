@@ -16,7 +16,15 @@ pub fn clients_ui(ui: &mut egui::Ui, view: &OperatorView) {
         return;
     };
     let rows: Vec<ClientRow> = status.clients.iter().map(ClientRow::new).collect();
-    if ui.available_width() >= 760.0 {
+    // The table needs 760 points with the plainest roles; a stage's output name widens its
+    // role column by about 10 points a letter.
+    let longest_role = rows
+        .iter()
+        .map(|r| r.role.chars().count())
+        .max()
+        .unwrap_or(0);
+    let table_width = 760.0 + 10.0 * longest_role.saturating_sub("dashboard".len()) as f32;
+    if ui.available_width() >= table_width {
         clients_table_ui(ui, &rows);
     } else {
         for row in &rows {
@@ -46,7 +54,8 @@ pub fn clients_ui(ui: &mut egui::Ui, view: &OperatorView) {
 /// One client's figures as the panel prints them.
 struct ClientRow {
     name: String,
-    role: &'static str,
+    /// Its role, and the output a stage shows.
+    role: String,
     access: &'static str,
     drawn: String,
     received: String,
@@ -63,12 +72,18 @@ impl ClientRow {
         };
         Self {
             name: client.name.clone(),
-            role: match client.role {
-                Role::Stage => "stage",
-                Role::Operator => "dashboard",
-                Role::Preview => "preview",
-                Role::Camera => "camera",
-                Role::Other => "other",
+            role: {
+                let role = match client.role {
+                    Role::Stage => "stage",
+                    Role::Operator => "dashboard",
+                    Role::Preview => "preview",
+                    Role::Camera => "camera",
+                    Role::Other => "other",
+                };
+                match stats.and_then(|s| s.output.as_deref()) {
+                    Some(output) => format!("{role} {output}"),
+                    None => role.to_owned(),
+                }
             },
             access: match client.access {
                 Access::Control => "control",
@@ -115,7 +130,7 @@ fn clients_table_ui(ui: &mut egui::Ui, rows: &[ClientRow]) {
             for row in rows {
                 for cell in [
                     row.name.as_str(),
-                    row.role,
+                    row.role.as_str(),
                     row.access,
                     &row.drawn,
                     &row.received,
@@ -226,6 +241,7 @@ mod tests {
                     problems: vec!["Slot 2: bad.glb cannot be shown".to_owned()],
                     sensor_to_screen_ms: Some(52.0),
                     timing: Some(shared::protocol::StageTiming::Predict),
+                    output: None,
                 }),
                 frames_skipped: 3,
             }],

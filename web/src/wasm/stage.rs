@@ -22,12 +22,12 @@ use wasm_bindgen_futures::JsFuture;
 
 use crate::draw_plan::{self, PageView};
 use crate::frame_times::FrameTimes;
-use crate::stage_look::{Look, LookFade, TargetLook};
-use shared::look::{MAIN_OUTPUT, validate_output_name};
 use crate::interpolate::{FrameHistory, Sample, Timing};
 use crate::operator::LinkStatus;
 use crate::scene;
+use crate::stage_look::{Look, LookFade, TargetLook};
 use crate::stage_models::{SlotModel, StageModels};
+use shared::look::{MAIN_OUTPUT, validate_output_name};
 
 use super::gpu::{BACKEND_NAME, Renderer};
 use super::link::Link;
@@ -340,20 +340,29 @@ impl StageApp {
                 })
             })
         };
-        // Labels where the plan asks, moved with their avatars; cubes and lines for skeletons.
-        let mut draw = planned(&|d| d.label)
+        // Every drawn slot's joints (counted for the page's figures), labels where the plan
+        // asks, moved with their avatars; cubes and lines drawn for skeletons only.
+        let mut draw = planned(&|_| true)
             .as_ref()
             .map(scene::skeleton_scene)
             .unwrap_or_default();
+        draw.labels.retain(|label| {
+            plan.iter()
+                .any(|d| d.index == usize::from(label.slot_index) && d.label)
+        });
         for label in &mut draw.labels {
             let hips = shown
                 .as_ref()
                 .and_then(|f| f.slots.get(usize::from(label.slot_index)))
                 .and_then(|s| s.pose.as_ref())
                 .map(|p| p.hips_position_m);
-            let drawn = plan.iter().find(|d| d.index == usize::from(label.slot_index));
+            let drawn = plan
+                .iter()
+                .find(|d| d.index == usize::from(label.slot_index));
             if let (Some(hips), Some(drawn)) = (hips, drawn) {
-                label.anchor_m = drawn.stage_from_performer(hips).transform_point3(label.anchor_m);
+                label.anchor_m = drawn
+                    .stage_from_performer(hips)
+                    .transform_point3(label.anchor_m);
             }
         }
         let skeleton = scene::SceneDraw {
@@ -531,6 +540,7 @@ impl StageApp {
                 problems: self.problems.clone(),
                 sensor_to_screen_ms: c.sensor_to_screen_ms,
                 timing: Some(self.timing),
+                output: Some(self.output.clone()),
             };
             self.link.send_stats(stats);
         }

@@ -1,0 +1,281 @@
+//! The cue list, where the show is run: GO (the next cue), back, every cue with its own GO, and
+//! storing the look on stage as a new cue or over the chosen one.
+
+use egui::{Color32, RichText, TextEdit};
+use shared::cue::{CueTarget, MAX_CUE_NAME_LEN, validate_cue_name};
+use shared::show::{Command, ShowState};
+
+use super::{Action, OperatorView, TRACKING_GREEN};
+
+/// The fades a stored cue can have, seconds.
+const FADES_S: [f32; 5] = [0.0, 1.0, 3.0, 5.0, 10.0];
+
+/// What the panel remembers between refreshes: the cue chosen for replace and delete, the name
+/// and fade for the next store.
+#[derive(Clone, Debug, PartialEq)]
+struct Draft {
+    chosen: Option<usize>,
+    name: String,
+    fade_s: f32,
+}
+
+impl Default for Draft {
+    fn default() -> Self {
+        Self {
+            chosen: None,
+            name: String::new(),
+            fade_s: 3.0,
+        }
+    }
+}
+
+/// The cue list panel.
+pub fn cues_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let show = view.show.clone().unwrap_or_default();
+    let id = ui.make_persistent_id("cue draft");
+    let mut draft: Draft = ui.data_mut(|d| d.get_temp(id)).unwrap_or_default();
+    let cues = &show.cues;
+    draft.chosen = draft.chosen.filter(|&i| i < cues.cues.len());
+    ui.add_enabled_ui(view.can_control(), |ui| {
+        go_ui(ui, &show, actions);
+        ui.separator();
+        if cues.cues.is_empty() {
+            ui.label("No cues yet: set the stage up, then store it below as cue 1.");
+        }
+        for (index, cue) in cues.cues.iter().enumerate() {
+            ui.horizontal_wrapped(|ui| {
+                let running = cues.current == u16::try_from(index).ok();
+                let text = format!("{}  {}  ({} s)", index + 1, cue.name, cue.fade_s);
+                let text = if running {
+                    RichText::new(format!("{text}  ON STAGE"))
+                        .color(TRACKING_GREEN)
+                        .strong()
+                } else {
+                    RichText::new(text)
+                };
+                if ui
+                    .selectable_label(draft.chosen == Some(index), text)
+                    .clicked()
+                {
+                    draft.chosen = Some(index);
+                }
+                if ui.button(format!("GO {}", index + 1)).clicked() {
+                    actions.push(go(CueTarget::Number(cue_number(index))));
+                }
+            });
+        }
+        ui.separator();
+        store_ui(ui, &show, &mut draft, actions);
+    });
+    ui.data_mut(|d| d.insert_temp(id, draft));
+}
+
+/// The big GO and the back button.
+fn go_ui(ui: &mut egui::Ui, show: &ShowState, actions: &mut Vec<Action>) {
+    let cues = &show.cues;
+    let now = cues
+        .current
+        .and_then(|i| cues.cues.get(usize::from(i)).map(|cue| (i, cue)))
+        .map_or_else(
+            || "Nothing run yet".to_owned(),
+            |(i, cue)| format!("On stage: {} {}", i + 1, cue.name),
+        );
+    ui.label(RichText::new(now).size(20.0).strong());
+    ui.horizontal_wrapped(|ui| {
+        let next = cues.find(&CueTarget::Next).ok();
+        let label = match next {
+            Some(i) => format!("GO: {} {}", i + 1, cues.cues[i].name),
+            None if cues.cues.is_empty() => "GO".to_owned(),
+            None => "GO: end of the list".to_owned(),
+        };
+        let go_button = egui::Button::new(RichText::new(label).size(26.0).strong())
+            .fill(Color32::from_rgb(30, 110, 50))
+            .min_size(egui::vec2(220.0, 64.0));
+        if ui.add_enabled(next.is_some(), go_button).clicked() {
+            actions.push(go(CueTarget::Next));
+        }
+        let back = cues.find(&CueTarget::Previous).is_ok();
+        if ui
+            .add_enabled(
+                back,
+                egui::Button::new("Back").min_size(egui::vec2(100.0, 64.0)),
+            )
+            .clicked()
+        {
+            actions.push(go(CueTarget::Previous));
+        }
+    });
+}
+
+/// Name, fade, and store as new / replace / delete.
+fn store_ui(ui: &mut egui::Ui, show: &ShowState, draft: &mut Draft, actions: &mut Vec<Action>) {
+    let count = show.cues.cues.len();
+    ui.label(RichText::new("Store the look on stage").size(20.0).strong());
+    let default_name = format!("Cue {}", count + 1);
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Name");
+        ui.add(
+            TextEdit::singleline(&mut draft.name)
+                .hint_text(&default_name)
+                .char_limit(MAX_CUE_NAME_LEN)
+                .min_size(egui::vec2(240.0, 44.0))
+                .font(egui::TextStyle::Body),
+        );
+    });
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Fade");
+        for fade_s in FADES_S {
+            ui.selectable_value(&mut draft.fade_s, fade_s, format!("{fade_s} s"));
+        }
+    });
+    let name = if draft.name.trim().is_empty() {
+        default_name
+    } else {
+        draft.name.trim().to_owned()
+    };
+    let name_ok = validate_cue_name(&name);
+    if let Err(why) = &name_ok {
+        ui.label(RichText::new(why).color(Color32::YELLOW));
+    }
+    ui.horizontal_wrapped(|ui| {
+        let store = |number: usize| {
+            Action::Command(Command::StoreCue {
+                number: cue_number(number - 1),
+                cue: Box::new(show.cue_of_now(&name, draft.fade_s)),
+            })
+        };
+        if ui
+            .add_enabled(
+                name_ok.is_ok(),
+                egui::Button::new(format!("Store as cue {}", count + 1)),
+            )
+            .clicked()
+        {
+            actions.push(store(count + 1));
+            draft.name.clear();
+        }
+        if let Some(chosen) = draft.chosen {
+            if ui
+                .add_enabled(
+                    name_ok.is_ok(),
+                    egui::Button::new(format!("Replace cue {}", chosen + 1)),
+                )
+                .clicked()
+            {
+                actions.push(store(chosen + 1));
+                draft.name.clear();
+            }
+            if ui.button(format!("Delete cue {}", chosen + 1)).clicked() {
+                actions.push(Action::Command(Command::DeleteCue {
+                    number: cue_number(chosen),
+                }));
+                draft.chosen = None;
+            }
+        }
+    });
+}
+
+fn go(target: CueTarget) -> Action {
+    Action::Command(Command::Go(target))
+}
+
+/// The number of the cue at `index` (cues count from 1).
+fn cue_number(index: usize) -> u16 {
+    u16::try_from(index + 1).unwrap_or(u16::MAX)
+}
+
+#[cfg(test)]
+mod tests {
+    use egui_kittest::kittest::Queryable as _;
+
+    use super::super::Panel;
+    use super::super::test_support::{harness, live_view};
+    use super::*;
+
+    fn view_with_cues(names: &[&str], current: Option<u16>) -> OperatorView {
+        let mut view = live_view();
+        if let Some(show) = view.show.as_mut() {
+            for name in names {
+                let cue = show.cue_of_now(name, 2.0);
+                show.cues.cues.push(cue);
+            }
+            show.cues.current = current;
+        }
+        view
+    }
+
+    #[test]
+    fn go_runs_the_next_cue_and_back_the_one_before() {
+        let view = view_with_cues(&["Open", "Forest", "Storm"], Some(1));
+        let mut h = harness(view, Panel::Cues, egui::vec2(1024.0, 768.0));
+        assert!(h.query_by_label_contains("On stage: 2 Forest").is_some());
+        h.get_by_label("GO: 3 Storm").click();
+        h.run();
+        h.get_by_label("Back").click();
+        h.run();
+        h.get_by_label("GO 1").click();
+        h.run();
+        assert_eq!(
+            h.state().actions,
+            [
+                go(CueTarget::Next),
+                go(CueTarget::Previous),
+                go(CueTarget::Number(1))
+            ]
+        );
+        // At the first cue there is no going back.
+        let view = view_with_cues(&["Open", "Forest"], Some(0));
+        let mut h = harness(view, Panel::Cues, egui::vec2(1024.0, 768.0));
+        h.get_by_label("Back").click();
+        h.run();
+        assert!(h.state().actions.is_empty());
+    }
+
+    #[test]
+    fn the_look_on_stage_is_stored_as_a_new_cue_or_over_the_chosen_one() {
+        let view = view_with_cues(&["Open"], None);
+        let show = view.show.clone().unwrap_or_default();
+        let mut h = harness(view, Panel::Cues, egui::vec2(1024.0, 768.0));
+        // Nothing has run: GO runs cue 1, and there is no going back.
+        assert!(h.query_by_label_contains("GO: 1 Open").is_some());
+        h.get_by_label("Store as cue 2").click();
+        h.run();
+        h.get_by_label_contains("1  Open").click();
+        h.run();
+        h.get_by_label("5 s").click();
+        h.run();
+        h.get_by_label("Replace cue 1").click();
+        h.run();
+        h.get_by_label("Delete cue 1").click();
+        h.run();
+        let actions = &h.state().actions;
+        assert_eq!(actions.len(), 3, "{actions:?}");
+        assert_eq!(
+            actions[0],
+            Action::Command(Command::StoreCue {
+                number: 2,
+                cue: Box::new(show.cue_of_now("Cue 2", 3.0)),
+            })
+        );
+        assert_eq!(
+            actions[1],
+            Action::Command(Command::StoreCue {
+                number: 1,
+                cue: Box::new(show.cue_of_now("Cue 2", 5.0)),
+            })
+        );
+        assert_eq!(
+            actions[2],
+            Action::Command(Command::DeleteCue { number: 1 })
+        );
+    }
+
+    #[test]
+    fn without_cues_go_does_nothing_and_says_how_to_start() {
+        let mut h = harness(live_view(), Panel::Cues, egui::vec2(768.0, 1024.0));
+        assert!(h.query_by_label_contains("No cues yet").is_some());
+        h.get_by_label("GO").click();
+        h.run();
+        assert!(h.state().actions.is_empty());
+    }
+}

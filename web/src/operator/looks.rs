@@ -1,0 +1,381 @@
+//! The stage's look: each output's framing (presets, mirror), background, light, grid, shadows
+//! and slots, adding and removing outputs; and each slot's scale, tint and label. Every change is
+//! a command the bridge checks; a cue stores what this panel set up.
+
+use egui::{Color32, RichText, TextEdit};
+use shared::Role;
+use shared::SLOT_COUNT;
+use shared::look::{
+    Background, FramingPreset, Light, Lights, MAIN_OUTPUT, SCALE_RANGE, SlotLook, Srgb,
+    StageOutput, validate_output_name,
+};
+use shared::show::{Command, ShowState};
+
+use super::{Action, OperatorView};
+
+/// Backgrounds a button each: (name, top, bottom).
+const BACKGROUNDS: [(&str, Srgb, Srgb); 5] = [
+    ("Black", [0, 0, 0], [0, 0, 0]),
+    ("Night", [13, 16, 29], [13, 16, 29]),
+    ("Dusk", [30, 40, 90], [200, 120, 80]),
+    ("Day", [120, 170, 230], [230, 228, 215]),
+    ("White", [255, 255, 255], [255, 255, 255]),
+];
+
+/// Tints a button each.
+const TINTS: [(&str, Srgb); 6] = [
+    ("None", [255, 255, 255]),
+    ("Warm", [255, 205, 150]),
+    ("Cool", [160, 200, 255]),
+    ("Red", [255, 90, 90]),
+    ("Green", [110, 255, 130]),
+    ("Shade", [90, 90, 110]),
+];
+
+/// Light setups a button each.
+fn light_presets() -> [(&'static str, Lights); 3] {
+    let stage = Lights::default();
+    [
+        ("Stage", stage),
+        (
+            "Soft",
+            Lights {
+                key: Light {
+                    intensity: 0.45,
+                    ..stage.key
+                },
+                fill: Light {
+                    intensity: 0.3,
+                    ..stage.fill
+                },
+                ambient: 0.45,
+            },
+        ),
+        (
+            "Dramatic",
+            Lights {
+                key: Light {
+                    azimuth_deg: 80.0,
+                    elevation_deg: 30.0,
+                    intensity: 1.1,
+                },
+                fill: Light {
+                    intensity: 0.0,
+                    ..stage.fill
+                },
+                ambient: 0.08,
+            },
+        ),
+    ]
+}
+
+/// What the panel remembers: the output being edited and a new output's name.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Editing {
+    output: String,
+    new_name: String,
+}
+
+/// The look panel.
+pub fn looks_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let show = view.show.clone().unwrap_or_default();
+    let id = ui.make_persistent_id("look editing");
+    let mut editing: Editing = ui.data_mut(|d| d.get_temp(id)).unwrap_or_default();
+    if show.stage_outputs.get(&editing.output).is_none() {
+        editing.output = MAIN_OUTPUT.to_owned();
+    }
+    ui.add_enabled_ui(view.can_control(), |ui| {
+        outputs_ui(ui, view, &show, &mut editing, actions);
+        ui.separator();
+        slot_looks_ui(ui, &show, actions);
+    });
+    ui.data_mut(|d| d.insert_temp(id, editing));
+}
+
+fn outputs_ui(
+    ui: &mut egui::Ui,
+    view: &OperatorView,
+    show: &ShowState,
+    editing: &mut Editing,
+    actions: &mut Vec<Action>,
+) {
+    ui.label(RichText::new("Outputs").size(20.0).strong());
+    ui.horizontal_wrapped(|ui| {
+        for output in show.stage_outputs.all() {
+            let text = format!("{} ({})", output.name, output_health(view, &output.name));
+            if ui
+                .selectable_label(editing.output == output.name, text)
+                .clicked()
+            {
+                editing.output.clone_from(&output.name);
+            }
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        let label = ui.label("New output");
+        ui.add(
+            TextEdit::singleline(&mut editing.new_name)
+                .hint_text("e.g. side")
+                .min_size(egui::vec2(240.0, 44.0))
+                .font(egui::TextStyle::Body),
+        )
+        .labelled_by(label.id);
+        let name = editing.new_name.trim().to_owned();
+        let valid = validate_output_name(&name);
+        if ui
+            .add_enabled(valid.is_ok(), egui::Button::new("Add output"))
+            .clicked()
+        {
+            actions.push(set_output(StageOutput::named(&name)));
+            editing.output = name.clone();
+            editing.new_name.clear();
+        }
+        if let (false, Err(why)) = (name.is_empty(), valid) {
+            ui.label(RichText::new(why).color(Color32::YELLOW));
+        }
+    });
+    let Some(current) = show.stage_outputs.get(&editing.output) else {
+        return;
+    };
+    ui.label(format!(
+        "A projector shows it at /?output={} (main: the plain address).",
+        current.name
+    ));
+    let mut output = current.clone();
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Framing");
+        for preset in FramingPreset::ALL {
+            let framing = preset.framing();
+            let chosen = output.framing.eye_m == framing.eye_m
+                && output.framing.target_m == framing.target_m
+                && output.framing.projection == framing.projection;
+            if ui.selectable_label(chosen, preset.label()).clicked() {
+                output.framing = shared::look::Framing {
+                    mirror: output.framing.mirror,
+                    aspect: output.framing.aspect,
+                    safe_area: output.framing.safe_area,
+                    ..framing
+                };
+            }
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        ui.toggle_value(&mut output.framing.mirror, "Mirror (rear projection)");
+        ui.toggle_value(&mut output.grid, "Floor grid");
+        ui.toggle_value(&mut output.shadows, "Shadows");
+    });
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Picture");
+        for (label, aspect) in [
+            ("Fill", None),
+            ("16:9", Some(16.0 / 9.0)),
+            ("4:3", Some(4.0 / 3.0)),
+        ] {
+            ui.selectable_value(&mut output.framing.aspect, aspect, label);
+        }
+        for (label, safe) in [("Edge to edge", 1.0), ("Safe 90 %", 0.9)] {
+            ui.selectable_value(&mut output.framing.safe_area, safe, label);
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Background");
+        for (label, top, bottom) in BACKGROUNDS {
+            let background = Background { top, bottom };
+            ui.selectable_value(&mut output.background, background, label);
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Light");
+        for (label, lights) in light_presets() {
+            ui.selectable_value(&mut output.lights, lights, label);
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Slots shown");
+        for (slot, shown) in output.slots.iter_mut().enumerate() {
+            ui.toggle_value(shown, format!("{}", slot + 1));
+        }
+    });
+    if output != *current {
+        actions.push(set_output(output));
+    }
+    if current.name != MAIN_OUTPUT
+        && ui
+            .button(format!("Remove output {}", current.name))
+            .clicked()
+    {
+        actions.push(Action::Command(Command::RemoveStageOutput {
+            name: current.name.clone(),
+        }));
+    }
+}
+
+fn slot_looks_ui(ui: &mut egui::Ui, show: &ShowState, actions: &mut Vec<Action>) {
+    ui.label(RichText::new("Each slot's look").size(20.0).strong());
+    for slot in 0..SLOT_COUNT {
+        let current = show.slots[slot].look;
+        let mut look = current;
+        ui.horizontal_wrapped(|ui| {
+            ui.label(RichText::new(format!("Slot {}", slot + 1)).strong());
+            ui.label(format!("size {:.1}×", look.scale));
+            let step = |scale: f32, by: f32| ((scale + by) * 10.0).round() / 10.0;
+            if ui.button(format!("Smaller {}", slot + 1)).clicked() {
+                look.scale = step(look.scale, -0.1).max(SCALE_RANGE.0);
+            }
+            if ui.button(format!("Larger {}", slot + 1)).clicked() {
+                look.scale = step(look.scale, 0.1).min(SCALE_RANGE.1);
+            }
+            ui.selectable_value(&mut look.scale, 0.6, "Child");
+            ui.selectable_value(&mut look.scale, 1.0, "Adult");
+        });
+        ui.horizontal_wrapped(|ui| {
+            ui.label("Tint");
+            for (label, tint) in TINTS {
+                ui.selectable_value(&mut look.tint, tint, label);
+            }
+            ui.toggle_value(&mut look.label, "Number over head");
+            if look != SlotLook::default() && ui.button("Reset").clicked() {
+                look = SlotLook::default();
+            }
+        });
+        if look != current {
+            actions.push(Action::Command(Command::SetSlotLook {
+                slot: u8::try_from(slot).unwrap_or(u8::MAX),
+                look,
+            }));
+        }
+    }
+}
+
+/// How an output is doing: how many stage pages show it and the slowest one's frames drawn a
+/// second ("no stage", "2 stages, 58/s").
+fn output_health(view: &OperatorView, name: &str) -> String {
+    let rates: Vec<f32> = view
+        .status
+        .iter()
+        .flat_map(|s| &s.clients)
+        .filter(|c| c.role == Role::Stage)
+        .filter_map(|c| c.stats.as_ref())
+        .filter(|s| s.output.as_deref().unwrap_or(MAIN_OUTPUT) == name)
+        .map(|s| s.frames_drawn_per_s)
+        .collect();
+    match rates.iter().copied().reduce(f32::min) {
+        None => "no stage".to_owned(),
+        Some(slowest) if rates.len() == 1 => format!("1 stage, {slowest:.0}/s"),
+        Some(slowest) => format!("{} stages, slowest {slowest:.0}/s", rates.len()),
+    }
+}
+
+fn set_output(output: StageOutput) -> Action {
+    Action::Command(Command::SetStageOutput(Box::new(output)))
+}
+
+#[cfg(test)]
+mod tests {
+    use egui_kittest::kittest::Queryable as _;
+
+    use super::super::Panel;
+    use super::super::test_support::{harness, live_view};
+    use super::*;
+
+    #[test]
+    fn a_framing_preset_and_a_mirror_change_the_chosen_output() {
+        let mut h = harness(live_view(), Panel::Looks, egui::vec2(1024.0, 768.0));
+        h.get_by_label("Flat").click();
+        h.run();
+        let Some(Action::Command(Command::SetStageOutput(output))) =
+            h.state().actions.first().cloned()
+        else {
+            panic!("no output set: {:?}", h.state().actions);
+        };
+        assert_eq!(output.name, MAIN_OUTPUT);
+        assert_eq!(output.framing, FramingPreset::Flat.framing());
+        assert_eq!(output.validate(), Ok(()));
+    }
+
+    #[test]
+    fn an_output_is_added_by_name_and_a_bad_name_is_explained() {
+        let mut h = harness(live_view(), Panel::Looks, egui::vec2(1024.0, 768.0));
+        h.get_by_label("New output").focus();
+        h.run();
+        h.get_by_label("New output").type_text("Side Screen");
+        h.run();
+        assert!(h.query_by_label_contains("lower-case letters").is_some());
+        h.get_by_label("Add output").click();
+        h.run();
+        assert!(h.state().actions.is_empty(), "{:?}", h.state().actions);
+    }
+
+    #[test]
+    fn each_output_says_how_many_stages_show_it() {
+        use shared::protocol::{Access, ClientStats, ClientSummary};
+        let stage = |id: u64, output: Option<&str>, rate: f32| ClientSummary {
+            id,
+            role: Role::Stage,
+            name: format!("projector {id}"),
+            access: Access::Watch,
+            connected_s: 5.0,
+            stats: Some(ClientStats {
+                frames_drawn_per_s: rate,
+                output: output.map(str::to_owned),
+                ..ClientStats::default()
+            }),
+            frames_skipped: 0,
+        };
+        let mut view = live_view();
+        if let Some(show) = view.show.as_mut() {
+            assert_eq!(show.stage_outputs.set(StageOutput::named("side")), Ok(()));
+            assert_eq!(show.stage_outputs.set(StageOutput::named("back")), Ok(()));
+        }
+        let mut status = super::super::test_support::quiet_status();
+        status.clients = vec![
+            stage(1, None, 60.0),
+            stage(2, Some("side"), 58.0),
+            stage(3, Some("side"), 31.0),
+        ];
+        view.status = Some(status);
+        let h = harness(view, Panel::Looks, egui::vec2(1024.0, 768.0));
+        assert!(h.query_by_label("main (1 stage, 60/s)").is_some());
+        assert!(h.query_by_label("side (2 stages, slowest 31/s)").is_some());
+        assert!(h.query_by_label("back (no stage)").is_some());
+    }
+
+    #[test]
+    fn a_good_name_adds_an_output_which_is_then_edited() {
+        let mut h = harness(live_view(), Panel::Looks, egui::vec2(1024.0, 768.0));
+        h.get_by_label("New output").focus();
+        h.run();
+        h.get_by_label("New output").type_text("side");
+        h.run();
+        h.get_by_label("Add output").click();
+        h.run();
+        assert_eq!(h.state().actions, [set_output(StageOutput::named("side"))]);
+    }
+
+    #[test]
+    fn a_slot_grows_shrinks_is_tinted_and_labelled() {
+        // Tall enough for every slot's row (the page scrolls).
+        let mut h = harness(live_view(), Panel::Looks, egui::vec2(1024.0, 2000.0));
+        h.get_by_label("Larger 2").click();
+        h.run();
+        if let Some(toggle) = h.get_all_by_label("Number over head").next() {
+            toggle.click();
+        }
+        h.run();
+        let looks: Vec<(u8, SlotLook)> = h
+            .state()
+            .actions
+            .iter()
+            .filter_map(|a| match a {
+                Action::Command(Command::SetSlotLook { slot, look }) => Some((*slot, *look)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(looks.len(), 2, "{looks:?}");
+        assert_eq!(looks[0].0, 1);
+        assert!((looks[0].1.scale - 1.1).abs() < 1e-6);
+        assert_eq!(looks[1].0, 0);
+        assert!(looks[1].1.label);
+        assert!(looks.iter().all(|(_, look)| look.validate().is_ok()));
+    }
+}
