@@ -211,10 +211,6 @@ pub async fn render(
     // shadows, each slot's look.
     let (output, _) = show.stage_outputs.for_page(shared::look::MAIN_OUTPUT);
     let look = Look::reached(&TargetLook::of(show, &output));
-    let viewport = look.framing.viewport(size.0, size.1);
-    let clip_from_world = look
-        .camera
-        .clip_from_world_mirrored(viewport[2] / viewport[3].max(1.0), look.mirror);
 
     std::fs::create_dir_all(out_dir).map_err(|err| write_error(out_dir, err.to_string()))?;
     let mut written = Vec::with_capacity(count);
@@ -267,15 +263,7 @@ pub async fn render(
                 visibility: *visibility,
             })
             .collect();
-        let stage_view = StageView {
-            clip_from_world,
-            mirror: look.mirror,
-            viewport,
-            background: look.background,
-            lights: look.lights,
-            grid: look.grid,
-            shadows,
-        };
+        let stage_view = StageView::from_look(&look, size, shadows);
         renderer.draw(&view, &stage_view, &SceneDraw::default(), &avatars);
         let pixels = renderer
             .read_pixels(&target)

@@ -1,6 +1,7 @@
-//! Frame time of the stage page in headless Chromium with six avatars, against a baseline from
-//! the same run: the same six performers in the skeleton view (same page, link, interpolation
-//! and labels; no skinning, no avatar draws). Also prints the bundles' sizes and budgets.
+//! Frame time of the stage page in headless Chromium with six avatars, plain and dressed (a
+//! gradient, a fill light and contact shadows), against a baseline from the same run: the same
+//! six performers in the skeleton view (same page, link, interpolation and labels; no skinning,
+//! no avatar draws). Also prints the bundles' sizes and budgets.
 //!
 //! Frame time is the page's own work per animation frame (poll, interpolate, pose six rigs,
 //! encode and submit), from `window.kehastusStage.frameMsP50/P95`; SwiftShader then renders on
@@ -12,6 +13,8 @@ use std::time::Duration;
 use integration_tests::chromium::{Chromium, find_chromium};
 use integration_tests::repo_root;
 use serde_json::Value;
+use shared::look::{Background, Light, Lights, StageOutput};
+use shared::show::Command;
 
 struct Sample {
     label: &'static str,
@@ -70,31 +73,76 @@ async fn main() -> anyhow::Result<()> {
     // Six performers all the time: a take of the demo's crowd, replayed in a loop.
     let bridge = integration_tests::spawn_crowd_bridge().await?;
     let base = format!("http://{}", bridge.local_addr());
+    let (mut operator, _, _) = integration_tests::connect_with_token(
+        bridge.local_addr(),
+        shared::Role::Operator,
+        Some(bridge.token()),
+    )
+    .await?;
+    // The main output plain (no shadows, the plain background: the stage before stagecraft)
+    // or dressed (a gradient, key and fill light, contact shadows).
+    let plain = StageOutput {
+        shadows: false,
+        ..StageOutput::named("main")
+    };
+    let dressed = StageOutput {
+        background: Background {
+            top: [30, 40, 90],
+            bottom: [200, 120, 80],
+        },
+        lights: Lights {
+            fill: Light {
+                intensity: 0.35,
+                ..Lights::default().fill
+            },
+            ..Lights::default()
+        },
+        shadows: true,
+        ..StageOutput::named("main")
+    };
     let mut chromium = Chromium::launch(&binary).await?;
     let six = "window.kehastusStage && kehastusStage.occupiedSlots >= 6";
+    let avatars = format!("{six} && kehastusStage.avatars >= 6");
     let mut samples = Vec::new();
-    for (label, query, ready) in [
+    let mut id = 0;
+    for (label, query, ready, output) in [
         (
             "six skeletons, WebGPU (baseline)",
             "?view=skeleton",
             six.to_owned(),
+            &plain,
         ),
+        ("six avatars, WebGPU", "", avatars.clone(), &plain),
         (
-            "six avatars, WebGPU",
+            "six avatars, shadows, gradient, WebGPU",
             "",
-            format!("{six} && kehastusStage.avatars >= 6"),
+            avatars.clone(),
+            &dressed,
         ),
         (
             "six skeletons, WebGL2 (baseline)",
             "?view=skeleton&backend=webgl2",
             six.to_owned(),
+            &plain,
         ),
         (
             "six avatars, WebGL2",
             "?backend=webgl2",
-            format!("{six} && kehastusStage.avatars >= 6"),
+            avatars.clone(),
+            &plain,
+        ),
+        (
+            "six avatars, shadows, gradient, WebGL2",
+            "?backend=webgl2",
+            avatars.clone(),
+            &dressed,
         ),
     ] {
+        id += 1;
+        let set = Command::SetStageOutput(Box::new(output.clone()));
+        integration_tests::command(&mut operator, id, set)
+            .await?
+            .map_err(|e| anyhow::anyhow!(e))?;
         samples.push(measure(&mut chromium, &base, label, query, &ready).await?);
     }
     chromium.close().await;
@@ -107,7 +155,7 @@ async fn main() -> anyhow::Result<()> {
         "{:<36} {:>8} {:>8} {:>9} {:>8} {:>9}",
         "page", "p50 ms", "p95 ms", "drawn/s", "avatars", "p50 ratio"
     );
-    for pair in samples.chunks(2) {
+    for pair in samples.chunks(3) {
         let baseline = pair[0].p50_ms;
         for s in pair {
             println!(

@@ -132,24 +132,13 @@ async fn go_on_the_tablet_runs_a_cue_on_one_output_and_not_the_other() -> anyhow
     );
 
     // GO on the tablet, where the native layout of the Cues tab puts it.
-    let mut operator = Chromium::launch(&binary).await?;
-    operator
-        .call(
-            "Emulation.setDeviceMetricsOverride",
-            json!({"width": TABLET.x, "height": TABLET.y, "deviceScaleFactor": 1, "mobile": false}),
-        )
-        .await?;
-    operator
-        .navigate(&format!("{base}/operator?token={token}"))
-        .await?;
-    operator
-        .wait_for(
-            "window.kehastusOperator && kehastusOperator.access === 'control' \
-             && kehastusOperator.showRevision >= 0 && kehastusOperator.status === 'connected' \
-             && kehastusOperator.framesSinceConnect > 0",
-            Duration::from_secs(60),
-        )
-        .await?;
+    let mut operator = dashboard_page::open_on_tablet(
+        &binary,
+        &format!("{base}/operator?token={token}"),
+        TABLET,
+        "kehastusOperator.showRevision >= 0 && kehastusOperator.status === 'connected'",
+    )
+    .await?;
     dashboard_page::repainted(&mut operator).await?;
     let mut layout = dashboard_page::layout(addr, TABLET, None).await?;
     let cues_tab = layout.get_by_label("Cues").rect();

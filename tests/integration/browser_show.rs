@@ -66,24 +66,13 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
     let before = decode(&stage.screenshot().await?)?;
     assert!(pixels_of(&before, PINK) < 50, "pink before any change");
 
-    let mut operator = Chromium::launch(&binary).await?;
-    operator
-        .call(
-            "Emulation.setDeviceMetricsOverride",
-            json!({"width": TABLET.x, "height": TABLET.y, "deviceScaleFactor": 1, "mobile": false}),
-        )
-        .await?;
-    operator
-        .navigate(&format!("{base}/operator?token={token}"))
-        .await?;
-    operator
-        .wait_for(
-            "window.kehastusOperator && kehastusOperator.access === 'control' \
-             && kehastusOperator.showRevision >= 0 && kehastusOperator.status === 'connected' \
-             && kehastusOperator.framesSinceConnect > 0",
-            Duration::from_secs(60),
-        )
-        .await?;
+    let mut operator = dashboard_page::open_on_tablet(
+        &binary,
+        &format!("{base}/operator?token={token}"),
+        TABLET,
+        "kehastusOperator.showRevision >= 0 && kehastusOperator.status === 'connected'",
+    )
+    .await?;
     // Laid out with the show and a frame: what the native layout below assumes.
     dashboard_page::repainted(&mut operator).await?;
 

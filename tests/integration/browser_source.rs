@@ -10,7 +10,6 @@ use integration_tests::chromium::Chromium;
 use integration_tests::{
     api_state, connect_with_token, next_msg, spawn_bridge_with, temp_dir, test_output_dir,
 };
-use serde_json::json;
 use shared::source::SourceChoice;
 use shared::{Role, ServerMsg};
 
@@ -44,23 +43,13 @@ async fn the_tablet_switches_the_stage_to_a_take() -> anyhow::Result<()> {
         )
         .await?;
 
-    let mut operator = Chromium::launch(&binary).await?;
-    operator
-        .call(
-            "Emulation.setDeviceMetricsOverride",
-            json!({"width": TABLET.x, "height": TABLET.y, "deviceScaleFactor": 1, "mobile": false}),
-        )
-        .await?;
-    operator
-        .navigate(&format!("{base}/operator?token={token}"))
-        .await?;
-    operator
-        .wait_for(
-            "window.kehastusOperator && kehastusOperator.access === 'control' \
-             && kehastusOperator.framesSinceConnect > 0 && kehastusOperator.statusReceived",
-            Duration::from_secs(60),
-        )
-        .await?;
+    let mut operator = dashboard_page::open_on_tablet(
+        &binary,
+        &format!("{base}/operator?token={token}"),
+        TABLET,
+        "kehastusOperator.statusReceived",
+    )
+    .await?;
 
     // Where the tab and the button are: the same dashboard, with the bridge's own status.
     let (mut ws, _, _) = connect_with_token(addr, Role::Operator, Some(&token)).await?;

@@ -12,6 +12,34 @@ use serde_json::json;
 use shared::protocol::{Access, BridgeStatus};
 use web::operator::{LinkStatus, OperatorView, Panel, dashboard_ui};
 
+/// The dashboard at `url` (with the operator token in it) in a new headless Chromium of
+/// `tablet`'s size at pixel ratio 1, once it has control and a frame and `ready` (a further
+/// page condition) holds.
+pub(crate) async fn open_on_tablet(
+    binary: &std::path::Path,
+    url: &str,
+    tablet: egui::Vec2,
+    ready: &str,
+) -> anyhow::Result<Chromium> {
+    let mut operator = Chromium::launch(binary).await?;
+    operator
+        .call(
+            "Emulation.setDeviceMetricsOverride",
+            json!({"width": tablet.x, "height": tablet.y, "deviceScaleFactor": 1, "mobile": false}),
+        )
+        .await?;
+    operator.navigate(url).await?;
+    let condition = format!(
+        "window.kehastusOperator && kehastusOperator.access === 'control' \
+         && kehastusOperator.framesSinceConnect > 0 && {ready}"
+    );
+    operator
+        .wait_for(&condition, Duration::from_secs(60))
+        .await
+        .map_err(|err| anyhow::anyhow!("{err:#}\ndashboard console:\n{}", operator.console()))?;
+    Ok(operator)
+}
+
 /// The dashboard laid out as a connected page with the operator token shows it: the bridge's
 /// own show, and `status` if the page has it.
 pub(crate) async fn layout(

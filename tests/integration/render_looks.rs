@@ -47,19 +47,9 @@ fn render_show(
     let model = AvatarModel::load(&mannequin_glb([0.5; 3]), &|_| None)?;
     let (main, _) = show.stage_outputs.for_page("main");
     let look = Look::reached(&TargetLook::of(show, &main));
-    let viewport = look.framing.viewport(SIZE.0, SIZE.1);
     let drawn = SlotDraw::avatar(0, look.slots[0], 1.0);
-    let stage_view = StageView {
-        clip_from_world: look
-            .camera
-            .clip_from_world_mirrored(viewport[2] / viewport[3], look.mirror),
-        mirror: look.mirror,
-        viewport,
-        background: look.background,
-        lights: look.lights,
-        grid: look.grid,
-        shadows: drawn.shadow(HIPS_M, look.shadows).into_iter().collect(),
-    };
+    let shadows = drawn.shadow(HIPS_M, look.shadows).into_iter().collect();
+    let stage_view = StageView::from_look(&look, SIZE, shadows);
     let stage_from_performer: Mat4 = drawn.stage_from_performer(HIPS_M);
     render_look(device, queue, &model, false, &pose(), &stage_view, &|_| {
         (stage_from_performer, drawn.tinted(SLOT_COLORS[0]))
@@ -98,6 +88,9 @@ async fn a_lit_gradient_with_a_contact_shadow_renders_as_the_reference() -> anyh
         return Ok(());
     };
     let mut lit = output(FramingPreset::Front);
+    // From higher up, so that the floor (and the shadow on it) is seen.
+    lit.framing.eye_m = [0.6, 2.6, 1.0];
+    lit.framing.target_m = [0.0, 0.6, -2.0];
     lit.background = Background {
         top: [40, 70, 140],
         bottom: [200, 170, 120],
@@ -124,8 +117,8 @@ async fn a_lit_gradient_with_a_contact_shadow_renders_as_the_reference() -> anyh
         top[2] > top[0] + 40 && bottom[0] > bottom[2] + 30,
         "{top:?} {bottom:?}"
     );
-    // The shadow: around the feet (seen at a low angle, a thin ellipse) the background is
-    // darker than at the picture's edge on the same row.
+    // The shadow: around the feet the background is darker than at the picture's edge on the
+    // same row.
     let (count, [left, _, right, feet_y]) = red_figure(&image);
     assert!(count > 300, "only {count} avatar pixels");
     let luma = |p: [u8; 4]| i32::from(p[0]) + i32::from(p[1]) + i32::from(p[2]);
@@ -134,7 +127,7 @@ async fn a_lit_gradient_with_a_contact_shadow_renders_as_the_reference() -> anyh
         r > 60 && r > g + 30 && r > b + 30
     };
     let mut shaded = 0;
-    for y in feet_y.saturating_sub(4)..=feet_y {
+    for y in feet_y.saturating_sub(6)..=(feet_y + 6).min(SIZE.1 - 1) {
         let edge = luma(image.get_pixel(1, y).0);
         for x in left.saturating_sub(8)..(right + 8).min(SIZE.0) {
             let p = image.get_pixel(x, y).0;
@@ -143,7 +136,8 @@ async fn a_lit_gradient_with_a_contact_shadow_renders_as_the_reference() -> anyh
             }
         }
     }
-    assert!(shaded >= 15, "only {shaded} shaded pixels around the feet");
+    assert!(shaded >= 40, "only {shaded} shaded pixels around the feet");
+    println!("contact shadow: {shaded} darkened background pixels around the feet");
     matches_reference(&image, "look-lit-shadowed.png", &adapter)
 }
 
@@ -164,6 +158,11 @@ async fn a_flat_and_a_mirrored_camera_render_as_their_references() -> anyhow::Re
     assert!(
         (near_bottom - near_top).abs_diff(far_bottom - far_top) <= 1,
         "a flat view changed size with distance: {near_top}..{near_bottom} against {far_top}..{far_bottom}"
+    );
+    println!(
+        "flat camera: the figure {} px tall from 4 m, {} px from 12 m",
+        near_bottom - near_top,
+        far_bottom - far_top
     );
     matches_reference(&near, "look-flat.png", &adapter)?;
 
@@ -190,6 +189,9 @@ async fn a_flat_and_a_mirrored_camera_render_as_their_references() -> anyhow::Re
     assert!(
         differing * 100 <= (SIZE.0 * SIZE.1) as usize && changed > 300,
         "mirrored against the plain picture flipped: {differing} pixels differ; against it unflipped {changed}"
+    );
+    println!(
+        "mirrored camera: {differing} pixels differ from the plain picture flipped, {changed} from it unflipped"
     );
     matches_reference(&mirrored, "look-mirrored.png", &adapter)
 }
@@ -218,6 +220,9 @@ async fn a_scaled_and_tinted_avatar_renders_as_the_reference() -> anyhow::Result
     assert!(
         plain_bottom.abs_diff(small_bottom) <= 4,
         "{plain_bottom} against {small_bottom}"
+    );
+    println!(
+        "scale 0.6: {ratio:.2} of the plain height, feet {plain_bottom} → {small_bottom} px, {small_count} pixels against {plain_count}"
     );
     matches_reference(&small, "look-scaled-tinted.png", &adapter)
 }

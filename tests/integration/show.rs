@@ -118,6 +118,61 @@ async fn two_dashboards_agree_and_a_viewer_changes_nothing() -> anyhow::Result<(
     filter.one_euro.beta_hz_per_m_s = f32::NAN;
     let reply = command(&mut a, 5, Command::SetFilter(filter)).await?;
     assert!(reply.is_err(), "NaN accepted");
+    // The stagecraft's commands too: a NaN camera, no field of view, a giant or a vanished
+    // avatar, a cue naming a model the library lacks, GO with no cues.
+    let mut nan_camera = shared::look::StageOutput::named("side");
+    nan_camera.framing.eye_m[1] = f32::NAN;
+    let mut no_view = shared::look::StageOutput::named("main");
+    no_view.framing.projection = shared::look::Projection::Perspective { fov_y_deg: 0.0 };
+    let look = |scale| shared::look::SlotLook {
+        scale,
+        ..shared::look::SlotLook::default()
+    };
+    let mut missing = after.cue_of_now("Forest", 1.0);
+    missing.slots[4].model = Some("tree.glb".to_owned());
+    for (id, hostile, words) in [
+        (
+            50,
+            Command::SetStageOutput(Box::new(nan_camera)),
+            "camera's y",
+        ),
+        (
+            51,
+            Command::SetStageOutput(Box::new(no_view)),
+            "field of view",
+        ),
+        (
+            52,
+            Command::SetSlotLook {
+                slot: 0,
+                look: look(0.0),
+            },
+            "scale",
+        ),
+        (
+            53,
+            Command::SetSlotLook {
+                slot: 0,
+                look: look(1000.0),
+            },
+            "scale",
+        ),
+        (
+            54,
+            Command::StoreCue {
+                number: 1,
+                cue: Box::new(missing),
+            },
+            "no model \"tree.glb\"",
+        ),
+        (55, Command::Go(shared::cue::CueTarget::Next), "no cues"),
+    ] {
+        let reply = command(&mut a, id, hostile).await?;
+        assert!(
+            reply.as_ref().is_err_and(|e| e.contains(words)),
+            "{words}: {reply:?}"
+        );
+    }
     assert_eq!(api_state(addr).await?, after);
 
     // A viewer without the token, and one with a wrong token, can watch but not change.

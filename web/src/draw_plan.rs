@@ -58,7 +58,7 @@ pub struct ContactShadow {
 
 /// A grown-up's shadow: its radius on the floor, metres, and its darkness at the centre.
 const SHADOW_RADIUS_M: f32 = 0.38;
-const SHADOW_STRENGTH: f32 = 0.6;
+const SHADOW_STRENGTH: f32 = 0.7;
 
 impl SlotDraw {
     /// An avatar drawn with `look` at `visibility` (for a film, which has no frames to plan).

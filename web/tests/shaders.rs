@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-/// The prelude every stage shader is built with (see `web/src/wasm/gpu.rs`).
+/// The prelude every stage shader is built with (see `web::render::stage_shader`).
 const PRELUDE: &str = include_str!("../src/shaders/common.wgsl");
 
 fn check(path: &Path) -> Result<(), String> {

@@ -1,7 +1,7 @@
 //! The background: a gradient drawn first over the whole picture (`shaders/background.wgsl`),
 //! behind everything (depth not tested or written).
 
-use super::DEPTH_FORMAT;
+use super::{DEPTH_FORMAT, stage_shader};
 
 /// The background's pipeline.
 pub struct BackgroundDraw {
@@ -15,16 +15,11 @@ impl BackgroundDraw {
         format: wgpu::TextureFormat,
         globals: &wgpu::BindGroupLayout,
     ) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("background.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(
-                concat!(
-                    include_str!("../shaders/common.wgsl"),
-                    include_str!("../shaders/background.wgsl")
-                )
-                .into(),
-            ),
-        });
+        let module = stage_shader(
+            device,
+            "background.wgsl",
+            include_str!("../shaders/background.wgsl"),
+        );
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("background"),
             bind_group_layouts: &[Some(globals)],

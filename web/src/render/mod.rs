@@ -111,16 +111,11 @@ impl StageRenderer {
         let encode_srgb = !format.is_srgb();
         let depth = create_depth(&device, width, height);
 
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("skeleton.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(
-                concat!(
-                    include_str!("../shaders/common.wgsl"),
-                    include_str!("../shaders/skeleton.wgsl")
-                )
-                .into(),
-            ),
-        });
+        let shader = stage_shader(
+            &device,
+            "skeleton.wgsl",
+            include_str!("../shaders/skeleton.wgsl"),
+        );
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("globals"),
             size: size_of::<Globals>() as u64,
@@ -210,16 +205,11 @@ impl StageRenderer {
             },
         );
 
-        let skinned_shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("skinned.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(
-                concat!(
-                    include_str!("../shaders/common.wgsl"),
-                    include_str!("../shaders/skinned.wgsl")
-                )
-                .into(),
-            ),
-        });
+        let skinned_shader = stage_shader(
+            &device,
+            "skinned.wgsl",
+            include_str!("../shaders/skinned.wgsl"),
+        );
         let avatar_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("avatar"),
             entries: &[uniform_entry(0), uniform_entry(1)],
@@ -711,6 +701,16 @@ impl StageRenderer {
         }
         self.queue.submit([encoder.finish()]);
     }
+}
+
+/// A stage shader: `source` after the prelude every one of them is built with (`Globals`, the
+/// sRGB encoder, the light; WGSL has no include).
+pub(crate) fn stage_shader(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
+    let prelude = include_str!("../shaders/common.wgsl");
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(format!("{prelude}{source}").into()),
+    })
 }
 
 /// A uniform buffer binding seen by both shader stages.

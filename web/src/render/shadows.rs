@@ -1,8 +1,8 @@
 //! Contact shadows: their pipeline (`shaders/shadow.wgsl`, blended, depth tested but not
 //! written) and their per-instance data.
 
-use super::DEPTH_FORMAT;
 use super::view::ContactShadow;
+use super::{DEPTH_FORMAT, stage_shader};
 
 /// The most shadows a frame draws (an avatar each).
 pub const MAX_SHADOWS: usize = 12;
@@ -42,16 +42,11 @@ impl ShadowDraw {
         format: wgpu::TextureFormat,
         globals: &wgpu::BindGroupLayout,
     ) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("shadow.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(
-                concat!(
-                    include_str!("../shaders/common.wgsl"),
-                    include_str!("../shaders/shadow.wgsl")
-                )
-                .into(),
-            ),
-        });
+        let module = stage_shader(
+            device,
+            "shadow.wgsl",
+            include_str!("../shaders/shadow.wgsl"),
+        );
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("shadows"),
             bind_group_layouts: &[Some(globals)],

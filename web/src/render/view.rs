@@ -6,6 +6,7 @@ use glam::Mat4;
 use shared::look::Lights;
 
 pub use crate::draw_plan::ContactShadow;
+use crate::stage_look::Look;
 
 /// How a frame is drawn.
 #[derive(Clone, Debug, PartialEq)]
@@ -28,6 +29,23 @@ pub struct StageView {
 }
 
 impl StageView {
+    /// How `look` draws on a target of `size` pixels, with these shadows: its camera (mirrored
+    /// if it is) for the picture inside the letterbox and safe area.
+    pub fn from_look(look: &Look, size: (u32, u32), shadows: Vec<ContactShadow>) -> Self {
+        let viewport = look.framing.viewport(size.0, size.1);
+        Self {
+            clip_from_world: look
+                .camera
+                .clip_from_world_mirrored(viewport[2] / viewport[3].max(1.0), look.mirror),
+            mirror: look.mirror,
+            viewport,
+            background: look.background,
+            lights: look.lights,
+            grid: look.grid,
+            shadows,
+        }
+    }
+
     /// The stage's view since the start for a target of this size: the front camera, the
     /// blue-black background, the one light, the grid, no shadows.
     pub fn plain(clip_from_world: Mat4, (width, height): (u32, u32)) -> Self {

@@ -35,6 +35,6 @@ fn fs_shadow(in: VsOut) -> @location(0) vec4<f32> {
     let r2 = dot(in.local, in.local);
     // Dark under the feet, fading out to nothing at the rim.
     let falloff = 1.0 - smoothstep(0.0, 1.0, r2);
-    let alpha = clamp(in.strength, 0.0, 1.0) * falloff * falloff;
+    let alpha = clamp(in.strength, 0.0, 1.0) * falloff;
     return encoded(vec3<f32>(0.0, 0.0, 0.0), alpha);
 }

@@ -434,18 +434,7 @@ impl StageApp {
                 visibility: *visibility,
             })
             .collect();
-        let viewport = look.framing.viewport(width, height);
-        let stage_view = StageView {
-            clip_from_world: look
-                .camera
-                .clip_from_world_mirrored(viewport[2] / viewport[3].max(1.0), look.mirror),
-            mirror: look.mirror,
-            viewport,
-            background: look.background,
-            lights: look.lights,
-            grid: look.grid,
-            shadows,
-        };
+        let stage_view = StageView::from_look(&look, (width, height), shadows);
         if self.renderer.render(&stage_view, &skeleton, &avatars) {
             self.counters.avatars_drawn = slots_drawn;
             self.counters.drawn_slots = drawn_slots;
