@@ -220,6 +220,20 @@ async fn go_on_the_tablet_runs_a_cue_on_one_output_and_not_the_other() -> anyhow
         shows_background(&side_after, DAY),
         "the side output changed with cue 2"
     );
+    // A projector page opened now, mid-show, shows cue 2 at once: it does not fade to it.
+    main.navigate(&format!("{base}/")).await?;
+    main.wait_for(
+        "window.kehastusStage && kehastusStage.framesDrawn > 5 && kehastusStage.showRevision >= 0",
+        Duration::from_secs(60),
+    )
+    .await?;
+    let reopened = decode(&main.screenshot().await?)?;
+    assert_eq!(main.eval("kehastusStage.fading").await?, json!(false));
+    assert!(
+        shows_background(&reopened, DUSK),
+        "a page opened after the GO faded to the look instead of showing it: {:?}",
+        reopened.get_pixel(3, 3)
+    );
     println!(
         "cue 2 ({FADE_S} s fade) on the main output's pixels {:.2} s after GO on the tablet",
         reached.as_secs_f64()

@@ -184,11 +184,17 @@ impl LookFade {
             return;
         }
         let to = Look::reached(&target);
-        self.from = Some(self.at(now_ms).unwrap_or_else(|| to.clone()));
+        let shown = self.at(now_ms);
+        // Nothing shown yet: the first look is there at once, not faded to.
+        self.fade_ms = if shown.is_some() {
+            f64::from(fade_s.max(0.0)) * 1000.0
+        } else {
+            0.0
+        };
+        self.from = Some(shown.unwrap_or_else(|| to.clone()));
         self.to = Some(to);
         self.target = Some(target);
         self.started_ms = now_ms;
-        self.fade_ms = f64::from(fade_s.max(0.0)) * 1000.0;
     }
 
     /// The look at `now_ms` (`None` before the first target).
@@ -246,6 +252,7 @@ mod tests {
         fade.aim(target(&show), 3.0, 1000.0);
         let first = fade.at(1000.0).unwrap_or_else(|| panic!("no look"));
         assert_eq!(first, Look::reached(&target(&show)));
+        assert!(!fade.fading(1000.0), "the first look faded in");
 
         show.slots[1].look.scale = 0.5;
         show.slots[2].visible = false;

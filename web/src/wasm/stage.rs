@@ -321,9 +321,13 @@ impl StageApp {
         // This output's look now (faded toward the show's over the last GO's time), and what
         // each slot draws with it.
         let (output, output_problem) = show.stage_outputs.for_page(&self.output);
-        self.output_problem = output_problem;
-        self.look_fade
-            .aim(TargetLook::of(&show, &output), show.cues.fade_s, now_ms);
+        // Only the bridge's show counts: before it arrives there is no output to miss, and its
+        // first look (a page opened mid-show) is shown at once, not faded to.
+        if self.link.show.is_some() {
+            self.output_problem = output_problem;
+            self.look_fade
+                .aim(TargetLook::of(&show, &output), show.cues.fade_s, now_ms);
+        }
         let look = self
             .look_fade
             .at(now_ms)
