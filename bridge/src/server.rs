@@ -1,5 +1,6 @@
 //! The HTTP surface: `/` stage, `/operator` dashboard, `/ws` stream and commands, `/models/…`
-//! the model library, `/api/state` the show as JSON, `POST /api/models` uploads, `/healthz`, and
+//! the model library, `/sets/…` the sets, `/api/state` the show as JSON, `POST /api/models` (and
+//! `/api/takes`, `/api/sets`) uploads, `/healthz`, and
 //! the static files of `www/`. The file servers cannot leave their folders.
 
 use std::path::PathBuf;
@@ -116,6 +117,7 @@ impl AppState {
 pub fn router(state: AppState, www_dir: PathBuf) -> Router {
     let static_files = files::pages(&www_dir);
     let models = files::plain_files(state.show.models_dir());
+    let sets = files::plain_files(state.show.sets_dir());
     Router::new()
         .route_service("/", files::page(&www_dir.join("stage.html")))
         .route_service("/operator", files::page(&www_dir.join("operator.html")))
@@ -133,8 +135,13 @@ pub fn router(state: AppState, www_dir: PathBuf) -> Router {
             "/api/takes",
             post(upload_take).layer(DefaultBodyLimit::max(MAX_TAKE_BYTES + 1)),
         )
+        .route(
+            "/api/sets",
+            post(upload_set).layer(DefaultBodyLimit::max(MAX_MODEL_BYTES + 1)),
+        )
         .route("/api/takes/{take}/{file}", get(export_take))
         .nest_service("/models", models)
+        .nest_service("/sets", sets)
         .fallback_service(static_files)
         .with_state(state)
 }
@@ -255,6 +262,22 @@ async fn upload_take(
         Err(refused) => return refused,
     };
     let stored = state.show.upload_take(query.name, body.to_vec()).await;
+    upload_response(stored)
+}
+
+/// `POST /api/sets?name=studio.glb`: a set (a glTF or GLB scene) for the sets library, as for
+/// models.
+async fn upload_set(
+    State(state): State<AppState>,
+    Query(query): Query<UploadQuery>,
+    headers: HeaderMap,
+    body: axum::body::Body,
+) -> Response {
+    let body = match authorized_body(&state, &query, &headers, body, MAX_MODEL_BYTES).await {
+        Ok(body) => body,
+        Err(refused) => return refused,
+    };
+    let stored = state.show.upload_set(query.name, body.to_vec()).await;
     upload_response(stored)
 }
 

@@ -331,6 +331,10 @@ pub struct StageOutput {
     pub shadows: bool,
     /// Which slots this output draws.
     pub slots: [bool; SLOT_COUNT],
+    /// The set (scenery) drawn around the performers: a file of the sets library (outputs
+    /// saved before there were sets have none).
+    #[serde(default)]
+    pub set: Option<String>,
 }
 
 impl StageOutput {
@@ -345,6 +349,7 @@ impl StageOutput {
             grid: false,
             shadows: true,
             slots: [true; SLOT_COUNT],
+            set: None,
         }
     }
 
@@ -352,6 +357,9 @@ impl StageOutput {
     pub fn validate(&self) -> Result<(), String> {
         validate_output_name(&self.name)?;
         let name = &self.name;
+        if let Some(set) = &self.set {
+            crate::show::validate_set_name(set).map_err(|e| format!("output {name}: {e}"))?;
+        }
         self.framing
             .validate()
             .map_err(|e| format!("output {name}: {e}"))?;

@@ -20,6 +20,9 @@ pub const MAX_MODEL_NAME_LEN: usize = 64;
 /// The extensions a model file may have.
 pub const MODEL_EXTENSIONS: [&str; 3] = ["glb", "gltf", "vrm"];
 
+/// The extensions a set (scenery) file may have.
+pub const SET_EXTENSIONS: [&str; 2] = ["glb", "gltf"];
+
 /// What the operator chose for one avatar slot.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SlotSettings {
@@ -109,6 +112,19 @@ pub struct ModelInfo {
     pub problem: Option<String>,
 }
 
+/// A file in the sets (scenery) library.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SetInfo {
+    /// The file name, which is also its name in commands and its URL under `/sets/`.
+    pub name: String,
+    /// Its size, bytes.
+    pub size_bytes: u64,
+    /// Its triangles (0 when it cannot be used).
+    pub triangles: u32,
+    /// Why it cannot be used, if the bridge found it broken.
+    pub problem: Option<String>,
+}
+
 /// A recording in progress.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RecordingStatus {
@@ -167,6 +183,9 @@ pub struct ShowState {
     /// The cue list; shows saved before there were cues have none.
     #[serde(default)]
     pub cues: CueList,
+    /// The sets library, sorted by name (the bridge fills this from its folder).
+    #[serde(default)]
+    pub sets: Vec<SetInfo>,
 }
 
 /// What an operator asks the bridge to do.
@@ -336,6 +355,11 @@ pub enum CommandError {
 pub fn validate_model_name(name: &str) -> Result<(), CommandError> {
     validate_file_name("model", name, MAX_MODEL_NAME_LEN, &MODEL_EXTENSIONS)
         .map_err(CommandError::BadModelName)
+}
+
+/// Checks that `name` could be a file of the sets library (as for models, `.glb` or `.gltf`).
+pub fn validate_set_name(name: &str) -> Result<(), String> {
+    validate_file_name("set", name, MAX_MODEL_NAME_LEN, &SET_EXTENSIONS)
 }
 
 /// Checks that `name` is a plain file name a library folder could hold: 1 to `max_len` bytes of
@@ -534,6 +558,7 @@ impl ShowState {
                 Effect::None
             }
             Command::SetStageOutput(output) => {
+                self.usable_sets(std::slice::from_ref(output))?;
                 self.stage_outputs
                     .set(StageOutput::clone(output))
                     .map_err(CommandError::OutOfRange)?;
@@ -547,6 +572,7 @@ impl ShowState {
             }
             Command::StoreCue { number, cue } => {
                 cue.validate().map_err(CommandError::OutOfRange)?;
+                self.usable_sets(&cue.outputs)?;
                 for (i, slot) in cue.slots.iter().enumerate() {
                     if let Some(name) = &slot.model {
                         self.usable_model(name).map_err(|e| {
@@ -602,8 +628,8 @@ impl ShowState {
                     })?;
                 }
                 self.stage_outputs = outputs;
-                // A model since gone from the library is still set: the stage shows the default
-                // avatar in its place and says why, and the show goes on.
+                // A model or set since gone from the library is still set: the stage shows the
+                // default avatar in its place (or no set) and says why, and the show goes on.
                 for (slot, cued) in self.slots.iter_mut().zip(&cue.slots) {
                     slot.model = cued.model.clone();
                     slot.visible = cued.visible;
@@ -683,6 +709,39 @@ impl ShowState {
             ))),
             Some(_) => Ok(()),
         }
+    }
+
+    /// Whether the sets each output of `outputs` names are in the library and usable. A set an
+    /// output already shows passes (gone or broken, the stage says so and draws none), so the
+    /// rest of that output can still be changed mid-show.
+    fn usable_sets(&self, outputs: &[StageOutput]) -> Result<(), CommandError> {
+        for output in outputs {
+            let Some(name) = &output.set else {
+                continue;
+            };
+            let shown = self
+                .stage_outputs
+                .get(&output.name)
+                .and_then(|o| o.set.as_ref());
+            if shown == Some(name) {
+                continue;
+            }
+            validate_set_name(name)
+                .map_err(|e| CommandError::OutOfRange(format!("output {}: {e}", output.name)))?;
+            let problem = match self.sets.iter().find(|s| &s.name == name) {
+                None => format!("there is no set {name:?} in the sets library"),
+                Some(SetInfo {
+                    problem: Some(problem),
+                    ..
+                }) => format!("the set {name} cannot be used: {problem}"),
+                Some(_) => continue,
+            };
+            return Err(CommandError::NotNow(format!(
+                "output {}: {problem}",
+                output.name
+            )));
+        }
+        Ok(())
     }
 
     /// The look on stage now as a cue: every slot's model, visibility, skeleton view and look,
@@ -1138,6 +1197,70 @@ mod tests {
                 number: 1,
                 cue: Box::new(slow),
             },
+        );
+    }
+
+    #[test]
+    fn a_set_must_be_a_usable_library_file_unless_the_output_already_shows_it() {
+        let mut state = ShowState {
+            sets: ["studio.glb", "broken.glb"]
+                .iter()
+                .map(|n| SetInfo {
+                    name: (*n).to_owned(),
+                    size_bytes: 1000,
+                    triangles: if n.starts_with("broken") { 0 } else { 96 },
+                    problem: n.starts_with("broken").then(|| "not a glTF".to_owned()),
+                })
+                .collect(),
+            ..ShowState::default()
+        };
+        let with_set = |set: &str| {
+            Box::new(StageOutput {
+                set: Some(set.to_owned()),
+                ..StageOutput::named(crate::look::MAIN_OUTPUT)
+            })
+        };
+        for (set, words) in [
+            ("../show.json", "set name"),
+            ("forest.glb", "no set \"forest.glb\""),
+            ("broken.glb", "cannot be used: not a glTF"),
+            ("x.vrm", "must end in .glb, .gltf"),
+        ] {
+            let error = refused(&mut state, Command::SetStageOutput(with_set(set))).to_string();
+            assert!(error.contains(words), "{set}: {error}");
+        }
+        let mut cue = state.cue_of_now("Forest", 1.0);
+        cue.outputs[0].set = Some("forest.glb".into());
+        let error = refused(
+            &mut state,
+            Command::StoreCue {
+                number: 1,
+                cue: Box::new(cue),
+            },
+        );
+        assert!(error.to_string().contains("output main"), "{error}");
+        assert_eq!(
+            state.apply(&Command::SetStageOutput(with_set("studio.glb"))),
+            Ok(Effect::None)
+        );
+        // The set breaks while it is shown: the output's camera can still be changed.
+        state.sets[1].problem = Some("cut short".into());
+        state.sets[1].name = "studio.glb".into();
+        state.sets.truncate(2);
+        state.sets.remove(0);
+        let mut moved = with_set("studio.glb");
+        moved.framing = crate::look::FramingPreset::Wide.framing();
+        assert_eq!(
+            state.apply(&Command::SetStageOutput(moved)),
+            Ok(Effect::None)
+        );
+        let stored = state.cue_of_now("Still", 0.0);
+        assert_eq!(
+            state.apply(&Command::StoreCue {
+                number: 1,
+                cue: Box::new(stored)
+            }),
+            Ok(Effect::None)
         );
     }
 

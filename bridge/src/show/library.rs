@@ -11,7 +11,8 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::time::SystemTime;
 
 use shared::avatar::model::AvatarModel;
-use shared::show::{ModelInfo, validate_model_name};
+use shared::avatar::scenery::SetScene;
+use shared::show::{ModelInfo, SetInfo, validate_model_name, validate_set_name};
 use shared::source::{TakeInfo, validate_take_name};
 
 use super::store::sync_dir;
@@ -96,6 +97,36 @@ impl LibraryKind for Models {
     }
 }
 
+/// Sets: glTF or GLB scenes the stage draws around the performers.
+#[derive(Clone, Debug)]
+pub struct Sets;
+
+impl LibraryKind for Sets {
+    /// Triangles.
+    type Summary = u32;
+    type Info = SetInfo;
+    const MAX_BYTES: usize = MAX_MODEL_BYTES;
+
+    fn validate_name(name: &str) -> Result<(), String> {
+        validate_set_name(name)
+    }
+
+    /// Loads the set as the stage will: every buffer inside the file, at least one triangle.
+    fn check(_name: &str, bytes: &[u8]) -> Result<u32, String> {
+        let set = SetScene::load(bytes, &|_| None).map_err(|e| e.to_string())?;
+        Ok(set.triangles().try_into().unwrap_or(u32::MAX))
+    }
+
+    fn info(name: String, size_bytes: u64, checked: Result<u32, String>) -> SetInfo {
+        SetInfo {
+            name,
+            size_bytes,
+            triangles: *checked.as_ref().unwrap_or(&0),
+            problem: checked.err(),
+        }
+    }
+}
+
 /// Recordings the bridge can replay: takes and the formats it imports.
 #[derive(Clone, Debug)]
 pub struct Takes;
@@ -150,6 +181,8 @@ pub struct Library<K: LibraryKind> {
 pub type ModelLibrary = Library<Models>;
 /// The takes folder.
 pub type TakeLibrary = Library<Takes>;
+/// The sets library.
+pub type SetLibrary = Library<Sets>;
 
 impl<K: LibraryKind> Library<K> {
     /// The library in `dir` (created on first use).
@@ -401,6 +434,37 @@ mod tests {
         }
         let leftovers = fs::read_dir(library.dir()).map_or(0, |d| d.count());
         assert_eq!(leftovers, 0, "a refused upload left a file");
+        fs::remove_dir_all(library.dir()).ok();
+    }
+
+    #[test]
+    fn sets_are_loaded_as_the_stage_loads_them() {
+        let dir = std::env::temp_dir().join(format!("kehastus-sets-{}", std::process::id()));
+        fs::remove_dir_all(&dir).ok();
+        let library = SetLibrary::new(dir);
+        let studio = shared::avatar::studio_set::studio_set_glb();
+        let info = library.store("studio.glb", &studio).expect("accepted");
+        assert!(info.triangles > 50 && info.problem.is_none(), "{info:?}");
+        // An avatar is a scene too: its meshes stand in their bind pose.
+        assert!(library.store("man.glb", &mannequin_glb([1.0; 3])).is_ok());
+        let empty = shared::avatar::mannequin::glb_bytes(
+            &serde_json::json!({"asset": {"version": "2.0"}, "scenes": [{"nodes": []}]}),
+            &[],
+        );
+        for (name, bytes, expected) in [
+            ("empty.glb", empty, "no triangles"),
+            ("cut.glb", studio[..studio.len() / 2].to_vec(), "refused"),
+            ("studio.vrm", studio.clone(), "must end in"),
+            ("../studio.glb", studio.clone(), "set name"),
+        ] {
+            let err = library.store(name, &bytes).expect_err("refused");
+            assert!(err.to_string().contains(expected), "{name}: {err}");
+        }
+        fs::write(library.dir().join("copied.gltf"), "{}").expect("write");
+        let scanned = library.scan();
+        assert_eq!(scanned.len(), 3, "{scanned:?}");
+        assert!(scanned[0].problem.is_some() && scanned[0].triangles == 0);
+        assert_eq!(scanned[2], info);
         fs::remove_dir_all(library.dir()).ok();
     }
 

@@ -13,18 +13,18 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use shared::camera::{CameraMount, MeasureStatus};
-use shared::show::{Command, CommandError, Effect, ModelInfo, RecordingStatus, ShowState};
+use shared::show::{Command, CommandError, Effect, ModelInfo, RecordingStatus, SetInfo, ShowState};
 use shared::source::{SourceChoice, TakeInfo, Transport};
 use tokio::sync::{mpsc, oneshot, watch};
 
-use self::library::{ModelLibrary, TakeLibrary, UploadError};
+use self::library::{ModelLibrary, SetLibrary, TakeLibrary, UploadError};
 use self::store::{SavedShow, ShowFile};
 use crate::source::camera::feed::CameraFeeds;
 use crate::source::camera::measure;
 use crate::take::{Recorder, RecorderHandle, RecordingWatch};
 use crate::unix_time_micros;
 
-/// How often the models folder is looked at for files copied in by hand.
+/// How often the library folders are looked at for files copied in by hand.
 const RESCAN_EVERY: Duration = Duration::from_secs(2);
 /// Commands waiting for the service; a dashboard waits for its reply, so this never fills in use.
 const REQUEST_QUEUE: usize = 64;
@@ -54,7 +54,7 @@ pub enum ShowError {
     Random(getrandom::Error),
 }
 
-/// Where the show keeps its files: `show.json`, `models/`, `takes/`.
+/// Where the show keeps its files: `show.json`, `models/`, `takes/`, `sets/`.
 #[derive(Clone, Debug)]
 pub struct DataDir(pub PathBuf);
 
@@ -71,6 +71,10 @@ impl DataDir {
     pub fn takes(&self) -> PathBuf {
         self.0.join("takes")
     }
+    /// The sets (scenery) library.
+    pub fn sets(&self) -> PathBuf {
+        self.0.join("sets")
+    }
 }
 
 enum Request {
@@ -85,6 +89,11 @@ enum Request {
         Vec<u8>,
         oneshot::Sender<Result<TakeInfo, UploadError>>,
     ),
+    UploadSet(
+        String,
+        Vec<u8>,
+        oneshot::Sender<Result<SetInfo, UploadError>>,
+    ),
 }
 
 /// An upload checked (and kept, if it passed), for the service to list and answer.
@@ -96,6 +105,10 @@ enum Uploaded {
     Take(
         Result<TakeInfo, UploadError>,
         oneshot::Sender<Result<TakeInfo, UploadError>>,
+    ),
+    Set(
+        Result<SetInfo, UploadError>,
+        oneshot::Sender<Result<SetInfo, UploadError>>,
     ),
 }
 
@@ -109,6 +122,9 @@ impl std::fmt::Debug for Request {
             Self::UploadTake(name, bytes, _) => {
                 write!(f, "UploadTake({name}, {} bytes)", bytes.len())
             }
+            Self::UploadSet(name, bytes, _) => {
+                write!(f, "UploadSet({name}, {} bytes)", bytes.len())
+            }
         }
     }
 }
@@ -121,6 +137,7 @@ pub struct ShowService {
     token: Arc<str>,
     models_dir: PathBuf,
     takes_dir: PathBuf,
+    sets_dir: PathBuf,
     saves: Arc<SaveCounters>,
 }
 
@@ -167,6 +184,8 @@ impl ShowService {
         std::fs::create_dir_all(library.dir()).ok();
         let takes = TakeLibrary::new(data.takes());
         std::fs::create_dir_all(takes.dir()).ok();
+        let sets = SetLibrary::new(data.sets());
+        seed_sets(&sets);
         if let Some(source) = source {
             show.source = source;
         }
@@ -208,6 +227,7 @@ impl ShowService {
             token: token.clone(),
             library: library.clone(),
             takes,
+            sets: sets.clone(),
             control,
             recording,
             cameras,
@@ -221,6 +241,7 @@ impl ShowService {
             token: token.into(),
             models_dir: library.dir().to_owned(),
             takes_dir: data.takes(),
+            sets_dir: sets.dir().to_owned(),
             saves,
         })
     }
@@ -260,6 +281,11 @@ impl ShowService {
         &self.models_dir
     }
 
+    /// The sets folder, served under `/sets/`.
+    pub fn sets_dir(&self) -> &Path {
+        &self.sets_dir
+    }
+
     /// Validates and applies a command; the new state is saved and published before this
     /// returns.
     pub async fn command(&self, command: Command) -> Result<(), CommandError> {
@@ -285,6 +311,12 @@ impl ShowService {
             .await
     }
 
+    /// Checks and stores an uploaded set; it is in the published state's sets when this returns.
+    pub async fn upload_set(&self, name: String, bytes: Vec<u8>) -> Result<SetInfo, UploadError> {
+        self.send_upload(name, |name, reply| Request::UploadSet(name, bytes, reply))
+            .await
+    }
+
     async fn send_upload<T>(
         &self,
         name: String,
@@ -304,6 +336,22 @@ impl ShowService {
     }
 }
 
+/// A new show's sets folder gets the built-in studio set, so a set can be tried at once. Only
+/// when the folder is new: a set the operator removed stays removed.
+fn seed_sets(sets: &SetLibrary) {
+    if sets.dir().exists() {
+        return;
+    }
+    let studio = shared::avatar::studio_set::studio_set_glb();
+    let name = shared::avatar::studio_set::STUDIO_SET_NAME;
+    let seeded = SetLibrary::check_upload(name, &studio)
+        .and_then(|triangles| sets.keep(name, &studio, triangles));
+    if let Err(err) = seeded {
+        tracing::warn!("the sets folder has no studio set: {err}");
+    }
+    std::fs::create_dir_all(sets.dir()).ok();
+}
+
 fn stopped() -> CommandError {
     CommandError::NotNow("the bridge is shutting down".to_owned())
 }
@@ -314,6 +362,7 @@ struct ShowTask {
     token: String,
     library: ModelLibrary,
     takes: TakeLibrary,
+    sets: SetLibrary,
     control: mpsc::Sender<PipelineControl>,
     /// The take being recorded, watched for a disk that fails.
     recording: Option<RecordingWatch>,
@@ -404,6 +453,14 @@ impl ShowTask {
                             done.send(Uploaded::Take(stored, reply)).await.ok();
                         });
                     }
+                    Some(Request::UploadSet(name, bytes, reply)) => {
+                        let (sets, done) = (self.sets.clone(), uploaded_tx.clone());
+                        let checks = checks.clone();
+                        tokio::spawn(async move {
+                            let stored = store(sets, checks, CHECK_TIME_LIMIT, name, bytes).await;
+                            done.send(Uploaded::Set(stored, reply)).await.ok();
+                        });
+                    }
                 },
                 // An upload checked (beside this loop, so no command waits for it): listed
                 // before its reply, so the uploader can choose it at once.
@@ -422,6 +479,13 @@ impl ShowTask {
                         }
                         reply.send(stored).ok();
                     }
+                    Uploaded::Set(stored, reply) => {
+                        if let Ok(info) = &stored {
+                            tracing::info!("set {} uploaded ({} triangles)", info.name, info.triangles);
+                            self.rescan().await;
+                        }
+                        reply.send(stored).ok();
+                    }
                 },
                 Some(result) = measured.recv() => self.camera_measured(result).await,
                 _ = rescan.tick() => {
@@ -434,17 +498,18 @@ impl ShowTask {
     }
 
     async fn rescan(&mut self) {
-        let (library, takes) = (self.library.clone(), self.takes.clone());
-        let Ok((models, takes)) =
-            tokio::task::spawn_blocking(move || (library.scan(), takes.scan())).await
+        let (library, takes, sets) = (self.library.clone(), self.takes.clone(), self.sets.clone());
+        let Ok((models, takes, sets)) =
+            tokio::task::spawn_blocking(move || (library.scan(), takes.scan(), sets.scan())).await
         else {
             return;
         };
         let current = self.state.borrow().clone();
-        if models != current.models || takes != current.takes {
+        if models != current.models || takes != current.takes || sets != current.sets {
             let mut next = ShowState::clone(&current);
             next.models = models;
             next.takes = takes;
+            next.sets = sets;
             next.revision = next.revision.wrapping_add(1);
             self.state.send_replace(Arc::new(next));
         }

@@ -3,7 +3,8 @@
 //! - [`rig`]: the skeleton of a model file: nodes, parents, bind pose from the inverse bind
 //!   matrices (never from node TRS), which node is which humanoid bone ([`humanoid_map`]);
 //! - [`retarget`]: the pose onto the rig, as one rotation change per node; facing and scale
-//!   detected, so the same pose looks the same on every model.
+//!   detected, so the same pose looks the same on every model;
+//! - [`scenery`]: a set, a scene that stands still, drawn with the same meshes.
 
 pub mod feet;
 pub mod fingers;
@@ -14,6 +15,8 @@ pub mod mesh;
 pub mod model;
 pub mod retarget;
 pub mod rig;
+pub mod scenery;
+pub mod studio_set;
 pub mod texture;
 
 /// Why a model cannot be used.

@@ -60,7 +60,7 @@ pub fn for_target(name: &str) -> Vec<Vec<u8>> {
     }
 }
 
-/// A show with two models and two takes, one of each broken.
+/// A show with two models, two takes and two sets, one of each broken.
 pub fn show_with_libraries() -> ShowState {
     let models = ["a.glb", "broken.vrm"]
         .into_iter()
@@ -80,14 +80,25 @@ pub fn show_with_libraries() -> ShowState {
             problem: name.starts_with("broken").then(|| "damaged".to_owned()),
         })
         .collect();
+    let sets = ["studio.glb", "broken.gltf"]
+        .into_iter()
+        .map(|name| shared::show::SetInfo {
+            name: name.to_owned(),
+            size_bytes: 1000,
+            triangles: 96,
+            problem: name.starts_with("broken").then(|| "not a glTF".to_owned()),
+        })
+        .collect();
     let mut show = ShowState {
         models,
         takes,
+        sets,
         ..ShowState::default()
     };
     // A second output and a cue, so that the fuzzers start from a show that has them.
     let side = shared::look::StageOutput {
         framing: shared::look::FramingPreset::High.framing(),
+        set: Some("studio.glb".to_owned()),
         ..shared::look::StageOutput::named("side")
     };
     show.stage_outputs.set(side).ok();
