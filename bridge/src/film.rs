@@ -1,6 +1,6 @@
 //! `kehastus render`: a recorded take as a film — every frame drawn offscreen by the stage's
 //! own `StageRenderer` (on a GPU, or lavapipe on a machine without one) from the stage's own
-//! camera, with the show's models and visibility, written as a PNG sequence, and as a video
+//! camera, with the show's models, visibility, looks and set, written as a PNG sequence, and as a video
 //! where an `ffmpeg` binary is installed. The same take, settings and driver give the same
 //! pixels: nothing depends on a clock.
 
@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use shared::SLOT_COUNT;
 use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use shared::avatar::model::AvatarModel;
+use shared::avatar::scenery::SetScene;
 use shared::show::ShowState;
 use web::draw_plan::SlotDraw;
 use web::render::{AvatarDraw, MeshId, OFFSCREEN_FORMAT, StageRenderer, StageView};
@@ -36,6 +37,8 @@ pub struct FilmSettings {
     pub model: Option<(String, Vec<u8>)>,
     /// Where the show's library models are.
     pub models_dir: PathBuf,
+    /// Where the show's sets are (the main output's is drawn).
+    pub sets_dir: PathBuf,
 }
 
 /// Why no film was made.
@@ -50,6 +53,14 @@ pub enum FilmError {
     /// A model could not be loaded.
     #[error("cannot use the model {name}: {reason}")]
     Model {
+        /// Which.
+        name: String,
+        /// Why.
+        reason: String,
+    },
+    /// The main output's set could not be loaded.
+    #[error("cannot use the set {name}: {reason}")]
+    Set {
         /// Which.
         name: String,
         /// Why.
@@ -119,21 +130,31 @@ fn load_model(name: &str, bytes: &[u8]) -> Result<AvatarModel, FilmError> {
     })
 }
 
+/// The set `name` from `dir`, read as the stage reads it.
+fn load_set(dir: &Path, name: &str) -> Result<SetScene, FilmError> {
+    let failed = |reason: String| FilmError::Set {
+        name: name.to_owned(),
+        reason,
+    };
+    let bytes = std::fs::read(dir.join(name)).map_err(|err| failed(err.to_string()))?;
+    SetScene::load(&bytes, &|_| None).map_err(|err| failed(err.to_string()))
+}
+
+/// Uploads meshes and their (natively decoded) textures.
+fn upload_meshes(
+    renderer: &mut StageRenderer,
+    meshes: &[shared::avatar::mesh::SkinnedMesh],
+    textures: &[shared::avatar::texture::TextureData],
+) -> Vec<MeshId> {
+    let textures: Vec<_> = textures
+        .iter()
+        .map(|t| t.rgba().map(|t| renderer.upload_texture(t)))
+        .collect();
+    renderer.upload_meshes(meshes, &textures)
+}
+
 fn upload(renderer: &mut StageRenderer, model: AvatarModel, own_colors: bool) -> SlotModel {
-    let textures: Vec<_> = model
-        .textures
-        .iter()
-        .filter_map(shared::avatar::texture::TextureData::rgba)
-        .map(|t| renderer.upload_texture(t))
-        .collect();
-    let meshes = model
-        .meshes
-        .iter()
-        .map(|m| {
-            let texture = m.texture.and_then(|t| textures.get(t).copied());
-            renderer.upload_mesh(m, texture)
-        })
-        .collect();
+    let meshes = upload_meshes(renderer, &model.meshes, &model.textures);
     SlotModel {
         model,
         meshes,
@@ -175,6 +196,15 @@ pub async fn render(
             (None, None) => (load_model("mannequin", &mannequin_glb([1.0; 3]))?, false),
         });
     }
+    // Drawn as the stage's main output shows the show: its framing, background, light,
+    // shadows and set, each slot's look.
+    let (output, _) = show.stage_outputs.for_page(shared::look::MAIN_OUTPUT);
+    let look = Look::reached(&TargetLook::of(show, &output));
+    let set = look
+        .set
+        .as_deref()
+        .map(|name| load_set(&settings.sets_dir, name))
+        .transpose()?;
     let frames = crate::take::load_any(take)?;
     let solved = timeline::solve(&frames, show);
     let period_micros = (1e6 / f64::from(settings.fps)).round() as u64;
@@ -207,10 +237,14 @@ pub async fn render(
         .into_iter()
         .map(|(model, own)| upload(&mut renderer, model, own))
         .collect();
-    // Drawn as the stage's main output shows the show: its framing, background, light and
-    // shadows, each slot's look.
-    let (output, _) = show.stage_outputs.for_page(shared::look::MAIN_OUTPUT);
-    let look = Look::reached(&TargetLook::of(show, &output));
+    let set = set.map(|set| {
+        let meshes = upload_meshes(&mut renderer, &set.meshes, &set.textures);
+        (set, meshes)
+    });
+    let scenery = set
+        .as_ref()
+        .map(|(set, meshes)| web::render::scenery_draws(set, meshes, look.set_weight))
+        .unwrap_or_default();
 
     std::fs::create_dir_all(out_dir).map_err(|err| write_error(out_dir, err.to_string()))?;
     let mut written = Vec::with_capacity(count);
@@ -264,7 +298,13 @@ pub async fn render(
             })
             .collect();
         let stage_view = StageView::from_look(&look, size, shadows);
-        renderer.draw(&view, &stage_view, &SceneDraw::default(), &avatars);
+        renderer.draw(
+            &view,
+            &stage_view,
+            &SceneDraw::default(),
+            &scenery,
+            &avatars,
+        );
         let pixels = renderer
             .read_pixels(&target)
             .map_err(|reason| write_error(out_dir, reason))?;

@@ -163,6 +163,7 @@ async fn render(
         fps,
         model: model.map(|m| read_model(m, &data_dir)).transpose()?,
         models_dir: data_dir.models(),
+        sets_dir: data_dir.sets(),
     };
     let film = bridge::film::render(take, &show, &settings, out_dir, |done, total| {
         eprint!("\rframe {done} of {total}");

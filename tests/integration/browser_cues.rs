@@ -53,7 +53,8 @@ fn pink_pixels(shot: &image::RgbaImage) -> usize {
     })
 }
 
-async fn open_stage(binary: &std::path::Path, url: &str) -> anyhow::Result<Chromium> {
+/// Opens a stage page at `url` and waits until it draws with the bridge's show.
+pub(crate) async fn open_stage(binary: &std::path::Path, url: &str) -> anyhow::Result<Chromium> {
     let mut stage = Chromium::launch(binary).await?;
     stage.navigate(url).await?;
     stage

@@ -14,6 +14,7 @@ fn settings(width: u32, height: u32, fps: u32) -> FilmSettings {
         fps,
         model: None,
         models_dir: temp_dir("film-models"),
+        sets_dir: temp_dir("film-sets"),
     }
 }
 

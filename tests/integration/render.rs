@@ -12,6 +12,7 @@ use image::RgbaImage;
 use integration_tests::{repo_root, test_output_dir};
 use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use shared::avatar::model::AvatarModel;
+use shared::avatar::scenery::SetScene;
 use shared::humanoid::{HandShape, HumanoidBone, HumanoidPose};
 use web::camera::StageCamera;
 use web::render::{AvatarDraw, OFFSCREEN_FORMAT, StageRenderer, StageView};
@@ -117,13 +118,24 @@ fn render_posed(
 ) -> anyhow::Result<RgbaImage> {
     let aspect = SIZE.0 as f32 / SIZE.1 as f32;
     let stage_view = StageView::plain(camera.clip_from_world(aspect), SIZE);
-    render_look(device, queue, model, textured, pose, &stage_view, &|_| {
-        (glam::Mat4::IDENTITY, color)
-    })
+    render_look(
+        device,
+        queue,
+        model,
+        textured,
+        pose,
+        &stage_view,
+        None,
+        &|_| (glam::Mat4::IDENTITY, color),
+    )
 }
 
-/// Renders `model` in `pose` as `stage_view` asks, each mesh placed and coloured by `place`
-/// (given the mesh's base colour).
+/// Renders `model` in `pose` as `stage_view` asks, in `set` (all of it seen), each mesh placed
+/// and coloured by `place` (given the mesh's base colour).
+#[expect(
+    clippy::too_many_arguments,
+    reason = "a test helper: each argument is one thing the picture is of"
+)]
 pub(crate) fn render_look(
     device: wgpu::Device,
     queue: wgpu::Queue,
@@ -131,6 +143,7 @@ pub(crate) fn render_look(
     textured: bool,
     pose: &HumanoidPose,
     stage_view: &StageView,
+    set: Option<&SetScene>,
     place: &dyn Fn([f32; 3]) -> (glam::Mat4, [f32; 3]),
 ) -> anyhow::Result<RgbaImage> {
     let mut renderer = StageRenderer::new(device, queue, OFFSCREEN_FORMAT, SIZE);
@@ -176,7 +189,13 @@ pub(crate) fn render_look(
             visibility: 1.0,
         })
         .collect();
-    renderer.draw(&view, stage_view, &SceneDraw::default(), &avatars);
+    let set_meshes = set
+        .map(|set| renderer.upload_meshes(&set.meshes, &[]))
+        .unwrap_or_default();
+    let scenery = set
+        .map(|set| web::render::scenery_draws(set, &set_meshes, 1.0))
+        .unwrap_or_default();
+    renderer.draw(&view, stage_view, &SceneDraw::default(), &scenery, &avatars);
 
     let pixels = renderer
         .read_pixels(&target)

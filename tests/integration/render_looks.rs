@@ -1,8 +1,8 @@
 //! The show's looks rendered offscreen on lavapipe through the stage's own `StageRenderer`,
 //! `Look` and `SlotDraw` (what the stage page and the film use), each compared with its
 //! reference in `tests/reference/` at the tolerance of the mannequin's render: a gradient with
-//! a key and a fill light and a contact shadow, a flat (orthographic) and a mirrored camera, a
-//! scaled and tinted avatar. Beside each reference, what must hold whatever it shows: the
+//! a key and a fill light and a contact shadow, a set (the built-in studio) lit and shadowed, a
+//! flat (orthographic) and a mirrored camera, a scaled and tinted avatar. Beside each reference, what must hold whatever it shows: the
 //! mirror is the plain picture flipped, the flat view keeps sizes, the scaled avatar is
 //! smaller and the tint its colour.
 //!
@@ -12,6 +12,8 @@ use glam::{Mat4, Vec3};
 use image::RgbaImage;
 use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 use shared::avatar::model::AvatarModel;
+use shared::avatar::scenery::SetScene;
+use shared::avatar::studio_set::{STUDIO_SET_NAME, studio_set_glb};
 use shared::look::{Background, FramingPreset, Light, Lights, StageOutput};
 use shared::show::ShowState;
 use web::draw_plan::SlotDraw;
@@ -51,9 +53,22 @@ fn render_show(
     let shadows = drawn.shadow(HIPS_M, look.shadows).into_iter().collect();
     let stage_view = StageView::from_look(&look, SIZE, shadows);
     let stage_from_performer: Mat4 = drawn.stage_from_performer(HIPS_M);
-    render_look(device, queue, &model, false, &pose(), &stage_view, &|_| {
-        (stage_from_performer, drawn.tinted(SLOT_COLORS[0]))
-    })
+    // The one set these tests know, read from its GLB as the stage reads a library file.
+    let set = match look.set.as_deref() {
+        None => None,
+        Some(STUDIO_SET_NAME) => Some(SetScene::load(&studio_set_glb(), &|_| None)?),
+        Some(other) => anyhow::bail!("no test set {other}"),
+    };
+    render_look(
+        device,
+        queue,
+        &model,
+        false,
+        &pose(),
+        &stage_view,
+        set.as_ref(),
+        &|_| (stage_from_performer, drawn.tinted(SLOT_COLORS[0])),
+    )
 }
 
 /// The pixels that are the red mannequin: their count and bounding box.
@@ -139,6 +154,83 @@ async fn a_lit_gradient_with_a_contact_shadow_renders_as_the_reference() -> anyh
     assert!(shaded >= 40, "only {shaded} shaded pixels around the feet");
     println!("contact shadow: {shaded} darkened background pixels around the feet");
     matches_reference(&image, "look-lit-shadowed.png", &adapter)
+}
+
+#[tokio::test]
+async fn a_set_with_lights_and_a_shadow_renders_as_the_reference() -> anyhow::Result<()> {
+    let _memory = integration_tests::PROCESS_MEMORY.lock().await;
+    let Some((device, queue, adapter)) = lavapipe().await? else {
+        return Ok(());
+    };
+    let mut bare = StageOutput::named("main");
+    // Wide enough for the wall, the table and the tree around the figure.
+    bare.framing.eye_m = [0.3, 1.7, 1.6];
+    bare.framing.target_m = [0.0, 1.0, -3.5];
+    bare.framing.projection = shared::look::Projection::Perspective { fov_y_deg: 62.0 };
+    // A pale sky, so that every pixel of the dark set tells.
+    bare.background = Background {
+        top: [210, 220, 235],
+        bottom: [190, 200, 215],
+    };
+    bare.lights.key = Light {
+        azimuth_deg: 40.0,
+        elevation_deg: 45.0,
+        intensity: 1.0,
+    };
+    bare.shadows = true;
+    let dressed = StageOutput {
+        set: Some(STUDIO_SET_NAME.to_owned()),
+        ..bare.clone()
+    };
+    let without = render_show(device.clone(), queue.clone(), &show_with(bare))?;
+    let image = render_show(device, queue, &show_with(dressed))?;
+    let luma = |p: [u8; 4]| i32::from(p[0]) + i32::from(p[1]) + i32::from(p[2]);
+    // The set hides the pale sky: most of the picture is darker with it than without.
+    let darker = image
+        .pixels()
+        .zip(without.pixels())
+        .filter(|(a, b)| luma(a.0) + 90 < luma(b.0))
+        .count();
+    let share = darker as f64 / f64::from(SIZE.0 * SIZE.1);
+    assert!(
+        share > 0.6,
+        "the set covers only {:.0} % of the picture",
+        share * 100.0
+    );
+    // The figure stands in front of it, the same size (counted where it stands without the
+    // set: the table's wood is reddish too).
+    let (count_without, [left, top, right, feet_y]) = red_figure(&without);
+    let figure = image::imageops::crop_imm(&image, left, top, right - left + 1, feet_y - top + 1);
+    let (count, _) = red_figure(&figure.to_image());
+    assert!(
+        count > 200 && count.abs_diff(count_without) * 10 < count_without,
+        "{count} figure pixels in the set against {count_without} without"
+    );
+    // The shadow falls on the set's floor: around the feet the floor is darker than the floor
+    // beside the figure on the same row.
+    let is_red = |p: [u8; 4]| {
+        let [r, g, b, _] = p.map(i16::from);
+        r > 60 && r > g + 30 && r > b + 30
+    };
+    let mut shaded = 0;
+    for y in feet_y.saturating_sub(3)..=(feet_y + 3).min(SIZE.1 - 1) {
+        let beside = luma(image.get_pixel((right + 30).min(SIZE.0 - 1), y).0);
+        for x in left.saturating_sub(6)..(right + 6).min(SIZE.0) {
+            let p = image.get_pixel(x, y).0;
+            if !is_red(p) && luma(p) * 10 < beside * 8 {
+                shaded += 1;
+            }
+        }
+    }
+    assert!(
+        shaded >= 10,
+        "only {shaded} shaded floor pixels around the feet"
+    );
+    println!(
+        "set: {:.0} % of the picture is the set, {count} figure pixels ({count_without} without), {shaded} shaded floor pixels around the feet",
+        share * 100.0
+    );
+    matches_reference(&image, "look-set.png", &adapter)
 }
 
 #[tokio::test]

@@ -27,7 +27,11 @@ async fn two_dashboards_agree_and_a_viewer_changes_nothing() -> anyhow::Result<(
     assert_eq!((access, note), (Access::Control, None));
     let (mut b, access, _) = connect_with_token(addr, Role::Operator, Some(&token)).await?;
     assert_eq!(access, Access::Control);
-    let first = next_show(&mut b, 0).await?;
+    // The first scan of the folders (beside the start) lists the built-in set.
+    let mut first = next_show(&mut b, 0).await?;
+    while first.sets.is_empty() {
+        first = next_show(&mut b, first.revision + 1).await?;
+    }
     assert!(first.models.is_empty());
 
     // A model uploaded from one dashboard is in every dashboard's library.

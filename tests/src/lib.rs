@@ -385,9 +385,21 @@ pub async fn upload(
     token: Option<&str>,
     bytes: &[u8],
 ) -> anyhow::Result<(u16, String)> {
+    upload_to(addr, "models", name, token, bytes).await
+}
+
+/// `POST /api/{library}?name=…` (`models`, `takes`, `sets`) with `token` as the bearer, if any:
+/// the status and the answer.
+pub async fn upload_to(
+    addr: SocketAddr,
+    library: &str,
+    name: &str,
+    token: Option<&str>,
+    bytes: &[u8],
+) -> anyhow::Result<(u16, String)> {
     let auth = token.map(|t| format!("Bearer {t}"));
     let headers: Vec<(&str, &str)> = auth.iter().map(|a| ("Authorization", a.as_str())).collect();
     let name = name.replace(' ', "%20").replace('/', "%2F");
-    let url = format!("http://{addr}/api/models?name={name}");
+    let url = format!("http://{addr}/api/{library}?name={name}");
     http("POST", &url, &headers, bytes).await
 }

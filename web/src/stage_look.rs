@@ -65,6 +65,11 @@ pub struct Look {
     pub grid: bool,
     /// Contact shadows, 0..1.
     pub shadows: f32,
+    /// The set drawn (a file of the sets library).
+    pub set: Option<String>,
+    /// How much of it, 0..1: a change of set fades the old one out over the first half of the
+    /// fade and the new one in over the second.
+    pub set_weight: f32,
     /// Each slot.
     pub slots: [SlotShown; SLOT_COUNT],
 }
@@ -85,6 +90,8 @@ impl Look {
             lights: output.lights,
             grid: output.grid,
             shadows: if output.shadows { 1.0 } else { 0.0 },
+            set: output.set.clone(),
+            set_weight: 1.0,
             slots: std::array::from_fn(|i| {
                 let look = target.slots[i];
                 SlotShown {
@@ -145,6 +152,14 @@ impl Look {
             },
             grid: pick(late, self.grid, to.grid),
             shadows: lerp(self.shadows, to.shadows),
+            set: pick(late || self.set == to.set, &self.set, &to.set).clone(),
+            set_weight: if self.set == to.set {
+                lerp(self.set_weight, to.set_weight)
+            } else if late {
+                to.set_weight * (2.0 * t - 1.0)
+            } else {
+                self.set_weight * (1.0 - 2.0 * t)
+            },
             slots: std::array::from_fn(|i| {
                 let (a, b) = (self.slots[i], to.slots[i]);
                 SlotShown {
@@ -316,5 +331,47 @@ mod tests {
         ));
         let quarter = a.camera.eye_m.lerp(b.camera.eye_m, 0.25);
         assert!(early.camera.eye_m.distance(quarter) < 1e-5);
+    }
+
+    #[test]
+    fn a_new_set_fades_in_after_the_old_one_fades_out() {
+        let show = ShowState::default();
+        let with = |set: Option<&str>| {
+            Look::reached(&TargetLook::of(
+                &show,
+                &StageOutput {
+                    set: set.map(str::to_owned),
+                    ..StageOutput::named("main")
+                },
+            ))
+        };
+        let (studio, forest, bare) = (
+            with(Some("studio.glb")),
+            with(Some("forest.glb")),
+            with(None),
+        );
+        let seen = |look: &Look| (look.set.clone(), (look.set_weight * 100.0).round());
+        assert_eq!(
+            seen(&studio.toward(&forest, 0.25)),
+            (Some("studio.glb".into()), 50.0)
+        );
+        assert_eq!(
+            seen(&studio.toward(&forest, 0.5)),
+            (Some("forest.glb".into()), 0.0)
+        );
+        assert_eq!(
+            seen(&studio.toward(&forest, 0.9)),
+            (Some("forest.glb".into()), 80.0)
+        );
+        assert_eq!(
+            seen(&studio.toward(&bare, 0.4)),
+            (Some("studio.glb".into()), 20.0)
+        );
+        assert_eq!(seen(&studio.toward(&bare, 0.6)).0, None);
+        // The same set stays whole through any other change.
+        assert_eq!(
+            seen(&studio.toward(&studio, 0.5)),
+            (Some("studio.glb".into()), 100.0)
+        );
     }
 }

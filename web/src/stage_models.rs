@@ -1,12 +1,13 @@
-//! Which model each stage slot draws: the library models the show asks for, fetched once and
-//! kept while some slot uses them; the default mannequin for every slot whose model is missing,
-//! loading or broken, with a sentence saying why for the page and the dashboard.
+//! Which library files a stage page draws: the models the show's slots ask for and the set its
+//! output asks for, fetched once and kept while wanted; the default mannequin for every slot
+//! whose model is missing, loading or broken (and no set for a set that is), with a sentence
+//! saying why for the page and the dashboard.
 
 use std::collections::HashMap;
 
 use shared::show::ShowState;
 
-/// Where a library model stands on this page.
+/// Where a library file stands on this page.
 #[derive(Debug)]
 pub enum ModelState<T> {
     /// Being fetched and read.
@@ -17,14 +18,14 @@ pub enum ModelState<T> {
     Failed(String),
 }
 
-/// What a slot draws.
+/// What a slot draws (or whether the set is drawn).
 #[derive(Debug, PartialEq)]
 pub enum SlotModel<'a, T> {
-    /// The default mannequin (no model chosen, or the chosen one is still loading).
+    /// The default mannequin (no model chosen, or the chosen one is still loading); no set.
     Default,
-    /// A library model.
+    /// A library file.
     Model(&'a T),
-    /// The default mannequin in place of a model that cannot be drawn.
+    /// The default mannequin (no set) in place of a file that cannot be drawn.
     Fallback(&'a str),
 }
 
@@ -34,7 +35,10 @@ struct Entry<T> {
     state: ModelState<T>,
 }
 
-/// The page's loaded library models, by file name.
+/// A library's listing of one file: its size and, if the bridge found it broken, why.
+pub type Listed<'a> = Option<(u64, Option<&'a str>)>;
+
+/// The page's loaded files of one library, by file name.
 #[derive(Debug)]
 pub struct StageModels<T> {
     entries: HashMap<String, Entry<T>>,
@@ -52,18 +56,36 @@ impl<T> StageModels<T> {
     /// Follows a new show: returns the models to fetch now (asked for by a slot, and new or
     /// changed in the library) and the loaded models no slot uses any more (to free).
     pub fn follow(&mut self, show: &ShowState) -> (Vec<String>, Vec<T>) {
+        let wanted: Vec<&str> = show
+            .slots
+            .iter()
+            .filter_map(|s| s.model.as_deref())
+            .collect();
+        self.follow_files(&wanted, |name| {
+            let info = show.models.iter().find(|m| m.name == name)?;
+            Some((info.size_bytes, info.problem.as_deref()))
+        })
+    }
+
+    /// Follows the files `wanted` now, as `listing` lists them (`None`: not in the library):
+    /// returns those to fetch (new or changed) and the loaded ones no longer wanted (to free).
+    pub fn follow_files<'a>(
+        &mut self,
+        wanted: &[&str],
+        listing: impl Fn(&str) -> Listed<'a>,
+    ) -> (Vec<String>, Vec<T>) {
         let mut fetch = Vec::new();
-        for name in show.slots.iter().filter_map(|s| s.model.as_ref()) {
-            let Some(info) = show.models.iter().find(|m| &m.name == name) else {
-                continue; // Not in the library: `slot` says so.
+        for &name in wanted {
+            let Some((size_bytes, problem)) = listing(name) else {
+                continue; // Not in the library: `file` says so.
             };
-            if let Some(problem) = &info.problem {
+            if let Some(problem) = problem {
                 // The bridge found it broken: no fetch, the reason is the bridge's.
                 self.entries.insert(
-                    name.clone(),
+                    name.to_owned(),
                     Entry {
-                        size_bytes: info.size_bytes,
-                        state: ModelState::Failed(problem.clone()),
+                        size_bytes,
+                        state: ModelState::Failed(problem.to_owned()),
                     },
                 );
                 continue;
@@ -71,23 +93,22 @@ impl<T> StageModels<T> {
             let stale = self
                 .entries
                 .get(name)
-                .is_none_or(|e| e.size_bytes != info.size_bytes);
-            if stale && !fetch.contains(name) {
+                .is_none_or(|e| e.size_bytes != size_bytes);
+            if stale && !fetch.iter().any(|f| f == name) {
                 self.entries.insert(
-                    name.clone(),
+                    name.to_owned(),
                     Entry {
-                        size_bytes: info.size_bytes,
+                        size_bytes,
                         state: ModelState::Loading,
                     },
                 );
-                fetch.push(name.clone());
+                fetch.push(name.to_owned());
             }
         }
-        let used = |name: &str| show.slots.iter().any(|s| s.model.as_deref() == Some(name));
         let unused: Vec<String> = self
             .entries
             .keys()
-            .filter(|name| !used(name))
+            .filter(|name| !wanted.contains(&name.as_str()))
             .cloned()
             .collect();
         let freed = unused
@@ -124,14 +145,19 @@ impl<T> StageModels<T> {
 
     /// What slot `index` draws under `show`.
     pub fn slot<'a>(&'a self, show: &'a ShowState, index: usize) -> SlotModel<'a, T> {
-        let Some(name) = show.slots.get(index).and_then(|s| s.model.as_deref()) else {
-            return SlotModel::Default;
-        };
+        match show.slots.get(index).and_then(|s| s.model.as_deref()) {
+            None => SlotModel::Default,
+            Some(name) => self.file(name, "it is not in the bridge's model library"),
+        }
+    }
+
+    /// Where the file `name` stands; `missing` is the reason when it is not listed at all.
+    pub fn file<'a>(&'a self, name: &str, missing: &'static str) -> SlotModel<'a, T> {
         match self.entries.get(name).map(|e| &e.state) {
             Some(ModelState::Ready(model)) => SlotModel::Model(model),
             Some(ModelState::Loading) => SlotModel::Default,
             Some(ModelState::Failed(reason)) => SlotModel::Fallback(reason),
-            None => SlotModel::Fallback("it is not in the bridge's model library"),
+            None => SlotModel::Fallback(missing),
         }
     }
 

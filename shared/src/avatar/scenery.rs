@@ -24,6 +24,9 @@ pub struct SetScene {
     pub warnings: Vec<String>,
     /// Its extent, stage metres: the lowest and the highest corner.
     pub bounds_m: [Vec3; 2],
+    /// Per mesh, the palette it is drawn with: every joint the identity, so it stands where
+    /// the file put it.
+    pub palettes: Vec<Vec<Mat4>>,
 }
 
 impl SetScene {
@@ -50,7 +53,13 @@ impl SetScene {
                 "its vertices are not all finite numbers".to_owned(),
             ));
         }
+        let palettes = set
+            .meshes
+            .iter()
+            .map(|m| vec![Mat4::IDENTITY; m.joint_nodes.len().max(1)])
+            .collect();
         Ok(Self {
+            palettes,
             meshes: set.meshes,
             textures: set.textures,
             warnings: set.warnings,
@@ -61,11 +70,6 @@ impl SetScene {
     /// Its triangles.
     pub fn triangles(&self) -> usize {
         self.meshes.iter().map(|m| m.indices.len() / 3).sum()
-    }
-
-    /// The palette a mesh of the set is drawn with: it stands where the file put it.
-    pub fn palette(mesh: &SkinnedMesh) -> Vec<Mat4> {
-        vec![Mat4::IDENTITY; mesh.joint_nodes.len().max(1)]
     }
 }
 
@@ -119,8 +123,8 @@ mod tests {
             .flat_map(|m| &m.vertices)
             .any(|v| (v.position[1] - 0.78).abs() < 1e-4 && v.position[0] > 1.5);
         assert!(table_top, "no vertex at the table top's height");
-        for mesh in &set.meshes {
-            assert_eq!(SetScene::palette(mesh).len(), mesh.joint_nodes.len());
+        for (mesh, palette) in set.meshes.iter().zip(&set.palettes) {
+            assert_eq!(palette.len(), mesh.joint_nodes.len());
         }
     }
 

@@ -1,5 +1,5 @@
-//! The stage's look: each output's framing (presets, mirror), background, light, grid, shadows
-//! and slots, adding and removing outputs; and each slot's scale, tint and label. Every change is
+//! The stage's look: each output's framing (presets, mirror), set, background, light, grid,
+//! shadows and slots, adding and removing outputs; and each slot's scale, tint and label. Every change is
 //! a command the bridge checks; a cue stores what this panel set up.
 
 use egui::{Color32, RichText, TextEdit};
@@ -177,6 +177,7 @@ fn outputs_ui(
             ui.selectable_value(&mut output.framing.safe_area, safe, label);
         }
     });
+    set_ui(ui, show, &mut output, actions);
     ui.horizontal_wrapped(|ui| {
         ui.label("Background");
         for (label, top, bottom) in BACKGROUNDS {
@@ -207,6 +208,51 @@ fn outputs_ui(
         actions.push(Action::Command(Command::RemoveStageOutput {
             name: current.name.clone(),
         }));
+    }
+}
+
+/// The output's set: none or one of the sets library (a broken file cannot be chosen, and says
+/// why), and an upload.
+fn set_ui(
+    ui: &mut egui::Ui,
+    show: &ShowState,
+    output: &mut StageOutput,
+    actions: &mut Vec<Action>,
+) {
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Set");
+        ui.selectable_value(&mut output.set, None, "No set");
+        for set in &show.sets {
+            let chosen = output.set.as_deref() == Some(set.name.as_str());
+            let button = egui::Button::selectable(chosen, set.name.as_str());
+            let response = ui.add_enabled(set.problem.is_none() || chosen, button);
+            let response = match &set.problem {
+                Some(problem) => response.on_disabled_hover_text(problem.as_str()),
+                None => response.on_hover_text(format!("{} triangles", set.triangles)),
+            };
+            if response.clicked() {
+                output.set = Some(set.name.clone());
+            }
+        }
+        if ui.button("Upload a set…").clicked() {
+            actions.push(Action::UploadSet);
+        }
+    });
+    // The chosen set is drawn by every page showing this output, unless it cannot be.
+    let Some(name) = &output.set else {
+        return;
+    };
+    let problem = match show.sets.iter().find(|s| &s.name == name) {
+        None => Some("it is not in the sets library".to_owned()),
+        Some(set) => set.problem.clone(),
+    };
+    if let Some(problem) = problem {
+        ui.label(
+            RichText::new(format!(
+                "The set {name} cannot be shown ({problem}); the stage is drawn without it."
+            ))
+            .color(Color32::YELLOW),
+        );
     }
 }
 
@@ -377,5 +423,52 @@ mod tests {
         assert_eq!(looks[1].0, 0);
         assert!(looks[1].1.label);
         assert!(looks.iter().all(|(_, look)| look.validate().is_ok()));
+    }
+
+    #[test]
+    fn a_set_is_chosen_uploaded_and_a_broken_one_explained() {
+        let mut view = live_view();
+        if let Some(show) = view.show.as_mut() {
+            show.sets = vec![
+                shared::show::SetInfo {
+                    name: "broken.glb".into(),
+                    size_bytes: 10,
+                    triangles: 0,
+                    problem: Some("not a readable glTF/GLB/VRM file: EOF".into()),
+                },
+                shared::show::SetInfo {
+                    name: "studio.glb".into(),
+                    size_bytes: 3000,
+                    triangles: 96,
+                    problem: None,
+                },
+            ];
+        }
+        let mut h = harness(view.clone(), Panel::Looks, egui::vec2(1024.0, 1400.0));
+        h.get_by_label("studio.glb").click();
+        h.run();
+        let Some(Action::Command(Command::SetStageOutput(output))) =
+            h.state().actions.first().cloned()
+        else {
+            panic!("no output set: {:?}", h.state().actions);
+        };
+        assert_eq!(output.set.as_deref(), Some("studio.glb"));
+        h.get_by_label("broken.glb").click();
+        h.get_by_label("Upload a set…").click();
+        h.run();
+        assert_eq!(
+            h.state().actions.get(1),
+            Some(&Action::UploadSet),
+            "a broken set was chosen: {:?}",
+            h.state().actions
+        );
+        // The output shows a set that broke since: the dashboard says so.
+        if let Some(show) = view.show.as_mut() {
+            let mut main = StageOutput::named(MAIN_OUTPUT);
+            main.set = Some("broken.glb".into());
+            assert_eq!(show.stage_outputs.set(main), Ok(()));
+        }
+        let h = harness(view, Panel::Looks, egui::vec2(1024.0, 1400.0));
+        h.get_by_label_contains("The set broken.glb cannot be shown (not a readable");
     }
 }

@@ -114,6 +114,8 @@ pub enum Action {
     UploadModel,
     /// Pick a recording and upload it to the takes folder.
     UploadTake,
+    /// Pick a set (a glTF or GLB scene) and upload it to the sets library.
+    UploadSet,
     /// Fetch this path from the bridge with the operator token and save what comes (the page
     /// does it; a refusal's sentence shows like an upload's).
     Download(String),

@@ -11,6 +11,7 @@ use glam::Mat4;
 use wgpu::util::DeviceExt as _;
 
 use shared::avatar::mesh::{MAX_JOINTS, SkinnedMesh, SkinnedVertex};
+use shared::avatar::scenery::SetScene;
 use shared::avatar::texture::Texture;
 
 use crate::scene::{self, CubeInstance, LineVertex, SceneDraw};
@@ -36,6 +37,28 @@ pub struct AvatarDraw<'a> {
     pub color: [f32; 3],
     /// 0..1.
     pub visibility: f32,
+}
+
+/// The draws of a set whose meshes are `meshes` (uploaded in order), `weight` of it seen: each
+/// mesh where the file put it, in its own colour.
+pub fn scenery_draws<'a>(set: &'a SetScene, meshes: &[MeshId], weight: f32) -> Vec<AvatarDraw<'a>> {
+    if weight <= 0.0 {
+        return Vec::new();
+    }
+    set.meshes
+        .iter()
+        .zip(&set.palettes)
+        .zip(meshes)
+        .map(|((mesh, palette), id)| {
+            let [r, g, b, _] = mesh.base_color;
+            AvatarDraw {
+                mesh: *id,
+                palette,
+                color: [r, g, b],
+                visibility: weight.min(1.0),
+            }
+        })
+        .collect()
 }
 
 /// A texture uploaded to the GPU, by [`StageRenderer::upload_texture`].
@@ -446,6 +469,22 @@ impl StageRenderer {
         }
     }
 
+    /// Uploads every mesh of a model or set, each with its texture where `textures` (by the
+    /// file's texture index) has one yet.
+    pub fn upload_meshes(
+        &mut self,
+        meshes: &[SkinnedMesh],
+        textures: &[Option<TextureId>],
+    ) -> Vec<MeshId> {
+        meshes
+            .iter()
+            .map(|m| {
+                let texture = m.texture.and_then(|t| textures.get(t).copied().flatten());
+                self.upload_mesh(m, texture)
+            })
+            .collect()
+    }
+
     /// Frees a mesh's GPU buffers (a model no longer used).
     pub fn release_mesh(&mut self, id: MeshId) {
         if let Some(mesh) = self.meshes.get_mut(id.0).and_then(Option::take) {
@@ -581,18 +620,20 @@ impl StageRenderer {
     }
 
     /// Draws one frame into `target` (of [`StageRenderer::size`]) as `view` asks: the
-    /// background, the floor grid, the shadows, the avatars and, if wanted, the skeleton view;
+    /// background, the floor grid, the set (`scenery`: meshes drawn like avatars', before the
+    /// shadows fall on them), the shadows, the avatars and, if wanted, the skeleton view;
     /// submits the work.
     pub fn draw(
         &mut self,
         target: &wgpu::TextureView,
         view: &StageView,
         draw: &SceneDraw,
+        scenery: &[AvatarDraw<'_>],
         avatars: &[AvatarDraw<'_>],
     ) {
         let globals = Globals::new(view, self.encode_srgb);
-        self.draw_uniforms(avatars.len());
-        for (avatar, slot) in avatars.iter().zip(&self.draw_uniforms) {
+        self.draw_uniforms(scenery.len() + avatars.len());
+        for (avatar, slot) in scenery.iter().chain(avatars).zip(&self.draw_uniforms) {
             let count = avatar.palette.len().min(MAX_JOINTS);
             let matrices: Vec<[f32; 16]> = avatar.palette[..count]
                 .iter()
@@ -668,30 +709,16 @@ impl StageRenderer {
                 pass.set_vertex_buffer(0, self.grid.slice(..));
                 pass.draw(0..self.grid_vertex_count, 0..1);
             }
+            let (set_uniforms, avatar_uniforms) = self.draw_uniforms.split_at(scenery.len());
+            self.draw_meshes(&mut pass, scenery, set_uniforms, mirrored);
             self.shadows.draw(&mut pass, shadow_count);
             if !lines.is_empty() {
                 pass.set_pipeline(&self.line_pipeline);
                 pass.set_vertex_buffer(0, self.line_vertices.slice(..));
                 pass.draw(0..lines.len() as u32, 0..1);
             }
-            if !avatars.is_empty() {
-                for (avatar, uniforms) in avatars.iter().zip(&self.draw_uniforms) {
-                    let Some(Some(mesh)) = self.meshes.get(avatar.mesh.0) else {
-                        continue;
-                    };
-                    pass.set_pipeline(if mesh.double_sided {
-                        &self.skinned_two_sided_pipeline
-                    } else {
-                        &self.skinned_pipelines[mirrored]
-                    });
-                    pass.set_bind_group(2, &mesh.texture_bind_group, &[]);
-                    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-                    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                    pass.set_bind_group(1, &uniforms.bind_group, &[]);
-                    pass.draw_indexed(0..mesh.index_count, 0, 0..1);
-                }
-                pass.set_bind_group(0, &self.bind_group, &[]);
-            }
+            self.draw_meshes(&mut pass, avatars, avatar_uniforms, mirrored);
+            pass.set_bind_group(0, &self.bind_group, &[]);
             if !cubes.is_empty() {
                 pass.set_pipeline(&self.cube_pipelines[mirrored]);
                 pass.set_vertex_buffer(0, self.cube_vertices.slice(..));
@@ -700,6 +727,31 @@ impl StageRenderer {
             }
         }
         self.queue.submit([encoder.finish()]);
+    }
+
+    /// Draws skinned meshes, each with its uniforms (written before the pass).
+    fn draw_meshes(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        draws: &[AvatarDraw<'_>],
+        uniforms: &[DrawUniforms],
+        mirrored: usize,
+    ) {
+        for (avatar, uniforms) in draws.iter().zip(uniforms) {
+            let Some(Some(mesh)) = self.meshes.get(avatar.mesh.0) else {
+                continue;
+            };
+            pass.set_pipeline(if mesh.double_sided {
+                &self.skinned_two_sided_pipeline
+            } else {
+                &self.skinned_pipelines[mirrored]
+            });
+            pass.set_bind_group(2, &mesh.texture_bind_group, &[]);
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.set_bind_group(1, &uniforms.bind_group, &[]);
+            pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+        }
     }
 }
 

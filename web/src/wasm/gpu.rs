@@ -108,9 +108,13 @@ impl Renderer {
         self.stage.set_mesh_texture(mesh, texture);
     }
 
-    /// Puts a mesh on the GPU.
-    pub fn upload_mesh(&mut self, mesh: &SkinnedMesh, texture: Option<TextureId>) -> MeshId {
-        self.stage.upload_mesh(mesh, texture)
+    /// Puts every mesh of a model or set on the GPU (see [`StageRenderer::upload_meshes`]).
+    pub fn upload_meshes(
+        &mut self,
+        meshes: &[SkinnedMesh],
+        textures: &[Option<TextureId>],
+    ) -> Vec<MeshId> {
+        self.stage.upload_meshes(meshes, textures)
     }
 
     /// Frees a mesh.
@@ -123,6 +127,7 @@ impl Renderer {
         &mut self,
         stage_view: &StageView,
         draw: &SceneDraw,
+        scenery: &[AvatarDraw<'_>],
         avatars: &[AvatarDraw<'_>],
     ) -> bool {
         let surface_texture = match self.surface.get_current_texture() {
@@ -137,7 +142,7 @@ impl Renderer {
         let view = surface_texture
             .texture
             .create_view(&wgpu::TextureViewDescriptor::default());
-        self.stage.draw(&view, stage_view, draw, avatars);
+        self.stage.draw(&view, stage_view, draw, scenery, avatars);
         self.stage.queue().present(surface_texture);
         true
     }

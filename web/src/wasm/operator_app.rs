@@ -95,6 +95,7 @@ impl eframe::App for OperatorApp {
                 }
                 Action::UploadModel => page::call_global("kehastusPickModel"),
                 Action::UploadTake => page::call_global("kehastusPickTake"),
+                Action::UploadSet => page::call_global("kehastusPickSet"),
                 Action::Download(path) => page::call_global_with("kehastusDownload", &path),
             }
         }

@@ -11,8 +11,10 @@ use glam::Vec2;
 use shared::Role;
 use shared::avatar::feet::{FootLock, PlantDetector, sole_height_m};
 use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
+use shared::avatar::mesh::SkinnedMesh;
 use shared::avatar::model::AvatarModel;
 use shared::avatar::retarget::performer_leg_m;
+use shared::avatar::scenery::SetScene;
 use shared::avatar::texture::{MAX_TEXTURE_SIDE, Texture, TextureData};
 use shared::protocol::ClientStats;
 use shared::{SlotFrame, StageFrame};
@@ -32,7 +34,7 @@ use shared::look::{MAIN_OUTPUT, validate_output_name};
 use super::gpu::{BACKEND_NAME, Renderer};
 use super::link::Link;
 use super::page;
-use crate::render::{AvatarDraw, MeshId, StageView, TextureId};
+use crate::render::{AvatarDraw, MeshId, StageView, TextureId, scenery_draws};
 
 /// Starts the stage in the canvas with id `canvas_id`; labels go into the element `labels_id`.
 #[wasm_bindgen]
@@ -97,6 +99,9 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
         default_model,
         models: StageModels::default(),
         inbox: Rc::default(),
+        sets: StageModels::default(),
+        set_inbox: Rc::default(),
+        sets_wanted: Vec::new(),
         decoded,
         next_generation: 1,
         show_revision: None,
@@ -125,40 +130,30 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     Ok(())
 }
 
-/// A model read and put on the GPU.
-struct LoadedModel {
-    model: AvatarModel,
+/// The meshes and textures of a model or a set on the GPU.
+struct GpuMeshes {
     meshes: Vec<MeshId>,
-    /// Per texture of the model; `None` while the browser decodes it (or if it could not).
+    /// Per texture of the file; `None` while the browser decodes it (or if it could not).
     textures: Vec<Option<TextureId>>,
     /// Tells this load's late texture decodes from another load of the same name.
     generation: u64,
 }
 
-/// A texture decoded by the browser: model name, load generation, texture index, pixels.
+/// A texture decoded by the browser: file name, load generation, texture index, pixels.
 type DecodedTexture = (String, u64, usize, Result<Texture, String>);
 
-impl LoadedModel {
-    /// Reads a model and puts it on the GPU; textures still to decode are sent to the browser's
-    /// decoder and arrive in `decoded`, tagged with `name` and `generation`.
+impl GpuMeshes {
+    /// Puts `meshes` on the GPU; textures still to decode are sent to the browser's decoder and
+    /// arrive in `decoded`, tagged with `name` and `generation`.
     fn new(
         renderer: &mut Renderer,
-        bytes: &[u8],
-        name: &str,
-        generation: u64,
+        (meshes, textures): (&[SkinnedMesh], &[TextureData]),
+        (name, generation): (&str, u64),
         decoded: &Rc<RefCell<Vec<DecodedTexture>>>,
-    ) -> Result<Self, String> {
-        // Buffers beside a .gltf are not fetched: the library holds single files.
-        let model = AvatarModel::load(bytes, &|_| None).map_err(|e| e.to_string())?;
-        if model.meshes.is_empty() {
-            return Err("it has no skinned mesh".to_owned());
-        }
-        for warning in &model.warnings {
-            log::warn!("{warning}");
-        }
-        let mut textures = Vec::with_capacity(model.textures.len());
-        for (index, texture) in model.textures.iter().enumerate() {
-            textures.push(match texture {
+    ) -> Self {
+        let mut uploaded = Vec::with_capacity(textures.len());
+        for (index, texture) in textures.iter().enumerate() {
+            uploaded.push(match texture {
                 TextureData::Rgba(rgba) => Some(renderer.upload_texture(rgba)),
                 TextureData::Encoded { mime_type, bytes } => {
                     spawn_decode(
@@ -171,24 +166,22 @@ impl LoadedModel {
                 }
             });
         }
-        let meshes = model
-            .meshes
-            .iter()
-            .map(|m| {
-                let texture = m.texture.and_then(|t| textures.get(t).copied().flatten());
-                renderer.upload_mesh(m, texture)
-            })
-            .collect();
-        Ok(Self {
-            model,
-            meshes,
-            textures,
+        Self {
+            meshes: renderer.upload_meshes(meshes, &uploaded),
+            textures: uploaded,
             generation,
-        })
+        }
     }
 
-    /// A texture the browser decoded: uploaded and given to the meshes that use it.
-    fn texture_decoded(&mut self, renderer: &mut Renderer, index: usize, texture: &Texture) {
+    /// A texture the browser decoded: uploaded and given to the meshes (of `meshes`, the file's)
+    /// that use it.
+    fn texture_decoded(
+        &mut self,
+        renderer: &mut Renderer,
+        meshes: &[SkinnedMesh],
+        index: usize,
+        texture: &Texture,
+    ) {
         let Some(slot) = self.textures.get_mut(index) else {
             return;
         };
@@ -197,7 +190,7 @@ impl LoadedModel {
         }
         let id = renderer.upload_texture(texture);
         *slot = Some(id);
-        for (mesh, gpu) in self.model.meshes.iter().zip(&self.meshes) {
+        for (mesh, gpu) in meshes.iter().zip(&self.meshes) {
             if mesh.texture == Some(index) {
                 renderer.set_mesh_texture(*gpu, Some(id));
             }
@@ -214,13 +207,82 @@ impl LoadedModel {
     }
 }
 
-/// Fetched model files waiting to be read, by name.
+/// A model read and put on the GPU.
+struct LoadedModel {
+    model: AvatarModel,
+    gpu: GpuMeshes,
+}
+
+impl LoadedModel {
+    /// Reads a model and puts it on the GPU (its textures as [`GpuMeshes::new`] says).
+    fn new(
+        renderer: &mut Renderer,
+        bytes: &[u8],
+        name: &str,
+        generation: u64,
+        decoded: &Rc<RefCell<Vec<DecodedTexture>>>,
+    ) -> Result<Self, String> {
+        // Buffers beside a .gltf are not fetched: the library holds single files.
+        let model = AvatarModel::load(bytes, &|_| None).map_err(|e| e.to_string())?;
+        if model.meshes.is_empty() {
+            return Err("it has no skinned mesh".to_owned());
+        }
+        for warning in &model.warnings {
+            log::warn!("{warning}");
+        }
+        let gpu = GpuMeshes::new(
+            renderer,
+            (&model.meshes, &model.textures),
+            (name, generation),
+            decoded,
+        );
+        Ok(Self { model, gpu })
+    }
+}
+
+/// A set read and put on the GPU.
+struct LoadedSet {
+    scene: SetScene,
+    gpu: GpuMeshes,
+}
+
+impl LoadedSet {
+    /// Reads a set and puts it on the GPU (its textures as [`GpuMeshes::new`] says).
+    fn new(
+        renderer: &mut Renderer,
+        bytes: &[u8],
+        name: &str,
+        generation: u64,
+        decoded: &Rc<RefCell<Vec<DecodedTexture>>>,
+    ) -> Result<Self, String> {
+        let scene = SetScene::load(bytes, &|_| None).map_err(|e| e.to_string())?;
+        for warning in &scene.warnings {
+            log::warn!("{warning}");
+        }
+        let gpu = GpuMeshes::new(
+            renderer,
+            (&scene.meshes, &scene.textures),
+            (name, generation),
+            decoded,
+        );
+        Ok(Self { scene, gpu })
+    }
+}
+
+/// Why a set is not drawn when the bridge does not list it.
+const SET_NOT_LISTED: &str = "it is not in the bridge's sets library";
+
+/// Fetched library files waiting to be read, by name.
 type Inbox = Rc<RefCell<Vec<(String, Result<Vec<u8>, String>)>>>;
 
 struct StageApp {
     default_model: LoadedModel,
     models: StageModels<LoadedModel>,
     inbox: Inbox,
+    sets: StageModels<LoadedSet>,
+    set_inbox: Inbox,
+    /// The sets wanted when the page last looked: the show's and the one drawn.
+    sets_wanted: Vec<String>,
     decoded: Rc<RefCell<Vec<DecodedTexture>>>,
     next_generation: u64,
     show_revision: Option<u64>,
@@ -287,6 +349,8 @@ struct Counters {
     fading: bool,
     /// The background drawn, linear RGB top and bottom.
     background: [[f32; 3]; 2],
+    /// The set drawn in the last frame.
+    set_drawn: Option<String>,
 }
 
 impl StageApp {
@@ -395,7 +459,11 @@ impl StageApp {
             // Scaled to the performer's legs, its lowest foot where their soles are, a planted
             // foot held where it was planted (the state is one performer's on one model).
             let feet = &mut self.feet[index];
-            let key = (slot.tracking_id.unwrap_or(0), loaded.generation, own_colors);
+            let key = (
+                slot.tracking_id.unwrap_or(0),
+                loaded.gpu.generation,
+                own_colors,
+            );
             if feet.key != Some(key) {
                 *feet = SlotFeet {
                     key: Some(key),
@@ -418,7 +486,7 @@ impl StageApp {
             for ((palette, mesh), gpu) in per_mesh
                 .into_iter()
                 .zip(&loaded.model.meshes)
-                .zip(&loaded.meshes)
+                .zip(&loaded.gpu.meshes)
             {
                 let color = if own_colors {
                     [mesh.base_color[0], mesh.base_color[1], mesh.base_color[2]]
@@ -438,8 +506,23 @@ impl StageApp {
                 visibility: *visibility,
             })
             .collect();
+        // The set, as much of it as the look has (a change of set fades through none).
+        let scenery = match look
+            .set
+            .as_deref()
+            .map(|name| self.sets.file(name, SET_NOT_LISTED))
+        {
+            Some(SlotModel::Model(set)) => {
+                scenery_draws(&set.scene, &set.gpu.meshes, look.set_weight)
+            }
+            _ => Vec::new(),
+        };
+        self.counters.set_drawn = (!scenery.is_empty()).then(|| look.set.clone()).flatten();
         let stage_view = StageView::from_look(&look, (width, height), shadows);
-        if self.renderer.render(&stage_view, &skeleton, &avatars) {
+        if self
+            .renderer
+            .render(&stage_view, &skeleton, &scenery, &avatars)
+        {
             self.counters.avatars_drawn = slots_drawn;
             self.counters.drawn_slots = drawn_slots;
             self.counters.avatar_meshes_drawn = avatars.len();
@@ -616,6 +699,10 @@ impl StageApp {
                     ),
                     ("slotModels", JsValue::from_str(&slot_models)),
                     ("output", JsValue::from_str(&self.output)),
+                    (
+                        "set",
+                        JsValue::from_str(c.set_drawn.as_deref().unwrap_or_default()),
+                    ),
                     ("fading", JsValue::from_bool(c.fading)),
                     (
                         "background",
@@ -674,7 +761,7 @@ impl StageApp {
             if let Some(show) = &self.link.show {
                 let (fetch, freed) = self.models.follow(show);
                 for model in freed {
-                    model.release(&mut self.renderer);
+                    model.gpu.release(&mut self.renderer);
                 }
                 for name in fetch {
                     let size = show
@@ -682,10 +769,12 @@ impl StageApp {
                         .iter()
                         .find(|m| m.name == name)
                         .map_or(0, |m| m.size_bytes);
-                    spawn_fetch(name, size, self.inbox.clone());
+                    spawn_fetch("models", name, size, self.inbox.clone());
                 }
             }
+            self.sets_wanted.clear();
         }
+        self.follow_sets();
         let arrived: Vec<_> = self.inbox.borrow_mut().drain(..).collect();
         for (name, bytes) in arrived {
             let generation = self.next_generation;
@@ -694,30 +783,66 @@ impl StageApp {
                 LoadedModel::new(&mut self.renderer, &bytes, &name, generation, &self.decoded)
             });
             match &loaded {
-                Ok(model) => log::info!("model {name} ready ({} meshes)", model.meshes.len()),
+                Ok(model) => log::info!("model {name} ready ({} meshes)", model.gpu.meshes.len()),
                 Err(reason) => log::error!("model {name} cannot be shown: {reason}"),
             }
             if let Some(unwanted) = self.models.loaded(&name, loaded) {
-                unwanted.release(&mut self.renderer);
+                unwanted.gpu.release(&mut self.renderer);
+            }
+        }
+        let arrived: Vec<_> = self.set_inbox.borrow_mut().drain(..).collect();
+        for (name, bytes) in arrived {
+            let generation = self.next_generation;
+            self.next_generation += 1;
+            let loaded = bytes.and_then(|bytes| {
+                LoadedSet::new(&mut self.renderer, &bytes, &name, generation, &self.decoded)
+            });
+            match &loaded {
+                Ok(set) => log::info!("set {name} ready ({} triangles)", set.scene.triangles()),
+                Err(reason) => log::error!("set {name} cannot be shown: {reason}"),
+            }
+            if let Some(unwanted) = self.sets.loaded(&name, loaded) {
+                unwanted.gpu.release(&mut self.renderer);
             }
         }
         let decoded: Vec<_> = self.decoded.borrow_mut().drain(..).collect();
         for (name, generation, index, texture) in decoded {
-            match (self.models.ready_mut(&name), texture) {
-                (Some(model), Ok(texture)) if model.generation == generation => {
-                    model.texture_decoded(&mut self.renderer, index, &texture);
+            let renderer = &mut self.renderer;
+            // The model or set of that name whose load this decode belongs to.
+            let target = match self.models.ready_mut(&name) {
+                Some(model) if model.gpu.generation == generation => {
+                    Some((&mut model.gpu, model.model.meshes.as_slice()))
+                }
+                _ => match self.sets.ready_mut(&name) {
+                    Some(set) if set.gpu.generation == generation => {
+                        Some((&mut set.gpu, set.scene.meshes.as_slice()))
+                    }
+                    _ => None, // Replaced or freed meanwhile.
+                },
+            };
+            match (target, texture) {
+                (Some((gpu, meshes)), Ok(texture)) => {
+                    gpu.texture_decoded(renderer, meshes, index, &texture);
                     self.counters.textures_decoded += 1;
                 }
-                (Some(model), Err(reason)) if model.generation == generation => {
+                (Some(_), Err(reason)) => {
                     log::warn!("{name}: texture {index} is drawn as plain colour: {reason}");
                 }
-                _ => {} // The model was replaced or freed meanwhile.
+                (None, _) => {}
             }
         }
         let mut problems = self.page_problems.clone();
         problems.extend(self.output_problem.clone());
         if let Some(show) = self.link.show.as_ref() {
             problems.extend(self.models.problems(show));
+            let (output, _) = show.stage_outputs.for_page(&self.output);
+            if let Some(name) = &output.set
+                && let SlotModel::Fallback(reason) = self.sets.file(name, SET_NOT_LISTED)
+            {
+                problems.push(format!(
+                    "The set {name} cannot be shown ({reason}); the stage is drawn without it"
+                ));
+            }
         }
         if problems != self.problems {
             self.problems_box
@@ -729,6 +854,38 @@ impl StageApp {
                 .ok();
             self.problems = problems;
         }
+    }
+
+    /// Fetches the sets wanted (the show's for this output, and the one still drawn while a
+    /// fade takes it away) and frees the rest, whenever what is wanted changes.
+    fn follow_sets(&mut self) {
+        let Some(show) = self.link.show.as_ref() else {
+            return;
+        };
+        let (output, _) = show.stage_outputs.for_page(&self.output);
+        let mut wanted: Vec<String> = output.set.into_iter().collect();
+        wanted.extend(self.look.as_ref().and_then(|l| l.set.clone()));
+        wanted.dedup();
+        if wanted == self.sets_wanted {
+            return;
+        }
+        let names: Vec<&str> = wanted.iter().map(String::as_str).collect();
+        let (fetch, freed) = self.sets.follow_files(&names, |name| {
+            let info = show.sets.iter().find(|s| s.name == name)?;
+            Some((info.size_bytes, info.problem.as_deref()))
+        });
+        for set in freed {
+            set.gpu.release(&mut self.renderer);
+        }
+        for name in fetch {
+            let size = show
+                .sets
+                .iter()
+                .find(|s| s.name == name)
+                .map_or(0, |s| s.size_bytes);
+            spawn_fetch("sets", name, size, self.set_inbox.clone());
+        }
+        self.sets_wanted = wanted;
     }
 
     /// What each slot draws, for tests: `default`, a model's name, or `fallback`.
@@ -806,11 +963,12 @@ async fn decode_in_browser(bytes: &[u8], mime_type: &str) -> Result<Texture, Str
     })
 }
 
-/// Fetches `/models/NAME` into the inbox (the size in the URL defeats a stale browser cache).
-fn spawn_fetch(name: String, size_bytes: u64, inbox: Inbox) {
+/// Fetches `/LIBRARY/NAME` (`models`, `sets`) into the inbox (the size in the URL defeats a
+/// stale browser cache).
+fn spawn_fetch(library: &'static str, name: String, size_bytes: u64, inbox: Inbox) {
     wasm_bindgen_futures::spawn_local(async move {
         let path: String = js_sys::encode_uri_component(&name).into();
-        let result = fetch_bytes(&format!("/models/{path}?v={size_bytes}")).await;
+        let result = fetch_bytes(&format!("/{library}/{path}?v={size_bytes}")).await;
         inbox.borrow_mut().push((name, result));
     });
 }
