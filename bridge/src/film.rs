@@ -12,7 +12,9 @@ use shared::avatar::model::AvatarModel;
 use shared::avatar::scenery::SetScene;
 use shared::show::ShowState;
 use web::draw_plan::SlotDraw;
-use web::render::{AvatarDraw, MeshId, OFFSCREEN_FORMAT, StageRenderer, StageView};
+use web::render::{
+    AvatarDraw, Dissolve, MeshId, OFFSCREEN_FORMAT, PosedMesh, StageRenderer, StageView,
+};
 use web::scene::SceneDraw;
 use web::stage_look::{Look, TargetLook};
 
@@ -285,18 +287,16 @@ pub async fn render(
                     SLOT_COLORS[motion.slot % SLOT_COLORS.len()]
                 };
                 let palette: Vec<_> = palette.iter().map(|m| stage_from_performer * *m).collect();
-                palettes.push((*gpu, palette, drawn.tinted(color), visibility));
+                palettes.push(PosedMesh {
+                    mesh: *gpu,
+                    palette,
+                    color: drawn.tinted(color),
+                    visibility,
+                    dissolve: Dissolve::Whole,
+                });
             }
         }
-        let avatars: Vec<AvatarDraw<'_>> = palettes
-            .iter()
-            .map(|(mesh, palette, color, visibility)| AvatarDraw {
-                mesh: *mesh,
-                palette,
-                color: *color,
-                visibility: *visibility,
-            })
-            .collect();
+        let avatars: Vec<AvatarDraw<'_>> = palettes.iter().map(PosedMesh::draw).collect();
         let stage_view = StageView::from_look(&look, size, shadows);
         renderer.draw(
             &view,

@@ -2,7 +2,8 @@
 //! studio, an upload adds a set and junk is refused with a reason; chosen for the main output
 //! (the command the Look tab's button sends), the stage draws it; damaged on disk mid-show, the
 //! bridge lists why, the stage draws without it and says so — on the page, in what it reports
-//! to the bridge (the dashboard's client list) — and the tablet's Look tab says so too.
+//! to the bridge (the dashboard's client list) — and the tablet's Look tab says so too. Then a
+//! slot's model changed live crossfades into the new one instead of popping.
 
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
@@ -191,6 +192,42 @@ async fn a_set_is_drawn_and_a_damaged_one_falls_back_with_a_sentence() -> anyhow
     layout.get_by_label("Look").click();
     layout.run();
     layout.get_by_label_contains("The set studio.glb cannot be shown (");
+    // A slot's model changed live dissolves into the new one instead of popping.
+    let (status, body) = integration_tests::upload(
+        addr,
+        "pink.glb",
+        Some(&token),
+        &mannequin_glb([0.95, 0.25, 0.6]),
+    )
+    .await?;
+    assert_eq!(status, 201, "{body}");
+    let picked = Instant::now();
+    let set_model = Command::SetModel {
+        slot: 0,
+        model: Some("pink.glb".to_owned()),
+    };
+    assert_eq!(command(&mut ws, 2, set_model).await?, Ok(()));
+    stage
+        .wait_for("kehastusStage.crossfades >= 1", Duration::from_secs(30))
+        .await
+        .map_err(|err| anyhow::anyhow!("no crossfade: {err:#}\n{}", stage.console()))?;
+    let began = picked.elapsed();
+    stage
+        .wait_for(
+            "kehastusStage.crossfades === 0 && kehastusStage.slotModels.startsWith('pink.glb,')",
+            Duration::from_secs(10),
+        )
+        .await?;
+    let crossfade = picked.elapsed() - began;
+    assert!(
+        crossfade >= Duration::from_millis(700),
+        "the crossfade took {crossfade:?}: a pop"
+    );
+    println!(
+        "live model change: crossfade from {:.2} s after the command, for {:.2} s",
+        began.as_secs_f64(),
+        crossfade.as_secs_f64()
+    );
     println!(
         "set: drawn {:.2} s after it was chosen, {:.0} % of the stage changed; damaged, the stage \
          differs from the bare one in {:.0} % and says: {problems}",

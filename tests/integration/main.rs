@@ -22,6 +22,7 @@ mod osc_in;
 mod osc_out;
 mod outputs_stall;
 mod render;
+mod render_crossfade;
 mod render_looks;
 mod replay;
 mod retarget;

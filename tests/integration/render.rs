@@ -187,6 +187,7 @@ pub(crate) fn render_look(
             palette,
             color: *color,
             visibility: 1.0,
+            dissolve: web::render::Dissolve::Whole,
         })
         .collect();
     let set_meshes = set

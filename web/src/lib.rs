@@ -10,6 +10,7 @@
 //! - [`operator`]: the dashboard's panels as `_ui` functions on plain state;
 //! - [`picture`]: the camera page's MediaPipe results as the bridge's `CameraPose`;
 //! - [`stage_models`]: which model each stage slot draws, and why the default stands in;
+//!   [`model_fade`]: a slot's crossfade from one model to the next;
 //! - [`stage_look`]: an output's look at a moment (framing, background, light, slot looks),
 //!   faded over a cue's time; [`draw_plan`]: what each slot draws this refresh.
 //!
@@ -21,6 +22,7 @@ pub mod camera;
 pub mod draw_plan;
 pub mod frame_times;
 pub mod interpolate;
+pub mod model_fade;
 pub mod operator;
 pub mod picture;
 pub mod reconnect;

@@ -53,20 +53,6 @@ impl<T> Default for StageModels<T> {
 }
 
 impl<T> StageModels<T> {
-    /// Follows a new show: returns the models to fetch now (asked for by a slot, and new or
-    /// changed in the library) and the loaded models no slot uses any more (to free).
-    pub fn follow(&mut self, show: &ShowState) -> (Vec<String>, Vec<T>) {
-        let wanted: Vec<&str> = show
-            .slots
-            .iter()
-            .filter_map(|s| s.model.as_deref())
-            .collect();
-        self.follow_files(&wanted, |name| {
-            let info = show.models.iter().find(|m| m.name == name)?;
-            Some((info.size_bytes, info.problem.as_deref()))
-        })
-    }
-
     /// Follows the files `wanted` now, as `listing` lists them (`None`: not in the library):
     /// returns those to fetch (new or changed) and the loaded ones no longer wanted (to free).
     pub fn follow_files<'a>(
@@ -119,6 +105,14 @@ impl<T> StageModels<T> {
             })
             .collect();
         (fetch, freed)
+    }
+
+    /// A file that is ready.
+    pub fn ready(&self, name: &str) -> Option<&T> {
+        match self.entries.get(name).map(|e| &e.state) {
+            Some(ModelState::Ready(model)) => Some(model),
+            _ => None,
+        }
     }
 
     /// A model that is ready, to change in place (a texture decoded after it loaded).
@@ -181,6 +175,21 @@ mod tests {
     use shared::show::ModelInfo;
 
     use super::*;
+
+    impl<T> StageModels<T> {
+        /// Follows the models `show`'s slots ask for, as the stage does (without crossfades).
+        fn follow(&mut self, show: &ShowState) -> (Vec<String>, Vec<T>) {
+            let wanted: Vec<&str> = show
+                .slots
+                .iter()
+                .filter_map(|s| s.model.as_deref())
+                .collect();
+            self.follow_files(&wanted, |name| {
+                let info = show.models.iter().find(|m| m.name == name)?;
+                Some((info.size_bytes, info.problem.as_deref()))
+            })
+        }
+    }
 
     fn show_with(models: &[(&str, u64)], slots: &[(usize, &str)]) -> ShowState {
         let mut show = ShowState {

@@ -1,21 +1,30 @@
 //! The skinned avatars' per-draw material (`Material` in `shaders/skinned.wgsl`).
 
-/// One avatar mesh's colour, fade and alpha mask.
+pub use crate::model_fade::Dissolve;
+
+/// One avatar mesh's colour, fade, alpha mask and dissolve.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Material {
     /// rgb: base colour (linear) times the slot's tint; a: visibility 0..1.
     pub color: [f32; 4],
-    /// x: alpha cutoff (0 = opaque); yzw unused.
+    /// x: alpha cutoff (0 = opaque); y: the dissolve's threshold; z: 0 keeps the pattern's
+    /// cells below the threshold, 1 those at or above it; w unused.
     pub params: [f32; 4],
 }
 
 impl Material {
-    /// A mesh of this colour, seen this much, cut out below this alpha.
-    pub fn new(color: [f32; 3], visibility: f32, alpha_cutoff: f32) -> Self {
+    /// A mesh of this colour, seen this much, cut out below this alpha, this much dissolved.
+    pub fn new(color: [f32; 3], visibility: f32, alpha_cutoff: f32, dissolve: Dissolve) -> Self {
+        let (threshold, keep_above) = match dissolve {
+            // Every cell is below 2.
+            Dissolve::Whole => (2.0, 0.0),
+            Dissolve::In(t) => (t.clamp(0.0, 1.0), 0.0),
+            Dissolve::Out(t) => (t.clamp(0.0, 1.0), 1.0),
+        };
         Self {
             color: [color[0], color[1], color[2], visibility],
-            params: [alpha_cutoff, 0.0, 0.0, 0.0],
+            params: [alpha_cutoff, threshold, keep_above, 0.0],
         }
     }
 }

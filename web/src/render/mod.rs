@@ -16,6 +16,7 @@ use shared::avatar::texture::Texture;
 
 use crate::scene::{self, CubeInstance, LineVertex, SceneDraw};
 use background::BackgroundDraw;
+pub use material::Dissolve;
 use material::Material;
 use shadows::ShadowDraw;
 pub use view::{ContactShadow, Globals, StageView};
@@ -37,6 +38,36 @@ pub struct AvatarDraw<'a> {
     pub color: [f32; 3],
     /// 0..1.
     pub visibility: f32,
+    /// How much of it is drawn (a model's crossfade).
+    pub dissolve: Dissolve,
+}
+
+/// An [`AvatarDraw`] that owns its palette: built for a frame, lent to [`StageRenderer::draw`].
+#[derive(Clone, Debug)]
+pub struct PosedMesh {
+    /// Which mesh.
+    pub mesh: MeshId,
+    /// `stage_from_bind` per skin joint.
+    pub palette: Vec<Mat4>,
+    /// Base colour (linear RGB).
+    pub color: [f32; 3],
+    /// 0..1.
+    pub visibility: f32,
+    /// How much of it is drawn.
+    pub dissolve: Dissolve,
+}
+
+impl PosedMesh {
+    /// The draw, borrowing the palette.
+    pub fn draw(&self) -> AvatarDraw<'_> {
+        AvatarDraw {
+            mesh: self.mesh,
+            palette: &self.palette,
+            color: self.color,
+            visibility: self.visibility,
+            dissolve: self.dissolve,
+        }
+    }
 }
 
 /// The draws of a set whose meshes are `meshes` (uploaded in order), `weight` of it seen: each
@@ -56,6 +87,7 @@ pub fn scenery_draws<'a>(set: &'a SetScene, meshes: &[MeshId], weight: f32) -> V
                 palette,
                 color: [r, g, b],
                 visibility: weight.min(1.0),
+                dissolve: Dissolve::Whole,
             }
         })
         .collect()
@@ -646,7 +678,7 @@ impl StageRenderer {
                 .get(avatar.mesh.0)
                 .and_then(Option::as_ref)
                 .map_or(0.0, |m| m.alpha_cutoff);
-            let material = Material::new(avatar.color, avatar.visibility, cutoff);
+            let material = Material::new(avatar.color, avatar.visibility, cutoff, avatar.dissolve);
             self.queue
                 .write_buffer(&slot.material, 0, bytemuck::bytes_of(&material));
         }

@@ -34,7 +34,8 @@ use shared::look::{MAIN_OUTPUT, validate_output_name};
 use super::gpu::{BACKEND_NAME, Renderer};
 use super::link::Link;
 use super::page;
-use crate::render::{AvatarDraw, MeshId, StageView, TextureId, scenery_draws};
+use crate::model_fade::{Dissolve, ModelFade};
+use crate::render::{AvatarDraw, MeshId, PosedMesh, StageView, TextureId, scenery_draws};
 
 /// Starts the stage in the canvas with id `canvas_id`; labels go into the element `labels_id`.
 #[wasm_bindgen]
@@ -125,6 +126,8 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
         },
         counters: Counters::default(),
         feet: Default::default(),
+        fades: Default::default(),
+        models_wanted: Vec::new(),
     }));
     run_animation_loop(move |now_ms| app.borrow_mut().frame(now_ms));
     Ok(())
@@ -308,6 +311,10 @@ struct StageApp {
     view: PageView,
     counters: Counters,
     feet: [SlotFeet; shared::SLOT_COUNT],
+    /// Each slot's model over time (a crossfade when it changes).
+    fades: [ModelFade; shared::SLOT_COUNT],
+    /// The models wanted when the page last looked: the show's and those still drawn.
+    models_wanted: Vec<String>,
 }
 
 /// A slot's feet on the floor: which of its performer's feet are planted, and the lock that
@@ -440,7 +447,13 @@ impl StageApp {
                 .map(scene::skeleton_scene)
                 .unwrap_or_default()
         };
-        let mut palettes: Vec<(MeshId, Vec<glam::Mat4>, [f32; 3], f32)> = Vec::new();
+        // Each slot's model, crossfading from the one it drew when that changes.
+        for (index, fade) in self.fades.iter_mut().enumerate() {
+            let asked = show.slots[index].model.as_deref();
+            let ready = ModelFade::ready(asked, &self.models.slot(&show, index));
+            fade.update(ready, show.cues.fade_s, now_ms);
+        }
+        let mut posed: Vec<PosedMesh> = Vec::new();
         let mut shadows = Vec::new();
         let mut slots_drawn = 0;
         let mut drawn_slots = Vec::new();
@@ -452,60 +465,69 @@ impl StageApp {
                 continue;
             };
             let index = drawn.index;
-            let (loaded, own_colors) = match self.models.slot(&show, index) {
-                SlotModel::Model(model) => (model, true),
-                SlotModel::Default | SlotModel::Fallback(_) => (&self.default_model, false),
-            };
-            // Scaled to the performer's legs, its lowest foot where their soles are, a planted
-            // foot held where it was planted (the state is one performer's on one model).
-            let feet = &mut self.feet[index];
-            let key = (
-                slot.tracking_id.unwrap_or(0),
-                loaded.gpu.generation,
-                own_colors,
-            );
-            if feet.key != Some(key) {
-                *feet = SlotFeet {
-                    key: Some(key),
-                    ..SlotFeet::default()
-                };
-            }
-            let t_micros = (now_ms * 1000.0).max(0.0) as u64;
-            let planted = feet.detector.update(t_micros, joints);
-            let per_mesh = loaded.model.palettes_placed(
-                pose,
-                performer_leg_m(joints),
-                sole_height_m(joints),
-                Some((&mut feet.lock, t_micros, planted)),
-            );
             // Then the slot's own look: scaled from the floor under the performer, moved.
             let stage_from_performer = drawn.stage_from_performer(pose.hips_position_m);
             shadows.extend(drawn.shadow(pose.hips_position_m, look.shadows));
             slots_drawn += 1;
             drawn_slots.push(index);
-            for ((palette, mesh), gpu) in per_mesh
-                .into_iter()
-                .zip(&loaded.model.meshes)
-                .zip(&loaded.gpu.meshes)
-            {
-                let color = if own_colors {
-                    [mesh.base_color[0], mesh.base_color[1], mesh.base_color[2]]
-                } else {
-                    SLOT_COLORS[index % SLOT_COLORS.len()]
+            let t_micros = (now_ms * 1000.0).max(0.0) as u64;
+            for (model, dissolve) in self.fades[index].drawn(now_ms) {
+                let (loaded, own_colors) = match model.as_deref() {
+                    None => (&self.default_model, false),
+                    Some(name) => match self.models.ready(name) {
+                        Some(loaded) => (loaded, true),
+                        None => continue, // Freed meanwhile: only ever for a frame.
+                    },
                 };
-                let palette = palette.iter().map(|m| stage_from_performer * *m).collect();
-                palettes.push((*gpu, palette, drawn.tinted(color), drawn.visibility));
+                // Scaled to the performer's legs, its lowest foot where their soles are, a
+                // planted foot held where it was planted (the state is one performer's on one
+                // model: the one coming in; the one leaving a crossfade goes without).
+                let lock = if matches!(dissolve, Dissolve::Out(_)) {
+                    None
+                } else {
+                    let feet = &mut self.feet[index];
+                    let key = (
+                        slot.tracking_id.unwrap_or(0),
+                        loaded.gpu.generation,
+                        own_colors,
+                    );
+                    if feet.key != Some(key) {
+                        *feet = SlotFeet {
+                            key: Some(key),
+                            ..SlotFeet::default()
+                        };
+                    }
+                    let planted = feet.detector.update(t_micros, joints);
+                    Some((&mut feet.lock, t_micros, planted))
+                };
+                let per_mesh = loaded.model.palettes_placed(
+                    pose,
+                    performer_leg_m(joints),
+                    sole_height_m(joints),
+                    lock,
+                );
+                for ((palette, mesh), gpu) in per_mesh
+                    .into_iter()
+                    .zip(&loaded.model.meshes)
+                    .zip(&loaded.gpu.meshes)
+                {
+                    let color = if own_colors {
+                        [mesh.base_color[0], mesh.base_color[1], mesh.base_color[2]]
+                    } else {
+                        SLOT_COLORS[index % SLOT_COLORS.len()]
+                    };
+                    let palette = palette.iter().map(|m| stage_from_performer * *m).collect();
+                    posed.push(PosedMesh {
+                        mesh: *gpu,
+                        palette,
+                        color: drawn.tinted(color),
+                        visibility: drawn.visibility,
+                        dissolve,
+                    });
+                }
             }
         }
-        let avatars: Vec<AvatarDraw<'_>> = palettes
-            .iter()
-            .map(|(mesh, palette, color, visibility)| AvatarDraw {
-                mesh: *mesh,
-                palette,
-                color: *color,
-                visibility: *visibility,
-            })
-            .collect();
+        let avatars: Vec<AvatarDraw<'_>> = posed.iter().map(PosedMesh::draw).collect();
         // The set, as much of it as the look has (a change of set fades through none).
         let scenery = match look
             .set
@@ -700,6 +722,15 @@ impl StageApp {
                     ("slotModels", JsValue::from_str(&slot_models)),
                     ("output", JsValue::from_str(&self.output)),
                     (
+                        "crossfades",
+                        JsValue::from_f64(
+                            self.fades
+                                .iter()
+                                .filter(|f| f.drawn(now_ms).len() > 1)
+                                .count() as f64,
+                        ),
+                    ),
+                    (
                         "set",
                         JsValue::from_str(c.set_drawn.as_deref().unwrap_or_default()),
                     ),
@@ -758,22 +789,10 @@ impl StageApp {
         let revision = self.link.show.as_ref().map(|s| s.revision);
         if revision != self.show_revision {
             self.show_revision = revision;
-            if let Some(show) = &self.link.show {
-                let (fetch, freed) = self.models.follow(show);
-                for model in freed {
-                    model.gpu.release(&mut self.renderer);
-                }
-                for name in fetch {
-                    let size = show
-                        .models
-                        .iter()
-                        .find(|m| m.name == name)
-                        .map_or(0, |m| m.size_bytes);
-                    spawn_fetch("models", name, size, self.inbox.clone());
-                }
-            }
+            self.models_wanted.clear();
             self.sets_wanted.clear();
         }
+        self.follow_models();
         self.follow_sets();
         let arrived: Vec<_> = self.inbox.borrow_mut().drain(..).collect();
         for (name, bytes) in arrived {
@@ -854,6 +873,41 @@ impl StageApp {
                 .ok();
             self.problems = problems;
         }
+    }
+
+    /// Fetches the models wanted (the show's, and those still drawn while a crossfade takes them
+    /// away) and frees the rest, whenever what is wanted changes.
+    fn follow_models(&mut self) {
+        let Some(show) = self.link.show.as_ref() else {
+            return;
+        };
+        let mut wanted: Vec<String> = Vec::new();
+        let asked = show.slots.iter().filter_map(|s| s.model.as_deref());
+        for name in asked.chain(self.fades.iter().flat_map(ModelFade::kept)) {
+            if !wanted.iter().any(|w| w == name) {
+                wanted.push(name.to_owned());
+            }
+        }
+        if wanted == self.models_wanted {
+            return;
+        }
+        let names: Vec<&str> = wanted.iter().map(String::as_str).collect();
+        let (fetch, freed) = self.models.follow_files(&names, |name| {
+            let info = show.models.iter().find(|m| m.name == name)?;
+            Some((info.size_bytes, info.problem.as_deref()))
+        });
+        for model in freed {
+            model.gpu.release(&mut self.renderer);
+        }
+        for name in fetch {
+            let size = show
+                .models
+                .iter()
+                .find(|m| m.name == name)
+                .map_or(0, |m| m.size_bytes);
+            spawn_fetch("models", name, size, self.inbox.clone());
+        }
+        self.models_wanted = wanted;
     }
 
     /// Fetches the sets wanted (the show's for this output, and the one still drawn while a
