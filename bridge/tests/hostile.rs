@@ -129,8 +129,17 @@ async fn hostile_clients_without_the_token_cannot_exhaust_the_bridge() -> anyhow
     let port = bridge.port;
     let mut healthy = watcher(port).await?;
     let (base_peak, _) = memory_mib(bridge.pid);
-    let show_before = show_state(port).await;
-    assert!(show_before.contains("revision"), "{show_before}");
+    // The show once the bridge's first scan of its folders (beside the start) has listed the
+    // built-in set: from then on nothing but a command changes it.
+    let mut show_before = show_state(port).await;
+    for _ in 0..100 {
+        if show_before.contains("studio.glb") {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        show_before = show_state(port).await;
+    }
+    assert!(show_before.contains("studio.glb"), "{show_before}");
     let mut report = Vec::new();
 
     // 1. Twenty connections each send one 16 MiB WebSocket frame.
