@@ -1,7 +1,12 @@
 //! Frame time of the stage page in headless Chromium with six avatars, plain and dressed (a
 //! gradient, a fill light and contact shadows), against a baseline from the same run: the same
 //! six performers in the skeleton view (same page, link, interpolation and labels; no skinning,
-//! no avatar draws). Also prints the bundles' sizes and budgets.
+//! no avatar draws). Then six real VRMs (cryptovoxels.vrm from ../shared/data), bare and with
+//! the studio set and shadows, against the renderer a user would otherwise pick, in the same
+//! Chromium: a three.js + three-vrm page (`tests/node/peer/three_stage.html`, from the npm
+//! registry) drawing the same model in every slot from the same stream. Besides each page's own
+//! work per frame, Chromium's CPU time per drawn frame (every process, SwiftShader's GPU process
+//! included) from `/proc`. Also prints the bundles' sizes and budgets.
 //!
 //! Frame time is the page's own work per animation frame (poll, interpolate, pose six rigs,
 //! encode and submit), from `window.kehastusStage.frameMsP50/P95`; SwiftShader then renders on
@@ -22,23 +27,32 @@ struct Sample {
     p95_ms: f64,
     drawn_per_s: f64,
     avatars: f64,
+    /// Chromium's CPU time per frame drawn over the window, milliseconds.
+    cpu_ms_per_frame: f64,
 }
 
+/// Opens `url`, waits for `ready`, and samples the page's figures (in `window[object]`) once a
+/// second for eight seconds.
 async fn measure(
     chromium: &mut Chromium,
-    base: &str,
+    url: &str,
+    object: &str,
     label: &'static str,
-    query: &str,
     ready: &str,
 ) -> anyhow::Result<Sample> {
-    chromium.navigate(&format!("{base}/{query}")).await?;
+    chromium.navigate(url).await?;
     chromium.wait_for(ready, Duration::from_secs(90)).await?;
     tokio::time::sleep(Duration::from_secs(3)).await; // Past the first loads and compiles.
     let (mut p50, mut p95, mut drawn, mut avatars) = (Vec::new(), Vec::new(), Vec::new(), 0.0);
+    let frames = format!("{object}.framesDrawn");
+    let frames_before = chromium.eval(&frames).await?.as_f64().unwrap_or(0.0);
+    let cpu_before = chromium.cpu_time().unwrap_or_default();
     for _ in 0..8 {
         tokio::time::sleep(Duration::from_secs(1)).await;
         let s = chromium
-            .eval("[kehastusStage.frameMsP50, kehastusStage.frameMsP95, kehastusStage.drawnPerS, kehastusStage.avatars]")
+            .eval(&format!(
+                "[{object}.frameMsP50, {object}.frameMsP95, {object}.drawnPerS, {object}.avatars]"
+            ))
             .await?;
         let get = |i: usize| s.get(i).and_then(Value::as_f64).unwrap_or(f64::NAN);
         p50.push(get(0));
@@ -46,6 +60,11 @@ async fn measure(
         drawn.push(get(2));
         avatars = get(3);
     }
+    let cpu = chromium
+        .cpu_time()
+        .unwrap_or_default()
+        .saturating_sub(cpu_before);
+    let frames_drawn = chromium.eval(&frames).await?.as_f64().unwrap_or(0.0) - frames_before;
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
@@ -56,7 +75,46 @@ async fn measure(
         p95_ms: median(&mut p95),
         drawn_per_s: median(&mut drawn),
         avatars,
+        cpu_ms_per_frame: cpu.as_secs_f64() * 1000.0 / frames_drawn.max(1.0),
     })
+}
+
+/// Serves `tests/node` (the peer page and three, three-vrm under `node_modules/`) and the
+/// shared avatars under `/avatars/` on a loopback port of its own.
+async fn serve_peer() -> anyhow::Result<std::net::SocketAddr> {
+    let node = repo_root().join("tests/node");
+    let avatars = repo_root().join("../shared/data/avatars");
+    let app = axum::Router::new()
+        .nest_service("/avatars", bridge::files::plain_files(&avatars))
+        .fallback_service(bridge::files::plain_files(&node));
+    let listener = tokio::net::TcpListener::bind(("127.0.0.1", 0)).await?;
+    let addr = listener.local_addr()?;
+    tokio::spawn(async move { axum::serve(listener, app).await });
+    Ok(addr)
+}
+
+fn print_table(title: &str, baseline_label: &str, samples: &[Sample], groups: usize) {
+    println!("{title}");
+    println!(
+        "{:<44} {:>7} {:>7} {:>8} {:>7} {:>9} {:>9}",
+        "page", "p50 ms", "p95 ms", "drawn/s", "avatars", "CPU ms/fr", "p50 ratio"
+    );
+    for group in samples.chunks(groups) {
+        let baseline = group[0].p50_ms;
+        for s in group {
+            println!(
+                "{:<44} {:>7.2} {:>7.2} {:>8.1} {:>7.0} {:>9.1} {:>8.2}×",
+                s.label,
+                s.p50_ms,
+                s.p95_ms,
+                s.drawn_per_s,
+                s.avatars,
+                s.cpu_ms_per_frame,
+                s.p50_ms / baseline
+            );
+        }
+    }
+    println!("(ratios against the first row of each group: {baseline_label})");
 }
 
 #[tokio::main]
@@ -143,32 +201,110 @@ async fn main() -> anyhow::Result<()> {
         integration_tests::command(&mut operator, id, set)
             .await?
             .map_err(|e| anyhow::anyhow!(e))?;
-        samples.push(measure(&mut chromium, &base, label, query, &ready).await?);
+        let url = format!("{base}/{query}");
+        samples.push(measure(&mut chromium, &url, "kehastusStage", label, &ready).await?);
+    }
+    print_table(
+        "stage frame time, headless Chromium (SwiftShader), 1280×720, medians of 8 one-second windows",
+        "the skeleton view on the same backend",
+        &samples,
+        3,
+    );
+
+    // Six real VRMs against three.js + three-vrm drawing the same from the same stream.
+    let vrm_path = repo_root().join("../shared/data/avatars/Cryptovoxels-VRM0/cryptovoxels.vrm");
+    match std::fs::read(&vrm_path) {
+        Err(err) => println!(
+            "skipped the three.js comparison: {} ({err})",
+            vrm_path.display()
+        ),
+        Ok(vrm) => {
+            let (status, body) = integration_tests::upload(
+                bridge.local_addr(),
+                "cryptovoxels.vrm",
+                Some(bridge.token()),
+                &vrm,
+            )
+            .await?;
+            anyhow::ensure!(status == 201, "upload: {status} {body}");
+            for slot in 0..6 {
+                id += 1;
+                let model = Command::SetModel {
+                    slot,
+                    model: Some("cryptovoxels.vrm".to_owned()),
+                };
+                integration_tests::command(&mut operator, id, model)
+                    .await?
+                    .map_err(|e| anyhow::anyhow!(e))?;
+            }
+            let peer = serve_peer().await?;
+            let three = format!(
+                "http://{peer}/peer/three_stage.html?bridge={}&model=/avatars/Cryptovoxels-VRM0/cryptovoxels.vrm",
+                bridge.local_addr()
+            );
+            let dressed_set = StageOutput {
+                set: Some(shared::avatar::studio_set::STUDIO_SET_NAME.to_owned()),
+                ..dressed.clone()
+            };
+            let vrms =
+                format!("{avatars} && kehastusStage.slotModels.startsWith('cryptovoxels.vrm,')");
+            let with_set = format!("{vrms} && kehastusStage.set === 'studio.glb'");
+            let mut compared = Vec::new();
+            for (label, url, object, ready, output) in [
+                (
+                    "three.js + three-vrm, WebGL2 (peer)",
+                    three.clone(),
+                    "threeStage",
+                    "window.threeStage && threeStage.avatars >= 6".to_owned(),
+                    &plain,
+                ),
+                (
+                    "Kehastus, WebGL2",
+                    format!("{base}/?backend=webgl2"),
+                    "kehastusStage",
+                    vrms.clone(),
+                    &plain,
+                ),
+                (
+                    "Kehastus, set + shadows + gradient, WebGL2",
+                    format!("{base}/?backend=webgl2"),
+                    "kehastusStage",
+                    with_set.clone(),
+                    &dressed_set,
+                ),
+                (
+                    "Kehastus, WebGPU",
+                    format!("{base}/"),
+                    "kehastusStage",
+                    vrms.clone(),
+                    &plain,
+                ),
+                (
+                    "Kehastus, set + shadows + gradient, WebGPU",
+                    format!("{base}/"),
+                    "kehastusStage",
+                    with_set.clone(),
+                    &dressed_set,
+                ),
+            ] {
+                id += 1;
+                let set = Command::SetStageOutput(Box::new(output.clone()));
+                integration_tests::command(&mut operator, id, set)
+                    .await?
+                    .map_err(|e| anyhow::anyhow!(e))?;
+                compared.push(measure(&mut chromium, &url, object, label, &ready).await?);
+            }
+            print_table(
+                "six cryptovoxels.vrm from the same stream, same Chromium run",
+                "three.js 0.187 + three-vrm 3.5.5",
+                &compared,
+                compared.len(),
+            );
+        }
     }
     chromium.close().await;
     bridge.shutdown().await?;
 
-    println!(
-        "stage frame time, headless Chromium (SwiftShader), 1280×720, medians of 8 one-second windows"
-    );
-    println!(
-        "{:<36} {:>8} {:>8} {:>9} {:>8} {:>9}",
-        "page", "p50 ms", "p95 ms", "drawn/s", "avatars", "p50 ratio"
-    );
-    for pair in samples.chunks(3) {
-        let baseline = pair[0].p50_ms;
-        for s in pair {
-            println!(
-                "{:<36} {:>8.2} {:>8.2} {:>9.1} {:>8.0} {:>8.2}×",
-                s.label,
-                s.p50_ms,
-                s.p95_ms,
-                s.drawn_per_s,
-                s.avatars,
-                s.p50_ms / baseline
-            );
-        }
-    }
     let sizes = std::fs::read_to_string(pkg.join("sizes.json"))?;
     println!("bundles (www/pkg/sizes.json; gzip budgets enforced by cargo xtask web):\n{sizes}");
     Ok(())

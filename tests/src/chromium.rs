@@ -302,6 +302,45 @@ impl Chromium {
         Ok(base64::engine::general_purpose::STANDARD.decode(data)?)
     }
 
+    /// The CPU time Chromium has used so far, all its processes together (the GPU process's
+    /// SwiftShader included), from `/proc`; `None` where there is no `/proc`.
+    pub fn cpu_time(&self) -> Option<Duration> {
+        let root = self.child.id()?;
+        // Every process's parent and its user + system ticks.
+        let mut processes: Vec<(u32, u32, u64)> = Vec::new();
+        for entry in std::fs::read_dir("/proc").ok()?.filter_map(Result::ok) {
+            let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
+                continue;
+            };
+            let Ok(stat) = std::fs::read_to_string(entry.path().join("stat")) else {
+                continue;
+            };
+            // After the command's closing parenthesis: state, ppid, … utime (14th), stime.
+            let Some((_, rest)) = stat.rsplit_once(')') else {
+                continue;
+            };
+            let fields: Vec<&str> = rest.split_whitespace().collect();
+            let number = |i: usize| fields.get(i).and_then(|f| f.parse::<u64>().ok());
+            if let (Some(ppid), Some(utime), Some(stime)) = (number(1), number(11), number(12)) {
+                processes.push((pid, u32::try_from(ppid).unwrap_or(0), utime + stime));
+            }
+        }
+        let mut tree = vec![root];
+        let mut ticks = 0;
+        while let Some(pid) = tree.pop() {
+            for &(child, parent, t) in &processes {
+                if child == pid {
+                    ticks += t;
+                }
+                if parent == pid {
+                    tree.push(child);
+                }
+            }
+        }
+        // The kernel's clock ticks are a hundredth of a second on Linux.
+        Some(Duration::from_millis(ticks * 10))
+    }
+
     /// Closes the browser.
     pub async fn close(mut self) {
         self.call_browser("Browser.close", json!({})).await.ok();
