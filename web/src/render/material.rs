@@ -9,13 +9,20 @@ pub struct Material {
     /// rgb: base colour (linear) times the slot's tint; a: visibility 0..1.
     pub color: [f32; 4],
     /// x: alpha cutoff (0 = opaque); y: the dissolve's threshold; z: 0 keeps the pattern's
-    /// cells below the threshold, 1 those at or above it; w unused.
+    /// cells below the threshold, 1 those at or above it; w: 1 when it has a texture to sample.
     pub params: [f32; 4],
 }
 
 impl Material {
-    /// A mesh of this colour, seen this much, cut out below this alpha, this much dissolved.
-    pub fn new(color: [f32; 3], visibility: f32, alpha_cutoff: f32, dissolve: Dissolve) -> Self {
+    /// A mesh of this colour, seen this much, cut out below this alpha, this much dissolved,
+    /// textured or not.
+    pub fn new(
+        color: [f32; 3],
+        visibility: f32,
+        alpha_cutoff: f32,
+        dissolve: Dissolve,
+        textured: bool,
+    ) -> Self {
         let (threshold, keep_above) = match dissolve {
             // Every cell is below 2.
             Dissolve::Whole => (2.0, 0.0),
@@ -24,7 +31,12 @@ impl Material {
         };
         Self {
             color: [color[0], color[1], color[2], visibility],
-            params: [alpha_cutoff, threshold, keep_above, 0.0],
+            params: [
+                alpha_cutoff,
+                threshold,
+                keep_above,
+                if textured { 1.0 } else { 0.0 },
+            ],
         }
     }
 }

@@ -3,6 +3,7 @@
 //! texture in tests). Only WebGL2's limits are assumed: uniforms, no storage buffers.
 
 mod background;
+mod draw_uniforms;
 mod material;
 mod shadows;
 pub mod view;
@@ -10,12 +11,13 @@ pub mod view;
 use glam::Mat4;
 use wgpu::util::DeviceExt as _;
 
-use shared::avatar::mesh::{MAX_JOINTS, SkinnedMesh, SkinnedVertex};
+use shared::avatar::mesh::{SkinnedMesh, SkinnedVertex};
 use shared::avatar::scenery::SetScene;
 use shared::avatar::texture::Texture;
 
 use crate::scene::{self, CubeInstance, LineVertex, SceneDraw};
 use background::BackgroundDraw;
+use draw_uniforms::{MATERIAL_BINDING_BYTES, PALETTE_BINDING_BYTES, Packed};
 pub use material::Dissolve;
 use material::Material;
 use shadows::ShadowDraw;
@@ -103,16 +105,63 @@ struct GpuMesh {
     index_count: u32,
     /// Its base colour texture (the white one without), with the sampler.
     texture_bind_group: wgpu::BindGroup,
+    /// Whether that is a texture (the shader skips sampling the white one).
+    textured: bool,
     alpha_cutoff: f32,
     double_sided: bool,
 }
 
-/// The uniforms of one draw: a palette and a material. A pool of these is grown as needed,
-/// since every draw of a frame needs its own (they are all written before the pass).
-struct DrawUniforms {
-    palette: wgpu::Buffer,
-    material: wgpu::Buffer,
+/// The frame's packed palettes and materials ([`draw_uniforms::Packed`]) on the GPU, one bind
+/// group over both with dynamic offsets; grown when a frame needs more.
+struct UniformBuffers {
+    palettes: wgpu::Buffer,
+    materials: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
+}
+
+impl UniformBuffers {
+    fn new(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        [palettes, materials]: [u64; 2],
+    ) -> Self {
+        let buffer = |label: &str, size: u64| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let palettes = buffer("joint palettes", palettes);
+        let materials = buffer("avatar materials", materials);
+        fn window(buffer: &wgpu::Buffer, size: u64) -> wgpu::BindingResource<'_> {
+            wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer,
+                offset: 0,
+                size: wgpu::BufferSize::new(size),
+            })
+        }
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("avatar"),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: window(&palettes, PALETTE_BINDING_BYTES),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: window(&materials, MATERIAL_BINDING_BYTES),
+                },
+            ],
+        });
+        Self {
+            palettes,
+            materials,
+            bind_group,
+        }
+    }
 }
 
 pub(crate) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
@@ -151,7 +200,9 @@ pub struct StageRenderer {
     white: wgpu::TextureView,
     textures: Vec<Option<wgpu::Texture>>,
     meshes: Vec<Option<GpuMesh>>,
-    draw_uniforms: Vec<DrawUniforms>,
+    uniforms: UniformBuffers,
+    /// The device's alignment of a dynamic uniform offset, bytes.
+    uniform_alignment: u32,
 }
 
 impl StageRenderer {
@@ -267,8 +318,13 @@ impl StageRenderer {
         );
         let avatar_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("avatar"),
-            entries: &[uniform_entry(0), uniform_entry(1)],
+            entries: &[
+                dynamic_uniform_entry(0, PALETTE_BINDING_BYTES),
+                dynamic_uniform_entry(1, MATERIAL_BINDING_BYTES),
+            ],
         });
+        let uniforms = UniformBuffers::new(&device, &avatar_layout, Packed::default().sizes());
+        let uniform_alignment = device.limits().min_uniform_buffer_offset_alignment;
         let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("base colour texture"),
             entries: &[
@@ -392,7 +448,8 @@ impl StageRenderer {
             white,
             textures: Vec::new(),
             meshes: Vec::new(),
-            draw_uniforms: Vec::new(),
+            uniforms,
+            uniform_alignment,
         }
     }
 
@@ -435,12 +492,13 @@ impl StageRenderer {
     }
 
     /// The bind group that samples `texture`, or white.
-    fn texture_bind_group(&self, texture: Option<TextureId>) -> wgpu::BindGroup {
+    /// The bind group of `texture` (the white one without), and whether it is a texture.
+    fn texture_bind_group(&self, texture: Option<TextureId>) -> (wgpu::BindGroup, bool) {
         let texture_view = texture
             .and_then(|id| self.textures.get(id.0))
             .and_then(Option::as_ref)
             .map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
-        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("base colour texture"),
             layout: &self.texture_layout,
             entries: &[
@@ -455,20 +513,22 @@ impl StageRenderer {
                     resource: wgpu::BindingResource::Sampler(&self.sampler),
                 },
             ],
-        })
+        });
+        (group, texture_view.is_some())
     }
 
     /// Textures a mesh after the fact (its texture decoded later than its geometry loaded).
     pub fn set_mesh_texture(&mut self, mesh: MeshId, texture: Option<TextureId>) {
-        let bind_group = self.texture_bind_group(texture);
+        let (bind_group, textured) = self.texture_bind_group(texture);
         if let Some(Some(gpu)) = self.meshes.get_mut(mesh.0) {
             gpu.texture_bind_group = bind_group;
+            gpu.textured = textured;
         }
     }
 
     /// Puts a mesh on the GPU for [`AvatarDraw`]s, textured with `texture` if it has one.
     pub fn upload_mesh(&mut self, mesh: &SkinnedMesh, texture: Option<TextureId>) -> MeshId {
-        let texture_bind_group = self.texture_bind_group(texture);
+        let (texture_bind_group, textured) = self.texture_bind_group(texture);
         let vertices = self
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -488,6 +548,7 @@ impl StageRenderer {
             indices,
             index_count: mesh.indices.len() as u32,
             texture_bind_group,
+            textured,
             alpha_cutoff: mesh.alpha_cutoff,
             double_sided: mesh.double_sided,
         };
@@ -525,40 +586,19 @@ impl StageRenderer {
         }
     }
 
-    fn draw_uniforms(&mut self, count: usize) {
-        while self.draw_uniforms.len() < count {
-            let palette = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("joint palette"),
-                size: (MAX_JOINTS * 64) as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let material = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("avatar material"),
-                size: 32,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("avatar"),
-                layout: &self.avatar_layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: palette.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: material.as_entire_binding(),
-                    },
-                ],
-            });
-            self.draw_uniforms.push(DrawUniforms {
-                palette,
-                material,
-                bind_group,
-            });
+    /// The buffers big enough for `sizes` (grown to the next power of two, so a show that
+    /// adds meshes does not make new ones every frame).
+    fn ensure_uniforms(&mut self, [palettes, materials]: [u64; 2]) {
+        if self.uniforms.palettes.size() >= palettes && self.uniforms.materials.size() >= materials
+        {
+            return;
         }
+        let grow = |needed: u64, now: u64| needed.max(now).next_power_of_two();
+        let sizes = [
+            grow(palettes, self.uniforms.palettes.size()),
+            grow(materials, self.uniforms.materials.size()),
+        ];
+        self.uniforms = UniformBuffers::new(&self.device, &self.avatar_layout, sizes);
     }
 
     /// The target size, pixels.
@@ -664,23 +704,31 @@ impl StageRenderer {
         avatars: &[AvatarDraw<'_>],
     ) {
         let globals = Globals::new(view, self.encode_srgb);
-        self.draw_uniforms(scenery.len() + avatars.len());
-        for (avatar, slot) in scenery.iter().chain(avatars).zip(&self.draw_uniforms) {
-            let count = avatar.palette.len().min(MAX_JOINTS);
-            let matrices: Vec<[f32; 16]> = avatar.palette[..count]
-                .iter()
-                .map(Mat4::to_cols_array)
-                .collect();
+        // Every draw's palette and material in one write each.
+        let packed = Packed::new(
+            scenery.iter().chain(avatars).map(|avatar| {
+                let mesh = self.meshes.get(avatar.mesh.0).and_then(Option::as_ref);
+                let cutoff = mesh.map_or(0.0, |m| m.alpha_cutoff);
+                let textured = mesh.is_some_and(|m| m.textured);
+                let material = Material::new(
+                    avatar.color,
+                    avatar.visibility,
+                    cutoff,
+                    avatar.dissolve,
+                    textured,
+                );
+                (avatar.palette, material)
+            }),
+            self.uniform_alignment,
+        );
+        self.ensure_uniforms(packed.sizes());
+        if !packed.palettes.is_empty() {
             self.queue
-                .write_buffer(&slot.palette, 0, bytemuck::cast_slice(&matrices));
-            let cutoff = self
-                .meshes
-                .get(avatar.mesh.0)
-                .and_then(Option::as_ref)
-                .map_or(0.0, |m| m.alpha_cutoff);
-            let material = Material::new(avatar.color, avatar.visibility, cutoff, avatar.dissolve);
+                .write_buffer(&self.uniforms.palettes, 0, &packed.palettes);
+        }
+        if !packed.materials.is_empty() {
             self.queue
-                .write_buffer(&slot.material, 0, bytemuck::bytes_of(&material));
+                .write_buffer(&self.uniforms.materials, 0, &packed.materials);
         }
         self.queue
             .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
@@ -703,6 +751,11 @@ impl StageRenderer {
         let y = y.clamp(0.0, height - 1.0);
         let (w, h) = (w.clamp(1.0, width - x), h.clamp(1.0, height - y));
 
+        // A one-colour background over the whole target is a clear, not a pass over every pixel
+        // (on a software rasterizer a full-screen pass is milliseconds).
+        let whole_target = [x, y, w, h] == [0.0, 0.0, width, height];
+        let background_clear = (whole_target && view.background[0] == view.background[1])
+            .then(|| clear_color(view.background[0], self.encode_srgb));
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -717,7 +770,7 @@ impl StageRenderer {
                     resolve_target: None,
                     ops: wgpu::Operations {
                         // Black outside the picture (letterbox and safe area).
-                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        load: wgpu::LoadOp::Clear(background_clear.unwrap_or(wgpu::Color::BLACK)),
                         store: wgpu::StoreOp::Store,
                     },
                 })],
@@ -735,21 +788,23 @@ impl StageRenderer {
             });
             pass.set_viewport(x, y, w, h, 0.0, 1.0);
             pass.set_bind_group(0, &self.bind_group, &[]);
-            self.background.draw(&mut pass);
+            if background_clear.is_none() {
+                self.background.draw(&mut pass);
+            }
             if view.grid {
                 pass.set_pipeline(&self.line_pipeline);
                 pass.set_vertex_buffer(0, self.grid.slice(..));
                 pass.draw(0..self.grid_vertex_count, 0..1);
             }
-            let (set_uniforms, avatar_uniforms) = self.draw_uniforms.split_at(scenery.len());
-            self.draw_meshes(&mut pass, scenery, set_uniforms, mirrored);
+            let (set_offsets, avatar_offsets) = packed.offsets.split_at(scenery.len());
+            self.draw_meshes(&mut pass, scenery, set_offsets, mirrored);
             self.shadows.draw(&mut pass, shadow_count);
             if !lines.is_empty() {
                 pass.set_pipeline(&self.line_pipeline);
                 pass.set_vertex_buffer(0, self.line_vertices.slice(..));
                 pass.draw(0..lines.len() as u32, 0..1);
             }
-            self.draw_meshes(&mut pass, avatars, avatar_uniforms, mirrored);
+            self.draw_meshes(&mut pass, avatars, avatar_offsets, mirrored);
             pass.set_bind_group(0, &self.bind_group, &[]);
             if !cubes.is_empty() {
                 pass.set_pipeline(&self.cube_pipelines[mirrored]);
@@ -761,29 +816,57 @@ impl StageRenderer {
         self.queue.submit([encoder.finish()]);
     }
 
-    /// Draws skinned meshes, each with its uniforms (written before the pass).
+    /// Draws skinned meshes, each with its uniforms' offsets (written before the pass). The
+    /// pipeline is set only when it changes (on WebGL2 each set is a round of GL state).
     fn draw_meshes(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         draws: &[AvatarDraw<'_>],
-        uniforms: &[DrawUniforms],
+        offsets: &[[u32; 2]],
         mirrored: usize,
     ) {
-        for (avatar, uniforms) in draws.iter().zip(uniforms) {
+        let mut current: Option<&wgpu::RenderPipeline> = None;
+        for (avatar, offsets) in draws.iter().zip(offsets) {
             let Some(Some(mesh)) = self.meshes.get(avatar.mesh.0) else {
                 continue;
             };
-            pass.set_pipeline(if mesh.double_sided {
+            let pipeline = if mesh.double_sided {
                 &self.skinned_two_sided_pipeline
             } else {
                 &self.skinned_pipelines[mirrored]
-            });
+            };
+            if !current.is_some_and(|c| std::ptr::eq(c, pipeline)) {
+                pass.set_pipeline(pipeline);
+                current = Some(pipeline);
+            }
             pass.set_bind_group(2, &mesh.texture_bind_group, &[]);
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.set_bind_group(1, &uniforms.bind_group, &[]);
+            pass.set_bind_group(1, &self.uniforms.bind_group, offsets);
             pass.draw_indexed(0..mesh.index_count, 0, 0..1);
         }
+    }
+}
+
+/// The clear value that shows linear `rgb` on a target (encoded here when the target is not
+/// sRGB, as the shaders encode).
+fn clear_color(rgb: [f32; 3], encode_srgb: bool) -> wgpu::Color {
+    let channel = |c: f32| {
+        let c = c.clamp(0.0, 1.0);
+        let encoded = if !encode_srgb {
+            c
+        } else if c <= 0.003_130_8 {
+            c * 12.92
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        };
+        f64::from(encoded)
+    };
+    wgpu::Color {
+        r: channel(rgb[0]),
+        g: channel(rgb[1]),
+        b: channel(rgb[2]),
+        a: 1.0,
     }
 }
 
@@ -806,6 +889,21 @@ fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
             ty: wgpu::BufferBindingType::Uniform,
             has_dynamic_offset: false,
             min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// A uniform buffer binding seen by both shader stages, at an offset given with each draw, of
+/// `size` bytes.
+fn dynamic_uniform_entry(binding: u32, size: u64) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: true,
+            min_binding_size: wgpu::BufferSize::new(size),
         },
         count: None,
     }

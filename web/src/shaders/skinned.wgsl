@@ -12,16 +12,20 @@ struct Material {
     // rgb: base colour (linear); a: visibility 0..1.
     color: vec4<f32>,
     // x: alpha cutoff (0 = opaque); y: dissolve threshold; z: 0 keeps the dither cells below
-    // it, 1 those at or above it; w unused.
+    // it, 1 those at or above it; w: 1 when there is a texture to sample.
     params: vec4<f32>,
 };
 
-// A 4 x 4 ordered-dither (Bayer) matrix: each cell's threshold, (rank + 0.5) / 16.
+// A 4 x 4 ordered-dither (Bayer) matrix's threshold for a pixel, (rank + 0.5) / 16, from the
+// pixel's bits (no array: a local array costs a software rasterizer a copy per fragment).
+fn bayer2(x: u32, y: u32) -> u32 {
+    return 2u * ((x ^ y) & 1u) + (y & 1u);
+}
+
 fn dither_threshold(pixel: vec2<f32>) -> f32 {
-    var ranks = array<f32, 16>(0.0, 8.0, 2.0, 10.0, 12.0, 4.0, 14.0, 6.0,
-                               3.0, 11.0, 1.0, 9.0, 15.0, 7.0, 13.0, 5.0);
-    let cell = vec2<u32>(pixel) % vec2<u32>(4u, 4u);
-    return (ranks[cell.y * 4u + cell.x] + 0.5) / 16.0;
+    let p = vec2<u32>(pixel);
+    let rank = 4u * bayer2(p.x, p.y) + bayer2(p.x >> 1u, p.y >> 1u);
+    return (f32(rank) + 0.5) / 16.0;
 }
 
 @group(1) @binding(0) var<uniform> palette: Palette;
@@ -57,14 +61,21 @@ fn vs_skinned(
 
 @fragment
 fn fs_skinned(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let texel = textureSample(base_color_texture, base_color_sampler, in.uv);
+    // An untextured mesh (a set's walls, the mannequin) skips the sample: a uniform branch.
+    var texel = vec4<f32>(1.0);
+    if (material.params.w > 0.5) {
+        texel = textureSample(base_color_texture, base_color_sampler, in.uv);
+    }
     if (texel.a < material.params.x) {
         discard;
     }
-    // The crossfade: coming in, the cells below the threshold; going out, the rest.
-    let below = dither_threshold(in.clip.xy) < material.params.y;
-    if (below == (material.params.z > 0.5)) {
-        discard;
+    // The crossfade: coming in, the cells below the threshold; going out, the rest. (Whole
+    // meshes, the threshold 2, skip it: a uniform branch.)
+    if (material.params.y <= 1.0) {
+        let below = dither_threshold(in.clip.xy) < material.params.y;
+        if (below == (material.params.z > 0.5)) {
+            discard;
+        }
     }
     // The back of a two-sided face is lit as its front.
     var n = normalize(in.normal);
@@ -72,6 +83,10 @@ fn fs_skinned(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec
         n = -n;
     }
     let lit = material.color.rgb * texel.rgb * light_on(n);
+    // Fully seen (nearly always): no background to fade toward.
+    if (material.color.a >= 1.0) {
+        return encoded(lit, 1.0);
+    }
     let faded = mix(background_at(in.clip.y), lit, clamp(material.color.a, 0.0, 1.0));
     return encoded(faded, 1.0);
 }
