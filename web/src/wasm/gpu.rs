@@ -16,6 +16,10 @@ pub const BACKEND_NAME: &str = "WebGPU";
 const BACKENDS: wgpu::Backends = wgpu::Backends::GL;
 #[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
 pub const BACKEND_NAME: &str = "WebGL2";
+#[cfg(feature = "stage-webgpu")]
+const PREFER_SRGB_SURFACE: bool = true;
+#[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
+const PREFER_SRGB_SURFACE: bool = false;
 
 /// The canvas's surface and the stage drawn into it.
 pub struct Renderer {
@@ -59,10 +63,14 @@ impl Renderer {
         let mut config = surface
             .get_default_config(&adapter, width, height)
             .ok_or_else(|| format!("the canvas cannot be configured for {BACKEND_NAME}"))?;
-        // Prefer an sRGB target; otherwise the shaders encode.
+        // WebGPU: prefer an sRGB target (the GPU encodes). WebGL2: a plain one, the shaders
+        // encoding: wgpu presents an sRGB one with a full-screen shader pass of its own every
+        // frame, a plain one with a blit (on a software rasterizer the pass was a large share
+        // of a frame).
         let caps = surface.get_capabilities(&adapter);
-        if let Some(srgb) = caps.formats.iter().copied().find(|f| f.is_srgb()) {
-            config.format = srgb;
+        let wanted = |f: &wgpu::TextureFormat| f.is_srgb() == PREFER_SRGB_SURFACE;
+        if let Some(format) = caps.formats.iter().copied().find(wanted) {
+            config.format = format;
         }
         config.present_mode = wgpu::PresentMode::Fifo;
         surface.configure(&device, &config);
