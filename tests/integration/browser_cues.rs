@@ -153,8 +153,19 @@ async fn go_on_the_tablet_runs_a_cue_on_one_output_and_not_the_other() -> anyhow
     let fading = main
         .wait_for("kehastusStage.fading", Duration::from_secs_f32(FADE_S))
         .await;
+    // A picture while the page still fades (on a loaded machine one screenshot can take a
+    // second: the first taken a third of the way in may land at the end; the next is asked for
+    // only while the page says it is fading).
     tokio::time::sleep(Duration::from_secs_f32(FADE_S / 3.0)).await;
-    let mid_fade = decode(&main.screenshot().await?)?;
+    let mid_fade = loop {
+        let shot = decode(&main.screenshot().await?)?;
+        let blended =
+            !shows_background(&shot, DUSK) && !shows_background(&shot, Background::default());
+        let still_fading = main.eval("kehastusStage.fading").await? == json!(true);
+        if blended || !still_fading || clicked.elapsed() > Duration::from_secs_f32(FADE_S + 6.0) {
+            break shot;
+        }
+    };
     mid_fade.save(test_output_dir().join("cues-main-fading.png"))?;
     let shot = decode(&operator.screenshot().await?)?;
     shot.save(test_output_dir().join("operator-cues.png"))?;

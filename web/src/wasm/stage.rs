@@ -722,6 +722,15 @@ impl StageApp {
                     ("slotModels", JsValue::from_str(&slot_models)),
                     ("output", JsValue::from_str(&self.output)),
                     (
+                        "projection",
+                        JsValue::from_str(match self.look.as_ref().map(|l| l.camera.projection) {
+                            Some(crate::camera::CameraProjection::Orthographic { .. }) => {
+                                "orthographic"
+                            }
+                            _ => "perspective",
+                        }),
+                    ),
+                    (
                         "crossfades",
                         JsValue::from_f64(
                             self.fades
