@@ -79,6 +79,21 @@ async fn measure(
     })
 }
 
+/// Sends one operator command on a connection of its own (one kept open would fill with frames
+/// while the pages are measured, and the bridge drops a client that does not read).
+async fn operate(
+    addr: std::net::SocketAddr,
+    token: &str,
+    id: u32,
+    command: Command,
+) -> anyhow::Result<()> {
+    let (mut ws, _, _) =
+        integration_tests::connect_with_token(addr, shared::Role::Operator, Some(token)).await?;
+    integration_tests::command(&mut ws, id, command)
+        .await?
+        .map_err(|e| anyhow::anyhow!(e))
+}
+
 /// Serves `tests/node` (the peer page and three, three-vrm under `node_modules/`) and the
 /// shared avatars under `/avatars/` on a loopback port of its own.
 async fn serve_peer() -> anyhow::Result<std::net::SocketAddr> {
@@ -131,12 +146,8 @@ async fn main() -> anyhow::Result<()> {
     // Six performers all the time: a take of the demo's crowd, replayed in a loop.
     let bridge = integration_tests::spawn_crowd_bridge().await?;
     let base = format!("http://{}", bridge.local_addr());
-    let (mut operator, _, _) = integration_tests::connect_with_token(
-        bridge.local_addr(),
-        shared::Role::Operator,
-        Some(bridge.token()),
-    )
-    .await?;
+    let addr = bridge.local_addr();
+    let token = bridge.token().to_owned();
     // The main output plain (no shadows, the plain background: the stage before stagecraft)
     // or dressed (a gradient, key and fill light, contact shadows).
     let plain = StageOutput {
@@ -198,9 +209,7 @@ async fn main() -> anyhow::Result<()> {
     ] {
         id += 1;
         let set = Command::SetStageOutput(Box::new(output.clone()));
-        integration_tests::command(&mut operator, id, set)
-            .await?
-            .map_err(|e| anyhow::anyhow!(e))?;
+        operate(addr, &token, id, set).await?;
         let url = format!("{base}/{query}");
         samples.push(measure(&mut chromium, &url, "kehastusStage", label, &ready).await?);
     }
@@ -219,13 +228,8 @@ async fn main() -> anyhow::Result<()> {
             vrm_path.display()
         ),
         Ok(vrm) => {
-            let (status, body) = integration_tests::upload(
-                bridge.local_addr(),
-                "cryptovoxels.vrm",
-                Some(bridge.token()),
-                &vrm,
-            )
-            .await?;
+            let (status, body) =
+                integration_tests::upload(addr, "cryptovoxels.vrm", Some(&token), &vrm).await?;
             anyhow::ensure!(status == 201, "upload: {status} {body}");
             for slot in 0..6 {
                 id += 1;
@@ -233,9 +237,7 @@ async fn main() -> anyhow::Result<()> {
                     slot,
                     model: Some("cryptovoxels.vrm".to_owned()),
                 };
-                integration_tests::command(&mut operator, id, model)
-                    .await?
-                    .map_err(|e| anyhow::anyhow!(e))?;
+                operate(addr, &token, id, model).await?;
             }
             let peer = serve_peer().await?;
             let three = format!(
@@ -289,9 +291,7 @@ async fn main() -> anyhow::Result<()> {
             ] {
                 id += 1;
                 let set = Command::SetStageOutput(Box::new(output.clone()));
-                integration_tests::command(&mut operator, id, set)
-                    .await?
-                    .map_err(|e| anyhow::anyhow!(e))?;
+                operate(addr, &token, id, set).await?;
                 compared.push(measure(&mut chromium, &url, object, label, &ready).await?);
             }
             print_table(
