@@ -5,6 +5,7 @@
 mod background;
 mod draw_uniforms;
 mod material;
+mod mipmaps;
 mod shadows;
 pub mod view;
 
@@ -392,6 +393,7 @@ impl StageRenderer {
             address_mode_v: wgpu::AddressMode::Repeat,
             mag_filter: wgpu::FilterMode::Linear,
             min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
             ..Default::default()
         });
         let white = upload_rgba(&device, &queue, 1, 1, &[255; 4])
@@ -968,7 +970,8 @@ fn create_pipeline(
     })
 }
 
-/// An sRGB RGBA8 texture with these pixels (sampled as linear colour).
+/// An sRGB RGBA8 texture with these pixels and its mip chain (sampled as linear colour,
+/// trilinearly).
 fn upload_rgba(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
@@ -976,6 +979,7 @@ fn upload_rgba(
     height: u32,
     rgba: &[u8],
 ) -> wgpu::Texture {
+    let (mip_level_count, chain) = mipmaps::mip_chain(width, height, rgba);
     device.create_texture_with_data(
         queue,
         &wgpu::TextureDescriptor {
@@ -985,7 +989,7 @@ fn upload_rgba(
                 height: height.max(1),
                 depth_or_array_layers: 1,
             },
-            mip_level_count: 1,
+            mip_level_count,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: wgpu::TextureFormat::Rgba8UnormSrgb,
@@ -993,7 +997,7 @@ fn upload_rgba(
             view_formats: &[],
         },
         wgpu::util::TextureDataOrder::LayerMajor,
-        rgba,
+        &chain,
     )
 }
 
