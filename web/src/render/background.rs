@@ -1,5 +1,8 @@
-//! The background: a gradient drawn first over the whole picture (`shaders/background.wgsl`),
-//! behind everything (depth not tested or written).
+//! The background: a gradient over the whole picture at the far plane
+//! (`shaders/background.wgsl`), drawn after the set and before anything blended: depth tested
+//! (less or equal, not written), so only where the set left the far plane do its fragments
+//! run (a set covers most of the picture; on a software rasterizer every covered pixel
+//! costs).
 
 use super::{DEPTH_FORMAT, stage_shader};
 
@@ -38,7 +41,7 @@ impl BackgroundDraw {
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::Always),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
                 stencil: Default::default(),
                 bias: Default::default(),
             }),

@@ -191,9 +191,11 @@ pub struct StageRenderer {
     line_vertices: wgpu::Buffer,
     grid: wgpu::Buffer,
     grid_vertex_count: u32,
-    skinned_pipelines: [wgpu::RenderPipeline; 2],
-    /// For double-sided materials (hair, cloth): nothing culled.
-    skinned_two_sided_pipeline: wgpu::RenderPipeline,
+    /// Per fragment entry ([`SKINNED_FRAGMENT_ENTRIES`]: opaque, cut out), the plain and the
+    /// mirrored pipeline.
+    skinned_pipelines: [[wgpu::RenderPipeline; 2]; 2],
+    /// For double-sided materials (hair, cloth): nothing culled; opaque and cut out.
+    skinned_two_sided_pipelines: [wgpu::RenderPipeline; 2],
     avatar_layout: wgpu::BindGroupLayout,
     texture_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
@@ -368,25 +370,31 @@ impl StageRenderer {
             cull: true,
             mirrored: false,
         };
-        let skinned_pipelines = [false, true].map(|mirrored| {
+        let skinned_pipelines = SKINNED_FRAGMENT_ENTRIES.map(|fragment_entry| {
+            [false, true].map(|mirrored| {
+                create_pipeline(
+                    &device,
+                    format,
+                    &PipelineSpec {
+                        mirrored,
+                        fragment_entry,
+                        ..skinned_spec
+                    },
+                )
+            })
+        });
+        let skinned_two_sided_pipelines = SKINNED_FRAGMENT_ENTRIES.map(|fragment_entry| {
             create_pipeline(
                 &device,
                 format,
                 &PipelineSpec {
-                    mirrored,
+                    label: "avatars, two-sided",
+                    cull: false,
+                    fragment_entry,
                     ..skinned_spec
                 },
             )
         });
-        let skinned_two_sided_pipeline = create_pipeline(
-            &device,
-            format,
-            &PipelineSpec {
-                label: "avatars, two-sided",
-                cull: false,
-                ..skinned_spec
-            },
-        );
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("base colour"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -443,7 +451,7 @@ impl StageRenderer {
             grid,
             grid_vertex_count: grid_lines.len() as u32,
             skinned_pipelines,
-            skinned_two_sided_pipeline,
+            skinned_two_sided_pipelines,
             avatar_layout,
             texture_layout,
             sampler,
@@ -790,6 +798,11 @@ impl StageRenderer {
             });
             pass.set_viewport(x, y, w, h, 0.0, 1.0);
             pass.set_bind_group(0, &self.bind_group, &[]);
+            // The set first, then the background where it left the far plane (see
+            // `background`), then what blends over both.
+            let (set_offsets, avatar_offsets) = packed.offsets.split_at(scenery.len());
+            self.draw_meshes(&mut pass, scenery, set_offsets, mirrored);
+            pass.set_bind_group(0, &self.bind_group, &[]);
             if background_clear.is_none() {
                 self.background.draw(&mut pass);
             }
@@ -798,8 +811,6 @@ impl StageRenderer {
                 pass.set_vertex_buffer(0, self.grid.slice(..));
                 pass.draw(0..self.grid_vertex_count, 0..1);
             }
-            let (set_offsets, avatar_offsets) = packed.offsets.split_at(scenery.len());
-            self.draw_meshes(&mut pass, scenery, set_offsets, mirrored);
             self.shadows.draw(&mut pass, shadow_count);
             if !lines.is_empty() {
                 pass.set_pipeline(&self.line_pipeline);
@@ -832,10 +843,14 @@ impl StageRenderer {
             let Some(Some(mesh)) = self.meshes.get(avatar.mesh.0) else {
                 continue;
             };
+            // Discarding fragments (an alpha mask, a crossfade) costs the early depth test:
+            // only the draws that need it get that shader.
+            let cut_out =
+                usize::from(mesh.alpha_cutoff > 0.0 || avatar.dissolve != Dissolve::Whole);
             let pipeline = if mesh.double_sided {
-                &self.skinned_two_sided_pipeline
+                &self.skinned_two_sided_pipelines[cut_out]
             } else {
-                &self.skinned_pipelines[mirrored]
+                &self.skinned_pipelines[cut_out][mirrored]
             };
             if !current.is_some_and(|c| std::ptr::eq(c, pipeline)) {
                 pass.set_pipeline(pipeline);
@@ -910,6 +925,10 @@ fn dynamic_uniform_entry(binding: u32, size: u64) -> wgpu::BindGroupLayoutEntry 
         count: None,
     }
 }
+
+/// The skinned shader's fragment entries: whole opaque draws, and those that may discard
+/// fragments (an alpha mask, a crossfade's dither).
+const SKINNED_FRAGMENT_ENTRIES: [&str; 2] = ["fs_opaque", "fs_skinned"];
 
 /// Where a pipeline's shaders are and what it draws.
 struct PipelineSpec<'a> {

@@ -59,24 +59,8 @@ fn vs_skinned(
     return out;
 }
 
-@fragment
-fn fs_skinned(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    // An untextured mesh (a set's walls, the mannequin) skips the sample: a uniform branch.
-    var texel = vec4<f32>(1.0);
-    if (material.params.w > 0.5) {
-        texel = textureSample(base_color_texture, base_color_sampler, in.uv);
-    }
-    if (texel.a < material.params.x) {
-        discard;
-    }
-    // The crossfade: coming in, the cells below the threshold; going out, the rest. (Whole
-    // meshes, the threshold 2, skip it: a uniform branch.)
-    if (material.params.y <= 1.0) {
-        let below = dither_threshold(in.clip.xy) < material.params.y;
-        if (below == (material.params.z > 0.5)) {
-            discard;
-        }
-    }
+// The lit colour of a fragment (`texel` its base colour texture's sample, or white).
+fn shade(in: VsOut, front: bool, texel: vec4<f32>) -> vec4<f32> {
     // The back of a two-sided face is lit as its front.
     var n = normalize(in.normal);
     if (!front) {
@@ -89,4 +73,38 @@ fn fs_skinned(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec
     }
     let faded = mix(background_at(in.clip.y), lit, clamp(material.color.a, 0.0, 1.0));
     return encoded(faded, 1.0);
+}
+
+fn base_texel(in: VsOut) -> vec4<f32> {
+    // An untextured mesh (a set's walls, the mannequin) skips the sample: a uniform branch.
+    var texel = vec4<f32>(1.0);
+    if (material.params.w > 0.5) {
+        texel = textureSample(base_color_texture, base_color_sampler, in.uv);
+    }
+    return texel;
+}
+
+// With an alpha mask or a crossfade: fragments may be discarded (which costs a rasterizer its
+// early depth test, so whole opaque draws use `fs_opaque`).
+@fragment
+fn fs_skinned(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let texel = base_texel(in);
+    if (texel.a < material.params.x) {
+        discard;
+    }
+    // The crossfade: coming in, the cells below the threshold; going out, the rest. (Whole
+    // meshes, the threshold 2, skip it: a uniform branch.)
+    if (material.params.y <= 1.0) {
+        let below = dither_threshold(in.clip.xy) < material.params.y;
+        if (below == (material.params.z > 0.5)) {
+            discard;
+        }
+    }
+    return shade(in, front, texel);
+}
+
+// A whole draw without an alpha mask: nothing discarded, so hidden fragments are never shaded.
+@fragment
+fn fs_opaque(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    return shade(in, front, base_texel(in));
 }
