@@ -162,7 +162,10 @@ async fn a_person_in_front_of_a_webcam_is_a_performer_whose_knees_bend() -> anyh
     );
     assert_eq!(page_state["access"], "feeds the show", "{page_state}");
     let round_trip_ms = page_state["clockRoundTripMs"].as_f64().unwrap_or(f64::NAN);
-    assert!(round_trip_ms < 1000.0, "the bridge's clock: {page_state}");
+    // The page's CPU inference holds its event loop for a picture at a time (0.4 s each at
+    // 2.4 pictures/s beside another browser test on two cores: a best round trip of 1.4 s was
+    // seen there), so the clock's round trip is bounded as the pictures' age is.
+    assert!(round_trip_ms < 2500.0, "the bridge's clock: {page_state}");
     assert!(
         (1.0..3000.0).contains(&picture_age_ms),
         "pictures {picture_age_ms} ms old on arrival"
