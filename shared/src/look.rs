@@ -509,6 +509,17 @@ impl SlotLook {
     }
 }
 
+/// Linear light 0..1 as an sRGB-encoded value 0..1 (the inverse of [`linear_from_srgb`], as the
+/// shaders' `srgb_from_linear`), for a clear colour or a texture's mip levels.
+pub fn srgb_from_linear(linear: f32) -> f32 {
+    let c = linear.clamp(0.0, 1.0);
+    if c <= 0.003_130_8 {
+        c * 12.92
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
 /// A colour byte into linear light, as the shaders take colours.
 pub fn linear_from_srgb(c: u8) -> f32 {
     let c = f32::from(c) / 255.0;
@@ -681,6 +692,16 @@ mod tests {
                 .contains("offset z")
         );
         assert_eq!(SlotLook::default().validate(), Ok(()));
+    }
+
+    #[test]
+    fn linear_light_encodes_back_to_its_byte() {
+        for byte in 0..=255u8 {
+            let back = (srgb_from_linear(linear_from_srgb(byte)) * 255.0).round();
+            assert_eq!(back, f32::from(byte));
+        }
+        assert_eq!(srgb_from_linear(-1.0), 0.0);
+        assert!((srgb_from_linear(2.0) - 1.0).abs() < 1e-6);
     }
 
     #[test]

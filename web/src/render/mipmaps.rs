@@ -4,7 +4,7 @@
 //! most of the avatar's cost). Each level halves the one before with a 2×2 box in linear light
 //! (averaging sRGB bytes would darken every edge between light and dark), alpha linearly.
 
-use shared::look::linear_from_srgb;
+use shared::look::{linear_from_srgb, srgb_from_linear};
 
 /// How many levels a `width`×`height` texture has down to 1×1.
 pub fn level_count(width: u32, height: u32) -> u32 {
@@ -43,9 +43,9 @@ pub fn mip_chain(width: u32, height: u32, rgba: &[u8]) -> (u32, Vec<u8>) {
                     }
                 }
                 let texel = [
-                    srgb_from_linear(sum[0] / 4.0),
-                    srgb_from_linear(sum[1] / 4.0),
-                    srgb_from_linear(sum[2] / 4.0),
+                    srgb_byte(sum[0] / 4.0),
+                    srgb_byte(sum[1] / 4.0),
+                    srgb_byte(sum[2] / 4.0),
                     (sum[3] / 4.0 * 255.0).round() as u8,
                 ];
                 chain.extend_from_slice(&texel);
@@ -57,14 +57,8 @@ pub fn mip_chain(width: u32, height: u32, rgba: &[u8]) -> (u32, Vec<u8>) {
 }
 
 /// A linear value 0..1 as an sRGB byte.
-fn srgb_from_linear(linear: f32) -> u8 {
-    let c = linear.clamp(0.0, 1.0);
-    let encoded = if c <= 0.003_130_8 {
-        c * 12.92
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    };
-    (encoded * 255.0).round() as u8
+fn srgb_byte(linear: f32) -> u8 {
+    (srgb_from_linear(linear) * 255.0).round() as u8
 }
 
 #[cfg(test)]

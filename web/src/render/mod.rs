@@ -870,14 +870,11 @@ impl StageRenderer {
 fn clear_color(rgb: [f32; 3], encode_srgb: bool) -> wgpu::Color {
     let channel = |c: f32| {
         let c = c.clamp(0.0, 1.0);
-        let encoded = if !encode_srgb {
-            c
-        } else if c <= 0.003_130_8 {
-            c * 12.92
+        f64::from(if encode_srgb {
+            shared::look::srgb_from_linear(c)
         } else {
-            1.055 * c.powf(1.0 / 2.4) - 0.055
-        };
-        f64::from(encoded)
+            c
+        })
     };
     wgpu::Color {
         r: channel(rgb[0]),
