@@ -153,15 +153,23 @@ async fn go_on_the_tablet_runs_a_cue_on_one_output_and_not_the_other() -> anyhow
     let fading = main
         .wait_for("kehastusStage.fading", Duration::from_secs_f32(FADE_S))
         .await;
-    // A picture while the page still fades (on a loaded machine one screenshot can take a
-    // second: the first taken a third of the way in may land at the end; the next is asked for
-    // only while the page says it is fading).
-    tokio::time::sleep(Duration::from_secs_f32(FADE_S / 3.0)).await;
+    // A picture while the page still fades. On a loaded machine one screenshot can take
+    // seconds, so pictures are asked for from the fade's start until one shows a blend or the
+    // page says the fade is over; each one's timing goes in the message if none does.
+    let mut shots = Vec::new();
     let mid_fade = loop {
+        let asked = clicked.elapsed();
         let shot = decode(&main.screenshot().await?)?;
         let blended =
             !shows_background(&shot, DUSK) && !shows_background(&shot, Background::default());
         let still_fading = main.eval("kehastusStage.fading").await? == json!(true);
+        shots.push(format!(
+            "{:.2}–{:.2} s {:?}{}",
+            asked.as_secs_f64(),
+            clicked.elapsed().as_secs_f64(),
+            shot.get_pixel(3, 3).0,
+            if still_fading { " fading" } else { "" }
+        ));
         if blended || !still_fading || clicked.elapsed() > Duration::from_secs_f32(FADE_S + 6.0) {
             break shot;
         }
@@ -206,8 +214,10 @@ async fn go_on_the_tablet_runs_a_cue_on_one_output_and_not_the_other() -> anyhow
     fading.map_err(|err| anyhow::anyhow!("the main output never said it was fading: {err:#}"))?;
     assert!(
         !shows_background(&mid_fade, DUSK) && !shows_background(&mid_fade, Background::default()),
-        "mid-fade the main output showed one cue's background, not a blend: {:?}",
-        mid_fade.get_pixel(3, 3)
+        "mid-fade the main output showed one cue's background, not a blend: {:?} \
+         (pictures after GO: {})",
+        mid_fade.get_pixel(3, 3),
+        shots.join(", ")
     );
     // Slot 1's model and the flat framing: pink avatars where there were none.
     let shown = "kehastusStage.slotModels.startsWith('pink.glb,') \
@@ -247,8 +257,10 @@ async fn go_on_the_tablet_runs_a_cue_on_one_output_and_not_the_other() -> anyhow
         reopened.get_pixel(3, 3)
     );
     println!(
-        "cue 2 ({FADE_S} s fade) on the main output's pixels {:.2} s after GO on the tablet",
-        reached.as_secs_f64()
+        "cue 2 ({FADE_S} s fade) on the main output's pixels {:.2} s after GO on the tablet; \
+         pictures during the fade: {}",
+        reached.as_secs_f64(),
+        shots.join(", ")
     );
     main.close().await;
     side.close().await;
