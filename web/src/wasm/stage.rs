@@ -28,7 +28,7 @@ use crate::interpolate::{FrameHistory, Sample, Timing};
 use crate::operator::LinkStatus;
 use crate::scene;
 use crate::stage_look::{Look, LookFade, TargetLook};
-use crate::stage_models::{SlotModel, StageModels};
+use crate::stage_models::{Listed, SlotModel, StageModels};
 use shared::look::{MAIN_OUTPUT, validate_output_name};
 
 use super::gpu::{BACKEND_NAME, Renderer};
@@ -900,21 +900,12 @@ impl StageApp {
         if wanted == self.models_wanted {
             return;
         }
-        let names: Vec<&str> = wanted.iter().map(String::as_str).collect();
-        let (fetch, freed) = self.models.follow_files(&names, |name| {
+        let listing = |name: &str| {
             let info = show.models.iter().find(|m| m.name == name)?;
             Some((info.size_bytes, info.problem.as_deref()))
-        });
-        for model in freed {
+        };
+        for model in follow_library(&mut self.models, &wanted, listing, "models", &self.inbox) {
             model.gpu.release(&mut self.renderer);
-        }
-        for name in fetch {
-            let size = show
-                .models
-                .iter()
-                .find(|m| m.name == name)
-                .map_or(0, |m| m.size_bytes);
-            spawn_fetch("models", name, size, self.inbox.clone());
         }
         self.models_wanted = wanted;
     }
@@ -932,21 +923,12 @@ impl StageApp {
         if wanted == self.sets_wanted {
             return;
         }
-        let names: Vec<&str> = wanted.iter().map(String::as_str).collect();
-        let (fetch, freed) = self.sets.follow_files(&names, |name| {
+        let listing = |name: &str| {
             let info = show.sets.iter().find(|s| s.name == name)?;
             Some((info.size_bytes, info.problem.as_deref()))
-        });
-        for set in freed {
+        };
+        for set in follow_library(&mut self.sets, &wanted, listing, "sets", &self.set_inbox) {
             set.gpu.release(&mut self.renderer);
-        }
-        for name in fetch {
-            let size = show
-                .sets
-                .iter()
-                .find(|s| s.name == name)
-                .map_or(0, |s| s.size_bytes);
-            spawn_fetch("sets", name, size, self.set_inbox.clone());
         }
         self.sets_wanted = wanted;
     }
@@ -1024,6 +1006,24 @@ async fn decode_in_browser(bytes: &[u8], mime_type: &str) -> Result<Texture, Str
         height,
         rgba,
     })
+}
+
+/// Has `library` follow the files `wanted` from `folder` (`models`, `sets`) as `listing` lists
+/// them: fetches the new or changed ones into `inbox`; returns the loaded ones no longer wanted.
+fn follow_library<'a, T>(
+    library: &mut StageModels<T>,
+    wanted: &[String],
+    listing: impl Fn(&str) -> Listed<'a>,
+    folder: &'static str,
+    inbox: &Inbox,
+) -> Vec<T> {
+    let names: Vec<&str> = wanted.iter().map(String::as_str).collect();
+    let (fetch, freed) = library.follow_files(&names, &listing);
+    for name in fetch {
+        let size_bytes = listing(&name).map_or(0, |(size_bytes, _)| size_bytes);
+        spawn_fetch(folder, name, size_bytes, inbox.clone());
+    }
+    freed
 }
 
 /// Fetches `/LIBRARY/NAME` (`models`, `sets`) into the inbox (the size in the URL defeats a
