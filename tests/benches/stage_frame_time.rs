@@ -13,6 +13,7 @@
 //! the CPU too, which the drawn-per-second column shows. Run with the release bundles built:
 //! `cargo xtask web && cargo bench -p integration_tests --bench stage_frame_time`.
 
+use std::collections::BTreeMap;
 use std::time::Duration;
 
 use integration_tests::chromium::{Chromium, find_chromium};
@@ -29,6 +30,8 @@ struct Sample {
     avatars: f64,
     /// Chromium's CPU time per frame drawn over the window, milliseconds.
     cpu_ms_per_frame: f64,
+    /// The same by process type and thread name (live threads only), milliseconds per frame.
+    threads_ms_per_frame: BTreeMap<String, f64>,
 }
 
 /// Opens `url`, waits for `ready`, and samples the page's figures (in `window[object]`) once a
@@ -47,6 +50,7 @@ async fn measure(
     let frames = format!("{object}.framesDrawn");
     let frames_before = chromium.eval(&frames).await?.as_f64().unwrap_or(0.0);
     let cpu_before = chromium.cpu_time().unwrap_or_default();
+    let threads_before = chromium.cpu_time_by_thread().unwrap_or_default();
     for _ in 0..8 {
         tokio::time::sleep(Duration::from_secs(1)).await;
         let s = chromium
@@ -64,7 +68,16 @@ async fn measure(
         .cpu_time()
         .unwrap_or_default()
         .saturating_sub(cpu_before);
+    let threads_after = chromium.cpu_time_by_thread().unwrap_or_default();
     let frames_drawn = chromium.eval(&frames).await?.as_f64().unwrap_or(0.0) - frames_before;
+    let threads_ms_per_frame = threads_after
+        .iter()
+        .map(|(name, after)| {
+            let before = threads_before.get(name).copied().unwrap_or_default();
+            let ms = after.saturating_sub(before).as_secs_f64() * 1000.0;
+            (name.clone(), ms / frames_drawn.max(1.0))
+        })
+        .collect();
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
@@ -76,6 +89,7 @@ async fn measure(
         drawn_per_s: median(&mut drawn),
         avatars,
         cpu_ms_per_frame: cpu.as_secs_f64() * 1000.0 / frames_drawn.max(1.0),
+        threads_ms_per_frame,
     })
 }
 
@@ -130,6 +144,29 @@ fn print_table(title: &str, baseline_label: &str, samples: &[Sample], groups: us
         }
     }
     println!("(ratios against the first row of each group: {baseline_label})");
+}
+
+/// Where each page's CPU per drawn frame went: the threads that took at least 1 ms of one.
+fn print_threads(samples: &[Sample]) {
+    let mut names: Vec<&String> = samples
+        .iter()
+        .flat_map(|s| s.threads_ms_per_frame.iter())
+        .filter(|(_, ms)| **ms >= 1.0)
+        .map(|(name, _)| name)
+        .collect();
+    names.sort();
+    names.dedup();
+    println!("CPU ms per drawn frame by thread (columns: the rows above, in order)");
+    for name in names {
+        let cells: Vec<String> = samples
+            .iter()
+            .map(|s| {
+                let ms = s.threads_ms_per_frame.get(name).copied().unwrap_or(0.0);
+                format!("{ms:>7.1}")
+            })
+            .collect();
+        println!("{name:<44} {}", cells.join(" "));
+    }
 }
 
 #[tokio::main]
@@ -219,6 +256,7 @@ async fn main() -> anyhow::Result<()> {
         &samples,
         3,
     );
+    print_threads(&samples);
 
     // Six real VRMs against three.js + three-vrm drawing the same from the same stream.
     let vrm_path = repo_root().join("../shared/data/avatars/Cryptovoxels-VRM0/cryptovoxels.vrm");
@@ -300,6 +338,7 @@ async fn main() -> anyhow::Result<()> {
                 &compared,
                 compared.len(),
             );
+            print_threads(&compared);
         }
     }
     chromium.close().await;

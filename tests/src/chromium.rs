@@ -305,9 +305,48 @@ impl Chromium {
     /// The CPU time Chromium has used so far, all its processes together (the GPU process's
     /// SwiftShader included), from `/proc`; `None` where there is no `/proc`.
     pub fn cpu_time(&self) -> Option<Duration> {
+        let ticks = self
+            .processes()?
+            .iter()
+            .filter_map(|&pid| proc_stat_ticks(&format!("/proc/{pid}/stat")).map(|(_, t)| t))
+            .sum();
+        Some(ticks_to_duration(ticks))
+    }
+
+    /// The CPU time each of Chromium's live threads has used so far, summed by process type
+    /// and thread name (`gpu-process/CrGpuMain`, `renderer/CrRendererMain`, …; digits dropped,
+    /// so a pool's workers add up): where a frame's cost goes. Threads that ended are not in it.
+    pub fn cpu_time_by_thread(&self) -> Option<std::collections::BTreeMap<String, Duration>> {
+        let mut by_name = std::collections::BTreeMap::new();
+        for pid in self.processes()? {
+            let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+            let kind = String::from_utf8_lossy(&cmdline)
+                .split('\0')
+                .find_map(|arg| arg.strip_prefix("--type=").map(str::to_owned))
+                .unwrap_or_else(|| "browser".to_owned());
+            let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+                continue;
+            };
+            for task in tasks.filter_map(Result::ok) {
+                let Some((name, ticks)) =
+                    proc_stat_ticks(&task.path().join("stat").to_string_lossy())
+                else {
+                    continue;
+                };
+                let name: String = name.chars().filter(|c| !c.is_ascii_digit()).collect();
+                *by_name
+                    .entry(format!("{kind}/{name}"))
+                    .or_insert(Duration::ZERO) += ticks_to_duration(ticks);
+            }
+        }
+        Some(by_name)
+    }
+
+    /// The browser's process and all its descendants.
+    fn processes(&self) -> Option<Vec<u32>> {
         let root = self.child.id()?;
-        // Every process's parent and its user + system ticks.
-        let mut processes: Vec<(u32, u32, u64)> = Vec::new();
+        // Every process's parent.
+        let mut parents: Vec<(u32, u32)> = Vec::new();
         for entry in std::fs::read_dir("/proc").ok()?.filter_map(Result::ok) {
             let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
                 continue;
@@ -315,30 +354,20 @@ impl Chromium {
             let Ok(stat) = std::fs::read_to_string(entry.path().join("stat")) else {
                 continue;
             };
-            // After the command's closing parenthesis: state, ppid, … utime (14th), stime.
-            let Some((_, rest)) = stat.rsplit_once(')') else {
-                continue;
-            };
-            let fields: Vec<&str> = rest.split_whitespace().collect();
-            let number = |i: usize| fields.get(i).and_then(|f| f.parse::<u64>().ok());
-            if let (Some(ppid), Some(utime), Some(stime)) = (number(1), number(11), number(12)) {
-                processes.push((pid, u32::try_from(ppid).unwrap_or(0), utime + stime));
+            let ppid = stat
+                .rsplit_once(')')
+                .and_then(|(_, rest)| rest.split_whitespace().nth(1)?.parse::<u32>().ok());
+            if let Some(ppid) = ppid {
+                parents.push((pid, ppid));
             }
         }
         let mut tree = vec![root];
-        let mut ticks = 0;
+        let mut all = Vec::new();
         while let Some(pid) = tree.pop() {
-            for &(child, parent, t) in &processes {
-                if child == pid {
-                    ticks += t;
-                }
-                if parent == pid {
-                    tree.push(child);
-                }
-            }
+            all.push(pid);
+            tree.extend(parents.iter().filter(|&&(_, p)| p == pid).map(|&(c, _)| c));
         }
-        // The kernel's clock ticks are a hundredth of a second on Linux.
-        Some(Duration::from_millis(ticks * 10))
+        Some(all)
     }
 
     /// Closes the browser.
@@ -355,6 +384,22 @@ impl Drop for Chromium {
         self.child.start_kill().ok();
         std::fs::remove_dir_all(&self.profile_dir).ok();
     }
+}
+
+/// A `/proc/…/stat` file's command name and user + system clock ticks.
+fn proc_stat_ticks(path: &str) -> Option<(String, u64)> {
+    let stat = std::fs::read_to_string(path).ok()?;
+    let (head, rest) = stat.rsplit_once(')')?;
+    let name = head.split_once('(').map_or("", |(_, n)| n).to_owned();
+    // After the command's closing parenthesis: state, ppid, … utime (14th field), stime.
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let number = |i: usize| fields.get(i).and_then(|f| f.parse::<u64>().ok());
+    Some((name, number(11)? + number(12)?))
+}
+
+/// The kernel's clock ticks are a hundredth of a second on Linux.
+fn ticks_to_duration(ticks: u64) -> Duration {
+    Duration::from_millis(ticks * 10)
 }
 
 fn console_line(event: &Value) -> Option<String> {
