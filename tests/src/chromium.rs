@@ -314,14 +314,15 @@ impl Chromium {
     }
 
     /// The CPU time each of Chromium's live threads has used so far, summed by process type
-    /// and thread name (`gpu-process/CrGpuMain`, `renderer/CrRendererMain`, …; digits dropped,
+    /// and thread name (`gpu-process/Thread<>`, `renderer/chromium`, …; digits dropped,
     /// so a pool's workers add up): where a frame's cost goes. Threads that ended are not in it.
     pub fn cpu_time_by_thread(&self) -> Option<std::collections::BTreeMap<String, Duration>> {
         let mut by_name = std::collections::BTreeMap::new();
         for pid in self.processes()? {
             let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+            // Chromium rewrites its children's command lines into one space-separated string.
             let kind = String::from_utf8_lossy(&cmdline)
-                .split('\0')
+                .split(['\0', ' '])
                 .find_map(|arg| arg.strip_prefix("--type=").map(str::to_owned))
                 .unwrap_or_else(|| "browser".to_owned());
             let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
