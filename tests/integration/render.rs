@@ -15,7 +15,7 @@ use shared::avatar::model::AvatarModel;
 use shared::avatar::scenery::SetScene;
 use shared::humanoid::{HandShape, HumanoidBone, HumanoidPose};
 use web::camera::StageCamera;
-use web::render::{AvatarDraw, OFFSCREEN_FORMAT, StageRenderer, StageView};
+use web::render::{AvatarDraw, OFFSCREEN_FORMAT, RowOrder, StageRenderer, StageView};
 use web::scene::SceneDraw;
 
 pub(crate) const SIZE: (u32, u32) = (160, 120);
@@ -125,13 +125,15 @@ fn render_posed(
         textured,
         pose,
         &stage_view,
+        RowOrder::TopDown,
         None,
         &|_| (glam::Mat4::IDENTITY, color),
     )
 }
 
-/// Renders `model` in `pose` as `stage_view` asks, in `set` (all of it seen), each mesh placed
-/// and coloured by `place` (given the mesh's base colour).
+/// Renders `model` in `pose` as `stage_view` asks into a target whose rows run `rows`, in
+/// `set` (all of it seen), each mesh placed and coloured by `place` (given the mesh's base
+/// colour). The image is the target's rows in memory order.
 #[expect(
     clippy::too_many_arguments,
     reason = "a test helper: each argument is one thing the picture is of"
@@ -143,10 +145,12 @@ pub(crate) fn render_look(
     textured: bool,
     pose: &HumanoidPose,
     stage_view: &StageView,
+    rows: RowOrder,
     set: Option<&SetScene>,
     place: &dyn Fn([f32; 3]) -> (glam::Mat4, [f32; 3]),
 ) -> anyhow::Result<RgbaImage> {
     let mut renderer = StageRenderer::new(device, queue, OFFSCREEN_FORMAT, SIZE);
+    renderer.set_row_order(rows);
     let target = renderer.offscreen_target();
     let view = target.create_view(&wgpu::TextureViewDescriptor::default());
 

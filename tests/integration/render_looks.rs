@@ -17,7 +17,7 @@ use shared::avatar::studio_set::{STUDIO_SET_NAME, studio_set_glb};
 use shared::look::{Background, FramingPreset, Light, Lights, StageOutput};
 use shared::show::ShowState;
 use web::draw_plan::SlotDraw;
-use web::render::StageView;
+use web::render::{RowOrder, StageView};
 use web::stage_look::{Look, TargetLook};
 
 use crate::render::{SIZE, lavapipe, matches_reference, pose, render_look};
@@ -39,12 +39,21 @@ fn output(framing: FramingPreset) -> StageOutput {
     output
 }
 
-/// Renders the mannequin in slot 1 as `show`'s main output shows it; returns the image and
-/// what the slot drew.
+/// Renders the mannequin in slot 1 as `show`'s main output shows it.
 fn render_show(
     device: wgpu::Device,
     queue: wgpu::Queue,
     show: &ShowState,
+) -> anyhow::Result<RgbaImage> {
+    render_show_into(device, queue, show, RowOrder::TopDown)
+}
+
+/// The same into a target whose rows run `rows` (the image in the target's memory order).
+fn render_show_into(
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    show: &ShowState,
+    rows: RowOrder,
 ) -> anyhow::Result<RgbaImage> {
     let model = AvatarModel::load(&mannequin_glb([0.5; 3]), &|_| None)?;
     let (main, _) = show.stage_outputs.for_page("main");
@@ -66,6 +75,7 @@ fn render_show(
         false,
         &pose(),
         &stage_view,
+        rows,
         set.as_ref(),
         &|_| (stage_from_performer, drawn.tinted(SLOT_COLORS[0])),
     )
@@ -286,6 +296,51 @@ async fn a_flat_and_a_mirrored_camera_render_as_their_references() -> anyhow::Re
         "mirrored camera: {differing} pixels differ from the plain picture flipped, {changed} from it unflipped"
     );
     matches_reference(&mirrored, "look-mirrored.png", &adapter)
+}
+
+/// WebGL2's canvas framebuffer is drawn into bottom-up: the same look there must be the plain
+/// picture upside down, gradient, letterbox, lights, shadow and mirror included.
+#[tokio::test]
+async fn a_bottom_up_target_holds_the_picture_upside_down() -> anyhow::Result<()> {
+    let _memory = integration_tests::PROCESS_MEMORY.lock().await;
+    let Some((device, queue, _)) = lavapipe().await? else {
+        return Ok(());
+    };
+    let mut look = output(FramingPreset::Front);
+    look.framing.mirror = true;
+    // Letterboxed: the picture narrower than the target, so its viewport is not all of it.
+    look.framing.aspect = Some(1.0);
+    look.background = Background {
+        top: [30, 40, 90],
+        bottom: [200, 120, 80],
+    };
+    look.shadows = true;
+    look.set = Some(STUDIO_SET_NAME.to_owned());
+    let show = show_with(look);
+    let top_down = render_show_into(device.clone(), queue.clone(), &show, RowOrder::TopDown)?;
+    let bottom_up = render_show_into(device, queue, &show, RowOrder::BottomUp)?;
+    let turned = image::imageops::flip_vertical(&bottom_up);
+    let differ = |a: &RgbaImage, b: &RgbaImage| {
+        a.pixels()
+            .zip(b.pixels())
+            .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 24))
+            .count()
+    };
+    let differing = differ(&turned, &top_down);
+    let unturned = differ(&bottom_up, &top_down);
+    if differing * 100 > (SIZE.0 * SIZE.1) as usize {
+        let dir = integration_tests::test_output_dir();
+        top_down.save(dir.join("rows-top-down.png"))?;
+        turned.save(dir.join("rows-bottom-up-turned.png"))?;
+    }
+    assert!(
+        differing * 100 <= (SIZE.0 * SIZE.1) as usize && unturned > 1000,
+        "bottom-up, turned over: {differing} pixels differ from the top-down picture; not turned {unturned}"
+    );
+    println!(
+        "bottom-up target: {differing} pixels differ from the top-down picture once turned over, {unturned} before"
+    );
+    Ok(())
 }
 
 #[tokio::test]

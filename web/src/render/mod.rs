@@ -22,7 +22,7 @@ use draw_uniforms::{MATERIAL_BINDING_BYTES, PALETTE_BINDING_BYTES, Packed};
 pub use material::Dissolve;
 use material::Material;
 use shadows::ShadowDraw;
-pub use view::{ContactShadow, Globals, StageView};
+pub use view::{ContactShadow, Globals, RowOrder, StageView};
 
 /// A skinned mesh uploaded to the GPU, by [`StageRenderer::upload_mesh`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -178,6 +178,8 @@ pub struct StageRenderer {
     size: (u32, u32),
     depth: wgpu::TextureView,
     encode_srgb: bool,
+    /// How the targets drawn into lay out their rows.
+    rows: RowOrder,
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     /// Culled pipelines come in pairs: the plain one and the mirrored one (whose triangles
@@ -439,6 +441,7 @@ impl StageRenderer {
             size: (width, height),
             depth,
             encode_srgb,
+            rows: RowOrder::TopDown,
             globals,
             bind_group,
             cube_pipelines,
@@ -701,6 +704,12 @@ impl StageRenderer {
         Ok(pixels)
     }
 
+    /// Draws into targets whose rows run `rows` from now on (every texture is
+    /// [`RowOrder::TopDown`], the default; a WebGL2 canvas's own framebuffer is bottom-up).
+    pub fn set_row_order(&mut self, rows: RowOrder) {
+        self.rows = rows;
+    }
+
     /// Draws one frame into `target` (of [`StageRenderer::size`]) as `view` asks: the
     /// background, the floor grid, the set (`scenery`: meshes drawn like avatars', before the
     /// shadows fall on them), the shadows, the avatars and, if wanted, the skeleton view;
@@ -713,7 +722,9 @@ impl StageRenderer {
         scenery: &[AvatarDraw<'_>],
         avatars: &[AvatarDraw<'_>],
     ) {
-        let globals = Globals::new(view, self.encode_srgb);
+        let (width, height) = (self.size.0 as f32, self.size.1 as f32);
+        let bottom_up = self.rows == RowOrder::BottomUp;
+        let globals = Globals::new(view, self.encode_srgb).with_rows(self.rows, height);
         // Every draw's palette and material in one write each.
         let packed = Packed::new(
             scenery.iter().chain(avatars).map(|avatar| {
@@ -753,13 +764,15 @@ impl StageRenderer {
             self.queue
                 .write_buffer(&self.line_vertices, 0, bytemuck::cast_slice(lines));
         }
-        let mirrored = usize::from(view.mirror);
-        let (width, height) = (self.size.0 as f32, self.size.1 as f32);
+        // Turned upside down, every triangle winds the other way on screen, as mirrored.
+        let mirrored = usize::from(view.mirror != bottom_up);
         let [x, y, w, h] = view.viewport;
         // Inside the target, at least a pixel (wgpu refuses anything else).
         let x = x.clamp(0.0, width - 1.0);
         let y = y.clamp(0.0, height - 1.0);
         let (w, h) = (w.clamp(1.0, width - x), h.clamp(1.0, height - y));
+        // The viewport's y counts the target's rows, from its bottom on a bottom-up one.
+        let target_y = if bottom_up { height - y - h } else { y };
 
         // A one-colour background over the whole target is a clear, not a pass over every pixel
         // (on a software rasterizer a full-screen pass is milliseconds).
@@ -796,7 +809,7 @@ impl StageRenderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_viewport(x, y, w, h, 0.0, 1.0);
+            pass.set_viewport(x, target_y, w, h, 0.0, 1.0);
             pass.set_bind_group(0, &self.bind_group, &[]);
             // The set first, then the background where it left the far plane (see
             // `background`), then what blends over both.

@@ -8,6 +8,18 @@ use shared::look::Lights;
 pub use crate::draw_plan::ContactShadow;
 use crate::stage_look::Look;
 
+/// Which way a target's rows run as wgpu's backend fills it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RowOrder {
+    /// Row 0 is the picture's top: every texture, a WebGPU canvas.
+    #[default]
+    TopDown,
+    /// Row 0 is the picture's bottom: a WebGL2 canvas's own framebuffer drawn into directly.
+    /// wgpu's GL backend draws its textures upside down (and blits them back over when it
+    /// presents one); into the canvas's framebuffer the stage must turn the picture itself.
+    BottomUp,
+}
+
 /// How a frame is drawn.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StageView {
@@ -103,6 +115,20 @@ impl Globals {
             viewport: view.viewport,
         }
     }
+
+    /// The block for a target of `target_height` pixels whose rows run `rows`: on a bottom-up
+    /// one, clip space turned upside down and the picture's top edge measured from the bottom,
+    /// its height negative (the background's gradient runs from that edge, downwards).
+    pub fn with_rows(mut self, rows: RowOrder, target_height: f32) -> Self {
+        if rows == RowOrder::BottomUp {
+            let clip_from_world = Mat4::from_cols_array_2d(&self.clip_from_world);
+            let upside_down = Mat4::from_scale(glam::Vec3::new(1.0, -1.0, 1.0));
+            self.clip_from_world = (upside_down * clip_from_world).to_cols_array_2d();
+            let [x, y, w, h] = self.viewport;
+            self.viewport = [x, target_height - y, w, -h];
+        }
+        self
+    }
 }
 
 #[cfg(test)]
@@ -118,5 +144,21 @@ mod tests {
         assert_eq!(globals.viewport, [0.0, 0.0, 640.0, 480.0]);
         assert_eq!(globals.background_bottom[3], 1.0);
         assert!((globals.background_top[3] - 0.35).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_bottom_up_target_turns_clip_space_and_the_picture_edge_over() {
+        let clip_from_world = Mat4::from_translation(glam::Vec3::new(0.1, 0.2, 0.3));
+        let mut view = StageView::plain(clip_from_world, (640, 480));
+        view.viewport = [10.0, 40.0, 600.0, 400.0];
+        let top_down = Globals::new(&view, true);
+        assert_eq!(top_down.with_rows(RowOrder::TopDown, 480.0), top_down);
+        let bottom_up = top_down.with_rows(RowOrder::BottomUp, 480.0);
+        // The picture's top edge is 40 px below the target's top: 440 px above its bottom.
+        assert_eq!(bottom_up.viewport, [10.0, 440.0, 600.0, -400.0]);
+        let point = glam::Vec4::new(1.0, 2.0, 3.0, 1.0);
+        let turned = Mat4::from_cols_array_2d(&bottom_up.clip_from_world) * point;
+        let plain = clip_from_world * point;
+        assert_eq!(turned, glam::Vec4::new(plain.x, -plain.y, plain.z, plain.w));
     }
 }

@@ -31,9 +31,12 @@ fn encoded(c: vec3<f32>, a: f32) -> vec4<f32> {
     return vec4<f32>(c, a);
 }
 
-// The background behind a pixel (`@builtin(position)`'s y, target pixels).
+// The background behind a pixel (`@builtin(position)`'s y, target pixels). On a bottom-up
+// target `viewport.y` is the picture's top edge counted from the bottom and `viewport.w` is
+// negative (`Globals::with_rows`).
 fn background_at(pixel_y: f32) -> vec3<f32> {
-    let t = clamp((pixel_y - globals.viewport.y) / max(globals.viewport.w, 1.0), 0.0, 1.0);
+    let span = select(globals.viewport.w, 1.0, abs(globals.viewport.w) < 1.0);
+    let t = clamp((pixel_y - globals.viewport.y) / span, 0.0, 1.0);
     return mix(globals.background_top.rgb, globals.background_bottom.rgb, t);
 }
 
