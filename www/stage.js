@@ -40,6 +40,21 @@ window.kehastusDecodeImage = async (bytes, mimeType, maxSide) => {
   return { width, height, data: context.getImageData(0, 0, width, height).data };
 };
 
+// The WebGL2 stage draws straight into the canvas's own framebuffer. wgpu's GL backend asks
+// for COLOR_ATTACHMENT0 at every pass, which that framebuffer refuses (its one buffer is BACK)
+// with a console warning per frame, hiding real ones: asked while the canvas's framebuffer is
+// bound, this context asks for BACK instead. Other framebuffers are left as they are.
+window.kehastusDrawIntoCanvas = (gl) => {
+  const bindFramebuffer = gl.bindFramebuffer.bind(gl);
+  const drawBuffers = gl.drawBuffers.bind(gl);
+  let drawingIntoCanvas = true;
+  gl.bindFramebuffer = (target, framebuffer) => {
+    if (target !== gl.READ_FRAMEBUFFER) drawingIntoCanvas = framebuffer == null;
+    bindFramebuffer(target, framebuffer);
+  };
+  gl.drawBuffers = (buffers) => drawBuffers(drawingIntoCanvas ? [gl.BACK] : buffers);
+};
+
 async function boot(bundle) {
   const module = await import(`./pkg/${bundle}.js`);
   await module.default();

@@ -357,6 +357,81 @@ async fn six_avatars_at_once_on_webgpu_and_webgl2() -> anyhow::Result<()> {
     bridge.shutdown().await
 }
 
+/// The picture is the right way up on both backends (WebGL2 draws into the canvas's own
+/// framebuffer, whose rows run bottom-up): a gradient's top colour at the top of the
+/// screenshot, its bottom colour at the bottom; and no WebGL error on the way.
+#[tokio::test]
+async fn the_stage_is_the_right_way_up_on_webgpu_and_webgl2() -> anyhow::Result<()> {
+    use shared::look::{Background, StageOutput};
+    let Some(binary) = prerequisites()? else {
+        return Ok(());
+    };
+    let bridge = integration_tests::spawn_crowd_bridge().await?;
+    let addr = bridge.local_addr();
+    let (mut ws, _, _) =
+        integration_tests::connect_with_token(addr, shared::Role::Operator, Some(bridge.token()))
+            .await?;
+    let background = Background {
+        top: [30, 40, 200],
+        bottom: [220, 120, 20],
+    };
+    let output = StageOutput {
+        background,
+        shadows: false,
+        ..StageOutput::named("main")
+    };
+    let set = shared::show::Command::SetStageOutput(Box::new(output));
+    assert_eq!(integration_tests::command(&mut ws, 1, set).await?, Ok(()));
+    drop(ws);
+    let mut chromium = Chromium::launch(&binary).await?;
+    let mut figures = Vec::new();
+    for (query, name) in [("", "webgpu"), ("?backend=webgl2", "webgl2")] {
+        chromium.navigate(&format!("http://{addr}/{query}")).await?;
+        chromium
+            .wait_for(
+                "window.kehastusStage && kehastusStage.framesDrawn > 10 \
+                 && kehastusStage.avatars >= 5",
+                Duration::from_secs(60),
+            )
+            .await
+            .map_err(|err| anyhow::anyhow!("{name}: {err:#}\n{}", chromium.console()))?;
+        let shot = decode(&chromium.screenshot().await?)?;
+        shot.save(test_output_dir().join(format!("stage-upright-{name}.png")))?;
+        // Each channel's median over a band of rows (an avatar may cross it).
+        let band = |rows: std::ops::Range<u32>| -> [u8; 3] {
+            [0, 1, 2].map(|c| {
+                let mut values: Vec<u8> = rows
+                    .clone()
+                    .flat_map(|y| (0..shot.width()).map(move |x| (x, y)))
+                    .map(|(x, y)| shot.get_pixel(x, y).0[c])
+                    .collect();
+                values.sort_unstable();
+                values[values.len() / 2]
+            })
+        };
+        let h = shot.height();
+        let (top, bottom) = (band(0..6), band(h - 6..h));
+        let near = |a: [u8; 3], b: [u8; 3]| a.iter().zip(b).all(|(x, y)| x.abs_diff(y) <= 16);
+        assert!(
+            near(top, background.top) && near(bottom, background.bottom),
+            "{name}: the screenshot's top rows are {top:?} and its bottom rows {bottom:?}; \
+             the gradient runs from {:?} at the top to {:?} at the bottom",
+            background.top,
+            background.bottom
+        );
+        // Drawing into the canvas's framebuffer must not cost a GL error a frame.
+        let console = chromium.console();
+        assert!(
+            !console.contains("WebGL:"),
+            "{name}: the browser reports WebGL errors:\n{console}"
+        );
+        figures.push(format!("{name}: top {top:?}, bottom {bottom:?}"));
+    }
+    println!("the right way up: {}", figures.join("; "));
+    chromium.close().await;
+    bridge.shutdown().await
+}
+
 #[tokio::test]
 async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
     let Some(binary) = prerequisites()? else {

@@ -1,5 +1,6 @@
-//! The stage's canvas: a wgpu surface on WebGPU or WebGL2, whichever the bundle has, around the
-//! [`StageRenderer`] that does the drawing.
+//! The stage's canvas: WebGPU or WebGL2, whichever the bundle has, around the
+//! [`StageRenderer`] that does the drawing. Each backend has its own way into the canvas
+//! (`webgpu_target`, `webgl_target`); everything else is the same.
 
 use shared::avatar::mesh::SkinnedMesh;
 use shared::avatar::texture::Texture;
@@ -9,22 +10,26 @@ use crate::scene::SceneDraw;
 
 // Module-level choice of backend: each bundle is built with one (see the crate's features).
 #[cfg(feature = "stage-webgpu")]
+mod webgpu_target;
+#[cfg(feature = "stage-webgpu")]
+use webgpu_target::CanvasTarget;
+#[cfg(feature = "stage-webgpu")]
 const BACKENDS: wgpu::Backends = wgpu::Backends::BROWSER_WEBGPU;
 #[cfg(feature = "stage-webgpu")]
 pub const BACKEND_NAME: &str = "WebGPU";
+
+#[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
+mod webgl_target;
+#[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
+use webgl_target::CanvasTarget;
 #[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
 const BACKENDS: wgpu::Backends = wgpu::Backends::GL;
 #[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
 pub const BACKEND_NAME: &str = "WebGL2";
-#[cfg(feature = "stage-webgpu")]
-const PREFER_SRGB_SURFACE: bool = true;
-#[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
-const PREFER_SRGB_SURFACE: bool = false;
 
-/// The canvas's surface and the stage drawn into it.
+/// The canvas and the stage drawn into it.
 pub struct Renderer {
-    surface: wgpu::Surface<'static>,
-    config: wgpu::SurfaceConfiguration,
+    target: CanvasTarget,
     stage: StageRenderer,
 }
 
@@ -33,12 +38,13 @@ impl Renderer {
     pub async fn new(canvas: web_sys::HtmlCanvasElement) -> Result<Self, String> {
         let width = canvas.width().max(1);
         let height = canvas.height().max(1);
+        CanvasTarget::prepare(&canvas)?;
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
             backends: BACKENDS,
             ..wgpu::InstanceDescriptor::new_without_display_handle()
         });
         let surface = instance
-            .create_surface(wgpu::SurfaceTarget::Canvas(canvas))
+            .create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone()))
             .map_err(|err| format!("cannot draw into the canvas with {BACKEND_NAME}: {err}"))?;
         let adapter = instance
             .request_adapter(&wgpu::RequestAdapterOptions {
@@ -59,46 +65,26 @@ impl Renderer {
             })
             .await
             .map_err(|err| format!("the {BACKEND_NAME} device was refused: {err}"))?;
-
-        let mut config = surface
-            .get_default_config(&adapter, width, height)
-            .ok_or_else(|| format!("the canvas cannot be configured for {BACKEND_NAME}"))?;
-        // WebGPU: prefer an sRGB target (the GPU encodes). WebGL2: a plain one, the shaders
-        // encoding: wgpu presents an sRGB one with a full-screen shader pass of its own every
-        // frame, a plain one with a blit (on a software rasterizer the pass was a large share
-        // of a frame).
-        let caps = surface.get_capabilities(&adapter);
-        let wanted = |f: &wgpu::TextureFormat| f.is_srgb() == PREFER_SRGB_SURFACE;
-        if let Some(format) = caps.formats.iter().copied().find(wanted) {
-            config.format = format;
-        }
-        config.present_mode = wgpu::PresentMode::Fifo;
-        surface.configure(&device, &config);
-        let stage = StageRenderer::new(device, queue, config.format, (width, height));
-        Ok(Self {
-            surface,
-            config,
-            stage,
-        })
+        let target = CanvasTarget::new(canvas, surface, &adapter, &device, (width, height))?;
+        let mut stage = StageRenderer::new(device, queue, target.format(), (width, height));
+        stage.set_row_order(target.row_order());
+        Ok(Self { target, stage })
     }
 
-    /// The size the surface is configured for, pixels.
+    /// The size the canvas is drawn at, pixels.
     pub fn size(&self) -> (u32, u32) {
-        (self.config.width, self.config.height)
+        self.target.size()
     }
 
     /// Follows the canvas to a new size.
     pub fn resize(&mut self, width: u32, height: u32) {
         let max = self.stage.device().limits().max_texture_dimension_2d;
-        let width = width.clamp(1, max);
-        let height = height.clamp(1, max);
-        if (width, height) == self.size() {
+        let size = (width.clamp(1, max), height.clamp(1, max));
+        if size == self.size() {
             return;
         }
-        self.config.width = width;
-        self.config.height = height;
-        self.surface.configure(self.stage.device(), &self.config);
-        self.stage.resize(width, height);
+        self.target.resize(self.stage.device(), size);
+        self.stage.resize(size.0, size.1);
     }
 
     /// Puts a texture on the GPU.
@@ -138,20 +124,12 @@ impl Renderer {
         scenery: &[AvatarDraw<'_>],
         avatars: &[AvatarDraw<'_>],
     ) -> bool {
-        let surface_texture = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(texture)
-            | wgpu::CurrentSurfaceTexture::Suboptimal(texture) => texture,
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.surface.configure(self.stage.device(), &self.config);
-                return false;
-            }
-            _ => return false,
+        let Some(frame) = self.target.frame(self.stage.device()) else {
+            return false;
         };
-        let view = surface_texture
-            .texture
-            .create_view(&wgpu::TextureViewDescriptor::default());
-        self.stage.draw(&view, stage_view, draw, scenery, avatars);
-        self.stage.queue().present(surface_texture);
+        self.stage
+            .draw(frame.view(), stage_view, draw, scenery, avatars);
+        frame.present(self.stage.queue());
         true
     }
 }
