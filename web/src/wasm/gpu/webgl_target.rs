@@ -10,7 +10,7 @@
 
 use wasm_bindgen::{JsCast as _, JsValue};
 
-use crate::render::RowOrder;
+use crate::render::{RowOrder, target_descriptor};
 
 /// The canvas's framebuffer, as a wgpu texture.
 pub struct CanvasTarget {
@@ -132,20 +132,12 @@ impl CanvasTarget {
     reason = "wgpu offers the GL default framebuffer only as a hal texture"
 )]
 fn canvas_framebuffer(device: &wgpu::Device, (width, height): (u32, u32)) -> wgpu::Texture {
-    let descriptor = wgpu::TextureDescriptor {
-        label: Some("canvas framebuffer"),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    };
+    let descriptor = target_descriptor(
+        "canvas framebuffer",
+        (width, height),
+        FORMAT,
+        wgpu::TextureUsages::RENDER_ATTACHMENT,
+    );
     // SAFETY: the default framebuffer is no GL object of its own: it is the framebuffer of
     // the context this device was created on (the canvas's, from `prepare`). The descriptor
     // is the canvas's size (set just before) and a format its colour buffer stores; it is a
