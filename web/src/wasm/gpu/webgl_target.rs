@@ -2,7 +2,7 @@
 //!
 //! wgpu's GL backend would draw into a texture of its own and blit it to the canvas every
 //! frame; on a software rasterizer that full-screen copy cost about 12 ms of the GPU process's
-//! main thread per frame (the stage's whole lead over three.js, which draws into the canvas:
+//! main thread per frame (all the stage's extra cost over three.js, which draws into the canvas:
 //! docs/BENCHMARKS.md). So the stage draws into the canvas's framebuffer (wgpu-hal's
 //! "default framebuffer" texture) and the browser shows it when the frame's task ends. That
 //! framebuffer's rows run bottom-up ([`RowOrder::BottomUp`]), and it brings its own depth
