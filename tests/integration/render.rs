@@ -243,6 +243,19 @@ async fn the_posed_default_avatar_renders_as_the_reference() -> anyhow::Result<(
 
 /// Checks `image` against `tests/reference/{name}` (written instead with
 /// `KEHASTUS_UPDATE_REFERENCE=1`); the render itself is in `target/test-output/{name}`.
+/// How many pixels of `a` and `b` (one size) differ by more than [`CHANNEL_TOLERANCE`] in
+/// some channel.
+pub(crate) fn differing_pixels(a: &RgbaImage, b: &RgbaImage) -> usize {
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(a, b)| {
+            a.0.iter()
+                .zip(b.0)
+                .any(|(x, y)| x.abs_diff(y) > CHANNEL_TOLERANCE)
+        })
+        .count()
+}
+
 pub(crate) fn matches_reference(
     image: &RgbaImage,
     name: &str,
@@ -269,15 +282,7 @@ pub(crate) fn matches_reference(
         reference.dimensions() == image.dimensions(),
         "the reference has another size"
     );
-    let differing = image
-        .pixels()
-        .zip(reference.pixels())
-        .filter(|(a, b)| {
-            a.0.iter()
-                .zip(b.0)
-                .any(|(x, y)| x.abs_diff(y) > CHANNEL_TOLERANCE)
-        })
-        .count();
+    let differing = differing_pixels(image, &reference);
     let (width, height) = image.dimensions();
     let share = differing as f64 / f64::from(width * height);
     println!(

@@ -20,7 +20,7 @@ use web::draw_plan::SlotDraw;
 use web::render::{RowOrder, StageView};
 use web::stage_look::{Look, TargetLook};
 
-use crate::render::{SIZE, lavapipe, matches_reference, pose, render_look};
+use crate::render::{SIZE, differing_pixels, lavapipe, matches_reference, pose, render_look};
 
 /// The mannequin's hips in [`pose`].
 const HIPS_M: Vec3 = Vec3::new(0.0, 0.95, -2.0);
@@ -278,16 +278,8 @@ async fn a_flat_and_a_mirrored_camera_render_as_their_references() -> anyhow::Re
     mirrored_output.framing.mirror = true;
     let mirrored = render_show(device, queue, &show_with(mirrored_output))?;
     let flipped = image::imageops::flip_horizontal(&plain);
-    let differing = mirrored
-        .pixels()
-        .zip(flipped.pixels())
-        .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 24))
-        .count();
-    let changed = mirrored
-        .pixels()
-        .zip(plain.pixels())
-        .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 24))
-        .count();
+    let differing = differing_pixels(&mirrored, &flipped);
+    let changed = differing_pixels(&mirrored, &plain);
     assert!(
         differing * 100 <= (SIZE.0 * SIZE.1) as usize && changed > 300,
         "mirrored against the plain picture flipped: {differing} pixels differ; against it unflipped {changed}"
@@ -320,14 +312,8 @@ async fn a_bottom_up_target_holds_the_picture_upside_down() -> anyhow::Result<()
     let top_down = render_show_into(device.clone(), queue.clone(), &show, RowOrder::TopDown)?;
     let bottom_up = render_show_into(device, queue, &show, RowOrder::BottomUp)?;
     let turned = image::imageops::flip_vertical(&bottom_up);
-    let differ = |a: &RgbaImage, b: &RgbaImage| {
-        a.pixels()
-            .zip(b.pixels())
-            .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 24))
-            .count()
-    };
-    let differing = differ(&turned, &top_down);
-    let unturned = differ(&bottom_up, &top_down);
+    let differing = differing_pixels(&turned, &top_down);
+    let unturned = differing_pixels(&bottom_up, &top_down);
     if differing * 100 > (SIZE.0 * SIZE.1) as usize {
         let dir = integration_tests::test_output_dir();
         top_down.save(dir.join("rows-top-down.png"))?;
