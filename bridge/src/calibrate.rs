@@ -92,7 +92,7 @@ impl StageFromSensor {
     pub fn transform_body(&self, body: &RawBody) -> [RawJoint; JointId::COUNT] {
         let mut out = body.joints;
         for joint in JointId::ALL {
-            let source = if self.mirror { mirrored(joint) } else { joint };
+            let source = if self.mirror { joint.mirrored() } else { joint };
             let raw = body.joints[source.index()];
             out[joint.index()] = RawJoint {
                 position_m: self.transform_point(raw.position_m),
@@ -158,34 +158,6 @@ fn usable_floor(plane: Vec4) -> Option<(Vec3, f32)> {
         && plane.w.is_finite()
         && (0.0..10.0).contains(&plane.w);
     looks_like_a_floor.then(|| (normal / length, plane.w))
-}
-
-/// The joint on the other side of the body.
-pub fn mirrored(joint: JointId) -> JointId {
-    use JointId::*;
-    match joint {
-        ShoulderLeft => ShoulderRight,
-        ElbowLeft => ElbowRight,
-        WristLeft => WristRight,
-        HandLeft => HandRight,
-        HipLeft => HipRight,
-        KneeLeft => KneeRight,
-        AnkleLeft => AnkleRight,
-        FootLeft => FootRight,
-        HandTipLeft => HandTipRight,
-        ThumbLeft => ThumbRight,
-        ShoulderRight => ShoulderLeft,
-        ElbowRight => ElbowLeft,
-        WristRight => WristLeft,
-        HandRight => HandLeft,
-        HipRight => HipLeft,
-        KneeRight => KneeLeft,
-        AnkleRight => AnkleLeft,
-        FootRight => FootLeft,
-        HandTipRight => HandTipLeft,
-        ThumbRight => ThumbLeft,
-        SpineBase | SpineMid | Neck | Head | SpineShoulder => joint,
-    }
 }
 
 #[cfg(test)]
@@ -304,8 +276,5 @@ mod tests {
         // (−2, 1, 1) → mirrored (2, 1, 1).
         let p = transform.transform_point(Vec3::new(0.0, 0.0, 2.0));
         assert!(p.distance(Vec3::new(2.0, 1.0, 1.0)) < 1e-5, "{p}");
-        for joint in JointId::ALL {
-            assert_eq!(mirrored(mirrored(joint)), joint);
-        }
     }
 }

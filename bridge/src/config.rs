@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 use shared::source::{ProcessingMode, SourceChoice};
 
-use crate::source::choose::SensorOptions;
+use crate::source::SensorOptions;
 use crate::source::k4abt::K4aOptions;
 use crate::source::k4abt::version::TrackerLayout;
 

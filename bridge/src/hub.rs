@@ -1,5 +1,8 @@
-//! The hub: every client gets the latest frame. A frame is encoded once, in each form only when
-//! some client asks for it; a slow client skips frames and never queues them.
+//! The hub, the pipeline's frame bus: the newest stage frame, for every output and every
+//! client. A latest-value channel: the pipeline publishes, each output (the fan-out to the
+//! WebSocket clients, VMC, OSC) reads only the newest frame when it is ready, so a slow one
+//! skips frames and never slows the pipeline or the others. A frame is shared, not copied, and
+//! encoded once, in each form only when some client asks for it.
 
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -7,8 +10,8 @@ use std::time::Instant;
 
 use axum::body::Bytes;
 use axum::extract::ws::Utf8Bytes;
-use shared::protocol::Message as _;
-use shared::{ServerMsg, StageFrame};
+use shared::StageFrame;
+use shared::protocol::{encode_frame, frame_to_json};
 use tokio::sync::watch;
 
 /// A frame with its encodings, shared by every client.
@@ -18,23 +21,28 @@ pub struct EncodedFrame {
     pub seq: u64,
     /// When the hub received it.
     pub published_at: Instant,
-    frame: ServerMsg,
+    frame: StageFrame,
     binary: OnceLock<Bytes>,
     json: OnceLock<Utf8Bytes>,
 }
 
 impl EncodedFrame {
+    /// The frame.
+    pub fn frame(&self) -> &StageFrame {
+        &self.frame
+    }
+
     /// The binary encoding, made on first use.
     pub fn binary(&self) -> Bytes {
         self.binary
-            .get_or_init(|| Bytes::from(self.frame.encode()))
+            .get_or_init(|| Bytes::from(encode_frame(&self.frame)))
             .clone()
     }
 
     /// The JSON encoding, made on first use.
     pub fn json(&self) -> Utf8Bytes {
         self.json
-            .get_or_init(|| Utf8Bytes::from(self.frame.to_json()))
+            .get_or_init(|| Utf8Bytes::from(frame_to_json(&self.frame)))
             .clone()
     }
 }
@@ -50,7 +58,7 @@ pub struct HubCounters {
     pub frames_skipped: AtomicU64,
 }
 
-/// The fan-out point between the pipeline and the clients. Cheap to clone.
+/// The frame bus between the pipeline and the outputs. Cheap to clone.
 #[derive(Clone, Debug)]
 pub struct Hub {
     latest: Arc<watch::Sender<Option<Arc<EncodedFrame>>>>,
@@ -77,7 +85,7 @@ impl Hub {
         let encoded = EncodedFrame {
             seq: frame.seq,
             published_at: Instant::now(),
-            frame: ServerMsg::Frame(frame),
+            frame,
             binary: OnceLock::new(),
             json: OnceLock::new(),
         };
@@ -87,7 +95,7 @@ impl Hub {
             .fetch_add(1, Ordering::Relaxed);
     }
 
-    /// A receiver that always sees the newest frame.
+    /// A receiver that always sees the newest frame (each output holds one).
     pub fn subscribe(&self) -> watch::Receiver<Option<Arc<EncodedFrame>>> {
         self.latest.subscribe()
     }
@@ -106,6 +114,8 @@ impl Hub {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use shared::ServerMsg;
+    use shared::protocol::Message as _;
 
     #[tokio::test]
     async fn a_late_reader_sees_only_the_newest_frame() {

@@ -12,6 +12,7 @@ use crate::filter::meter::FilterMeter;
 use crate::hands::HandShaper;
 use crate::pose::PoseSolver;
 use crate::source::{RawFrame, RawJoint};
+use crate::track::numbers::PerformerNumbers;
 use crate::track::{SeenBody, SlotTracker};
 
 /// A body in stage space, as the pipeline uses it.
@@ -22,24 +23,43 @@ struct StageBody {
     face: Option<glam::Quat>,
 }
 
+/// What the pipeline keeps of one slot's performer from frame to frame (the filters are kept
+/// apart, by [`SlotFilters`], since their settings are shared).
+#[derive(Clone, Debug, Default)]
+struct SlotMemory {
+    /// The last filtered joints: what an occluded or leaving avatar holds.
+    held: Option<[StageJoint; JointId::COUNT]>,
+    /// The pose solver, with its twist history.
+    pose: PoseSolver,
+    /// The last pose: what an occluded or leaving avatar holds.
+    held_pose: Option<shared::humanoid::HumanoidPose>,
+    /// The hands, smoothed from the sensor's hand states.
+    hands: [HandShaper; 2],
+    /// The planted feet, held against jitter.
+    feet: PlantedFeet,
+}
+
+impl SlotMemory {
+    /// Forgets the performer: a new one (or nobody) starts from nothing.
+    fn reset(&mut self) {
+        *self = Self::default();
+    }
+}
+
 /// State carried from frame to frame.
 #[derive(Clone, Debug, Default)]
 pub struct Pipeline {
     calibration: Calibration,
     tracker: SlotTracker,
     filters: SlotFilters,
-    /// The last filtered joints of each slot: what an occluded or leaving avatar holds.
-    held: [Option<[StageJoint; JointId::COUNT]>; SLOT_COUNT],
-    poses: [PoseSolver; SLOT_COUNT],
+    /// Each slot's performer as far as the pipeline remembers them.
+    slots: [SlotMemory; SLOT_COUNT],
     /// The floor plane, smoothed: the sensor re-estimates it every frame and it wobbles.
     floor_plane: Option<glam::Vec4>,
-    held_poses: [Option<shared::humanoid::HumanoidPose>; SLOT_COUNT],
-    /// Each slot's hands, smoothed from the sensor's hand states.
-    hands: [[HandShaper; 2]; SLOT_COUNT],
     next_seq: u64,
     meter: FilterMeter,
-    /// Each slot's planted feet, held against jitter.
-    feet: [PlantedFeet; SLOT_COUNT],
+    /// The short numbers dashboards show for tracking ids.
+    numbers: PerformerNumbers,
 }
 
 impl Pipeline {
@@ -92,24 +112,20 @@ impl Pipeline {
     /// and held poses are cleared; settings, calibration, pins and the frame count stay.
     pub fn reset_tracking(&mut self) {
         self.tracker.reset();
-        for slot in 0..SLOT_COUNT {
-            self.filters.clear(slot);
-            self.poses[slot].reset();
+        for (index, slot) in self.slots.iter_mut().enumerate() {
+            self.filters.clear(index);
+            slot.reset();
         }
-        self.held = Default::default();
-        self.held_poses = Default::default();
-        self.hands = Default::default();
         self.floor_plane = None;
     }
 
-    /// Swaps two slots, with everything they hold.
+    /// Swaps two slots, with everything they hold: each performer keeps their filters, pose,
+    /// hands and planted feet in the other slot.
     pub fn swap(&mut self, a: usize, b: usize) {
         if a < SLOT_COUNT && b < SLOT_COUNT {
             self.tracker.swap(a, b);
-            self.held.swap(a, b);
-            self.poses.swap(a, b);
-            self.held_poses.swap(a, b);
-            self.hands.swap(a, b);
+            self.filters.swap(a, b);
+            self.slots.swap(a, b);
         }
     }
 
@@ -152,14 +168,13 @@ impl Pipeline {
         let mut slots = Vec::with_capacity(SLOT_COUNT);
         for (index, slot) in assignment.iter().enumerate() {
             let slot_index = index as u8;
+            let memory = &mut self.slots[index];
             let joints = match (slot.body.and_then(|i| bodies.get(i)), slot.tracking_id) {
                 (Some(body), _) => {
                     let mut joints = body.joints;
                     if slot.new_performer {
                         self.filters.clear(index);
-                        self.poses[index].reset();
-                        self.hands[index] = Default::default();
-                        self.feet[index] = PlantedFeet::default();
+                        memory.reset();
                     }
                     self.filters.apply(
                         index,
@@ -174,32 +189,29 @@ impl Pipeline {
                         &joints,
                         raw.sensor_time_micros,
                     );
-                    self.feet[index].hold(raw.sensor_time_micros, &mut joints);
+                    memory.feet.hold(raw.sensor_time_micros, &mut joints);
                     let orientations = joints.map(|joint| joint.orientation);
                     let joints = joints.map(|joint| StageJoint {
                         position_m: joint.position_m,
                         state: joint.state,
                     });
-                    self.held[index] = Some(joints);
-                    let mut pose = self.poses[index].solve_body(&joints, &orientations, body.face);
+                    memory.held = Some(joints);
+                    let mut pose = memory.pose.solve_body(&joints, &orientations, body.face);
                     for (shape, (shaper, hand)) in pose
                         .hands
                         .iter_mut()
-                        .zip(self.hands[index].iter_mut().zip(body.hands))
+                        .zip(memory.hands.iter_mut().zip(body.hands))
                     {
                         *shape = shaper.update(hand, raw.sensor_time_micros);
                     }
-                    self.held_poses[index] = Some(pose);
+                    memory.held_pose = Some(pose);
                     Some(joints)
                 }
                 // Occluded or leaving: the avatar holds its last pose.
-                (None, Some(_)) => self.held[index],
+                (None, Some(_)) => memory.held,
                 (None, None) => {
                     self.filters.clear(index);
-                    self.poses[index].reset();
-                    self.hands[index] = Default::default();
-                    self.held[index] = None;
-                    self.held_poses[index] = None;
+                    memory.reset();
                     None
                 }
             };
@@ -212,8 +224,9 @@ impl Pipeline {
                 state: slot.state,
                 visibility: slot.visibility,
                 tracking_id: slot.tracking_id,
+                performer: slot.tracking_id.map(|id| self.numbers.number(id)),
                 joints,
-                pose: self.held_poses[index],
+                pose: self.slots[index].held_pose,
             });
         }
 
@@ -255,6 +268,58 @@ mod tests {
             .map(|j| j.position_m)
             .unwrap_or_default();
         assert!(foot.y.abs() < 0.1 && foot.z < -1.0, "{foot}");
+    }
+
+    /// Regression: a swap left the planted feet behind. Each slot's foot state then met the
+    /// other performer's feet, took them for a foot that jumped, and let go of the anchor: a
+    /// planted foot leapt to where its joint had drifted (2 cm here) and was planted anew.
+    #[test]
+    fn a_swap_takes_each_performers_planted_feet_along() {
+        let scene = DemoScene::new(5);
+        let still = scene.frame_at(LIVE_START_FRAME);
+        let mut pipeline = Pipeline::default();
+        let frame_at = |pipeline: &mut Pipeline, k: u64| {
+            let mut raw = still.clone();
+            raw.sensor_time_micros += k * 33_333;
+            // Everyone sways slowly, 1 cm a second: within a planted foot's slack, so each
+            // foot is held where it was planted while its joint drifts away from there.
+            for body in &mut raw.bodies {
+                for joint in &mut body.joints {
+                    joint.position_m.x += 0.000_33 * k as f32;
+                }
+            }
+            pipeline.process(&raw, 0)
+        };
+        // Two seconds of it: the feet are planted and anchored, 2 cm from their joints.
+        let mut before = StageFrame::empty(0);
+        for k in 0..60 {
+            before = frame_at(&mut pipeline, k);
+        }
+        let feet = |frame: &StageFrame, slot: usize| {
+            [
+                JointId::FootLeft,
+                JointId::AnkleLeft,
+                JointId::FootRight,
+                JointId::AnkleRight,
+            ]
+            .map(|j| frame.slots[slot].joint(j).map(|j| j.position_m))
+        };
+        assert!(feet(&before, 0)[0].is_some() && feet(&before, 1)[0].is_some());
+        pipeline.swap(0, 1);
+        let after = frame_at(&mut pipeline, 60);
+        assert_eq!(after.slots[0].tracking_id, before.slots[1].tracking_id);
+        for (slot, was) in [(0, 1), (1, 0)] {
+            for (now, then) in feet(&after, slot).into_iter().zip(feet(&before, was)) {
+                let (Some(now), Some(then)) = (now, then) else {
+                    panic!("a foot went missing");
+                };
+                assert!(
+                    now.distance(then) < 1e-3,
+                    "slot {}: a foot at {now}, its performer's at {then}",
+                    slot + 1
+                );
+            }
+        }
     }
 
     #[test]

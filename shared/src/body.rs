@@ -80,6 +80,34 @@ impl JointId {
         Self::ALL.get(index).copied()
     }
 
+    /// The joint on the other side of the body (a joint on the spine is itself).
+    pub const fn mirrored(self) -> Self {
+        use JointId::*;
+        match self {
+            ShoulderLeft => ShoulderRight,
+            ElbowLeft => ElbowRight,
+            WristLeft => WristRight,
+            HandLeft => HandRight,
+            HipLeft => HipRight,
+            KneeLeft => KneeRight,
+            AnkleLeft => AnkleRight,
+            FootLeft => FootRight,
+            HandTipLeft => HandTipRight,
+            ThumbLeft => ThumbRight,
+            ShoulderRight => ShoulderLeft,
+            ElbowRight => ElbowLeft,
+            WristRight => WristLeft,
+            HandRight => HandLeft,
+            HipRight => HipLeft,
+            KneeRight => KneeLeft,
+            AnkleRight => AnkleLeft,
+            FootRight => FootLeft,
+            HandTipRight => HandTipLeft,
+            ThumbRight => ThumbLeft,
+            SpineBase | SpineMid | Neck | Head | SpineShoulder => self,
+        }
+    }
+
     /// The parent joint in the SDK's hierarchy (thumbs hang off the wrist, hand tips off the
     /// hand); `None` for the root, `SpineBase`.
     pub const fn parent(self) -> Option<Self> {
@@ -225,6 +253,23 @@ mod tests {
             assert_eq!(JointId::from_index(i), Some(*joint));
         }
         assert_eq!(JointId::from_index(JointId::COUNT), None);
+    }
+
+    #[test]
+    fn a_mirror_swaps_sides_and_keeps_the_spine() {
+        for joint in JointId::ALL {
+            assert_eq!(joint.mirrored().mirrored(), joint);
+            let name = format!("{joint:?}");
+            let other = format!("{:?}", joint.mirrored());
+            assert_eq!(
+                name.replace("Left", "Right"),
+                other.replace("Left", "Right")
+            );
+            assert_eq!(
+                name == other,
+                !name.contains("Left") && !name.contains("Right")
+            );
+        }
     }
 
     #[test]

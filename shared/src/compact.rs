@@ -84,6 +84,10 @@ fn write_slot(out: &mut BitWriter, slot: &SlotFrame) {
     if let Some(id) = slot.tracking_id {
         out.varint(id);
     }
+    out.flag(slot.performer.is_some());
+    if let Some(number) = slot.performer {
+        out.varint(u64::from(number));
+    }
     out.flag(slot.joints.is_some());
     out.flag(slot.pose.is_some());
     let root = match (&slot.joints, &slot.pose) {
@@ -176,6 +180,14 @@ fn read_slot(input: &mut BitReader<'_>, index: u8) -> Result<Result<SlotFrame, S
     } else {
         None
     };
+    let performer = if input.flag()? {
+        match u32::try_from(input.varint()?) {
+            Ok(number) => Some(number),
+            Err(_) => return Ok(Err("a performer number beyond 32 bits".to_owned())),
+        }
+    } else {
+        None
+    };
     let has_joints = input.flag()?;
     let has_pose = input.flag()?;
     let mut slot = SlotFrame {
@@ -183,6 +195,7 @@ fn read_slot(input: &mut BitReader<'_>, index: u8) -> Result<Result<SlotFrame, S
         state,
         visibility,
         tracking_id,
+        performer,
         joints: None,
         pose: None,
     };
@@ -458,6 +471,7 @@ mod tests {
             state: SlotState::Tracked,
             visibility: rng.next(),
             tracking_id: Some(72_057_594_037_928_000 + u64::from(index)),
+            performer: Some(u32::from(index) * 7 + 1),
             joints: Some(joints),
             pose: Some(HumanoidPose {
                 hips_position_m: root + Vec3::new(0.0, 0.01, 0.0),
@@ -495,8 +509,8 @@ mod tests {
         let mut rotation = 0.0f32;
         for (a, b) in sent.slots.iter().zip(&got.slots) {
             assert_eq!(
-                (a.index, a.state, a.tracking_id),
-                (b.index, b.state, b.tracking_id)
+                (a.index, a.state, a.tracking_id, a.performer),
+                (b.index, b.state, b.tracking_id, b.performer)
             );
             assert!((a.visibility - b.visibility).abs() <= 0.5 / 255.0 + 1e-6);
             assert_eq!(a.joints.is_some(), b.joints.is_some());

@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::frame::SLOT_COUNT;
-use crate::look::{SlotLook, StageOutput, validate_outputs_in_cue};
+use crate::look::{SlotLook, StageOutput, StageOutputs, validate_outputs_in_cue};
 
 /// The most cues a show holds.
 pub const MAX_CUES: usize = 100;
@@ -61,7 +61,7 @@ impl Cue {
                 .validate()
                 .map_err(|e| format!("slot {number}: {e}"))?;
             if let Some(model) = &slot.model {
-                crate::show::validate_model_name(model)
+                crate::names::validate_model_name(model)
                     .map_err(|e| format!("slot {number}: {e}"))?;
             }
         }
@@ -78,6 +78,17 @@ pub fn validate_cue_name(name: &str) -> Result<(), String> {
         ));
     }
     Ok(())
+}
+
+/// Why the cue list refused an edit or a GO: a sentence for the operator.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum CueError {
+    /// Not possible in the list as it is (no such cue, the list is full).
+    #[error("{0}")]
+    NotNow(String),
+    /// A number no cue could be stored as.
+    #[error("{0}")]
+    OutOfRange(String),
 }
 
 /// Which cue GO runs.
@@ -162,6 +173,64 @@ impl CueList {
                 .position(|cue| &cue.name == name)
                 .ok_or_else(|| format!("there is no cue named {name:?}")),
         }
+    }
+
+    /// Stores `cue` as number `number` (from 1): replacing that cue, or after the last one.
+    /// Whether its models and sets are in the libraries is the show's check.
+    pub fn store(&mut self, number: u16, cue: &Cue) -> Result<(), CueError> {
+        let count = self.cues.len();
+        match usize::from(number) {
+            n @ 1.. if n <= count => self.cues[n - 1] = cue.clone(),
+            n if n == count + 1 && count < MAX_CUES => self.cues.push(cue.clone()),
+            _ if count >= MAX_CUES => {
+                return Err(CueError::NotNow(format!(
+                    "a show holds at most {MAX_CUES} cues: replace or delete one"
+                )));
+            }
+            n => {
+                return Err(CueError::OutOfRange(format!(
+                    "cue {n} cannot be stored: store as 1 to {}",
+                    count + 1
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Removes cue `number` (from 1); the current cue stays the one it was (none if it was
+    /// this one).
+    pub fn delete(&mut self, number: u16) -> Result<(), CueError> {
+        let index = self
+            .find(&CueTarget::Number(number))
+            .map_err(CueError::NotNow)?;
+        self.cues.remove(index);
+        self.current = match self.current.map(usize::from) {
+            Some(current) if current == index => None,
+            Some(current) if current > index => u16::try_from(current - 1).ok(),
+            other => other.and_then(|c| u16::try_from(c).ok()),
+        };
+        Ok(())
+    }
+
+    /// GO: the cue `target` names and `outputs` as it leaves them (worked out on a copy, so a
+    /// cue that cannot run changes nothing); the list then holds it as the current cue, with
+    /// its fade. Setting the slots is the show's part.
+    pub fn go(
+        &mut self,
+        target: &CueTarget,
+        outputs: &StageOutputs,
+    ) -> Result<(Cue, StageOutputs), CueError> {
+        let index = self.find(target).map_err(CueError::NotNow)?;
+        let cue = self.cues[index].clone();
+        let mut outputs = outputs.clone();
+        for output in &cue.outputs {
+            outputs
+                .set(output.clone())
+                .map_err(|why| CueError::NotNow(format!("cue {} cannot run: {why}", index + 1)))?;
+        }
+        self.current = u16::try_from(index).ok();
+        self.fade_s = cue.fade_s;
+        Ok((cue, outputs))
     }
 }
 

@@ -71,6 +71,9 @@ pub struct SlotFrame {
     pub visibility: f32,
     /// The sensor's id of the performer in this slot, if any.
     pub tracking_id: Option<u64>,
+    /// The bridge's short number for that id (1, 2, 3… in the order ids came on stage), for
+    /// people to read out ("performer 12") where the sensor's id has seventeen digits.
+    pub performer: Option<u32>,
     /// The filtered joints in stage space; `None` when the slot is empty.
     pub joints: Option<[StageJoint; JointId::COUNT]>,
     /// The performer's humanoid pose; `None` when the slot is empty.
@@ -85,6 +88,7 @@ impl SlotFrame {
             state: SlotState::Empty,
             visibility: 0.0,
             tracking_id: None,
+            performer: None,
             joints: None,
             pose: None,
         }

@@ -9,6 +9,7 @@
 //! - [`protocol`]: [`protocol::ServerMsg`] / [`protocol::ClientMsg`], encoded as postcard behind a
 //!   magic and a protocol version, or as JSON for third-party clients.
 //! - [`compact`]: the quantized binary form of a stage frame (1.4 kB for six performers).
+//! - [`names`]: the names of library files and stage outputs, checked the one way.
 //! - [`look`]: how the stage looks: each output's framing, background, light; each slot's look.
 //! - [`cue`]: the cue list the operator runs the show with.
 //! - [`show`]: the show state the bridge owns, the operator's commands and their validation.
@@ -29,6 +30,7 @@ pub mod filter;
 pub mod frame;
 pub mod humanoid;
 pub mod look;
+pub mod names;
 pub mod output;
 pub mod protocol;
 pub mod show;

@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::frame::SLOT_COUNT;
+use crate::names::validate_output_name;
 
 /// The most stage outputs a show has (projectors, monitors, a preview).
 pub const MAX_OUTPUTS: usize = 8;
@@ -15,24 +16,8 @@ pub const MAX_OUTPUTS: usize = 8;
 /// The output a stage page shows without `?output=`, which a show always has.
 pub const MAIN_OUTPUT: &str = "main";
 
-/// The longest output name, bytes.
-pub const MAX_OUTPUT_NAME_LEN: usize = 24;
-
 /// A colour as the operator picks it: sRGB, 0..=255 a channel.
 pub type Srgb = [u8; 3];
-
-/// Checks an output name: 1 to 24 bytes of lower-case letters, digits, `-` and `_` (it goes in
-/// a page's address, `/?output=side`).
-pub fn validate_output_name(name: &str) -> Result<(), String> {
-    let allowed = |c: char| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_';
-    if name.is_empty() || name.len() > MAX_OUTPUT_NAME_LEN || !name.chars().all(allowed) {
-        return Err(format!(
-            "output name {name:?} must be 1 to {MAX_OUTPUT_NAME_LEN} lower-case letters, digits, \
-             '-' or '_'"
-        ));
-    }
-    Ok(())
-}
 
 /// Checks that `value` is a finite number within `min..=max`, naming it in the sentence.
 fn check_range(name: &str, value: f32, min: f32, max: f32) -> Result<(), String> {
@@ -358,7 +343,7 @@ impl StageOutput {
         validate_output_name(&self.name)?;
         let name = &self.name;
         if let Some(set) = &self.set {
-            crate::show::validate_set_name(set).map_err(|e| format!("output {name}: {e}"))?;
+            crate::names::validate_set_name(set).map_err(|e| format!("output {name}: {e}"))?;
         }
         self.framing
             .validate()
@@ -667,9 +652,6 @@ mod tests {
                 .unwrap_or_default()
                 .contains("two outputs")
         );
-        for bad in ["", "Side", "a b", "../x", "x".repeat(25).as_str()] {
-            assert!(validate_output_name(bad).is_err(), "{bad:?}");
-        }
     }
 
     #[test]

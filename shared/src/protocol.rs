@@ -28,7 +28,7 @@ pub const MAX_PROBLEM_BYTES: usize = 300;
 pub const MAX_BACKEND_BYTES: usize = 32;
 
 /// Bumped whenever a message changes shape; both sides must speak the same version.
-pub const PROTOCOL_VERSION: u16 = 13;
+pub const PROTOCOL_VERSION: u16 = 14;
 
 const HEADER_LEN: usize = MAGIC.len() + 2;
 
@@ -485,18 +485,44 @@ impl Message for ClientMsg {
 /// header, this byte, then the frame in [`crate::compact`] form instead of postcard.
 const FRAME_TAG: u8 = 1;
 
+/// The binary form of `ServerMsg::Frame(frame)`, from a frame that is only borrowed (the
+/// bridge encodes each frame once, for every client, without copying it).
+pub fn encode_frame(frame: &StageFrame) -> Vec<u8> {
+    let mut bytes = Vec::with_capacity(1_600);
+    bytes.extend_from_slice(&MAGIC);
+    bytes.extend_from_slice(&PROTOCOL_VERSION.to_le_bytes());
+    bytes.push(FRAME_TAG);
+    crate::compact::encode_into(frame, bytes)
+}
+
+/// The JSON form of `ServerMsg::Frame(frame)`, from a borrowed frame.
+pub fn frame_to_json(frame: &StageFrame) -> String {
+    /// `ServerMsg` with its one variant that borrows: serde writes it as `{"Frame": …}`, as
+    /// it writes the owned one.
+    #[derive(Serialize)]
+    #[serde(rename = "ServerMsg")]
+    enum Borrowed<'a> {
+        Frame(&'a StageFrame),
+    }
+    let envelope = JsonEnvelope {
+        magic: MAGIC_STR.to_owned(),
+        version: PROTOCOL_VERSION,
+        msg: Borrowed::Frame(frame),
+    };
+    serde_json::to_string(&envelope).unwrap_or_default()
+}
+
 impl Message for ServerMsg {
     fn encode(&self) -> Vec<u8> {
-        let mut bytes = Vec::with_capacity(1_600);
-        bytes.extend_from_slice(&MAGIC);
-        bytes.extend_from_slice(&PROTOCOL_VERSION.to_le_bytes());
         match self {
-            Self::Frame(frame) => {
-                bytes.push(FRAME_TAG);
-                crate::compact::encode_into(frame, bytes)
+            Self::Frame(frame) => encode_frame(frame),
+            other => {
+                let mut bytes = Vec::with_capacity(256);
+                bytes.extend_from_slice(&MAGIC);
+                bytes.extend_from_slice(&PROTOCOL_VERSION.to_le_bytes());
+                // Plain data into a Vec cannot fail (see the trait's own `encode`).
+                postcard::to_extend(other, bytes).unwrap_or_default()
             }
-            // Plain data into a Vec cannot fail (see the trait's own `encode`).
-            other => postcard::to_extend(other, bytes).unwrap_or_default(),
         }
     }
 
@@ -573,6 +599,16 @@ mod tests {
     use crate::frame::{SlotFrame, SlotState, StageJoint};
     use crate::humanoid::HumanoidPose;
 
+    #[test]
+    fn a_borrowed_frame_encodes_as_the_owned_message() {
+        let frame = sample_frame();
+        assert_eq!(
+            encode_frame(&frame),
+            ServerMsg::Frame(frame.clone()).encode()
+        );
+        assert_eq!(frame_to_json(&frame), ServerMsg::Frame(frame).to_json());
+    }
+
     fn sample_frame() -> StageFrame {
         let mut frame = StageFrame::empty(42);
         frame.sensor_time_micros = 1_234_567;
@@ -591,6 +627,7 @@ mod tests {
             state: SlotState::Tracked,
             visibility: 0.75,
             tracking_id: Some(u64::MAX - 7), // Kinect ids exceed 2^53: JSON must keep them exact.
+            performer: Some(12),
             joints: Some(joints),
             pose: Some(HumanoidPose {
                 hips_position_m: Vec3::new(0.1, 0.9, -2.5),

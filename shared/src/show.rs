@@ -7,21 +7,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::cue::{Cue, CueList, CueSlot, CueTarget};
+use crate::cue::{Cue, CueError, CueList, CueSlot, CueTarget};
 use crate::filter::FilterSettings;
 use crate::frame::SLOT_COUNT;
 use crate::look::{SlotLook, StageOutput, StageOutputs};
+use crate::names::{validate_model_name, validate_set_name};
 use crate::source::{SourceChoice, TakeInfo, Transport};
 use crate::track::TrackSettings;
-
-/// The longest model file name accepted, bytes.
-pub const MAX_MODEL_NAME_LEN: usize = 64;
-
-/// The extensions a model file may have.
-pub const MODEL_EXTENSIONS: [&str; 3] = ["glb", "gltf", "vrm"];
-
-/// The extensions a set (scenery) file may have.
-pub const SET_EXTENSIONS: [&str; 2] = ["glb", "gltf"];
 
 /// What the operator chose for one avatar slot.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -349,47 +341,13 @@ pub enum CommandError {
     NotSaved(String),
 }
 
-/// Checks that a model name is a plain file name the library could hold: 1 to 64 bytes of
-/// letters, digits, `-`, `_`, `.` and spaces, not starting with a dot, ending in `.glb`, `.gltf`
-/// or `.vrm`. Anything path-like (`../x.glb`, `a/b.glb`) fails.
-pub fn validate_model_name(name: &str) -> Result<(), CommandError> {
-    validate_file_name("model", name, MAX_MODEL_NAME_LEN, &MODEL_EXTENSIONS)
-        .map_err(CommandError::BadModelName)
-}
-
-/// Checks that `name` could be a file of the sets library (as for models, `.glb` or `.gltf`).
-pub fn validate_set_name(name: &str) -> Result<(), String> {
-    validate_file_name("set", name, MAX_MODEL_NAME_LEN, &SET_EXTENSIONS)
-}
-
-/// Checks that `name` is a plain file name a library folder could hold: 1 to `max_len` bytes of
-/// letters, digits, `-`, `_`, `.` and spaces, not starting with a dot or a space, ending in one
-/// of `extensions`. Anything path-like fails. `kind` names it in the sentence.
-pub fn validate_file_name(
-    kind: &str,
-    name: &str,
-    max_len: usize,
-    extensions: &[&str],
-) -> Result<(), String> {
-    let bad = |why: &str| Err(format!("{kind} name {name:?} {why}"));
-    if name.is_empty() || name.len() > max_len {
-        return bad(&format!("must be 1 to {max_len} bytes long"));
+impl From<CueError> for CommandError {
+    fn from(err: CueError) -> Self {
+        match err {
+            CueError::NotNow(why) => Self::NotNow(why),
+            CueError::OutOfRange(why) => Self::OutOfRange(why),
+        }
     }
-    if name.starts_with('.') || name.starts_with(' ') || name.ends_with(' ') {
-        return bad("must not start with a dot or a space");
-    }
-    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.' | ' ');
-    if !name.chars().all(allowed) {
-        return bad("may hold only letters, digits, '-', '_', '.' and spaces");
-    }
-    let extension = name
-        .rsplit_once('.')
-        .map(|(_, ext)| ext.to_ascii_lowercase());
-    if !extension.is_some_and(|ext| extensions.contains(&ext.as_str())) {
-        let listed: Vec<String> = extensions.iter().map(|e| format!(".{e}")).collect();
-        return bad(&format!("must end in {}", listed.join(", ")));
-    }
-    Ok(())
 }
 
 impl ShowState {
@@ -580,53 +538,18 @@ impl ShowState {
                         })?;
                     }
                 }
-                let count = self.cues.cues.len();
-                match usize::from(*number) {
-                    n @ 1.. if n <= count => self.cues.cues[n - 1] = Cue::clone(cue),
-                    n if n == count + 1 && count < crate::cue::MAX_CUES => {
-                        self.cues.cues.push(Cue::clone(cue));
-                    }
-                    _ if count >= crate::cue::MAX_CUES => {
-                        return Err(CommandError::NotNow(format!(
-                            "a show holds at most {} cues: replace or delete one",
-                            crate::cue::MAX_CUES
-                        )));
-                    }
-                    n => {
-                        return Err(CommandError::OutOfRange(format!(
-                            "cue {n} cannot be stored: store as 1 to {}",
-                            count + 1
-                        )));
-                    }
-                }
+                self.cues.store(*number, cue)?;
                 // Storing changes no look on stage: the fade of the last GO still holds.
                 self.revision = self.revision.wrapping_add(1);
                 return Ok(Effect::None);
             }
             Command::DeleteCue { number } => {
-                let index = self
-                    .cues
-                    .find(&CueTarget::Number(*number))
-                    .map_err(CommandError::NotNow)?;
-                self.cues.cues.remove(index);
-                self.cues.current = match self.cues.current.map(usize::from) {
-                    Some(current) if current == index => None,
-                    Some(current) if current > index => u16::try_from(current - 1).ok(),
-                    other => other.and_then(|c| u16::try_from(c).ok()),
-                };
+                self.cues.delete(*number)?;
                 self.revision = self.revision.wrapping_add(1);
                 return Ok(Effect::None);
             }
             Command::Go(target) => {
-                let index = self.cues.find(target).map_err(CommandError::NotNow)?;
-                let cue = self.cues.cues[index].clone();
-                // The outputs first, on a copy: a cue that cannot run changes nothing.
-                let mut outputs = self.stage_outputs.clone();
-                for output in &cue.outputs {
-                    outputs.set(output.clone()).map_err(|why| {
-                        CommandError::NotNow(format!("cue {} cannot run: {why}", index + 1))
-                    })?;
-                }
+                let (cue, outputs) = self.cues.go(target, &self.stage_outputs)?;
                 self.stage_outputs = outputs;
                 // A model or set since gone from the library is still set: the stage shows the
                 // default avatar in its place (or no set) and says why, and the show goes on.
@@ -636,8 +559,6 @@ impl ShowState {
                     slot.skeleton = cued.skeleton;
                     slot.look = cued.look;
                 }
-                self.cues.current = u16::try_from(index).ok();
-                self.cues.fade_s = cue.fade_s;
                 self.revision = self.revision.wrapping_add(1);
                 return Ok(Effect::None);
             }
@@ -666,14 +587,14 @@ impl ShowState {
             return Err(format!("{} models is too many", self.models.len()));
         }
         for model in &self.models {
-            validate_model_name(&model.name).map_err(|e| e.to_string())?;
+            validate_model_name(&model.name)?;
         }
         self.source.validate()?;
         if self.takes.len() > 10_000 {
             return Err(format!("{} takes is too many", self.takes.len()));
         }
         for take in &self.takes {
-            crate::source::validate_take_name(&take.name)?;
+            crate::names::validate_take_name(&take.name)?;
             // JSON has no infinity: a number that cannot be written must not be read.
             if !(take.duration_s.is_finite() && take.duration_s >= 0.0) {
                 return Err(format!(
@@ -698,7 +619,7 @@ impl ShowState {
 
     /// Checks that `name` is a model of the library that can be drawn.
     fn usable_model(&self, name: &str) -> Result<(), CommandError> {
-        validate_model_name(name)?;
+        validate_model_name(name).map_err(CommandError::BadModelName)?;
         match self.models.iter().find(|m| m.name == name) {
             None => Err(CommandError::UnknownModel(name.to_owned())),
             Some(ModelInfo {
@@ -800,30 +721,6 @@ mod tests {
         let err = state.apply(&command).expect_err("should be refused");
         assert_eq!(*state, before, "{command:?} changed the state");
         err
-    }
-
-    #[test]
-    fn model_names_that_are_paths_or_odd_are_refused() {
-        for name in [
-            "../../etc/passwd",
-            "../x.glb",
-            "a/b.glb",
-            "a\\b.glb",
-            "/etc/x.glb",
-            ".hidden.glb",
-            "",
-            "x.exe",
-            "x.glb\0",
-            "noext",
-            "ümlaut.glb",
-            &"a".repeat(200),
-            "C:x.glb",
-        ] {
-            assert!(validate_model_name(name).is_err(), "{name:?} accepted");
-        }
-        for name in ["robot.glb", "Alicia Solid.vrm", "a-b_c.1.GLTF"] {
-            assert_eq!(validate_model_name(name), Ok(()), "{name:?}");
-        }
     }
 
     #[test]

@@ -3,13 +3,6 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The extensions a recording in the takes folder may have (a take, or a format the bridge
-/// imports: Kinectron / Azure Kinect JSON, KinectReader CSV, NTU RGB+D `.skeleton`).
-pub const TAKE_EXTENSIONS: [&str; 4] = ["take", "json", "csv", "skeleton"];
-
-/// The longest take file name accepted, bytes.
-pub const MAX_TAKE_NAME_LEN: usize = 96;
-
 /// Replay speeds the operator may choose.
 pub const REPLAY_SPEEDS: std::ops::RangeInclusive<f32> = 0.1..=10.0;
 
@@ -128,7 +121,7 @@ impl SourceChoice {
             ));
         }
         match self {
-            Self::Take { file, .. } => validate_take_name(file),
+            Self::Take { file, .. } => crate::names::validate_take_name(file),
             Self::File { path, .. } if path.is_empty() || path.len() > 4096 => {
                 Err("a recording's path must be 1 to 4096 bytes long".to_owned())
             }
@@ -142,13 +135,6 @@ impl SourceChoice {
             _ => Ok(()),
         }
     }
-}
-
-/// Checks that a take name is a plain file name the takes folder could hold: 1 to 96 bytes of
-/// letters, digits, `-`, `_`, `.` and spaces, not starting with a dot or a space, ending in one of
-/// [`TAKE_EXTENSIONS`]. Anything path-like fails.
-pub fn validate_take_name(name: &str) -> Result<(), String> {
-    crate::show::validate_file_name("take", name, MAX_TAKE_NAME_LEN, &TAKE_EXTENSIONS)
 }
 
 /// Where Microsoft's body tracking runs its network.

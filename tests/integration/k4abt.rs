@@ -270,7 +270,7 @@ async fn the_k4abt_source_runs_against_a_double_of_the_sdks() -> anyhow::Result<
     bridge.shutdown().await?;
 
     // What `kehastus sensors` prints for the double.
-    let options = bridge::source::choose::SensorOptions {
+    let options = bridge::source::SensorOptions {
         k4a: bridge::source::k4abt::K4aOptions {
             dirs: vec![root.join("sdk-11")],
             layout: None,

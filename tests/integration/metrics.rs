@@ -109,6 +109,19 @@ async fn metrics_are_read_by_prometheus_own_parser_with_the_bridges_figures() ->
     )?;
     assert!(get("kehastus_output_packets_total", &[("output", "VMC")])? >= 30.0);
     assert_eq!(get("kehastus_output_enabled", &[("output", "VMC")])?, 1.0);
+    // Every output the dashboard lists has its totals here too (the OSC output once had none).
+    let listed: Vec<String> = api_status(&mut operator)
+        .await?
+        .outputs
+        .into_iter()
+        .map(|o| o.name)
+        .collect();
+    assert_eq!(listed, ["VMC", "OSC", shared::control::OSC_IN_NAME]);
+    for name in &listed {
+        get("kehastus_output_packets_total", &[("output", name)])?;
+        get("kehastus_output_errors_total", &[("output", name)])?;
+        get("kehastus_output_enabled", &[("output", name)])?;
+    }
     assert!(get("kehastus_show_saves_total", &[])? >= 1.0);
     assert!(get("kehastus_show_save_max_seconds", &[])? > 0.0);
     println!(
@@ -117,4 +130,15 @@ async fn metrics_are_read_by_prometheus_own_parser_with_the_bridges_figures() ->
         families.as_object().map_or(0, |f| f.len())
     );
     bridge.shutdown().await
+}
+
+/// The next status the bridge sends a dashboard.
+async fn api_status(
+    operator: &mut integration_tests::Ws,
+) -> anyhow::Result<shared::protocol::BridgeStatus> {
+    loop {
+        if let ServerMsg::Status(status) = next_msg(operator).await? {
+            return Ok(status);
+        }
+    }
 }

@@ -269,12 +269,7 @@ fn rigid_parts_under_bone_nodes_move_with_their_bones() -> anyhow::Result<()> {
             .map(|(m, _, vertices)| {
                 vertices
                     .iter()
-                    .map(|&v| {
-                        shared::avatar::model::skin_position(
-                            &palettes[*m],
-                            &model.meshes[*m].vertices[v],
-                        )
-                    })
+                    .map(|&v| model.meshes[*m].vertices[v].skinned_position(&palettes[*m]))
                     .collect()
             })
             .collect()

@@ -82,7 +82,7 @@ pub fn config(
         start_at_s: 0.0,
         record: None,
         data_dir,
-        sensors: bridge::source::choose::SensorOptions::default(),
+        sensors: bridge::source::SensorOptions::default(),
     }
 }
 

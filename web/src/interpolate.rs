@@ -124,6 +124,7 @@ mod tests {
             state: SlotState::Tracked,
             visibility: 1.0,
             tracking_id: Some(id),
+            performer: None,
             joints: Some(
                 [StageJoint {
                     position_m: Vec3::new(x, 1.0, -2.0),

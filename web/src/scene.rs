@@ -209,6 +209,7 @@ mod tests {
             state: SlotState::Tracked,
             visibility: 1.0,
             tracking_id: Some(9),
+            performer: Some(1),
             joints: Some(joints),
             pose: None,
         };

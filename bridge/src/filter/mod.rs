@@ -195,6 +195,13 @@ impl SlotFilters {
         }
     }
 
+    /// Exchanges two slots' filters (each performer keeps theirs).
+    pub fn swap(&mut self, a: usize, b: usize) {
+        if a < self.slots.len() && b < self.slots.len() {
+            self.slots.swap(a, b);
+        }
+    }
+
     /// Forgets the slot's filters (its performer left).
     pub fn clear(&mut self, slot: usize) {
         if let Some(entry) = self.slots.get_mut(slot) {

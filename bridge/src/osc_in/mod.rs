@@ -11,17 +11,16 @@
 
 pub mod cue;
 
+use std::future::Future;
 use std::net::{IpAddr, SocketAddr};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use rosc::{OscMessage, OscPacket, OscType};
 use shared::control::OscInSettings;
+use shared::show::ShowState;
 use tokio::net::UdpSocket;
-use tokio::sync::watch;
-use tokio::task::JoinHandle;
 
-use crate::output::OutputCounters;
+use crate::output::{Output, OutputCounters};
 use crate::show::ShowService;
 
 /// The longest datagram read, bytes; cues are a few dozen.
@@ -31,85 +30,99 @@ pub const MAX_MESSAGES: usize = 32;
 /// The most cues applied a second.
 pub const MAX_CUES_PER_S: u32 = 100;
 
-/// Starts listening for cues on `bind_ip` as the show's settings say; health into `counters`.
-pub fn spawn_osc_in(
+/// OSC cues in, as an output of the bridge: the show's settings say whether it listens and on
+/// which port; its "packets" are the cues applied.
+#[derive(Debug)]
+pub struct OscIn {
     bind_ip: IpAddr,
     show: ShowService,
-    counters: Arc<OutputCounters>,
-    mut shutdown: watch::Receiver<bool>,
-) -> JoinHandle<()> {
-    let mut settings_rx = show.subscribe();
-    tokio::spawn(async move {
-        let mut settings = settings_rx.borrow_and_update().osc_in.clone();
-        let mut socket = listen(bind_ip, &settings, &counters).await;
-        let mut buffer = vec![0u8; MAX_DATAGRAM_BYTES];
-        let mut second = tokio::time::interval(Duration::from_secs(1));
-        let mut applied_this_second = 0u32;
-        let mut window = (Instant::now(), 0u32);
-        loop {
-            tokio::select! {
-                _ = shutdown.changed() => return,
-                changed = settings_rx.changed() => {
-                    if changed.is_err() {
-                        return;
-                    }
-                    let next = settings_rx.borrow_and_update().osc_in.clone();
-                    if next.enabled != settings.enabled || next.port != settings.port {
-                        drop(socket.take()); // Closed before a new one binds the same port.
-                        settings = next;
-                        socket = listen(bind_ip, &settings, &counters).await;
-                    } else {
-                        settings = next;
-                    }
-                }
-                _ = second.tick() => {
-                    counters.set_packets_per_s(applied_this_second);
-                    applied_this_second = 0;
-                }
-                received = recv(socket.as_ref(), &mut buffer) => {
-                    let (length, from) = match received {
-                        Ok(received) => received,
-                        Err(err) => {
-                            counters.error(format!("cannot read a cue: {err}"));
-                            continue;
-                        }
-                    };
-                    if !settings.allows(from.ip()) {
-                        counters.error(format!(
-                            "ignored a cue from {}: not an allowed sender",
-                            from.ip()
-                        ));
-                        continue;
-                    }
-                    let Some(socket) = socket.as_ref() else { continue };
-                    for (address, outcome) in messages(&buffer[..length]) {
-                        let outcome = match outcome {
-                            Ok(message) => {
-                                let now = Instant::now();
-                                if now.duration_since(window.0) >= Duration::from_secs(1) {
-                                    window = (now, 0);
-                                }
-                                window.1 += 1;
-                                if window.1 > MAX_CUES_PER_S {
-                                    Err(format!(
-                                        "too many cues: at most {MAX_CUES_PER_S} a second"
-                                    ))
-                                } else {
-                                    apply(&show, &message).await
-                                }
-                            }
-                            Err(why) => Err(why),
-                        };
-                        match &outcome {
-                            Ok(()) => applied_this_second += 1,
-                            Err(why) => counters.error(format!("{address}: {why}")),
-                        }
-                        reply(socket, from, &address, outcome);
-                    }
-                }
-            }
+    settings: Option<OscInSettings>,
+    socket: Option<UdpSocket>,
+    buffer: Vec<u8>,
+    /// The start of the current second and the cues applied in it.
+    window: (Instant, u32),
+}
+
+impl OscIn {
+    /// Cues on `bind_ip` into `show`, once the show turns them on.
+    pub fn new(bind_ip: IpAddr, show: ShowService) -> Self {
+        Self {
+            bind_ip,
+            show,
+            settings: None,
+            socket: None,
+            buffer: vec![0u8; MAX_DATAGRAM_BYTES],
+            window: (Instant::now(), 0),
         }
-    })
+    }
+}
+
+impl Output for OscIn {
+    type Event = std::io::Result<(usize, SocketAddr)>;
+    const NAME: &'static str = shared::control::OSC_IN_NAME;
+    const READS_FRAMES: bool = false;
+
+    async fn configure(&mut self, show: &ShowState, counters: &OutputCounters) -> bool {
+        let next = show.osc_in.clone();
+        let rebind = self
+            .settings
+            .as_ref()
+            .is_none_or(|old| next.enabled != old.enabled || next.port != old.port);
+        if rebind {
+            drop(self.socket.take()); // Closed before a new one binds the same port.
+            self.socket = listen(self.bind_ip, &next, counters).await;
+        }
+        self.settings = Some(next);
+        self.settings.as_ref().is_some_and(|s| s.enabled)
+    }
+
+    fn next_event(&mut self) -> impl Future<Output = Self::Event> + Send {
+        recv(self.socket.as_ref(), &mut self.buffer)
+    }
+
+    async fn event(&mut self, received: Self::Event, counters: &OutputCounters) -> u32 {
+        let (length, from) = match received {
+            Ok(received) => received,
+            Err(err) => {
+                counters.error(format!("cannot read a cue: {err}"));
+                return 0;
+            }
+        };
+        if !self.settings.as_ref().is_some_and(|s| s.allows(from.ip())) {
+            counters.error(format!(
+                "ignored a cue from {}: not an allowed sender",
+                from.ip()
+            ));
+            return 0;
+        }
+        let Some(socket) = self.socket.as_ref() else {
+            return 0;
+        };
+        let mut applied = 0;
+        for (address, outcome) in messages(&self.buffer[..length]) {
+            let outcome = match outcome {
+                Ok(message) => {
+                    let now = Instant::now();
+                    if now.duration_since(self.window.0) >= Duration::from_secs(1) {
+                        self.window = (now, 0);
+                    }
+                    self.window.1 += 1;
+                    if self.window.1 > MAX_CUES_PER_S {
+                        Err(format!("too many cues: at most {MAX_CUES_PER_S} a second"))
+                    } else {
+                        apply(&self.show, &message).await
+                    }
+                }
+                Err(why) => Err(why),
+            };
+            match &outcome {
+                Ok(()) => applied += 1,
+                Err(why) => counters.error(format!("{address}: {why}")),
+            }
+            reply(socket, from, &address, outcome);
+        }
+        applied
+    }
 }
 
 /// A socket on the settings' port when they are on; `None`, with the reason in the health,
@@ -119,7 +132,6 @@ async fn listen(
     settings: &OscInSettings,
     counters: &OutputCounters,
 ) -> Option<UdpSocket> {
-    counters.set_enabled(settings.enabled);
     if !settings.enabled {
         return None;
     }

@@ -12,16 +12,14 @@ use std::time::SystemTime;
 
 use shared::avatar::model::AvatarModel;
 use shared::avatar::scenery::SetScene;
-use shared::show::{ModelInfo, SetInfo, validate_model_name, validate_set_name};
-use shared::source::{TakeInfo, validate_take_name};
+use shared::names::{validate_model_name, validate_set_name, validate_take_name};
+use shared::show::{ModelInfo, SetInfo, ShowState};
+use shared::source::TakeInfo;
 
 use super::store::sync_dir;
 
 /// The largest model file accepted, bytes.
 pub const MAX_MODEL_BYTES: usize = 64 * 1024 * 1024;
-/// The largest recording accepted or replayed, bytes (a take of six performers grows by about
-/// 0.5 MB a minute).
-pub const MAX_TAKE_BYTES: usize = 512 * 1024 * 1024;
 
 /// Why an upload was refused.
 #[derive(Debug, thiserror::Error)]
@@ -55,20 +53,39 @@ pub enum UploadError {
     },
 }
 
-/// What a library holds: how its files are named, checked and listed.
+pub use shared::avatar::Stop;
+
+/// What a library holds: how its files are named, checked and listed, and where it lives.
+///
+/// To add a library: a type implementing this, a field for its listing in
+/// [`ShowState`], and a line in [`super::libraries::Libraries::open`].
 pub trait LibraryKind: Clone + Send + Sync + 'static {
     /// What the check learns of a good file.
     type Summary: Clone + Send + 'static;
     /// What the show lists for a file.
-    type Info: Clone + Send + 'static;
+    type Info: Clone + PartialEq + serde::Serialize + Send + 'static;
     /// The largest file accepted, bytes.
     const MAX_BYTES: usize;
+    /// Its folder in the data folder, and its name in addresses: uploads go to `/api/FOLDER`
+    /// and, when [`LibraryKind::SERVED`], its files are served under `/FOLDER/`.
+    const FOLDER: &'static str;
+    /// What one file is called in the log ("model").
+    const NOUN: &'static str;
+    /// Whether the pages fetch its files.
+    const SERVED: bool;
     /// Whether `name` could be a file of this library.
     fn validate_name(name: &str) -> Result<(), String>;
-    /// Reads the file as it will be used; `Err` says why it cannot be.
-    fn check(name: &str, bytes: &[u8]) -> Result<Self::Summary, String>;
+    /// Reads the file as it will be used; `Err` says why it cannot be. A reader that has the
+    /// time for it asks `stop` between its costly steps and gives up when it says so.
+    fn check(name: &str, bytes: &[u8], stop: Stop<'_>) -> Result<Self::Summary, String>;
     /// The listing of a file.
     fn info(name: String, size_bytes: u64, checked: Result<Self::Summary, String>) -> Self::Info;
+    /// Where the show lists the library.
+    fn listing(show: &mut ShowState) -> &mut Vec<Self::Info>;
+    /// A file's name in its listing.
+    fn name_of(info: &Self::Info) -> &str;
+    /// What the log says of a file kept ("(12 345 bytes)").
+    fn describe(info: &Self::Info) -> String;
 }
 
 /// Avatar models: glTF, GLB or VRM files the stage can drive.
@@ -79,13 +96,16 @@ impl LibraryKind for Models {
     type Summary = ();
     type Info = ModelInfo;
     const MAX_BYTES: usize = MAX_MODEL_BYTES;
+    const FOLDER: &'static str = "models";
+    const NOUN: &'static str = "model";
+    const SERVED: bool = true;
 
     fn validate_name(name: &str) -> Result<(), String> {
-        validate_model_name(name).map_err(|e| e.to_string())
+        validate_model_name(name)
     }
 
-    fn check(_name: &str, bytes: &[u8]) -> Result<(), String> {
-        check_model(bytes)
+    fn check(_name: &str, bytes: &[u8], stop: Stop<'_>) -> Result<(), String> {
+        check_model(bytes, stop)
     }
 
     fn info(name: String, size_bytes: u64, checked: Result<(), String>) -> ModelInfo {
@@ -94,6 +114,18 @@ impl LibraryKind for Models {
             size_bytes,
             problem: checked.err(),
         }
+    }
+
+    fn listing(show: &mut ShowState) -> &mut Vec<ModelInfo> {
+        &mut show.models
+    }
+
+    fn name_of(info: &ModelInfo) -> &str {
+        &info.name
+    }
+
+    fn describe(info: &ModelInfo) -> String {
+        format!("({} bytes)", info.size_bytes)
     }
 }
 
@@ -106,14 +138,17 @@ impl LibraryKind for Sets {
     type Summary = u32;
     type Info = SetInfo;
     const MAX_BYTES: usize = MAX_MODEL_BYTES;
+    const FOLDER: &'static str = "sets";
+    const NOUN: &'static str = "set";
+    const SERVED: bool = true;
 
     fn validate_name(name: &str) -> Result<(), String> {
         validate_set_name(name)
     }
 
     /// Loads the set as the stage will: every buffer inside the file, at least one triangle.
-    fn check(_name: &str, bytes: &[u8]) -> Result<u32, String> {
-        let set = SetScene::load(bytes, &|_| None).map_err(|e| e.to_string())?;
+    fn check(_name: &str, bytes: &[u8], stop: Stop<'_>) -> Result<u32, String> {
+        let set = SetScene::load_stoppable(bytes, &|_| None, stop).map_err(|e| e.to_string())?;
         Ok(set.triangles().try_into().unwrap_or(u32::MAX))
     }
 
@@ -125,6 +160,18 @@ impl LibraryKind for Sets {
             problem: checked.err(),
         }
     }
+
+    fn listing(show: &mut ShowState) -> &mut Vec<SetInfo> {
+        &mut show.sets
+    }
+
+    fn name_of(info: &SetInfo) -> &str {
+        &info.name
+    }
+
+    fn describe(info: &SetInfo) -> String {
+        format!("({} triangles)", info.triangles)
+    }
 }
 
 /// Recordings the bridge can replay: takes and the formats it imports.
@@ -135,13 +182,17 @@ impl LibraryKind for Takes {
     /// Frames and seconds.
     type Summary = (u32, f32);
     type Info = TakeInfo;
-    const MAX_BYTES: usize = MAX_TAKE_BYTES;
+    const MAX_BYTES: usize = crate::take::MAX_TAKE_BYTES;
+    const FOLDER: &'static str = "takes";
+    const NOUN: &'static str = "recording";
+    const SERVED: bool = false;
 
     fn validate_name(name: &str) -> Result<(), String> {
         validate_take_name(name)
     }
 
-    fn check(name: &str, bytes: &[u8]) -> Result<(u32, f32), String> {
+    /// Reads every frame as a replay does (linear in the file; no step worth stopping in).
+    fn check(name: &str, bytes: &[u8], _stop: Stop<'_>) -> Result<(u32, f32), String> {
         let frames = crate::take::load_bytes(Path::new(name), bytes).map_err(|e| e.to_string())?;
         let (Some(first), Some(last)) = (frames.first(), frames.last()) else {
             return Err("it holds no frames".to_owned());
@@ -163,17 +214,43 @@ impl LibraryKind for Takes {
             problem: checked.err(),
         }
     }
+
+    fn listing(show: &mut ShowState) -> &mut Vec<TakeInfo> {
+        &mut show.takes
+    }
+
+    fn name_of(info: &TakeInfo) -> &str {
+        &info.name
+    }
+
+    fn describe(info: &TakeInfo) -> String {
+        format!("({} frames)", info.frames)
+    }
 }
 
-/// What a file was found to be, and the size and time it had then.
-type Checked<S> = HashMap<String, (u64, Option<SystemTime>, Result<S, String>)>;
+/// What checking a file found: what it is, or why it cannot be used.
+pub type Checked<S> = Result<S, String>;
+
+/// What each file was found to be, and the size and time it had then.
+type CheckedFiles<S> = HashMap<String, (u64, Option<SystemTime>, Checked<S>)>;
+
+/// One version of a file in a library folder: what tells it from the next.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FileVersion {
+    /// Its name in the folder.
+    pub name: String,
+    /// Its size.
+    pub size_bytes: u64,
+    /// When it was last written, if the system says.
+    pub modified: Option<SystemTime>,
+}
 
 /// A library folder. Cheap to clone.
 #[derive(Clone, Debug)]
 pub struct Library<K: LibraryKind> {
     dir: PathBuf,
     /// Files are checked once per version, not on every scan.
-    checked: Arc<Mutex<Checked<K::Summary>>>,
+    checked: Arc<Mutex<CheckedFiles<K::Summary>>>,
     kind: std::marker::PhantomData<K>,
 }
 
@@ -194,42 +271,44 @@ impl<K: LibraryKind> Library<K> {
         }
     }
 
-    /// What checking this version of a file found (checked now if it was not before).
-    fn checked(
-        &self,
-        name: &str,
-        size: u64,
-        modified: Option<SystemTime>,
-    ) -> Result<K::Summary, String> {
-        let known = self
-            .checked
+    /// What checking this version of a file found, if it was checked before.
+    fn known(&self, file: &FileVersion) -> Option<Result<K::Summary, String>> {
+        self.checked
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
-            .get(name)
-            .filter(|(s, m, _)| *s == size && *m == modified)
-            .map(|(_, _, checked)| checked.clone());
-        if let Some(checked) = known {
-            return checked;
-        }
-        let checked = if size > K::MAX_BYTES as u64 {
-            Err(format!(
-                "it is {size} bytes, at most {} are accepted",
-                K::MAX_BYTES
-            ))
-        } else {
-            match fs::read(self.dir.join(name)) {
-                Ok(bytes) => check_guarded::<K>(name, &bytes),
-                Err(err) => Err(format!("it cannot be read: {err}")),
-            }
-        };
+            .get(&file.name)
+            .filter(|(s, m, _)| *s == file.size_bytes && *m == file.modified)
+            .map(|(_, _, checked)| checked.clone())
+    }
+
+    /// Remembers what checking this version of a file found (a refusal is logged once).
+    pub fn remember(&self, file: &FileVersion, checked: Result<K::Summary, String>) {
         if let Err(problem) = &checked {
-            tracing::warn!("{name} in {} cannot be used: {problem}", self.dir.display());
+            tracing::warn!(
+                "{} in {} cannot be used: {problem}",
+                file.name,
+                self.dir.display()
+            );
         }
         self.checked
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
-            .insert(name.to_owned(), (size, modified, checked.clone()));
-        checked
+            .insert(file.name.clone(), (file.size_bytes, file.modified, checked));
+    }
+
+    /// Reads and checks one file as an upload is checked, without remembering it.
+    pub fn check_file(&self, file: &FileVersion, stop: Stop<'_>) -> Result<K::Summary, String> {
+        if file.size_bytes > K::MAX_BYTES as u64 {
+            return Err(format!(
+                "it is {} bytes, at most {} are accepted",
+                file.size_bytes,
+                K::MAX_BYTES
+            ));
+        }
+        match fs::read(self.dir.join(&file.name)) {
+            Ok(bytes) => check_guarded::<K>(&file.name, &bytes, stop),
+            Err(err) => Err(format!("it cannot be read: {err}")),
+        }
     }
 
     /// The folder.
@@ -237,36 +316,67 @@ impl<K: LibraryKind> Library<K> {
         &self.dir
     }
 
-    /// The library's files, sorted by name, each checked as an upload is (once per version of
-    /// the file). Files whose names could not be library names (hidden, temporary, other
-    /// extensions) are left out.
-    pub fn scan(&self) -> Vec<K::Info> {
+    /// The library's files, sorted by name, each with what checking it found if this version
+    /// was checked before. Files whose names could not be library names (hidden, temporary,
+    /// other extensions) and anything but plain files are left out.
+    pub fn files(&self) -> Vec<(FileVersion, Option<Checked<K::Summary>>)> {
         let Ok(entries) = fs::read_dir(&self.dir) else {
             return Vec::new();
         };
-        let mut files: Vec<(String, K::Info)> = entries
+        let mut files: Vec<FileVersion> = entries
             .filter_map(Result::ok)
             .filter_map(|entry| {
                 let name = entry.file_name().into_string().ok()?;
                 K::validate_name(&name).ok()?;
+                // A link's own metadata (not followed): it is not a plain file of the folder.
                 let meta = entry.metadata().ok().filter(fs::Metadata::is_file)?;
-                let checked = self.checked(&name, meta.len(), meta.modified().ok());
-                Some((name.clone(), K::info(name, meta.len(), checked)))
+                Some(FileVersion {
+                    name,
+                    size_bytes: meta.len(),
+                    modified: meta.modified().ok(),
+                })
             })
             .collect();
-        files.sort_by(|a, b| a.0.cmp(&b.0));
-        files.into_iter().map(|(_, info)| info).collect()
+        files.sort_by(|a, b| a.name.cmp(&b.name));
+        files
+            .into_iter()
+            .map(|file| {
+                let known = self.known(&file);
+                (file, known)
+            })
+            .collect()
+    }
+
+    /// The library's files as the show lists them, each checked now if this version was not
+    /// checked before (with no time limit: for tests and tools; the show service checks files
+    /// within its limits instead).
+    pub fn scan(&self) -> Vec<K::Info> {
+        self.files()
+            .into_iter()
+            .map(|(file, known)| {
+                let checked = known.unwrap_or_else(|| {
+                    let checked = self.check_file(&file, &|| false);
+                    self.remember(&file, checked.clone());
+                    checked
+                });
+                K::info(file.name, file.size_bytes, checked)
+            })
+            .collect()
     }
 
     /// Checks an upload and, if it is usable, stores it under `name` (replacing a file of that
     /// name). On any error nothing is left in the folder.
     pub fn store(&self, name: &str, bytes: &[u8]) -> Result<K::Info, UploadError> {
-        let summary = Self::check_upload(name, bytes)?;
+        let summary = Self::check_upload(name, bytes, &|| false)?;
         self.keep(name, bytes, summary)
     }
 
     /// Checks an upload as [`Library::store`] does, storing nothing.
-    pub fn check_upload(name: &str, bytes: &[u8]) -> Result<K::Summary, UploadError> {
+    pub fn check_upload(
+        name: &str,
+        bytes: &[u8],
+        stop: Stop<'_>,
+    ) -> Result<K::Summary, UploadError> {
         K::validate_name(name).map_err(UploadError::BadName)?;
         if bytes.len() > K::MAX_BYTES {
             return Err(UploadError::TooLarge {
@@ -274,7 +384,7 @@ impl<K: LibraryKind> Library<K> {
                 max: K::MAX_BYTES,
             });
         }
-        check_guarded::<K>(name, bytes).map_err(|reason| UploadError::Refused {
+        check_guarded::<K>(name, bytes, stop).map_err(|reason| UploadError::Refused {
             name: name.to_owned(),
             reason,
         })
@@ -328,17 +438,26 @@ impl<K: LibraryKind> Library<K> {
 /// `K::check`, with a panic in a reader under it (a third-party decoder's bug: fuzzing found
 /// three in gltf) turned into the file's problem, so the file is listed as broken once instead
 /// of failing every scan and every upload without a word.
-fn check_guarded<K: LibraryKind>(name: &str, bytes: &[u8]) -> Result<K::Summary, String> {
-    std::panic::catch_unwind(|| K::check(name, bytes)).unwrap_or_else(|_| {
-        Err("reading it failed inside a decoder (a bug there, not in the file alone)".to_owned())
-    })
+fn check_guarded<K: LibraryKind>(
+    name: &str,
+    bytes: &[u8],
+    stop: Stop<'_>,
+) -> Result<K::Summary, String> {
+    // Nothing the check leaves behind is used after a panic: it only reads its inputs.
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| K::check(name, bytes, stop)))
+        .unwrap_or_else(|_| {
+            Err(
+                "reading it failed inside a decoder (a bug there, not in the file alone)"
+                    .to_owned(),
+            )
+        })
 }
 
 /// Loads the file as the stage will: glTF or GLB, every buffer inside the file, a humanoid
 /// skeleton, at least one skinned mesh.
-pub fn check_model(bytes: &[u8]) -> Result<(), String> {
+pub fn check_model(bytes: &[u8], stop: Stop<'_>) -> Result<(), String> {
     // An upload is one file: buffers beside a .gltf cannot come along, so none are offered.
-    let model = AvatarModel::load(bytes, &|_| None).map_err(|e| e.to_string())?;
+    let model = AvatarModel::load_stoppable(bytes, &|_| None, stop).map_err(|e| e.to_string())?;
     if model.meshes.is_empty() {
         return Err("it has no skinned mesh, so nothing would be drawn".to_owned());
     }
@@ -357,17 +476,29 @@ mod tests {
 
     impl LibraryKind for Fragile {
         type Summary = ();
-        type Info = Result<(), String>;
+        type Info = ModelInfo;
         const MAX_BYTES: usize = 1000;
+        const FOLDER: &'static str = "fragile";
+        const NOUN: &'static str = "fragile file";
+        const SERVED: bool = false;
         fn validate_name(_: &str) -> Result<(), String> {
             Ok(())
         }
-        fn check(_: &str, bytes: &[u8]) -> Result<(), String> {
+        fn check(_: &str, bytes: &[u8], _: Stop<'_>) -> Result<(), String> {
             assert!(bytes != b"boom", "a decoder's bug");
             Ok(())
         }
-        fn info(_: String, _: u64, checked: Result<(), String>) -> Result<(), String> {
-            checked
+        fn info(name: String, size_bytes: u64, checked: Result<(), String>) -> ModelInfo {
+            Models::info(name, size_bytes, checked)
+        }
+        fn listing(show: &mut ShowState) -> &mut Vec<ModelInfo> {
+            &mut show.models
+        }
+        fn name_of(info: &ModelInfo) -> &str {
+            &info.name
+        }
+        fn describe(_: &ModelInfo) -> String {
+            String::new()
         }
     }
 
@@ -384,10 +515,11 @@ mod tests {
         assert_eq!(listed.len(), 2, "{listed:?}");
         assert!(
             listed[0]
+                .problem
                 .as_ref()
-                .is_err_and(|e| e.contains("inside a decoder"))
+                .is_some_and(|e| e.contains("inside a decoder"))
         );
-        assert!(listed[1].is_ok());
+        assert!(listed[1].problem.is_none());
         fs::remove_dir_all(&dir).ok();
     }
 

@@ -3,6 +3,8 @@
 //! state to every session (a latest-value channel). What the pipeline must do beyond reading the
 //! state (swap performers, start or stop a take) goes to it as a [`PipelineControl`].
 
+pub mod checks;
+pub mod libraries;
 pub mod library;
 pub mod store;
 pub mod token;
@@ -13,27 +15,23 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use shared::camera::{CameraMount, MeasureStatus};
-use shared::show::{Command, CommandError, Effect, ModelInfo, RecordingStatus, SetInfo, ShowState};
-use shared::source::{SourceChoice, TakeInfo, Transport};
+use shared::show::{Command, CommandError, Effect, RecordingStatus, ShowState};
+use shared::source::{SourceChoice, Transport};
 use tokio::sync::{mpsc, oneshot, watch};
 
-use self::library::{ModelLibrary, SetLibrary, TakeLibrary, UploadError};
+use self::checks::Checks;
+use self::libraries::{Libraries, Listing, Stored};
+use self::library::{LibraryKind, Models, SetLibrary, Sets, Takes, UploadError};
 use self::store::{SavedShow, ShowFile};
 use crate::source::camera::feed::CameraFeeds;
 use crate::source::camera::measure;
 use crate::take::{Recorder, RecorderHandle, RecordingWatch};
-use crate::unix_time_micros;
+use crate::time::unix_time_micros;
 
 /// How often the library folders are looked at for files copied in by hand.
 const RESCAN_EVERY: Duration = Duration::from_secs(2);
 /// Commands waiting for the service; a dashboard waits for its reply, so this never fills in use.
 const REQUEST_QUEUE: usize = 64;
-/// Uploads checked at once (each on a blocking thread); more wait their turn.
-const UPLOADS_AT_ONCE: usize = 2;
-/// The longest an upload's check may take. The limits keep checks far shorter (here: real
-/// avatars 1–13 ms, the hostile models refused in at most 0.12 s), so only a file
-/// nobody has thought of reaches it.
-const CHECK_TIME_LIMIT: Duration = Duration::from_secs(20);
 
 /// What the pipeline task is told to do.
 #[derive(Debug)]
@@ -65,66 +63,39 @@ impl DataDir {
     }
     /// The model library.
     pub fn models(&self) -> PathBuf {
-        self.0.join("models")
+        self.0.join(Models::FOLDER)
     }
     /// Where takes recorded from the dashboard go.
     pub fn takes(&self) -> PathBuf {
-        self.0.join("takes")
+        self.0.join(Takes::FOLDER)
     }
     /// The sets (scenery) library.
     pub fn sets(&self) -> PathBuf {
-        self.0.join("sets")
+        self.0.join(Sets::FOLDER)
     }
 }
 
 enum Request {
     Command(Command, oneshot::Sender<Result<(), CommandError>>),
-    UploadModel(
-        String,
-        Vec<u8>,
-        oneshot::Sender<Result<ModelInfo, UploadError>>,
-    ),
-    UploadTake(
-        String,
-        Vec<u8>,
-        oneshot::Sender<Result<TakeInfo, UploadError>>,
-    ),
-    UploadSet(
-        String,
-        Vec<u8>,
-        oneshot::Sender<Result<SetInfo, UploadError>>,
-    ),
-}
-
-/// An upload checked (and kept, if it passed), for the service to list and answer.
-enum Uploaded {
-    Model(
-        Result<ModelInfo, UploadError>,
-        oneshot::Sender<Result<ModelInfo, UploadError>>,
-    ),
-    Take(
-        Result<TakeInfo, UploadError>,
-        oneshot::Sender<Result<TakeInfo, UploadError>>,
-    ),
-    Set(
-        Result<SetInfo, UploadError>,
-        oneshot::Sender<Result<SetInfo, UploadError>>,
-    ),
+    /// A file for the library in the folder named.
+    Upload {
+        folder: &'static str,
+        name: String,
+        bytes: Vec<u8>,
+        reply: oneshot::Sender<Result<serde_json::Value, UploadError>>,
+    },
 }
 
 impl std::fmt::Debug for Request {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::Command(command, _) => write!(f, "Command({command:?})"),
-            Self::UploadModel(name, bytes, _) => {
-                write!(f, "UploadModel({name}, {} bytes)", bytes.len())
-            }
-            Self::UploadTake(name, bytes, _) => {
-                write!(f, "UploadTake({name}, {} bytes)", bytes.len())
-            }
-            Self::UploadSet(name, bytes, _) => {
-                write!(f, "UploadSet({name}, {} bytes)", bytes.len())
-            }
+            Self::Upload {
+                folder,
+                name,
+                bytes,
+                ..
+            } => write!(f, "Upload({folder}/{name}, {} bytes)", bytes.len()),
         }
     }
 }
@@ -135,9 +106,8 @@ pub struct ShowService {
     requests: mpsc::Sender<Request>,
     state: watch::Receiver<Arc<ShowState>>,
     token: Arc<str>,
-    models_dir: PathBuf,
+    libraries: Libraries,
     takes_dir: PathBuf,
-    sets_dir: PathBuf,
     saves: Arc<SaveCounters>,
 }
 
@@ -178,14 +148,13 @@ impl ShowService {
                 ShowState::default(),
             ),
         };
-        // The folders are scanned by the service task as soon as it runs, off the start: a
+        // The folders are scanned beside the service task as soon as it runs, off the start: a
         // large or broken library never delays or stops the bridge from listening.
-        let library = ModelLibrary::new(data.models());
-        std::fs::create_dir_all(library.dir()).ok();
-        let takes = TakeLibrary::new(data.takes());
-        std::fs::create_dir_all(takes.dir()).ok();
-        let sets = SetLibrary::new(data.sets());
-        seed_sets(&sets);
+        let libraries = Libraries::open(data);
+        seed_sets(libraries.sets());
+        for library in libraries.all() {
+            std::fs::create_dir_all(library.dir()).ok();
+        }
         if let Some(source) = source {
             show.source = source;
         }
@@ -225,9 +194,9 @@ impl ShowService {
             state: state_tx,
             file,
             token: token.clone(),
-            library: library.clone(),
-            takes,
-            sets: sets.clone(),
+            libraries: libraries.clone(),
+            checks: Checks::default(),
+            takes_dir: data.takes(),
             control,
             recording,
             cameras,
@@ -239,9 +208,8 @@ impl ShowService {
             requests,
             state: state_rx,
             token: token.into(),
-            models_dir: library.dir().to_owned(),
+            libraries,
             takes_dir: data.takes(),
-            sets_dir: sets.dir().to_owned(),
             saves,
         })
     }
@@ -278,12 +246,12 @@ impl ShowService {
 
     /// The models folder, served under `/models/`.
     pub fn models_dir(&self) -> &Path {
-        &self.models_dir
+        self.libraries.models().dir()
     }
 
-    /// The sets folder, served under `/sets/`.
-    pub fn sets_dir(&self) -> &Path {
-        &self.sets_dir
+    /// The show's libraries.
+    pub fn libraries(&self) -> &Libraries {
+        &self.libraries
     }
 
     /// Validates and applies a command; the new state is saved and published before this
@@ -297,31 +265,14 @@ impl ShowService {
         answer.await.map_err(|_| stopped())?
     }
 
-    /// Checks and stores an uploaded model; it is in the published state's library when this
-    /// returns.
-    pub async fn upload(&self, name: String, bytes: Vec<u8>) -> Result<ModelInfo, UploadError> {
-        self.send_upload(name, |name, reply| Request::UploadModel(name, bytes, reply))
-            .await
-    }
-
-    /// Checks and stores an uploaded recording (a take or an importable format); it is in the
-    /// published state's takes when this returns.
-    pub async fn upload_take(&self, name: String, bytes: Vec<u8>) -> Result<TakeInfo, UploadError> {
-        self.send_upload(name, |name, reply| Request::UploadTake(name, bytes, reply))
-            .await
-    }
-
-    /// Checks and stores an uploaded set; it is in the published state's sets when this returns.
-    pub async fn upload_set(&self, name: String, bytes: Vec<u8>) -> Result<SetInfo, UploadError> {
-        self.send_upload(name, |name, reply| Request::UploadSet(name, bytes, reply))
-            .await
-    }
-
-    async fn send_upload<T>(
+    /// Checks an upload for the library in `folder` and keeps it if it is usable; it is in the
+    /// published state's listing when this returns.
+    pub async fn upload(
         &self,
+        folder: &'static str,
         name: String,
-        request: impl FnOnce(String, oneshot::Sender<Result<T, UploadError>>) -> Request,
-    ) -> Result<T, UploadError> {
+        bytes: Vec<u8>,
+    ) -> Result<serde_json::Value, UploadError> {
         let (reply, answer) = oneshot::channel();
         let gone = |name: &str| UploadError::Io {
             name: name.to_owned(),
@@ -329,7 +280,12 @@ impl ShowService {
         };
         let for_error = name.clone();
         self.requests
-            .send(request(name, reply))
+            .send(Request::Upload {
+                folder,
+                name,
+                bytes,
+                reply,
+            })
             .await
             .map_err(|_| gone(&for_error))?;
         answer.await.map_err(|_| gone(&for_error))?
@@ -344,7 +300,7 @@ fn seed_sets(sets: &SetLibrary) {
     }
     let studio = shared::avatar::studio_set::studio_set_glb();
     let name = shared::avatar::studio_set::STUDIO_SET_NAME;
-    let seeded = SetLibrary::check_upload(name, &studio)
+    let seeded = SetLibrary::check_upload(name, &studio, &|| false)
         .and_then(|triangles| sets.keep(name, &studio, triangles));
     if let Err(err) = seeded {
         tracing::warn!("the sets folder has no studio set: {err}");
@@ -356,13 +312,23 @@ fn stopped() -> CommandError {
     CommandError::NotNow("the bridge is shutting down".to_owned())
 }
 
+/// Where the folder scan that runs beside the service stands.
+#[derive(Debug, Default)]
+struct Scan {
+    /// One is running.
+    running: bool,
+    /// An upload was kept since it began: its listing may lack the file.
+    stale: bool,
+}
+
 struct ShowTask {
     state: watch::Sender<Arc<ShowState>>,
     file: ShowFile,
     token: String,
-    library: ModelLibrary,
-    takes: TakeLibrary,
-    sets: SetLibrary,
+    libraries: Libraries,
+    /// Where uploads and scans are checked, two at a time.
+    checks: Checks,
+    takes_dir: PathBuf,
     control: mpsc::Sender<PipelineControl>,
     /// The take being recorded, watched for a disk that fails.
     recording: Option<RecordingWatch>,
@@ -427,8 +393,10 @@ impl ShowTask {
     ) {
         let mut rescan = tokio::time::interval(RESCAN_EVERY);
         rescan.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-        let (uploaded_tx, mut uploaded) = mpsc::channel(UPLOADS_AT_ONCE);
-        let checks = Arc::new(tokio::sync::Semaphore::new(UPLOADS_AT_ONCE));
+        // Uploads and scans are checked beside this loop, so no command waits for a file.
+        let (uploaded_tx, mut uploaded) = mpsc::channel(REQUEST_QUEUE);
+        let (scanned_tx, mut scanned) = mpsc::channel::<Vec<Listing>>(1);
+        let mut scan = Scan::default();
         loop {
             tokio::select! {
                 request = requests.recv() => match request {
@@ -437,79 +405,69 @@ impl ShowTask {
                         let result = self.command(command).await;
                         reply.send(result).ok();
                     }
-                    Some(Request::UploadModel(name, bytes, reply)) => {
-                        let (library, done) = (self.library.clone(), uploaded_tx.clone());
-                        let checks = checks.clone();
+                    Some(Request::Upload { folder, name, bytes, reply }) => {
+                        let Some(library) = self.libraries.get(folder).cloned() else {
+                            reply.send(Err(UploadError::BadName(format!(
+                                "there is no library {folder:?}"
+                            )))).ok();
+                            continue;
+                        };
+                        let (checks, done) = (self.checks.clone(), uploaded_tx.clone());
                         tokio::spawn(async move {
-                            let stored = store(library, checks, CHECK_TIME_LIMIT, name, bytes).await;
-                            done.send(Uploaded::Model(stored, reply)).await.ok();
-                        });
-                    }
-                    Some(Request::UploadTake(name, bytes, reply)) => {
-                        let (takes, done) = (self.takes.clone(), uploaded_tx.clone());
-                        let checks = checks.clone();
-                        tokio::spawn(async move {
-                            let stored = store(takes, checks, CHECK_TIME_LIMIT, name, bytes).await;
-                            done.send(Uploaded::Take(stored, reply)).await.ok();
-                        });
-                    }
-                    Some(Request::UploadSet(name, bytes, reply)) => {
-                        let (sets, done) = (self.sets.clone(), uploaded_tx.clone());
-                        let checks = checks.clone();
-                        tokio::spawn(async move {
-                            let stored = store(sets, checks, CHECK_TIME_LIMIT, name, bytes).await;
-                            done.send(Uploaded::Set(stored, reply)).await.ok();
+                            let stored = library.upload(&checks, name, bytes).await;
+                            done.send((stored, reply)).await.ok();
                         });
                     }
                 },
-                // An upload checked (beside this loop, so no command waits for it): listed
-                // before its reply, so the uploader can choose it at once.
-                Some(uploaded) = uploaded.recv() => match uploaded {
-                    Uploaded::Model(stored, reply) => {
-                        if let Ok(info) = &stored {
-                            tracing::info!("model {} uploaded ({} bytes)", info.name, info.size_bytes);
-                            self.rescan().await;
-                        }
-                        reply.send(stored).ok();
+                // An upload checked and kept: listed before its reply, so the uploader can
+                // choose it at once.
+                Some((stored, reply)) = uploaded.recv() => {
+                    let stored: Result<Stored, UploadError> = stored;
+                    let answer = stored.map(|Stored { info, log, listing }| {
+                        tracing::info!("{log}");
+                        self.publish_listings(vec![listing]);
+                        // A scan that read the folder before this file was kept would list
+                        // it without: its result is not used.
+                        scan.stale = true;
+                        info
+                    });
+                    reply.send(answer).ok();
+                }
+                Some(listings) = scanned.recv() => {
+                    scan.running = false;
+                    if !std::mem::take(&mut scan.stale) {
+                        self.publish_listings(listings);
                     }
-                    Uploaded::Take(stored, reply) => {
-                        if let Ok(info) = &stored {
-                            tracing::info!("recording {} uploaded ({} frames)", info.name, info.frames);
-                            self.rescan().await;
-                        }
-                        reply.send(stored).ok();
-                    }
-                    Uploaded::Set(stored, reply) => {
-                        if let Ok(info) = &stored {
-                            tracing::info!("set {} uploaded ({} triangles)", info.name, info.triangles);
-                            self.rescan().await;
-                        }
-                        reply.send(stored).ok();
-                    }
-                },
+                }
                 Some(result) = measured.recv() => self.camera_measured(result).await,
                 _ = rescan.tick() => {
                     self.check_recording().await;
-                    self.rescan().await;
+                    if !scan.running {
+                        scan = Scan { running: true, stale: false };
+                        let (libraries, checks, done) =
+                            (self.libraries.clone(), self.checks.clone(), scanned_tx.clone());
+                        tokio::spawn(async move {
+                            let mut listings = Vec::with_capacity(libraries.all().len());
+                            for library in libraries.all() {
+                                listings.push(library.scan(&checks).await);
+                            }
+                            done.send(listings).await.ok();
+                        });
+                    }
                     self.retry_save().await;
                 }
             }
         }
     }
 
-    async fn rescan(&mut self) {
-        let (library, takes, sets) = (self.library.clone(), self.takes.clone(), self.sets.clone());
-        let Ok((models, takes, sets)) =
-            tokio::task::spawn_blocking(move || (library.scan(), takes.scan(), sets.scan())).await
-        else {
-            return;
-        };
-        let current = self.state.borrow().clone();
-        if models != current.models || takes != current.takes || sets != current.sets {
-            let mut next = ShowState::clone(&current);
-            next.models = models;
-            next.takes = takes;
-            next.sets = sets;
+    /// Writes libraries' listings into the show, and publishes it if that changed it.
+    fn publish_listings(&mut self, listings: Vec<Listing>) {
+        let mut next = ShowState::clone(&self.state.borrow());
+        let mut changed = false;
+        for listing in listings {
+            changed |= listing.apply(&mut next);
+        }
+        if changed {
             next.revision = next.revision.wrapping_add(1);
             self.state.send_replace(Arc::new(next));
         }
@@ -567,8 +525,8 @@ impl ShowTask {
                     .await?;
             }
             Effect::StartRecording => {
-                let path = new_take_path(self.takes.dir());
-                let handle = std::fs::create_dir_all(self.takes.dir())
+                let path = new_take_path(&self.takes_dir);
+                let handle = std::fs::create_dir_all(&self.takes_dir)
                     .and_then(|()| Recorder::start(&path))
                     .map_err(|err| {
                         CommandError::NotNow(format!("cannot record to {}: {err}", path.display()))
@@ -649,50 +607,6 @@ impl ShowTask {
     }
 }
 
-/// Checks an upload off the async runtime, at most [`UPLOADS_AT_ONCE`] at a time and for at
-/// most `time_limit` ([`CHECK_TIME_LIMIT`]), then keeps it. A check that runs out of time keeps nothing (its
-/// thread finishes on its own, bounded by the limits, and its answer is dropped).
-async fn store<K: library::LibraryKind>(
-    library: library::Library<K>,
-    checks: Arc<tokio::sync::Semaphore>,
-    time_limit: Duration,
-    name: String,
-    bytes: Vec<u8>,
-) -> Result<K::Info, UploadError> {
-    let failed = |name: &str, err: std::io::Error| UploadError::Io {
-        name: name.to_owned(),
-        source: err,
-    };
-    let Ok(_turn) = checks.acquire_owned().await else {
-        return Err(failed(
-            &name,
-            std::io::Error::other("the bridge is shutting down"),
-        ));
-    };
-    let bytes = Arc::new(bytes);
-    let checking = tokio::task::spawn_blocking({
-        let (name, bytes) = (name.clone(), bytes.clone());
-        move || library::Library::<K>::check_upload(&name, &bytes)
-    });
-    let summary = match tokio::time::timeout(time_limit, checking).await {
-        Ok(Ok(checked)) => checked?,
-        Ok(Err(join)) => return Err(failed(&name, std::io::Error::other(join))),
-        Err(_) => {
-            return Err(UploadError::Refused {
-                name,
-                reason: format!(
-                    "checking it took longer than {:.1} s, so it is not kept",
-                    time_limit.as_secs_f64()
-                ),
-            });
-        }
-    };
-    let for_error = name.clone();
-    tokio::task::spawn_blocking(move || library.keep(&name, &bytes, summary))
-        .await
-        .unwrap_or_else(|join| Err(failed(&for_error, std::io::Error::other(join))))
-}
-
 /// `takes/take-2026-12-12-103144.take`, with a number added if that exists.
 fn new_take_path(dir: &Path) -> PathBuf {
     let secs = SystemTime::now()
@@ -738,50 +652,5 @@ mod tests {
         assert_eq!(utc_stamp(0), "1970-01-01-000000");
         assert_eq!(utc_stamp(1_797_071_504), "2026-12-12-103144");
         assert_eq!(utc_stamp(951_782_400), "2000-02-29-000000");
-    }
-
-    /// A library whose check takes 600 ms.
-    #[derive(Clone)]
-    struct Slow;
-
-    impl library::LibraryKind for Slow {
-        type Summary = ();
-        type Info = ();
-        const MAX_BYTES: usize = 100;
-        fn validate_name(_: &str) -> Result<(), String> {
-            Ok(())
-        }
-        fn check(_: &str, _: &[u8]) -> Result<(), String> {
-            std::thread::sleep(Duration::from_millis(600));
-            Ok(())
-        }
-        fn info(_: String, _: u64, _: Result<(), String>) {}
-    }
-
-    #[tokio::test]
-    async fn an_upload_whose_check_runs_out_of_time_is_refused_and_never_kept() {
-        let dir = std::env::temp_dir().join(format!("kehastus-slow-{}", std::process::id()));
-        std::fs::remove_dir_all(&dir).ok();
-        let library = library::Library::<Slow>::new(dir.clone());
-        let checks = Arc::new(tokio::sync::Semaphore::new(UPLOADS_AT_ONCE));
-        let short = Duration::from_millis(100);
-        let refused = store(library.clone(), checks.clone(), short, "a".into(), vec![1])
-            .await
-            .err()
-            .map(|e| e.to_string())
-            .unwrap_or_default();
-        assert!(refused.contains("longer than 0.1 s"), "{refused}");
-        // The check finishes on its own thread afterwards: still nothing is kept.
-        tokio::time::sleep(Duration::from_millis(900)).await;
-        assert!(!dir.join("a").exists());
-        // With time enough, the same upload is kept.
-        let long = Duration::from_secs(5);
-        assert!(
-            store(library, checks, long, "a".into(), vec![1])
-                .await
-                .is_ok()
-        );
-        assert!(dir.join("a").exists());
-        std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -7,33 +7,9 @@ use shared::source::SourceChoice;
 use super::camera::feed::{CameraFeeds, CameraSetup};
 use super::camera::source::CameraBackend;
 use super::demo::DemoBackend;
-use super::k4abt::{K4aOptions, K4abtBackend};
+use super::k4abt::K4abtBackend;
 use super::replay::ReplayBackend;
-use super::{Backend, Source, SourceError};
-
-/// What the sensors need to be found: set on the command line.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct SensorOptions {
-    /// Where the Azure Kinect / Femto libraries are.
-    pub k4a: K4aOptions,
-    /// Folders searched first for `Kinect20.dll` and `Kinect20.Face.dll` (the system's search
-    /// path, where the SDK installs them, comes after).
-    pub kinect2_dirs: Vec<PathBuf>,
-}
-
-impl Backend for Box<dyn Backend> {
-    fn name(&self) -> String {
-        self.as_ref().name()
-    }
-
-    fn rate_hz(&self) -> f32 {
-        self.as_ref().rate_hz()
-    }
-
-    fn open(&mut self) -> Result<Box<dyn Source>, SourceError> {
-        self.as_mut().open()
-    }
-}
+use super::{Backend, SensorOptions, Source, SourceError};
 
 /// The backend for `choice`; takes are read from `takes_dir`, camera pages' pictures from
 /// `cameras`.

@@ -23,11 +23,11 @@ use shared::JointId;
 use shared::source::SensorKind;
 use windows_core::{HRESULT, IUnknown, IUnknown_Vtbl, interface};
 
+use super::BackendProbe;
 use super::kinect2_convert::{
     SdkBody, SdkJoint, SdkJointOrientation, Vector4, body_from_sdk, floor_from_sdk,
     micros_from_ticks,
 };
-use super::probe::BackendProbe;
 use super::{Backend, Poll, RawFrame, Source, SourceError};
 
 /// The SDK's body count.

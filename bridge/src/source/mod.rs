@@ -18,12 +18,14 @@ pub mod probe;
 pub mod replay;
 pub mod supervisor;
 
+use std::path::PathBuf;
 use std::time::Duration;
 
 use glam::{Quat, Vec3, Vec4};
-use shared::source::Transport;
+use shared::source::{SensorKind, SensorReport, Transport};
 use shared::{Hand, JointId, TrackingState};
 
+use self::k4abt::K4aOptions;
 pub use self::supervisor::{SourceHandle, spawn};
 
 /// One joint as the sensor reports it, in the sensor's own camera space.
@@ -169,6 +171,57 @@ pub trait Backend: Send + 'static {
 
     /// Opens the device or file.
     fn open(&mut self) -> Result<Box<dyn Source>, SourceError>;
+}
+
+/// What the sensors need to be found: set on the command line.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SensorOptions {
+    /// Where the Azure Kinect / Femto libraries are.
+    pub k4a: K4aOptions,
+    /// Folders searched first for `Kinect20.dll` and `Kinect20.Face.dll` (the system's search
+    /// path, where the SDK installs them, comes after).
+    pub kinect2_dirs: Vec<PathBuf>,
+}
+
+impl Backend for Box<dyn Backend> {
+    fn name(&self) -> String {
+        self.as_ref().name()
+    }
+
+    fn rate_hz(&self) -> f32 {
+        self.as_ref().rate_hz()
+    }
+
+    fn open(&mut self) -> Result<Box<dyn Source>, SourceError> {
+        self.as_mut().open()
+    }
+}
+
+/// One backend, in full.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BackendProbe {
+    /// The kind of sensor.
+    pub kind: SensorKind,
+    /// For each library: what was looked for and what came of it, one line each.
+    pub lines: Vec<String>,
+    /// The devices found.
+    pub devices: Vec<String>,
+    /// Whether it can be chosen now.
+    pub available: bool,
+    /// The one-line summary for the dashboard.
+    pub summary: String,
+}
+
+impl BackendProbe {
+    /// The dashboard's summary.
+    pub fn report(&self) -> SensorReport {
+        SensorReport {
+            kind: self.kind,
+            available: self.available,
+            devices: self.devices.clone(),
+            detail: self.summary.clone(),
+        }
+    }
 }
 
 /// Sleeps the calling thread until `deadline`, measured from `start`.

@@ -4,35 +4,8 @@
 
 use shared::source::{SensorKind, SensorReport};
 
-use super::choose::SensorOptions;
 use super::k4abt::ffi::{Device, K4a, K4abt, k4a_names, k4abt_names};
-
-/// One backend, in full.
-#[derive(Clone, Debug, PartialEq)]
-pub struct BackendProbe {
-    /// The kind of sensor.
-    pub kind: SensorKind,
-    /// For each library: what was looked for and what came of it, one line each.
-    pub lines: Vec<String>,
-    /// The devices found.
-    pub devices: Vec<String>,
-    /// Whether it can be chosen now.
-    pub available: bool,
-    /// The one-line summary for the dashboard.
-    pub summary: String,
-}
-
-impl BackendProbe {
-    /// The dashboard's summary.
-    pub fn report(&self) -> SensorReport {
-        SensorReport {
-            kind: self.kind,
-            available: self.available,
-            devices: self.devices.clone(),
-            detail: self.summary.clone(),
-        }
-    }
-}
+use super::{BackendProbe, SensorOptions};
 
 /// Looks for every backend. `running` is a kind whose device is open right now: its devices
 /// are not opened again (they would be busy), it is reported as in use. `thorough` also opens a

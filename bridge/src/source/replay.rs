@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use shared::source::{ReplayProgress, Transport};
 
 use super::{Backend, Poll, RawFrame, Source, SourceError};
-use crate::show::library::MAX_TAKE_BYTES;
+use crate::take::MAX_TAKE_BYTES;
 
 /// How long a replay waits inside one call before it answers `Idle`.
 const LONGEST_WAIT: Duration = Duration::from_millis(50);

@@ -38,6 +38,9 @@ use crate::source::{RawBody, RawFrame, RawJoint};
 pub const TAKE_MAGIC: [u8; 6] = *b"KHTAKE";
 /// The take format's version.
 pub const TAKE_VERSION: u16 = 2;
+/// The largest recording accepted or replayed, bytes (a take of six performers grows by about
+/// 0.5 MB a minute).
+pub const MAX_TAKE_BYTES: usize = 512 * 1024 * 1024;
 /// The first version, still read: bodies without hands and face.
 const TAKE_VERSION_1: u16 = 1;
 const HEADER_LEN: usize = TAKE_MAGIC.len() + 2;

@@ -15,6 +15,7 @@
 
 pub mod assign;
 pub mod motion;
+pub mod numbers;
 pub mod proportions;
 
 use std::collections::BTreeMap;

@@ -6,7 +6,6 @@
 use glam::{Mat4, Vec3};
 
 use super::mesh::SkinnedMesh;
-use super::model::skin_position;
 use super::rig::Rig;
 use crate::humanoid::HumanoidBone;
 use crate::{JointId, StageJoint, TrackingState};
@@ -80,7 +79,7 @@ impl FeetVertices {
             .flatten()
             .filter_map(|&(m, v)| {
                 let vertex = meshes.get(m as usize)?.vertices.get(v as usize)?;
-                Some(skin_position(palettes.get(m as usize)?, vertex))
+                Some(vertex.skinned_position(palettes.get(m as usize)?))
             })
             .collect()
     }

@@ -4,7 +4,7 @@
 
 use crate::humanoid::{HandShape, HumanoidBone};
 
-use super::rig::RigNode;
+use super::rig_node::RigNode;
 
 /// The five fingers, thumb first.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

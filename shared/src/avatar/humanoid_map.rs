@@ -6,7 +6,7 @@
 use crate::humanoid::HumanoidBone;
 
 use super::AvatarError;
-use super::rig::RigNode;
+use super::rig_node::RigNode;
 
 /// How the humanoid bones were found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -12,6 +12,13 @@ pub const MAX_INSTANCED_VERTICES: usize = 2_000_000;
 pub const MAX_INSTANCED_INDICES: usize = 6_000_000;
 /// Pixels of one image, before it is decoded (8192 × 8192).
 pub const MAX_IMAGE_PIXELS: u64 = 8192 * 8192;
+/// Pixels of all the images a model draws, before any is decoded (four at the largest, or
+/// sixty-four 2048² ones): what decoding may cost in time.
+pub const MAX_MODEL_IMAGE_PIXELS: u64 = 4 * MAX_IMAGE_PIXELS;
+/// Pixels of a model's textures as they are kept, each shrunk to at most
+/// [`super::texture::MAX_TEXTURE_SIDE`] a side (twelve 2048² textures, 192 MiB as RGBA): what
+/// they may cost in memory.
+pub const MAX_MODEL_TEXTURE_PIXELS: u64 = 12 * 2048 * 2048;
 
 /// The 12-byte header of a binary glTF, then the JSON chunk's own 8-byte header.
 const GLB_HEADER_BYTES: u32 = 12;
@@ -283,6 +290,39 @@ pub fn check_image_size(index: usize, width: u32, height: u32) -> Result<(), Ava
     Ok(())
 }
 
+/// Checks the images a model draws, from their headers, before any is decoded: each within
+/// [`MAX_IMAGE_PIXELS`], all within [`MAX_MODEL_IMAGE_PIXELS`], and as kept (each shrunk to
+/// `max_side`) within [`MAX_MODEL_TEXTURE_PIXELS`]. `sizes` are (image index, width, height).
+pub fn check_image_budget(sizes: &[(usize, u32, u32)], max_side: u32) -> Result<(), AvatarError> {
+    let (mut decoded, mut kept) = (0u64, 0u64);
+    for &(index, width, height) in sizes {
+        check_image_size(index, width, height)?;
+        decoded += u64::from(width) * u64::from(height);
+        let scale = (f64::from(max_side) / f64::from(width.max(height).max(1))).min(1.0);
+        let side = |n: u32| ((f64::from(n) * scale) as u64).max(1);
+        kept += side(width) * side(height);
+    }
+    let megapixels = |n: u64| n as f64 / 1e6;
+    if decoded > MAX_MODEL_IMAGE_PIXELS {
+        return Err(AvatarError::TooLarge(format!(
+            "its {} images hold {:.0} megapixels; a model may hold at most {:.0}",
+            sizes.len(),
+            megapixels(decoded),
+            megapixels(MAX_MODEL_IMAGE_PIXELS)
+        )));
+    }
+    if kept > MAX_MODEL_TEXTURE_PIXELS {
+        return Err(AvatarError::TooLarge(format!(
+            "its {} textures take {:.0} megapixels even shrunk to {max_side} pixels a side; a \
+             model may take at most {:.0}",
+            sizes.len(),
+            megapixels(kept),
+            megapixels(MAX_MODEL_TEXTURE_PIXELS)
+        )));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -296,6 +336,32 @@ mod tests {
         assert!(check_image_size(0, 4096, 4096).is_ok());
         let err = check_image_size(3, 11_000, 11_000).unwrap_err().to_string();
         assert!(err.contains("image 3 is 11000×11000"), "{err}");
+    }
+
+    #[test]
+    fn a_model_has_a_pixel_budget_for_decoding_and_for_keeping() {
+        let at = |n: usize, side: u32| -> Vec<(usize, u32, u32)> {
+            (0..n).map(|i| (i, side, side)).collect()
+        };
+        // A real avatar's few textures, and every limit reached exactly, pass.
+        assert!(check_image_budget(&at(10, 2048), 2048).is_ok());
+        assert!(check_image_budget(&at(4, 8192), 2048).is_ok());
+        assert!(check_image_budget(&at(12, 2048), 2048).is_ok());
+        // Sixty-four of the largest images: refused before a pixel is decoded.
+        let err = check_image_budget(&at(64, 8192), 2048)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("64 images hold 4295 megapixels"), "{err}");
+        // Many small ones cost memory once kept.
+        let err = check_image_budget(&at(13, 2048), 2048)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("13 textures take 55 megapixels"), "{err}");
+        // One too large for its own limit says which.
+        let err = check_image_budget(&[(0, 64, 64), (1, 9000, 9000)], 2048)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("image 1 is 9000×9000"), "{err}");
     }
 
     /// A glTF (JSON, its buffer a data URI) with `nodes` nodes, each the child of the one

@@ -7,8 +7,8 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec3};
 
-use super::AvatarError;
 use super::rig::{ExternalLoader, load_buffers};
+use super::{AvatarError, Stop};
 
 /// At most this many joints per skin: one uniform palette of 256 matrices (16 KiB, WebGL2's
 /// limit for a uniform binding).
@@ -28,6 +28,21 @@ pub struct SkinnedVertex {
     pub weights: [f32; 4],
     /// Base colour texture coordinates (0, 0 without a texture).
     pub uv: [f32; 2],
+}
+
+impl SkinnedVertex {
+    /// Where the vertex goes under `palette` (a skin's `model_from_bind` matrices), skinned on
+    /// the CPU as the shader skins it (for the feet, tests and picking).
+    pub fn skinned_position(&self, palette: &[Mat4]) -> Vec3 {
+        let p = Vec3::from_array(self.position).extend(1.0);
+        let mut out = glam::Vec4::ZERO;
+        for (joint, weight) in self.joints.iter().zip(self.weights) {
+            if let Some(matrix) = palette.get(*joint as usize) {
+                out += (*matrix * p) * weight;
+            }
+        }
+        out.truncate()
+    }
 }
 
 /// One skinned primitive.
@@ -64,13 +79,33 @@ pub struct MeshSet {
 /// Reads every triangle primitive of a model: skinned ones as they are, rigid ones (a mesh on a
 /// node without a skin) moved into bind space with `bind_world` (each node's bind transform,
 /// from the rig) and bound to their node.
+///
+/// The images its materials draw are counted against the model's pixel budget from their
+/// headers before any is decoded; `stop` is asked before each is.
 pub fn load_skinned_meshes(
     bytes: &[u8],
     external: ExternalLoader<'_>,
     bind_world: &[Mat4],
+    stop: Stop<'_>,
 ) -> Result<MeshSet, AvatarError> {
     let gltf = super::limits::parse(bytes)?;
     let buffers = load_buffers(&gltf, external)?;
+    let mut drawn_images: Vec<gltf::Image<'_>> = Vec::new();
+    for mesh in gltf.document.meshes() {
+        for primitive in mesh.primitives() {
+            let texture = primitive
+                .material()
+                .pbr_metallic_roughness()
+                .base_color_texture();
+            if let Some(image) = texture.map(|info| info.texture().source())
+                && !drawn_images.iter().any(|i| i.index() == image.index())
+            {
+                drawn_images.push(image);
+            }
+        }
+    }
+    let sizes = super::texture::image_sizes(drawn_images.into_iter(), &buffers, external);
+    super::limits::check_image_budget(&sizes, super::texture::MAX_TEXTURE_SIDE)?;
     let get = |buffer: gltf::Buffer<'_>| buffers.get(buffer.index()).map(Vec::as_slice);
     let mut meshes = Vec::new();
     let mut rigid_parts = Vec::new();
@@ -141,6 +176,7 @@ pub fn load_skinned_meshes(
                     let index = image.index();
                     match texture_of_image.get(&index) {
                         Some(&t) => Some(t),
+                        None if stop() => return Err(AvatarError::Stopped),
                         None => match super::texture::load_image(image, &buffers, external) {
                             Ok(decoded) => {
                                 textures.push(decoded);
@@ -271,11 +307,13 @@ fn merge_rigid_parts(parts: Vec<SkinnedMesh>) -> Vec<SkinnedMesh> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::avatar::NEVER_STOP;
     use crate::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
 
     #[test]
     fn the_mannequin_has_one_box_per_bone() {
-        let set = load_skinned_meshes(&mannequin_glb(SLOT_COLORS[1]), &|_| None, &[]).unwrap();
+        let set = load_skinned_meshes(&mannequin_glb(SLOT_COLORS[1]), &|_| None, &[], NEVER_STOP)
+            .unwrap();
         assert!(set.textures.is_empty());
         let meshes = set.meshes;
         assert_eq!(meshes.len(), 1);
@@ -292,7 +330,7 @@ mod tests {
     fn a_broken_file_is_an_error_not_a_panic() {
         let mut glb = mannequin_glb(SLOT_COLORS[0]);
         glb.truncate(glb.len() / 2);
-        assert!(load_skinned_meshes(&glb, &|_| None, &[]).is_err());
-        assert!(load_skinned_meshes(b"not a model", &|_| None, &[]).is_err());
+        assert!(load_skinned_meshes(&glb, &|_| None, &[], NEVER_STOP).is_err());
+        assert!(load_skinned_meshes(b"not a model", &|_| None, &[], NEVER_STOP).is_err());
     }
 }

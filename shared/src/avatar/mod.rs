@@ -15,9 +15,17 @@ pub mod mesh;
 pub mod model;
 pub mod retarget;
 pub mod rig;
+pub mod rig_node;
 pub mod scenery;
 pub mod studio_set;
 pub mod texture;
+
+/// Whether a reader should stop now (its caller's time is up): asked between the costly steps,
+/// before each image is decoded.
+pub type Stop<'a> = &'a dyn Fn() -> bool;
+
+/// A [`Stop`] that never stops.
+pub const NEVER_STOP: Stop<'static> = &|| false;
 
 /// Why a model cannot be used.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -34,4 +42,7 @@ pub enum AvatarError {
     /// The file asks for more than a stage draws (see [`limits`]).
     #[error("too large to use: {0}")]
     TooLarge(String),
+    /// The reader was told to stop before it was done.
+    #[error("reading it was stopped before it was done (its time was up)")]
+    Stopped,
 }

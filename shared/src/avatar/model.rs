@@ -4,12 +4,12 @@
 use crate::humanoid::HumanoidPose;
 use glam::{Mat4, Vec3};
 
-use super::AvatarError;
 use super::feet::{FeetVertices, FootLock};
 use super::mesh::{MeshSet, SkinnedMesh, load_skinned_meshes};
 use super::retarget::Retarget;
 use super::rig::{ExternalLoader, Rig};
 use super::texture::TextureData;
+use super::{AvatarError, Stop};
 
 /// A model ready to be posed.
 #[derive(Clone, Debug)]
@@ -31,13 +31,22 @@ pub struct AvatarModel {
 impl AvatarModel {
     /// Loads a `.glb`, `.gltf` or `.vrm` file.
     pub fn load(bytes: &[u8], external: ExternalLoader<'_>) -> Result<Self, AvatarError> {
+        Self::load_stoppable(bytes, external, super::NEVER_STOP)
+    }
+
+    /// Loads a model as [`AvatarModel::load`] does, giving up when `stop` says so.
+    pub fn load_stoppable(
+        bytes: &[u8],
+        external: ExternalLoader<'_>,
+        stop: Stop<'_>,
+    ) -> Result<Self, AvatarError> {
         let rig = Rig::load(bytes, external)?;
         let bind_world: Vec<Mat4> = rig.nodes.iter().map(|n| n.bind_world).collect();
         let MeshSet {
             meshes,
             textures,
             warnings,
-        } = load_skinned_meshes(bytes, external, &bind_world)?;
+        } = load_skinned_meshes(bytes, external, &bind_world, stop)?;
         if meshes.is_empty() {
             return Err(AvatarError::NotHumanoid(
                 "the model has no skinned mesh".to_owned(),
@@ -120,18 +129,6 @@ impl AvatarModel {
     }
 }
 
-/// Skins one vertex on the CPU, as the shader does (for tests and picking).
-pub fn skin_position(palette: &[Mat4], vertex: &super::mesh::SkinnedVertex) -> Vec3 {
-    let p = Vec3::from_array(vertex.position).extend(1.0);
-    let mut out = glam::Vec4::ZERO;
-    for (joint, weight) in vertex.joints.iter().zip(vertex.weights) {
-        if let Some(matrix) = palette.get(*joint as usize) {
-            out += (*matrix * p) * weight;
-        }
-    }
-    out.truncate()
-}
-
 #[cfg(test)]
 mod tests {
     use crate::humanoid::HumanoidBone;
@@ -157,7 +154,7 @@ mod tests {
         let posed: Vec<Vec3> = mesh
             .vertices
             .iter()
-            .map(|v| skin_position(&palettes[0], v))
+            .map(|v| v.skinned_position(&palettes[0]))
             .collect();
         let lowest = posed.iter().map(|p| p.y).fold(f32::MAX, f32::min);
         let highest = posed.iter().map(|p| p.y).fold(f32::MIN, f32::max);

@@ -8,10 +8,10 @@
 
 use glam::{Mat4, Vec3};
 
-use super::AvatarError;
 use super::mesh::{SkinnedMesh, load_skinned_meshes};
 use super::rig::ExternalLoader;
 use super::texture::TextureData;
+use super::{AvatarError, Stop};
 
 /// A set ready to draw.
 #[derive(Clone, Debug)]
@@ -32,9 +32,18 @@ pub struct SetScene {
 impl SetScene {
     /// Reads a `.glb` or `.gltf` set (checked against the same limits as a model).
     pub fn load(bytes: &[u8], external: ExternalLoader<'_>) -> Result<Self, AvatarError> {
+        Self::load_stoppable(bytes, external, super::NEVER_STOP)
+    }
+
+    /// Reads a set as [`SetScene::load`] does, giving up when `stop` says so.
+    pub fn load_stoppable(
+        bytes: &[u8],
+        external: ExternalLoader<'_>,
+        stop: Stop<'_>,
+    ) -> Result<Self, AvatarError> {
         let gltf = super::limits::parse(bytes)?;
         let world = node_worlds(&gltf.document);
-        let set = load_skinned_meshes(bytes, external, &world)?;
+        let set = load_skinned_meshes(bytes, external, &world, stop)?;
         if set.meshes.is_empty() {
             return Err(AvatarError::Parse(
                 "it has no triangles, so nothing would be drawn".to_owned(),

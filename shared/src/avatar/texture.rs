@@ -103,6 +103,38 @@ pub fn load_image(
     decode(image.index(), mime_type, bytes)
 }
 
+/// The sizes of `images` from their headers, for [`super::limits::check_image_budget`]:
+/// (image index, width, height). An image whose bytes or header cannot be read is left out
+/// (the model is then drawn without it, with a warning).
+#[cfg(feature = "decode-textures")]
+pub fn image_sizes<'a>(
+    images: impl Iterator<Item = gltf::Image<'a>>,
+    buffers: &[Vec<u8>],
+    external: ExternalLoader<'_>,
+) -> Vec<(usize, u32, u32)> {
+    images
+        .filter_map(|image| {
+            let bytes = image_bytes(&image, buffers, external).ok()?;
+            let (width, height) = image::ImageReader::new(std::io::Cursor::new(&bytes))
+                .with_guessed_format()
+                .ok()?
+                .into_dimensions()
+                .ok()?;
+            Some((image.index(), width, height))
+        })
+        .collect()
+}
+
+/// Without decoding here (the browser decodes), no sizes are known.
+#[cfg(not(feature = "decode-textures"))]
+pub fn image_sizes<'a>(
+    _images: impl Iterator<Item = gltf::Image<'a>>,
+    _buffers: &[Vec<u8>],
+    _external: ExternalLoader<'_>,
+) -> Vec<(usize, u32, u32)> {
+    Vec::new()
+}
+
 #[cfg(feature = "decode-textures")]
 fn decode(
     index: usize,
@@ -116,17 +148,20 @@ fn decode(
         .map_err(|err| AvatarError::Parse(format!("image {index}: {err}")))?;
     let (width, height) = reader.into_dimensions().map_err(unreadable)?;
     super::limits::check_image_size(index, width, height)?;
-    let decoded = image::load_from_memory(&bytes).map_err(unreadable)?;
-    let mut rgba = decoded.to_rgba8();
-    let (width, height) = rgba.dimensions();
+    let mut decoded = image::load_from_memory(&bytes).map_err(unreadable)?;
+    drop(bytes);
+    // Shrunk as decoded, then made RGBA: one full-size picture in memory at a time, never a
+    // full-size RGBA copy of a smaller format.
+    let (width, height) = (decoded.width(), decoded.height());
     if width.max(height) > MAX_TEXTURE_SIDE {
         let scale = MAX_TEXTURE_SIDE as f32 / width.max(height) as f32;
         let (w, h) = (
             ((width as f32 * scale) as u32).max(1),
             ((height as f32 * scale) as u32).max(1),
         );
-        rgba = image::imageops::resize(&rgba, w, h, image::imageops::FilterType::Triangle);
+        decoded = decoded.resize_exact(w, h, image::imageops::FilterType::Triangle);
     }
+    let rgba = decoded.into_rgba8();
     let (width, height) = rgba.dimensions();
     Ok(TextureData::Rgba(Texture {
         width,

@@ -84,7 +84,9 @@ pub const TARGETS: [Target; 7] = [
     Target {
         name: "model_check",
         run: model_check,
-        accepts: |data| bridge::show::library::check_model(data).is_ok(),
+        accepts: |data| {
+            bridge::show::library::check_model(data, shared::avatar::NEVER_STOP).is_ok()
+        },
     },
 ];
 
@@ -258,7 +260,7 @@ fn assert_frames_usable(what: &str, frames: &[RawFrame]) {
 
 /// Model files, as an upload or the library scan checks them.
 pub fn model_check(data: &[u8]) {
-    if bridge::show::library::check_model(data).is_err() {
+    if bridge::show::library::check_model(data, shared::avatar::NEVER_STOP).is_err() {
         return;
     }
     // Accepted: the stage will load it and pose it every frame. Its matrices must be numbers.

@@ -6,9 +6,9 @@ use egui::{Color32, RichText, TextEdit};
 use shared::Role;
 use shared::SLOT_COUNT;
 use shared::look::{
-    Background, FramingPreset, Light, Lights, MAIN_OUTPUT, SCALE_RANGE, SlotLook, Srgb,
-    StageOutput, validate_output_name,
+    Background, FramingPreset, Light, Lights, MAIN_OUTPUT, SCALE_RANGE, SlotLook, Srgb, StageOutput,
 };
+use shared::names::validate_output_name;
 use shared::show::{Command, ShowState};
 
 use super::{Action, OperatorView};

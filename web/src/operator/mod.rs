@@ -360,6 +360,7 @@ pub(crate) mod test_support {
             frame.slots[index].state = SlotState::Tracked;
             frame.slots[index].visibility = 1.0;
             frame.slots[index].tracking_id = Some(1000 + index as u64);
+            frame.slots[index].performer = Some(index as u32 + 1);
         }
         let show = ShowState {
             models: ["robot.glb", "Alicia.vrm", "broken.glb"]

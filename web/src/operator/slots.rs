@@ -92,14 +92,25 @@ fn slot_status_ui(ui: &mut egui::Ui, slot: &SlotFrame, accent: Color32) {
         };
         ui.label(RichText::new(status).size(22.0).strong().color(accent));
     });
-    let id = slot
-        .tracking_id
-        .map_or_else(|| "no performer".to_owned(), |id| format!("id {id}"));
-    ui.label(
-        RichText::new(format!("{id} · {}", state_name(slot.state)))
+    let who = label_of(slot);
+    let line = ui.label(
+        RichText::new(format!("{who} · {}", state_name(slot.state)))
             .size(16.0)
             .color(Color32::from_gray(190)),
     );
+    if let Some(id) = slot.tracking_id {
+        line.on_hover_text(format!("the sensor's tracking id {id}"));
+    }
+}
+
+/// Who is on the slot, in words an operator can read out: "performer 12", or the sensor's id
+/// where the bridge gave no number, or "no performer".
+pub fn label_of(slot: &SlotFrame) -> String {
+    match (slot.performer, slot.tracking_id) {
+        (Some(number), _) => format!("performer {number}"),
+        (None, Some(id)) => format!("id {id}"),
+        (None, None) => "no performer".to_owned(),
+    }
 }
 
 fn slot_controls_ui(
@@ -189,7 +200,15 @@ fn slot_controls_ui(
     ui.horizontal_wrapped(|ui| {
         match settings.pinned_tracking_id {
             Some(id) => {
-                if ui.button(format!("Unpin {id}")).clicked() {
+                // The pinned performer's number while they are on this slot.
+                let label = match slot.performer.filter(|_| slot.tracking_id == Some(id)) {
+                    Some(number) => format!("Unpin performer {number}"),
+                    None => "Unpin".to_owned(),
+                };
+                let unpin = ui
+                    .button(label)
+                    .on_hover_text(format!("pinned: the sensor's tracking id {id}"));
+                if unpin.clicked() {
                     command(Command::Pin {
                         slot: index,
                         tracking_id: None,
@@ -252,7 +271,7 @@ mod tests {
             }
             assert_eq!(h.query_all_by_label("Tracking").count(), 2);
             assert_eq!(h.query_all_by_label("Not Tracking").count(), 4);
-            assert!(h.query_by_label("id 1002 · tracked").is_some());
+            assert!(h.query_by_label("performer 3 · tracked").is_some());
         }
         assert_eq!(
             live_view().tracking(),
@@ -297,6 +316,31 @@ mod tests {
                 }),
             ]
         );
+    }
+
+    /// Regression: cards showed the sensor's id, such as 72057594037927951, which nobody can
+    /// read out; the bridge's short number stands there now, the id in the tooltip.
+    #[test]
+    fn a_card_names_its_performer_by_a_short_number() {
+        let mut view = live_view();
+        if let Some(frame) = view.latest.as_mut() {
+            frame.slots[0].tracking_id = Some(72_057_594_037_927_951);
+            frame.slots[0].performer = Some(12);
+        }
+        if let Some(show) = view.show.as_mut() {
+            show.slots[0].pinned_tracking_id = Some(72_057_594_037_927_951);
+        }
+        let h = harness(view, Panel::Slots, egui::vec2(1024.0, 768.0));
+        assert!(h.query_by_label("performer 12 · tracked").is_some());
+        assert!(h.query_by_label("Unpin performer 12").is_some());
+        assert!(
+            h.query_by_label_contains("72057594037927951").is_none(),
+            "the long id is shown on the card"
+        );
+        let mut empty = SlotFrame::empty(3);
+        assert_eq!(label_of(&empty), "no performer");
+        empty.tracking_id = Some(7);
+        assert_eq!(label_of(&empty), "id 7");
     }
 
     #[test]

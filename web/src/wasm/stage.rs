@@ -29,7 +29,8 @@ use crate::operator::LinkStatus;
 use crate::scene;
 use crate::stage_look::{Look, LookFade, TargetLook};
 use crate::stage_models::{Listed, SlotModel, StageModels};
-use shared::look::{MAIN_OUTPUT, validate_output_name};
+use shared::look::MAIN_OUTPUT;
+use shared::names::validate_output_name;
 
 use super::gpu::{BACKEND_NAME, Renderer};
 use super::link::Link;

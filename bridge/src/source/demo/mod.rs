@@ -288,11 +288,7 @@ impl DemoScene {
                 let from_behind = placement.yaw_rad.cos() < -0.3;
                 let mut joints = [RawJoint::default(); JointId::COUNT];
                 for joint in JointId::ALL {
-                    let source = if from_behind {
-                        crate::calibrate::mirrored(joint)
-                    } else {
-                        joint
-                    };
+                    let source = if from_behind { joint.mirrored() } else { joint };
                     let limb = is_limb(joint);
                     let inferred = occlusion >= 0.45
                         || (occlusion >= 0.2 && limb)

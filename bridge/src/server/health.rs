@@ -1,0 +1,94 @@
+//! How the bridge is doing: `/healthz` (for a watchdog: 200 while frames flow, 503 when they
+//! stall), `/metrics` (Prometheus' text format), `/api/state` (the show as JSON), and the
+//! status the dashboards get every second.
+
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use axum::Json;
+use axum::extract::State;
+use axum::http::{StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use shared::protocol::{BridgeStatus, PROTOCOL_VERSION};
+
+use super::AppState;
+
+/// The bridge reports itself stalled when the newest frame is older than this.
+const STALL_AFTER: Duration = Duration::from_secs(2);
+
+impl AppState {
+    /// What a dashboard is told of the bridge every second.
+    pub(super) fn status(&self) -> BridgeStatus {
+        let pipeline = self.pipeline_status.borrow().clone();
+        BridgeStatus {
+            source: pipeline.source,
+            sensors: self.sensors.borrow().clone(),
+            source_frames_per_s: pipeline.source_frames_per_s,
+            newest_frame_age_ms: self
+                .hub
+                .latest()
+                .map_or(f32::MAX, |f| f.published_at.elapsed().as_secs_f32() * 1e3),
+            uptime_s: self.started_at.elapsed().as_secs_f32(),
+            clients: self.clients.summaries(),
+            clients_total: u32::try_from(self.clients.count()).unwrap_or(u32::MAX),
+            filter: pipeline.filter,
+            sensor: pipeline.sensor,
+            outputs: self.outputs.health(),
+        }
+    }
+
+    /// The rate frames come at, for the Hello (30 Hz until the source says).
+    pub(super) fn frame_rate_hz(&self) -> f32 {
+        let rate = self.pipeline_status.borrow().frame_rate_hz;
+        if rate > 0.0 { rate } else { 30.0 }
+    }
+}
+
+/// `GET /metrics`: the figures in Prometheus' text format, for anyone on the network (like
+/// `/api/state`, it shows nothing a preview cannot see).
+pub(super) async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
+    let snapshot = crate::metrics::Snapshot {
+        status: state.status(),
+        frames_out: state.hub.latest().map_or(0, |f| f.seq + 1),
+        outputs: state.outputs.totals(),
+        saves: state.show.save_figures(),
+    };
+    (
+        [(
+            header::CONTENT_TYPE,
+            "text/plain; version=0.0.4; charset=utf-8",
+        )],
+        crate::metrics::render(&snapshot),
+    )
+}
+
+pub(super) async fn healthz(State(state): State<AppState>) -> Response {
+    let pipeline = state.pipeline_status.borrow().clone();
+    let latest = state.hub.latest();
+    let frame_age = latest.as_ref().map(|f| f.published_at.elapsed());
+    let healthy = frame_age.is_some_and(|age| age < STALL_AFTER);
+    let body = serde_json::json!({
+        "status": if healthy { "ok" } else { "stalled" },
+        "version": env!("CARGO_PKG_VERSION"),
+        "protocol_version": PROTOCOL_VERSION,
+        "source": pipeline.source.name,
+        "source_state": pipeline.source.state,
+        "seq": latest.as_ref().map(|f| f.seq),
+        "frame_age_ms": frame_age.map(|age| age.as_secs_f64() * 1e3),
+        "frames_published": state.hub.counters().frames_published.load(Ordering::Relaxed),
+        "frames_skipped_by_clients": state.hub.counters().frames_skipped.load(Ordering::Relaxed),
+        "uptime_s": state.started_at.elapsed().as_secs_f64(),
+        "clients": state.clients.summaries(),
+        "clients_total": state.clients.count(),
+    });
+    let status = if healthy {
+        StatusCode::OK
+    } else {
+        StatusCode::SERVICE_UNAVAILABLE
+    };
+    (status, Json(body)).into_response()
+}
+
+pub(super) async fn api_state(State(state): State<AppState>) -> Response {
+    Json(state.show.current().as_ref().clone()).into_response()
+}
