@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use shared::SLOT_COUNT;
-use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
+use shared::avatar::mannequin::mannequin_glb;
 use shared::avatar::model::AvatarModel;
 use shared::avatar::scenery::SetScene;
 use shared::show::ShowState;
@@ -16,6 +16,7 @@ use web::render::{
     AvatarDraw, Dissolve, MeshId, OFFSCREEN_FORMAT, PosedMesh, StageRenderer, StageView,
 };
 use web::scene::SceneDraw;
+use web::slot_pose::{Colours, Footing, pose_slot_model};
 use web::stage_look::{Look, TargetLook};
 
 use crate::export::timeline;
@@ -118,11 +119,11 @@ impl FilmSettings {
     }
 }
 
-/// A slot's model on the GPU: its meshes, and whether it keeps its own colours.
+/// A slot's model on the GPU: its meshes, and whose colours it is drawn in.
 struct SlotModel {
     model: AvatarModel,
     meshes: Vec<MeshId>,
-    own_colors: bool,
+    colours: Colours,
 }
 
 fn load_model(name: &str, bytes: &[u8]) -> Result<AvatarModel, FilmError> {
@@ -155,12 +156,12 @@ fn upload_meshes(
     renderer.upload_meshes(meshes, &textures)
 }
 
-fn upload(renderer: &mut StageRenderer, model: AvatarModel, own_colors: bool) -> SlotModel {
+fn upload(renderer: &mut StageRenderer, model: AvatarModel, colours: Colours) -> SlotModel {
     let meshes = upload_meshes(renderer, &model.meshes, &model.textures);
     SlotModel {
         model,
         meshes,
-        own_colors,
+        colours,
     }
 }
 
@@ -182,10 +183,10 @@ pub async fn render(
         return Err(FilmError::NotEmpty(out_dir.to_owned()));
     }
     // Every model before the first frame: a broken one stops nothing half-way.
-    let mut models: Vec<(AvatarModel, bool)> = Vec::with_capacity(SLOT_COUNT);
+    let mut models: Vec<(AvatarModel, Colours)> = Vec::with_capacity(SLOT_COUNT);
     for slot in &show.slots {
         models.push(match (&settings.model, &slot.model) {
-            (Some((name, bytes)), _) => (load_model(name, bytes)?, true),
+            (Some((name, bytes)), _) => (load_model(name, bytes)?, Colours::Own),
             (None, Some(name)) => {
                 let bytes = std::fs::read(settings.models_dir.join(name)).map_err(|err| {
                     FilmError::Model {
@@ -193,9 +194,12 @@ pub async fn render(
                         reason: err.to_string(),
                     }
                 })?;
-                (load_model(name, &bytes)?, true)
+                (load_model(name, &bytes)?, Colours::Own)
             }
-            (None, None) => (load_model("mannequin", &mannequin_glb([1.0; 3]))?, false),
+            (None, None) => (
+                load_model("mannequin", &mannequin_glb([1.0; 3]))?,
+                Colours::Slot,
+            ),
         });
     }
     // Drawn as the stage's main output shows the show: its framing, background, light,
@@ -237,7 +241,7 @@ pub async fn render(
     let view = target.create_view(&wgpu::TextureViewDescriptor::default());
     let slots: Vec<SlotModel> = models
         .into_iter()
-        .map(|(model, own)| upload(&mut renderer, model, own))
+        .map(|(model, colours)| upload(&mut renderer, model, colours))
         .collect();
     let set = set.map(|set| {
         let meshes = upload_meshes(&mut renderer, &set.meshes, &set.textures);
@@ -262,39 +266,26 @@ pub async fn render(
             if drawn.visibility <= 0.0 {
                 continue;
             }
-            let visibility = drawn.visibility;
             let hips_m = motion.poses[k].hips_position_m;
-            let stage_from_performer = drawn.stage_from_performer(hips_m);
             shadows.extend(drawn.shadow(hips_m, look.shadows));
             let slot = &slots[motion.slot];
-            let sole_m = motion.soles_m.get(k).copied().unwrap_or(0.0);
-            let planted = motion.planted.get(k).copied().unwrap_or_default();
-            let t_micros = k as u64 * period_micros;
-            let per_mesh = slot.model.palettes_placed(
-                &motion.poses[k],
-                motion.leg_m,
-                sole_m,
-                Some((&mut locks[motion.slot], t_micros, planted)),
-            );
-            for ((palette, mesh), gpu) in per_mesh
-                .into_iter()
-                .zip(&slot.model.meshes)
-                .zip(&slot.meshes)
-            {
-                let color = if slot.own_colors {
-                    [mesh.base_color[0], mesh.base_color[1], mesh.base_color[2]]
-                } else {
-                    SLOT_COLORS[motion.slot % SLOT_COLORS.len()]
-                };
-                let palette: Vec<_> = palette.iter().map(|m| stage_from_performer * *m).collect();
-                palettes.push(PosedMesh {
-                    mesh: *gpu,
-                    palette,
-                    color: drawn.tinted(color),
-                    visibility,
-                    dissolve: Dissolve::Whole,
-                });
-            }
+            let footing = Footing {
+                leg_m: motion.leg_m,
+                sole_m: motion.soles_m.get(k).copied().unwrap_or(0.0),
+                lock: Some((
+                    &mut locks[motion.slot],
+                    k as u64 * period_micros,
+                    motion.planted.get(k).copied().unwrap_or_default(),
+                )),
+            };
+            let parts =
+                pose_slot_model(&slot.model, &drawn, &motion.poses[k], footing, slot.colours);
+            palettes.extend(PosedMesh::of_parts(
+                parts,
+                &slot.meshes,
+                drawn.visibility,
+                Dissolve::Whole,
+            ));
         }
         let avatars: Vec<AvatarDraw<'_>> = palettes.iter().map(PosedMesh::draw).collect();
         let stage_view = StageView::from_look(&look, size, shadows);

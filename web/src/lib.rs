@@ -11,6 +11,8 @@
 //! - [`picture`]: the camera page's MediaPipe results as the bridge's `CameraPose`;
 //! - [`stage_models`]: which model each stage slot draws, and why the default stands in;
 //!   [`model_fade`]: a slot's crossfade from one model to the next;
+//! - [`slot_pose`]: a slot's model posed for one picture (the stage's and the film's);
+//! - [`stage_figures`]: what a stage page reports of itself (`window.kehastusStage`);
 //! - [`stage_look`]: an output's look at a moment (framing, background, light, slot looks),
 //!   faded over a cue's time; [`draw_plan`]: what each slot draws this refresh.
 //!
@@ -29,6 +31,8 @@ pub mod reconnect;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod scene;
+pub mod slot_pose;
+pub mod stage_figures;
 pub mod stage_look;
 pub mod stage_models;
 

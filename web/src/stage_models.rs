@@ -42,17 +42,91 @@ pub type Listed<'a> = Option<(u64, Option<&'a str>)>;
 #[derive(Debug)]
 pub struct StageModels<T> {
     entries: HashMap<String, Entry<T>>,
+    /// What was wanted when the page last looked (`None`: look again).
+    wanted: Option<Vec<String>>,
 }
 
 impl<T> Default for StageModels<T> {
     fn default() -> Self {
         Self {
             entries: HashMap::new(),
+            wanted: None,
         }
     }
 }
 
+/// The models a stage page wants: those the show's slots ask for, and those still drawn while
+/// a crossfade takes them away (`kept`), each once.
+pub fn models_wanted<'a>(show: &'a ShowState, kept: impl Iterator<Item = &'a str>) -> Vec<String> {
+    let mut wanted: Vec<String> = Vec::new();
+    for name in show
+        .slots
+        .iter()
+        .filter_map(|s| s.model.as_deref())
+        .chain(kept)
+    {
+        if !wanted.iter().any(|w| w == name) {
+            wanted.push(name.to_owned());
+        }
+    }
+    wanted
+}
+
+/// The sets a stage page wants: its output's, and the one still drawn while a fade takes it
+/// away.
+pub fn sets_wanted(output_set: Option<String>, drawn: Option<String>) -> Vec<String> {
+    let mut wanted: Vec<String> = output_set.into_iter().collect();
+    wanted.extend(drawn);
+    wanted.dedup();
+    wanted
+}
+
+/// How `show` lists a model of its library.
+pub fn model_listing<'a>(show: &'a ShowState) -> impl Fn(&str) -> Listed<'a> + 'a {
+    move |name: &str| {
+        let info = show.models.iter().find(|m| m.name == name)?;
+        Some((info.size_bytes, info.problem.as_deref()))
+    }
+}
+
+/// How `show` lists a set of its library.
+pub fn set_listing<'a>(show: &'a ShowState) -> impl Fn(&str) -> Listed<'a> + 'a {
+    move |name: &str| {
+        let info = show.sets.iter().find(|s| s.name == name)?;
+        Some((info.size_bytes, info.problem.as_deref()))
+    }
+}
+
 impl<T> StageModels<T> {
+    /// Follows the files `wanted` whenever that changes (or after [`StageModels::look_again`]):
+    /// the names to fetch with their sizes, and the loaded files no longer wanted (to free).
+    pub fn follow_wanted<'a>(
+        &mut self,
+        wanted: Vec<String>,
+        listing: impl Fn(&str) -> Listed<'a>,
+    ) -> (Vec<(String, u64)>, Vec<T>) {
+        if self.wanted.as_ref() == Some(&wanted) {
+            return (Vec::new(), Vec::new());
+        }
+        let names: Vec<&str> = wanted.iter().map(String::as_str).collect();
+        let (fetch, freed) = self.follow_files(&names, &listing);
+        let fetch = fetch
+            .into_iter()
+            .map(|name| {
+                let size_bytes = listing(&name).map_or(0, |(size_bytes, _)| size_bytes);
+                (name, size_bytes)
+            })
+            .collect();
+        self.wanted = Some(wanted);
+        (fetch, freed)
+    }
+
+    /// Looks at what is wanted again at the next [`StageModels::follow_wanted`] (a new show:
+    /// a file of the same name may have changed).
+    pub fn look_again(&mut self) {
+        self.wanted = None;
+    }
+
     /// Follows the files `wanted` now, as `listing` lists them (`None`: not in the library):
     /// returns those to fetch (new or changed) and the loaded ones no longer wanted (to free).
     pub fn follow_files<'a>(
@@ -232,6 +306,35 @@ mod tests {
         assert_eq!(models.follow(&none), (vec![], vec![8]));
         // A late answer for an unwanted model is handed back too.
         assert_eq!(models.loaded("a.glb", Ok(9)), Some(9));
+    }
+
+    #[test]
+    fn a_page_follows_what_it_wants_once_per_change() {
+        let mut models = StageModels::<u32>::default();
+        let mut show = show_with(
+            &[("a.glb", 10), ("b.glb", 20)],
+            &[(0, "a.glb"), (1, "a.glb")],
+        );
+        let wanted =
+            |show: &ShowState, kept: &[&'static str]| models_wanted(show, kept.iter().copied());
+        assert_eq!(wanted(&show, &["b.glb", "a.glb"]), ["a.glb", "b.glb"]);
+        let (fetch, _) = models.follow_wanted(wanted(&show, &[]), model_listing(&show));
+        assert_eq!(fetch, [("a.glb".to_owned(), 10)]);
+        models.loaded("a.glb", Ok(1));
+        // The same wanted again: nothing to do, not even a look at the listing.
+        assert_eq!(
+            models.follow_wanted(wanted(&show, &[]), |_| panic!("looked")),
+            (vec![], vec![])
+        );
+        // A new show revision: looked at again (a.glb was replaced: another size).
+        show.models[0].size_bytes = 11;
+        models.look_again();
+        let (fetch, _) = models.follow_wanted(wanted(&show, &[]), model_listing(&show));
+        assert_eq!(fetch, [("a.glb".to_owned(), 11)]);
+        assert_eq!(
+            sets_wanted(Some("s.glb".into()), Some("s.glb".into())),
+            ["s.glb"]
+        );
     }
 
     #[test]

@@ -61,6 +61,23 @@ pub struct PosedMesh {
 }
 
 impl PosedMesh {
+    /// A posed model's parts ([`crate::slot_pose::pose_slot_model`]) as draws of its meshes
+    /// on the GPU (`meshes`, uploaded in the model's order).
+    pub fn of_parts(
+        parts: Vec<crate::slot_pose::PosedPart>,
+        meshes: &[MeshId],
+        visibility: f32,
+        dissolve: Dissolve,
+    ) -> impl Iterator<Item = Self> + '_ {
+        parts.into_iter().zip(meshes).map(move |(part, mesh)| Self {
+            mesh: *mesh,
+            palette: part.palette,
+            color: part.color,
+            visibility,
+            dissolve,
+        })
+    }
+
     /// The draw, borrowing the palette.
     pub fn draw(&self) -> AvatarDraw<'_> {
         AvatarDraw {

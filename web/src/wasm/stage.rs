@@ -9,8 +9,8 @@ use std::rc::Rc;
 
 use glam::Vec2;
 use shared::Role;
-use shared::avatar::feet::{FootLock, PlantDetector, sole_height_m};
-use shared::avatar::mannequin::{SLOT_COLORS, mannequin_glb};
+use shared::avatar::feet::sole_height_m;
+use shared::avatar::mannequin::mannequin_glb;
 use shared::avatar::mesh::SkinnedMesh;
 use shared::avatar::model::AvatarModel;
 use shared::avatar::retarget::performer_leg_m;
@@ -25,10 +25,11 @@ use wasm_bindgen_futures::JsFuture;
 use crate::draw_plan::{self, PageView};
 use crate::frame_times::FrameTimes;
 use crate::interpolate::{FrameHistory, Sample, Timing};
-use crate::operator::LinkStatus;
 use crate::scene;
+use crate::slot_pose::{Colours, Footing, SlotFeet, pose_slot_model};
+use crate::stage_figures::{Figure, StageFigures};
 use crate::stage_look::{Look, LookFade, TargetLook};
-use crate::stage_models::{Listed, SlotModel, StageModels};
+use crate::stage_models::{self, SlotModel, StageModels};
 use shared::look::MAIN_OUTPUT;
 use shared::names::validate_output_name;
 
@@ -103,7 +104,6 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
         inbox: Rc::default(),
         sets: StageModels::default(),
         set_inbox: Rc::default(),
-        sets_wanted: Vec::new(),
         decoded,
         next_generation: 1,
         show_revision: None,
@@ -128,7 +128,6 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
         counters: Counters::default(),
         feet: Default::default(),
         fades: Default::default(),
-        models_wanted: Vec::new(),
     }));
     run_animation_loop(move |now_ms| app.borrow_mut().frame(now_ms));
     Ok(())
@@ -285,8 +284,6 @@ struct StageApp {
     inbox: Inbox,
     sets: StageModels<LoadedSet>,
     set_inbox: Inbox,
-    /// The sets wanted when the page last looked: the show's and the one drawn.
-    sets_wanted: Vec<String>,
     decoded: Rc<RefCell<Vec<DecodedTexture>>>,
     next_generation: u64,
     show_revision: Option<u64>,
@@ -314,18 +311,6 @@ struct StageApp {
     feet: [SlotFeet; shared::SLOT_COUNT],
     /// Each slot's model over time (a crossfade when it changes).
     fades: [ModelFade; shared::SLOT_COUNT],
-    /// The models wanted when the page last looked: the show's and those still drawn.
-    models_wanted: Vec<String>,
-}
-
-/// A slot's feet on the floor: which of its performer's feet are planted, and the lock that
-/// holds the model's planted foot; for one performer on one loaded model.
-#[derive(Default)]
-struct SlotFeet {
-    /// (tracking id, model load generation, whether the slot's own model).
-    key: Option<(u64, u64, bool)>,
-    detector: PlantDetector,
-    lock: FootLock,
 }
 
 /// Rates measured over the last whole second.
@@ -466,66 +451,40 @@ impl StageApp {
                 continue;
             };
             let index = drawn.index;
-            // Then the slot's own look: scaled from the floor under the performer, moved.
-            let stage_from_performer = drawn.stage_from_performer(pose.hips_position_m);
             shadows.extend(drawn.shadow(pose.hips_position_m, look.shadows));
             slots_drawn += 1;
             drawn_slots.push(index);
             let t_micros = (now_ms * 1000.0).max(0.0) as u64;
             for (model, dissolve) in self.fades[index].drawn(now_ms) {
-                let (loaded, own_colors) = match model.as_deref() {
-                    None => (&self.default_model, false),
+                let (loaded, colours) = match model.as_deref() {
+                    None => (&self.default_model, Colours::Slot),
                     Some(name) => match self.models.ready(name) {
-                        Some(loaded) => (loaded, true),
+                        Some(loaded) => (loaded, Colours::Own),
                         None => continue, // Freed meanwhile: only ever for a frame.
                     },
                 };
-                // Scaled to the performer's legs, its lowest foot where their soles are, a
-                // planted foot held where it was planted (the state is one performer's on one
-                // model: the one coming in; the one leaving a crossfade goes without).
-                let lock = if matches!(dissolve, Dissolve::Out(_)) {
-                    None
-                } else {
-                    let feet = &mut self.feet[index];
+                // A planted foot is held where it was planted (for one performer on one model:
+                // the one coming in; the one leaving a crossfade goes without).
+                let lock = (!matches!(dissolve, Dissolve::Out(_))).then(|| {
                     let key = (
                         slot.tracking_id.unwrap_or(0),
                         loaded.gpu.generation,
-                        own_colors,
+                        colours == Colours::Own,
                     );
-                    if feet.key != Some(key) {
-                        *feet = SlotFeet {
-                            key: Some(key),
-                            ..SlotFeet::default()
-                        };
-                    }
-                    let planted = feet.detector.update(t_micros, joints);
-                    Some((&mut feet.lock, t_micros, planted))
-                };
-                let per_mesh = loaded.model.palettes_placed(
-                    pose,
-                    performer_leg_m(joints),
-                    sole_height_m(joints),
+                    self.feet[index].update(key, t_micros, joints)
+                });
+                let footing = Footing {
+                    leg_m: performer_leg_m(joints),
+                    sole_m: sole_height_m(joints),
                     lock,
-                );
-                for ((palette, mesh), gpu) in per_mesh
-                    .into_iter()
-                    .zip(&loaded.model.meshes)
-                    .zip(&loaded.gpu.meshes)
-                {
-                    let color = if own_colors {
-                        [mesh.base_color[0], mesh.base_color[1], mesh.base_color[2]]
-                    } else {
-                        SLOT_COLORS[index % SLOT_COLORS.len()]
-                    };
-                    let palette = palette.iter().map(|m| stage_from_performer * *m).collect();
-                    posed.push(PosedMesh {
-                        mesh: *gpu,
-                        palette,
-                        color: drawn.tinted(color),
-                        visibility: drawn.visibility,
-                        dissolve,
-                    });
-                }
+                };
+                let parts = pose_slot_model(&loaded.model, drawn, pose, footing, colours);
+                posed.extend(PosedMesh::of_parts(
+                    parts,
+                    &loaded.gpu.meshes,
+                    drawn.visibility,
+                    dissolve,
+                ));
             }
         }
         let avatars: Vec<AvatarDraw<'_>> = posed.iter().map(PosedMesh::draw).collect();
@@ -645,151 +604,62 @@ impl StageApp {
         }
         if now_ms - c.last_export_ms >= 250.0 {
             c.last_export_ms = now_ms;
-            let slot_models = self.slot_models().join(",");
-            let c = &self.counters;
-            let status = match &self.link.status {
-                LinkStatus::Connecting => "connecting".to_owned(),
-                LinkStatus::Connected => "connected".to_owned(),
-                LinkStatus::Lost { reason } => format!("lost: {reason}"),
-                LinkStatus::Refused { reason } => format!("refused: {reason}"),
-            };
-            let occupied = self.link.latest.as_ref().map_or(0, |frame| {
-                frame.slots.iter().filter(|s| s.joints.is_some()).count()
-            });
-            let seq = self.link.latest.as_ref().map_or(-1.0, |f| f.seq as f64);
-            let slot_visibility = self.link.latest.as_ref().map_or_else(String::new, |frame| {
-                frame
-                    .slots
-                    .iter()
-                    .map(|s| format!("{:.2}", s.visibility))
-                    .collect::<Vec<_>>()
-                    .join(",")
-            });
-            // Who is on which slot: the performers the source sees.
-            let slot_ids = self.link.latest.as_ref().map_or_else(String::new, |frame| {
-                frame
-                    .slots
-                    .iter()
-                    .map(|s| {
-                        s.tracking_id
-                            .map_or_else(|| "-".to_owned(), |id| id.to_string())
-                    })
-                    .collect::<Vec<_>>()
-                    .join(",")
-            });
-            page::export(
-                "kehastusStage",
-                &[
-                    ("backend", JsValue::from_str(BACKEND_NAME)),
-                    ("status", JsValue::from_str(&status)),
-                    ("framesDrawn", JsValue::from_f64(c.frames_drawn as f64)),
-                    (
-                        "framesReceived",
-                        JsValue::from_f64(self.link.frames_received as f64),
-                    ),
-                    (
-                        "framesSinceConnect",
-                        JsValue::from_f64(self.link.frames_since_connect as f64),
-                    ),
-                    ("drawnPerS", JsValue::from_f64(f64::from(c.drawn_per_s))),
-                    (
-                        "receivedPerS",
-                        JsValue::from_f64(f64::from(c.received_per_s)),
-                    ),
-                    ("lastSeq", JsValue::from_f64(seq)),
-                    ("slotIds", JsValue::from_str(&slot_ids)),
-                    ("slotVisibility", JsValue::from_str(&slot_visibility)),
-                    ("occupiedSlots", JsValue::from_f64(occupied as f64)),
-                    ("cubes", JsValue::from_f64(draw.cubes.len() as f64)),
-                    ("avatars", JsValue::from_f64(c.avatars_drawn as f64)),
-                    (
-                        "drawnSlots",
-                        JsValue::from_str(
-                            &c.drawn_slots
-                                .iter()
-                                .map(ToString::to_string)
-                                .collect::<Vec<_>>()
-                                .join(","),
-                        ),
-                    ),
-                    (
-                        "avatarMeshes",
-                        JsValue::from_f64(c.avatar_meshes_drawn as f64),
-                    ),
-                    (
-                        "reconnects",
-                        JsValue::from_f64(f64::from(self.link.reconnects)),
-                    ),
-                    ("slotModels", JsValue::from_str(&slot_models)),
-                    ("output", JsValue::from_str(&self.output)),
-                    (
-                        "projection",
-                        JsValue::from_str(match self.look.as_ref().map(|l| l.camera.projection) {
-                            Some(crate::camera::CameraProjection::Orthographic { .. }) => {
-                                "orthographic"
-                            }
-                            _ => "perspective",
-                        }),
-                    ),
-                    (
-                        "crossfades",
-                        JsValue::from_f64(
-                            self.fades
-                                .iter()
-                                .filter(|f| f.drawn(now_ms).len() > 1)
-                                .count() as f64,
-                        ),
-                    ),
-                    (
-                        "set",
-                        JsValue::from_str(c.set_drawn.as_deref().unwrap_or_default()),
-                    ),
-                    ("fading", JsValue::from_bool(c.fading)),
-                    (
-                        "background",
-                        JsValue::from_str(
-                            &c.background
-                                .iter()
-                                .flatten()
-                                .map(|v| format!("{v:.4}"))
-                                .collect::<Vec<_>>()
-                                .join(","),
-                        ),
-                    ),
-                    (
-                        "labelsShown",
-                        JsValue::from_f64(self.labels_shown.get() as f64),
-                    ),
-                    ("timing", JsValue::from_str(self.timing.name())),
-                    (
-                        "sensorToScreenMs",
-                        c.sensor_to_screen_ms
-                            .map_or(JsValue::NULL, |ms| JsValue::from_f64(f64::from(ms))),
-                    ),
-                    ("problems", JsValue::from_str(&self.problems.join("\n"))),
-                    (
-                        "texturesDecoded",
-                        JsValue::from_f64(f64::from(c.textures_decoded)),
-                    ),
-                    (
-                        "frameMsP50",
-                        JsValue::from_f64(f64::from(c.frame_times.summary.p50_ms)),
-                    ),
-                    (
-                        "frameMsP95",
-                        JsValue::from_f64(f64::from(c.frame_times.summary.p95_ms)),
-                    ),
-                    (
-                        "frameMsMax",
-                        JsValue::from_f64(f64::from(c.frame_times.summary.max_ms)),
-                    ),
-                    (
-                        "showRevision",
-                        JsValue::from_f64(self.show_revision.map_or(-1.0, |r| r as f64)),
-                    ),
-                ],
-            );
+            let figures = self.figures(draw, now_ms);
+            let fields: Vec<(&str, JsValue)> = figures
+                .entries()
+                .into_iter()
+                .map(|(name, figure)| {
+                    let value = match figure {
+                        Figure::Number(n) => JsValue::from_f64(n),
+                        Figure::Text(text) => JsValue::from_str(&text),
+                        Figure::Flag(flag) => JsValue::from_bool(flag),
+                        Figure::Unknown => JsValue::NULL,
+                    };
+                    (name, value)
+                })
+                .collect();
+            page::export("kehastusStage", &fields);
         }
+    }
+
+    /// The page's figures now.
+    fn figures(&self, draw: &scene::SceneDraw, now_ms: f64) -> StageFigures {
+        let c = &self.counters;
+        let mut figures = StageFigures {
+            backend: BACKEND_NAME,
+            status: StageFigures::status_of(&self.link.status),
+            frames_drawn: c.frames_drawn,
+            frames_received: self.link.frames_received,
+            frames_since_connect: self.link.frames_since_connect,
+            drawn_per_s: c.drawn_per_s,
+            received_per_s: c.received_per_s,
+            cubes: draw.cubes.len(),
+            avatars: c.avatars_drawn,
+            drawn_slots: c.drawn_slots.clone(),
+            avatar_meshes: c.avatar_meshes_drawn,
+            reconnects: self.link.reconnects,
+            slot_models: self.slot_models(),
+            output: self.output.clone(),
+            crossfades: self
+                .fades
+                .iter()
+                .filter(|f| f.drawn(now_ms).len() > 1)
+                .count(),
+            set: c.set_drawn.clone(),
+            fading: c.fading,
+            background: c.background,
+            labels_shown: self.labels_shown.get(),
+            timing: self.timing.name(),
+            sensor_to_screen_ms: c.sensor_to_screen_ms,
+            problems: self.problems.clone(),
+            textures_decoded: c.textures_decoded,
+            frame_times: c.frame_times.summary,
+            show_revision: self.show_revision,
+            ..StageFigures::default()
+        };
+        figures.set_frame(self.link.latest.as_ref());
+        figures.set_projection(self.look.as_ref().map(|l| l.camera.projection));
+        figures
     }
 }
 
@@ -799,11 +669,32 @@ impl StageApp {
         let revision = self.link.show.as_ref().map(|s| s.revision);
         if revision != self.show_revision {
             self.show_revision = revision;
-            self.models_wanted.clear();
-            self.sets_wanted.clear();
+            self.models.look_again();
+            self.sets.look_again();
         }
-        self.follow_models();
-        self.follow_sets();
+        if let Some(show) = self.link.show.as_ref() {
+            // The models the show asks for and those a crossfade still draws; the set of this
+            // output and the one a fade still draws.
+            let kept = self.fades.iter().flat_map(ModelFade::kept);
+            let wanted = stage_models::models_wanted(show, kept);
+            let (fetch, freed) = self
+                .models
+                .follow_wanted(wanted, stage_models::model_listing(show));
+            spawn_fetches("models", fetch, &self.inbox);
+            for model in freed {
+                model.gpu.release(&mut self.renderer);
+            }
+            let (output, _) = show.stage_outputs.for_page(&self.output);
+            let drawn = self.look.as_ref().and_then(|l| l.set.clone());
+            let wanted = stage_models::sets_wanted(output.set, drawn);
+            let (fetch, freed) = self
+                .sets
+                .follow_wanted(wanted, stage_models::set_listing(show));
+            spawn_fetches("sets", fetch, &self.set_inbox);
+            for set in freed {
+                set.gpu.release(&mut self.renderer);
+            }
+        }
         let arrived: Vec<_> = self.inbox.borrow_mut().drain(..).collect();
         for (name, bytes) in arrived {
             let generation = self.next_generation;
@@ -885,55 +776,6 @@ impl StageApp {
         }
     }
 
-    /// Fetches the models wanted (the show's, and those still drawn while a crossfade takes them
-    /// away) and frees the rest, whenever what is wanted changes.
-    fn follow_models(&mut self) {
-        let Some(show) = self.link.show.as_ref() else {
-            return;
-        };
-        let mut wanted: Vec<String> = Vec::new();
-        let asked = show.slots.iter().filter_map(|s| s.model.as_deref());
-        for name in asked.chain(self.fades.iter().flat_map(ModelFade::kept)) {
-            if !wanted.iter().any(|w| w == name) {
-                wanted.push(name.to_owned());
-            }
-        }
-        if wanted == self.models_wanted {
-            return;
-        }
-        let listing = |name: &str| {
-            let info = show.models.iter().find(|m| m.name == name)?;
-            Some((info.size_bytes, info.problem.as_deref()))
-        };
-        for model in follow_library(&mut self.models, &wanted, listing, "models", &self.inbox) {
-            model.gpu.release(&mut self.renderer);
-        }
-        self.models_wanted = wanted;
-    }
-
-    /// Fetches the sets wanted (the show's for this output, and the one still drawn while a
-    /// fade takes it away) and frees the rest, whenever what is wanted changes.
-    fn follow_sets(&mut self) {
-        let Some(show) = self.link.show.as_ref() else {
-            return;
-        };
-        let (output, _) = show.stage_outputs.for_page(&self.output);
-        let mut wanted: Vec<String> = output.set.into_iter().collect();
-        wanted.extend(self.look.as_ref().and_then(|l| l.set.clone()));
-        wanted.dedup();
-        if wanted == self.sets_wanted {
-            return;
-        }
-        let listing = |name: &str| {
-            let info = show.sets.iter().find(|s| s.name == name)?;
-            Some((info.size_bytes, info.problem.as_deref()))
-        };
-        for set in follow_library(&mut self.sets, &wanted, listing, "sets", &self.set_inbox) {
-            set.gpu.release(&mut self.renderer);
-        }
-        self.sets_wanted = wanted;
-    }
-
     /// What each slot draws, for tests: `default`, a model's name, or `fallback`.
     fn slot_models(&self) -> Vec<String> {
         let show = self.link.show.clone().unwrap_or_default();
@@ -1009,22 +851,11 @@ async fn decode_in_browser(bytes: &[u8], mime_type: &str) -> Result<Texture, Str
     })
 }
 
-/// Has `library` follow the files `wanted` from `folder` (`models`, `sets`) as `listing` lists
-/// them: fetches the new or changed ones into `inbox`; returns the loaded ones no longer wanted.
-fn follow_library<'a, T>(
-    library: &mut StageModels<T>,
-    wanted: &[String],
-    listing: impl Fn(&str) -> Listed<'a>,
-    folder: &'static str,
-    inbox: &Inbox,
-) -> Vec<T> {
-    let names: Vec<&str> = wanted.iter().map(String::as_str).collect();
-    let (fetch, freed) = library.follow_files(&names, &listing);
-    for name in fetch {
-        let size_bytes = listing(&name).map_or(0, |(size_bytes, _)| size_bytes);
-        spawn_fetch(folder, name, size_bytes, inbox.clone());
+/// Fetches each of `files` (name, size) from `/LIBRARY/` into `inbox`.
+fn spawn_fetches(library: &'static str, files: Vec<(String, u64)>, inbox: &Inbox) {
+    for (name, size_bytes) in files {
+        spawn_fetch(library, name, size_bytes, inbox.clone());
     }
-    freed
 }
 
 /// Fetches `/LIBRARY/NAME` (`models`, `sets`) into the inbox (the size in the URL defeats a
