@@ -23,6 +23,8 @@ mod page;
 mod gpu;
 #[cfg(any(feature = "stage-webgpu", feature = "stage-webgl"))]
 mod stage;
+#[cfg(any(feature = "stage-webgpu", feature = "stage-webgl"))]
+mod stage_files;
 
 #[cfg(feature = "operator")]
 mod operator_app;

@@ -11,16 +11,11 @@ use glam::Vec2;
 use shared::Role;
 use shared::avatar::feet::sole_height_m;
 use shared::avatar::mannequin::mannequin_glb;
-use shared::avatar::mesh::SkinnedMesh;
-use shared::avatar::model::AvatarModel;
 use shared::avatar::retarget::performer_leg_m;
-use shared::avatar::scenery::SetScene;
-use shared::avatar::texture::{MAX_TEXTURE_SIDE, Texture, TextureData};
 use shared::protocol::ClientStats;
 use shared::{SlotFrame, StageFrame};
 use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
-use wasm_bindgen_futures::JsFuture;
 
 use crate::draw_plan::{self, PageView};
 use crate::frame_times::FrameTimes;
@@ -29,15 +24,16 @@ use crate::scene;
 use crate::slot_pose::{Colours, Footing, SlotFeet, pose_slot_model};
 use crate::stage_figures::{Figure, StageFigures};
 use crate::stage_look::{Look, LookFade, TargetLook};
-use crate::stage_models::{self, SlotModel, StageModels};
+use crate::stage_models::{self, SlotModel};
 use shared::look::MAIN_OUTPUT;
 use shared::names::validate_output_name;
 
 use super::gpu::{BACKEND_NAME, Renderer};
 use super::link::Link;
 use super::page;
+use super::stage_files::{Decoded, Followed, Loaded as _, LoadedModel, LoadedSet};
 use crate::model_fade::{Dissolve, ModelFade};
-use crate::render::{AvatarDraw, MeshId, PosedMesh, StageView, TextureId, scenery_draws};
+use crate::render::{AvatarDraw, PosedMesh, StageView, scenery_draws};
 
 /// Starts the stage in the canvas with id `canvas_id`; labels go into the element `labels_id`.
 #[wasm_bindgen]
@@ -53,7 +49,8 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     let mut renderer = Renderer::new(canvas.clone()).await?;
     // The default avatar, generated and read back through the same loader as any model.
     let decoded = Rc::default();
-    let default_model = LoadedModel::new(&mut renderer, &mannequin_glb([0.5; 3]), "", 0, &decoded)?;
+    let default_model =
+        LoadedModel::load(&mut renderer, &mannequin_glb([0.5; 3]), ("", 0), &decoded)?;
     log::info!("stage drawing with {BACKEND_NAME}");
     let problems_box = document.create_element("div")?;
     problems_box.set_id("stage-problems");
@@ -100,10 +97,8 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     };
     let app = Rc::new(RefCell::new(StageApp {
         default_model,
-        models: StageModels::default(),
-        inbox: Rc::default(),
-        sets: StageModels::default(),
-        set_inbox: Rc::default(),
+        models: Followed::default(),
+        sets: Followed::default(),
         decoded,
         next_generation: 1,
         show_revision: None,
@@ -133,158 +128,14 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     Ok(())
 }
 
-/// The meshes and textures of a model or a set on the GPU.
-struct GpuMeshes {
-    meshes: Vec<MeshId>,
-    /// Per texture of the file; `None` while the browser decodes it (or if it could not).
-    textures: Vec<Option<TextureId>>,
-    /// Tells this load's late texture decodes from another load of the same name.
-    generation: u64,
-}
-
-/// A texture decoded by the browser: file name, load generation, texture index, pixels.
-type DecodedTexture = (String, u64, usize, Result<Texture, String>);
-
-impl GpuMeshes {
-    /// Puts `meshes` on the GPU; textures still to decode are sent to the browser's decoder and
-    /// arrive in `decoded`, tagged with `name` and `generation`.
-    fn new(
-        renderer: &mut Renderer,
-        (meshes, textures): (&[SkinnedMesh], &[TextureData]),
-        (name, generation): (&str, u64),
-        decoded: &Rc<RefCell<Vec<DecodedTexture>>>,
-    ) -> Self {
-        let mut uploaded = Vec::with_capacity(textures.len());
-        for (index, texture) in textures.iter().enumerate() {
-            uploaded.push(match texture {
-                TextureData::Rgba(rgba) => Some(renderer.upload_texture(rgba)),
-                TextureData::Encoded { mime_type, bytes } => {
-                    spawn_decode(
-                        (name.to_owned(), generation, index),
-                        mime_type,
-                        bytes.clone(),
-                        decoded.clone(),
-                    );
-                    None
-                }
-            });
-        }
-        Self {
-            meshes: renderer.upload_meshes(meshes, &uploaded),
-            textures: uploaded,
-            generation,
-        }
-    }
-
-    /// A texture the browser decoded: uploaded and given to the meshes (of `meshes`, the file's)
-    /// that use it.
-    fn texture_decoded(
-        &mut self,
-        renderer: &mut Renderer,
-        meshes: &[SkinnedMesh],
-        index: usize,
-        texture: &Texture,
-    ) {
-        let Some(slot) = self.textures.get_mut(index) else {
-            return;
-        };
-        if let Some(old) = slot.take() {
-            renderer.release_texture(old);
-        }
-        let id = renderer.upload_texture(texture);
-        *slot = Some(id);
-        for (mesh, gpu) in meshes.iter().zip(&self.meshes) {
-            if mesh.texture == Some(index) {
-                renderer.set_mesh_texture(*gpu, Some(id));
-            }
-        }
-    }
-
-    fn release(self, renderer: &mut Renderer) {
-        for mesh in self.meshes {
-            renderer.release_mesh(mesh);
-        }
-        for texture in self.textures.into_iter().flatten() {
-            renderer.release_texture(texture);
-        }
-    }
-}
-
-/// A model read and put on the GPU.
-struct LoadedModel {
-    model: AvatarModel,
-    gpu: GpuMeshes,
-}
-
-impl LoadedModel {
-    /// Reads a model and puts it on the GPU (its textures as [`GpuMeshes::new`] says).
-    fn new(
-        renderer: &mut Renderer,
-        bytes: &[u8],
-        name: &str,
-        generation: u64,
-        decoded: &Rc<RefCell<Vec<DecodedTexture>>>,
-    ) -> Result<Self, String> {
-        // Buffers beside a .gltf are not fetched: the library holds single files.
-        let model = AvatarModel::load(bytes, &|_| None).map_err(|e| e.to_string())?;
-        if model.meshes.is_empty() {
-            return Err("it has no skinned mesh".to_owned());
-        }
-        for warning in &model.warnings {
-            log::warn!("{warning}");
-        }
-        let gpu = GpuMeshes::new(
-            renderer,
-            (&model.meshes, &model.textures),
-            (name, generation),
-            decoded,
-        );
-        Ok(Self { model, gpu })
-    }
-}
-
-/// A set read and put on the GPU.
-struct LoadedSet {
-    scene: SetScene,
-    gpu: GpuMeshes,
-}
-
-impl LoadedSet {
-    /// Reads a set and puts it on the GPU (its textures as [`GpuMeshes::new`] says).
-    fn new(
-        renderer: &mut Renderer,
-        bytes: &[u8],
-        name: &str,
-        generation: u64,
-        decoded: &Rc<RefCell<Vec<DecodedTexture>>>,
-    ) -> Result<Self, String> {
-        let scene = SetScene::load(bytes, &|_| None).map_err(|e| e.to_string())?;
-        for warning in &scene.warnings {
-            log::warn!("{warning}");
-        }
-        let gpu = GpuMeshes::new(
-            renderer,
-            (&scene.meshes, &scene.textures),
-            (name, generation),
-            decoded,
-        );
-        Ok(Self { scene, gpu })
-    }
-}
-
 /// Why a set is not drawn when the bridge does not list it.
 const SET_NOT_LISTED: &str = "it is not in the bridge's sets library";
 
-/// Fetched library files waiting to be read, by name.
-type Inbox = Rc<RefCell<Vec<(String, Result<Vec<u8>, String>)>>>;
-
 struct StageApp {
     default_model: LoadedModel,
-    models: StageModels<LoadedModel>,
-    inbox: Inbox,
-    sets: StageModels<LoadedSet>,
-    set_inbox: Inbox,
-    decoded: Rc<RefCell<Vec<DecodedTexture>>>,
+    models: Followed<LoadedModel>,
+    sets: Followed<LoadedSet>,
+    decoded: Decoded,
     next_generation: u64,
     show_revision: Option<u64>,
     problems: Vec<String>,
@@ -436,7 +287,7 @@ impl StageApp {
         // Each slot's model, crossfading from the one it drew when that changes.
         for (index, fade) in self.fades.iter_mut().enumerate() {
             let asked = show.slots[index].model.as_deref();
-            let ready = ModelFade::ready(asked, &self.models.slot(&show, index));
+            let ready = ModelFade::ready(asked, &self.models.files.slot(&show, index));
             fade.update(ready, show.cues.fade_s, now_ms);
         }
         let mut posed: Vec<PosedMesh> = Vec::new();
@@ -458,7 +309,7 @@ impl StageApp {
             for (model, dissolve) in self.fades[index].drawn(now_ms) {
                 let (loaded, colours) = match model.as_deref() {
                     None => (&self.default_model, Colours::Slot),
-                    Some(name) => match self.models.ready(name) {
+                    Some(name) => match self.models.files.ready(name) {
                         Some(loaded) => (loaded, Colours::Own),
                         None => continue, // Freed meanwhile: only ever for a frame.
                     },
@@ -492,7 +343,7 @@ impl StageApp {
         let scenery = match look
             .set
             .as_deref()
-            .map(|name| self.sets.file(name, SET_NOT_LISTED))
+            .map(|name| self.sets.files.file(name, SET_NOT_LISTED))
         {
             Some(SlotModel::Model(set)) => {
                 scenery_draws(&set.scene, &set.gpu.meshes, look.set_weight)
@@ -669,76 +520,35 @@ impl StageApp {
         let revision = self.link.show.as_ref().map(|s| s.revision);
         if revision != self.show_revision {
             self.show_revision = revision;
-            self.models.look_again();
-            self.sets.look_again();
+            self.models.files.look_again();
+            self.sets.files.look_again();
         }
         if let Some(show) = self.link.show.as_ref() {
             // The models the show asks for and those a crossfade still draws; the set of this
             // output and the one a fade still draws.
             let kept = self.fades.iter().flat_map(ModelFade::kept);
             let wanted = stage_models::models_wanted(show, kept);
-            let (fetch, freed) = self
-                .models
-                .follow_wanted(wanted, stage_models::model_listing(show));
-            spawn_fetches("models", fetch, &self.inbox);
-            for model in freed {
-                model.gpu.release(&mut self.renderer);
-            }
+            let listing = stage_models::model_listing(show);
+            self.models.follow(wanted, listing, &mut self.renderer);
             let (output, _) = show.stage_outputs.for_page(&self.output);
             let drawn = self.look.as_ref().and_then(|l| l.set.clone());
             let wanted = stage_models::sets_wanted(output.set, drawn);
-            let (fetch, freed) = self
-                .sets
-                .follow_wanted(wanted, stage_models::set_listing(show));
-            spawn_fetches("sets", fetch, &self.set_inbox);
-            for set in freed {
-                set.gpu.release(&mut self.renderer);
-            }
+            let listing = stage_models::set_listing(show);
+            self.sets.follow(wanted, listing, &mut self.renderer);
         }
-        let arrived: Vec<_> = self.inbox.borrow_mut().drain(..).collect();
-        for (name, bytes) in arrived {
-            let generation = self.next_generation;
-            self.next_generation += 1;
-            let loaded = bytes.and_then(|bytes| {
-                LoadedModel::new(&mut self.renderer, &bytes, &name, generation, &self.decoded)
-            });
-            match &loaded {
-                Ok(model) => log::info!("model {name} ready ({} meshes)", model.gpu.meshes.len()),
-                Err(reason) => log::error!("model {name} cannot be shown: {reason}"),
-            }
-            if let Some(unwanted) = self.models.loaded(&name, loaded) {
-                unwanted.gpu.release(&mut self.renderer);
-            }
-        }
-        let arrived: Vec<_> = self.set_inbox.borrow_mut().drain(..).collect();
-        for (name, bytes) in arrived {
-            let generation = self.next_generation;
-            self.next_generation += 1;
-            let loaded = bytes.and_then(|bytes| {
-                LoadedSet::new(&mut self.renderer, &bytes, &name, generation, &self.decoded)
-            });
-            match &loaded {
-                Ok(set) => log::info!("set {name} ready ({} triangles)", set.scene.triangles()),
-                Err(reason) => log::error!("set {name} cannot be shown: {reason}"),
-            }
-            if let Some(unwanted) = self.sets.loaded(&name, loaded) {
-                unwanted.gpu.release(&mut self.renderer);
-            }
-        }
+        let generation = &mut self.next_generation;
+        self.models
+            .read_arrived(&mut self.renderer, generation, &self.decoded);
+        self.sets
+            .read_arrived(&mut self.renderer, generation, &self.decoded);
         let decoded: Vec<_> = self.decoded.borrow_mut().drain(..).collect();
         for (name, generation, index, texture) in decoded {
             let renderer = &mut self.renderer;
-            // The model or set of that name whose load this decode belongs to.
-            let target = match self.models.ready_mut(&name) {
-                Some(model) if model.gpu.generation == generation => {
-                    Some((&mut model.gpu, model.model.meshes.as_slice()))
-                }
-                _ => match self.sets.ready_mut(&name) {
-                    Some(set) if set.gpu.generation == generation => {
-                        Some((&mut set.gpu, set.scene.meshes.as_slice()))
-                    }
-                    _ => None, // Replaced or freed meanwhile.
-                },
+            // The model or set of that name whose load this decode belongs to (none if it was
+            // replaced or freed meanwhile).
+            let target = match self.models.loaded_mut(&name, generation) {
+                Some(target) => Some(target),
+                None => self.sets.loaded_mut(&name, generation),
             };
             match (target, texture) {
                 (Some((gpu, meshes)), Ok(texture)) => {
@@ -754,10 +564,10 @@ impl StageApp {
         let mut problems = self.page_problems.clone();
         problems.extend(self.output_problem.clone());
         if let Some(show) = self.link.show.as_ref() {
-            problems.extend(self.models.problems(show));
+            problems.extend(self.models.files.problems(show));
             let (output, _) = show.stage_outputs.for_page(&self.output);
             if let Some(name) = &output.set
-                && let SlotModel::Fallback(reason) = self.sets.file(name, SET_NOT_LISTED)
+                && let SlotModel::Fallback(reason) = self.sets.files.file(name, SET_NOT_LISTED)
             {
                 problems.push(format!(
                     "The set {name} cannot be shown ({reason}); the stage is drawn without it"
@@ -784,7 +594,7 @@ impl StageApp {
                 if !show.slots[index].visible {
                     return "hidden".to_owned();
                 }
-                match self.models.slot(&show, index) {
+                match self.models.files.slot(&show, index) {
                     SlotModel::Default => "default".to_owned(),
                     SlotModel::Fallback(_) => "fallback".to_owned(),
                     SlotModel::Model(_) => show.slots[index].model.clone().unwrap_or_default(),
@@ -803,90 +613,6 @@ fn only_slots(frame: &StageFrame, keep: impl Fn(&SlotFrame) -> bool) -> StageFra
         }
     }
     out
-}
-
-/// Has the page's `kehastusDecodeImage` decode a texture, into `decoded`.
-fn spawn_decode(
-    (name, generation, index): (String, u64, usize),
-    mime_type: &str,
-    bytes: Vec<u8>,
-    decoded: Rc<RefCell<Vec<DecodedTexture>>>,
-) {
-    let mime_type = mime_type.to_owned();
-    wasm_bindgen_futures::spawn_local(async move {
-        let result = decode_in_browser(&bytes, &mime_type).await;
-        decoded.borrow_mut().push((name, generation, index, result));
-    });
-}
-
-async fn decode_in_browser(bytes: &[u8], mime_type: &str) -> Result<Texture, String> {
-    let js_error = |err: JsValue| format!("{err:?}");
-    let window = web_sys::window().ok_or("no window")?;
-    let decode: js_sys::Function = js_sys::Reflect::get(&window, &"kehastusDecodeImage".into())
-        .map_err(js_error)?
-        .dyn_into()
-        .map_err(|_| "the page has no kehastusDecodeImage".to_owned())?;
-    let promise: js_sys::Promise = decode
-        .call3(
-            &window,
-            &js_sys::Uint8Array::from(bytes),
-            &mime_type.into(),
-            &f64::from(MAX_TEXTURE_SIDE).into(),
-        )
-        .map_err(js_error)?
-        .dyn_into()
-        .map_err(js_error)?;
-    let image = JsFuture::from(promise).await.map_err(js_error)?;
-    let field = |key: &str| js_sys::Reflect::get(&image, &key.into()).map_err(js_error);
-    let width = field("width")?.as_f64().ok_or("no width")? as u32;
-    let height = field("height")?.as_f64().ok_or("no height")? as u32;
-    let rgba = js_sys::Uint8ClampedArray::from(field("data")?).to_vec();
-    if rgba.len() != (width * height * 4) as usize {
-        return Err(format!("{width}×{height} pixels but {} bytes", rgba.len()));
-    }
-    Ok(Texture {
-        width,
-        height,
-        rgba,
-    })
-}
-
-/// Fetches each of `files` (name, size) from `/LIBRARY/` into `inbox`.
-fn spawn_fetches(library: &'static str, files: Vec<(String, u64)>, inbox: &Inbox) {
-    for (name, size_bytes) in files {
-        spawn_fetch(library, name, size_bytes, inbox.clone());
-    }
-}
-
-/// Fetches `/LIBRARY/NAME` (`models`, `sets`) into the inbox (the size in the URL defeats a
-/// stale browser cache).
-fn spawn_fetch(library: &'static str, name: String, size_bytes: u64, inbox: Inbox) {
-    wasm_bindgen_futures::spawn_local(async move {
-        let path: String = js_sys::encode_uri_component(&name).into();
-        let result = fetch_bytes(&format!("/{library}/{path}?v={size_bytes}")).await;
-        inbox.borrow_mut().push((name, result));
-    });
-}
-
-async fn fetch_bytes(url: &str) -> Result<Vec<u8>, String> {
-    let js_error = |err: JsValue| format!("{err:?}");
-    let window = web_sys::window().ok_or("no window")?;
-    let response: web_sys::Response = JsFuture::from(window.fetch_with_str(url))
-        .await
-        .map_err(js_error)?
-        .dyn_into()
-        .map_err(js_error)?;
-    if !response.ok() {
-        return Err(format!(
-            "the bridge answered {} {}",
-            response.status(),
-            response.status_text()
-        ));
-    }
-    let buffer = JsFuture::from(response.array_buffer().map_err(js_error)?)
-        .await
-        .map_err(js_error)?;
-    Ok(js_sys::Uint8Array::new(&buffer).to_vec())
 }
 
 /// Calls `frame(now_ms)` on every animation frame, forever.
