@@ -4,7 +4,7 @@
 //! run (a set covers most of the picture; on a software rasterizer every covered pixel
 //! costs).
 
-use super::{DEPTH_FORMAT, stage_shader};
+use super::pipelines::{OverGlobals, over_globals};
 
 /// The background's pipeline.
 pub struct BackgroundDraw {
@@ -18,44 +18,17 @@ impl BackgroundDraw {
         format: wgpu::TextureFormat,
         globals: &wgpu::BindGroupLayout,
     ) -> Self {
-        let module = stage_shader(
-            device,
-            "background.wgsl",
-            include_str!("../shaders/background.wgsl"),
-        );
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("background"),
-            bind_group_layouts: &[Some(globals)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("background"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_background"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_background"),
-                compilation_options: Default::default(),
-                targets: &[Some(format.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        Self { pipeline }
+        let spec = OverGlobals {
+            file: "background.wgsl",
+            source: include_str!("../shaders/background.wgsl"),
+            vertex_entry: "vs_background",
+            fragment_entry: "fs_background",
+            buffers: &[],
+            blend: None,
+        };
+        Self {
+            pipeline: over_globals(device, format, globals, &spec),
+        }
     }
 
     /// Draws it; the globals are bound at 0.

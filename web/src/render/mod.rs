@@ -6,22 +6,28 @@ mod background;
 mod draw_uniforms;
 mod material;
 mod mipmaps;
+mod pipelines;
 mod shadows;
+mod skeleton;
+mod skinned;
 pub mod view;
 
 use glam::Mat4;
 use wgpu::util::DeviceExt as _;
 
-use shared::avatar::mesh::{SkinnedMesh, SkinnedVertex};
+use shared::avatar::mesh::SkinnedMesh;
 use shared::avatar::scenery::SetScene;
 use shared::avatar::texture::Texture;
 
-use crate::scene::{self, CubeInstance, LineVertex, SceneDraw};
+use crate::scene::SceneDraw;
 use background::BackgroundDraw;
 use draw_uniforms::{MATERIAL_BINDING_BYTES, PALETTE_BINDING_BYTES, Packed};
 pub use material::Dissolve;
 use material::Material;
+use pipelines::uniform_entry;
 use shadows::ShadowDraw;
+use skeleton::SkeletonDraw;
+use skinned::SkinnedPipelines;
 pub use view::{ContactShadow, Globals, RowOrder, StageView};
 
 /// A skinned mesh uploaded to the GPU, by [`StageRenderer::upload_mesh`].
@@ -183,10 +189,6 @@ impl UniformBuffers {
 }
 
 pub(crate) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
-/// Six bodies of 25 joints.
-const MAX_CUBES: usize = 6 * 25;
-/// Six bodies of 24 bones, two vertices each.
-const MAX_LINE_VERTICES: usize = 6 * 24 * 2;
 
 /// Everything needed to draw the stage on one device.
 pub struct StageRenderer {
@@ -199,25 +201,13 @@ pub struct StageRenderer {
     rows: RowOrder,
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
-    /// Culled pipelines come in pairs: the plain one and the mirrored one (whose triangles
-    /// wind the other way on screen).
-    cube_pipelines: [wgpu::RenderPipeline; 2],
-    line_pipeline: wgpu::RenderPipeline,
     background: BackgroundDraw,
     shadows: ShadowDraw,
-    cube_vertices: wgpu::Buffer,
-    cube_instances: wgpu::Buffer,
-    line_vertices: wgpu::Buffer,
-    grid: wgpu::Buffer,
-    grid_vertex_count: u32,
-    /// Per fragment entry ([`SKINNED_FRAGMENT_ENTRIES`]: opaque, cut out), the plain and the
-    /// mirrored pipeline.
-    skinned_pipelines: [[wgpu::RenderPipeline; 2]; 2],
-    /// For double-sided materials (hair, cloth): nothing culled; opaque and cut out.
-    skinned_two_sided_pipelines: [wgpu::RenderPipeline; 2],
-    avatar_layout: wgpu::BindGroupLayout,
-    texture_layout: wgpu::BindGroupLayout,
-    sampler: wgpu::Sampler,
+    /// The skeleton view and the floor grid.
+    skeleton: SkeletonDraw,
+    /// Culled pipelines come in pairs: the plain one and the mirrored one (whose triangles
+    /// wind the other way on screen).
+    skinned: SkinnedPipelines,
     /// Untextured meshes sample this 1×1 white texture.
     white: wgpu::TextureView,
     textures: Vec<Option<wgpu::Texture>>,
@@ -238,12 +228,6 @@ impl StageRenderer {
     ) -> Self {
         let encode_srgb = !format.is_srgb();
         let depth = create_depth(&device, width, height);
-
-        let shader = stage_shader(
-            &device,
-            "skeleton.wgsl",
-            include_str!("../shaders/skeleton.wgsl"),
-        );
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("globals"),
             size: size_of::<Globals>() as u64,
@@ -262,195 +246,15 @@ impl StageRenderer {
                 resource: globals.as_entire_binding(),
             }],
         });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("skeleton"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-
-        let cube_layouts = [
-            Some(wgpu::VertexBufferLayout {
-                array_stride: 24,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
-            }),
-            Some(wgpu::VertexBufferLayout {
-                array_stride: size_of::<CubeInstance>() as u64,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &wgpu::vertex_attr_array![2 => Float32x3, 3 => Float32, 4 => Float32x4],
-            }),
-        ];
-        let line_layouts = [Some(wgpu::VertexBufferLayout {
-            array_stride: size_of::<LineVertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &[
-                wgpu::VertexAttribute {
-                    format: wgpu::VertexFormat::Float32x3,
-                    offset: 0,
-                    shader_location: 0,
-                },
-                wgpu::VertexAttribute {
-                    format: wgpu::VertexFormat::Float32x4,
-                    offset: 16,
-                    shader_location: 1,
-                },
-            ],
-        })];
-        let cube_spec = PipelineSpec {
-            label: "cubes",
-            layout: &pipeline_layout,
-            module: &shader,
-            vertex_entry: "vs_cube",
-            fragment_entry: "fs_main",
-            buffers: &cube_layouts,
-            topology: wgpu::PrimitiveTopology::TriangleList,
-            cull: true,
-            mirrored: false,
-        };
-        let cube_pipelines = [false, true].map(|mirrored| {
-            create_pipeline(
-                &device,
-                format,
-                &PipelineSpec {
-                    mirrored,
-                    ..cube_spec
-                },
-            )
-        });
-        let line_pipeline = create_pipeline(
-            &device,
-            format,
-            &PipelineSpec {
-                label: "lines",
-                layout: &pipeline_layout,
-                module: &shader,
-                vertex_entry: "vs_line",
-                fragment_entry: "fs_main",
-                buffers: &line_layouts,
-                topology: wgpu::PrimitiveTopology::LineList,
-                cull: false,
-                mirrored: false,
-            },
-        );
-
-        let skinned_shader = stage_shader(
-            &device,
-            "skinned.wgsl",
-            include_str!("../shaders/skinned.wgsl"),
-        );
-        let avatar_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("avatar"),
-            entries: &[
-                dynamic_uniform_entry(0, PALETTE_BINDING_BYTES),
-                dynamic_uniform_entry(1, MATERIAL_BINDING_BYTES),
-            ],
-        });
-        let uniforms = UniformBuffers::new(&device, &avatar_layout, Packed::default().sizes());
+        let skinned = SkinnedPipelines::new(&device, format, &layout);
+        let uniforms =
+            UniformBuffers::new(&device, &skinned.avatar_layout, Packed::default().sizes());
         let uniform_alignment = device.limits().min_uniform_buffer_offset_alignment;
-        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("base colour texture"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
-        let skinned_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("skinned"),
-            bind_group_layouts: &[Some(&layout), Some(&avatar_layout), Some(&texture_layout)],
-            immediate_size: 0,
-        });
-        let skinned_buffers = [Some(wgpu::VertexBufferLayout {
-            array_stride: size_of::<SkinnedVertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32x4, 3 => Float32x4, 4 => Float32x2],
-        })];
-        let skinned_spec = PipelineSpec {
-            label: "avatars",
-            layout: &skinned_layout,
-            module: &skinned_shader,
-            vertex_entry: "vs_skinned",
-            fragment_entry: "fs_skinned",
-            buffers: &skinned_buffers,
-            topology: wgpu::PrimitiveTopology::TriangleList,
-            cull: true,
-            mirrored: false,
-        };
-        let skinned_pipelines = SKINNED_FRAGMENT_ENTRIES.map(|fragment_entry| {
-            [false, true].map(|mirrored| {
-                create_pipeline(
-                    &device,
-                    format,
-                    &PipelineSpec {
-                        mirrored,
-                        fragment_entry,
-                        ..skinned_spec
-                    },
-                )
-            })
-        });
-        let skinned_two_sided_pipelines = SKINNED_FRAGMENT_ENTRIES.map(|fragment_entry| {
-            create_pipeline(
-                &device,
-                format,
-                &PipelineSpec {
-                    label: "avatars, two-sided",
-                    cull: false,
-                    fragment_entry,
-                    ..skinned_spec
-                },
-            )
-        });
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("base colour"),
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            ..Default::default()
-        });
         let white = upload_rgba(&device, &queue, 1, 1, &[255; 4])
             .create_view(&wgpu::TextureViewDescriptor::default());
-        let cube_vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("unit cube"),
-            contents: bytemuck::cast_slice(&scene::unit_cube()),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let cube_instances = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("joint cubes"),
-            size: (MAX_CUBES * size_of::<CubeInstance>()) as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let line_vertices = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("bone lines"),
-            size: (MAX_LINE_VERTICES * size_of::<LineVertex>()) as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let grid_lines = scene::floor_grid();
-        let grid = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("floor grid"),
-            contents: bytemuck::cast_slice(&grid_lines),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-
         let background = BackgroundDraw::new(&device, format, &layout);
         let shadows = ShadowDraw::new(&device, format, &layout);
+        let skeleton = SkeletonDraw::new(&device, format, &layout);
 
         Self {
             device,
@@ -461,20 +265,10 @@ impl StageRenderer {
             rows: RowOrder::TopDown,
             globals,
             bind_group,
-            cube_pipelines,
-            line_pipeline,
             background,
             shadows,
-            cube_vertices,
-            cube_instances,
-            line_vertices,
-            grid,
-            grid_vertex_count: grid_lines.len() as u32,
-            skinned_pipelines,
-            skinned_two_sided_pipelines,
-            avatar_layout,
-            texture_layout,
-            sampler,
+            skeleton,
+            skinned,
             white,
             textures: Vec::new(),
             meshes: Vec::new(),
@@ -530,7 +324,7 @@ impl StageRenderer {
             .map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
         let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("base colour texture"),
-            layout: &self.texture_layout,
+            layout: &self.skinned.texture_layout,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
@@ -540,7 +334,7 @@ impl StageRenderer {
                 },
                 wgpu::BindGroupEntry {
                     binding: 1,
-                    resource: wgpu::BindingResource::Sampler(&self.sampler),
+                    resource: wgpu::BindingResource::Sampler(&self.skinned.sampler),
                 },
             ],
         });
@@ -628,7 +422,7 @@ impl StageRenderer {
             grow(palettes, self.uniforms.palettes.size()),
             grow(materials, self.uniforms.materials.size()),
         ];
-        self.uniforms = UniformBuffers::new(&self.device, &self.avatar_layout, sizes);
+        self.uniforms = UniformBuffers::new(&self.device, &self.skinned.avatar_layout, sizes);
     }
 
     /// The target size, pixels.
@@ -763,16 +557,7 @@ impl StageRenderer {
         self.queue
             .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         let shadow_count = self.shadows.write(&self.queue, &view.shadows);
-        let cubes = &draw.cubes[..draw.cubes.len().min(MAX_CUBES)];
-        let lines = &draw.lines[..draw.lines.len().min(MAX_LINE_VERTICES)];
-        if !cubes.is_empty() {
-            self.queue
-                .write_buffer(&self.cube_instances, 0, bytemuck::cast_slice(cubes));
-        }
-        if !lines.is_empty() {
-            self.queue
-                .write_buffer(&self.line_vertices, 0, bytemuck::cast_slice(lines));
-        }
+        let skeleton = self.skeleton.write(&self.queue, draw);
         // Turned upside down, every triangle winds the other way on screen, as mirrored.
         let mirrored = usize::from(view.mirror != bottom_up);
         let [x, y, w, h] = view.viewport;
@@ -829,24 +614,13 @@ impl StageRenderer {
                 self.background.draw(&mut pass);
             }
             if view.grid {
-                pass.set_pipeline(&self.line_pipeline);
-                pass.set_vertex_buffer(0, self.grid.slice(..));
-                pass.draw(0..self.grid_vertex_count, 0..1);
+                self.skeleton.draw_grid(&mut pass);
             }
             self.shadows.draw(&mut pass, shadow_count);
-            if !lines.is_empty() {
-                pass.set_pipeline(&self.line_pipeline);
-                pass.set_vertex_buffer(0, self.line_vertices.slice(..));
-                pass.draw(0..lines.len() as u32, 0..1);
-            }
+            self.skeleton.draw_lines(&mut pass, skeleton);
             self.draw_meshes(&mut pass, avatars, avatar_offsets, mirrored);
             pass.set_bind_group(0, &self.bind_group, &[]);
-            if !cubes.is_empty() {
-                pass.set_pipeline(&self.cube_pipelines[mirrored]);
-                pass.set_vertex_buffer(0, self.cube_vertices.slice(..));
-                pass.set_vertex_buffer(1, self.cube_instances.slice(..));
-                pass.draw(0..36, 0..cubes.len() as u32);
-            }
+            self.skeleton.draw_cubes(&mut pass, skeleton, mirrored);
         }
         self.queue.submit([encoder.finish()]);
     }
@@ -867,13 +641,8 @@ impl StageRenderer {
             };
             // Discarding fragments (an alpha mask, a crossfade) costs the early depth test:
             // only the draws that need it get that shader.
-            let cut_out =
-                usize::from(mesh.alpha_cutoff > 0.0 || avatar.dissolve != Dissolve::Whole);
-            let pipeline = if mesh.double_sided {
-                &self.skinned_two_sided_pipelines[cut_out]
-            } else {
-                &self.skinned_pipelines[cut_out][mirrored]
-            };
+            let cut_out = mesh.alpha_cutoff > 0.0 || avatar.dissolve != Dissolve::Whole;
+            let pipeline = self.skinned.for_mesh(cut_out, mesh.double_sided, mirrored);
             if !current.is_some_and(|c| std::ptr::eq(c, pipeline)) {
                 pass.set_pipeline(pipeline);
                 current = Some(pipeline);
@@ -904,108 +673,6 @@ fn clear_color(rgb: [f32; 3], encode_srgb: bool) -> wgpu::Color {
         b: channel(rgb[2]),
         a: 1.0,
     }
-}
-
-/// A stage shader: `source` after the prelude every one of them is built with (`Globals`, the
-/// sRGB encoder, the light; WGSL has no include).
-pub(crate) fn stage_shader(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
-    let prelude = include_str!("../shaders/common.wgsl");
-    device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(format!("{prelude}{source}").into()),
-    })
-}
-
-/// A uniform buffer binding seen by both shader stages.
-fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-/// A uniform buffer binding seen by both shader stages, at an offset given with each draw, of
-/// `size` bytes.
-fn dynamic_uniform_entry(binding: u32, size: u64) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: true,
-            min_binding_size: wgpu::BufferSize::new(size),
-        },
-        count: None,
-    }
-}
-
-/// The skinned shader's fragment entries: whole opaque draws, and those that may discard
-/// fragments (an alpha mask, a crossfade's dither).
-const SKINNED_FRAGMENT_ENTRIES: [&str; 2] = ["fs_opaque", "fs_skinned"];
-
-/// Where a pipeline's shaders are and what it draws.
-struct PipelineSpec<'a> {
-    label: &'a str,
-    layout: &'a wgpu::PipelineLayout,
-    module: &'a wgpu::ShaderModule,
-    vertex_entry: &'a str,
-    fragment_entry: &'a str,
-    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
-    topology: wgpu::PrimitiveTopology,
-    /// Cull back faces (triangles only).
-    cull: bool,
-    /// For a mirrored camera: front faces wind clockwise on screen.
-    mirrored: bool,
-}
-
-/// One render pipeline: depth tested and written, back faces culled if asked.
-fn create_pipeline(
-    device: &wgpu::Device,
-    format: wgpu::TextureFormat,
-    spec: &PipelineSpec<'_>,
-) -> wgpu::RenderPipeline {
-    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some(spec.label),
-        layout: Some(spec.layout),
-        vertex: wgpu::VertexState {
-            module: spec.module,
-            entry_point: Some(spec.vertex_entry),
-            compilation_options: Default::default(),
-            buffers: spec.buffers,
-        },
-        primitive: wgpu::PrimitiveState {
-            topology: spec.topology,
-            front_face: if spec.mirrored {
-                wgpu::FrontFace::Cw
-            } else {
-                wgpu::FrontFace::Ccw
-            },
-            cull_mode: spec.cull.then_some(wgpu::Face::Back),
-            ..Default::default()
-        },
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: spec.module,
-            entry_point: Some(spec.fragment_entry),
-            compilation_options: Default::default(),
-            targets: &[Some(format.into())],
-        }),
-        multiview_mask: None,
-        cache: None,
-    })
 }
 
 /// An sRGB RGBA8 texture with these pixels and its mip chain (sampled as linear colour,

@@ -1,8 +1,8 @@
 //! Contact shadows: their pipeline (`shaders/shadow.wgsl`, blended, depth tested but not
 //! written) and their per-instance data.
 
+use super::pipelines::{OverGlobals, over_globals};
 use super::view::ContactShadow;
-use super::{DEPTH_FORMAT, stage_shader};
 
 /// The most shadows a frame draws (an avatar each).
 pub const MAX_SHADOWS: usize = 12;
@@ -42,51 +42,19 @@ impl ShadowDraw {
         format: wgpu::TextureFormat,
         globals: &wgpu::BindGroupLayout,
     ) -> Self {
-        let module = stage_shader(
-            device,
-            "shadow.wgsl",
-            include_str!("../shaders/shadow.wgsl"),
-        );
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shadows"),
-            bind_group_layouts: &[Some(globals)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadows"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_shadow"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: size_of::<ShadowInstance>() as u64,
-                    step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32],
-                })],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_shadow"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: Some(wgpu::BlendState::ALPHA_BLENDING),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let spec = OverGlobals {
+            file: "shadow.wgsl",
+            source: include_str!("../shaders/shadow.wgsl"),
+            vertex_entry: "vs_shadow",
+            fragment_entry: "fs_shadow",
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: size_of::<ShadowInstance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32],
+            })],
+            blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+        };
+        let pipeline = over_globals(device, format, globals, &spec);
         let instances = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("shadows"),
             size: (MAX_SHADOWS * size_of::<ShadowInstance>()) as u64,
