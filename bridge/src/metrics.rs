@@ -58,6 +58,10 @@ fn number(value: f64) -> String {
 }
 
 /// The text to serve.
+#[expect(
+    clippy::too_many_lines,
+    reason = "one family after another, as the format lists them: split, it reads worse"
+)]
 pub fn render(snapshot: &Snapshot) -> String {
     let mut out = String::with_capacity(4096);
     let mut family = |name: &str, kind: &str, help: &str, samples: &[(String, f64)]| {

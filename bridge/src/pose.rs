@@ -32,6 +32,147 @@ pub struct PoseSolver {
     pub smoothing: f32,
 }
 
+/// A bone's secondary axis in the T-pose, and where it points now (`None`: not seen, keep the
+/// parent's or the last twist): the hip and shoulder lines for the trunk, the elbow's fold for
+/// the upper arm, the thumb (or the sensor's roll, `sensor_z`, made `continuous` across its
+/// reversals) for the forearm and hand, the knee's and ankle's folds for the legs.
+fn secondary_axis(
+    bone: HumanoidBone,
+    joints: &[StageJoint; JointId::COUNT],
+    direction: Vec3,
+    sensor_z: Option<Vec3>,
+    continuous: &mut dyn FnMut(Vec3) -> Vec3,
+) -> (Vec3, Option<Vec3>) {
+    use HumanoidBone::*;
+    use JointId as J;
+    let p = |j: JointId| joints[j.index()].position_m;
+    let seen = |j: JointId| joints[j.index()].state != TrackingState::NotTracked;
+    let line =
+        |left: JointId, right: JointId| (seen(left) && seen(right)).then(|| p(left) - p(right));
+    // The secondary axis in the T-pose, and where it is now (None: keep the parent's or
+    // the last twist).
+    match bone {
+        Hips => (Vec3::X, line(J::HipLeft, J::HipRight)),
+        Spine => (
+            Vec3::X,
+            match (
+                line(J::HipLeft, J::HipRight),
+                line(J::ShoulderLeft, J::ShoulderRight),
+            ) {
+                (Some(h), Some(s)) => Some(h.normalize_or_zero() + s.normalize_or_zero()),
+                (h, s) => h.or(s),
+            },
+        ),
+        Chest => (Vec3::X, line(J::ShoulderLeft, J::ShoulderRight)),
+        Neck | Head => (Vec3::X, None),
+        LeftShoulder | RightShoulder => (Vec3::Z, None),
+        LeftUpperArm | RightUpperArm => {
+            let (elbow, wrist) = if bone == LeftUpperArm {
+                (J::ElbowLeft, J::WristLeft)
+            } else {
+                (J::ElbowRight, J::WristRight)
+            };
+            // The elbow folds the forearm forward (+Z) from the T-pose. The sensor's roll
+            // axis is the fold plane's normal: the fold is a quarter turn from it.
+            let bend = (seen(elbow) && seen(wrist))
+                .then(|| perpendicular(p(wrist) - p(elbow), direction))
+                .flatten();
+            let from_sensor = sensor_z.map(|z| {
+                if bone == LeftUpperArm {
+                    direction.cross(z)
+                } else {
+                    z.cross(direction)
+                }
+            });
+            let from_sensor = if bend.is_none() {
+                from_sensor.map(&mut *continuous)
+            } else {
+                None
+            };
+            (Vec3::Z, bend.or(from_sensor))
+        }
+        LeftLowerArm | RightLowerArm | LeftHand | RightHand => {
+            let (wrist, thumb) = if matches!(bone, LeftLowerArm | LeftHand) {
+                (J::WristLeft, J::ThumbLeft)
+            } else {
+                (J::WristRight, J::ThumbRight)
+            };
+            // Palms down in the T-pose: the thumbs point forward. The sensor's roll axis
+            // follows the thumb and is steadier than the thumb's position.
+            let roll = (seen(wrist) && seen(thumb))
+                .then(|| perpendicular(p(thumb) - p(wrist), direction))
+                .flatten();
+            (Vec3::Z, sensor_z.map(&mut *continuous).or(roll))
+        }
+        LeftUpperLeg | RightUpperLeg => {
+            let (knee, ankle) = if bone == LeftUpperLeg {
+                (J::KneeLeft, J::AnkleLeft)
+            } else {
+                (J::KneeRight, J::AnkleRight)
+            };
+            // The knee points forward: the shin folds back.
+            let bend = (seen(knee) && seen(ankle))
+                .then(|| perpendicular(p(ankle) - p(knee), direction).map(|v| -v))
+                .flatten();
+            (Vec3::Z, bend)
+        }
+        LeftLowerLeg | RightLowerLeg => {
+            let (ankle, foot) = if bone == LeftLowerLeg {
+                (J::AnkleLeft, J::FootLeft)
+            } else {
+                (J::AnkleRight, J::FootRight)
+            };
+            let toes = (seen(ankle) && seen(foot))
+                .then(|| perpendicular(p(foot) - p(ankle), direction))
+                .flatten();
+            (Vec3::Z, toes)
+        }
+        LeftFoot | RightFoot => {
+            let (knee, ankle) = if bone == LeftFoot {
+                (J::KneeLeft, J::AnkleLeft)
+            } else {
+                (J::KneeRight, J::AnkleRight)
+            };
+            let up = (seen(knee) && seen(ankle))
+                .then(|| perpendicular(p(knee) - p(ankle), direction))
+                .flatten();
+            (Vec3::Y, up)
+        }
+    }
+}
+
+/// The head's world rotation where the face tracker saw the face, within 80° of the neck.
+fn head_toward(neck: Quat, face: Quat) -> Quat {
+    let turn = neck.inverse() * face;
+    let limit = 80f32.to_radians();
+    let (axis, angle) = turn.to_axis_angle();
+    if angle.abs() > limit && axis.is_finite() {
+        neck * Quat::from_axis_angle(axis, limit.copysign(angle))
+    } else {
+        face
+    }
+}
+
+/// Smooths small changes from `last` (jitter) and lets big ones (movement) through, on the
+/// same hemisphere as before.
+fn smooth(
+    world: &mut [Quat; HumanoidBone::COUNT],
+    last: &[Quat; HumanoidBone::COUNT],
+    smoothing: f32,
+) {
+    for (q, previous) in world.iter_mut().zip(last) {
+        if q.dot(*previous) < 0.0 {
+            *q = -*q;
+        }
+        let angle = q.angle_between(*previous);
+        let follow = (1.0 - smoothing + angle / 0.35).clamp(0.05, 1.0);
+        *q = previous.slerp(*q, follow).normalize();
+        if q.dot(*previous) < 0.0 {
+            *q = -*q;
+        }
+    }
+}
+
 fn rotation_between_frames(rest: (Vec3, Vec3), observed: (Vec3, Vec3)) -> Option<Quat> {
     let frame = |(primary, secondary): (Vec3, Vec3)| -> Option<Mat3> {
         let x = primary.try_normalize()?;
@@ -154,99 +295,8 @@ impl PoseSolver {
             let last_z = self.last.map(|last| last[bone.index()] * Vec3::Z);
             let reversed = &mut self.sensor_reversed_frames[bone.index()];
             let mut continuous = |v: Vec3| sensor_roll(v, last_z, direction, reversed);
-            let line = |left: JointId, right: JointId| {
-                (seen(left) && seen(right)).then(|| p(left) - p(right))
-            };
-            // The secondary axis in the T-pose, and where it is now (None: keep the parent's or
-            // the last twist).
-            let (rest_secondary, observed) = match bone {
-                Hips => (Vec3::X, line(J::HipLeft, J::HipRight)),
-                Spine => (
-                    Vec3::X,
-                    match (
-                        line(J::HipLeft, J::HipRight),
-                        line(J::ShoulderLeft, J::ShoulderRight),
-                    ) {
-                        (Some(h), Some(s)) => Some(h.normalize_or_zero() + s.normalize_or_zero()),
-                        (h, s) => h.or(s),
-                    },
-                ),
-                Chest => (Vec3::X, line(J::ShoulderLeft, J::ShoulderRight)),
-                Neck | Head => (Vec3::X, None),
-                LeftShoulder | RightShoulder => (Vec3::Z, None),
-                LeftUpperArm | RightUpperArm => {
-                    let (elbow, wrist) = if bone == LeftUpperArm {
-                        (J::ElbowLeft, J::WristLeft)
-                    } else {
-                        (J::ElbowRight, J::WristRight)
-                    };
-                    // The elbow folds the forearm forward (+Z) from the T-pose. The sensor's roll
-                    // axis is the fold plane's normal: the fold is a quarter turn from it.
-                    let bend = (seen(elbow) && seen(wrist))
-                        .then(|| perpendicular(p(wrist) - p(elbow), direction))
-                        .flatten();
-                    let from_sensor = sensor_z.map(|z| {
-                        if bone == LeftUpperArm {
-                            direction.cross(z)
-                        } else {
-                            z.cross(direction)
-                        }
-                    });
-                    let from_sensor = if bend.is_none() {
-                        from_sensor.map(&mut continuous)
-                    } else {
-                        None
-                    };
-                    (Vec3::Z, bend.or(from_sensor))
-                }
-                LeftLowerArm | RightLowerArm | LeftHand | RightHand => {
-                    let (wrist, thumb) = if matches!(bone, LeftLowerArm | LeftHand) {
-                        (J::WristLeft, J::ThumbLeft)
-                    } else {
-                        (J::WristRight, J::ThumbRight)
-                    };
-                    // Palms down in the T-pose: the thumbs point forward. The sensor's roll axis
-                    // follows the thumb and is steadier than the thumb's position.
-                    let roll = (seen(wrist) && seen(thumb))
-                        .then(|| perpendicular(p(thumb) - p(wrist), direction))
-                        .flatten();
-                    (Vec3::Z, sensor_z.map(&mut continuous).or(roll))
-                }
-                LeftUpperLeg | RightUpperLeg => {
-                    let (knee, ankle) = if bone == LeftUpperLeg {
-                        (J::KneeLeft, J::AnkleLeft)
-                    } else {
-                        (J::KneeRight, J::AnkleRight)
-                    };
-                    // The knee points forward: the shin folds back.
-                    let bend = (seen(knee) && seen(ankle))
-                        .then(|| perpendicular(p(ankle) - p(knee), direction).map(|v| -v))
-                        .flatten();
-                    (Vec3::Z, bend)
-                }
-                LeftLowerLeg | RightLowerLeg => {
-                    let (ankle, foot) = if bone == LeftLowerLeg {
-                        (J::AnkleLeft, J::FootLeft)
-                    } else {
-                        (J::AnkleRight, J::FootRight)
-                    };
-                    let toes = (seen(ankle) && seen(foot))
-                        .then(|| perpendicular(p(foot) - p(ankle), direction))
-                        .flatten();
-                    (Vec3::Z, toes)
-                }
-                LeftFoot | RightFoot => {
-                    let (knee, ankle) = if bone == LeftFoot {
-                        (J::KneeLeft, J::AnkleLeft)
-                    } else {
-                        (J::KneeRight, J::AnkleRight)
-                    };
-                    let up = (seen(knee) && seen(ankle))
-                        .then(|| perpendicular(p(knee) - p(ankle), direction))
-                        .flatten();
-                    (Vec3::Y, up)
-                }
-            };
+            let (rest_secondary, observed) =
+                secondary_axis(bone, joints, direction, sensor_z, &mut continuous);
             // Without an observed secondary axis, carry the parent's twist over (or, for a
             // bone that had one, its last).
             let reference = if bone.parent().is_some() && observed.is_none() {
@@ -268,29 +318,10 @@ impl PoseSolver {
         }
 
         if let Some(face) = face.filter(|q| q.is_finite()) {
-            let neck = world[Neck.index()];
-            let turn = neck.inverse() * face;
-            let limit = 80f32.to_radians();
-            let (axis, angle) = turn.to_axis_angle();
-            world[Head.index()] = if angle.abs() > limit && axis.is_finite() {
-                neck * Quat::from_axis_angle(axis, limit.copysign(angle))
-            } else {
-                face
-            };
+            world[Head.index()] = head_toward(world[Neck.index()], face);
         }
         if let Some(last) = self.last {
-            for (q, previous) in world.iter_mut().zip(last) {
-                if q.dot(previous) < 0.0 {
-                    *q = -*q;
-                }
-                // Smooth small changes (jitter), let big ones (movement) through.
-                let angle = q.angle_between(previous);
-                let follow = (1.0 - self.smoothing + angle / 0.35).clamp(0.05, 1.0);
-                *q = previous.slerp(*q, follow).normalize();
-                if q.dot(previous) < 0.0 {
-                    *q = -*q;
-                }
-            }
+            smooth(&mut world, &last, self.smoothing);
         }
         self.last = Some(world);
         HumanoidPose {

@@ -373,36 +373,8 @@ impl ShowState {
                 self.slots[slot].skeleton = *skeleton;
                 Effect::None
             }
-            Command::Pin { slot, tracking_id } => {
-                let slot = self.slot_index(*slot)?;
-                // An id lives on one slot at most: pinning it here unpins it elsewhere.
-                if tracking_id.is_some() {
-                    for other in &mut self.slots {
-                        if other.pinned_tracking_id == *tracking_id {
-                            other.pinned_tracking_id = None;
-                        }
-                    }
-                }
-                self.slots[slot].pinned_tracking_id = *tracking_id;
-                Effect::None
-            }
-            Command::Swap { a, b } => {
-                let (a, b) = (self.slot_index(*a)?, self.slot_index(*b)?);
-                if a == b {
-                    return Err(CommandError::NotNow(format!(
-                        "slot {} cannot swap with itself",
-                        a + 1
-                    )));
-                }
-                // Pins follow the performers.
-                let (pin_a, pin_b) = (
-                    self.slots[a].pinned_tracking_id,
-                    self.slots[b].pinned_tracking_id,
-                );
-                self.slots[a].pinned_tracking_id = pin_b;
-                self.slots[b].pinned_tracking_id = pin_a;
-                Effect::Swap(a, b)
-            }
+            Command::Pin { slot, tracking_id } => self.pin(*slot, *tracking_id)?,
+            Command::Swap { a, b } => self.swap(*a, *b)?,
             Command::SetFilter(filter) => {
                 filter.validate().map_err(CommandError::OutOfRange)?;
                 self.filter = *filter;
@@ -435,39 +407,7 @@ impl ShowState {
                 self.recording = None;
                 Effect::StopRecording
             }
-            Command::SetSource(choice) => {
-                choice.validate().map_err(CommandError::OutOfRange)?;
-                match choice {
-                    SourceChoice::File { .. } if !choice.same_source(&self.source) => {
-                        return Err(CommandError::NotAllowed(
-                            "a recording outside the takes folder can be chosen only on the \
-                             bridge's command line; upload it to the takes instead"
-                                .to_owned(),
-                        ));
-                    }
-                    SourceChoice::Take { file, .. } => {
-                        match self.takes.iter().find(|t| &t.name == file) {
-                            None => {
-                                return Err(CommandError::NotNow(format!(
-                                    "there is no take {file:?} in the takes folder"
-                                )));
-                            }
-                            Some(TakeInfo {
-                                problem: Some(problem),
-                                ..
-                            }) => {
-                                return Err(CommandError::NotNow(format!(
-                                    "{file} cannot be replayed: {problem}"
-                                )));
-                            }
-                            Some(_) => {}
-                        }
-                    }
-                    _ => {}
-                }
-                self.source = choice.clone();
-                Effect::None
-            }
+            Command::SetSource(choice) => self.set_source(choice)?,
             Command::Transport(transport) => {
                 transport.validate().map_err(CommandError::OutOfRange)?;
                 if self.source.playback().is_none() {
@@ -478,21 +418,7 @@ impl ShowState {
                 }
                 Effect::Transport(*transport)
             }
-            Command::MeasureCameras(ask) => {
-                ask.validate().map_err(CommandError::OutOfRange)?;
-                let SourceChoice::Cameras { mount, .. } = self.source else {
-                    return Err(CommandError::NotNow(
-                        "the cameras do not feed the stage: use the cameras first".to_owned(),
-                    ));
-                };
-                if self.camera_measure == Some(crate::camera::MeasureStatus::Measuring) {
-                    return Err(CommandError::NotNow(
-                        "the cameras are being measured already".to_owned(),
-                    ));
-                }
-                self.camera_measure = Some(crate::camera::MeasureStatus::Measuring);
-                Effect::MeasureCameras { ask: *ask, mount }
-            }
+            Command::MeasureCameras(ask) => self.measure_cameras(ask)?,
             Command::SetVmc(settings) => {
                 settings.validate().map_err(CommandError::OutOfRange)?;
                 self.outputs.vmc = settings.clone();
@@ -528,40 +454,13 @@ impl ShowState {
                     .map_err(CommandError::NotNow)?;
                 Effect::None
             }
-            Command::StoreCue { number, cue } => {
-                cue.validate().map_err(CommandError::OutOfRange)?;
-                self.usable_sets(&cue.outputs)?;
-                for (i, slot) in cue.slots.iter().enumerate() {
-                    if let Some(name) = &slot.model {
-                        self.usable_model(name).map_err(|e| {
-                            CommandError::NotNow(format!("slot {} of the cue: {e}", i + 1))
-                        })?;
-                    }
-                }
-                self.cues.store(*number, cue)?;
-                // Storing changes no look on stage: the fade of the last GO still holds.
-                self.revision = self.revision.wrapping_add(1);
-                return Ok(Effect::None);
-            }
+            Command::StoreCue { number, cue } => return self.store_cue(*number, cue),
             Command::DeleteCue { number } => {
                 self.cues.delete(*number)?;
                 self.revision = self.revision.wrapping_add(1);
                 return Ok(Effect::None);
             }
-            Command::Go(target) => {
-                let (cue, outputs) = self.cues.go(target, &self.stage_outputs)?;
-                self.stage_outputs = outputs;
-                // A model or set since gone from the library is still set: the stage shows the
-                // default avatar in its place (or no set) and says why, and the show goes on.
-                for (slot, cued) in self.slots.iter_mut().zip(&cue.slots) {
-                    slot.model = cued.model.clone();
-                    slot.visible = cued.visible;
-                    slot.skeleton = cued.skeleton;
-                    slot.look = cued.look;
-                }
-                self.revision = self.revision.wrapping_add(1);
-                return Ok(Effect::None);
-            }
+            Command::Go(target) => return self.go(target),
         };
         // Any other change of the look is seen at once; only a GO fades.
         if command.changes_look() {
@@ -569,6 +468,126 @@ impl ShowState {
         }
         self.revision = self.revision.wrapping_add(1);
         Ok(effect)
+    }
+
+    /// Pins `tracking_id` to `slot` (an id lives on one slot at most), or unpins the slot.
+    fn pin(&mut self, slot: u8, tracking_id: Option<u64>) -> Result<Effect, CommandError> {
+        let slot = self.slot_index(slot)?;
+        // An id lives on one slot at most: pinning it here unpins it elsewhere.
+        if tracking_id.is_some() {
+            for other in &mut self.slots {
+                if other.pinned_tracking_id == tracking_id {
+                    other.pinned_tracking_id = None;
+                }
+            }
+        }
+        self.slots[slot].pinned_tracking_id = tracking_id;
+        Ok(Effect::None)
+    }
+
+    /// Swaps two slots' performers; their pins follow them.
+    fn swap(&mut self, a: u8, b: u8) -> Result<Effect, CommandError> {
+        let (a, b) = (self.slot_index(a)?, self.slot_index(b)?);
+        if a == b {
+            return Err(CommandError::NotNow(format!(
+                "slot {} cannot swap with itself",
+                a + 1
+            )));
+        }
+        // Pins follow the performers.
+        let (pin_a, pin_b) = (
+            self.slots[a].pinned_tracking_id,
+            self.slots[b].pinned_tracking_id,
+        );
+        self.slots[a].pinned_tracking_id = pin_b;
+        self.slots[b].pinned_tracking_id = pin_a;
+        Ok(Effect::Swap(a, b))
+    }
+
+    /// Feeds the stage from `choice`: a take must be a usable file of the takes folder, a file
+    /// outside it only the command line's own.
+    fn set_source(&mut self, choice: &SourceChoice) -> Result<Effect, CommandError> {
+        choice.validate().map_err(CommandError::OutOfRange)?;
+        match choice {
+            SourceChoice::File { .. } if !choice.same_source(&self.source) => {
+                return Err(CommandError::NotAllowed(
+                    "a recording outside the takes folder can be chosen only on the \
+                     bridge's command line; upload it to the takes instead"
+                        .to_owned(),
+                ));
+            }
+            SourceChoice::Take { file, .. } => match self.takes.iter().find(|t| &t.name == file) {
+                None => {
+                    return Err(CommandError::NotNow(format!(
+                        "there is no take {file:?} in the takes folder"
+                    )));
+                }
+                Some(TakeInfo {
+                    problem: Some(problem),
+                    ..
+                }) => {
+                    return Err(CommandError::NotNow(format!(
+                        "{file} cannot be replayed: {problem}"
+                    )));
+                }
+                Some(_) => {}
+            },
+            _ => {}
+        }
+        self.source = choice.clone();
+        Ok(Effect::None)
+    }
+
+    /// Starts the cameras' "stand still" measurement, while they feed the stage, once at a time.
+    fn measure_cameras(
+        &mut self,
+        ask: &crate::camera::MountMeasure,
+    ) -> Result<Effect, CommandError> {
+        ask.validate().map_err(CommandError::OutOfRange)?;
+        let SourceChoice::Cameras { mount, .. } = self.source else {
+            return Err(CommandError::NotNow(
+                "the cameras do not feed the stage: use the cameras first".to_owned(),
+            ));
+        };
+        if self.camera_measure == Some(crate::camera::MeasureStatus::Measuring) {
+            return Err(CommandError::NotNow(
+                "the cameras are being measured already".to_owned(),
+            ));
+        }
+        self.camera_measure = Some(crate::camera::MeasureStatus::Measuring);
+        Ok(Effect::MeasureCameras { ask: *ask, mount })
+    }
+
+    /// Stores `cue` as number `number`: its look checked, its models and sets usable.
+    fn store_cue(&mut self, number: u16, cue: &Cue) -> Result<Effect, CommandError> {
+        cue.validate().map_err(CommandError::OutOfRange)?;
+        self.usable_sets(&cue.outputs)?;
+        for (i, slot) in cue.slots.iter().enumerate() {
+            if let Some(name) = &slot.model {
+                self.usable_model(name)
+                    .map_err(|e| CommandError::NotNow(format!("slot {} of the cue: {e}", i + 1)))?;
+            }
+        }
+        self.cues.store(number, cue)?;
+        // Storing changes no look on stage: the fade of the last GO still holds.
+        self.revision = self.revision.wrapping_add(1);
+        Ok(Effect::None)
+    }
+
+    /// GO: the cue's outputs and slots, all or nothing, faded over its time.
+    fn go(&mut self, target: &CueTarget) -> Result<Effect, CommandError> {
+        let (cue, outputs) = self.cues.go(target, &self.stage_outputs)?;
+        self.stage_outputs = outputs;
+        // A model or set since gone from the library is still set: the stage shows the
+        // default avatar in its place (or no set) and says why, and the show goes on.
+        for (slot, cued) in self.slots.iter_mut().zip(&cue.slots) {
+            slot.model = cued.model.clone();
+            slot.visible = cued.visible;
+            slot.skeleton = cued.skeleton;
+            slot.look = cued.look;
+        }
+        self.revision = self.revision.wrapping_add(1);
+        Ok(Effect::None)
     }
 
     /// Checks a state read from disk or the wire: every value in range, every slot's model a

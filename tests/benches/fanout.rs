@@ -8,6 +8,10 @@
 //! skipped per client, resident memory and its growth; then the count nearest 64 again with one
 //! more client that never reads. `cargo bench -p integration_tests --bench fanout` (`-- 16 64`
 //! for other client counts).
+#![allow(
+    clippy::too_many_lines,
+    reason = "a bench is one run, measured step after step"
+)]
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -12,6 +12,10 @@
 //! encode and submit), from `window.kehastusStage.frameMsP50/P95`; SwiftShader then renders on
 //! the CPU too, which the drawn-per-second column shows. Run with the release bundles built:
 //! `cargo xtask web && cargo bench -p integration_tests --bench stage_frame_time`.
+#![allow(
+    clippy::too_many_lines,
+    reason = "a bench is one run, measured step after step"
+)]
 
 use std::collections::BTreeMap;
 use std::time::Duration;

@@ -1,5 +1,9 @@
 //! End-to-end tests: the real bridge on a loopback port, real WebSocket clients, and the pages in
 //! headless Chromium.
+#![allow(
+    clippy::too_many_lines,
+    reason = "an end-to-end test reads best as one scenario, step after step"
+)]
 
 mod browser;
 mod browser_camera;

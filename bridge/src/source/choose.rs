@@ -9,7 +9,7 @@ use super::camera::source::CameraBackend;
 use super::demo::DemoBackend;
 use super::k4abt::K4abtBackend;
 use super::replay::ReplayBackend;
-use super::{Backend, SensorOptions, Source, SourceError};
+use super::{Backend, SensorOptions};
 
 /// The backend for `choice`; takes are read from `takes_dir`, camera pages' pictures from
 /// `cameras`.
@@ -86,7 +86,7 @@ impl Backend for Unsupported {
         self.name.to_owned()
     }
 
-    fn open(&mut self) -> Result<Box<dyn Source>, SourceError> {
-        Err(SourceError::Unavailable(self.why.to_owned()))
+    fn open(&mut self) -> Result<Box<dyn super::Source>, super::SourceError> {
+        Err(super::SourceError::Unavailable(self.why.to_owned()))
     }
 }

@@ -90,29 +90,11 @@ pub fn load_skinned_meshes(
 ) -> Result<MeshSet, AvatarError> {
     let gltf = super::limits::parse(bytes)?;
     let buffers = load_buffers(&gltf, external)?;
-    let mut drawn_images: Vec<gltf::Image<'_>> = Vec::new();
-    for mesh in gltf.document.meshes() {
-        for primitive in mesh.primitives() {
-            let texture = primitive
-                .material()
-                .pbr_metallic_roughness()
-                .base_color_texture();
-            if let Some(image) = texture.map(|info| info.texture().source())
-                && !drawn_images.iter().any(|i| i.index() == image.index())
-            {
-                drawn_images.push(image);
-            }
-        }
-    }
-    let sizes = super::texture::image_sizes(drawn_images.into_iter(), &buffers, external);
-    super::limits::check_image_budget(&sizes, super::texture::MAX_TEXTURE_SIDE)?;
+    check_drawn_images(&gltf.document, &buffers, external)?;
     let get = |buffer: gltf::Buffer<'_>| buffers.get(buffer.index()).map(Vec::as_slice);
     let mut meshes = Vec::new();
     let mut rigid_parts = Vec::new();
-    // Decoded once each, however many primitives use them: glTF image index → texture index.
-    let mut textures = Vec::new();
-    let mut texture_of_image: std::collections::HashMap<usize, usize> = Default::default();
-    let mut warnings = Vec::new();
+    let mut textures = Textures::default();
     for node in gltf.document.nodes() {
         let Some(mesh) = node.mesh() else {
             continue;
@@ -167,29 +149,9 @@ pub fn load_skinned_meshes(
                 .as_ref()
                 .and_then(|info| reader.read_tex_coords(info.tex_coord()))
                 .map_or_else(|| vec![[0.0; 2]; count], |t| t.into_f32().collect());
-            // A texture that cannot be had (an external file not uploaded with the model, a
-            // broken image) leaves the base colour: the avatar still moves, untextured.
             let texture = match texture_info {
                 None => None,
-                Some(info) => {
-                    let image = info.texture().source();
-                    let index = image.index();
-                    match texture_of_image.get(&index) {
-                        Some(&t) => Some(t),
-                        None if stop() => return Err(AvatarError::Stopped),
-                        None => match super::texture::load_image(image, &buffers, external) {
-                            Ok(decoded) => {
-                                textures.push(decoded);
-                                texture_of_image.insert(index, textures.len() - 1);
-                                Some(textures.len() - 1)
-                            }
-                            Err(err) => {
-                                warnings.push(format!("drawn without its texture: {err}"));
-                                None
-                            }
-                        },
-                    }
-                }
+                Some(info) => textures.of(info.texture().source(), &buffers, external, stop)?,
             };
             let alpha_cutoff = match material.alpha_mode() {
                 gltf::material::AlphaMode::Opaque => 0.0,
@@ -258,12 +220,86 @@ pub fn load_skinned_meshes(
         }
     }
     meshes.extend(merge_rigid_parts(rigid_parts));
+    let Textures {
+        textures,
+        mut warnings,
+        ..
+    } = textures;
     warnings.dedup();
     Ok(MeshSet {
         meshes,
         textures,
         warnings,
     })
+}
+
+/// Counts the images a file's materials draw against the model's pixel budget, from their
+/// headers, before any is decoded.
+fn check_drawn_images(
+    document: &gltf::Document,
+    buffers: &[Vec<u8>],
+    external: ExternalLoader<'_>,
+) -> Result<(), AvatarError> {
+    let mut drawn_images: Vec<gltf::Image<'_>> = Vec::new();
+    for mesh in document.meshes() {
+        for primitive in mesh.primitives() {
+            let texture = primitive
+                .material()
+                .pbr_metallic_roughness()
+                .base_color_texture();
+            if let Some(image) = texture.map(|info| info.texture().source())
+                && !drawn_images.iter().any(|i| i.index() == image.index())
+            {
+                drawn_images.push(image);
+            }
+        }
+    }
+    let sizes = super::texture::image_sizes(drawn_images.into_iter(), buffers, external);
+    super::limits::check_image_budget(&sizes, super::texture::MAX_TEXTURE_SIDE)
+}
+
+/// A model's textures as its primitives ask for them: each image decoded once, however many
+/// primitives use it.
+#[derive(Default)]
+struct Textures {
+    textures: Vec<super::texture::TextureData>,
+    /// glTF image index → texture index.
+    of_image: std::collections::HashMap<usize, usize>,
+    /// The images that could not be had.
+    warnings: Vec<String>,
+}
+
+impl Textures {
+    /// The texture of `image`, decoded now if it was not before (`stop` is asked first). One
+    /// that cannot be had (an external file not uploaded with the model, a broken image)
+    /// leaves the base colour: the avatar still moves, untextured.
+    fn of(
+        &mut self,
+        image: gltf::Image<'_>,
+        buffers: &[Vec<u8>],
+        external: ExternalLoader<'_>,
+        stop: Stop<'_>,
+    ) -> Result<Option<usize>, AvatarError> {
+        let index = image.index();
+        if let Some(&known) = self.of_image.get(&index) {
+            return Ok(Some(known));
+        }
+        if stop() {
+            return Err(AvatarError::Stopped);
+        }
+        match super::texture::load_image(image, buffers, external) {
+            Ok(decoded) => {
+                self.textures.push(decoded);
+                self.of_image.insert(index, self.textures.len() - 1);
+                Ok(Some(self.textures.len() - 1))
+            }
+            Err(err) => {
+                self.warnings
+                    .push(format!("drawn without its texture: {err}"));
+                Ok(None)
+            }
+        }
+    }
 }
 
 /// Rigid parts of one colour become one mesh with a joint per part's node: one draw instead of

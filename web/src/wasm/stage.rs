@@ -164,6 +164,14 @@ struct StageApp {
     fades: [ModelFade; shared::SLOT_COUNT],
 }
 
+/// The avatars of one refresh, posed.
+struct Posed {
+    meshes: Vec<PosedMesh>,
+    shadows: Vec<crate::render::ContactShadow>,
+    /// Which slots they are.
+    slots: Vec<usize>,
+}
+
 /// Rates measured over the last whole second.
 #[derive(Default)]
 struct Counters {
@@ -290,54 +298,12 @@ impl StageApp {
             let ready = ModelFade::ready(asked, &self.models.files.slot(&show, index));
             fade.update(ready, show.cues.fade_s, now_ms);
         }
-        let mut posed: Vec<PosedMesh> = Vec::new();
-        let mut shadows = Vec::new();
-        let mut slots_drawn = 0;
-        let mut drawn_slots = Vec::new();
-        for drawn in plan.iter().filter(|d| d.avatar) {
-            let Some(slot) = shown.as_ref().and_then(|f| f.slots.get(drawn.index)) else {
-                continue;
-            };
-            let (Some(pose), Some(joints)) = (slot.pose.as_ref(), slot.joints.as_ref()) else {
-                continue;
-            };
-            let index = drawn.index;
-            shadows.extend(drawn.shadow(pose.hips_position_m, look.shadows));
-            slots_drawn += 1;
-            drawn_slots.push(index);
-            let t_micros = (now_ms * 1000.0).max(0.0) as u64;
-            for (model, dissolve) in self.fades[index].drawn(now_ms) {
-                let (loaded, colours) = match model.as_deref() {
-                    None => (&self.default_model, Colours::Slot),
-                    Some(name) => match self.models.files.ready(name) {
-                        Some(loaded) => (loaded, Colours::Own),
-                        None => continue, // Freed meanwhile: only ever for a frame.
-                    },
-                };
-                // A planted foot is held where it was planted (for one performer on one model:
-                // the one coming in; the one leaving a crossfade goes without).
-                let lock = (!matches!(dissolve, Dissolve::Out(_))).then(|| {
-                    let key = (
-                        slot.tracking_id.unwrap_or(0),
-                        loaded.gpu.generation,
-                        colours == Colours::Own,
-                    );
-                    self.feet[index].update(key, t_micros, joints)
-                });
-                let footing = Footing {
-                    leg_m: performer_leg_m(joints),
-                    sole_m: sole_height_m(joints),
-                    lock,
-                };
-                let parts = pose_slot_model(&loaded.model, drawn, pose, footing, colours);
-                posed.extend(PosedMesh::of_parts(
-                    parts,
-                    &loaded.gpu.meshes,
-                    drawn.visibility,
-                    dissolve,
-                ));
-            }
-        }
+        let Posed {
+            meshes: posed,
+            shadows,
+            slots: drawn_slots,
+        } = self.pose_avatars(&plan, shown.as_ref(), &look, now_ms);
+        let slots_drawn = drawn_slots.len();
         let avatars: Vec<AvatarDraw<'_>> = posed.iter().map(PosedMesh::draw).collect();
         // The set, as much of it as the look has (a change of set fades through none).
         let scenery = match look
@@ -379,6 +345,67 @@ impl StageApp {
             .frame_times
             .push((page::now_ms() - work_started_ms) as f32);
         self.tick_counters(now_ms, &draw);
+    }
+
+    /// Every planned avatar posed (each slot's model, crossfading, feet held), with its shadow.
+    fn pose_avatars(
+        &mut self,
+        plan: &[draw_plan::SlotDraw],
+        shown: Option<&StageFrame>,
+        look: &Look,
+        now_ms: f64,
+    ) -> Posed {
+        let mut posed: Vec<PosedMesh> = Vec::new();
+        let mut shadows = Vec::new();
+        let mut drawn_slots = Vec::new();
+        for drawn in plan.iter().filter(|d| d.avatar) {
+            let Some(slot) = shown.and_then(|f| f.slots.get(drawn.index)) else {
+                continue;
+            };
+            let (Some(pose), Some(joints)) = (slot.pose.as_ref(), slot.joints.as_ref()) else {
+                continue;
+            };
+            let index = drawn.index;
+            shadows.extend(drawn.shadow(pose.hips_position_m, look.shadows));
+            drawn_slots.push(index);
+            let t_micros = (now_ms * 1000.0).max(0.0) as u64;
+            for (model, dissolve) in self.fades[index].drawn(now_ms) {
+                let (loaded, colours) = match model.as_deref() {
+                    None => (&self.default_model, Colours::Slot),
+                    Some(name) => match self.models.files.ready(name) {
+                        Some(loaded) => (loaded, Colours::Own),
+                        None => continue, // Freed meanwhile: only ever for a frame.
+                    },
+                };
+                // A planted foot is held where it was planted (for one performer on one model:
+                // the one coming in; the one leaving a crossfade goes without).
+                let lock = (!matches!(dissolve, Dissolve::Out(_))).then(|| {
+                    let key = (
+                        slot.tracking_id.unwrap_or(0),
+                        loaded.gpu.generation,
+                        colours == Colours::Own,
+                    );
+                    self.feet[index].update(key, t_micros, joints)
+                });
+                let footing = Footing {
+                    leg_m: performer_leg_m(joints),
+                    sole_m: sole_height_m(joints),
+                    lock,
+                };
+                let parts = pose_slot_model(&loaded.model, drawn, pose, footing, colours);
+                posed.extend(PosedMesh::of_parts(
+                    parts,
+                    &loaded.gpu.meshes,
+                    drawn.visibility,
+                    dissolve,
+                ));
+            }
+        }
+        Posed {
+            meshes: posed,
+            shadows,
+            slots: drawn_slots,
+        }
     }
 
     fn place_labels(&self, draw: &scene::SceneDraw) {
