@@ -201,8 +201,8 @@ async fn scan<K: LibraryKind>(library: &Library<K>, checks: &Checks) -> Vec<K::I
             .await
             .unwrap_or_default()
     };
-    let mut infos = Vec::with_capacity(listed.len());
-    for (file, known) in listed {
+    // Every new version at once: `checks` lets two run at a time.
+    let checked = listed.into_iter().map(|(file, known)| async move {
         let checked = match known {
             Some(checked) => checked,
             None => {
@@ -220,9 +220,9 @@ async fn scan<K: LibraryKind>(library: &Library<K>, checks: &Checks) -> Vec<K::I
         let FileVersion {
             name, size_bytes, ..
         } = file;
-        infos.push(K::info(name, size_bytes, checked));
-    }
-    infos
+        K::info(name, size_bytes, checked)
+    });
+    futures_util::future::join_all(checked).await
 }
 
 /// Checks an upload within `checks`, then keeps it. A check that runs out of time keeps

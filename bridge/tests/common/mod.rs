@@ -104,8 +104,33 @@ pub fn temp_dir(label: &str) -> std::path::PathBuf {
 
 /// Starts the bridge on the demo with a fresh data folder; `args` go after the options.
 pub async fn start_bridge_with(label: &str, args: &[&str]) -> anyhow::Result<Bridge> {
+    let command = tokio::process::Command::new(env!("CARGO_BIN_EXE_kehastus"));
+    start_bridge_as(label, command, args).await
+}
+
+/// Starts the bridge as [`start_bridge_with`] does, its address space capped at
+/// `address_space_bytes` (util-linux's `prlimit`): where the kernel refuses an allocation, the
+/// bridge aborts, as on a show PC that runs out of memory.
+pub async fn start_bridge_capped(
+    label: &str,
+    address_space_bytes: u64,
+    args: &[&str],
+) -> anyhow::Result<Bridge> {
+    let mut command = tokio::process::Command::new("prlimit");
+    command
+        .arg(format!("--as={address_space_bytes}"))
+        .arg("--")
+        .arg(env!("CARGO_BIN_EXE_kehastus"));
+    start_bridge_as(label, command, args).await
+}
+
+async fn start_bridge_as(
+    label: &str,
+    mut command: tokio::process::Command,
+    args: &[&str],
+) -> anyhow::Result<Bridge> {
     let dir = temp_dir(label);
-    let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_kehastus"))
+    let mut child = command
         .args(["--bind", "127.0.0.1", "--port", "0", "--data"])
         .arg(&dir)
         .args(args)

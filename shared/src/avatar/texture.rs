@@ -151,7 +151,10 @@ fn decode(
     let mut decoded = image::load_from_memory(&bytes).map_err(unreadable)?;
     drop(bytes);
     // Shrunk as decoded, then made RGBA: one full-size picture in memory at a time, never a
-    // full-size RGBA copy of a smaller format.
+    // full-size RGBA copy of a smaller format. Halved or more, each kept pixel is the mean of
+    // the ones it covers (`thumbnail`: no buffer beside the result; a filtered resize keeps a
+    // float RGBA copy of the picture's width, 256 MiB for an 8192² image); less, a triangle
+    // filter, which does not alias.
     let (width, height) = (decoded.width(), decoded.height());
     if width.max(height) > MAX_TEXTURE_SIDE {
         let scale = MAX_TEXTURE_SIDE as f32 / width.max(height) as f32;
@@ -159,7 +162,11 @@ fn decode(
             ((width as f32 * scale) as u32).max(1),
             ((height as f32 * scale) as u32).max(1),
         );
-        decoded = decoded.resize_exact(w, h, image::imageops::FilterType::Triangle);
+        decoded = if scale <= 0.5 {
+            decoded.thumbnail_exact(w, h)
+        } else {
+            decoded.resize_exact(w, h, image::imageops::FilterType::Triangle)
+        };
     }
     let rgba = decoded.into_rgba8();
     let (width, height) = rgba.dimensions();
