@@ -148,7 +148,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
 
     // The outputs, each reading the newest frame from the hub: VMC, OSC, and the OSC cues in
     // from QLab and others; and the stage's stream, written to every client by the fan-out.
-    let outputs = output::start_all(
+    let outputs = start_outputs(
         output::Links {
             frames: hub.clone(),
             show: show.subscribe(),
@@ -193,4 +193,18 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         pipeline,
         show,
     })
+}
+
+/// Starts every output, in the order the status lists them: VMC, OSC, and the OSC cues that
+/// come in on `listen_ip` (they share the outputs' loop and health).
+fn start_outputs(
+    links: output::Links,
+    listen_ip: std::net::IpAddr,
+    show: &ShowService,
+) -> output::Outputs {
+    let mut outputs = output::task::Starter::new(links);
+    outputs.start(output::VmcOut::default());
+    outputs.start(output::OscOut::default());
+    outputs.start(osc_in::OscIn::new(listen_ip, show.clone()));
+    outputs.finish()
 }

@@ -20,7 +20,8 @@ use shared::control::OscInSettings;
 use shared::show::ShowState;
 use tokio::net::UdpSocket;
 
-use crate::output::{Output, OutputCounters};
+use crate::output::health::OutputCounters;
+use crate::output::task::Output;
 use crate::show::ShowService;
 
 /// The longest datagram read, bytes; cues are a few dozen.
