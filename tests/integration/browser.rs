@@ -153,11 +153,19 @@ async fn check_stage_with(
 
     let sample = "({drawn: kehastusStage.framesDrawn, received: kehastusStage.framesReceived, \
                   t: performance.now(), seq: kehastusStage.lastSeq})";
+    // The demo's performers walk off at the sides and come back, fading out and in; a crowd of
+    // six may have two of them off or faded at the moment of a picture. A shot is taken again
+    // (at most five times, 0.4 s apart) until it shows what a stage with them all on it shows.
+    let needed = if performers > 2 {
+        performers - 1
+    } else {
+        performers
+    };
     let before = chromium.eval(sample).await?;
-    let first = decode(&chromium.screenshot().await?)?;
+    let first = shot_showing(chromium, view, needed).await?;
     tokio::time::sleep(Duration::from_secs(3)).await;
     let after = chromium.eval(sample).await?;
-    let second = decode(&chromium.screenshot().await?)?;
+    let second = shot_showing(chromium, view, needed).await?;
     let name = match view {
         View::Avatars => expected_backend.to_lowercase(),
         View::Skeleton => format!("{}-skeleton", expected_backend.to_lowercase()),
@@ -209,22 +217,12 @@ async fn check_stage_with(
                 );
             }
             View::Avatars => {
-                let mut per_slot = [0usize; 6];
-                for p in image.pixels() {
-                    if let Some(slot) = avatar_slot(p) {
-                        per_slot[slot] += 1;
-                    }
-                }
+                let per_slot = per_slot_colour(image);
                 colours_seen = per_slot.iter().filter(|&&n| n > 150).count();
                 let total: usize = per_slot.iter().sum();
                 // One performer may stand behind another for a moment: all but one must show.
-                let colours_needed = if performers > 2 {
-                    performers - 1
-                } else {
-                    performers
-                };
                 assert!(
-                    colours_seen >= colours_needed && total > 2000,
+                    colours_seen >= needed && total > 2000,
                     "{expected_backend} {shot} shot: avatar pixels per slot colour {per_slot:?}"
                 );
             }
@@ -251,6 +249,38 @@ async fn check_stage_with(
         "frames_received_per_s": (received_per_s * 10.0).round() / 10.0,
         "skeleton_pixels": count(&second, is_skeleton_green),
     }))
+}
+
+/// Avatar pixels per slot colour.
+fn per_slot_colour(image: &RgbaImage) -> [usize; 6] {
+    let mut per_slot = [0usize; 6];
+    for p in image.pixels() {
+        if let Some(slot) = avatar_slot(p) {
+            per_slot[slot] += 1;
+        }
+    }
+    per_slot
+}
+
+/// A screenshot of the stage showing at least `needed` slot colours (the avatars view), taken
+/// again up to four times, 0.4 s apart, while it does not; the last one either way.
+async fn shot_showing(
+    chromium: &mut Chromium,
+    view: View,
+    needed: usize,
+) -> anyhow::Result<RgbaImage> {
+    let mut shot = decode(&chromium.screenshot().await?)?;
+    for attempt in 1..5 {
+        let per_slot = per_slot_colour(&shot);
+        let shown = per_slot.iter().filter(|&&n| n > 150).count();
+        if view == View::Skeleton || shown >= needed {
+            break;
+        }
+        println!("shot {attempt} showed {shown} slot colours {per_slot:?}: taken again");
+        tokio::time::sleep(Duration::from_millis(400)).await;
+        shot = decode(&chromium.screenshot().await?)?;
+    }
+    Ok(shot)
 }
 
 /// How many slot labels the stage shows now.
