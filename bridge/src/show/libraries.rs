@@ -267,44 +267,10 @@ async fn store<K: LibraryKind>(
 mod tests {
     use std::time::Duration;
 
-    use shared::show::ModelInfo;
-
     use super::*;
-    use crate::show::library::Stop;
+    use crate::show::library::Testing;
 
-    /// A library whose check takes 600 ms and never asks whether to stop.
-    #[derive(Clone)]
-    struct Slow;
-
-    impl LibraryKind for Slow {
-        type Summary = ();
-        type Info = ModelInfo;
-        const MAX_BYTES: usize = 100;
-        const FOLDER: &'static str = "slow";
-        const NOUN: &'static str = "slow file";
-        const SERVED: bool = false;
-        fn validate_name(_: &str) -> Result<(), String> {
-            Ok(())
-        }
-        fn check(_: &str, _: &[u8], _: Stop<'_>) -> Result<(), String> {
-            std::thread::sleep(Duration::from_millis(600));
-            Ok(())
-        }
-        fn info(name: String, size_bytes: u64, checked: Result<(), String>) -> ModelInfo {
-            Models::info(name, size_bytes, checked)
-        }
-        fn listing(show: &mut ShowState) -> &mut Vec<ModelInfo> {
-            &mut show.models
-        }
-        fn name_of(info: &ModelInfo) -> &str {
-            &info.name
-        }
-        fn describe(_: &ModelInfo) -> String {
-            String::new()
-        }
-    }
-
-    fn temp_library(name: &str) -> Library<Slow> {
+    fn temp_library(name: &str) -> Library<Testing> {
         let dir = std::env::temp_dir().join(format!("kehastus-{name}-{}", std::process::id()));
         std::fs::remove_dir_all(&dir).ok();
         Library::new(dir)
@@ -315,7 +281,7 @@ mod tests {
         let library = temp_library("slow-upload");
         let dir = library.dir().to_owned();
         let short = Checks::new(2, Duration::from_millis(100));
-        let refused = store(library.clone(), &short, "a".into(), vec![1])
+        let refused = store(library.clone(), &short, "a".into(), b"slow".to_vec())
             .await
             .err()
             .map(|e| e.to_string())
@@ -330,7 +296,7 @@ mod tests {
             models: vec![Models::info("b".into(), 1, Ok(()))],
             ..ShowState::default()
         };
-        let stored = library.upload(&long, "a".into(), vec![1]).await;
+        let stored = library.upload(&long, "a".into(), b"slow".to_vec()).await;
         let Ok(stored) = stored else {
             panic!("refused: {stored:?}");
         };
@@ -346,7 +312,7 @@ mod tests {
     async fn a_file_dropped_in_that_checks_too_long_is_listed_refused_once() {
         let library = temp_library("slow-scan");
         std::fs::create_dir_all(library.dir()).unwrap();
-        std::fs::write(library.dir().join("dropped"), b"x").unwrap();
+        std::fs::write(library.dir().join("dropped"), b"slow").unwrap();
         let checks = Checks::new(2, Duration::from_millis(100));
         let mut show = ShowState::default();
         assert!(Shelf::scan(&library, &checks).await.apply(&mut show));

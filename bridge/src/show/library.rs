@@ -464,49 +464,55 @@ pub fn check_model(bytes: &[u8], stop: Stop<'_>) -> Result<(), String> {
     Ok(())
 }
 
+/// A library for tests whose reader acts as its file says: `boom` panics (a decoder's bug),
+/// `slow` takes 600 ms and never asks whether to stop; anything else passes.
+#[cfg(test)]
+#[derive(Clone, Debug)]
+pub(crate) struct Testing;
+
+#[cfg(test)]
+impl LibraryKind for Testing {
+    type Summary = ();
+    type Info = ModelInfo;
+    const MAX_BYTES: usize = 1000;
+    const FOLDER: &'static str = "testing";
+    const NOUN: &'static str = "test file";
+    const SERVED: bool = false;
+    fn validate_name(_: &str) -> Result<(), String> {
+        Ok(())
+    }
+    fn check(_: &str, bytes: &[u8], _: Stop<'_>) -> Result<(), String> {
+        assert!(bytes != b"boom", "a decoder's bug");
+        if bytes == b"slow" {
+            std::thread::sleep(std::time::Duration::from_millis(600));
+        }
+        Ok(())
+    }
+    fn info(name: String, size_bytes: u64, checked: Result<(), String>) -> ModelInfo {
+        Models::info(name, size_bytes, checked)
+    }
+    fn listing(show: &mut ShowState) -> &mut Vec<ModelInfo> {
+        &mut show.models
+    }
+    fn name_of(info: &ModelInfo) -> &str {
+        &info.name
+    }
+    fn describe(_: &ModelInfo) -> String {
+        String::new()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use shared::avatar::mannequin::mannequin_glb;
 
     use super::*;
 
-    /// A library whose reader panics on "boom", as a decoder with a bug would.
-    #[derive(Clone)]
-    struct Fragile;
-
-    impl LibraryKind for Fragile {
-        type Summary = ();
-        type Info = ModelInfo;
-        const MAX_BYTES: usize = 1000;
-        const FOLDER: &'static str = "fragile";
-        const NOUN: &'static str = "fragile file";
-        const SERVED: bool = false;
-        fn validate_name(_: &str) -> Result<(), String> {
-            Ok(())
-        }
-        fn check(_: &str, bytes: &[u8], _: Stop<'_>) -> Result<(), String> {
-            assert!(bytes != b"boom", "a decoder's bug");
-            Ok(())
-        }
-        fn info(name: String, size_bytes: u64, checked: Result<(), String>) -> ModelInfo {
-            Models::info(name, size_bytes, checked)
-        }
-        fn listing(show: &mut ShowState) -> &mut Vec<ModelInfo> {
-            &mut show.models
-        }
-        fn name_of(info: &ModelInfo) -> &str {
-            &info.name
-        }
-        fn describe(_: &ModelInfo) -> String {
-            String::new()
-        }
-    }
-
     #[test]
     fn a_reader_that_panics_makes_a_broken_file_not_a_failed_scan() {
         let dir = std::env::temp_dir().join(format!("kehastus-lib-fragile-{}", std::process::id()));
         fs::remove_dir_all(&dir).ok();
-        let library = Library::<Fragile>::new(dir.clone());
+        let library = Library::<Testing>::new(dir.clone());
         assert!(library.store("fine", b"fine").is_ok());
         let refused = library.store("bad", b"boom").err().map(|e| e.to_string());
         assert!(refused.is_some_and(|e| e.contains("inside a decoder")));
