@@ -10,7 +10,7 @@ use shared::output::OscOutSettings;
 use shared::show::ShowState;
 
 use super::task::Output;
-use super::udp::Sockets;
+use super::udp::OscSender;
 use super::{OutputCounters, osc};
 
 /// A flat bundle of a performer is about 2.3 kB (76 messages); a buffer for one.
@@ -20,18 +20,16 @@ const DATAGRAM_BYTES: usize = 4096;
 #[derive(Debug)]
 pub struct OscOut {
     settings: OscOutSettings,
-    sockets: Sockets,
+    sender: OscSender,
     last_sent: Option<Instant>,
-    buffer: Vec<u8>,
 }
 
 impl Default for OscOut {
     fn default() -> Self {
         Self {
             settings: OscOutSettings::default(),
-            sockets: Sockets::default(),
+            sender: OscSender::with_capacity(DATAGRAM_BYTES),
             last_sent: None,
-            buffer: Vec::with_capacity(DATAGRAM_BYTES),
         }
     }
 }
@@ -61,12 +59,7 @@ impl Output for OscOut {
         self.last_sent = Some(now);
         let mut sent = 0;
         for packet in osc::packets(self.settings.profile, frame) {
-            self.buffer.clear();
-            if let Err(err) = rosc::encoder::encode_into(&packet, &mut self.buffer) {
-                counters.error(format!("cannot encode: {err}"));
-                continue;
-            }
-            match self.sockets.send(&self.buffer, target).await {
+            match self.sender.send(&packet, target).await {
                 Ok(()) => sent += 1,
                 Err(why) => counters.error(format!("to {target}: {why}")),
             }

@@ -1,4 +1,5 @@
-//! The outputs' UDP sockets: one per address family, bound on first use, sends that never wait.
+//! The outputs' UDP sockets: one per address family, bound on first use, sends that never wait;
+//! [`OscSender`], an OSC packet encoded into a buffer kept between sends and sent so.
 
 use std::net::SocketAddr;
 
@@ -35,5 +36,34 @@ impl Sockets {
             }
             Err(err) => Err(err.to_string()),
         }
+    }
+}
+
+/// Sends OSC packets: each encoded into the same buffer, then sent without waiting.
+#[derive(Debug)]
+pub struct OscSender {
+    sockets: Sockets,
+    buffer: Vec<u8>,
+}
+
+impl OscSender {
+    /// A sender whose buffer holds `bytes` before it grows (the largest packet sent).
+    pub fn with_capacity(bytes: usize) -> Self {
+        Self {
+            sockets: Sockets::default(),
+            buffer: Vec::with_capacity(bytes),
+        }
+    }
+
+    /// Encodes `packet` and sends it to `target` now, or says why not.
+    pub async fn send(
+        &mut self,
+        packet: &rosc::OscPacket,
+        target: SocketAddr,
+    ) -> Result<(), String> {
+        self.buffer.clear();
+        rosc::encoder::encode_into(packet, &mut self.buffer)
+            .map_err(|err| format!("cannot encode: {err}"))?;
+        self.sockets.send(&self.buffer, target).await
     }
 }

@@ -9,7 +9,7 @@ use shared::show::ShowState;
 use shared::{SLOT_COUNT, StageFrame};
 
 use super::task::Output;
-use super::udp::Sockets;
+use super::udp::OscSender;
 use super::{OutputCounters, vmc};
 
 /// The largest bundle we send is about 1.7 kB (19 bones); a buffer for one.
@@ -20,9 +20,8 @@ const BUNDLE_BYTES: usize = 4096;
 pub struct VmcOut {
     started: Instant,
     settings: VmcSettings,
-    sockets: Sockets,
+    sender: OscSender,
     last_sent: [Option<Instant>; SLOT_COUNT],
-    buffer: Vec<u8>,
 }
 
 impl Default for VmcOut {
@@ -30,9 +29,8 @@ impl Default for VmcOut {
         Self {
             started: Instant::now(),
             settings: VmcSettings::default(),
-            sockets: Sockets::default(),
+            sender: OscSender::with_capacity(BUNDLE_BYTES),
             last_sent: [None; SLOT_COUNT],
-            buffer: Vec::with_capacity(BUNDLE_BYTES),
         }
     }
 }
@@ -58,14 +56,8 @@ impl Output for VmcOut {
                 continue;
             }
             self.last_sent[slot] = Some(now);
-            self.buffer.clear();
-            if let Err(err) =
-                rosc::encoder::encode_into(&vmc::bundle(slot_frame, time_s), &mut self.buffer)
-            {
-                counters.error(format!("slot {}: cannot encode: {err}", slot + 1));
-                continue;
-            }
-            match self.sockets.send(&self.buffer, *target).await {
+            let bundle = vmc::bundle(slot_frame, time_s);
+            match self.sender.send(&bundle, *target).await {
                 Ok(()) => sent += 1,
                 Err(why) => counters.error(format!("slot {} to {target}: {why}", slot + 1)),
             }
