@@ -87,6 +87,36 @@ impl Drop for CueSender {
 }
 
 /// A UDP port free on 127.0.0.1 a moment ago.
+/// An OSC bundle of `total` bytes whose first `cut` bytes are a whole bundle: `first` then a
+/// filler message, then more filler.
+fn bundle_cut_cleanly_at(cut: usize, total: usize, first: &str) -> anyhow::Result<Vec<u8>> {
+    let element = |packet: rosc::OscPacket| -> anyhow::Result<Vec<u8>> {
+        let bytes = rosc::encoder::encode(&packet)?;
+        let mut out = u32::try_from(bytes.len())?.to_be_bytes().to_vec();
+        out.extend(bytes);
+        Ok(out)
+    };
+    let filler = |blob_bytes: usize| {
+        element(rosc::OscPacket::Message(rosc::OscMessage {
+            addr: "/pad".to_owned(),
+            args: vec![rosc::OscType::Blob(vec![0; blob_bytes])],
+        }))
+    };
+    let mut bundle = b"#bundle\0".to_vec();
+    bundle.extend([0, 0, 0, 0, 0, 0, 0, 1]);
+    bundle.extend(element(rosc::OscPacket::Message(rosc::OscMessage {
+        addr: first.to_owned(),
+        args: vec![],
+    }))?);
+    // A filler that ends exactly at the cut (elements are multiples of 4 bytes).
+    let empty = filler(0)?.len();
+    anyhow::ensure!(cut >= bundle.len() + empty && (cut - bundle.len() - empty).is_multiple_of(4));
+    bundle.extend(filler(cut - bundle.len() - empty)?);
+    anyhow::ensure!(bundle.len() == cut);
+    bundle.extend(filler(total - cut - empty)?);
+    Ok(bundle)
+}
+
 fn free_udp_port() -> anyhow::Result<u16> {
     Ok(UdpSocket::bind("127.0.0.1:0")?.local_addr()?.port())
 }
@@ -256,6 +286,29 @@ async fn cues_from_an_allowed_sender_run_the_show_and_others_are_ignored() -> an
         after.revision, before.revision,
         "a refused cue changed the show"
     );
+
+    // A datagram longer than the limit, cut at 8 KiB where a bundle element ends: refused
+    // whole (cut, it would be a good bundle that hides slot 2).
+    sender.ok("/kehastus/slot/2/visible", json!([1]))?;
+    let before = api_state(addr).await?;
+    let oversized = bundle_cut_cleanly_at(8192, 11 * 1024, "/kehastus/slot/2/hide")?;
+    let local = UdpSocket::bind("127.0.0.1:0")?;
+    local.set_read_timeout(Some(Duration::from_secs(2)))?;
+    local.send_to(&oversized, ("127.0.0.1", port))?;
+    let mut buffer = [0u8; 2048];
+    let (length, _) = local.recv_from(&mut buffer).context("no answer to the long datagram")?;
+    let (_, answer) = rosc::decoder::decode_udp(&buffer[..length])?;
+    let rosc::OscPacket::Message(answer) = answer else {
+        anyhow::bail!("the answer is a bundle");
+    };
+    let answer = format!("{:?}", answer.args);
+    assert!(
+        answer.contains("error") && answer.contains("longer than 8192 bytes"),
+        "{answer}"
+    );
+    let after = api_state(addr).await?;
+    assert!(after.slots[1].visible, "the cut datagram was applied");
+    assert_eq!(after.revision, before.revision);
 
     // Another machine (127.0.0.2 is not on the list): ignored, unanswered, counted.
     let stranger = UdpSocket::bind("127.0.0.2:0")?;

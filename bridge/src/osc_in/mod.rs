@@ -4,8 +4,8 @@
 //! the outcome back as an OSC reply in QLab's style: `/reply/<address>` with a JSON string
 //! `{"address": …, "status": "ok"}` or `{"address": …, "status": "error", "data": <sentence>}`.
 //!
-//! Bounded: a datagram is read into a fixed buffer (anything longer is cut and refused as
-//! broken), at most [`MAX_MESSAGES`] messages of one are looked at, and at most
+//! Bounded: a datagram is read into a fixed buffer one byte longer than the limit, so one
+//! that fills it is longer than the limit and refused whole (never cut and half-applied), at most [`MAX_MESSAGES`] messages of one are looked at, and at most
 //! [`MAX_CUES_PER_S`] cues a second are applied (the rest refused, answered). A sender not on the
 //! allow-list costs one read and one comparison: it is counted, never answered.
 
@@ -52,7 +52,8 @@ impl OscIn {
             show,
             settings: None,
             socket: None,
-            buffer: vec![0u8; MAX_DATAGRAM_BYTES],
+            // One byte more than the limit: a datagram that fills it was cut, and is refused.
+            buffer: vec![0u8; MAX_DATAGRAM_BYTES + 1],
             window: (Instant::now(), 0),
         }
     }
@@ -99,6 +100,15 @@ impl Output for OscIn {
         let Some(socket) = self.socket.as_ref() else {
             return 0;
         };
+        if length > MAX_DATAGRAM_BYTES {
+            let why = format!(
+                "a datagram longer than {MAX_DATAGRAM_BYTES} bytes was refused whole; cues are a \
+                 few dozen bytes"
+            );
+            counters.error(format!("from {}: {why}", from.ip()));
+            reply(socket, from, "", Err(why));
+            return 0;
+        }
         let mut applied = 0;
         for (address, outcome) in messages(&self.buffer[..length]) {
             let outcome = match outcome {
