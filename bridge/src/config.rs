@@ -30,6 +30,8 @@ pub struct Config {
     pub data_dir: PathBuf,
     /// Where the sensors' libraries are.
     pub sensors: SensorOptions,
+    /// Names besides the local ones the bridge answers to (`--allow-host`).
+    pub allowed_hosts: Vec<String>,
 }
 
 /// Kehastus: performers on a projected stage as 3D avatars.
@@ -67,6 +69,16 @@ pub struct Cli {
     /// A folder to search first for `Kinect20.dll` and `Kinect20.Face.dll`.
     #[arg(long = "kinect2-dir", value_name = "DIR")]
     pub kinect2_dirs: Vec<PathBuf>,
+    /// A name the bridge answers to besides its IP addresses, `localhost`, one-word machine
+    /// names and `.local`/`.lan` names (a theatre's own DNS name for it); may be given more
+    /// than once. Other names are refused, so no web page can rebind its domain to the bridge.
+    #[arg(
+        long = "allow-host",
+        value_name = "NAME",
+        env = "KEHASTUS_ALLOW_HOST",
+        value_delimiter = ','
+    )]
+    pub allowed_hosts: Vec<String>,
     /// The body-tracking source; without one, the show's own choice (the demo in a new show).
     #[command(subcommand)]
     pub source: Option<SourceCommand>,
@@ -216,6 +228,7 @@ impl Cli {
             record: self.record,
             data_dir: self.data,
             sensors,
+            allowed_hosts: self.allowed_hosts,
         })
     }
 }

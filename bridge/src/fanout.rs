@@ -78,6 +78,10 @@ enum Event {
         id: u64,
         message: Message,
     },
+    /// The client sent a Close: its socket answers it and is closed.
+    Closed {
+        id: u64,
+    },
 }
 
 /// The handle sessions join through. Cheap to clone.
@@ -91,6 +95,7 @@ impl std::fmt::Debug for Event {
         match self {
             Self::Join { id, .. } => write!(f, "Join({id})"),
             Self::Send { id, .. } => write!(f, "Send({id})"),
+            Self::Closed { id } => write!(f, "Closed({id})"),
         }
     }
 }
@@ -116,7 +121,16 @@ impl ClientLink {
             .await
             .map_err(|_| "the bridge is shutting down".to_owned())
     }
+
+    /// The client closed: the socket sends the Close handshake's answer and closes, instead of
+    /// being dropped mid-stream.
+    pub async fn closed(self) {
+        self.events.send(Event::Closed { id: self.id }).await.ok();
+    }
 }
+
+/// How long a closing client's socket may take to send the Close answer.
+const CLOSE_TIMEOUT: Duration = Duration::from_secs(1);
 
 impl Fanout {
     /// Starts the task: frames from `hub`, skips reported to `clients`, everyone told goodbye
@@ -333,6 +347,16 @@ async fn run(
                             && let Some(mut client) = streaming.remove(&id)
                         {
                             let_go(&mut client, reason);
+                        }
+                    }
+                    Event::Closed { id } => {
+                        // The library queued the answer when it read the Close; closing the
+                        // writer sends it (bounded: a client that reads nothing is dropped).
+                        if let Some(mut client) = streaming.remove(&id) {
+                            tokio::spawn(async move {
+                                use futures_util::SinkExt as _;
+                                tokio::time::timeout(CLOSE_TIMEOUT, client.sink.close()).await.ok();
+                            });
                         }
                     }
                 }

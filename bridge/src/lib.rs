@@ -170,6 +170,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         cameras,
         started_at: Instant::now(),
         shutdown: shutdown_rx,
+        allowed_hosts: server::host::AllowedHosts::new(&config.allowed_hosts),
     };
     let listener = tokio::net::TcpListener::bind(config.listen)
         .await

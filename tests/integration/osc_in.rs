@@ -296,7 +296,9 @@ async fn cues_from_an_allowed_sender_run_the_show_and_others_are_ignored() -> an
     local.set_read_timeout(Some(Duration::from_secs(2)))?;
     local.send_to(&oversized, ("127.0.0.1", port))?;
     let mut buffer = [0u8; 2048];
-    let (length, _) = local.recv_from(&mut buffer).context("no answer to the long datagram")?;
+    let (length, _) = local
+        .recv_from(&mut buffer)
+        .context("no answer to the long datagram")?;
     let (_, answer) = rosc::decoder::decode_udp(&buffer[..length])?;
     let rosc::OscPacket::Message(answer) = answer else {
         anyhow::bail!("the answer is a bundle");

@@ -83,6 +83,7 @@ pub fn config(
         record: None,
         data_dir,
         sensors: bridge::source::SensorOptions::default(),
+        allowed_hosts: Vec::new(),
     }
 }
 

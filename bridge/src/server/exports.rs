@@ -48,7 +48,12 @@ pub(super) async fn export_take(
             .into_response();
     };
     let path = state.show.takes_dir().join(&take);
-    if !path.is_file() {
+    // A plain file of the folder, as the file servers and the scan want: a link is not
+    // followed out of it.
+    let plain = tokio::fs::symlink_metadata(&path)
+        .await
+        .is_ok_and(|meta| meta.file_type().is_file());
+    if !plain {
         return (
             StatusCode::NOT_FOUND,
             format!("there is no take {take:?} in the takes folder"),

@@ -8,6 +8,7 @@
 
 mod exports;
 mod health;
+pub mod host;
 mod session;
 mod uploads;
 
@@ -53,6 +54,8 @@ pub struct AppState {
     pub show: ShowService,
     /// The pipeline's figures.
     pub pipeline_status: tokio::sync::watch::Receiver<PipelineStatus>,
+    /// The names the bridge answers to.
+    pub allowed_hosts: host::AllowedHosts,
 }
 
 /// The whole HTTP router, serving static files from `www_dir`.
@@ -82,7 +85,14 @@ pub fn router(state: AppState, www_dir: PathBuf) -> Router {
             );
         }
     }
-    router.fallback_service(static_files).with_state(state)
+    let allowed_hosts = state.allowed_hosts.clone();
+    router
+        .fallback_service(static_files)
+        .layer(axum::middleware::from_fn_with_state(
+            allowed_hosts,
+            host::check_host,
+        ))
+        .with_state(state)
 }
 
 /// The operator token from `Authorization: Bearer …` or `?token=`, checked; the refusal to

@@ -281,7 +281,10 @@ impl Session {
                 incoming = incoming.next() => {
                     let received = match incoming {
                         None | Some(Err(_)) => return Ok(()),
-                        Some(Ok(Message::Close(_))) => return Ok(()),
+                        Some(Ok(Message::Close(_))) => {
+                            link.closed().await;
+                            return Ok(());
+                        }
                         Some(Ok(received)) => received,
                     };
                     match decode(received) {

@@ -3,7 +3,7 @@
 //! moment leaves either the old state or the new one, never half of either.
 
 use std::fs::{self, File};
-use std::io::Write as _;
+use std::io::{Read as _, Write as _};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -12,6 +12,9 @@ use shared::show::ShowState;
 /// The first field of every show file, so a stray JSON file is not taken for one.
 const FORMAT: &str = "kehastus-show";
 const FORMAT_VERSION: u32 = 1;
+/// No show file is anywhere near this (a show with full libraries is a few hundred kB); a
+/// larger one is not read into memory.
+const MAX_SHOW_FILE_BYTES: u64 = 64 * 1024 * 1024;
 
 /// Why the show file could not be used.
 #[derive(Debug, thiserror::Error)]
@@ -88,17 +91,37 @@ impl ShowFile {
     }
 
     /// Reads the show; `Ok(None)` when there is none yet.
+    /// Only a regular file (or a link to one) is read: a FIFO or a device of that name would
+    /// block the start for ever, a folder cannot be one.
     pub fn load(&self) -> Result<Option<SavedShow>, StoreError> {
-        let bytes = match fs::read(&self.path) {
-            Ok(bytes) => bytes,
-            Err(err) if err.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(source) => {
-                return Err(StoreError::Io {
-                    path: self.path.clone(),
-                    source,
-                });
-            }
+        let io = |source| StoreError::Io {
+            path: self.path.clone(),
+            source,
         };
+        let meta = match fs::metadata(&self.path) {
+            Ok(meta) => meta,
+            Err(err) if err.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(source) => return Err(io(source)),
+        };
+        let unreadable = |reason: String| StoreError::Unreadable {
+            path: self.path.clone(),
+            reason,
+        };
+        if !meta.is_file() {
+            return Err(unreadable(
+                "it is not a regular file (a folder, a FIFO or a device)".to_owned(),
+            ));
+        }
+        if meta.len() > MAX_SHOW_FILE_BYTES {
+            return Err(unreadable(format!(
+                "it is {} bytes, more than a show file can be ({MAX_SHOW_FILE_BYTES})",
+                meta.len()
+            )));
+        }
+        let mut bytes = Vec::new();
+        File::open(&self.path)
+            .and_then(|file| file.take(MAX_SHOW_FILE_BYTES + 1).read_to_end(&mut bytes))
+            .map_err(io)?;
         self.parse(bytes).map(Some)
     }
 
