@@ -393,3 +393,87 @@ async fn pictures_stamped_with_the_bridges_clock_show_their_age_on_the_dashboard
     assert!((80.0..300.0).contains(&age_ms), "{age_ms}");
     Ok(())
 }
+
+/// The stream's frame rate over `seconds`, as a watcher sees it: frames numbered between the
+/// first and the last it got, over the bridge's time between them (a watcher that reads late
+/// in a busy test process neither adds nor loses frames this way).
+async fn frame_rate(ws: &mut Ws, seconds: f64) -> f64 {
+    let start = Instant::now();
+    let mut first: Option<(u64, u64)> = None;
+    let mut last = (0, 0);
+    while start.elapsed().as_secs_f64() < seconds {
+        let left = Duration::from_secs_f64(seconds).saturating_sub(start.elapsed());
+        if let Ok(Some(Ok(Message::Binary(bytes)))) = tokio::time::timeout(left, ws.next()).await
+            && let Ok(ServerMsg::Frame(frame)) = ServerMsg::decode(&bytes)
+        {
+            last = (frame.seq, frame.bridge_time_micros);
+            first.get_or_insert(last);
+        }
+    }
+    let Some(first) = first else { return 0.0 };
+    let span_s = last.1.saturating_sub(first.1) as f64 / 1e6;
+    if span_s <= 0.0 {
+        return 0.0;
+    }
+    last.0.saturating_sub(first.0) as f64 / span_s
+}
+
+/// Six camera pages at 30 pictures a second, then one of them at 2 000: every watcher gets
+/// the show's 30 frames a second either way (it got one frame per picture: 166 and 511).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn camera_pictures_are_paced_into_the_shows_frame_rate() -> anyhow::Result<()> {
+    let bridge = start_bridge("camera-pace").await?;
+    let (port, token) = (bridge.port, bridge.token.clone());
+    let mount = CameraMount::default();
+    let view = View {
+        mount,
+        aspect: 16.0 / 9.0,
+    };
+    let mut operator = client_from([127, 0, 0, 1], port, Role::Operator, Some(&token)).await?;
+    let chosen = SourceChoice::Cameras {
+        mount,
+        slots: Default::default(),
+    };
+    assert_eq!(
+        command(&mut operator, 1, Command::SetSource(chosen)).await?,
+        Ok(())
+    );
+    let mut preview = common::watcher_from([127, 0, 0, 9], port).await?;
+    let fast = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let mut senders = Vec::new();
+    for n in 0..6u8 {
+        let mut camera =
+            common::client_named([127, 0, 0, 10 + n], port, Role::Camera, Some(&token), "cam")
+                .await?;
+        let pose = standing(&view, 1.5 + f32::from(n) * 0.5);
+        let fast = fast.clone();
+        senders.push(tokio::spawn(async move {
+            let mut next = tokio::time::Instant::now();
+            loop {
+                if send(&mut camera, &pose).await.is_err() {
+                    break;
+                }
+                // Camera 0 goes to 2 000 pictures a second once told.
+                let every = if n == 0 && fast.load(std::sync::atomic::Ordering::Relaxed) {
+                    Duration::from_micros(500)
+                } else {
+                    Duration::from_millis(33)
+                };
+                next += every;
+                tokio::time::sleep_until(next).await;
+            }
+        }));
+    }
+    frame_where(&mut preview, |f| tracked(f) == 6).await?;
+    let honest = frame_rate(&mut preview, 3.0).await;
+    fast.store(true, std::sync::atomic::Ordering::Relaxed);
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let flooded = frame_rate(&mut preview, 3.0).await;
+    println!("six cameras at 30/s: {honest:.1} frames/s; one at 2 000/s: {flooded:.1} frames/s");
+    for sender in senders {
+        sender.abort();
+    }
+    assert!((honest - 30.0).abs() <= 1.0, "{honest:.1} frames/s");
+    assert!((flooded - 30.0).abs() <= 1.0, "{flooded:.1} frames/s");
+    Ok(())
+}

@@ -121,10 +121,11 @@ impl CameraFeeds {
         self.lock().newest.len()
     }
 
-    /// Every connected camera's newest picture and the setup, now.
-    pub fn snapshot(&self) -> (Vec<Latest>, CameraSetup) {
+    /// Every connected camera's newest picture, the setup, and the arrival count to wait
+    /// after next, now.
+    pub fn snapshot(&self) -> (Vec<Latest>, CameraSetup, u64) {
         let cameras = self.lock();
-        (cameras.pictures(), cameras.setup.clone())
+        (cameras.pictures(), cameras.setup.clone(), cameras.arrivals)
     }
 
     /// Every new picture of every camera for `duration`, with the camera's number, in order

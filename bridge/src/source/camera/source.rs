@@ -1,6 +1,8 @@
 //! The camera pages as one [`Source`]: every connected camera's newest body in each frame, in
 //! the cameras' shared space (all mounted alike, as the show says), with the floor their mount
-//! gives.
+//! gives. Frames are paced at the show's rate whatever the cameras send: six pages at 30
+//! pictures a second, or one at 2 000, make 30 frames a second for the stream, the takes and
+//! the outputs, each with the newest picture of every camera.
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -16,6 +18,8 @@ pub const STALE: Duration = Duration::from_secs(1);
 /// With nothing new for this long, the newest bodies go out again: a slow detector (a few
 /// pictures a second) still holds its avatar steady.
 const REPEAT_EVERY: Duration = Duration::from_millis(100);
+/// At most one frame this often (the show's rate, 30 a second).
+const FRAME_EVERY: Duration = Duration::from_nanos(1_000_000_000 / 30);
 /// The tracking ids of bodies from cameras the operator put on slots: this plus the slot.
 /// (Other cameras' bodies have `camera << 20 | episode`, far below.)
 pub const ASSIGNED_ID_BASE: u64 = 1 << 62;
@@ -42,6 +46,7 @@ impl Backend for CameraBackend {
             seen: 0,
             started: Instant::now(),
             bodies: BTreeMap::new(),
+            due: None,
         }))
     }
 }
@@ -57,6 +62,8 @@ struct CameraSource {
     seen: u64,
     started: Instant,
     bodies: BTreeMap<u64, Seen>,
+    /// When the next frame may go out at the earliest.
+    due: Option<Instant>,
 }
 
 impl CameraSource {
@@ -117,22 +124,35 @@ impl CameraSource {
     }
 }
 
+impl CameraSource {
+    /// Waits until the next frame is due: frames keep to a schedule of [`FRAME_EVERY`], so
+    /// pictures that come faster are gathered into one frame (each camera's newest), and a
+    /// source that was idle starts the schedule anew.
+    fn pace(&mut self) {
+        let now = Instant::now();
+        let Some(due) = self.due.filter(|due| *due + FRAME_EVERY > now) else {
+            self.due = Some(now + FRAME_EVERY);
+            return;
+        };
+        if due > now {
+            std::thread::sleep(due - now);
+        }
+        self.due = Some(due + FRAME_EVERY);
+    }
+}
+
 impl Source for CameraSource {
     fn next_frame(&mut self) -> Result<Poll, SourceError> {
-        match self.feeds.wait_after(self.seen, REPEAT_EVERY) {
-            Some((latest, setup, arrivals)) => {
-                self.seen = arrivals;
-                Ok(Poll::Frame(self.frame(&latest, &setup)))
-            }
-            None => {
-                let (latest, setup) = self.feeds.snapshot();
-                if latest.is_empty() {
-                    Ok(Poll::Idle)
-                } else {
-                    Ok(Poll::Frame(self.frame(&latest, &setup)))
-                }
-            }
+        let arrived = self.feeds.wait_after(self.seen, REPEAT_EVERY).is_some();
+        let (latest, _, _) = self.feeds.snapshot();
+        if !arrived && latest.is_empty() {
+            return Ok(Poll::Idle);
         }
+        self.pace();
+        // The newest pictures now, after the wait: what came during it is in this frame.
+        let (latest, setup, arrivals) = self.feeds.snapshot();
+        self.seen = arrivals;
+        Ok(Poll::Frame(self.frame(&latest, &setup)))
     }
 }
 
