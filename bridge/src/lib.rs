@@ -171,20 +171,29 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         started_at: Instant::now(),
         shutdown: shutdown_rx,
         allowed_hosts: server::host::AllowedHosts::new(&config.allowed_hosts),
+        trusted: door::Trusted::default(),
+        door: door::DoorCounts::default(),
+        door_limits: door_limits(),
+        commands_refused: Arc::default(),
     };
     let listener = tokio::net::TcpListener::bind(config.listen)
         .await
         .with_context(|| format!("could not listen on {}", config.listen))?;
     let local_addr = listener.local_addr()?;
-    let listener = door::Door::new(listener, door::Limits::default());
+    let door = door::Door::new(
+        listener,
+        state.door_limits,
+        state.trusted.clone(),
+        state.door.clone(),
+    );
     let app = server::router(state, config.www_dir);
     let (shutdown_tx, shutdown_rx) = oneshot::channel::<()>();
     let server = tokio::spawn(async move {
-        axum::serve(listener, app)
-            .with_graceful_shutdown(async move {
-                shutdown_rx.await.ok();
-            })
-            .await
+        server::listen::serve(door, app, async move {
+            shutdown_rx.await.ok();
+        })
+        .await;
+        Ok(())
     });
     Ok(Bridge {
         local_addr,
@@ -194,6 +203,32 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         pipeline,
         show,
     })
+}
+
+/// The door's limits within the open files the process may have, raised to what the system
+/// allows first (many systems start processes at 1 024, fewer than the door's connections and
+/// the show's files together).
+fn door_limits() -> door::Limits {
+    let wanted = door::Limits::default();
+    let room = u64::try_from(wanted.total).unwrap_or(u64::MAX) + 1024;
+    match rlimit::increase_nofile_limit(room) {
+        Ok(descriptors) => {
+            let limits = wanted.within_descriptors(descriptors);
+            if limits.total < wanted.total {
+                tracing::warn!(
+                    "this system lets the bridge open {descriptors} files: it takes {} \
+                     connections instead of {} (raise the open-file limit, `ulimit -n`)",
+                    limits.total,
+                    wanted.total
+                );
+            }
+            limits
+        }
+        Err(err) => {
+            tracing::warn!("cannot read the open-file limit ({err}); the door keeps its limits");
+            wanted
+        }
+    }
 }
 
 /// Starts every output, in the order the status lists them: VMC, OSC, and the OSC cues that

@@ -34,6 +34,10 @@ pub struct Snapshot {
     pub outputs: Vec<OutputTotals>,
     /// The show file's saves.
     pub saves: SaveFigures,
+    /// What the door let in and refused.
+    pub door: crate::door::DoorFigures,
+    /// The addresses the door's reserve is for.
+    pub trusted_addresses: usize,
 }
 
 /// A label value escaped for the text format (backslash, double quote, line feed).
@@ -180,6 +184,56 @@ pub fn render(snapshot: &Snapshot) -> String {
         "gauge",
         "1 for an output the operator turned on.",
         &enabled,
+    );
+    let door = snapshot.door;
+    family(
+        "kehastus_connections_open",
+        "gauge",
+        "TCP connections open, the reserve for token holders and stages included.",
+        &plain(door.open as f64),
+    );
+    family(
+        "kehastus_connections_open_in_reserve",
+        "gauge",
+        "Connections open in the part kept for token holders and stages.",
+        &plain(door.open_in_reserve as f64),
+    );
+    family(
+        "kehastus_connections_refused_total",
+        "counter",
+        "Connections refused at the door: it was full, or their address had its most.",
+        &[
+            ("{reason=\"full\"}".to_owned(), door.refused_full as f64),
+            (
+                "{reason=\"per_address\"}".to_owned(),
+                door.refused_per_address as f64,
+            ),
+        ],
+    );
+    family(
+        "kehastus_connections_reserve_admitted_total",
+        "counter",
+        "Connections let into the reserve because everyone else had filled the rest.",
+        &plain(door.reserve_admitted as f64),
+    );
+    family(
+        "kehastus_connections_timed_out_total",
+        "counter",
+        "Connections closed because a request's headers did not come within 5 s (a slow \
+         request, or an idle keep-alive connection).",
+        &plain(door.timed_out as f64),
+    );
+    family(
+        "kehastus_trusted_addresses",
+        "gauge",
+        "Addresses the reserve is for: token holders and stage pages seen.",
+        &plain(snapshot.trusted_addresses as f64),
+    );
+    family(
+        "kehastus_commands_refused_total",
+        "counter",
+        "Commands refused: without the token, or not possible in the show as it is.",
+        &plain(status.door.commands_refused as f64),
     );
     let saves = snapshot.saves;
     family(

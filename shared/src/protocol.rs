@@ -28,7 +28,7 @@ pub const MAX_PROBLEM_BYTES: usize = 300;
 pub const MAX_BACKEND_BYTES: usize = 32;
 
 /// Bumped whenever a message changes shape; both sides must speak the same version.
-pub const PROTOCOL_VERSION: u16 = 14;
+pub const PROTOCOL_VERSION: u16 = 15;
 
 const HEADER_LEN: usize = MAGIC.len() + 2;
 
@@ -227,6 +227,22 @@ pub struct BridgeStatus {
     pub sensor: Option<SensorPlacement>,
     /// How each output beside the stream is doing.
     pub outputs: Vec<crate::output::OutputHealth>,
+    /// The connections the bridge holds and what it refused.
+    pub door: DoorStatus,
+}
+
+/// The connections the bridge holds, and what it refused since it started (a crowd, or an
+/// attack, shows here before anyone is locked out).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DoorStatus {
+    /// Connections open now.
+    pub open: u32,
+    /// The most it holds (a part kept for token holders and stages).
+    pub limit: u32,
+    /// Connections refused: the door was full, or their address had its most.
+    pub connections_refused: u64,
+    /// Commands refused (no token, or a command that cannot be done).
+    pub commands_refused: u64,
 }
 
 /// The bridge's first message.
@@ -724,6 +740,12 @@ mod tests {
                     errors: 1,
                     last_error: Some("slot 1 to 10.0.0.2:39539: refused".to_owned()),
                 }],
+                door: DoorStatus {
+                    open: 3,
+                    limit: 1024,
+                    connections_refused: 2,
+                    commands_refused: 1,
+                },
             }),
             ServerMsg::Frame(StageFrame::empty(0)),
             ServerMsg::Refused {

@@ -10,8 +10,7 @@ use std::time::{Duration, Instant};
 
 use egui_kittest::kittest::Queryable as _;
 use integration_tests::{
-    api_state, command, connect_with_token, http, spawn_bridge_with, temp_dir, test_output_dir,
-    upload_to,
+    api_state, command, connect_with_token, spawn_bridge_with, temp_dir, test_output_dir, upload_to,
 };
 use serde_json::json;
 use shared::Role;
@@ -166,26 +165,23 @@ async fn a_set_is_drawn_and_a_damaged_one_falls_back_with_a_sentence() -> anyhow
         fallen_share * 100.0
     );
 
-    // The stage tells the bridge, so the dashboard's client list shows the sentence.
+    // The stage tells the bridge, so the dashboard's client list (the token's) shows the
+    // sentence.
     let deadline = Instant::now() + Duration::from_secs(10);
     loop {
-        let (_, health) = http("GET", &format!("{base}/healthz"), &[], &[]).await?;
-        let health: serde_json::Value = serde_json::from_str(&health)?;
-        let told = health["clients"].as_array().into_iter().flatten().any(|c| {
-            c["stats"]["problems"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .any(|p| p.as_str().is_some_and(|p| p.contains(sentence)))
-        });
+        let told = match integration_tests::next_msg(&mut ws).await? {
+            shared::ServerMsg::Status(status) => status.clients.iter().any(|c| {
+                c.stats
+                    .iter()
+                    .flat_map(|s| &s.problems)
+                    .any(|p| p.contains(sentence))
+            }),
+            _ => false,
+        };
         if told {
             break;
         }
-        anyhow::ensure!(
-            Instant::now() < deadline,
-            "the bridge never heard: {health}"
-        );
-        tokio::time::sleep(Duration::from_millis(200)).await;
+        anyhow::ensure!(Instant::now() < deadline, "the bridge never heard");
     }
     // And the tablet's Look tab, drawn from the bridge's show.
     let mut layout = dashboard_page::layout(addr, egui::vec2(1024.0, 1400.0), None).await?;

@@ -137,7 +137,7 @@ async fn health_check_reports_the_stream() -> anyhow::Result<()> {
     let health = loop {
         let (_, body) = integration_tests::http("GET", &url, &[], &[]).await?;
         let health: serde_json::Value = serde_json::from_str(&body)?;
-        let ready = health["seq"].as_u64().unwrap_or(0) > 5 && health["clients"][0].is_object();
+        let ready = health["seq"].as_u64().unwrap_or(0) > 5 && health["clients_total"] == 1;
         if ready || tokio::time::Instant::now() >= deadline {
             break health;
         }
@@ -146,6 +146,9 @@ async fn health_check_reports_the_stream() -> anyhow::Result<()> {
     assert_eq!(health["status"], "ok", "{health}");
     assert_eq!(health["source"], "demo");
     assert!(health["seq"].as_u64().unwrap_or(0) > 5, "{health}");
-    assert_eq!(health["clients"][0]["role"], "Operator", "{health}");
+    assert_eq!(health["clients_total"], 1, "{health}");
+    // The count, not the list: what clients say of themselves is the dashboards' (with the
+    // token), not a watchdog's.
+    assert!(health.get("clients").is_none(), "{health}");
     bridge.shutdown().await
 }

@@ -167,6 +167,12 @@ fn busy_view() -> OperatorView {
             errors: 2,
             last_error: Some("slot 2 to 192.168.1.20:39539: network unreachable".to_owned()),
         }],
+        door: shared::protocol::DoorStatus {
+            open: 12,
+            limit: 1024,
+            connections_refused: 4_180,
+            commands_refused: 37,
+        },
     };
     OperatorView {
         link: LinkStatus::Connected,

@@ -9,7 +9,7 @@ use axum::Json;
 use axum::extract::State;
 use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use shared::protocol::{BridgeStatus, PROTOCOL_VERSION};
+use shared::protocol::{Access, BridgeStatus, DoorStatus, PROTOCOL_VERSION};
 
 use super::AppState;
 
@@ -17,7 +17,28 @@ use super::AppState;
 const STALL_AFTER: Duration = Duration::from_secs(2);
 
 impl AppState {
-    /// What a dashboard is told of the bridge every second.
+    /// What a dashboard with `access` is told of the bridge every second: the clients are
+    /// listed only to those with the token (the others get their count).
+    pub(super) fn status_for(&self, access: Access) -> BridgeStatus {
+        let mut status = self.status();
+        if access != Access::Control {
+            status.clients.clear();
+        }
+        status
+    }
+
+    /// The door's figures for the dashboards.
+    fn door_status(&self) -> DoorStatus {
+        let door = self.door.figures();
+        DoorStatus {
+            open: u32::try_from(door.open).unwrap_or(u32::MAX),
+            limit: u32::try_from(self.door_limits.total).unwrap_or(u32::MAX),
+            connections_refused: door.refused_full + door.refused_per_address,
+            commands_refused: self.commands_refused.load(Ordering::Relaxed),
+        }
+    }
+
+    /// Everything the bridge can say of itself, the clients' list with it.
     pub(super) fn status(&self) -> BridgeStatus {
         let pipeline = self.pipeline_status.borrow().clone();
         BridgeStatus {
@@ -34,6 +55,7 @@ impl AppState {
             filter: pipeline.filter,
             sensor: pipeline.sensor,
             outputs: self.outputs.health(),
+            door: self.door_status(),
         }
     }
 
@@ -52,6 +74,8 @@ pub(super) async fn metrics(State(state): State<AppState>) -> impl IntoResponse 
         frames_out: state.hub.latest().map_or(0, |f| f.seq + 1),
         outputs: state.outputs.totals(),
         saves: state.show.save_figures(),
+        door: state.door.figures(),
+        trusted_addresses: state.trusted.len(),
     };
     (
         [(
@@ -78,7 +102,8 @@ pub(super) async fn healthz(State(state): State<AppState>) -> Response {
         "frames_published": state.hub.counters().frames_published.load(Ordering::Relaxed),
         "frames_skipped_by_clients": state.hub.counters().frames_skipped.load(Ordering::Relaxed),
         "uptime_s": state.started_at.elapsed().as_secs_f64(),
-        "clients": state.clients.summaries(),
+        // The count, not the list: the list is the dashboards' (with the token), and what
+        // clients say of themselves does not belong in a watchdog's answer.
         "clients_total": state.clients.count(),
     });
     let status = if healthy {

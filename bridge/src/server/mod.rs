@@ -9,6 +9,7 @@
 mod exports;
 mod health;
 pub mod host;
+pub mod listen;
 mod session;
 mod uploads;
 
@@ -56,6 +57,14 @@ pub struct AppState {
     pub pipeline_status: tokio::sync::watch::Receiver<PipelineStatus>,
     /// The names the bridge answers to.
     pub allowed_hosts: host::AllowedHosts,
+    /// The show's own addresses, for the door's reserve.
+    pub trusted: crate::door::Trusted,
+    /// What the door let in and refused.
+    pub door: crate::door::DoorCounts,
+    /// The door's limits.
+    pub door_limits: crate::door::Limits,
+    /// Commands refused since the bridge started.
+    pub commands_refused: std::sync::Arc<std::sync::atomic::AtomicU64>,
 }
 
 /// The whole HTTP router, serving static files from `www_dir`.

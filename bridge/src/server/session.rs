@@ -4,11 +4,12 @@
 //! replies, pongs), while the session reads the client (stats, pings, commands, camera
 //! pictures). Bad input changes nothing and is logged at a bounded rate.
 
+use std::net::SocketAddr;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade, close_code};
-use axum::extract::{Query, State};
+use axum::extract::{ConnectInfo, Query, State};
 use axum::response::Response;
 use serde::Deserialize;
 use shared::protocol::{
@@ -18,12 +19,14 @@ use shared::show::CommandError;
 use shared::{Role, ServerMsg};
 
 use super::AppState;
+use crate::door::Trust;
 use crate::fanout::{ClientLink, Format, SEND_TIMEOUT};
 use crate::rate_log::{RateLimited, suppressed_note};
 
 /// Log lines clients can cause: a few every ten seconds each.
 static IGNORED_MESSAGES: RateLimited = RateLimited::new(Duration::from_secs(10), 5);
 static REFUSED_CLIENTS: RateLimited = RateLimited::new(Duration::from_secs(10), 5);
+static REFUSED_COMMANDS: RateLimited = RateLimited::new(Duration::from_secs(10), 20);
 static COMINGS_AND_GOINGS: RateLimited = RateLimited::new(Duration::from_secs(10), 20);
 
 /// How long a client may take to say Hello.
@@ -35,6 +38,10 @@ const STATUS_EVERY: Duration = Duration::from_secs(1);
 /// What a client with a wrong token is told.
 const WRONG_TOKEN: &str = "the operator token is wrong: this client can watch but not change \
     anything. Open the operator address the bridge printed (it ends in ?token=…)";
+
+/// A stage page that has streamed this long is one of the show's: its address may use the
+/// door's reserve when it reconnects.
+const STAGE_TRUSTED_AFTER: Duration = Duration::from_secs(10);
 
 /// A session's WebSocket read buffer.
 const READ_BUFFER_BYTES: usize = 4 * 1024;
@@ -68,6 +75,7 @@ pub(super) async fn ws_upgrade(
     ws: WebSocketUpgrade,
     Query(query): Query<WsQuery>,
     State(state): State<AppState>,
+    ConnectInfo(peer): ConnectInfo<SocketAddr>,
 ) -> Response {
     // A frame is refused as soon as its header says it is too long, before anything is kept.
     // The read buffer is small: the library clears it every time a session polls for input,
@@ -80,6 +88,7 @@ pub(super) async fn ws_upgrade(
             let session = Session {
                 socket,
                 format: query.format,
+                peer,
             };
             if let Err(reason) = session.run(&state).await {
                 tracing::debug!("client session ended: {reason}");
@@ -99,6 +108,8 @@ fn decode(message: Message) -> Option<Result<ClientMsg, String>> {
 struct Session {
     socket: WebSocket,
     format: Format,
+    /// Where the client is.
+    peer: SocketAddr,
 }
 
 impl Session {
@@ -211,6 +222,9 @@ impl Session {
         } else {
             (access, note, None)
         };
+        if access == Access::Control {
+            state.trusted.trust(self.peer.ip(), Trust::Token);
+        }
         let welcome = self.message(&ServerMsg::Access { access, note });
         self.send(welcome).await?;
         let id = state.clients.add(hello.role, hello.name.clone(), access);
@@ -255,12 +269,17 @@ impl Session {
         let (link, mut gone): (ClientLink, _) = state.fanout.join(id, sink, format).await?;
         let mut show = state.show.subscribe();
         show.mark_changed(); // The show as it is now.
+        let peer = self.peer.ip();
+        let stage_trusted = tokio::time::sleep(STAGE_TRUSTED_AFTER);
+        tokio::pin!(stage_trusted);
+        let mut stage_pending = role == Role::Stage;
         let mut status = tokio::time::interval(STATUS_EVERY);
         status.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
         let mut shutdown = state.shutdown.clone();
         // A camera's newest picture's age on arrival, for its figures on the dashboard.
         let mut picture_age_ms: Option<f32> = None;
         let mut last_pong: Option<Instant> = None;
+        let refusals_logged = RateLimited::new(Duration::from_secs(10), 5);
         loop {
             tokio::select! {
                 reason = &mut gone => {
@@ -268,6 +287,10 @@ impl Session {
                 }
                 // The fan-out says goodbye to every client.
                 _ = shutdown.changed() => return Ok(()),
+                () = &mut stage_trusted, if stage_pending => {
+                    stage_pending = false;
+                    state.trusted.trust(peer, Trust::Stage);
+                }
                 changed = show.changed() => {
                     if changed.is_err() {
                         return Ok(());
@@ -276,7 +299,7 @@ impl Session {
                     link.send(message(&ServerMsg::Show(Box::new(current.as_ref().clone())))).await?;
                 }
                 _ = status.tick(), if role == Role::Operator => {
-                    link.send(message(&ServerMsg::Status(state.status()))).await?;
+                    link.send(message(&ServerMsg::Status(state.status_for(access)))).await?;
                 }
                 incoming = incoming.next() => {
                     let received = match incoming {
@@ -327,7 +350,17 @@ impl Session {
                                 ))
                             };
                             if let Err(err) = &result {
-                                tracing::info!("client {id}: command refused: {err}");
+                                state.commands_refused.fetch_add(1, Ordering::Relaxed);
+                                // At a bounded rate per client and in all: a client without
+                                // the token sending thousands a second writes a few lines.
+                                if let Some(mine) = refusals_logged.allow()
+                                    && let Some(all) = REFUSED_COMMANDS.allow()
+                                {
+                                    tracing::info!(
+                                        "client {id}: command refused: {err}{}",
+                                        suppressed_note(mine.max(all))
+                                    );
+                                }
                             }
                             let reply = message(&ServerMsg::Reply {
                                 id: command_id,

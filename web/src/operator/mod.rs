@@ -350,6 +350,11 @@ pub(crate) mod test_support {
             filter: None,
             sensor: None,
             outputs: Vec::new(),
+            door: shared::protocol::DoorStatus {
+                open: 2,
+                limit: 1024,
+                ..Default::default()
+            },
         }
     }
 

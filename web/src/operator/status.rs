@@ -15,6 +15,14 @@ pub fn clients_ui(ui: &mut egui::Ui, view: &OperatorView) {
         ui.label("No client list yet: it comes once a second from the bridge.");
         return;
     };
+    if view.access != Some(Access::Control) {
+        ui.label(format!(
+            "{} clients connected: the list is for dashboards with the operator token.",
+            status.clients_total
+        ));
+        door_ui(ui, &status.door);
+        return;
+    }
     let rows: Vec<ClientRow> = status.clients.iter().map(ClientRow::new).collect();
     // The table needs 760 points with the plainest roles; a stage's output name widens its
     // role column by about 10 points a letter.
@@ -43,11 +51,28 @@ pub fn clients_ui(ui: &mut egui::Ui, view: &OperatorView) {
             "… and {unlisted} more (previews and other clients)"
         ));
     }
+    door_ui(ui, &status.door);
     // What a stage could not do as asked (a model it cannot draw), where the operator looks.
     for client in &status.clients {
         for problem in client.stats.iter().flat_map(|s| &s.problems) {
             ui.label(RichText::new(format!("{}: {problem}", client.name)).color(NOT_TRACKING_RED));
         }
+    }
+}
+
+/// The bridge's door: connections open against its limit, and what it refused since it
+/// started (a crowd, or an attack, shows here before anyone is locked out). Red once the
+/// connections near the limit.
+fn door_ui(ui: &mut egui::Ui, door: &shared::protocol::DoorStatus) {
+    let line = format!(
+        "Connections: {} of {} open · {} refused · {} commands refused",
+        door.open, door.limit, door.connections_refused, door.commands_refused
+    );
+    let crowded = door.limit > 0 && door.open * 5 >= door.limit * 4;
+    if crowded {
+        ui.label(RichText::new(line).color(NOT_TRACKING_RED));
+    } else {
+        ui.label(line);
     }
 }
 
@@ -255,6 +280,7 @@ mod tests {
             "60 WebGPU",
             "52 ms predict",
             "Projector: Slot 2: bad.glb cannot be shown",
+            "Connections: 2 of 1024 open · 0 refused · 0 commands refused",
         ] {
             assert!(h.query_by_label(text).is_some(), "{text}");
         }
