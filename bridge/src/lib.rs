@@ -16,6 +16,7 @@ pub mod files;
 #[cfg(feature = "film")]
 pub mod film;
 pub mod filter;
+pub mod fusion;
 pub mod hands;
 pub mod hub;
 pub mod metrics;

@@ -4,5 +4,6 @@
 
 pub mod filters;
 pub mod identity;
+pub mod multiview;
 pub mod pose_fidelity;
 pub mod twist;

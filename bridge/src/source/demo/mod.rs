@@ -97,6 +97,9 @@ struct Performer {
     actions: Vec<(f32, f32, Action)>,
 }
 
+/// Seconds of [`DemoScene::calibration_walk`].
+pub const CALIBRATION_WALK_S: f32 = 20.0;
+
 /// Seconds in one loop of the demo; the show demo repeats it forever.
 pub const LOOP_S: f32 = 60.0;
 
@@ -247,6 +250,28 @@ impl DemoScene {
                 }
             })
             .collect()
+    }
+
+    /// One performer, 1.75 m tall, walking a loop across the middle of the stage for
+    /// `CALIBRATION_WALK_S` (the calibration walk, as the operator asks for it): their true
+    /// joints in stage space `t_s` into the walk. The same body and gait as the demo's
+    /// performers, for views the demo's own sensor does not have.
+    pub fn calibration_walk(t_s: f32) -> [Vec3; JointId::COUNT] {
+        let walker = Performer {
+            height_m: 1.75,
+            path: vec![
+                key(0.0, -2.5, -2.0),
+                key(5.0, 2.5, -2.0),
+                key(10.0, 2.5, -5.0),
+                key(15.0, -2.5, -5.0),
+                key(CALIBRATION_WALK_S, -2.5, -2.0),
+            ],
+            actions: Vec::new(),
+        };
+        let placement = place(&walker, t_s.clamp(0.0, CALIBRATION_WALK_S));
+        let rotation = Quat::from_rotation_y(placement.yaw_rad);
+        body_joints(walker.height_m, &placement.pose)
+            .map(|point| placement.position_m + rotation * point)
     }
 
     /// A crowd for benches: six bodies a frame, the demo at three moments of its loop merged
