@@ -33,8 +33,9 @@ async fn a_fifo_named_show_json_is_set_aside_and_the_show_starts() -> anyhow::Re
         .spawn()?;
     let mut output = common::Output::read(&mut child)?;
     let started = output.next_start().await?;
+    // A new show (its first folder scan may already have listed the built-in set).
     let state = api_state(started.port).await?;
-    assert_eq!(state.revision, 0, "a new show");
+    assert_eq!(state.cues.cues.len(), 0, "a new show");
     let kept: Vec<String> = std::fs::read_dir(&dir)?
         .filter_map(|entry| entry.ok())
         .map(|entry| entry.file_name().to_string_lossy().into_owned())
