@@ -77,6 +77,138 @@ impl VirtualSensor {
     }
 }
 
+/// Half a body's width, for who hides whom, metres (the demo's sensor uses the same).
+const HALF_WIDTH_M: f32 = 0.25;
+
+/// Whether `joint` is on an arm or a leg below the shoulder or hip.
+fn is_limb(joint: JointId) -> bool {
+    !matches!(
+        joint,
+        JointId::SpineBase
+            | JointId::SpineMid
+            | JointId::Neck
+            | JointId::Head
+            | JointId::ShoulderLeft
+            | JointId::ShoulderRight
+            | JointId::HipLeft
+            | JointId::HipRight
+            | JointId::SpineShoulder
+    )
+}
+
+/// Whether `joint` is a hand's or a foot's.
+fn is_extremity(joint: JointId) -> bool {
+    matches!(
+        joint,
+        JointId::HandLeft
+            | JointId::HandRight
+            | JointId::HandTipLeft
+            | JointId::HandTipRight
+            | JointId::ThumbLeft
+            | JointId::ThumbRight
+            | JointId::FootLeft
+            | JointId::FootRight
+    )
+}
+
+impl VirtualSensor {
+    /// Where the sensor is on the stage.
+    pub fn position_m(&self) -> Vec3 {
+        self.stage_from_node.translation_m
+    }
+
+    /// Whether a point on the stage is in the sensor's view (its floor position: range and
+    /// field of view).
+    pub fn sees_floor(&self, stage_m: Vec3) -> bool {
+        let node = Quat::from_rotation_y(self.stage_from_node.yaw_rad).inverse()
+            * (stage_m - self.stage_from_node.translation_m);
+        node.z > 0.5
+            && node.z < self.range_m
+            && node.x.abs() < node.z * self.half_fov_deg.to_radians().tan()
+    }
+
+    /// What the sensor makes of everyone on the stage at `frame` (each performer's number, true
+    /// joints and facing, as `DemoScene::everyone_at` gives them), already placed on the stage
+    /// by its true place: each body it reports, with whose it is. Nearer people hide those
+    /// behind (limbs guessed, then everything, then the body lost); a body seen from behind
+    /// comes with left and right swapped, as a Kinect takes a back for a front.
+    pub fn observe_crowd(
+        &self,
+        frame: u64,
+        everyone: &[(usize, [Vec3; JointId::COUNT], f32)],
+        view: usize,
+    ) -> Vec<(usize, crate::fusion::fuse::ViewBody)> {
+        use crate::fusion::fuse::{ViewBody, ViewJoint};
+        use shared::TrackingState;
+        if self.drop_every > 0 && frame % self.drop_every == self.seed % self.drop_every {
+            return Vec::new();
+        }
+        let node_from_stage = Quat::from_rotation_y(self.stage_from_node.yaw_rad).inverse();
+        let to_node = |p: Vec3| node_from_stage * (p - self.stage_from_node.translation_m);
+        let half_fov_tan = self.half_fov_deg.to_radians().tan();
+        let hips: Vec<Vec3> = everyone
+            .iter()
+            .map(|(_, joints, _)| to_node(joints[JointId::SpineBase.index()]))
+            .collect();
+        let in_view = |h: Vec3| h.z > 0.5 && h.z < self.range_m && h.x.abs() < h.z * half_fov_tan;
+        let mut seen = Vec::new();
+        for (i, (performer, joints, yaw)) in everyone.iter().enumerate() {
+            let me = hips[i];
+            if !in_view(me) {
+                continue;
+            }
+            let occlusion = hips
+                .iter()
+                .enumerate()
+                .filter(|(j, other)| *j != i && in_view(**other) && other.z < me.z - 0.2)
+                .map(|(_, other)| {
+                    let apart = (me.x / me.z - other.x / other.z).abs();
+                    let reach = HALF_WIDTH_M / other.z + HALF_WIDTH_M / me.z;
+                    (1.0 - apart / reach).clamp(0.0, 1.0)
+                })
+                .fold(0.0, f32::max);
+            if occlusion >= 0.65 {
+                continue;
+            }
+            let facing = Vec3::new(yaw.sin(), 0.0, yaw.cos());
+            let to_sensor = self.position_m() - joints[JointId::SpineBase.index()];
+            let from_behind = facing.dot(to_sensor.normalize_or_zero()) < -0.3;
+            let body_joints = JointId::ALL.map(|joint| {
+                let source = if from_behind { joint.mirrored() } else { joint };
+                let at = to_node(joints[source.index()]);
+                let guessed = occlusion >= 0.45
+                    || (occlusion >= 0.2 && is_limb(joint))
+                    || (from_behind && is_extremity(joint));
+                let distance = at.length();
+                let sigma =
+                    self.noise_at_1m_m * distance * distance + if guessed { 0.05 } else { 0.0 };
+                let noise = hash_noise(self.seed ^ *performer as u64, frame, joint as u64);
+                let along = at.normalize_or_zero();
+                let noisy =
+                    at + along * noise.x * sigma + Vec3::new(0.0, noise.y, noise.z) * sigma / 3.0;
+                ViewJoint {
+                    position_m: self.stage_from_node.transform_point(noisy),
+                    state: if guessed {
+                        TrackingState::Inferred
+                    } else {
+                        TrackingState::Tracked
+                    },
+                    distance_m: distance,
+                }
+            });
+            seen.push((
+                *performer,
+                ViewBody {
+                    view,
+                    sensor_m: self.position_m(),
+                    joints: body_joints,
+                },
+            ));
+        }
+        seen
+    }
+}
+
 /// A deterministic noise in [−1, 1]³ from (seed, frame, joint).
 fn hash_noise(seed: u64, frame: u64, joint: u64) -> Vec3 {
     let mut state = seed
@@ -182,5 +314,158 @@ mod tests {
                 .map_or(true, |w| w.residual_mm > fit.residual_mm * 1.5),
             "{wrong:?}"
         );
+    }
+
+    /// The demo's front sensor and one at each side of the stage, looking across it.
+    fn three_sensors() -> Vec<VirtualSensor> {
+        let sensor = |yaw_deg: f32, x: f32, z: f32, seed| VirtualSensor {
+            stage_from_node: StageFromNode {
+                yaw_rad: yaw_deg.to_radians(),
+                translation_m: Vec3::new(x, 0.0, z),
+            },
+            half_fov_deg: 35.0,
+            range_m: 4.5,
+            noise_at_1m_m: 0.003,
+            clock_behind_micros: 0,
+            drop_every: 23,
+            seed,
+        };
+        vec![
+            sensor(180.0, 0.0, 0.0, 11),
+            sensor(90.0, -5.0, -3.0, 12),
+            sensor(-90.0, 5.0, -3.0, 13),
+        ]
+    }
+
+    #[test]
+    fn three_views_of_the_show_are_one_body_each_and_closer_to_the_truth_than_any_one() {
+        use crate::fusion::fuse::{associate, fuse};
+        use crate::source::demo::{DemoScene, loop_frames};
+        use shared::TrackingState;
+        let scene = DemoScene::new(1);
+        let sensors = three_sensors();
+        // Per sensor: error sum and count over joints it tracked that another view tracked too;
+        // the fused error over the same joints.
+        let mut single = vec![(0.0f64, 0u64); sensors.len()];
+        let mut fused_on = vec![(0.0f64, 0u64); sensors.len()];
+        // The same, only where the view saw the person's front (no swap to undo).
+        let mut single_front = vec![(0.0f64, 0u64); sensors.len()];
+        let mut fused_front = vec![(0.0f64, 0u64); sensors.len()];
+        let (mut people_frames, mut doubled) = (0u64, 0u64);
+        for frame in (0..loop_frames()).step_by(2) {
+            let everyone = scene.everyone_at(frame);
+            let mut bodies = Vec::new();
+            let mut whose = Vec::new();
+            for (view, sensor) in sensors.iter().enumerate() {
+                for (performer, body) in sensor.observe_crowd(frame, &everyone, view) {
+                    whose.push(performer);
+                    bodies.push(body);
+                }
+            }
+            let people = associate(&bodies);
+            let mut seen: Vec<usize> = whose.clone();
+            seen.sort_unstable();
+            seen.dedup();
+            people_frames += seen.len() as u64;
+            doubled += people.len().saturating_sub(seen.len()) as u64;
+            for members in &people {
+                let fused = fuse(&bodies, members);
+                // The person the fused body is: most of its members' performer.
+                let performer = whose[members[0]];
+                let (_, truth, yaw) = &everyone[performer];
+                let facing = Vec3::new(yaw.sin(), 0.0, yaw.cos());
+                for joint in JointId::ALL {
+                    let j = joint.index();
+                    let trackers: Vec<usize> = members
+                        .iter()
+                        .copied()
+                        .filter(|&m| whose[m] == performer)
+                        .filter(|&m| bodies[m].joints[j].state == TrackingState::Tracked)
+                        .collect();
+                    if trackers.len() < 2 {
+                        continue;
+                    }
+                    let fused_error = f64::from(fused.joints[j].0.distance(truth[j]));
+                    for &m in &trackers {
+                        let view = bodies[m].view;
+                        let error = f64::from(bodies[m].joints[j].position_m.distance(truth[j]));
+                        single[view].0 += error;
+                        single[view].1 += 1;
+                        fused_on[view].0 += fused_error;
+                        fused_on[view].1 += 1;
+                        let to_sensor = bodies[m].sensor_m - truth[JointId::SpineBase.index()];
+                        if facing.dot(to_sensor.normalize_or_zero()) >= -0.3 {
+                            single_front[view].0 += error;
+                            single_front[view].1 += 1;
+                            fused_front[view].0 += fused_error;
+                            fused_front[view].1 += 1;
+                        }
+                    }
+                }
+            }
+        }
+        let mean = |(sum, n): (f64, u64)| {
+            if n == 0 {
+                f64::NAN
+            } else {
+                sum / n as f64 * 1000.0
+            }
+        };
+        let ratios: Vec<f64> = (0..sensors.len())
+            .map(|s| mean(single[s]) / mean(fused_on[s]))
+            .collect();
+        let front_ratios: Vec<f64> = (0..sensors.len())
+            .map(|s| mean(single_front[s]) / mean(fused_front[s]))
+            .collect();
+        println!(
+            "  where the view saw the front: single {:.1} / {:.1} / {:.1} mm, fused {:.1} / \
+             {:.1} / {:.1} mm (ratios {:.2} / {:.2} / {:.2})",
+            mean(single_front[0]),
+            mean(single_front[1]),
+            mean(single_front[2]),
+            mean(fused_front[0]),
+            mean(fused_front[1]),
+            mean(fused_front[2]),
+            front_ratios[0],
+            front_ratios[1],
+            front_ratios[2],
+        );
+        // Stage covered: a 0.25 m grid over the demo's stage (7.2 × 3.5 m) seen by a sensor.
+        let (mut by_front, mut by_any, mut cells) = (0u32, 0u32, 0u32);
+        for ix in 0..=28 {
+            for iz in 0..=14 {
+                let at = Vec3::new(-3.5 + 0.25 * ix as f32, 0.0, -1.5 - 0.25 * iz as f32);
+                cells += 1;
+                by_front += u32::from(sensors[0].sees_floor(at));
+                by_any += u32::from(sensors.iter().any(|s| s.sees_floor(at)));
+            }
+        }
+        println!(
+            "three views of the show demo: single views {:.1} / {:.1} / {:.1} mm, fused on the \
+             same joints {:.1} / {:.1} / {:.1} mm (ratios {:.2} / {:.2} / {:.2}); {doubled} \
+             extra bodies in {people_frames} person-frames; stage covered {:.0} % by the front \
+             sensor, {:.0} % by the three",
+            mean(single[0]),
+            mean(single[1]),
+            mean(single[2]),
+            mean(fused_on[0]),
+            mean(fused_on[1]),
+            mean(fused_on[2]),
+            ratios[0],
+            ratios[1],
+            ratios[2],
+            100.0 * f64::from(by_front) / f64::from(cells),
+            100.0 * f64::from(by_any) / f64::from(cells),
+        );
+        assert!(
+            doubled * 100 < people_frames,
+            "{doubled} extra bodies in {people_frames}"
+        );
+        let best = ratios.iter().copied().fold(f64::MAX, f64::min);
+        assert!(
+            best >= 1.5,
+            "the fused joints are only {best:.2}× better than the best view"
+        );
+        assert!(by_any > by_front);
     }
 }

@@ -252,6 +252,25 @@ impl DemoScene {
             .collect()
     }
 
+    /// Every performer of the scene at `frame_index`, wherever they are (in the wings too):
+    /// which one, their true joints in stage space, and which way they face (radians about
+    /// +Y, 0 towards the audience). For views the demo's own sensor does not have.
+    pub fn everyone_at(&self, frame_index: u64) -> Vec<(usize, [Vec3; JointId::COUNT], f32)> {
+        let in_loop = (frame_index % loop_frames()) as usize;
+        let t_s = in_loop as f32 / DEMO_RATE_HZ as f32;
+        self.performers
+            .iter()
+            .enumerate()
+            .map(|(p, performer)| {
+                let placement = place(performer, t_s);
+                let rotation = Quat::from_rotation_y(placement.yaw_rad);
+                let joints = body_joints(performer.height_m, &placement.pose)
+                    .map(|point| placement.position_m + rotation * point);
+                (p, joints, placement.yaw_rad)
+            })
+            .collect()
+    }
+
     /// One performer, 1.75 m tall, walking a loop across the middle of the stage for
     /// `CALIBRATION_WALK_S` (the calibration walk, as the operator asks for it): their true
     /// joints in stage space `t_s` into the walk. The same body and gait as the demo's
