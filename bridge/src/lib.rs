@@ -20,6 +20,7 @@ pub mod fusion;
 pub mod hands;
 pub mod hub;
 pub mod metrics;
+pub mod node;
 pub mod osc_in;
 pub mod output;
 pub mod pipeline;

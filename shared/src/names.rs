@@ -83,6 +83,18 @@ pub fn validate_output_name(name: &str) -> Result<(), String> {
     Ok(())
 }
 
+/// Checks a sensor node's name: as an output's (1 to 24 bytes of lower-case letters, digits,
+/// `-` and `_`), since it goes in a Zenoh key (`kehastus/SHOW/sensor/NAME/bodies`), where
+/// `/`, `*`, `$`, `?` and `#` would mean something else.
+pub fn validate_node_name(name: &str) -> Result<(), String> {
+    validate_output_name(name).map_err(|_| {
+        format!(
+            "sensor node name {name:?} must be 1 to {MAX_OUTPUT_NAME_LEN} lower-case letters, \
+             digits, '-' or '_'"
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -256,9 +256,22 @@ pub fn header() -> Vec<u8> {
     bytes
 }
 
+/// One frame in the take's own form (what a record holds, and what a sensor node sends).
+pub fn encode_frame(frame: &RawFrame) -> Vec<u8> {
+    postcard::to_allocvec(&TakeFrame::from_raw(frame)).unwrap_or_default()
+}
+
+/// A frame from [`encode_frame`]'s bytes, checked as a take's frames are.
+pub fn decode_frame(payload: &[u8]) -> Result<RawFrame, String> {
+    let frame: TakeFrame = postcard::from_bytes(payload).map_err(|err| err.to_string())?;
+    let frame = frame.into_raw()?;
+    frame.check()?;
+    Ok(frame)
+}
+
 /// One frame as a record (length, checksum, payload).
 pub fn encode_record(frame: &RawFrame) -> Vec<u8> {
-    let payload = postcard::to_allocvec(&TakeFrame::from_raw(frame)).unwrap_or_default();
+    let payload = encode_frame(frame);
     let mut record = Vec::with_capacity(payload.len() + 8);
     record.extend_from_slice(&(payload.len() as u32).to_le_bytes());
     record.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
