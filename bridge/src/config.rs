@@ -149,6 +149,31 @@ pub enum SourceCommand {
         #[arg(long, requires = "glb")]
         no_bvh: bool,
     },
+    /// Run as a sensor node: this PC's source (the demo, or a take replayed) sent to the show's
+    /// bridge over the LAN, signed with the show's node key; runs until stopped.
+    Node {
+        /// The node's name on the dashboard (lower-case letters, digits, `-`, `_`).
+        #[arg(long)]
+        name: String,
+        /// The show's node key (64 hexadecimal digits, from the bridge).
+        #[arg(long, env = "KEHASTUS_NODE_KEY")]
+        key: String,
+        /// Replay this take (or any recording `replay` reads) in a loop instead of the demo.
+        #[arg(long, value_name = "FILE")]
+        take: Option<PathBuf>,
+        /// The demo's seed, without `--take`.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// A Zenoh endpoint to listen on (`tcp/0.0.0.0:7447`); may be given more than once.
+        #[arg(long, value_name = "ENDPOINT")]
+        listen: Vec<String>,
+        /// A Zenoh endpoint to call (`tcp/192.168.1.10:7447`); may be given more than once.
+        #[arg(long, value_name = "ENDPOINT")]
+        connect: Vec<String>,
+        /// Do not look for the bridge by multicast (call it with `--connect`).
+        #[arg(long)]
+        no_scouting: bool,
+    },
     /// Render a take (or any recording `replay` reads) as a film: every frame drawn offscreen
     /// by the stage's renderer from the stage's camera, with the show's models, as PNGs in a new
     /// folder, and a video where ffmpeg is installed; then exit.
@@ -217,6 +242,7 @@ impl Cli {
                 SourceCommand::Import { .. }
                 | SourceCommand::Export { .. }
                 | SourceCommand::Render { .. }
+                | SourceCommand::Node { .. }
                 | SourceCommand::Sensors,
             ) => return None,
         };

@@ -50,6 +50,50 @@ async fn run() -> anyhow::Result<()> {
             )
             .await;
         }
+        #[cfg(not(feature = "nodes"))]
+        Some(bridge::config::SourceCommand::Node { .. }) => {
+            anyhow::bail!("this kehastus was built without sensor nodes (the `nodes` feature)");
+        }
+        #[cfg(feature = "nodes")]
+        Some(bridge::config::SourceCommand::Node {
+            name,
+            key,
+            take,
+            seed,
+            listen,
+            connect,
+            no_scouting,
+        }) => {
+            let source = match take {
+                Some(take) => shared::source::SourceChoice::File {
+                    path: std::path::absolute(take)
+                        .unwrap_or_else(|_| take.clone())
+                        .display()
+                        .to_string(),
+                    speed: 1.0,
+                    looped: true,
+                },
+                None => shared::source::SourceChoice::Demo { seed: *seed },
+            };
+            let options = bridge::node::publish::NodeOptions {
+                name: name.clone(),
+                source,
+                takes_dir: cli.data.join("takes"),
+                key: bridge::node::wire::NodeKey::from_hex(key)
+                    .map_err(|why| anyhow::anyhow!("{why}"))?,
+                link: bridge::node::link::LinkOptions {
+                    listen: listen.clone(),
+                    connect: connect.clone(),
+                    scouting: !no_scouting,
+                },
+            };
+            let stop = async {
+                tokio::signal::ctrl_c().await.ok();
+            };
+            return bridge::node::publish::run(options, stop)
+                .await
+                .map_err(|why| anyhow::anyhow!("{why}"));
+        }
         Some(bridge::config::SourceCommand::Sensors) => {
             let probes = bridge::source::probe::probe_all(&cli.sensor_options(), None, true);
             print!("{}", bridge::source::probe::describe(&probes));

@@ -1,4 +1,12 @@
-//! Sensor nodes (issue 28): a source on a sensor PC sending its frames to the bridge. [`wire`]
-//! is what one message holds and how it is signed; the Zenoh link comes next.
+//! Sensor nodes (issue 28): a source on a sensor PC sending its frames to the bridge over
+//! Zenoh. [`wire`] is what one message holds and how it is signed; [`link`] the sessions'
+//! configuration and keys; [`publish`] the node (`kehastus node`); [`receive`] the bridge's
+//! side, every node's newest frame and presence.
 
+#[cfg(feature = "nodes")]
+pub mod link;
+#[cfg(feature = "nodes")]
+pub mod publish;
+#[cfg(feature = "nodes")]
+pub mod receive;
 pub mod wire;

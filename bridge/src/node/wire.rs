@@ -63,6 +63,16 @@ impl NodeKey {
         self.0.iter().map(|b| format!("{b:02x}")).collect()
     }
 
+    /// A short public name for the show, from the key (one way): the Zenoh keys' prefix.
+    pub fn show_id(&self) -> String {
+        let mut mac = self.signer();
+        mac.update(b"kehastus show id v1");
+        mac.finalize().into_bytes()[..6]
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    }
+
     fn derive(secret: &[u8]) -> Self {
         let mut key = [0u8; 32];
         if let Ok(mut mac) = Signer::new_from_slice(secret) {

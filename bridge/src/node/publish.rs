@@ -1,0 +1,99 @@
+//! `kehastus node`: a source run on a sensor PC (the bridge's own supervised sources) and each
+//! of its frames sent to the show's bridge, signed, the newest only (a frame the network cannot
+//! take at once is dropped, never queued), with a presence token while it runs.
+
+use std::time::Duration;
+
+use shared::source::SourceChoice;
+
+use super::link::{self, LinkOptions};
+use super::wire::{self, NodeKey, NodeMessage};
+use crate::source;
+
+/// What a node runs.
+#[derive(Clone, Debug)]
+pub struct NodeOptions {
+    /// Its name on the dashboard and in its keys.
+    pub name: String,
+    /// Its source.
+    pub source: SourceChoice,
+    /// Where takes named by the source are.
+    pub takes_dir: std::path::PathBuf,
+    /// The show's node key.
+    pub key: NodeKey,
+    /// The link.
+    pub link: LinkOptions,
+}
+
+/// Runs the node until `stop` resolves; `Err` when it cannot start.
+pub async fn run(options: NodeOptions, stop: impl Future<Output = ()>) -> Result<(), String> {
+    shared::names::validate_node_name(&options.name)?;
+    options.source.validate()?;
+    let session = zenoh::open(link::config(&options.link)?)
+        .await
+        .map_err(|err| format!("cannot open the node link: {err}"))?;
+    let _presence = session
+        .liveliness()
+        .declare_token(link::presence_key(&options.key, &options.name))
+        .await
+        .map_err(|err| format!("cannot declare the node's presence: {err}"))?;
+    let publisher = session
+        .declare_publisher(link::bodies_key(&options.key, &options.name))
+        .congestion_control(zenoh::qos::CongestionControl::Drop)
+        .priority(zenoh::qos::Priority::RealTime)
+        .express(true)
+        .await
+        .map_err(|err| format!("cannot send the node's frames: {err}"))?;
+    let backend = source::choose::backend_for(
+        &options.source,
+        &options.takes_dir,
+        &source::SensorOptions::default(),
+        &source::camera::feed::CameraFeeds::default(),
+    );
+    let mut feed =
+        source::spawn(backend).map_err(|err| format!("cannot start the source: {err}"))?;
+    tracing::info!(
+        "node {:?}: sending {} as {}",
+        options.name,
+        options.source.label(),
+        link::bodies_key(&options.key, &options.name)
+    );
+    tokio::pin!(stop);
+    let mut sequence = 0u64;
+    loop {
+        let frame = tokio::select! {
+            () = &mut stop => break,
+            frame = feed.frames.recv() => frame,
+        };
+        let Some(frame) = frame else {
+            // The source's thread is gone: start it again, as the bridge does.
+            tokio::time::sleep(Duration::from_millis(250)).await;
+            let backend = source::choose::backend_for(
+                &options.source,
+                &options.takes_dir,
+                &source::SensorOptions::default(),
+                &source::camera::feed::CameraFeeds::default(),
+            );
+            feed =
+                source::spawn(backend).map_err(|err| format!("cannot start the source: {err}"))?;
+            continue;
+        };
+        let message = NodeMessage {
+            node: options.name.clone(),
+            sequence,
+            sent_unix_micros: crate::time::unix_time_micros(),
+            frame,
+        };
+        sequence += 1;
+        match wire::encode(&message, &options.key) {
+            Ok(bytes) => {
+                if let Err(err) = publisher.put(bytes).await {
+                    tracing::warn!("node {:?}: a frame was not sent: {err}", options.name);
+                }
+            }
+            Err(why) => tracing::warn!("node {:?}: a frame was not sent: {why}", options.name),
+        }
+    }
+    session.close().await.ok();
+    Ok(())
+}

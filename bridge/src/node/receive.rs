@@ -1,0 +1,189 @@
+//! The bridge's side of the node link: every node of the show, discovered by its presence
+//! token, its newest frame kept (a latest-value slot each: a node never queues), and what was
+//! refused counted. At most [`MAX_NODES`] nodes; a message is read only within its bound and
+//! only if signed with the show's node key.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Instant;
+
+use super::link::{self, LinkOptions};
+use super::wire::{self, NodeKey, NodeMessage};
+
+/// The most nodes one show takes.
+pub const MAX_NODES: usize = 16;
+
+/// One node as the bridge knows it.
+#[derive(Clone, Debug)]
+pub struct NodeState {
+    /// Its newest frame, and when it came.
+    pub newest: Option<(NodeMessage, Instant)>,
+    /// Frames taken from it.
+    pub frames: u64,
+    /// Frames it numbered that never came.
+    pub lost: u64,
+    /// Whether its presence token is there now.
+    pub present: bool,
+    /// When it was last seen to come or go.
+    pub since: Instant,
+}
+
+/// What the bridge hears from the show's nodes. Cheap to clone.
+#[derive(Clone, Debug, Default)]
+pub struct Nodes {
+    inner: Arc<Mutex<BTreeMap<String, NodeState>>>,
+    refused: Arc<AtomicU64>,
+    last_refusal: Arc<Mutex<Option<String>>>,
+}
+
+impl Nodes {
+    fn lock(&self) -> std::sync::MutexGuard<'_, BTreeMap<String, NodeState>> {
+        self.inner.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// Every node now, by name.
+    pub fn snapshot(&self) -> BTreeMap<String, NodeState> {
+        self.lock().clone()
+    }
+
+    /// Messages refused: unsigned, signed with another key, broken, too long, or from a node
+    /// beyond [`MAX_NODES`].
+    pub fn refused(&self) -> u64 {
+        self.refused.load(Ordering::Relaxed)
+    }
+
+    /// Why the last refused message was refused.
+    pub fn last_refusal(&self) -> Option<String> {
+        self.last_refusal
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .clone()
+    }
+
+    fn refuse(&self, why: String) {
+        self.refused.fetch_add(1, Ordering::Relaxed);
+        *self
+            .last_refusal
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner) = Some(why);
+    }
+
+    /// A message as it came: taken if it is the show's, counted if not.
+    pub fn receive(&self, bytes: &[u8], key: &NodeKey) {
+        let message = match wire::decode(bytes, key) {
+            Ok(message) => message,
+            Err(err) => return self.refuse(err.to_string()),
+        };
+        let mut nodes = self.lock();
+        if !nodes.contains_key(&message.node) && nodes.len() >= MAX_NODES {
+            drop(nodes);
+            return self.refuse(format!(
+                "node {:?} refused: the show takes at most {MAX_NODES} nodes",
+                message.node
+            ));
+        }
+        let now = Instant::now();
+        let state = nodes.entry(message.node.clone()).or_insert(NodeState {
+            newest: None,
+            frames: 0,
+            lost: 0,
+            present: true,
+            since: now,
+        });
+        if let Some((previous, _)) = &state.newest {
+            if message.sequence <= previous.sequence && message.sequence + 1000 > previous.sequence
+            {
+                return; // Late or repeated: the newest stays.
+            }
+            state.lost += message
+                .sequence
+                .saturating_sub(previous.sequence)
+                .saturating_sub(1)
+                .min(1000);
+        }
+        state.frames += 1;
+        state.newest = Some((message, now));
+    }
+
+    /// A node's presence came (`present`) or went.
+    pub fn presence(&self, node: &str, present: bool) {
+        if shared::names::validate_node_name(node).is_err() {
+            return;
+        }
+        let mut nodes = self.lock();
+        if let Some(state) = nodes.get_mut(node) {
+            state.present = present;
+            state.since = Instant::now();
+        } else if present && nodes.len() < MAX_NODES {
+            nodes.insert(
+                node.to_owned(),
+                NodeState {
+                    newest: None,
+                    frames: 0,
+                    lost: 0,
+                    present,
+                    since: Instant::now(),
+                },
+            );
+        }
+    }
+}
+
+/// The link open: the session and its subscribers, which feed `nodes` until dropped.
+pub struct Listening {
+    _bodies: zenoh::pubsub::Subscriber<()>,
+    _presence: zenoh::pubsub::Subscriber<()>,
+    session: zenoh::Session,
+}
+
+impl std::fmt::Debug for Listening {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Listening").finish_non_exhaustive()
+    }
+}
+
+impl Listening {
+    /// Closes the session.
+    pub async fn close(self) {
+        self.session.close().await.ok();
+    }
+}
+
+/// Opens the link and listens for the show's nodes (those signing with `key`) into `nodes`.
+pub async fn listen(
+    options: &LinkOptions,
+    key: NodeKey,
+    nodes: Nodes,
+) -> Result<Listening, String> {
+    let session = zenoh::open(link::config(options)?)
+        .await
+        .map_err(|err| format!("cannot open the node link: {err}"))?;
+    let frames_into = nodes.clone();
+    let frames_key = key.clone();
+    let bodies = session
+        .declare_subscriber(link::all_bodies(&key))
+        .callback(move |sample| {
+            let bytes = sample.payload().to_bytes();
+            frames_into.receive(&bytes, &frames_key);
+        })
+        .await
+        .map_err(|err| format!("cannot listen for the nodes' frames: {err}"))?;
+    let presence = session
+        .liveliness()
+        .declare_subscriber(link::all_presence(&key))
+        .history(true)
+        .callback(move |sample| {
+            if let Some(node) = link::node_of(sample.key_expr().as_str()) {
+                let present = sample.kind() == zenoh::sample::SampleKind::Put;
+                nodes.presence(node, present);
+            }
+        })
+        .await
+        .map_err(|err| format!("cannot follow the nodes' presence: {err}"))?;
+    Ok(Listening {
+        _bodies: bodies,
+        _presence: presence,
+        session,
+    })
+}
