@@ -92,15 +92,14 @@ impl Nodes {
             since: now,
         });
         if let Some((previous, _)) = &state.newest {
-            if message.sequence <= previous.sequence && message.sequence + 1000 > previous.sequence
-            {
-                return; // Late or repeated: the newest stays.
+            if message.sequence <= previous.sequence {
+                if message.sent_unix_micros <= previous.sent_unix_micros {
+                    return; // Late or repeated: the newest stays.
+                }
+                // Numbered anew but sent later: the node started again. Taken at once.
+            } else {
+                state.lost += (message.sequence - previous.sequence - 1).min(1000);
             }
-            state.lost += message
-                .sequence
-                .saturating_sub(previous.sequence)
-                .saturating_sub(1)
-                .min(1000);
         }
         state.frames += 1;
         state.newest = Some((message, now));
@@ -186,4 +185,53 @@ pub async fn listen(
         _presence: presence,
         session,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::source::demo::DemoScene;
+
+    fn sent(sequence: u64, sent_unix_micros: u64, key: &NodeKey) -> Vec<u8> {
+        let message = NodeMessage {
+            node: "left".to_owned(),
+            sequence,
+            sent_unix_micros,
+            frame: DemoScene::new(1).frame_at(sequence),
+        };
+        wire::encode(&message, key).unwrap()
+    }
+
+    #[test]
+    fn late_frames_are_dropped_losses_counted_and_a_restarted_node_taken_at_once() {
+        let key = NodeKey::of_show("a-show-token-of-some-length");
+        let nodes = Nodes::default();
+        let newest = |nodes: &Nodes| {
+            let state = nodes.snapshot()["left"].clone();
+            (
+                state.newest.map(|(m, _)| m.sequence),
+                state.frames,
+                state.lost,
+            )
+        };
+        nodes.receive(&sent(500, 1_000_500, &key), &key);
+        nodes.receive(&sent(503, 1_000_503, &key), &key);
+        assert_eq!(newest(&nodes), (Some(503), 2, 2), "two lost on the way");
+        nodes.receive(&sent(501, 1_000_501, &key), &key);
+        assert_eq!(newest(&nodes), (Some(503), 2, 2), "a late one is dropped");
+        // The node's PC restarted it: numbered from 0 again, sent later.
+        nodes.receive(&sent(0, 2_000_000, &key), &key);
+        assert_eq!(newest(&nodes), (Some(0), 3, 2));
+        nodes.receive(&sent(1, 2_000_001, &key), &key);
+        assert_eq!(newest(&nodes), (Some(1), 4, 2));
+        // Another show's node, and a seventeenth node: refused, counted.
+        nodes.receive(&sent(2, 2_000_002, &NodeKey::of_show("another-show")), &key);
+        assert_eq!(nodes.refused(), 1);
+        for n in 0..MAX_NODES {
+            nodes.presence(&format!("node-{n}"), true);
+        }
+        assert_eq!(nodes.snapshot().len(), MAX_NODES);
+        nodes.presence("one-more", true);
+        assert!(!nodes.snapshot().contains_key("one-more"));
+    }
 }
