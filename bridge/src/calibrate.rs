@@ -77,6 +77,11 @@ impl StageFromSensor {
         }
     }
 
+    /// The turn from sensor space to stage space (before any mirror).
+    pub fn rotation(&self) -> Quat {
+        self.rotation
+    }
+
     /// Maps a point from sensor space to stage space.
     pub fn transform_point(&self, point_in_sensor: Vec3) -> Vec3 {
         let point_in_stage = self.rotation * point_in_sensor + self.translation;

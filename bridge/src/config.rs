@@ -32,6 +32,8 @@ pub struct Config {
     pub sensors: SensorOptions,
     /// Names besides the local ones the bridge answers to (`--allow-host`).
     pub allowed_hosts: Vec<String>,
+    /// How the link to the sensor nodes is made, when they feed the stage.
+    pub nodes: crate::node::link::LinkOptions,
 }
 
 /// Kehastus: performers on a projected stage as 3D avatars.
@@ -79,6 +81,17 @@ pub struct Cli {
         value_delimiter = ','
     )]
     pub allowed_hosts: Vec<String>,
+    /// While the sensor nodes feed the stage: a Zenoh endpoint to listen on for them
+    /// (`tcp/0.0.0.0:7447`); may be given more than once. By default Zenoh's own.
+    #[arg(long = "nodes-listen", value_name = "ENDPOINT")]
+    pub nodes_listen: Vec<String>,
+    /// A node's Zenoh endpoint to call (`tcp/192.168.1.21:7447`); may be given more than once.
+    #[arg(long = "nodes-connect", value_name = "ENDPOINT")]
+    pub nodes_connect: Vec<String>,
+    /// Do not find the nodes by multicast on the LAN (call them with `--nodes-connect`, or
+    /// have them call `--nodes-listen`).
+    #[arg(long = "nodes-no-scouting")]
+    pub nodes_no_scouting: bool,
     /// The body-tracking source; without one, the show's own choice (the demo in a new show).
     #[command(subcommand)]
     pub source: Option<SourceCommand>,
@@ -120,6 +133,9 @@ pub enum SourceCommand {
         #[arg(long, default_value_t = 0)]
         device: u32,
     },
+    /// The show's sensor nodes (`kehastus node` on each sensor PC), placed by the walk
+    /// calibration and fused into one body per performer.
+    Nodes,
     /// List every sensor backend: the libraries looked for and where, the devices found, and
     /// why a backend cannot be used. Then exit.
     Sensors,
@@ -235,6 +251,7 @@ impl Cli {
                 })
             }
             Some(SourceCommand::Kinect2) => Some(SourceChoice::Kinect2),
+            Some(SourceCommand::Nodes) => Some(SourceChoice::Nodes),
             Some(SourceCommand::AzureKinect { processing, device }) => {
                 Some(SourceChoice::AzureKinect { processing, device })
             }
@@ -255,6 +272,11 @@ impl Cli {
             data_dir: self.data,
             sensors,
             allowed_hosts: self.allowed_hosts,
+            nodes: crate::node::link::LinkOptions {
+                listen: self.nodes_listen,
+                connect: self.nodes_connect,
+                scouting: !self.nodes_no_scouting,
+            },
         })
     }
 }

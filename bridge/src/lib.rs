@@ -105,6 +105,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     }
     let (control_tx, control_rx) = mpsc::channel(16);
     let cameras = source::camera::feed::CameraFeeds::default();
+    let nodes = node::receive::Nodes::default();
     let data = DataDir(config.data_dir.clone());
     let show = ShowService::start(
         &data,
@@ -112,6 +113,7 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         config.record.as_deref(),
         control_tx,
         cameras.clone(),
+        nodes.clone(),
     )
     .with_context(|| format!("cannot open the show in {}", config.data_dir.display()))?;
     tracing::info!(
@@ -125,11 +127,22 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
     let clients = clients::Clients::default();
     let (sessions_shutdown, shutdown_rx) = watch::channel(false);
     let (status_tx, status_rx) = watch::channel(PipelineStatus::default());
+    let node_key = node::wire::NodeKey::of_show(show.token());
+    let disagreements = fusion::source::Disagreements::default();
     let feeds = Feeds {
         takes_dir: data.takes(),
         sensors: config.sensors.clone(),
         cameras: cameras.clone(),
         start_at_s: config.start_at_s,
+        #[cfg(feature = "nodes")]
+        nodes: fusion::source::NodeFeed {
+            nodes: nodes.clone(),
+            key: node_key.clone(),
+            link: config.nodes.clone(),
+            show: show.subscribe(),
+            disagreements: disagreements.clone(),
+            runtime: tokio::runtime::Handle::current(),
+        },
     };
     let pipeline = tokio::spawn(pipeline_task::run(
         Pipeline::default(),
@@ -177,6 +190,9 @@ pub async fn start(config: Config) -> anyhow::Result<Bridge> {
         door: door::DoorCounts::default(),
         door_limits: door_limits(),
         commands_refused: Arc::default(),
+        nodes,
+        node_key,
+        disagreements,
     };
     let listener = tokio::net::TcpListener::bind(config.listen)
         .await

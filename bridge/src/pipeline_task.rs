@@ -55,13 +55,26 @@ pub struct Feeds {
     pub cameras: source::camera::feed::CameraFeeds,
     /// Where the first replay starts (the command line's `--from`), seconds.
     pub start_at_s: f32,
+    /// The sensor nodes, for "Sensors (fused)".
+    #[cfg(feature = "nodes")]
+    pub nodes: crate::fusion::source::NodeFeed,
 }
 
 impl Feeds {
     /// Starts the source `choice` names; `None` if no thread could be made (logged).
     fn start(&mut self, choice: &SourceChoice) -> Option<SourceHandle> {
-        let mut backend =
-            source::choose::backend_for(choice, &self.takes_dir, &self.sensors, &self.cameras);
+        let mut backend = match choice {
+            #[cfg(feature = "nodes")]
+            SourceChoice::Nodes => Box::new(crate::fusion::source::FusedBackend {
+                feed: self.nodes.clone(),
+            }),
+            #[cfg(not(feature = "nodes"))]
+            SourceChoice::Nodes => Box::new(source::choose::Unsupported {
+                name: "sensors (fused)",
+                why: "this bridge was built without sensor nodes (the `nodes` feature)",
+            }),
+            _ => source::choose::backend_for(choice, &self.takes_dir, &self.sensors, &self.cameras),
+        };
         if self.start_at_s > 0.0 {
             if let SourceChoice::File {
                 path,

@@ -90,7 +90,9 @@ async fn nodes_are_found_forgeries_refused_and_a_lost_node_noticed_and_back() ->
     let deadline = Instant::now() + Duration::from_secs(3);
     while Instant::now() < deadline {
         if let Some(state) = nodes.snapshot().get("left")
-            && let Some((message, arrived)) = &state.newest
+            && let Some(bridge::node::receive::TimedFrame {
+                message, arrived, ..
+            }) = &state.newest
             && last_sequence != Some(message.sequence)
         {
             last_sequence = Some(message.sequence);
@@ -142,7 +144,7 @@ async fn nodes_are_found_forgeries_refused_and_a_lost_node_noticed_and_back() ->
     let left_sequence = nodes
         .snapshot()
         .get("left")
-        .and_then(|s| s.newest.as_ref().map(|(m, _)| m.sequence))
+        .and_then(|s| s.newest.as_ref().map(|f| f.message.sequence))
         .unwrap_or(0);
     forger.close().await.ok();
 

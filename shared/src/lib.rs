@@ -10,6 +10,7 @@
 //!   magic and a protocol version, or as JSON for third-party clients.
 //! - [`compact`]: the quantized binary form of a stage frame (1.4 kB for six performers).
 //! - [`names`]: the names of library files and stage outputs, checked the one way.
+//! - [`nodes`]: sensor nodes: their places on the stage (the walk calibration) and reports.
 //! - [`look`]: how the stage looks: each output's framing, background, light; each slot's look.
 //! - [`cue`]: the cue list the operator runs the show with.
 //! - [`show`]: the show state the bridge owns, the operator's commands and their validation.
@@ -31,6 +32,7 @@ pub mod frame;
 pub mod humanoid;
 pub mod look;
 pub mod names;
+pub mod nodes;
 pub mod output;
 pub mod protocol;
 pub mod show;

@@ -28,7 +28,7 @@ pub const MAX_PROBLEM_BYTES: usize = 300;
 pub const MAX_BACKEND_BYTES: usize = 32;
 
 /// Bumped whenever a message changes shape; both sides must speak the same version.
-pub const PROTOCOL_VERSION: u16 = 15;
+pub const PROTOCOL_VERSION: u16 = 16;
 
 const HEADER_LEN: usize = MAGIC.len() + 2;
 
@@ -229,6 +229,8 @@ pub struct BridgeStatus {
     pub outputs: Vec<crate::output::OutputHealth>,
     /// The connections the bridge holds and what it refused.
     pub door: DoorStatus,
+    /// The sensor nodes, while they feed the stage.
+    pub nodes: Option<Box<crate::nodes::NodesStatus>>,
 }
 
 /// The connections the bridge holds, and what it refused since it started (a crowd, or an
@@ -746,6 +748,23 @@ mod tests {
                     connections_refused: 2,
                     commands_refused: 1,
                 },
+                nodes: Some(Box::new(crate::nodes::NodesStatus {
+                    nodes: vec![crate::nodes::NodeReport {
+                        name: "left".to_owned(),
+                        present: true,
+                        frames_per_s: 30.0,
+                        clock_offset_ms: -183.5,
+                        lost: 2,
+                        bodies: 3,
+                        since_s: 12.5,
+                        placed: crate::nodes::NodePlaced::Placed { residual_mm: 11.0 },
+                        disagreement_mm: Some(14.0),
+                    }],
+                    refused: 4,
+                    last_refusal: Some("not signed with the show's node key".to_owned()),
+                    key: None,
+                    warnings: vec![],
+                })),
             }),
             ServerMsg::Frame(StageFrame::empty(0)),
             ServerMsg::Refused {

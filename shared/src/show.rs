@@ -178,6 +178,13 @@ pub struct ShowState {
     /// The sets library, sorted by name (the bridge fills this from its folder).
     #[serde(default)]
     pub sets: Vec<SetInfo>,
+    /// Where the sensor nodes stand (the walk calibration); shows saved before there were
+    /// nodes have none placed.
+    #[serde(default)]
+    pub nodes: crate::nodes::NodeSetup,
+    /// The nodes' walk calibration: under way, or its last result. Not kept in the show file.
+    #[serde(default)]
+    pub node_walk: Option<crate::nodes::WalkStatus>,
 }
 
 /// What an operator asks the bridge to do.
@@ -235,6 +242,9 @@ pub enum Command {
     /// Measure the cameras' tilt and field of view from a person standing still on a mark
     /// (the "stand still for 3 s" helper); the result becomes the cameras' mount.
     MeasureCameras(crate::camera::MountMeasure),
+    /// Place the sensor nodes from one performer walking where they see (the walk
+    /// calibration); the places found are kept in the show.
+    CalibrateNodes(crate::nodes::WalkAsk),
     /// Where and how fast the VMC output sends each slot's performer.
     SetVmc(crate::output::VmcSettings),
     /// Where and how the OSC output sends every performer's joints.
@@ -288,7 +298,7 @@ impl Command {
 }
 
 /// What the bridge must do beyond changing the state.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Effect {
     /// Nothing: the new state says it all.
     None,
@@ -308,6 +318,8 @@ pub enum Effect {
         /// The mount now.
         mount: crate::camera::CameraMount,
     },
+    /// Record the nodes' views of the walker for the walk's seconds, then place them.
+    CalibrateNodes(crate::nodes::WalkAsk),
 }
 
 /// Why a command was refused. Every variant reads as a sentence for the operator.
@@ -419,6 +431,7 @@ impl ShowState {
                 Effect::Transport(*transport)
             }
             Command::MeasureCameras(ask) => self.measure_cameras(ask)?,
+            Command::CalibrateNodes(ask) => self.calibrate_nodes(ask)?,
             Command::SetVmc(settings) => {
                 settings.validate().map_err(CommandError::OutOfRange)?;
                 self.outputs.vmc = settings.clone();
@@ -558,6 +571,29 @@ impl ShowState {
         Ok(Effect::MeasureCameras { ask: *ask, mount })
     }
 
+    /// Starts the nodes' walk calibration, while they feed the stage, once at a time.
+    fn calibrate_nodes(&mut self, ask: &crate::nodes::WalkAsk) -> Result<Effect, CommandError> {
+        ask.validate().map_err(CommandError::OutOfRange)?;
+        if self.source != SourceChoice::Nodes {
+            return Err(CommandError::NotNow(
+                "the sensor nodes do not feed the stage: choose Sensors (fused) first".to_owned(),
+            ));
+        }
+        if matches!(
+            self.node_walk,
+            Some(crate::nodes::WalkStatus::Walking { .. })
+        ) {
+            return Err(CommandError::NotNow(
+                "a calibration walk is under way already".to_owned(),
+            ));
+        }
+        // The bridge fills in when it ends.
+        self.node_walk = Some(crate::nodes::WalkStatus::Walking {
+            until_unix_micros: 0,
+        });
+        Ok(Effect::CalibrateNodes(ask.clone()))
+    }
+
     /// Stores `cue` as number `number`: its look checked, its models and sets usable.
     fn store_cue(&mut self, number: u16, cue: &Cue) -> Result<Effect, CommandError> {
         cue.validate().map_err(CommandError::OutOfRange)?;
@@ -633,6 +669,7 @@ impl ShowState {
                 .map_err(|e| format!("slot {}: {e}", i + 1))?;
         }
         self.stage_outputs.validate()?;
+        self.nodes.validate()?;
         self.cues.validate()
     }
 

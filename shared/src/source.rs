@@ -59,6 +59,9 @@ pub enum SourceChoice {
         #[serde(default)]
         slots: crate::camera::CameraSlots,
     },
+    /// The show's sensor nodes (`kehastus node` on the sensor PCs), placed by the walk
+    /// calibration and fused into one body per performer.
+    Nodes,
 }
 
 impl Default for SourceChoice {
@@ -79,6 +82,7 @@ impl SourceChoice {
                 format!("Azure Kinect / Femto #{device} ({})", processing.label())
             }
             Self::Cameras { .. } => "camera pages".to_owned(),
+            Self::Nodes => "sensors (fused)".to_owned(),
         }
     }
 

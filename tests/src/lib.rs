@@ -84,6 +84,8 @@ pub fn config(
         data_dir,
         sensors: bridge::source::SensorOptions::default(),
         allowed_hosts: Vec::new(),
+        // Never multicast from a test: a test that uses nodes names its endpoints.
+        nodes: bridge::node::link::LinkOptions::default(),
     }
 }
 

@@ -173,6 +173,7 @@ fn busy_view() -> OperatorView {
             connections_refused: 4_180,
             commands_refused: 37,
         },
+        nodes: None,
     };
     OperatorView {
         link: LinkStatus::Connected,

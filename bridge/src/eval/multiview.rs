@@ -236,6 +236,215 @@ pub fn observe_walk(sensor: &VirtualSensor) -> Vec<WalkerSample> {
         .collect()
 }
 
+/// A virtual sensor as a sensor node's source gives it: raw frames in the sensor's own camera
+/// space (mounted at a height, tilted down, its floor plane reported), each person with a
+/// tracking id that holds while the sensor keeps seeing them and is new when it finds them
+/// again. For the fusion's whole path: the node link, the walk calibration and the fusion see
+/// what a Kinect on a node would send.
+#[derive(Clone, Debug)]
+pub struct SimulatedNode {
+    /// The sensor and its place.
+    pub sensor: VirtualSensor,
+    /// How it is mounted.
+    pub mount: crate::source::demo::SensorMount,
+    /// Per performer: seen last frame, and how many times found.
+    seen: Vec<(bool, u64)>,
+}
+
+impl SimulatedNode {
+    /// `sensor` mounted `height_m` above the floor, tilted down by `pitch_down_deg`.
+    pub fn new(sensor: VirtualSensor, height_m: f32, pitch_down_deg: f32) -> Self {
+        Self {
+            sensor,
+            mount: crate::source::demo::SensorMount {
+                height_m,
+                pitch_down_rad: pitch_down_deg.to_radians(),
+            },
+            seen: Vec::new(),
+        }
+    }
+
+    /// Where the node truly is, as the bridge places a node: its view levelled by its floor
+    /// (the sensor looking along −Z, as a single sensor's view is put on the stage) turned and
+    /// shifted onto the stage.
+    pub fn stage_from_node(&self) -> StageFromNode {
+        StageFromNode {
+            yaw_rad: self.sensor.stage_from_node.yaw_rad + std::f32::consts::PI,
+            translation_m: self.sensor.stage_from_node.translation_m,
+        }
+    }
+
+    /// A point of the sensor's levelled space (+Z ahead) in its camera space.
+    fn camera_from_node(&self, node_m: Vec3) -> Vec3 {
+        self.mount
+            .camera_from_stage(Quat::from_rotation_y(std::f32::consts::PI) * node_m)
+    }
+
+    fn node_from_stage(&self, stage_m: Vec3) -> Vec3 {
+        Quat::from_rotation_y(self.sensor.stage_from_node.yaw_rad).inverse()
+            * (stage_m - self.sensor.stage_from_node.translation_m)
+    }
+
+    /// The sensor's clock at stage time `t_micros` of frame `frame`.
+    fn sensor_time(&self, frame: u64, t_micros: i64) -> u64 {
+        let jitter = (hash_noise(self.sensor.seed ^ 0xc10c, frame, 0).x * 3000.0) as i64;
+        u64::try_from(t_micros - self.sensor.clock_behind_micros + jitter + 10_000_000).unwrap_or(0)
+    }
+
+    /// Whether the sensor drops frame `frame`.
+    pub fn drops(&self, frame: u64) -> bool {
+        let every = self.sensor.drop_every;
+        every > 0 && frame % every == self.sensor.seed % every
+    }
+
+    /// What the node sends of everyone at `frame` (stage time `t_micros`), or `None` for a
+    /// dropped frame.
+    pub fn crowd_frame(
+        &mut self,
+        frame: u64,
+        t_micros: i64,
+        everyone: &[(usize, [Vec3; JointId::COUNT], f32)],
+    ) -> Option<crate::source::RawFrame> {
+        use crate::source::{RawBody, RawFrame, RawJoint};
+        if self.drops(frame) {
+            return None;
+        }
+        let seen = self.sensor.observe_crowd(frame, everyone, 0);
+        if self.seen.len() < everyone.len() {
+            self.seen.resize(everyone.len(), (false, 0));
+        }
+        let mut now_seen = vec![false; self.seen.len()];
+        let mut bodies = Vec::new();
+        for (performer, body) in seen {
+            now_seen[performer] = true;
+            let (was, episode) = &mut self.seen[performer];
+            if !*was {
+                *episode += 1;
+            }
+            let tracking_id = (self.sensor.seed << 40) + (performer as u64) * 100_000 + *episode;
+            let joints = body.joints.map(|joint| RawJoint {
+                position_m: self.camera_from_node(self.node_from_stage(joint.position_m)),
+                orientation: None,
+                state: joint.state,
+            });
+            bodies.push(RawBody::new(tracking_id, joints));
+        }
+        for (performer, seen) in now_seen.into_iter().enumerate() {
+            self.seen[performer].0 = seen;
+        }
+        bodies.truncate(crate::source::MAX_BODIES);
+        Some(RawFrame {
+            sensor_time_micros: self.sensor_time(frame, t_micros),
+            bodies,
+            floor_plane: Some(self.mount.floor_plane_in_camera()),
+        })
+    }
+
+    /// What the node sends of the calibration walk at `frame` (stage time `t_micros`).
+    pub fn walk_frame(&self, frame: u64, t_micros: i64) -> Option<crate::source::RawFrame> {
+        use crate::source::{RawBody, RawFrame, RawJoint};
+        use shared::TrackingState;
+        let truth = crate::source::demo::DemoScene::calibration_walk(t_micros as f32 / 1e6);
+        let sample = self.sensor.observe(frame, t_micros, &truth)?;
+        let joints = sample.joints.map(|joint| RawJoint {
+            position_m: joint.map_or(Vec3::ZERO, |at| self.camera_from_node(at)),
+            orientation: None,
+            state: if joint.is_some() {
+                TrackingState::Tracked
+            } else {
+                TrackingState::NotTracked
+            },
+        });
+        Some(RawFrame {
+            sensor_time_micros: self.sensor_time(frame, t_micros),
+            bodies: vec![RawBody::new((self.sensor.seed << 40) + 7, joints)],
+            floor_plane: Some(self.mount.floor_plane_in_camera()),
+        })
+    }
+}
+
+/// Everyone moved sideways as if the stage were `factor` times as wide (each performer's path
+/// stretched across; their bodies unchanged).
+pub fn widen(
+    everyone: &[(usize, [Vec3; JointId::COUNT], f32)],
+    factor: f32,
+) -> Vec<(usize, [Vec3; JointId::COUNT], f32)> {
+    everyone
+        .iter()
+        .map(|(performer, joints, yaw)| {
+            let shift = joints[JointId::SpineBase.index()].x * (factor - 1.0);
+            (
+                *performer,
+                joints.map(|p| p + Vec3::new(shift, 0.0, 0.0)),
+                *yaw,
+            )
+        })
+        .collect()
+}
+
+/// How a run kept performers on their avatars, scored from outside: each visible avatar's hips
+/// against every true performer's, the nearest within 0.5 m being whom it shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IdentityScore {
+    /// Visible avatar-frames scored.
+    pub avatar_frames: u64,
+    /// Of those, showing the performer the slot showed first.
+    pub right: u64,
+    /// Visible avatars near no performer (a ghost, or a second avatar of someone).
+    pub strays: u64,
+    /// Performer-frames on stage with no avatar within 0.5 m.
+    pub missing: u64,
+    /// Performer-frames scored.
+    pub performer_frames: u64,
+}
+
+impl IdentityScore {
+    /// Frames on the right avatar, as a share.
+    pub fn right_share(&self) -> f64 {
+        self.right as f64 / self.avatar_frames.max(1) as f64
+    }
+}
+
+/// Scores one stage frame against the truth: `owners` holds which performer each slot showed
+/// first.
+pub fn score_frame(
+    frame: &shared::frame::StageFrame,
+    truth: &[(usize, [Vec3; JointId::COUNT], f32)],
+    on_stage: impl Fn(Vec3) -> bool,
+    owners: &mut [Option<usize>; shared::SLOT_COUNT],
+    score: &mut IdentityScore,
+) {
+    let hips = JointId::SpineBase.index();
+    let mut covered = vec![false; truth.len()];
+    for slot in &frame.slots {
+        let Some(joints) = &slot.joints else { continue };
+        if slot.visibility < 0.5 {
+            continue;
+        }
+        let at = joints[hips].position_m;
+        let nearest = truth
+            .iter()
+            .enumerate()
+            .map(|(i, (_, t, _))| (i, t[hips].distance(at)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        score.avatar_frames += 1;
+        match nearest {
+            Some((i, d)) if d < 0.5 => {
+                covered[i] = true;
+                let owner = owners[usize::from(slot.index)].get_or_insert(truth[i].0);
+                score.right += u64::from(*owner == truth[i].0);
+            }
+            _ => score.strays += 1,
+        }
+    }
+    for (i, (_, t, _)) in truth.iter().enumerate() {
+        if on_stage(t[hips]) {
+            score.performer_frames += 1;
+            score.missing += u64::from(!covered[i]);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -467,5 +676,224 @@ mod tests {
             "the fused joints are only {best:.2}× better than the best view"
         );
         assert!(by_any > by_front);
+    }
+
+    /// Three nodes round a 10 m stage: one in front (downstage of the edge, where a single
+    /// sensor would be) and one in each wing looking across, each mounted at its own height and
+    /// tilt, the wings' clocks 200 ms ahead and behind.
+    fn ten_metre_nodes() -> Vec<(&'static str, SimulatedNode)> {
+        let sensor =
+            |yaw_deg: f32, x: f32, z: f32, range_m, clock_behind_micros, seed| VirtualSensor {
+                stage_from_node: StageFromNode {
+                    yaw_rad: yaw_deg.to_radians(),
+                    translation_m: Vec3::new(x, 0.0, z),
+                },
+                half_fov_deg: 35.0,
+                range_m,
+                noise_at_1m_m: 0.003,
+                clock_behind_micros,
+                drop_every: 23,
+                seed,
+            };
+        vec![
+            (
+                "front",
+                SimulatedNode::new(sensor(180.0, 0.0, 1.5, 5.5, 0, 11), 1.0, 4.0),
+            ),
+            (
+                "left",
+                SimulatedNode::new(sensor(90.0, -6.0, -3.0, 4.5, 200_000, 12), 1.2, 6.0),
+            ),
+            (
+                "right",
+                SimulatedNode::new(sensor(-90.0, 6.0, -3.0, 4.5, -200_000, 13), 1.1, 3.0),
+            ),
+        ]
+    }
+
+    /// When node `n`'s frame was taken on the bridge's clock, as the node link's clock model
+    /// recovers it (the sensor's own time less its offset).
+    fn captured(node: &SimulatedNode, frame: &crate::source::RawFrame) -> i64 {
+        frame.sensor_time_micros as i64 + node.sensor.clock_behind_micros - 10_000_000
+    }
+
+    /// The walk, 20 s, each node's frames as its sensor gives them, through the bridge's walk
+    /// calibration: each node's place, each checked against where it truly is.
+    fn walk_and_place(
+        nodes: &[(&'static str, SimulatedNode)],
+    ) -> std::collections::BTreeMap<&'static str, StageFromNode> {
+        use crate::fusion::placing::{place_nodes, walker_sample};
+        use std::collections::BTreeMap;
+        let mut samples: BTreeMap<String, Vec<WalkerSample>> = BTreeMap::new();
+        let walk_frames = (crate::source::demo::CALIBRATION_WALK_S * 30.0) as u64;
+        for frame in 0..walk_frames {
+            let t_micros = frame as i64 * 1_000_000 / 30;
+            for (name, node) in nodes {
+                if let Some(raw) = node.walk_frame(frame, t_micros)
+                    && let Some(sample) = walker_sample(&raw, captured(node, &raw))
+                {
+                    samples.entry((*name).to_owned()).or_default().push(sample);
+                }
+            }
+        }
+        let (reference, outcomes) = place_nodes(&samples, Some("front")).expect("placed");
+        assert_eq!(reference, "front");
+        let truth_ref = nodes[0].1.stage_from_node();
+        let mut places = BTreeMap::from([(
+            "front",
+            StageFromNode {
+                yaw_rad: 0.0,
+                translation_m: Vec3::ZERO,
+            },
+        )]);
+        for outcome in &outcomes {
+            let placement = outcome.result.as_ref().expect("every wing placed");
+            let (_, node) = nodes.iter().find(|(n, _)| *n == outcome.node).unwrap();
+            let truth = node.stage_from_node();
+            // The node's place relative to the reference's.
+            let yaw = truth.yaw_rad - truth_ref.yaw_rad;
+            let shift = Quat::from_rotation_y(-truth_ref.yaw_rad)
+                * (truth.translation_m - truth_ref.translation_m);
+            let found = StageFromNode {
+                yaw_rad: placement.yaw_deg.to_radians(),
+                translation_m: Vec3::from_array(placement.offset_m),
+            };
+            let yaw_error = (found.yaw_rad - yaw).sin().abs().asin().to_degrees();
+            let far = Vec3::new(0.0, 1.0, -4.0);
+            let want = Quat::from_rotation_y(yaw) * far + shift;
+            let error_mm = found.transform_point(far).distance(want) * 1000.0;
+            println!(
+                "walk placed {:?}: yaw off {yaw_error:.2}°, a point 4 m out off {error_mm:.1} mm, \
+                 residual {:.1} mm over {:.1} m",
+                outcome.node, placement.residual_mm, placement.extent_m
+            );
+            assert!(yaw_error < 1.0 && error_mm < 20.0);
+            places.insert(
+                nodes.iter().find(|(n, _)| *n == outcome.node).unwrap().0,
+                found,
+            );
+        }
+        places
+    }
+
+    #[test]
+    fn three_nodes_walked_and_fused_show_more_of_a_10_m_stage_and_keep_identity_as_one_does() {
+        use crate::fusion::live::{Fuser, NodeView};
+        use crate::pipeline::Pipeline;
+        use crate::source::demo::{DemoScene, loop_frames};
+        let mut nodes = ten_metre_nodes();
+        let places = walk_and_place(&nodes);
+        // The show: six performers crossing a 10 m stage, two loops.
+        let scene = DemoScene::crossings(1);
+        let calibration = crate::calibrate::Calibration {
+            offset_m: Vec3::new(0.0, 0.0, 1.5), // The front node stands 1.5 m downstage.
+            ..Default::default()
+        };
+        let mut fused_pipeline = Pipeline::new(calibration, Default::default(), Default::default());
+        let mut single_pipeline =
+            Pipeline::new(calibration, Default::default(), Default::default());
+        let mut fuser = Fuser::new();
+        let (mut fused_score, mut single_score) =
+            (IdentityScore::default(), IdentityScore::default());
+        let (mut fused_owners, mut single_owners) = ([None; 6], [None; 6]);
+        let mut newest: Vec<Option<(crate::source::RawFrame, i64)>> = vec![None; nodes.len()];
+        let mut previous = newest.clone();
+        let mut id_owner: std::collections::HashMap<u64, usize> = Default::default();
+        let (mut id_switches, mut new_ids) = (0u64, 0u64);
+        let mut doubled = 0u64;
+        for frame in 0..2 * loop_frames() {
+            let t_micros = frame as i64 * 1_000_000 / 30;
+            let everyone = widen(&scene.everyone_at(frame), 10.0 / 7.2);
+            for (i, (_, node)) in nodes.iter_mut().enumerate() {
+                if let Some(raw) = node.crowd_frame(frame, t_micros, &everyone) {
+                    let at = captured(node, &raw);
+                    previous[i] = newest[i].replace((raw, at));
+                }
+            }
+            let views: Vec<NodeView<'_>> = nodes
+                .iter()
+                .enumerate()
+                .filter_map(|(i, (name, _))| {
+                    let (raw, at) = newest[i].as_ref()?;
+                    Some(NodeView {
+                        name,
+                        stage_from_node: places[name],
+                        newest: (raw, *at),
+                        previous: previous[i].as_ref().map(|(raw, at)| (raw, *at)),
+                    })
+                })
+                .collect();
+            let at = views.iter().map(|v| v.newest.1).max().unwrap_or(t_micros);
+            let moment = fuser.fuse(at, &views);
+            let on_stage = |hips: Vec3| nodes.iter().any(|(_, n)| n.sensor.sees_floor(hips));
+            if let Some(raw) = &moment.frame {
+                let out = fused_pipeline.process(raw, 0);
+                score_frame(
+                    &out,
+                    &everyone,
+                    on_stage,
+                    &mut fused_owners,
+                    &mut fused_score,
+                );
+                let people = everyone
+                    .iter()
+                    .filter(|(_, j, _)| on_stage(j[JointId::SpineBase.index()]))
+                    .count();
+                doubled += raw.bodies.len().saturating_sub(people) as u64;
+                for body in &raw.bodies {
+                    let hips = fused_pipeline
+                        .stage_from_sensor()
+                        .transform_point(body.joints[JointId::SpineBase.index()].position_m);
+                    let Some((p, _)) = everyone
+                        .iter()
+                        .map(|(p, j, _)| (*p, j[JointId::SpineBase.index()].distance(hips)))
+                        .filter(|(_, d)| *d < 0.5)
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                    else {
+                        continue;
+                    };
+                    match id_owner.insert(body.tracking_id, p) {
+                        None => new_ids += 1,
+                        Some(old) if old != p => id_switches += 1,
+                        _ => {}
+                    }
+                }
+            }
+            if let Some((raw, _)) = &newest[0] {
+                let out = single_pipeline.process(raw, 0);
+                score_frame(
+                    &out,
+                    &everyone,
+                    on_stage,
+                    &mut single_owners,
+                    &mut single_score,
+                );
+            }
+        }
+        let covered = |s: &IdentityScore| 1.0 - s.missing as f64 / s.performer_frames.max(1) as f64;
+        println!(
+            "six performers crossing a 10 m stage, 2 min: fused from three nodes {:.2} % of \
+             {} avatar-frames on the right avatar, {} strays, performers shown {:.1} %; the \
+             front node alone {:.2} % of {}, {} strays, shown {:.1} %; {doubled} extra bodies; \
+             {new_ids} fused ids, {id_switches} moved to another performer",
+            100.0 * fused_score.right_share(),
+            fused_score.avatar_frames,
+            fused_score.strays,
+            100.0 * covered(&fused_score),
+            100.0 * single_score.right_share(),
+            single_score.avatar_frames,
+            single_score.strays,
+            100.0 * covered(&single_score),
+        );
+        // Far from the goal of 99 % (docs/BENCHMARKS.md): what is checked is that fusing keeps
+        // identity at least as well as one sensor while it shows far more of the stage, never
+        // gives one person two bodies, and no fused id passes to another performer.
+        assert!(
+            fused_score.right_share() >= single_score.right_share() - 0.02,
+            "{fused_score:?} vs {single_score:?}"
+        );
+        assert!(covered(&fused_score) > covered(&single_score) + 0.15);
+        assert!(doubled * 1000 < fused_score.avatar_frames, "{doubled}");
+        assert_eq!(id_switches, 0);
     }
 }

@@ -24,6 +24,7 @@ pub const MAX_MESSAGE_BYTES: usize = 64 * 1024;
 pub const MAX_SESSIONS: usize = 32;
 
 /// The session configuration for `options`.
+#[cfg(feature = "nodes")]
 pub fn config(options: &LinkOptions) -> Result<zenoh::Config, String> {
     let mut config = zenoh::Config::default();
     let list =
@@ -96,6 +97,11 @@ mod tests {
         assert_eq!(node_of(&presence_key(&key, "right")), Some("right"));
         let other = NodeKey::of_show("another-show-token");
         assert_ne!(show_prefix(&key), show_prefix(&other));
+    }
+
+    #[cfg(feature = "nodes")]
+    #[test]
+    fn a_session_configuration_is_made() {
         let config = config(&LinkOptions {
             listen: vec!["tcp/127.0.0.2:0".to_owned()],
             connect: vec![],

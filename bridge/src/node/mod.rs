@@ -3,10 +3,8 @@
 //! configuration and keys; [`publish`] the node (`kehastus node`); [`receive`] the bridge's
 //! side, every node's newest frame and presence.
 
-#[cfg(feature = "nodes")]
 pub mod link;
 #[cfg(feature = "nodes")]
 pub mod publish;
-#[cfg(feature = "nodes")]
 pub mod receive;
 pub mod wire;

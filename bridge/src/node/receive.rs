@@ -8,17 +8,32 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Instant;
 
+#[cfg(feature = "nodes")]
 use super::link::{self, LinkOptions};
 use super::wire::{self, NodeKey, NodeMessage};
 
 /// The most nodes one show takes.
 pub const MAX_NODES: usize = 16;
 
+/// One frame from a node, on the bridge's clock.
+#[derive(Clone, Debug)]
+pub struct TimedFrame {
+    /// The message.
+    pub message: NodeMessage,
+    /// When it came.
+    pub arrived: Instant,
+    /// When its sensor took it, on [`Nodes::now_micros`]'s clock: the sensor's own time plus
+    /// the node's clock offset, so frames of several nodes can be put side by side.
+    pub captured_micros: i64,
+}
+
 /// One node as the bridge knows it.
 #[derive(Clone, Debug)]
 pub struct NodeState {
-    /// Its newest frame, and when it came.
-    pub newest: Option<(NodeMessage, Instant)>,
+    /// Its newest frame.
+    pub newest: Option<TimedFrame>,
+    /// The one before, for moving a body to a common time.
+    pub previous: Option<TimedFrame>,
     /// Frames taken from it.
     pub frames: u64,
     /// Frames it numbered that never came.
@@ -27,19 +42,86 @@ pub struct NodeState {
     pub present: bool,
     /// When it was last seen to come or go.
     pub since: Instant,
+    /// The bridge's clock minus the sensor's, microseconds: the least seen lately (the
+    /// frame that took the shortest way), let out by [`CLOCK_SLACK_MICROS`] a frame so a
+    /// drifting clock is followed.
+    pub sensor_to_bridge_micros: Option<i64>,
+    /// Its wall clock minus the bridge's when the newest frame came, microseconds (what the
+    /// dashboard shows; frames are put on the bridge's clock by the sensor's time either way).
+    pub wall_offset_micros: i64,
+    /// The time between its frames, smoothed, microseconds.
+    pub interval_micros: f32,
 }
 
+impl NodeState {
+    fn new(present: bool, now: Instant) -> Self {
+        Self {
+            newest: None,
+            previous: None,
+            frames: 0,
+            lost: 0,
+            present,
+            since: now,
+            sensor_to_bridge_micros: None,
+            wall_offset_micros: 0,
+            interval_micros: 0.0,
+        }
+    }
+
+    /// Frames a second lately (0 when it has been quiet for a second).
+    pub fn frames_per_s(&self, now: Instant) -> f32 {
+        let fresh = self
+            .newest
+            .as_ref()
+            .is_some_and(|f| now.duration_since(f.arrived).as_secs_f32() < 1.0);
+        if fresh && self.interval_micros > 0.0 {
+            1e6 / self.interval_micros
+        } else {
+            0.0
+        }
+    }
+}
+
+/// How far the clock offset is let out each frame, microseconds (30 µs a second at 30 Hz: a
+/// drift of 30 ppm, far more than a PC's crystal, is followed).
+pub const CLOCK_SLACK_MICROS: i64 = 1;
+/// A sensor time further than this from the clock model is a new clock (the node restarted),
+/// microseconds.
+const CLOCK_JUMP_MICROS: i64 = 1_000_000;
+
 /// What the bridge hears from the show's nodes. Cheap to clone.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Nodes {
     inner: Arc<Mutex<BTreeMap<String, NodeState>>>,
     refused: Arc<AtomicU64>,
     last_refusal: Arc<Mutex<Option<String>>>,
+    epoch: Instant,
+}
+
+impl Default for Nodes {
+    fn default() -> Self {
+        Self {
+            inner: Arc::default(),
+            refused: Arc::default(),
+            last_refusal: Arc::default(),
+            epoch: Instant::now(),
+        }
+    }
 }
 
 impl Nodes {
     fn lock(&self) -> std::sync::MutexGuard<'_, BTreeMap<String, NodeState>> {
         self.inner.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// The clock frames are put on: microseconds since these nodes were first listened for.
+    pub fn now_micros(&self) -> i64 {
+        self.micros_at(Instant::now())
+    }
+
+    /// `at` on [`Self::now_micros`]'s clock.
+    pub fn micros_at(&self, at: Instant) -> i64 {
+        i64::try_from(at.saturating_duration_since(self.epoch).as_micros()).unwrap_or(i64::MAX)
     }
 
     /// Every node now, by name.
@@ -71,10 +153,12 @@ impl Nodes {
 
     /// A message as it came: taken if it is the show's, counted if not.
     pub fn receive(&self, bytes: &[u8], key: &NodeKey) {
+        let now = Instant::now();
         let message = match wire::decode(bytes, key) {
             Ok(message) => message,
             Err(err) => return self.refuse(err.to_string()),
         };
+        let arrived_micros = self.micros_at(now);
         let mut nodes = self.lock();
         if !nodes.contains_key(&message.node) && nodes.len() >= MAX_NODES {
             drop(nodes);
@@ -83,26 +167,74 @@ impl Nodes {
                 message.node
             ));
         }
-        let now = Instant::now();
-        let state = nodes.entry(message.node.clone()).or_insert(NodeState {
-            newest: None,
-            frames: 0,
-            lost: 0,
-            present: true,
-            since: now,
-        });
-        if let Some((previous, _)) = &state.newest {
+        let state = nodes
+            .entry(message.node.clone())
+            .or_insert_with(|| NodeState::new(true, now));
+        let mut restarted = false;
+        if let Some(previous) = &state.newest {
+            let previous = &previous.message;
             if message.sequence <= previous.sequence {
                 if message.sent_unix_micros <= previous.sent_unix_micros {
                     return; // Late or repeated: the newest stays.
                 }
                 // Numbered anew but sent later: the node started again. Taken at once.
+                restarted = true;
             } else {
                 state.lost += (message.sequence - previous.sequence - 1).min(1000);
             }
         }
+        let sensor_micros = i64::try_from(message.frame.sensor_time_micros).unwrap_or(i64::MAX);
+        let sample = arrived_micros.saturating_sub(sensor_micros);
+        let offset = match state.sensor_to_bridge_micros {
+            Some(offset) if !restarted && (sample - offset).abs() < CLOCK_JUMP_MICROS => {
+                sample.min(offset + CLOCK_SLACK_MICROS)
+            }
+            _ => {
+                state.previous = None;
+                sample
+            }
+        };
+        state.sensor_to_bridge_micros = Some(offset);
+        state.wall_offset_micros = i64::try_from(message.sent_unix_micros)
+            .unwrap_or(i64::MAX)
+            .saturating_sub(i64::try_from(crate::time::unix_time_micros()).unwrap_or(i64::MAX));
+        if let Some(newest) = &state.newest
+            && !restarted
+        {
+            let interval = now.duration_since(newest.arrived).as_micros() as f32;
+            state.interval_micros = if state.interval_micros > 0.0 {
+                0.9 * state.interval_micros + 0.1 * interval
+            } else {
+                interval
+            };
+        }
         state.frames += 1;
-        state.newest = Some((message, now));
+        let frame = TimedFrame {
+            message,
+            arrived: now,
+            captured_micros: sensor_micros.saturating_add(offset),
+        };
+        state.previous = state.newest.replace(frame);
+        if restarted {
+            state.previous = None;
+        }
+    }
+
+    /// Each node's newest frame if it came since `seen` (frames counted per node) was last
+    /// updated, with when it was taken: for a reader that must see every node's frames once.
+    pub fn fresh(&self, seen: &mut BTreeMap<String, u64>) -> Vec<(String, TimedFrame)> {
+        let nodes = self.lock();
+        let mut fresh = Vec::new();
+        for (name, state) in nodes.iter() {
+            let Some(newest) = &state.newest else {
+                continue;
+            };
+            if seen.get(name) != Some(&state.frames) {
+                seen.insert(name.clone(), state.frames);
+                fresh.push((name.clone(), newest.clone()));
+            }
+        }
+        fresh
     }
 
     /// A node's presence came (`present`) or went.
@@ -115,33 +247,27 @@ impl Nodes {
             state.present = present;
             state.since = Instant::now();
         } else if present && nodes.len() < MAX_NODES {
-            nodes.insert(
-                node.to_owned(),
-                NodeState {
-                    newest: None,
-                    frames: 0,
-                    lost: 0,
-                    present,
-                    since: Instant::now(),
-                },
-            );
+            nodes.insert(node.to_owned(), NodeState::new(present, Instant::now()));
         }
     }
 }
 
 /// The link open: the session and its subscribers, which feed `nodes` until dropped.
+#[cfg(feature = "nodes")]
 pub struct Listening {
     _bodies: zenoh::pubsub::Subscriber<()>,
     _presence: zenoh::pubsub::Subscriber<()>,
     session: zenoh::Session,
 }
 
+#[cfg(feature = "nodes")]
 impl std::fmt::Debug for Listening {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Listening").finish_non_exhaustive()
     }
 }
 
+#[cfg(feature = "nodes")]
 impl Listening {
     /// Closes the session.
     pub async fn close(self) {
@@ -150,6 +276,7 @@ impl Listening {
 }
 
 /// Opens the link and listens for the show's nodes (those signing with `key`) into `nodes`.
+#[cfg(feature = "nodes")]
 pub async fn listen(
     options: &LinkOptions,
     key: NodeKey,
@@ -209,7 +336,7 @@ mod tests {
         let newest = |nodes: &Nodes| {
             let state = nodes.snapshot()["left"].clone();
             (
-                state.newest.map(|(m, _)| m.sequence),
+                state.newest.map(|f| f.message.sequence),
                 state.frames,
                 state.lost,
             )

@@ -9,9 +9,14 @@ use axum::Json;
 use axum::extract::State;
 use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
+use shared::nodes::{NodePlaced, NodeReport, NodesStatus};
 use shared::protocol::{Access, BridgeStatus, DoorStatus, PROTOCOL_VERSION};
+use shared::source::SourceChoice;
 
 use super::AppState;
+
+/// A node whose bodies lie this far from the others' is flagged to the operator, millimetres.
+const DISAGREEMENT_WARNING_MM: f32 = 80.0;
 
 /// The bridge reports itself stalled when the newest frame is older than this.
 const STALL_AFTER: Duration = Duration::from_secs(2);
@@ -23,6 +28,8 @@ impl AppState {
         let mut status = self.status();
         if access != Access::Control {
             status.clients.clear();
+        } else if let Some(nodes) = &mut status.nodes {
+            nodes.key = Some(self.node_key.to_hex());
         }
         status
     }
@@ -56,7 +63,77 @@ impl AppState {
             sensor: pipeline.sensor,
             outputs: self.outputs.health(),
             door: self.door_status(),
+            nodes: self.nodes_status(),
         }
+    }
+
+    /// The nodes, while they feed the stage (the key is added for token holders).
+    fn nodes_status(&self) -> Option<Box<NodesStatus>> {
+        let show = self.show.current();
+        if show.source != SourceChoice::Nodes {
+            return None;
+        }
+        let nodes = self.nodes.snapshot();
+        let reference = crate::fusion::source::reference(&show.nodes, &nodes);
+        let disagreements = self
+            .disagreements
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .clone();
+        let now = std::time::Instant::now();
+        let mut warnings = Vec::new();
+        let reports = nodes
+            .iter()
+            .take(shared::nodes::MAX_NODE_PLACEMENTS)
+            .map(|(name, state)| {
+                let placed = if Some(name.as_str()) == reference {
+                    NodePlaced::Reference
+                } else if let Some(place) = show.nodes.placement(name) {
+                    NodePlaced::Placed {
+                        residual_mm: place.residual_mm,
+                    }
+                } else {
+                    NodePlaced::NotPlaced
+                };
+                let disagreement_mm = disagreements.get(name).map(|m| m * 1000.0);
+                if let Some(mm) = disagreement_mm
+                    && mm > DISAGREEMENT_WARNING_MM
+                {
+                    warnings.push(format!(
+                        "sensor node {name:?} disagrees with the others by {:.0} cm: it may have \
+                         moved, recalibrate",
+                        mm / 10.0
+                    ));
+                }
+                if !state.present {
+                    warnings.push(format!(
+                        "sensor node {name:?} lost {:.0} s ago",
+                        now.duration_since(state.since).as_secs_f32()
+                    ));
+                }
+                NodeReport {
+                    name: name.clone(),
+                    present: state.present,
+                    frames_per_s: state.frames_per_s(now),
+                    clock_offset_ms: state.wall_offset_micros as f32 / 1e3,
+                    lost: state.lost,
+                    bodies: state
+                        .newest
+                        .as_ref()
+                        .map_or(0, |f| f.message.frame.bodies.len() as u8),
+                    since_s: now.duration_since(state.since).as_secs_f32(),
+                    placed,
+                    disagreement_mm,
+                }
+            })
+            .collect();
+        Some(Box::new(NodesStatus {
+            nodes: reports,
+            refused: self.nodes.refused(),
+            last_refusal: self.nodes.last_refusal(),
+            key: None,
+            warnings,
+        }))
     }
 
     /// The rate frames come at, for the Hello (30 Hz until the source says).

@@ -65,6 +65,12 @@ pub struct AppState {
     pub door_limits: crate::door::Limits,
     /// Commands refused since the bridge started.
     pub commands_refused: std::sync::Arc<std::sync::atomic::AtomicU64>,
+    /// The sensor nodes heard.
+    pub nodes: crate::node::receive::Nodes,
+    /// The show's node key (shown to dashboards with the token).
+    pub node_key: crate::node::wire::NodeKey,
+    /// How far each node's bodies lie from the others'.
+    pub disagreements: crate::fusion::source::Disagreements,
 }
 
 /// The whole HTTP router, serving static files from `www_dir`.

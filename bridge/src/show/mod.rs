@@ -15,6 +15,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use shared::camera::{CameraMount, MeasureStatus};
+use shared::nodes::{WalkOutcome, WalkStatus};
 use shared::show::{Command, CommandError, Effect, RecordingStatus, ShowState};
 use shared::source::{SourceChoice, Transport};
 use tokio::sync::{mpsc, oneshot, watch};
@@ -121,6 +122,7 @@ impl ShowService {
         record: Option<&Path>,
         control: mpsc::Sender<PipelineControl>,
         cameras: CameraFeeds,
+        nodes: crate::node::receive::Nodes,
     ) -> Result<Self, ShowError> {
         let file = ShowFile::new(data.show_file());
         let loaded = match file.load() {
@@ -189,6 +191,7 @@ impl ShowService {
         let (state_tx, state_rx) = watch::channel(Arc::new(show));
         let (requests, requests_rx) = mpsc::channel(REQUEST_QUEUE);
         let (measured, measured_rx) = mpsc::channel(1);
+        let (walked, walked_rx) = mpsc::channel(1);
         let saves = Arc::new(SaveCounters::default());
         let task = ShowTask {
             state: state_tx,
@@ -201,9 +204,11 @@ impl ShowService {
             recording,
             cameras,
             measured,
+            nodes,
+            walked,
             saves: saves.clone(),
         };
-        tokio::spawn(task.run(requests_rx, measured_rx));
+        tokio::spawn(task.run(requests_rx, measured_rx, walked_rx));
         Ok(Self {
             requests,
             state: state_rx,
@@ -336,6 +341,10 @@ struct ShowTask {
     cameras: CameraFeeds,
     /// Where a measurement of the cameras' mount ends.
     measured: mpsc::Sender<Result<CameraMount, String>>,
+    /// The sensor nodes, for the walk calibration.
+    nodes: crate::node::receive::Nodes,
+    /// Where a walk calibration ends.
+    walked: mpsc::Sender<Walked>,
     /// How saving goes.
     saves: Arc<SaveCounters>,
 }
@@ -385,11 +394,15 @@ impl SaveCounters {
     }
 }
 
+/// How a walk calibration came out: the reference and each other node, or why nothing.
+type Walked = Result<(String, Vec<WalkOutcome>), String>;
+
 impl ShowTask {
     async fn run(
         mut self,
         mut requests: mpsc::Receiver<Request>,
         mut measured: mpsc::Receiver<Result<CameraMount, String>>,
+        mut walked: mpsc::Receiver<Walked>,
     ) {
         let mut rescan = tokio::time::interval(RESCAN_EVERY);
         rescan.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
@@ -440,6 +453,7 @@ impl ShowTask {
                     }
                 }
                 Some(result) = measured.recv() => self.camera_measured(result).await,
+                Some(result) = walked.recv() => self.nodes_walked(result).await,
                 _ = rescan.tick() => {
                     self.check_recording().await;
                     if !scan.running {
@@ -498,6 +512,52 @@ impl ShowTask {
         self.state.send_replace(Arc::new(next));
     }
 
+    /// The walk is over: every node it placed keeps its new place in the show (the others keep
+    /// theirs), and every dashboard says how each came out.
+    async fn nodes_walked(&mut self, walked: Walked) {
+        let mut next = ShowState::clone(&self.state.borrow());
+        let status = match walked {
+            Ok((reference, outcomes)) => {
+                if next.nodes.reference.as_deref() != Some(reference.as_str()) {
+                    // Placed against another node: the old places were measured from elsewhere.
+                    next.nodes.placements.clear();
+                    next.nodes.reference = Some(reference.clone());
+                }
+                for outcome in &outcomes {
+                    match &outcome.result {
+                        Ok(placement) => {
+                            tracing::info!(
+                                "node {:?} placed: {:.1}°, {:?} m, {:.1} mm",
+                                placement.node,
+                                placement.yaw_deg,
+                                placement.offset_m,
+                                placement.residual_mm
+                            );
+                            next.nodes.placements.retain(|p| p.node != placement.node);
+                            if next.nodes.placements.len() < shared::nodes::MAX_NODE_PLACEMENTS {
+                                next.nodes.placements.push(placement.clone());
+                            }
+                        }
+                        Err(why) => tracing::info!("node {:?} not placed: {why}", outcome.node),
+                    }
+                }
+                next.nodes.placements.sort_by(|a, b| a.node.cmp(&b.node));
+                WalkStatus::Done {
+                    reference,
+                    nodes: outcomes,
+                }
+            }
+            Err(why) => {
+                tracing::info!("the walk placed no node: {why}");
+                WalkStatus::Failed(why)
+            }
+        };
+        next.node_walk = Some(status);
+        next.revision = next.revision.wrapping_add(1);
+        next.unsaved = self.save(&next).await.err();
+        self.state.send_replace(Arc::new(next));
+    }
+
     /// A take whose disk failed: the pipeline stops feeding it, and every dashboard says why
     /// and what the take keeps (within one rescan, 2 s).
     async fn check_recording(&mut self) {
@@ -547,6 +607,23 @@ impl ShowTask {
                 self.recording = None;
                 self.tell_pipeline(PipelineControl::Record(None)).await?;
                 tracing::info!("recording stopped");
+            }
+            Effect::CalibrateNodes(ask) => {
+                let (nodes, done) = (self.nodes.clone(), self.walked.clone());
+                let until = unix_time_micros() + (f64::from(ask.seconds) * 1e6) as u64;
+                next.node_walk = Some(WalkStatus::Walking {
+                    until_unix_micros: until,
+                });
+                tracing::info!("the calibration walk: {} s", ask.seconds);
+                tokio::spawn(async move {
+                    let samples = crate::fusion::source::record_walk(&nodes, ask.seconds).await;
+                    let placed = tokio::task::spawn_blocking(move || {
+                        crate::fusion::placing::place_nodes(&samples, ask.reference.as_deref())
+                    })
+                    .await
+                    .unwrap_or_else(|err| Err(format!("the placing failed: {err}")));
+                    done.send(placed).await.ok();
+                });
             }
             Effect::MeasureCameras { ask, mount } => {
                 let (cameras, done) = (self.cameras.clone(), self.measured.clone());

@@ -45,6 +45,11 @@ pub fn backend_for(
             Box::new(K4abtBackend::new(sensors.k4a.clone(), *processing, *device))
         }
         SourceChoice::Kinect2 => kinect2(sensors),
+        // The bridge's own: it opens the node link with what it holds (`pipeline_task`).
+        SourceChoice::Nodes => Box::new(Unsupported {
+            name: "sensors (fused)",
+            why: "the fused sensors are the bridge's source, not a node's",
+        }),
         SourceChoice::Cameras { mount, slots } => {
             cameras.set_setup(CameraSetup {
                 mount: *mount,
@@ -74,13 +79,13 @@ fn kinect2(_sensors: &SensorOptions) -> Box<dyn Backend> {
 }
 
 /// A source this build cannot open, and why: reported like any missing sensor.
-#[cfg(not(windows))]
-struct Unsupported {
-    name: &'static str,
-    why: &'static str,
+pub struct Unsupported {
+    /// The source's name.
+    pub name: &'static str,
+    /// Why it cannot be opened.
+    pub why: &'static str,
 }
 
-#[cfg(not(windows))]
 impl Backend for Unsupported {
     fn name(&self) -> String {
         self.name.to_owned()

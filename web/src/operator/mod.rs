@@ -355,6 +355,7 @@ pub(crate) mod test_support {
                 limit: 1024,
                 ..Default::default()
             },
+            nodes: None,
         }
     }
 
