@@ -189,6 +189,11 @@ pub enum SourceCommand {
         /// Do not look for the bridge by multicast (call it with `--connect`).
         #[arg(long)]
         no_scouting: bool,
+        /// Replay the take in step with the clock (its position the time of day modulo its
+        /// length): nodes replaying views of one show, on PCs whose clocks agree, show the
+        /// same moment.
+        #[arg(long, requires = "take")]
+        in_step: bool,
     },
     /// Render a take (or any recording `replay` reads) as a film: every frame drawn offscreen
     /// by the stage's renderer from the stage's camera, with the show's models, as PNGs in a new

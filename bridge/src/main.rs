@@ -63,6 +63,7 @@ async fn run() -> anyhow::Result<()> {
             listen,
             connect,
             no_scouting,
+            in_step,
         }) => {
             let source = match take {
                 Some(take) => shared::source::SourceChoice::File {
@@ -86,6 +87,7 @@ async fn run() -> anyhow::Result<()> {
                     connect: connect.clone(),
                     scouting: !no_scouting,
                 },
+                in_step: *in_step,
             };
             let stop = async {
                 tokio::signal::ctrl_c().await.ok();

@@ -87,6 +87,7 @@ impl Feeds {
                     speed: *speed,
                     looped: *looped,
                     start_s: self.start_at_s,
+                    in_step: false,
                 });
             }
             self.start_at_s = 0.0;

@@ -340,12 +340,23 @@ impl SimulatedNode {
         })
     }
 
-    /// What the node sends of the calibration walk at `frame` (stage time `t_micros`).
+    /// What the node sends of the calibration walk at `frame` (stage time `t_micros`): the
+    /// walker when in view, no body when not, `None` for a dropped frame.
     pub fn walk_frame(&self, frame: u64, t_micros: i64) -> Option<crate::source::RawFrame> {
         use crate::source::{RawBody, RawFrame, RawJoint};
         use shared::TrackingState;
+        if self.drops(frame) {
+            return None;
+        }
         let truth = crate::source::demo::DemoScene::calibration_walk(t_micros as f32 / 1e6);
-        let sample = self.sensor.observe(frame, t_micros, &truth)?;
+        let Some(sample) = self.sensor.observe(frame, t_micros, &truth) else {
+            // Nobody in view: a frame without bodies, as a sensor sends.
+            return Some(RawFrame {
+                sensor_time_micros: self.sensor_time(frame, t_micros),
+                bodies: Vec::new(),
+                floor_plane: Some(self.mount.floor_plane_in_camera()),
+            });
+        };
         let joints = sample.joints.map(|joint| RawJoint {
             position_m: joint.map_or(Vec3::ZERO, |at| self.camera_from_node(at)),
             orientation: None,
@@ -444,6 +455,41 @@ pub fn score_frame(
         }
     }
 }
+
+/// Three nodes round a 10 m stage: one in front (downstage of the edge, where a single
+/// sensor would be) and one in each wing looking across, each mounted at its own height and
+/// tilt, the wings' clocks 200 ms ahead and behind.
+pub fn ten_metre_nodes() -> Vec<(&'static str, SimulatedNode)> {
+    let sensor = |yaw_deg: f32, x: f32, z: f32, range_m, clock_behind_micros, seed| VirtualSensor {
+        stage_from_node: StageFromNode {
+            yaw_rad: yaw_deg.to_radians(),
+            translation_m: Vec3::new(x, 0.0, z),
+        },
+        half_fov_deg: 35.0,
+        range_m,
+        noise_at_1m_m: 0.003,
+        clock_behind_micros,
+        drop_every: 23,
+        seed,
+    };
+    vec![
+        (
+            "front",
+            SimulatedNode::new(sensor(180.0, 0.0, 1.5, 5.5, 0, 11), 1.0, 4.0),
+        ),
+        (
+            "left",
+            SimulatedNode::new(sensor(90.0, -6.0, -3.0, 4.5, 200_000, 12), 1.2, 6.0),
+        ),
+        (
+            "right",
+            SimulatedNode::new(sensor(-90.0, 6.0, -3.0, 4.5, -200_000, 13), 1.1, 3.0),
+        ),
+    ]
+}
+
+/// How much wider than the demo's the 10 m stage is.
+pub const TEN_METRE_WIDENING: f32 = 10.0 / 7.2;
 
 #[cfg(test)]
 mod tests {
@@ -678,39 +724,6 @@ mod tests {
         assert!(by_any > by_front);
     }
 
-    /// Three nodes round a 10 m stage: one in front (downstage of the edge, where a single
-    /// sensor would be) and one in each wing looking across, each mounted at its own height and
-    /// tilt, the wings' clocks 200 ms ahead and behind.
-    fn ten_metre_nodes() -> Vec<(&'static str, SimulatedNode)> {
-        let sensor =
-            |yaw_deg: f32, x: f32, z: f32, range_m, clock_behind_micros, seed| VirtualSensor {
-                stage_from_node: StageFromNode {
-                    yaw_rad: yaw_deg.to_radians(),
-                    translation_m: Vec3::new(x, 0.0, z),
-                },
-                half_fov_deg: 35.0,
-                range_m,
-                noise_at_1m_m: 0.003,
-                clock_behind_micros,
-                drop_every: 23,
-                seed,
-            };
-        vec![
-            (
-                "front",
-                SimulatedNode::new(sensor(180.0, 0.0, 1.5, 5.5, 0, 11), 1.0, 4.0),
-            ),
-            (
-                "left",
-                SimulatedNode::new(sensor(90.0, -6.0, -3.0, 4.5, 200_000, 12), 1.2, 6.0),
-            ),
-            (
-                "right",
-                SimulatedNode::new(sensor(-90.0, 6.0, -3.0, 4.5, -200_000, 13), 1.1, 3.0),
-            ),
-        ]
-    }
-
     /// When node `n`'s frame was taken on the bridge's clock, as the node link's clock model
     /// recovers it (the sensor's own time less its offset).
     fn captured(node: &SimulatedNode, frame: &crate::source::RawFrame) -> i64 {
@@ -803,7 +816,7 @@ mod tests {
         let mut doubled = 0u64;
         for frame in 0..2 * loop_frames() {
             let t_micros = frame as i64 * 1_000_000 / 30;
-            let everyone = widen(&scene.everyone_at(frame), 10.0 / 7.2);
+            let everyone = widen(&scene.everyone_at(frame), TEN_METRE_WIDENING);
             for (i, (_, node)) in nodes.iter_mut().enumerate() {
                 if let Some(raw) = node.crowd_frame(frame, t_micros, &everyone) {
                     let at = captured(node, &raw);

@@ -23,6 +23,29 @@ pub struct NodeOptions {
     pub key: NodeKey,
     /// The link.
     pub link: LinkOptions,
+    /// A replay plays in step with the wall clock (several nodes replaying one show's views).
+    pub in_step: bool,
+}
+
+/// The node's source, opened anew after every failure.
+fn backend(options: &NodeOptions) -> Box<dyn source::Backend> {
+    match &options.source {
+        SourceChoice::File { path, .. } if options.in_step => {
+            Box::new(source::replay::ReplayBackend {
+                path: path.into(),
+                speed: 1.0,
+                looped: true,
+                start_s: 0.0,
+                in_step: true,
+            })
+        }
+        choice => source::choose::backend_for(
+            choice,
+            &options.takes_dir,
+            &source::SensorOptions::default(),
+            &source::camera::feed::CameraFeeds::default(),
+        ),
+    }
 }
 
 /// Runs the node until `stop` resolves; `Err` when it cannot start.
@@ -44,14 +67,8 @@ pub async fn run(options: NodeOptions, stop: impl Future<Output = ()>) -> Result
         .express(true)
         .await
         .map_err(|err| format!("cannot send the node's frames: {err}"))?;
-    let backend = source::choose::backend_for(
-        &options.source,
-        &options.takes_dir,
-        &source::SensorOptions::default(),
-        &source::camera::feed::CameraFeeds::default(),
-    );
-    let mut feed =
-        source::spawn(backend).map_err(|err| format!("cannot start the source: {err}"))?;
+    let mut feed = source::spawn(backend(&options))
+        .map_err(|err| format!("cannot start the source: {err}"))?;
     tracing::info!(
         "node {:?}: sending {} as {}",
         options.name,
@@ -68,14 +85,8 @@ pub async fn run(options: NodeOptions, stop: impl Future<Output = ()>) -> Result
         let Some(frame) = frame else {
             // The source's thread is gone: start it again, as the bridge does.
             tokio::time::sleep(Duration::from_millis(250)).await;
-            let backend = source::choose::backend_for(
-                &options.source,
-                &options.takes_dir,
-                &source::SensorOptions::default(),
-                &source::camera::feed::CameraFeeds::default(),
-            );
-            feed =
-                source::spawn(backend).map_err(|err| format!("cannot start the source: {err}"))?;
+            feed = source::spawn(backend(&options))
+                .map_err(|err| format!("cannot start the source: {err}"))?;
             continue;
         };
         let message = NodeMessage {

@@ -30,6 +30,7 @@ pub fn backend_for(
             speed: *speed,
             looped: *looped,
             start_s: 0.0,
+            in_step: false,
         }),
         SourceChoice::File {
             path,
@@ -40,6 +41,7 @@ pub fn backend_for(
             speed: *speed,
             looped: *looped,
             start_s: 0.0,
+            in_step: false,
         }),
         SourceChoice::AzureKinect { processing, device } => {
             Box::new(K4abtBackend::new(sensors.k4a.clone(), *processing, *device))

@@ -25,6 +25,10 @@ pub struct ReplayBackend {
     pub looped: bool,
     /// Where the first run starts, seconds into the recording (the command line's `--from`).
     pub start_s: f32,
+    /// Play in step with the wall clock: at every moment the position is the Unix time modulo
+    /// the recording's length, so several nodes replaying views of one show on PCs with one
+    /// time (NTP) show the same moment, as their sensors would.
+    pub in_step: bool,
 }
 
 impl Backend for ReplayBackend {
@@ -51,7 +55,18 @@ impl Backend for ReplayBackend {
             crate::take::load_any(&self.path).map_err(|err| unavailable(err.to_string()))?;
         let mut replay = ReplaySource::new(frames, self.speed, self.looped)
             .ok_or_else(|| unavailable("it holds no frames".to_owned()))?;
-        if self.start_s > 0.0 {
+        if self.in_step {
+            // Views of one show recorded for one length share a lap whatever their jitter:
+            // the length rounded to a tenth of a second (never shorter than the recording).
+            let tenth = 100_000;
+            let last = replay.offsets.last().copied().unwrap_or(0);
+            let lap = (replay.lap_micros + tenth / 2) / tenth * tenth;
+            replay.lap_micros = lap.max(last + 1);
+            let at = crate::time::unix_time_micros() % replay.lap_micros;
+            replay.transport(Transport::Seek {
+                at_s: (at as f64 * 1e-6) as f32,
+            });
+        } else if self.start_s > 0.0 {
             replay.transport(Transport::Seek { at_s: self.start_s });
             self.start_s = 0.0; // A reopened replay starts at the start.
         }

@@ -1,0 +1,367 @@
+#![cfg(feature = "nodes")]
+//! Issue 28's "done when", through the real binaries on loopback (Zenoh scouting off, explicit
+//! endpoints on 127.0.0.x): three `kehastus node` processes replay the simulator's views of one
+//! show (each sensor on its own clock, the wings' 200 ms ahead and behind), in step. The bridge,
+//! fed by "Sensors (fused)", finds them; a calibration walk places the wings against the front;
+//! the six performers of a 10 m stage come out as avatars, never one person twice; one node
+//! killed blanks no frame and comes back with its place; a node with another show's key is
+//! never heard.
+
+mod common;
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use bridge::eval::multiview::{SimulatedNode, TEN_METRE_WIDENING, ten_metre_nodes, widen};
+use bridge::node::wire::NodeKey;
+use common::{Ws, client_from, command, start_bridge_with};
+use futures_util::StreamExt as _;
+use glam::{Quat, Vec3};
+use shared::frame::{SlotState, StageFrame};
+use shared::nodes::{NodesStatus, WalkAsk, WalkStatus};
+use shared::protocol::{BridgeStatus, Message as _};
+use shared::show::{Command, ShowState};
+use shared::{JointId, Role, ServerMsg};
+use tokio_tungstenite::tungstenite::Message;
+
+/// A free TCP port on `ip`.
+fn free_port(ip: [u8; 4]) -> u16 {
+    std::net::TcpListener::bind((std::net::Ipv4Addr::from(ip), 0))
+        .and_then(|l| l.local_addr())
+        .map_or(0, |a| a.port())
+}
+
+/// Writes what `node` sends of the walk, and of the show, as two takes.
+fn write_takes(dir: &Path, name: &str, node: &mut SimulatedNode) -> anyhow::Result<()> {
+    let walk_frames = (bridge::source::demo::CALIBRATION_WALK_S * 30.0) as u64;
+    let walk: Vec<_> = (0..walk_frames)
+        .filter_map(|frame| node.walk_frame(frame, frame as i64 * 1_000_000 / 30))
+        .collect();
+    bridge::take::write(&dir.join(format!("walk-{name}.take")), &walk)?;
+    let scene = bridge::source::demo::DemoScene::crossings(1);
+    let show: Vec<_> = (0..bridge::source::demo::loop_frames())
+        .filter_map(|frame| {
+            let everyone = widen(&scene.everyone_at(frame), TEN_METRE_WIDENING);
+            node.crowd_frame(frame, frame as i64 * 1_000_000 / 30, &everyone)
+        })
+        .collect();
+    bridge::take::write(&dir.join(format!("show-{name}.take")), &show)?;
+    Ok(())
+}
+
+/// `kehastus node` named `name` replaying `take` in step, calling the bridge at `bridge_at`.
+fn start_node(
+    name: &str,
+    key: &NodeKey,
+    take: &Path,
+    bridge_at: &str,
+) -> anyhow::Result<tokio::process::Child> {
+    Ok(tokio::process::Command::new(env!("CARGO_BIN_EXE_kehastus"))
+        .args([
+            "node",
+            "--name",
+            name,
+            "--key",
+            &key.to_hex(),
+            "--no-scouting",
+        ])
+        .args(["--in-step", "--connect", bridge_at, "--take"])
+        .arg(take)
+        .env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .kill_on_drop(true)
+        .spawn()?)
+}
+
+/// What the operator's socket brings next: a frame, a status or a show.
+enum Heard {
+    Frame(Box<StageFrame>),
+    Status(Box<BridgeStatus>),
+    Show(Box<ShowState>),
+}
+
+async fn next(ws: &mut Ws, within: Duration) -> anyhow::Result<Heard> {
+    let deadline = Instant::now() + within;
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let message = tokio::time::timeout(left, ws.next())
+            .await
+            .map_err(|_| anyhow::anyhow!("nothing within {within:?}"))?;
+        let Some(Ok(Message::Binary(bytes))) = message else {
+            anyhow::ensure!(message.is_some(), "the bridge closed the socket");
+            continue;
+        };
+        match ServerMsg::decode(&bytes) {
+            Ok(ServerMsg::Frame(frame)) => return Ok(Heard::Frame(Box::new(frame))),
+            Ok(ServerMsg::Status(status)) => return Ok(Heard::Status(Box::new(status))),
+            Ok(ServerMsg::Show(show)) => return Ok(Heard::Show(show)),
+            _ => {}
+        }
+    }
+}
+
+/// The first status within `within` whose nodes `check` accepts.
+async fn status_where(
+    ws: &mut Ws,
+    within: Duration,
+    check: impl Fn(&NodesStatus) -> bool,
+) -> anyhow::Result<NodesStatus> {
+    let deadline = Instant::now() + within;
+    while Instant::now() < deadline {
+        if let Heard::Status(status) = next(ws, within).await?
+            && let Some(nodes) = status.nodes
+            && check(&nodes)
+        {
+            return Ok(*nodes);
+        }
+    }
+    anyhow::bail!("no such node status within {within:?}")
+}
+
+fn present(nodes: &NodesStatus, name: &str) -> bool {
+    nodes
+        .nodes
+        .iter()
+        .any(|n| n.name == name && n.present && n.frames_per_s > 20.0)
+}
+
+/// The visible avatars' hips.
+fn visible_hips(frame: &StageFrame) -> Vec<Vec3> {
+    frame
+        .slots
+        .iter()
+        .filter(|s| s.state == SlotState::Tracked && s.visibility > 0.5)
+        .filter_map(|s| s.joints.as_ref())
+        .map(|j| j[JointId::SpineBase.index()].position_m)
+        .collect()
+}
+
+/// Visible avatars.
+fn shown(frame: &StageFrame) -> usize {
+    visible_hips(frame).len()
+}
+
+/// The nodes play in step with the clock: the show's moment now, less the way through the
+/// link and the pipeline, is the truth the frame shows. Avatars showing a performer another
+/// avatar shows too, and avatars near no performer (the stage is the front node's view: the
+/// truth 1.5 m further upstage).
+fn against_truth(frame: &StageFrame, scene: &bridge::source::demo::DemoScene) -> (u64, u64) {
+    let lap = bridge::source::demo::loop_frames() * 1_000_000 / 30;
+    let now = bridge::time::unix_time_micros().saturating_sub(60_000) % lap;
+    let everyone = widen(&scene.everyone_at(now * 30 / 1_000_000), TEN_METRE_WIDENING);
+    let mut whom = Vec::new();
+    let mut strays = 0;
+    for hips in visible_hips(frame) {
+        let nearest = everyone
+            .iter()
+            .map(|(p, j, _)| {
+                let truth = j[JointId::SpineBase.index()] - Vec3::new(0.0, 0.0, 1.5);
+                (*p, truth.distance(hips))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        match nearest {
+            Some((p, d)) if d < 0.5 => whom.push(p),
+            _ => strays += 1,
+        }
+    }
+    let shown = whom.len();
+    whom.sort_unstable();
+    whom.dedup();
+    ((shown - whom.len()) as u64, strays)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn three_nodes_are_found_walked_fused_and_survive_one_lost() -> anyhow::Result<()> {
+    let bridge_at = format!("tcp/127.0.0.6:{}", free_port([127, 0, 0, 6]));
+    let bridge = start_bridge_with(
+        "fusion",
+        &["--nodes-listen", &bridge_at, "--nodes-no-scouting", "nodes"],
+    )
+    .await?;
+    let key = NodeKey::of_show(&bridge.token);
+    let takes = bridge.dir.join("simulated");
+    std::fs::create_dir_all(&takes)?;
+    let mut simulated = ten_metre_nodes();
+    for (name, node) in &mut simulated {
+        write_takes(&takes, name, node)?;
+    }
+    let mut operator = client_from(
+        [127, 0, 0, 1],
+        bridge.port,
+        Role::Operator,
+        Some(&bridge.token),
+    )
+    .await?;
+
+    // Found, by name, each at its rate; the key shown to the token's dashboard.
+    let started = Instant::now();
+    let mut nodes = Vec::new();
+    for (name, _) in &simulated {
+        nodes.push(start_node(
+            name,
+            &key,
+            &takes.join(format!("walk-{name}.take")),
+            &bridge_at,
+        )?);
+    }
+    // Another show's node on the same LAN.
+    let _intruder = start_node(
+        "intruder",
+        &NodeKey::of_show("another-show-entirely"),
+        &takes.join("walk-front.take"),
+        &bridge_at,
+    )?;
+    let found = status_where(&mut operator, Duration::from_secs(20), |n| {
+        ["front", "left", "right"]
+            .iter()
+            .all(|name| present(n, name))
+    })
+    .await?;
+    println!(
+        "three nodes found in {:.2} s: {:?}",
+        started.elapsed().as_secs_f32(),
+        found
+            .nodes
+            .iter()
+            .map(|n| (n.name.as_str(), n.frames_per_s, n.clock_offset_ms))
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(found.key.as_deref(), Some(key.to_hex().as_str()));
+    assert!(!found.nodes.iter().any(|n| n.name == "intruder"));
+
+    // The walk: 20 s, placed against the front node.
+    let ask = WalkAsk {
+        seconds: 20.0,
+        reference: Some("front".to_owned()),
+    };
+    assert_eq!(
+        command(&mut operator, 1, Command::CalibrateNodes(ask)).await?,
+        Ok(())
+    );
+    let walked = loop {
+        if let Heard::Show(show) = next(&mut operator, Duration::from_secs(35)).await?
+            && let Some(WalkStatus::Done { .. } | WalkStatus::Failed(_)) = &show.node_walk
+        {
+            break show;
+        }
+    };
+    println!("the walk: {:?}", walked.node_walk);
+    let truth_front = simulated[0].1.stage_from_node();
+    for (name, node) in &simulated[1..] {
+        let placement = walked
+            .nodes
+            .placement(name)
+            .ok_or_else(|| anyhow::anyhow!("{name} not placed: {:?}", walked.node_walk))?;
+        let truth = node.stage_from_node();
+        let yaw = truth.yaw_rad - truth_front.yaw_rad;
+        let shift = Quat::from_rotation_y(-truth_front.yaw_rad)
+            * (truth.translation_m - truth_front.translation_m);
+        let far = Vec3::new(0.0, 1.0, -4.0);
+        let want = Quat::from_rotation_y(yaw) * far + shift;
+        let got = Quat::from_rotation_y(placement.yaw_deg.to_radians()) * far
+            + Vec3::from_array(placement.offset_m);
+        let yaw_error = (placement.yaw_deg.to_radians() - yaw)
+            .sin()
+            .abs()
+            .asin()
+            .to_degrees();
+        let error_mm = got.distance(want) * 1000.0;
+        println!(
+            "node {name} placed across processes: yaw off {yaw_error:.2}°, a point 4 m out off \
+             {error_mm:.1} mm, residual {:.1} mm",
+            placement.residual_mm
+        );
+        assert!(yaw_error < 1.0 && error_mm < 20.0, "{name}: {placement:?}");
+    }
+
+    // The show: the same nodes replaying their view of six performers.
+    for node in &mut nodes {
+        node.kill().await.ok();
+    }
+    nodes.clear();
+    for (name, _) in &simulated {
+        nodes.push(start_node(
+            name,
+            &key,
+            &takes.join(format!("show-{name}.take")),
+            &bridge_at,
+        )?);
+    }
+    status_where(&mut operator, Duration::from_secs(20), |n| {
+        ["front", "left", "right"]
+            .iter()
+            .all(|name| present(n, name))
+    })
+    .await?;
+    // Ten seconds of the show, then the left node killed for three, then back.
+    let mut most = 0usize;
+    let (mut frames, mut blank_while_lost) = (0u64, 0u64);
+    let (mut doubled, mut strays) = (0u64, 0u64);
+    let scene = bridge::source::demo::DemoScene::crossings(1);
+    let mut killed_at = None;
+    let show_started = Instant::now();
+    while show_started.elapsed() < Duration::from_secs(16) {
+        if killed_at.is_none() && show_started.elapsed() > Duration::from_secs(10) {
+            nodes[1].kill().await.ok();
+            killed_at = Some(Instant::now());
+        }
+        if let Heard::Frame(frame) = next(&mut operator, Duration::from_secs(2)).await? {
+            frames += 1;
+            let count = shown(&frame);
+            most = most.max(count);
+            let (twice, away) = against_truth(&frame, &scene);
+            doubled += twice;
+            strays += away;
+            if killed_at.is_some() && count == 0 {
+                blank_while_lost += 1;
+            }
+        }
+    }
+    println!(
+        "the fused show: {frames} frames, up to {most} avatars; against the truth {doubled} \
+         avatar-frames showing someone another avatar shows, {strays} near nobody; \
+         {blank_while_lost} frames without an avatar after the left node was killed"
+    );
+    assert!(most >= 5, "{most} avatars at most");
+    assert!(
+        doubled * 100 < frames,
+        "{doubled} doubled avatar-frames in {frames}"
+    );
+    assert!(
+        strays * 10 < frames,
+        "{strays} stray avatar-frames in {frames}"
+    );
+    assert_eq!(blank_while_lost, 0);
+    let lost = status_where(&mut operator, Duration::from_secs(5), |n| {
+        n.nodes
+            .iter()
+            .any(|node| node.name == "left" && !node.present)
+    })
+    .await?;
+    assert!(
+        lost.warnings.iter().any(|w| w.contains("\"left\" lost")),
+        "{lost:?}"
+    );
+    let restarted = Instant::now();
+    nodes[1] = start_node("left", &key, &takes.join("show-left.take"), &bridge_at)?;
+    let back = status_where(&mut operator, Duration::from_secs(10), |n| {
+        present(n, "left")
+    })
+    .await?;
+    println!(
+        "the left node back in {:.2} s, still placed: {:?}",
+        restarted.elapsed().as_secs_f32(),
+        back.nodes
+            .iter()
+            .find(|n| n.name == "left")
+            .map(|n| n.placed)
+    );
+    assert!(
+        back.nodes
+            .iter()
+            .any(|n| n.name == "left"
+                && matches!(n.placed, shared::nodes::NodePlaced::Placed { .. }))
+    );
+    Ok(())
+}
