@@ -171,6 +171,60 @@ fn against_truth(frame: &StageFrame, scene: &bridge::source::demo::DemoScene) ->
     ((shown - whom.len()) as u64, strays)
 }
 
+/// The walk calibration run from the operator's socket: 20 s against the front node, each
+/// wing's place checked against where the simulator put it.
+async fn walk_and_check(
+    operator: &mut Ws,
+    simulated: &[(&'static str, SimulatedNode)],
+) -> anyhow::Result<()> {
+    // The walk: 20 s, placed against the front node.
+    let ask = WalkAsk {
+        seconds: 20.0,
+        reference: Some("front".to_owned()),
+    };
+    assert_eq!(
+        command(operator, 1, Command::CalibrateNodes(ask)).await?,
+        Ok(())
+    );
+    let walked = loop {
+        if let Heard::Show(show) = next(operator, Duration::from_secs(35)).await?
+            && let Some(WalkStatus::Done { .. } | WalkStatus::Failed(_)) = &show.node_walk
+        {
+            break show;
+        }
+    };
+    println!("the walk: {:?}", walked.node_walk);
+    let truth_front = simulated[0].1.stage_from_node();
+    for (name, node) in &simulated[1..] {
+        let placement = walked
+            .nodes
+            .placement(name)
+            .ok_or_else(|| anyhow::anyhow!("{name} not placed: {:?}", walked.node_walk))?;
+        let truth = node.stage_from_node();
+        let yaw = truth.yaw_rad - truth_front.yaw_rad;
+        let shift = Quat::from_rotation_y(-truth_front.yaw_rad)
+            * (truth.translation_m - truth_front.translation_m);
+        let far = Vec3::new(0.0, 1.0, -4.0);
+        let want = Quat::from_rotation_y(yaw) * far + shift;
+        let got = Quat::from_rotation_y(placement.yaw_deg.to_radians()) * far
+            + Vec3::from_array(placement.offset_m);
+        let yaw_error = (placement.yaw_deg.to_radians() - yaw)
+            .sin()
+            .abs()
+            .asin()
+            .to_degrees();
+        let error_mm = got.distance(want) * 1000.0;
+        println!(
+            "node {name} placed across processes: yaw off {yaw_error:.2}°, a point 4 m out off \
+             {error_mm:.1} mm, residual {:.1} mm",
+            placement.residual_mm
+        );
+        assert!(yaw_error < 1.0 && error_mm < 20.0, "{name}: {placement:?}");
+    }
+
+    Ok(())
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn three_nodes_are_found_walked_fused_and_survive_one_lost() -> anyhow::Result<()> {
     let bridge_at = format!("tcp/127.0.0.6:{}", free_port([127, 0, 0, 6]));
@@ -230,50 +284,7 @@ async fn three_nodes_are_found_walked_fused_and_survive_one_lost() -> anyhow::Re
     assert_eq!(found.key.as_deref(), Some(key.to_hex().as_str()));
     assert!(!found.nodes.iter().any(|n| n.name == "intruder"));
 
-    // The walk: 20 s, placed against the front node.
-    let ask = WalkAsk {
-        seconds: 20.0,
-        reference: Some("front".to_owned()),
-    };
-    assert_eq!(
-        command(&mut operator, 1, Command::CalibrateNodes(ask)).await?,
-        Ok(())
-    );
-    let walked = loop {
-        if let Heard::Show(show) = next(&mut operator, Duration::from_secs(35)).await?
-            && let Some(WalkStatus::Done { .. } | WalkStatus::Failed(_)) = &show.node_walk
-        {
-            break show;
-        }
-    };
-    println!("the walk: {:?}", walked.node_walk);
-    let truth_front = simulated[0].1.stage_from_node();
-    for (name, node) in &simulated[1..] {
-        let placement = walked
-            .nodes
-            .placement(name)
-            .ok_or_else(|| anyhow::anyhow!("{name} not placed: {:?}", walked.node_walk))?;
-        let truth = node.stage_from_node();
-        let yaw = truth.yaw_rad - truth_front.yaw_rad;
-        let shift = Quat::from_rotation_y(-truth_front.yaw_rad)
-            * (truth.translation_m - truth_front.translation_m);
-        let far = Vec3::new(0.0, 1.0, -4.0);
-        let want = Quat::from_rotation_y(yaw) * far + shift;
-        let got = Quat::from_rotation_y(placement.yaw_deg.to_radians()) * far
-            + Vec3::from_array(placement.offset_m);
-        let yaw_error = (placement.yaw_deg.to_radians() - yaw)
-            .sin()
-            .abs()
-            .asin()
-            .to_degrees();
-        let error_mm = got.distance(want) * 1000.0;
-        println!(
-            "node {name} placed across processes: yaw off {yaw_error:.2}°, a point 4 m out off \
-             {error_mm:.1} mm, residual {:.1} mm",
-            placement.residual_mm
-        );
-        assert!(yaw_error < 1.0 && error_mm < 20.0, "{name}: {placement:?}");
-    }
+    walk_and_check(&mut operator, &simulated).await?;
 
     // The show: the same nodes replaying their view of six performers.
     for node in &mut nodes {

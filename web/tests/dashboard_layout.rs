@@ -204,6 +204,71 @@ fn cameras_view() -> OperatorView {
     view
 }
 
+/// [`busy_view`] fed by three sensor nodes: one lost, one not placed, a walk that placed one
+/// and not another, the key shown.
+fn nodes_view() -> OperatorView {
+    use shared::nodes::{NodePlaced, NodePlacement, NodeReport, NodesStatus, WalkOutcome};
+    let mut view = busy_view();
+    if let Some(show) = view.show.as_mut() {
+        show.source = SourceChoice::Nodes;
+        show.node_walk = Some(shared::nodes::WalkStatus::Done {
+            reference: "front-of-house".to_owned(),
+            nodes: vec![
+                WalkOutcome {
+                    node: "stage-left-wing".to_owned(),
+                    result: Ok(NodePlacement {
+                        node: "stage-left-wing".to_owned(),
+                        yaw_deg: -90.0,
+                        offset_m: [-6.0, 0.0, -4.5],
+                        residual_mm: 47.0,
+                        extent_m: 2.6,
+                    }),
+                },
+                WalkOutcome {
+                    node: "stage-right-wing".to_owned(),
+                    result: Err("the walk covered only 1.2 m: walk at least 2 m across the \
+                                 area both sensors see"
+                        .to_owned()),
+                },
+            ],
+        });
+    }
+    let report = |name: &str, present: bool, placed| NodeReport {
+        name: name.to_owned(),
+        present,
+        frames_per_s: 29.6,
+        clock_offset_ms: -183.0,
+        lost: 3,
+        bodies: 4,
+        since_s: 12.0,
+        placed,
+        disagreement_mm: Some(23.0),
+    };
+    if let Some(status) = view.status.as_mut() {
+        status.nodes = Some(Box::new(NodesStatus {
+            nodes: vec![
+                report("front-of-house", true, NodePlaced::Reference),
+                report(
+                    "stage-left-wing",
+                    true,
+                    NodePlaced::Placed { residual_mm: 47.0 },
+                ),
+                report("stage-right-wing", false, NodePlaced::NotPlaced),
+            ],
+            refused: 12,
+            last_refusal: Some("not signed with the show's node key".to_owned()),
+            key: Some("0123456789abcdef".repeat(4)),
+            warnings: vec![
+                "sensor node \"stage-right-wing\" lost 12 s ago".to_owned(),
+                "sensor node \"stage-left-wing\" disagrees with the others by 14 cm: it may \
+                 have moved, recalibrate"
+                    .to_owned(),
+            ],
+        }));
+    }
+    view
+}
+
 fn harness_of(
     view: OperatorView,
     size: egui::Vec2,
@@ -249,9 +314,15 @@ fn every_panel_fits_every_operator_device() {
         let views = Panel::ALL
             .map(|panel| (busy_view(), panel, false))
             .into_iter()
-            .chain([(cameras_view(), Panel::Source, true)]);
+            .chain([
+                (cameras_view(), Panel::Source, true),
+                (nodes_view(), Panel::Source, false),
+            ]);
         for (view, panel, cameras) in views {
             let harness = harness_of(view, egui::vec2(width, height), panel);
+            if panel == Panel::Source && harness.query_by_label("Sensors (fused)").is_none() {
+                problems.push(format!("{device}: no choice of the sensor nodes"));
+            }
             if cameras && harness.query_by_label("Measure: stand still 3 s").is_none() {
                 problems.push(format!(
                     "{device}: no \"stand still\" helper for the cameras"

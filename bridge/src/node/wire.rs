@@ -46,7 +46,9 @@ impl NodeKey {
 
     /// The key a node was given as text (`--key`, what the dashboard shows): its hex form.
     pub fn from_hex(text: &str) -> Result<Self, String> {
-        let text = text.trim();
+        // The dashboard shows it in groups of eight, to be typed as shown.
+        let text: String = text.chars().filter(|c| !c.is_whitespace()).collect();
+        let text = text.as_str();
         if text.len() != 64 || !text.chars().all(|c| c.is_ascii_hexdigit()) {
             return Err("a node key is 64 hexadecimal digits (the dashboard shows it)".to_owned());
         }

@@ -7,6 +7,7 @@
 mod cues;
 pub mod fonts;
 mod looks;
+mod nodes;
 mod outputs;
 mod settings;
 mod slots;

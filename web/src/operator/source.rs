@@ -199,6 +199,7 @@ fn choices_ui(
         let report = sensors.iter().find(|r| r.kind == kind);
         sensor_ui(ui, kind, report, current, command);
     }
+    super::nodes::nodes_ui(ui, show, status, command);
 
     ui.label(RichText::new("Recordings in the takes folder").strong());
     if show.takes.is_empty() {
