@@ -4,7 +4,7 @@
 //! calibration ([`super::placing`]).
 
 use std::collections::BTreeMap;
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 #[cfg(feature = "nodes")]
 use std::time::Instant;
@@ -147,7 +147,7 @@ impl Source for FusedSource {
             .feed
             .disagreements
             .lock()
-            .unwrap_or_else(PoisonError::into_inner) = self.fuser.disagreement_m().clone();
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = self.fuser.disagreement_m().clone();
         Ok(moment.frame.map_or(Poll::Idle, Poll::Frame))
     }
 }
