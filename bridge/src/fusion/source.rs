@@ -147,7 +147,8 @@ impl Source for FusedSource {
             .feed
             .disagreements
             .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner) = self.fuser.disagreement_m().clone();
+            .unwrap_or_else(std::sync::PoisonError::into_inner) =
+            self.fuser.disagreement_m().clone();
         Ok(moment.frame.map_or(Poll::Idle, Poll::Frame))
     }
 }
