@@ -137,9 +137,13 @@ fn visible_hips(frame: &StageFrame) -> Vec<Vec3> {
         .collect()
 }
 
-/// Visible avatars.
+/// Avatars the audience sees, tracked or held.
 fn shown(frame: &StageFrame) -> usize {
-    visible_hips(frame).len()
+    frame
+        .slots
+        .iter()
+        .filter(|s| s.visibility > 0.5 && s.joints.is_some())
+        .count()
 }
 
 /// The nodes play in step with the clock: the show's moment now, less the way through the
@@ -343,7 +347,7 @@ async fn three_nodes_are_found_walked_fused_and_survive_one_lost() -> anyhow::Re
         strays * 10 < frames,
         "{strays} stray avatar-frames in {frames}"
     );
-    assert_eq!(blank_while_lost, 0);
+    assert_eq!(blank_while_lost, 0, "{blank_while_lost} blank frames");
     let lost = status_where(&mut operator, Duration::from_secs(5), |n| {
         n.nodes
             .iter()
