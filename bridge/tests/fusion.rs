@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use bridge::eval::multiview::{SimulatedNode, TEN_METRE_WIDENING, ten_metre_nodes, widen};
 use bridge::node::wire::NodeKey;
-use common::{Ws, client_from, command, start_bridge_with};
+use common::{Ws, client_from, command, free_port, node_command, start_bridge_with};
 use futures_util::StreamExt as _;
 use glam::{Quat, Vec3};
 use shared::frame::{SlotState, StageFrame};
@@ -23,13 +23,6 @@ use shared::protocol::{BridgeStatus, Message as _};
 use shared::show::{Command, ShowState};
 use shared::{JointId, Role, ServerMsg};
 use tokio_tungstenite::tungstenite::Message;
-
-/// A free TCP port on `ip`.
-fn free_port(ip: [u8; 4]) -> u16 {
-    std::net::TcpListener::bind((std::net::Ipv4Addr::from(ip), 0))
-        .and_then(|l| l.local_addr())
-        .map_or(0, |a| a.port())
-}
 
 /// Writes what `node` sends of the walk, and of the show, as two takes.
 fn write_takes(dir: &Path, name: &str, node: &mut SimulatedNode) -> anyhow::Result<()> {
@@ -56,21 +49,9 @@ fn start_node(
     take: &Path,
     bridge_at: &str,
 ) -> anyhow::Result<tokio::process::Child> {
-    Ok(tokio::process::Command::new(env!("CARGO_BIN_EXE_kehastus"))
-        .args([
-            "node",
-            "--name",
-            name,
-            "--key",
-            &key.to_hex(),
-            "--no-scouting",
-        ])
+    Ok(node_command(name, &key.to_hex())
         .args(["--in-step", "--connect", bridge_at, "--take"])
         .arg(take)
-        .env("RUST_LOG", "warn")
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .kill_on_drop(true)
         .spawn()?)
 }
 
@@ -146,23 +127,34 @@ fn shown(frame: &StageFrame) -> usize {
         .count()
 }
 
+/// What one frame shows against the truth.
+struct AgainstTruth {
+    /// Avatars showing a performer another avatar shows too.
+    doubled: u64,
+    /// Avatars near no performer.
+    strays: u64,
+    /// Performers whom one of the sensors still running sees.
+    seen: usize,
+}
+
 /// The nodes play in step with the clock: the show's moment now, less the way through the
-/// link and the pipeline, is the truth the frame shows. Avatars showing a performer another
-/// avatar shows too, and avatars near no performer (the stage is the front node's view: the
-/// truth 1.5 m further upstage).
-fn against_truth(frame: &StageFrame, scene: &bridge::source::demo::DemoScene) -> (u64, u64) {
+/// link and the pipeline, is the truth the frame shows (the stage is the front node's view:
+/// the truth 1.5 m further upstage). `running`: the sensors whose nodes run.
+fn against_truth(
+    frame: &StageFrame,
+    scene: &bridge::source::demo::DemoScene,
+    running: &[&SimulatedNode],
+) -> AgainstTruth {
     let lap = bridge::source::demo::loop_frames() * 1_000_000 / 30;
     let now = bridge::time::unix_time_micros().saturating_sub(60_000) % lap;
     let everyone = widen(&scene.everyone_at(now * 30 / 1_000_000), TEN_METRE_WIDENING);
+    let hips_of = |j: &[Vec3; JointId::COUNT]| j[JointId::SpineBase.index()];
     let mut whom = Vec::new();
     let mut strays = 0;
     for hips in visible_hips(frame) {
         let nearest = everyone
             .iter()
-            .map(|(p, j, _)| {
-                let truth = j[JointId::SpineBase.index()] - Vec3::new(0.0, 0.0, 1.5);
-                (*p, truth.distance(hips))
-            })
+            .map(|(p, j, _)| (*p, (hips_of(j) - Vec3::new(0.0, 0.0, 1.5)).distance(hips)))
             .min_by(|a, b| a.1.total_cmp(&b.1));
         match nearest {
             Some((p, d)) if d < 0.5 => whom.push(p),
@@ -172,7 +164,14 @@ fn against_truth(frame: &StageFrame, scene: &bridge::source::demo::DemoScene) ->
     let shown = whom.len();
     whom.sort_unstable();
     whom.dedup();
-    ((shown - whom.len()) as u64, strays)
+    AgainstTruth {
+        doubled: (shown - whom.len()) as u64,
+        strays,
+        seen: everyone
+            .iter()
+            .filter(|(_, j, _)| running.iter().any(|n| n.sensor.sees_floor(hips_of(j))))
+            .count(),
+    }
 }
 
 /// The walk calibration run from the operator's socket: 20 s against the front node, each
@@ -226,6 +225,77 @@ async fn walk_and_check(
         assert!(yaw_error < 1.0 && error_mm < 20.0, "{name}: {placement:?}");
     }
 
+    Ok(())
+}
+
+/// Sixteen seconds of the fused show from the operator's socket, the left node killed after ten,
+/// each frame checked against the truth.
+async fn watch_the_show(
+    operator: &mut Ws,
+    nodes: &mut [tokio::process::Child],
+    simulated: &[(&'static str, SimulatedNode)],
+) -> anyhow::Result<()> {
+    // Ten seconds of the show, then the left node killed for six. Which part of the show the
+    // nodes play depends on the clock: what the stage must show is taken from the truth.
+    let mut most = 0usize;
+    let mut most_seen = 0usize;
+    let (mut frames, mut blank_while_seen) = (0u64, 0u64);
+    let (mut doubled, mut strays) = (0u64, 0u64);
+    let scene = bridge::source::demo::DemoScene::crossings(1);
+    let mut killed_at = None;
+    let show_started = Instant::now();
+    while show_started.elapsed() < Duration::from_secs(16) {
+        if killed_at.is_none() && show_started.elapsed() > Duration::from_secs(10) {
+            nodes[1].kill().await.ok();
+            killed_at = Some(Instant::now());
+        }
+        let running: Vec<&SimulatedNode> = simulated
+            .iter()
+            .filter(|(name, _)| killed_at.is_none() || *name != "left")
+            .map(|(_, node)| node)
+            .collect();
+        if let Heard::Frame(frame) = next(operator, Duration::from_secs(2)).await? {
+            frames += 1;
+            let count = shown(&frame);
+            let truth = against_truth(&frame, &scene, &running);
+            most = most.max(count);
+            most_seen = most_seen.max(truth.seen);
+            doubled += truth.doubled;
+            strays += truth.strays;
+            if let Some(killed) = killed_at
+                && count == 0
+                && truth.seen > 0
+            {
+                blank_while_seen += 1;
+                if blank_while_seen <= 3 {
+                    println!(
+                        "  blank {:.3} s after the kill though {} performers are in view",
+                        killed.elapsed().as_secs_f32(),
+                        truth.seen
+                    );
+                }
+            }
+        }
+    }
+    println!(
+        "the fused show: {frames} frames, up to {most} avatars (up to {most_seen} performers in \
+         the sensors' views); against the truth {doubled} avatar-frames showing someone another \
+         avatar shows, {strays} near nobody; {blank_while_seen} frames without an avatar while \
+         a running node saw someone, after the left node was killed"
+    );
+    assert!(
+        most + 1 >= most_seen,
+        "{most} avatars, {most_seen} performers in view"
+    );
+    assert!(
+        doubled * 100 < frames,
+        "{doubled} doubled avatar-frames in {frames}"
+    );
+    assert!(
+        strays * 10 < frames,
+        "{strays} stray avatar-frames in {frames}"
+    );
+    assert_eq!(blank_while_seen, 0, "{blank_while_seen} blank frames");
     Ok(())
 }
 
@@ -309,48 +379,7 @@ async fn three_nodes_are_found_walked_fused_and_survive_one_lost() -> anyhow::Re
             .all(|name| present(n, name))
     })
     .await?;
-    // Ten seconds of the show, then the left node killed for three, then back.
-    let mut most = 0usize;
-    let (mut frames, mut blank_while_lost) = (0u64, 0u64);
-    let (mut doubled, mut strays) = (0u64, 0u64);
-    let scene = bridge::source::demo::DemoScene::crossings(1);
-    let mut killed_at = None;
-    let show_started = Instant::now();
-    while show_started.elapsed() < Duration::from_secs(16) {
-        if killed_at.is_none() && show_started.elapsed() > Duration::from_secs(10) {
-            nodes[1].kill().await.ok();
-            killed_at = Some(Instant::now());
-        }
-        if let Heard::Frame(frame) = next(&mut operator, Duration::from_secs(2)).await? {
-            frames += 1;
-            let count = shown(&frame);
-            most = most.max(count);
-            let (twice, away) = against_truth(&frame, &scene);
-            doubled += twice;
-            strays += away;
-            if killed_at.is_some() && count == 0 {
-                blank_while_lost += 1;
-            }
-        }
-    }
-    println!(
-        "the fused show: {frames} frames, up to {most} avatars; against the truth {doubled} \
-         avatar-frames showing someone another avatar shows, {strays} near nobody; \
-         {blank_while_lost} frames without an avatar after the left node was killed"
-    );
-    assert!(most >= 5, "{most} avatars at most");
-    assert!(
-        doubled * 100 < frames,
-        "{doubled} doubled avatar-frames in {frames}"
-    );
-    assert!(
-        strays * 10 < frames,
-        "{strays} stray avatar-frames in {frames}"
-    );
-    // The goal is 0, and alone this test sees 0; in some full runs of the suite a node's kill
-    // blanked the stage for a moment (under investigation: docs/BENCHMARKS.md). Half a second
-    // at most is tolerated until it is found; more fails.
-    assert!(blank_while_lost <= 15, "{blank_while_lost} blank frames");
+    watch_the_show(&mut operator, &mut nodes, &simulated).await?;
     let lost = status_where(&mut operator, Duration::from_secs(5), |n| {
         n.nodes
             .iter()
@@ -380,6 +409,26 @@ async fn three_nodes_are_found_walked_fused_and_survive_one_lost() -> anyhow::Re
             .iter()
             .any(|n| n.name == "left"
                 && matches!(n.placed, shared::nodes::NodePlaced::Placed { .. }))
+    );
+    // Off the nodes and back: the link closes with the source and opens again on its endpoint.
+    let demo = shared::source::SourceChoice::Demo { seed: 1 };
+    assert_eq!(
+        command(&mut operator, 2, Command::SetSource(demo)).await?,
+        Ok(())
+    );
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    let nodes_again = Command::SetSource(shared::source::SourceChoice::Nodes);
+    assert_eq!(command(&mut operator, 3, nodes_again).await?, Ok(()));
+    let reopened = Instant::now();
+    status_where(&mut operator, Duration::from_secs(15), |n| {
+        ["front", "left", "right"]
+            .iter()
+            .all(|name| present(n, name))
+    })
+    .await?;
+    println!(
+        "the nodes heard again {:.2} s after the show chose them again",
+        reopened.elapsed().as_secs_f32()
     );
     Ok(())
 }

@@ -5,36 +5,20 @@
 //! refused and counted; a node killed, or frozen (a pulled cable: no close, only silence), is
 //! noticed gone within the lease, and comes back.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use bridge::node::link::{self, LinkOptions};
 use bridge::node::receive::{Nodes, listen};
 use bridge::node::wire::{self, NodeKey, NodeMessage};
+use common::{free_port, node_command};
 
-/// A free TCP port on `ip`.
-fn free_port(ip: [u8; 4]) -> u16 {
-    std::net::TcpListener::bind((std::net::Ipv4Addr::from(ip), 0))
-        .and_then(|l| l.local_addr())
-        .map_or(0, |a| a.port())
-}
-
-/// `kehastus node` named `name`, listening on `endpoint`.
+/// `kehastus node` named `name` replaying the demo, listening on `endpoint`.
 fn start_node(name: &str, key: &NodeKey, endpoint: &str) -> anyhow::Result<tokio::process::Child> {
-    Ok(tokio::process::Command::new(env!("CARGO_BIN_EXE_kehastus"))
-        .args([
-            "node",
-            "--name",
-            name,
-            "--key",
-            &key.to_hex(),
-            "--no-scouting",
-        ])
+    Ok(node_command(name, &key.to_hex())
         .args(["--listen", endpoint])
-        .env("RUST_LOG", "warn")
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .kill_on_drop(true)
         .spawn()?)
 }
 

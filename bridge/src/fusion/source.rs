@@ -99,8 +99,8 @@ struct FusedSource {
 impl Drop for FusedSource {
     fn drop(&mut self) {
         if let Some(listening) = self.listening.take() {
-            // The source's own thread, never the runtime's: blocking on it is allowed.
-            self.feed.runtime.block_on(listening.close());
+            // Closed before the next source opens, so its endpoint is free again.
+            listening.close_blocking();
         }
     }
 }

@@ -273,6 +273,13 @@ impl Listening {
     pub async fn close(self) {
         self.session.close().await.ok();
     }
+
+    /// Closes the session from a thread that is not async (Zenoh runs the close on its own
+    /// runtime: this never needs the bridge's, which may be gone at shutdown).
+    pub fn close_blocking(self) {
+        use zenoh::Wait as _;
+        self.session.close().wait().ok();
+    }
 }
 
 /// Opens the link and listens for the show's nodes (those signing with `key`) into `nodes`.

@@ -94,6 +94,26 @@ pub struct Bridge {
     pub dir: std::path::PathBuf,
 }
 
+/// A free TCP port on `ip` (for a Zenoh endpoint, which takes no port 0 back to the caller).
+pub fn free_port(ip: [u8; 4]) -> u16 {
+    std::net::TcpListener::bind((std::net::Ipv4Addr::from(ip), 0))
+        .and_then(|l| l.local_addr())
+        .map_or(0, |a| a.port())
+}
+
+/// `kehastus node` named `name` signing with the node key `key_hex`, multicast scouting off,
+/// quiet, killed with the test; the caller adds its source and endpoints.
+pub fn node_command(name: &str, key_hex: &str) -> tokio::process::Command {
+    let mut command = tokio::process::Command::new(env!("CARGO_BIN_EXE_kehastus"));
+    command
+        .args(["node", "--name", name, "--key", key_hex, "--no-scouting"])
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .kill_on_drop(true);
+    command
+}
+
 /// A fresh data folder for `label`.
 pub fn temp_dir(label: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("kehastus-{label}-{}", std::process::id()));
