@@ -837,9 +837,9 @@ mod tests {
                 })
                 .collect();
             let at = views.iter().map(|v| v.newest.1).max().unwrap_or(t_micros);
-            let moment = fuser.fuse(at, &views);
+            let fused = fuser.fuse(at, &views);
             let on_stage = |hips: Vec3| nodes.iter().any(|(_, n)| n.sensor.sees_floor(hips));
-            if let Some(raw) = &moment.frame {
+            if let Some(raw) = &fused {
                 let out = fused_pipeline.process(raw, 0);
                 score_frame(
                     &out,

@@ -41,17 +41,6 @@ pub struct NodeView<'a> {
     pub previous: Option<(&'a RawFrame, i64)>,
 }
 
-/// What one moment's fusion gave besides the frame.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct FusedMoment {
-    /// The frame for the pipeline.
-    pub frame: Option<RawFrame>,
-    /// The views used.
-    pub views_used: usize,
-    /// People seen by two views or more.
-    pub shared_people: usize,
-}
-
 /// The fusion's memory from moment to moment: fused ids, and how far each node's bodies lie
 /// from the others'.
 #[derive(Clone, Debug, Default)]
@@ -82,13 +71,14 @@ impl Fuser {
         &self.disagreement_m
     }
 
-    /// Forgets a node's disagreement (after it was placed anew).
+    /// Forgets a node's disagreement (it was placed anew: the old one says nothing of it).
     pub fn forget(&mut self, node: &str) {
         self.disagreement_m.remove(node);
     }
 
-    /// The views at `at_micros` (bridge clock) fused into one frame.
-    pub fn fuse(&mut self, at_micros: i64, views: &[NodeView<'_>]) -> FusedMoment {
+    /// The views at `at_micros` (bridge clock) fused into one frame; `None` when no view is
+    /// recent enough.
+    pub fn fuse(&mut self, at_micros: i64, views: &[NodeView<'_>]) -> Option<RawFrame> {
         let mut bodies: Vec<ViewBody> = Vec::new();
         // For each view body: (view, its raw body carried forward, its levelling).
         let mut origins: Vec<(usize, RawBody, StageFromSensor)> = Vec::new();
@@ -128,7 +118,6 @@ impl Fuser {
         let mut fused: Vec<(FusedBody, u64)> = Vec::new();
         let mut ids = HashMap::new();
         let mut claimed = Vec::new();
-        let mut shared_people = 0;
         for members in &people {
             let body = fuse::fuse(&bodies, members);
             // The id: the lowest one a member's view had for this person last moment, that no
@@ -154,7 +143,6 @@ impl Fuser {
                 ids.insert(key, id);
             }
             if members.len() > 1 {
-                shared_people += 1;
                 self.note_disagreement(&bodies, &body, members, views);
             }
             fused.push((body, id));
@@ -170,15 +158,11 @@ impl Fuser {
             .iter()
             .map(|(body, id)| raw_body(body, *id, &bodies, &origins, views))
             .collect();
-        FusedMoment {
-            frame: (views_used > 0).then(|| RawFrame {
-                sensor_time_micros: u64::try_from(at_micros).unwrap_or(0),
-                bodies: bodies_out,
-                floor_plane: Some(Vec4::new(0.0, 1.0, 0.0, VIRTUAL_HEIGHT_M)),
-            }),
-            views_used,
-            shared_people,
-        }
+        (views_used > 0).then(|| RawFrame {
+            sensor_time_micros: u64::try_from(at_micros).unwrap_or(0),
+            bodies: bodies_out,
+            floor_plane: Some(Vec4::new(0.0, 1.0, 0.0, VIRTUAL_HEIGHT_M)),
+        })
     }
 
     fn note_disagreement(
@@ -314,8 +298,7 @@ mod tests {
             newest: (&frame, 1_000_000),
             previous: None,
         }];
-        let moment = fuser.fuse(1_000_000, &views);
-        let out = moment.frame.expect("a frame");
+        let out = fuser.fuse(1_000_000, &views).expect("a frame");
         assert_eq!(out.bodies.len(), frame.bodies.len());
         let direct = StageFromSensor::new(frame.floor_plane, &Calibration::default());
         let through = StageFromSensor::new(out.floor_plane, &Calibration::default());
@@ -342,7 +325,7 @@ mod tests {
             }
         }
         // The same person next moment keeps the fused id; a stale view gives nothing.
-        let again = fuser.fuse(1_033_000, &views).frame.expect("a frame");
+        let again = fuser.fuse(1_033_000, &views).expect("a frame");
         assert_eq!(
             again
                 .bodies
@@ -351,7 +334,7 @@ mod tests {
                 .collect::<Vec<_>>(),
             out.bodies.iter().map(|b| b.tracking_id).collect::<Vec<_>>()
         );
-        assert_eq!(fuser.fuse(1_000_000 + STALE_MICROS + 1, &views).frame, None);
+        assert_eq!(fuser.fuse(1_000_000 + STALE_MICROS + 1, &views), None);
     }
 
     #[test]

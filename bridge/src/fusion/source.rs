@@ -80,6 +80,7 @@ impl Backend for FusedBackend {
             started: Instant::now(),
             ticks: 0,
             last_at: i64::MIN,
+            setup: NodeSetup::default(),
         }))
     }
 }
@@ -93,6 +94,8 @@ struct FusedSource {
     started: Instant,
     ticks: u64,
     last_at: i64,
+    /// The node setup last seen, to tell a node placed anew.
+    setup: NodeSetup,
 }
 
 #[cfg(feature = "nodes")]
@@ -115,6 +118,15 @@ impl Source for FusedSource {
         self.ticks += 1;
         crate::source::sleep_until(self.started, TICK * self.ticks as u32);
         let setup = self.feed.show.borrow().nodes.clone();
+        if setup != self.setup {
+            // A node placed anew: how far it disagreed before says nothing of it now.
+            for placement in &setup.placements {
+                if self.setup.placement(&placement.node) != Some(placement) {
+                    self.fuser.forget(&placement.node);
+                }
+            }
+            self.setup = setup.clone();
+        }
         let nodes = self.feed.nodes.snapshot();
         let now = self.feed.nodes.now_micros();
         let places = places(&setup, &nodes);
@@ -142,14 +154,14 @@ impl Source for FusedSource {
             return Ok(Poll::Idle);
         }
         self.last_at = at;
-        let moment = self.fuser.fuse(at, &views);
+        let fused = self.fuser.fuse(at, &views);
         *self
             .feed
             .disagreements
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner) =
             self.fuser.disagreement_m().clone();
-        Ok(moment.frame.map_or(Poll::Idle, Poll::Frame))
+        Ok(fused.map_or(Poll::Idle, Poll::Frame))
     }
 }
 
