@@ -133,7 +133,8 @@ struct AgainstTruth {
     doubled: u64,
     /// Avatars near no performer.
     strays: u64,
-    /// Performers whom one of the sensors still running sees.
+    /// Performers whom one of the sensors still running sees, and saw 2.5 s ago (someone who
+    /// has just come on may wait unseen for up to 2 s while the tracker tells who they are).
     seen: usize,
 }
 
@@ -148,6 +149,11 @@ fn against_truth(
     let lap = bridge::source::demo::loop_frames() * 1_000_000 / 30;
     let now = bridge::time::unix_time_micros().saturating_sub(60_000) % lap;
     let everyone = widen(&scene.everyone_at(now * 30 / 1_000_000), TEN_METRE_WIDENING);
+    let before = (now + lap - 2_500_000) % lap;
+    let everyone_before = widen(
+        &scene.everyone_at(before * 30 / 1_000_000),
+        TEN_METRE_WIDENING,
+    );
     let hips_of = |j: &[Vec3; JointId::COUNT]| j[JointId::SpineBase.index()];
     let mut whom = Vec::new();
     let mut strays = 0;
@@ -169,7 +175,13 @@ fn against_truth(
         strays,
         seen: everyone
             .iter()
-            .filter(|(_, j, _)| running.iter().any(|n| n.sensor.sees_floor(hips_of(j))))
+            .filter(|(p, j, _)| {
+                let in_view = |j: &[Vec3; JointId::COUNT]| {
+                    running.iter().any(|n| n.sensor.sees_floor(hips_of(j)))
+                };
+                let was = everyone_before.iter().find(|(q, _, _)| q == p);
+                in_view(j) && was.is_some_and(|(_, j, _)| in_view(j))
+            })
             .count(),
     }
 }

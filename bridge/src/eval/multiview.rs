@@ -310,8 +310,9 @@ impl SimulatedNode {
             return None;
         }
         let seen = self.sensor.observe_crowd(frame, everyone, 0);
-        if self.seen.len() < everyone.len() {
-            self.seen.resize(everyone.len(), (false, 0));
+        let performers = everyone.iter().map(|(p, _, _)| p + 1).max().unwrap_or(0);
+        if self.seen.len() < performers {
+            self.seen.resize(performers, (false, 0));
         }
         let mut now_seen = vec![false; self.seen.len()];
         let mut bodies = Vec::new();
@@ -393,17 +394,21 @@ pub fn widen(
         .collect()
 }
 
-/// How a run kept performers on their avatars, scored from outside: each visible avatar's hips
-/// against every true performer's, the nearest within 0.5 m being whom it shows.
+/// How a run kept performers on their avatars, scored from outside: each frame, the avatars
+/// driven by a body that frame (not those holding a lost performer's last pose) are matched to
+/// the true performers by hips, one least-distance assignment within 0.5 m, so two performers
+/// side by side never both count as the nearer one.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct IdentityScore {
-    /// Visible avatar-frames scored.
+    /// Live avatar-frames scored (visible, and moved by a body this frame).
     pub avatar_frames: u64,
     /// Of those, showing the performer the slot showed first.
     pub right: u64,
-    /// Visible avatars near no performer (a ghost, or a second avatar of someone).
+    /// Live avatars matched to no performer (a ghost, or a second avatar of someone).
     pub strays: u64,
-    /// Performer-frames on stage with no avatar within 0.5 m.
+    /// Visible avatar-frames holding a lost performer's last pose (neither right nor wrong).
+    pub held: u64,
+    /// Performer-frames on stage with no visible avatar within 0.5 m.
     pub missing: u64,
     /// Performer-frames scored.
     pub performer_frames: u64,
@@ -425,33 +430,62 @@ pub fn score_frame(
     owners: &mut [Option<usize>; shared::SLOT_COUNT],
     score: &mut IdentityScore,
 ) {
+    use crate::track::assign::{FORBIDDEN, minimum_cost};
+    use shared::SlotState;
+    const WITHIN_M: f32 = 0.5;
     let hips = JointId::SpineBase.index();
-    let mut covered = vec![false; truth.len()];
-    for slot in &frame.slots {
-        let Some(joints) = &slot.joints else { continue };
-        if slot.visibility < 0.5 {
-            continue;
-        }
-        let at = joints[hips].position_m;
-        let nearest = truth
-            .iter()
-            .enumerate()
-            .map(|(i, (_, t, _))| (i, t[hips].distance(at)))
-            .min_by(|a, b| a.1.total_cmp(&b.1));
+    let visible: Vec<(usize, Vec3, bool)> = frame
+        .slots
+        .iter()
+        .filter(|slot| slot.visibility >= 0.5)
+        .filter_map(|slot| {
+            let joints = slot.joints.as_ref()?;
+            let live = matches!(slot.state, SlotState::Tracked | SlotState::Entering);
+            Some((usize::from(slot.index), joints[hips].position_m, live))
+        })
+        .collect();
+    let live: Vec<(usize, Vec3)> = visible
+        .iter()
+        .filter(|(_, _, live)| *live)
+        .map(|&(slot, at, _)| (slot, at))
+        .collect();
+    score.held += (visible.len() - live.len()) as u64;
+    // Rows: live avatars; columns: performers, then one "nobody" per avatar.
+    let costs: Vec<Vec<f64>> = live
+        .iter()
+        .map(|(_, at)| {
+            let mut row: Vec<f64> = truth
+                .iter()
+                .map(|(_, t, _)| {
+                    let d = t[hips].distance(*at);
+                    if d < WITHIN_M {
+                        f64::from(d)
+                    } else {
+                        FORBIDDEN
+                    }
+                })
+                .collect();
+            row.extend(std::iter::repeat_n(f64::from(WITHIN_M), live.len()));
+            row
+        })
+        .collect();
+    for ((slot, _), column) in live.iter().zip(minimum_cost(&costs)) {
         score.avatar_frames += 1;
-        match nearest {
-            Some((i, d)) if d < 0.5 => {
-                covered[i] = true;
-                let owner = owners[usize::from(slot.index)].get_or_insert(truth[i].0);
-                score.right += u64::from(*owner == truth[i].0);
+        match truth.get(column) {
+            Some((performer, _, _)) => {
+                let owner = owners[*slot].get_or_insert(*performer);
+                score.right += u64::from(owner == performer);
             }
-            _ => score.strays += 1,
+            None => score.strays += 1,
         }
     }
-    for (i, (_, t, _)) in truth.iter().enumerate() {
+    for (_, t, _) in truth {
         if on_stage(t[hips]) {
             score.performer_frames += 1;
-            score.missing += u64::from(!covered[i]);
+            let shown = visible
+                .iter()
+                .any(|(_, at, _)| at.distance(t[hips]) < WITHIN_M);
+            score.missing += u64::from(!shown);
         }
     }
 }
@@ -460,18 +494,24 @@ pub fn score_frame(
 /// sensor would be) and one in each wing looking across, each mounted at its own height and
 /// tilt, the wings' clocks 200 ms ahead and behind.
 pub fn ten_metre_nodes() -> Vec<(&'static str, SimulatedNode)> {
-    let sensor = |yaw_deg: f32, x: f32, z: f32, range_m, clock_behind_micros, seed| VirtualSensor {
-        stage_from_node: StageFromNode {
-            yaw_rad: yaw_deg.to_radians(),
-            translation_m: Vec3::new(x, 0.0, z),
-        },
-        half_fov_deg: 35.0,
-        range_m,
-        noise_at_1m_m: 0.003,
-        clock_behind_micros,
-        drop_every: 23,
-        seed,
-    };
+    ten_metre_nodes_with_noise(0)
+}
+
+/// [`ten_metre_nodes`] with their noise drawn from `noise_seed` (0 is theirs).
+pub fn ten_metre_nodes_with_noise(noise_seed: u64) -> Vec<(&'static str, SimulatedNode)> {
+    let sensor =
+        |yaw_deg: f32, x: f32, z: f32, range_m, clock_behind_micros, seed: u64| VirtualSensor {
+            stage_from_node: StageFromNode {
+                yaw_rad: yaw_deg.to_radians(),
+                translation_m: Vec3::new(x, 0.0, z),
+            },
+            half_fov_deg: 35.0,
+            range_m,
+            noise_at_1m_m: 0.003,
+            clock_behind_micros,
+            drop_every: 23,
+            seed: seed + noise_seed,
+        };
     vec![
         (
             "front",
@@ -790,11 +830,47 @@ mod tests {
     }
 
     #[test]
-    fn three_nodes_walked_and_fused_show_more_of_a_10_m_stage_and_keep_identity_as_one_does() {
+    fn the_outside_score_agrees_with_the_truth_ids_on_the_demo_s_own_sensor() {
+        // eval::identity scores this run by the sensor's ids against the truth: every avatar
+        // right. Scored from outside by position, it must come out the same, or the fused
+        // run's figure below would measure the scorer.
+        use crate::pipeline::Pipeline;
+        use crate::source::demo::{DemoScene, loop_frames};
+        let scene = DemoScene::crossings(1);
+        let mut pipeline =
+            Pipeline::new(Default::default(), Default::default(), Default::default());
+        let (mut score, mut owners) = (IdentityScore::default(), [None; 6]);
+        for frame in 0..2 * loop_frames() {
+            let out = pipeline.process(&scene.frame_at(frame), 0);
+            let truth: Vec<_> = scene
+                .truth_at(frame)
+                .iter()
+                .map(|t| (t.performer, t.joints_in_stage, 0.0))
+                .collect();
+            score_frame(&out, &truth, |_| true, &mut owners, &mut score);
+        }
+        println!("the demo's own sensor, scored from outside: {score:?}");
+        assert_eq!(score.right, score.avatar_frames, "{score:?}");
+        assert_eq!(score.strays, 0, "{score:?}");
+    }
+
+    /// What two minutes of six performers crossing the 10 m stage come to, fused from the three
+    /// nodes and from the front node alone.
+    struct TenMetreRun {
+        fused: IdentityScore,
+        front: IdentityScore,
+        /// Fused bodies more than there were performers in any view.
+        doubled: u64,
+        /// Fused ids, and how many of them passed to another performer.
+        new_ids: u64,
+        id_switches: u64,
+    }
+
+    fn ten_metre_run(noise_seed: u64) -> TenMetreRun {
         use crate::fusion::live::{Fuser, NodeView};
         use crate::pipeline::Pipeline;
         use crate::source::demo::{DemoScene, loop_frames};
-        let mut nodes = ten_metre_nodes();
+        let mut nodes = ten_metre_nodes_with_noise(noise_seed);
         let places = walk_and_place(&nodes);
         // The show: six performers crossing a 10 m stage, two loops.
         let scene = DemoScene::crossings(1);
@@ -883,30 +959,68 @@ mod tests {
                 );
             }
         }
-        let covered = |s: &IdentityScore| 1.0 - s.missing as f64 / s.performer_frames.max(1) as f64;
+        TenMetreRun {
+            fused: fused_score,
+            front: single_score,
+            doubled,
+            new_ids,
+            id_switches,
+        }
+    }
+
+    fn covered(s: &IdentityScore) -> f64 {
+        1.0 - s.missing as f64 / s.performer_frames.max(1) as f64
+    }
+
+    fn report(noise_seed: u64, run: &TenMetreRun) {
         println!(
-            "six performers crossing a 10 m stage, 2 min: fused from three nodes {:.2} % of \
-             {} avatar-frames on the right avatar, {} strays, performers shown {:.1} %; the \
-             front node alone {:.2} % of {}, {} strays, shown {:.1} %; {doubled} extra bodies; \
-             {new_ids} fused ids, {id_switches} moved to another performer",
-            100.0 * fused_score.right_share(),
-            fused_score.avatar_frames,
-            fused_score.strays,
-            100.0 * covered(&fused_score),
-            100.0 * single_score.right_share(),
-            single_score.avatar_frames,
-            single_score.strays,
-            100.0 * covered(&single_score),
+            "six performers crossing a 10 m stage, 2 min, node noise {noise_seed}: fused from three \
+             nodes {:.2} % of {} live avatar-frames on the right avatar, {} strays, performers \
+             shown {:.1} %; the front node alone {:.2} % of {}, {} strays, shown {:.1} %; {} extra \
+             bodies; {} fused ids, {} moved to another performer",
+            100.0 * run.fused.right_share(),
+            run.fused.avatar_frames,
+            run.fused.strays,
+            100.0 * covered(&run.fused),
+            100.0 * run.front.right_share(),
+            run.front.avatar_frames,
+            run.front.strays,
+            100.0 * covered(&run.front),
+            run.doubled,
+            run.new_ids,
+            run.id_switches,
         );
+    }
+
+    #[test]
+    fn three_nodes_walked_and_fused_show_more_of_a_10_m_stage_and_keep_identity() {
+        let run = ten_metre_run(0);
+        report(0, &run);
         // Far from the goal of 99 % (docs/BENCHMARKS.md): what is checked is that fusing keeps
-        // identity at least as well as one sensor while it shows far more of the stage, never
-        // gives one person two bodies, and no fused id passes to another performer.
+        // identity at least as well as one sensor while it shows far more of the stage.
         assert!(
-            fused_score.right_share() >= single_score.right_share() - 0.02,
-            "{fused_score:?} vs {single_score:?}"
+            run.fused.right_share() >= run.front.right_share() - 0.02,
+            "{:?} vs {:?}",
+            run.fused,
+            run.front
         );
-        assert!(covered(&fused_score) > covered(&single_score) + 0.15);
-        assert!(doubled * 1000 < fused_score.avatar_frames, "{doubled}");
-        assert_eq!(id_switches, 0);
+        assert!(covered(&run.fused) > covered(&run.front) + 0.15);
+        assert!(
+            run.doubled * 1000 < run.fused.avatar_frames,
+            "{}",
+            run.doubled
+        );
+        assert_eq!(run.fused.strays, 0);
+        assert_eq!(run.id_switches, 0);
+    }
+
+    /// The same run over six draws of the nodes' noise, for docs/BENCHMARKS.md:
+    /// `cargo test -p bridge --lib ten_metre_identity_over_noise -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "a figure for docs/BENCHMARKS.md, 30 s"]
+    fn ten_metre_identity_over_noise() {
+        for noise_seed in (0..6).map(|k| k * 100) {
+            report(noise_seed, &ten_metre_run(noise_seed));
+        }
     }
 }

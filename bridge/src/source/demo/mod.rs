@@ -254,13 +254,16 @@ impl DemoScene {
 
     /// Every performer of the scene at `frame_index`, wherever they are (in the wings too):
     /// which one, their true joints in stage space, and which way they face (radians about
-    /// +Y, 0 towards the audience). For views the demo's own sensor does not have.
+    /// +Y, 0 towards the audience). For views the demo's own sensor does not have. A performer
+    /// past the end of their path is crossing behind the set to where the loop starts them
+    /// again: in no view until the loop begins, so not listed.
     pub fn everyone_at(&self, frame_index: u64) -> Vec<(usize, [Vec3; JointId::COUNT], f32)> {
         let in_loop = (frame_index % loop_frames()) as usize;
         let t_s = in_loop as f32 / DEMO_RATE_HZ as f32;
         self.performers
             .iter()
             .enumerate()
+            .filter(|(_, performer)| performer.path.last().is_none_or(|end| t_s <= end.t_s))
             .map(|(p, performer)| {
                 let placement = place(performer, t_s);
                 let rotation = Quat::from_rotation_y(placement.yaw_rad);
