@@ -996,14 +996,9 @@ mod tests {
     fn three_nodes_walked_and_fused_show_more_of_a_10_m_stage_and_keep_identity() {
         let run = ten_metre_run(0);
         report(0, &run);
-        // Far from the goal of 99 % (docs/BENCHMARKS.md): what is checked is that fusing keeps
-        // identity at least as well as one sensor while it shows far more of the stage.
-        assert!(
-            run.fused.right_share() >= run.front.right_share() - 0.02,
-            "{:?} vs {:?}",
-            run.fused,
-            run.front
-        );
+        // The goal of issue 28; on other noise it is not always met (docs/BENCHMARKS.md, and
+        // `ten_metre_identity_over_noise` below).
+        assert!(run.fused.right_share() >= 0.99, "{:?}", run.fused);
         assert!(covered(&run.fused) > covered(&run.front) + 0.15);
         assert!(
             run.doubled * 1000 < run.fused.avatar_frames,

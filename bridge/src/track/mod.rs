@@ -578,15 +578,24 @@ impl SlotTracker {
                 && out[j].body.is_none()
                 && !pinned.contains(&j)
         });
-        // Owners not known to be on stage: of empty slots, and of slots a newcomer holds
-        // unconfirmed.
+        // Owners not known to be on stage: of empty slots, of slots a newcomer holds
+        // unconfirmed, and of performers lost a moment ago whose avatar still holds (the
+        // newcomer may be one of them, found across a gap no view covers).
         let away_owners: Vec<(usize, Proportions)> = (0..SLOT_COUNT)
             .filter(|&j| {
                 let slot = &self.slots[j];
-                (slot.state == SlotState::Empty && out[j].body.is_none())
+                (slot.is_missing() && out[j].body.is_none())
                     || slot.provisional_since_micros.is_some()
             })
-            .filter_map(|j| Some((j, self.slots[j].owner?)))
+            .filter_map(|j| {
+                let slot = &self.slots[j];
+                let known = if slot.state == SlotState::Empty {
+                    slot.owner
+                } else {
+                    slot.owner.or(slot.signature.mean())
+                };
+                Some((j, known?))
+            })
             .collect();
         for (j, (entry, assignment)) in self.slots.iter_mut().zip(out.iter()).enumerate() {
             let (Some(since), Some(proportions)) =
@@ -840,6 +849,46 @@ mod tests {
             "slot 1 still holds its performer"
         );
         assert_eq!(out[1].tracking_id, Some(9));
+    }
+
+    #[test]
+    fn a_newcomer_is_not_settled_on_an_absent_owner_while_a_closer_build_was_just_lost() {
+        // A and B differ by 1.5 % of build. B leaves for good; then A is lost at one side and
+        // found at once far across the stage (a gap between sensors' views, walked behind the
+        // set): too far to be A by position, so the newcomer waits on B's empty slot. It must
+        // not be settled as B while A's avatar still holds, and must get A's slot once that
+        // empties.
+        let mut tracker = SlotTracker::new(TrackSettings::default());
+        let (a, b) = (body_at(-2.0, 1.0), body_at(2.0, 1.015));
+        let seen = |id, joints| SeenBody {
+            tracking_id: id,
+            joints,
+        };
+        let mut t = 0;
+        for _ in 0..60 {
+            tracker.update(&[seen(1, &a), seen(2, &b)], t);
+            t += FRAME;
+        }
+        for _ in 0..180 {
+            tracker.update(&[seen(1, &a)], t);
+            t += FRAME;
+        }
+        for _ in 0..10 {
+            tracker.update(&[], t);
+            t += FRAME;
+        }
+        let a_across = body_at(4.0, 1.0);
+        let mut out = tracker.update(&[seen(3, &a_across)], t);
+        assert_eq!(
+            ids(&out)[..2],
+            [Some(1), Some(3)],
+            "held, and waiting on B's slot"
+        );
+        for _ in 0..180 {
+            t += FRAME;
+            out = tracker.update(&[seen(3, &a_across)], t);
+        }
+        assert_eq!(ids(&out)[..2], [Some(3), None], "A back on A's own avatar");
     }
 
     #[test]
