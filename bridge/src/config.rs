@@ -165,8 +165,8 @@ pub enum SourceCommand {
         #[arg(long, requires = "glb")]
         no_bvh: bool,
     },
-    /// Run as a sensor node: this PC's source (the demo, or a take replayed) sent to the show's
-    /// bridge over the LAN, signed with the show's node key; runs until stopped.
+    /// Run as a sensor node: this PC's sensor (or the demo, or a take replayed) sent to the
+    /// show's bridge over the LAN, signed with the show's node key; runs until stopped.
     Node {
         /// The node's name on the dashboard (lower-case letters, digits, `-`, `_`).
         #[arg(long)]
@@ -174,6 +174,17 @@ pub enum SourceCommand {
         /// The show's node key (64 hexadecimal digits, from the bridge).
         #[arg(long, env = "KEHASTUS_NODE_KEY")]
         key: String,
+        /// This PC's sensor: `kinect2` (Windows, the Kinect for Windows SDK 2.0) or
+        /// `azure-kinect` (an Azure Kinect or Orbbec Femto; `--k4a-dir` as for the bridge).
+        #[arg(long, value_enum, conflicts_with = "take")]
+        sensor: Option<NodeSensorArg>,
+        /// With `--sensor azure-kinect`: where body tracking runs (gpu, cpu, cuda, directml,
+        /// tensorrt).
+        #[arg(long, default_value = "gpu", value_parser = parse_processing)]
+        processing: ProcessingMode,
+        /// With `--sensor azure-kinect`: which sensor, from 0.
+        #[arg(long, default_value_t = 0)]
+        device: u32,
         /// Replay this take (or any recording `replay` reads) in a loop instead of the demo.
         #[arg(long, value_name = "FILE")]
         take: Option<PathBuf>,
@@ -194,6 +205,10 @@ pub enum SourceCommand {
         /// same moment.
         #[arg(long, requires = "take")]
         in_step: bool,
+        /// What the sensor that recorded the take saw, for the stage map: its horizontal field
+        /// of view and range (`70.6,0.5,4.5`, a Kinect v2's, by default).
+        #[arg(long, value_name = "FOV_DEG,NEAR_M,FAR_M", value_parser = parse_view)]
+        view: Option<shared::nodes::SensorView>,
     },
     /// Render a take (or any recording `replay` reads) as a film: every frame drawn offscreen
     /// by the stage's renderer from the stage's camera, with the show's models, as PNGs in a new
@@ -307,4 +322,40 @@ fn default_www_dir() -> PathBuf {
                 .find(|dir| dir.join("stage.html").is_file())
         })
         .unwrap_or(here)
+}
+
+/// The sensors a node runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum NodeSensorArg {
+    /// A Kinect for Windows v2.
+    Kinect2,
+    /// An Azure Kinect or Orbbec Femto.
+    AzureKinect,
+}
+
+/// A replayed sensor's view from `FOV_DEG,NEAR_M,FAR_M`.
+fn parse_view(text: &str) -> Result<shared::nodes::SensorView, String> {
+    let numbers: Vec<f32> = text
+        .split(',')
+        .map(|n| {
+            n.trim()
+                .parse::<f32>()
+                .map_err(|err| format!("{n:?}: {err}"))
+        })
+        .collect::<Result<_, _>>()?;
+    let [fov_deg, near_m, far_m] = numbers[..] else {
+        return Err(
+            "three numbers: the field of view in degrees, the nearest and farthest \
+                    metres (70.6,0.5,4.5)"
+                .to_owned(),
+        );
+    };
+    let view = shared::nodes::SensorView {
+        kind: shared::nodes::NodeSensor::Replay,
+        fov_deg,
+        near_m,
+        far_m,
+    };
+    view.check()?;
+    Ok(view)
 }

@@ -58,24 +58,49 @@ async fn run() -> anyhow::Result<()> {
         Some(bridge::config::SourceCommand::Node {
             name,
             key,
+            sensor,
+            processing,
+            device,
             take,
             seed,
             listen,
             connect,
             no_scouting,
             in_step,
+            view,
         }) => {
-            let source = match take {
-                Some(take) => shared::source::SourceChoice::File {
-                    path: std::path::absolute(take)
-                        .unwrap_or_else(|_| take.clone())
-                        .display()
-                        .to_string(),
-                    speed: 1.0,
-                    looped: true,
-                },
-                None => shared::source::SourceChoice::Demo { seed: *seed },
+            use bridge::config::NodeSensorArg;
+            use shared::nodes::NodeSensor;
+            use shared::source::SourceChoice;
+            let (source, kind) = match (take, sensor) {
+                (Some(take), _) => (
+                    SourceChoice::File {
+                        path: std::path::absolute(take)
+                            .unwrap_or_else(|_| take.clone())
+                            .display()
+                            .to_string(),
+                        speed: 1.0,
+                        looped: true,
+                    },
+                    NodeSensor::Replay,
+                ),
+                (None, Some(NodeSensorArg::Kinect2)) => {
+                    (SourceChoice::Kinect2, NodeSensor::KinectV2)
+                }
+                (None, Some(NodeSensorArg::AzureKinect)) => (
+                    SourceChoice::AzureKinect {
+                        processing: *processing,
+                        device: *device,
+                    },
+                    NodeSensor::AzureKinect,
+                ),
+                (None, None) => (SourceChoice::Demo { seed: *seed }, NodeSensor::Replay),
             };
+            // The sensor's own figures unless told otherwise (a replay: what recorded it).
+            let view = view.map_or(kind.typical_view(), |view| shared::nodes::SensorView {
+                kind,
+                ..view
+            });
             let options = bridge::node::publish::NodeOptions {
                 name: name.clone(),
                 source,
@@ -88,6 +113,8 @@ async fn run() -> anyhow::Result<()> {
                     scouting: !no_scouting,
                 },
                 in_step: *in_step,
+                view,
+                sensors: cli.sensor_options(),
             };
             let stop = async {
                 tokio::signal::ctrl_c().await.ok();

@@ -42,17 +42,64 @@ fn write_takes(dir: &Path, name: &str, node: &mut SimulatedNode) -> anyhow::Resu
     Ok(())
 }
 
-/// `kehastus node` named `name` replaying `take` in step, calling the bridge at `bridge_at`.
+/// `kehastus node` named `name` replaying `take` in step, calling the bridge at `bridge_at`,
+/// saying its sensor sees what `node`'s does.
 fn start_node(
     name: &str,
     key: &NodeKey,
     take: &Path,
     bridge_at: &str,
+    node: &SimulatedNode,
 ) -> anyhow::Result<tokio::process::Child> {
+    let view = format!(
+        "{},0.5,{}",
+        2.0 * node.sensor.half_fov_deg,
+        node.sensor.range_m
+    );
     Ok(node_command(name, &key.to_hex())
-        .args(["--in-step", "--connect", bridge_at, "--take"])
+        .args([
+            "--in-step",
+            "--connect",
+            bridge_at,
+            "--view",
+            &view,
+            "--take",
+        ])
         .arg(take)
         .spawn()?)
+}
+
+/// Each node's sensor as the dashboard hears of it, against the simulator's: its field of view
+/// and range, and where it stands and looks on the stage (the front node's view, 1.5 m
+/// downstage of the simulator's origin).
+fn check_views(status: &NodesStatus, simulated: &[(&'static str, SimulatedNode)]) {
+    for (name, node) in simulated {
+        let report = status.nodes.iter().find(|n| n.name == *name);
+        let view = report.and_then(|n| n.view);
+        let on_stage = report.and_then(|n| n.on_stage);
+        let (Some(view), Some(on_stage)) = (view, on_stage) else {
+            panic!("{name}: no view or place in {status:?}");
+        };
+        let truth = node.sensor.stage_from_node;
+        let want_at = glam::Vec2::new(truth.translation_m.x, truth.translation_m.z - 1.5);
+        let want_facing = glam::Vec2::new(truth.yaw_rad.sin(), truth.yaw_rad.cos());
+        let at = glam::Vec2::from_array(on_stage.position_m);
+        let facing = glam::Vec2::from_array(on_stage.facing);
+        println!(
+            "node {name} on the map: {} {:.1}°, {}–{} m, at {at:.3} looking {facing:.3} \
+             ({:.1} cm and {:.2}° from where it stands)",
+            view.kind.label(),
+            view.fov_deg,
+            view.near_m,
+            view.far_m,
+            at.distance(want_at) * 100.0,
+            facing.angle_to(want_facing).to_degrees().abs()
+        );
+        assert_eq!(view.far_m, node.sensor.range_m);
+        assert!((view.fov_deg - 2.0 * node.sensor.half_fov_deg).abs() < 1e-4);
+        assert!(at.distance(want_at) < 0.02, "{name}: {on_stage:?}");
+        assert!(facing.angle_to(want_facing).abs() < 1f32.to_radians());
+    }
 }
 
 /// What the operator's socket brings next: a frame, a status or a show.
@@ -337,12 +384,13 @@ async fn three_nodes_are_found_walked_fused_and_survive_one_lost() -> anyhow::Re
     // Found, by name, each at its rate; the key shown to the token's dashboard.
     let started = Instant::now();
     let mut nodes = Vec::new();
-    for (name, _) in &simulated {
+    for (name, node) in &simulated {
         nodes.push(start_node(
             name,
             &key,
             &takes.join(format!("walk-{name}.take")),
             &bridge_at,
+            node,
         )?);
     }
     // Another show's node on the same LAN.
@@ -351,6 +399,7 @@ async fn three_nodes_are_found_walked_fused_and_survive_one_lost() -> anyhow::Re
         &NodeKey::of_show("another-show-entirely"),
         &takes.join("walk-front.take"),
         &bridge_at,
+        &simulated[0].1,
     )?;
     let found = status_where(&mut operator, Duration::from_secs(20), |n| {
         ["front", "left", "right"]
@@ -377,20 +426,23 @@ async fn three_nodes_are_found_walked_fused_and_survive_one_lost() -> anyhow::Re
         node.kill().await.ok();
     }
     nodes.clear();
-    for (name, _) in &simulated {
+    for (name, node) in &simulated {
         nodes.push(start_node(
             name,
             &key,
             &takes.join(format!("show-{name}.take")),
             &bridge_at,
+            node,
         )?);
     }
-    status_where(&mut operator, Duration::from_secs(20), |n| {
+    let placed = status_where(&mut operator, Duration::from_secs(20), |n| {
         ["front", "left", "right"]
             .iter()
             .all(|name| present(n, name))
+            && n.nodes.iter().all(|node| node.view.is_some())
     })
     .await?;
+    check_views(&placed, &simulated);
     watch_the_show(&mut operator, &mut nodes, &simulated).await?;
     let lost = status_where(&mut operator, Duration::from_secs(5), |n| {
         n.nodes
@@ -403,7 +455,13 @@ async fn three_nodes_are_found_walked_fused_and_survive_one_lost() -> anyhow::Re
         "{lost:?}"
     );
     let restarted = Instant::now();
-    nodes[1] = start_node("left", &key, &takes.join("show-left.take"), &bridge_at)?;
+    nodes[1] = start_node(
+        "left",
+        &key,
+        &takes.join("show-left.take"),
+        &bridge_at,
+        &simulated[1].1,
+    )?;
     let back = status_where(&mut operator, Duration::from_secs(10), |n| {
         present(n, "left")
     })

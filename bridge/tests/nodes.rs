@@ -110,6 +110,7 @@ async fn nodes_are_found_forgeries_refused_and_a_lost_node_noticed_and_back() ->
             node: "left".to_owned(),
             sequence: u64::MAX / 2,
             sent_unix_micros: 0,
+            view: shared::nodes::NodeSensor::Replay.typical_view(),
             frame: bridge::source::demo::DemoScene::new(3).frame_at(10),
         },
         &wrong,

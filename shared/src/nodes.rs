@@ -139,6 +139,105 @@ pub enum WalkStatus {
     Failed(String),
 }
 
+/// What kind of sensor a node runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum NodeSensor {
+    /// A Kinect for Windows v2.
+    KinectV2,
+    /// An Azure Kinect or Orbbec Femto.
+    AzureKinect,
+    /// A webcam.
+    Camera,
+    /// A recording or the demo played back (a rehearsal, a test).
+    Replay,
+}
+
+impl NodeSensor {
+    /// For people.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::KinectV2 => "Kinect v2",
+            Self::AzureKinect => "Azure Kinect",
+            Self::Camera => "webcam",
+            Self::Replay => "replay",
+        }
+    }
+
+    /// What such a sensor sees, by its maker's figures (a replay: as the Kinect v2 it
+    /// usually recorded).
+    pub fn typical_view(self) -> SensorView {
+        let (fov_deg, near_m, far_m) = match self {
+            // Microsoft: 70.6° × 60°, bodies 0.5–4.5 m.
+            Self::KinectV2 | Self::Replay => (70.6, 0.5, 4.5),
+            // Azure Kinect NFOV unbinned: 75° × 65°, 0.5–3.86 m.
+            Self::AzureKinect => (75.0, 0.5, 3.86),
+            // A typical webcam's 60-70° and a whole body in the picture.
+            Self::Camera => (65.0, 1.5, 6.0),
+        };
+        SensorView {
+            kind: self,
+            fov_deg,
+            near_m,
+            far_m,
+        }
+    }
+}
+
+/// What a node's sensor sees on the floor: its kind, horizontal field of view and range.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SensorView {
+    /// The sensor.
+    pub kind: NodeSensor,
+    /// Its horizontal field of view, degrees.
+    pub fov_deg: f32,
+    /// The nearest it tracks a body, metres.
+    pub near_m: f32,
+    /// The farthest, metres.
+    pub far_m: f32,
+}
+
+impl SensorView {
+    /// The widest field of view and the farthest range a view may claim.
+    pub const MAX_FOV_DEG: f32 = 180.0;
+    /// The farthest range a view may claim, metres.
+    pub const MAX_RANGE_M: f32 = 20.0;
+
+    /// Whether this is a view a sensor can have.
+    pub fn check(&self) -> Result<(), String> {
+        if !(self.fov_deg.is_finite() && self.fov_deg >= 1.0 && self.fov_deg <= Self::MAX_FOV_DEG) {
+            return Err(format!(
+                "a field of view of {}°, not 1–{}°",
+                self.fov_deg,
+                Self::MAX_FOV_DEG
+            ));
+        }
+        if !(self.near_m.is_finite()
+            && self.far_m.is_finite()
+            && self.near_m >= 0.0
+            && self.near_m < self.far_m
+            && self.far_m <= Self::MAX_RANGE_M)
+        {
+            return Err(format!(
+                "a range of {}–{} m, not within 0–{} m",
+                self.near_m,
+                self.far_m,
+                Self::MAX_RANGE_M
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Where a node's sensor stands on the stage's floor, as the stage sees it (after the walk's
+/// places and the operator's calibration), and which way it looks.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NodeOnStage {
+    /// Its place on the floor, stage x and z, metres.
+    pub position_m: [f32; 2],
+    /// The way it looks along the floor, a unit vector in stage x and z.
+    pub facing: [f32; 2],
+}
+
 /// A node as the bridge sees it, for the dashboard.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NodeReport {
@@ -162,6 +261,10 @@ pub struct NodeReport {
     /// How far its bodies are from where the others see them, over the last seconds,
     /// millimetres (a knocked sensor shows here).
     pub disagreement_mm: Option<f32>,
+    /// What its sensor sees, as the node says (once a frame came).
+    pub view: Option<SensorView>,
+    /// Where it stands on the stage (the reference, and nodes a walk placed).
+    pub on_stage: Option<NodeOnStage>,
 }
 
 /// Whether a node's bodies can be put on the stage.

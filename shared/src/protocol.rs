@@ -28,7 +28,7 @@ pub const MAX_PROBLEM_BYTES: usize = 300;
 pub const MAX_BACKEND_BYTES: usize = 32;
 
 /// Bumped whenever a message changes shape; both sides must speak the same version.
-pub const PROTOCOL_VERSION: u16 = 16;
+pub const PROTOCOL_VERSION: u16 = 17;
 
 const HEADER_LEN: usize = MAGIC.len() + 2;
 
@@ -759,6 +759,11 @@ mod tests {
                         since_s: 12.5,
                         placed: crate::nodes::NodePlaced::Placed { residual_mm: 11.0 },
                         disagreement_mm: Some(14.0),
+                        view: Some(crate::nodes::NodeSensor::KinectV2.typical_view()),
+                        on_stage: Some(crate::nodes::NodeOnStage {
+                            position_m: [-6.0, -3.0],
+                            facing: [1.0, 0.0],
+                        }),
                     }],
                     refused: 4,
                     last_refusal: Some("not signed with the show's node key".to_owned()),

@@ -390,3 +390,94 @@ fn resident_kib() -> u64 {
         })
         .unwrap_or(0)
 }
+
+/// A free TCP port on `ip` (loopback), for a Zenoh endpoint.
+fn free_port(ip: [u8; 4]) -> u16 {
+    std::net::TcpListener::bind(SocketAddr::from((ip, 0)))
+        .and_then(|l| l.local_addr())
+        .map_or(0, |a| a.port())
+}
+
+/// A sensor node running the Azure Kinect source (`kehastus node --sensor azure-kinect`'s
+/// code, in this process) against the double, feeding a bridge whose source is the nodes over
+/// real Zenoh sessions on loopback: the dashboard hears the node as an Azure Kinect with the
+/// sensor's own figures, and the double's T-pose reaches the stage as it does from a local
+/// sensor (the node being the stage's reference).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_azure_kinect_on_a_sensor_node_reaches_the_stage() -> anyhow::Result<()> {
+    use bridge::node::link::LinkOptions;
+    use bridge::node::publish::{NodeOptions, run};
+    use bridge::node::wire::NodeKey;
+    use shared::nodes::NodeSensor;
+
+    let dir = temp_dir("k4abt-node");
+    build_double(&dir, 11, "libk4abt.so.1.1")?;
+    let bridge_at = format!("tcp/127.0.0.9:{}", free_port([127, 0, 0, 9]));
+    let mut config = integration_tests::config(
+        SocketAddr::from(([127, 0, 0, 1], 0)),
+        temp_dir("k4abt-node-show"),
+        SourceChoice::Nodes,
+    );
+    config.nodes = LinkOptions {
+        listen: vec![bridge_at.clone()],
+        connect: Vec::new(),
+        scouting: false,
+    };
+    let bridge = bridge::start(config).await?;
+    let addr = bridge.local_addr();
+    let (mut operator, _, _) =
+        integration_tests::connect_with_token(addr, Role::Operator, Some(bridge.token())).await?;
+
+    let mut sensors = bridge::source::SensorOptions::default();
+    sensors.k4a.dirs = vec![dir.clone()];
+    let options = NodeOptions {
+        name: "femto".to_owned(),
+        source: SourceChoice::AzureKinect {
+            processing: ProcessingMode::Cpu,
+            device: 0,
+        },
+        takes_dir: dir.join("takes"),
+        key: NodeKey::of_show(bridge.token()),
+        link: LinkOptions {
+            listen: Vec::new(),
+            connect: vec![bridge_at],
+            scouting: false,
+        },
+        in_step: false,
+        view: NodeSensor::AzureKinect.typical_view(),
+        sensors,
+    };
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let node = tokio::spawn(run(options, async {
+        stopped.await.ok();
+    }));
+
+    let heard = tokio::time::timeout(Duration::from_secs(20), async {
+        loop {
+            if let ServerMsg::Status(status) = next_msg(&mut operator).await?
+                && let Some(nodes) = status.nodes
+                && let Some(femto) = nodes.nodes.iter().find(|n| n.name == "femto")
+                && femto.bodies > 0
+            {
+                return anyhow::Ok(femto.clone());
+            }
+        }
+    })
+    .await
+    .map_err(|_| anyhow::anyhow!("the node was not heard with a body within 20 s"))??;
+    println!(
+        "the femto node heard: {} frames/s, {:?}, {:?}",
+        heard.frames_per_s, heard.view, heard.on_stage
+    );
+    assert_eq!(heard.view, Some(NodeSensor::AzureKinect.typical_view()));
+    assert_eq!(heard.placed, shared::nodes::NodePlaced::Reference);
+    let frame = frame_where(&mut operator, Duration::from_secs(10), tracking).await?;
+    check_t_pose(&frame);
+
+    stop.send(()).ok();
+    tokio::time::timeout(Duration::from_secs(10), node)
+        .await
+        .map_err(|_| anyhow::anyhow!("the node did not stop"))??
+        .map_err(|why| anyhow::anyhow!("the node failed: {why}"))?;
+    Ok(())
+}

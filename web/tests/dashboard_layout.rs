@@ -243,6 +243,18 @@ fn nodes_view() -> OperatorView {
         since_s: 12.0,
         placed,
         disagreement_mm: Some(23.0),
+        view: Some(shared::nodes::NodeSensor::KinectV2.typical_view()),
+        on_stage: match placed {
+            NodePlaced::Reference => Some(shared::nodes::NodeOnStage {
+                position_m: [0.0, 0.0],
+                facing: [0.0, -1.0],
+            }),
+            NodePlaced::Placed { .. } => Some(shared::nodes::NodeOnStage {
+                position_m: [-6.0, -4.5],
+                facing: [1.0, 0.0],
+            }),
+            NodePlaced::NotPlaced => None,
+        },
     };
     if let Some(status) = view.status.as_mut() {
         status.nodes = Some(Box::new(NodesStatus {
@@ -317,6 +329,7 @@ fn every_panel_fits_every_operator_device() {
             .chain([
                 (cameras_view(), Panel::Source, true),
                 (nodes_view(), Panel::Source, false),
+                (nodes_view(), Panel::StageMap, false),
             ]);
         for (view, panel, cameras) in views {
             let harness = harness_of(view, egui::vec2(width, height), panel);

@@ -854,6 +854,94 @@ mod tests {
         assert_eq!(score.strays, 0, "{score:?}");
     }
 
+    #[test]
+    fn each_node_is_drawn_where_it_stands_and_looks_where_its_bodies_land() {
+        use crate::calibrate::Calibration;
+        use crate::fusion::live::{Fuser, NodeView, node_on_stage};
+        use crate::pipeline::Pipeline;
+        let mut nodes = ten_metre_nodes();
+        let reference = nodes[0].1.stage_from_node();
+        let place_of = |node: &SimulatedNode| {
+            let truth = node.stage_from_node();
+            StageFromNode {
+                yaw_rad: truth.yaw_rad - reference.yaw_rad,
+                translation_m: Quat::from_rotation_y(-reference.yaw_rad)
+                    * (truth.translation_m - reference.translation_m),
+            }
+        };
+        // The stage as the simulator's: the front node 1.5 m downstage of the origin.
+        let as_simulated = Calibration {
+            offset_m: Vec3::new(0.0, 0.0, 1.5),
+            ..Default::default()
+        };
+        // And turned, shifted and mirrored by an operator.
+        let turned = Calibration {
+            yaw_rad: 25f32.to_radians(),
+            offset_m: Vec3::new(0.4, 0.0, 1.0),
+            mirror: true,
+            ..Default::default()
+        };
+        let scene = crate::source::demo::DemoScene::crossings(1);
+        for (name, node) in &mut nodes {
+            let place = place_of(node);
+            let floor_plane = Some(node.mount.floor_plane_in_camera());
+            let drawn = node_on_stage(&place, floor_plane, &as_simulated);
+            let truth = node.sensor.stage_from_node;
+            let (want_at, want_facing) = (
+                glam::Vec2::new(truth.translation_m.x, truth.translation_m.z),
+                glam::Vec2::new(truth.yaw_rad.sin(), truth.yaw_rad.cos()),
+            );
+            let at = glam::Vec2::from_array(drawn.position_m);
+            let facing = glam::Vec2::from_array(drawn.facing);
+            println!(
+                "{name}: drawn at {at:?} facing {facing:?}, truly {want_at:?} {want_facing:?}"
+            );
+            assert!(at.distance(want_at) < 1e-3 && facing.distance(want_facing) < 1e-3);
+
+            // Someone standing 2.5 m straight ahead of the sensor, seen by it alone.
+            let (_, joints, _) = scene.everyone_at(0)[0];
+            let hips = joints[JointId::SpineBase.index()];
+            let ahead = truth.translation_m + Vec3::new(want_facing.x, 0.0, want_facing.y) * 2.5;
+            let shift = Vec3::new(ahead.x - hips.x, 0.0, ahead.z - hips.z);
+            let person = vec![(
+                0,
+                joints.map(|p| p + shift),
+                truth.yaw_rad + std::f32::consts::PI,
+            )];
+            let drawn = node_on_stage(&place, floor_plane, &turned);
+            let mut pipeline = Pipeline::new(turned, Default::default(), Default::default());
+            let mut fuser = Fuser::new();
+            let mut landed = None;
+            for frame in 1..12 {
+                let Some(raw) = node.crowd_frame(frame, frame as i64 * 33_333, &person) else {
+                    continue;
+                };
+                let at_micros = captured(node, &raw);
+                let views = [NodeView {
+                    name,
+                    stage_from_node: place,
+                    newest: (&raw, at_micros),
+                    previous: None,
+                }];
+                if let Some(fused) = fuser.fuse(at_micros, &views) {
+                    let out = pipeline.process(&fused, 0);
+                    landed = out
+                        .slots
+                        .iter()
+                        .find_map(|s| s.joint(JointId::SpineBase))
+                        .map(|j| glam::Vec2::new(j.position_m.x, j.position_m.z));
+                }
+            }
+            let landed = landed.expect("the body is on stage");
+            let want = glam::Vec2::from_array(drawn.position_m)
+                + glam::Vec2::from_array(drawn.facing) * 2.5;
+            println!(
+                "{name}, turned and mirrored: a body 2.5 m ahead landed {landed:?}, the map says {want:?}"
+            );
+            assert!(landed.distance(want) < 0.1, "{landed:?} vs {want:?}");
+        }
+    }
+
     /// What two minutes of six performers crossing the 10 m stage come to, fused from the three
     /// nodes and from the front node alone.
     struct TenMetreRun {

@@ -161,7 +161,7 @@ impl Fuser {
         (views_used > 0).then(|| RawFrame {
             sensor_time_micros: u64::try_from(at_micros).unwrap_or(0),
             bodies: bodies_out,
-            floor_plane: Some(Vec4::new(0.0, 1.0, 0.0, VIRTUAL_HEIGHT_M)),
+            floor_plane: Some(VIRTUAL_FLOOR_PLANE),
         })
     }
 
@@ -227,6 +227,48 @@ fn carry_forward(
     carried
 }
 
+/// The virtual sensor's floor plane, as the fused frame gives it.
+pub const VIRTUAL_FLOOR_PLANE: Vec4 = Vec4::new(0.0, 1.0, 0.0, VIRTUAL_HEIGHT_M);
+
+/// A point of the fused space (the reference node's levelled view) as the virtual sensor
+/// reports it.
+fn virtual_sensor_from_fused(at: Vec3) -> Vec3 {
+    virtual_sensor_turn() * (at - Vec3::Y * VIRTUAL_HEIGHT_M)
+}
+
+/// The turn from the fused space to the virtual sensor's.
+fn virtual_sensor_turn() -> Quat {
+    StageFromSensor::new(Some(VIRTUAL_FLOOR_PLANE), &Calibration::default())
+        .rotation()
+        .inverse()
+}
+
+/// Where a node's sensor stands on the stage and which way it looks along the floor: the
+/// sensor's own origin and a point ahead of it taken the whole way its bodies go (levelled by
+/// `floor_plane`, placed by `stage_from_node`, given by the virtual sensor, and put on the stage
+/// by the operator's `calibration`, as the pipeline does).
+pub fn node_on_stage(
+    stage_from_node: &StageFromNode,
+    floor_plane: Option<Vec4>,
+    calibration: &Calibration,
+) -> shared::nodes::NodeOnStage {
+    let levelled = StageFromSensor::new(floor_plane, &Calibration::default());
+    let stage = StageFromSensor::new(Some(VIRTUAL_FLOOR_PLANE), calibration);
+    let on_stage = |sensor_m: Vec3| {
+        let fused = stage_from_node.transform_point(levelled.transform_point(sensor_m));
+        let at = stage.transform_point(virtual_sensor_from_fused(fused));
+        glam::Vec2::new(at.x, at.z)
+    };
+    let position = on_stage(Vec3::ZERO);
+    let facing = (on_stage(Vec3::Z) - position)
+        .try_normalize()
+        .unwrap_or(glam::Vec2::new(0.0, -1.0));
+    shared::nodes::NodeOnStage {
+        position_m: position.to_array(),
+        facing: facing.to_array(),
+    }
+}
+
 /// A fused person as a sensor would report them from the virtual sensor: joints, the hands and
 /// face of the view that sees them best.
 fn raw_body(
@@ -236,13 +278,8 @@ fn raw_body(
     origins: &[(usize, RawBody, StageFromSensor)],
     views: &[NodeView<'_>],
 ) -> RawBody {
-    let virtual_sensor = StageFromSensor::new(
-        Some(Vec4::new(0.0, 1.0, 0.0, VIRTUAL_HEIGHT_M)),
-        &Calibration::default(),
-    );
-    let sensor_from_stage = virtual_sensor.rotation().inverse();
     let joints = body.joints.map(|(at, state)| RawJoint {
-        position_m: sensor_from_stage * (at - Vec3::Y * VIRTUAL_HEIGHT_M),
+        position_m: virtual_sensor_from_fused(at),
         orientation: None,
         state,
     });
@@ -262,7 +299,7 @@ fn raw_body(
             let turn = Quat::from_rotation_y(views[*v].stage_from_node.yaw_rad);
             let face = raw
                 .face
-                .map(|f| (sensor_from_stage * turn * levelled.rotation() * f).normalize());
+                .map(|f| (virtual_sensor_turn() * turn * levelled.rotation() * f).normalize());
             (raw.hands, face)
         }
         None => ([Hand::default(); 2], None),

@@ -1,6 +1,7 @@
-//! `kehastus node`: a source run on a sensor PC (the bridge's own supervised sources) and each
-//! of its frames sent to the show's bridge, signed, the newest only (a frame the network cannot
-//! take at once is dropped, never queued), with a presence token while it runs.
+//! `kehastus node`: a source run on a sensor PC (the bridge's own supervised sources: a Kinect
+//! v2, an Azure Kinect or Femto, the demo or a take) and each of its frames sent to the show's
+//! bridge, signed, with what its sensor sees, the newest only (a frame the network cannot take
+//! at once is dropped, never queued), with a presence token while it runs.
 
 use std::time::Duration;
 
@@ -25,6 +26,10 @@ pub struct NodeOptions {
     pub link: LinkOptions,
     /// A replay plays in step with the wall clock (several nodes replaying one show's views).
     pub in_step: bool,
+    /// What its sensor sees, as every frame tells the bridge.
+    pub view: shared::nodes::SensorView,
+    /// Where the sensors' libraries are.
+    pub sensors: source::SensorOptions,
 }
 
 /// The node's source, opened anew after every failure.
@@ -42,7 +47,7 @@ fn backend(options: &NodeOptions) -> Box<dyn source::Backend> {
         choice => source::choose::backend_for(
             choice,
             &options.takes_dir,
-            &source::SensorOptions::default(),
+            &options.sensors,
             &source::camera::feed::CameraFeeds::default(),
         ),
     }
@@ -52,6 +57,7 @@ fn backend(options: &NodeOptions) -> Box<dyn source::Backend> {
 pub async fn run(options: NodeOptions, stop: impl Future<Output = ()>) -> Result<(), String> {
     shared::names::validate_node_name(&options.name)?;
     options.source.validate()?;
+    options.view.check()?;
     let session = zenoh::open(link::config(&options.link)?)
         .await
         .map_err(|err| format!("cannot open the node link: {err}"))?;
@@ -93,6 +99,7 @@ pub async fn run(options: NodeOptions, stop: impl Future<Output = ()>) -> Result
             node: options.name.clone(),
             sequence,
             sent_unix_micros: crate::time::unix_time_micros(),
+            view: options.view,
             frame,
         };
         sequence += 1;

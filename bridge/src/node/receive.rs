@@ -331,6 +331,7 @@ mod tests {
             node: "left".to_owned(),
             sequence,
             sent_unix_micros,
+            view: shared::nodes::NodeSensor::Replay.typical_view(),
             frame: DemoScene::new(1).frame_at(sequence),
         };
         wire::encode(&message, key).unwrap()

@@ -7,10 +7,12 @@
 //! key can put a body on the stage, and no message can cost more than its bound.
 //!
 //! `KHND`, version (u16 LE), sequence (u64 LE), sent (u64 LE, Unix µs), name length (u8),
-//! name, frame, HMAC-SHA3-256 over everything before it (32 bytes).
+//! name, the sensor's view (kind u8, field of view f32 LE degrees, near and far f32 LE metres;
+//! since version 2), frame, HMAC-SHA3-256 over everything before it (32 bytes).
 
 use hmac::{Hmac, Mac as _};
 use sha3::Sha3_256;
+use shared::nodes::{NodeSensor, SensorView};
 
 use crate::source::RawFrame;
 
@@ -18,14 +20,35 @@ type Signer = Hmac<Sha3_256>;
 
 /// The first bytes of every node message.
 pub const MAGIC: [u8; 4] = *b"KHND";
-/// The message form's version.
-pub const VERSION: u16 = 1;
+/// The message form's version (2: the sensor's view).
+pub const VERSION: u16 = 2;
 /// No node message is near this (six bodies are about 5 kB); a longer one is refused unread.
 pub const MAX_MESSAGE_BYTES: usize = 32 * 1024;
 /// The signature's length.
 const TAG_BYTES: usize = 32;
 /// Magic, version, sequence, sent, name length.
 const HEADER_BYTES: usize = 4 + 2 + 8 + 8 + 1;
+/// Kind, field of view, near, far.
+const VIEW_BYTES: usize = 1 + 4 + 4 + 4;
+
+fn kind_byte(kind: NodeSensor) -> u8 {
+    match kind {
+        NodeSensor::KinectV2 => 1,
+        NodeSensor::AzureKinect => 2,
+        NodeSensor::Camera => 3,
+        NodeSensor::Replay => 4,
+    }
+}
+
+fn kind_of(byte: u8) -> Option<NodeSensor> {
+    Some(match byte {
+        1 => NodeSensor::KinectV2,
+        2 => NodeSensor::AzureKinect,
+        3 => NodeSensor::Camera,
+        4 => NodeSensor::Replay,
+        _ => return None,
+    })
+}
 
 /// The key a show's nodes sign with: derived from the show's secret (one way: it does not give
 /// the operator token away), 32 bytes.
@@ -100,6 +123,8 @@ pub struct NodeMessage {
     pub sequence: u64,
     /// The node's wall clock when it sent the frame, Unix microseconds.
     pub sent_unix_micros: u64,
+    /// What the node's sensor sees.
+    pub view: SensorView,
     /// The frame, on the sensor's clock.
     pub frame: RawFrame,
 }
@@ -127,15 +152,26 @@ pub enum WireError {
 /// `message` as a node sends it, signed with `key`.
 pub fn encode(message: &NodeMessage, key: &NodeKey) -> Result<Vec<u8>, String> {
     shared::names::validate_node_name(&message.node)?;
+    message.view.check()?;
     message.frame.check()?;
     let frame = crate::take::encode_frame(&message.frame);
-    let mut bytes = Vec::with_capacity(HEADER_BYTES + message.node.len() + frame.len() + TAG_BYTES);
+    let mut bytes = Vec::with_capacity(
+        HEADER_BYTES + message.node.len() + VIEW_BYTES + frame.len() + TAG_BYTES,
+    );
     bytes.extend_from_slice(&MAGIC);
     bytes.extend_from_slice(&VERSION.to_le_bytes());
     bytes.extend_from_slice(&message.sequence.to_le_bytes());
     bytes.extend_from_slice(&message.sent_unix_micros.to_le_bytes());
     bytes.push(u8::try_from(message.node.len()).map_err(|e| e.to_string())?);
     bytes.extend_from_slice(message.node.as_bytes());
+    bytes.push(kind_byte(message.view.kind));
+    for value in [
+        message.view.fov_deg,
+        message.view.near_m,
+        message.view.far_m,
+    ] {
+        bytes.extend_from_slice(&value.to_le_bytes());
+    }
     bytes.extend_from_slice(&frame);
     let mut signer = key.signer();
     signer.update(&bytes);
@@ -183,12 +219,28 @@ pub fn decode(bytes: &[u8], key: &NodeKey) -> Result<NodeMessage, WireError> {
         .map_err(|_| WireError::Broken("its name is not UTF-8".to_owned()))?
         .to_owned();
     shared::names::validate_node_name(&node).map_err(WireError::Broken)?;
+    let view_at = HEADER_BYTES + name_len;
+    let view = signed
+        .get(view_at..view_at + VIEW_BYTES)
+        .ok_or_else(|| WireError::Broken("its sensor's view is cut short".to_owned()))?;
+    let f32_at =
+        |at: usize| f32::from_le_bytes([view[at], view[at + 1], view[at + 2], view[at + 3]]);
+    let view = SensorView {
+        kind: kind_of(view[0])
+            .ok_or_else(|| WireError::Broken(format!("a sensor of kind {}", view[0])))?,
+        fov_deg: f32_at(1),
+        near_m: f32_at(5),
+        far_m: f32_at(9),
+    };
+    view.check()
+        .map_err(|why| WireError::Broken(format!("its sensor's view: {why}")))?;
     let frame =
-        crate::take::decode_frame(&signed[HEADER_BYTES + name_len..]).map_err(WireError::Broken)?;
+        crate::take::decode_frame(&signed[view_at + VIEW_BYTES..]).map_err(WireError::Broken)?;
     Ok(NodeMessage {
         node,
         sequence,
         sent_unix_micros,
+        view,
         frame,
     })
 }
@@ -203,6 +255,7 @@ mod tests {
             node: "stage-left".to_owned(),
             sequence: 41,
             sent_unix_micros: 1_797_000_000_000_000,
+            view: NodeSensor::KinectV2.typical_view(),
             frame: DemoScene::new(1).crowd_frames(1).remove(0),
         }
     }
@@ -246,5 +299,26 @@ mod tests {
         let mut bad = message();
         bad.node = "Stage Left".to_owned();
         assert!(encode(&bad, &key).is_err());
+        // A view no sensor has, signed: refused on both sides.
+        let mut wide = message();
+        wide.view.fov_deg = 720.0;
+        assert!(encode(&wide, &key).is_err());
+        let at = HEADER_BYTES + wide.node.len();
+        let good = encode(&message(), &key).unwrap();
+        for (offset, value) in [
+            (0usize, vec![9u8]),
+            (1, 720f32.to_le_bytes().to_vec()),
+            (9, f32::NAN.to_le_bytes().to_vec()),
+        ] {
+            let mut forged = good[..good.len() - TAG_BYTES].to_vec();
+            forged[at + offset..at + offset + value.len()].copy_from_slice(&value);
+            let mut signer = key.signer();
+            signer.update(&forged);
+            forged.extend_from_slice(&signer.finalize().into_bytes());
+            assert!(
+                matches!(decode(&forged, &key), Err(WireError::Broken(_))),
+                "view byte {offset}"
+            );
+        }
     }
 }

@@ -75,6 +75,8 @@ impl AppState {
         }
         let nodes = self.nodes.snapshot();
         let reference = crate::fusion::source::reference(&show.nodes, &nodes);
+        let places = crate::fusion::source::places(&show.nodes, &nodes);
+        let calibration = crate::calibrate::Calibration::from(&show.calibration);
         let disagreements = self
             .disagreements
             .lock()
@@ -124,6 +126,14 @@ impl AppState {
                     since_s: now.duration_since(state.since).as_secs_f32(),
                     placed,
                     disagreement_mm,
+                    view: state.newest.as_ref().map(|f| f.message.view),
+                    on_stage: places.get(name.as_str()).map(|place| {
+                        let floor_plane = state
+                            .newest
+                            .as_ref()
+                            .and_then(|f| f.message.frame.floor_plane);
+                        crate::fusion::live::node_on_stage(place, floor_plane, &calibration)
+                    }),
                 }
             })
             .collect();

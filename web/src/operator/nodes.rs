@@ -69,6 +69,15 @@ fn node_list_ui(ui: &mut egui::Ui, show: &ShowState, nodes: &NodesStatus) {
                         .color(NOT_TRACKING_RED),
                 );
             }
+            if let Some(view) = node.view {
+                ui.label(format!(
+                    "{} {:.0}°, {:.1}–{:.1} m",
+                    view.kind.label(),
+                    view.fov_deg,
+                    view.near_m,
+                    view.far_m
+                ));
+            }
             ui.label(format!(
                 "{} bodies · clock {:+.0} ms",
                 node.bodies, node.clock_offset_ms

@@ -1,11 +1,13 @@
-//! The top-down stage map: the sensor, its field of view (70°, 0.5–4.5 m), each output camera's
-//! view across the floor, and each performer as a dot with its slot number, ringed when they are
-//! about to leave the tracked area.
+//! The top-down stage map: the sensors and what each sees on the floor (the one sensor, 70°,
+//! 0.5–4.5 m, or each sensor node where the walk placed it, as its node describes it; where
+//! views overlap the blue is deeper), each output camera's view across the floor, and each
+//! performer as a dot with its slot number, ringed when no sensor sees them well inside its view.
 
 use egui::{Color32, Pos2, RichText, Stroke, Vec2};
 use glam::Vec2 as V2;
 use shared::avatar::mannequin::SLOT_COLORS;
 use shared::look::{Framing, Projection};
+use shared::nodes::NodesStatus;
 use shared::show::CalibrationSettings;
 use shared::{JointId, SlotState};
 
@@ -17,6 +19,81 @@ pub const FIELD_OF_VIEW_DEG: f32 = 70.0;
 pub const RANGE_M: (f32, f32) = (0.5, 4.5);
 /// A performer this close to an edge of the tracked area is about to leave it, metres.
 pub const EDGE_WARNING_M: f32 = 0.4;
+
+/// A sensor as the map draws it: where it stands on the floor, which way it looks, and what
+/// it sees.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapSensor {
+    /// Its name ("sensor", or the node's).
+    pub name: String,
+    /// Stage x and z, metres.
+    pub position: V2,
+    /// A unit vector along the floor.
+    pub facing: V2,
+    /// Horizontal field of view, degrees.
+    pub fov_deg: f32,
+    /// Nearest and farthest it tracks, metres.
+    pub range_m: (f32, f32),
+}
+
+impl MapSensor {
+    /// Distance from the sensor and the angle off its axis (radians) of a floor point.
+    pub fn seen(&self, point: V2) -> (f32, f32) {
+        let rel = point - self.position;
+        (
+            rel.length(),
+            self.facing.perp_dot(rel).atan2(rel.dot(self.facing)),
+        )
+    }
+
+    /// Whether `point` is in its view, and how far inside from the nearest edge, metres.
+    pub fn inside_by(&self, point: V2) -> Option<f32> {
+        let (range, angle) = self.seen(point);
+        let half = (self.fov_deg / 2.0).to_radians();
+        let to_side = (half - angle.abs()) * range;
+        let margin = (range - self.range_m.0)
+            .min(self.range_m.1 - range)
+            .min(to_side);
+        (margin >= 0.0).then_some(margin)
+    }
+}
+
+/// The sensors feeding the show: each node a walk placed (when the nodes feed it), else the one
+/// sensor where the calibration puts it.
+pub fn sensors_on_map(
+    calibration: &CalibrationSettings,
+    nodes: Option<&NodesStatus>,
+) -> Vec<MapSensor> {
+    match nodes {
+        Some(nodes) => nodes
+            .nodes
+            .iter()
+            .filter_map(|node| {
+                let on_stage = node.on_stage?;
+                let view = node
+                    .view
+                    .unwrap_or(shared::nodes::NodeSensor::Replay.typical_view());
+                Some(MapSensor {
+                    name: node.name.clone(),
+                    position: V2::from_array(on_stage.position_m),
+                    facing: V2::from_array(on_stage.facing).normalize_or(V2::new(0.0, -1.0)),
+                    fov_deg: view.fov_deg,
+                    range_m: (view.near_m, view.far_m),
+                })
+            })
+            .collect(),
+        None => {
+            let (position, facing) = sensor_on_floor(calibration);
+            vec![MapSensor {
+                name: "sensor".to_owned(),
+                position,
+                facing,
+                fov_deg: FIELD_OF_VIEW_DEG,
+                range_m: RANGE_M,
+            }]
+        }
+    }
+}
 
 /// Where the sensor stands on the floor and which way it looks, in stage space (x, z).
 pub fn sensor_on_floor(calibration: &CalibrationSettings) -> (V2, V2) {
@@ -30,21 +107,17 @@ pub fn sensor_on_floor(calibration: &CalibrationSettings) -> (V2, V2) {
 
 /// Distance along the sensor's axis and the angle off it (radians) of a floor point.
 pub fn seen_from_sensor(calibration: &CalibrationSettings, point: V2) -> (f32, f32) {
-    let (sensor, facing) = sensor_on_floor(calibration);
-    let rel = point - sensor;
-    let ahead = rel.dot(facing);
-    let side = facing.perp_dot(rel);
-    (rel.length(), side.atan2(ahead))
+    sensors_on_map(calibration, None)[0].seen(point)
 }
 
-/// Whether a performer at `point` is within [`EDGE_WARNING_M`] of leaving the tracked area.
-pub fn near_an_edge(calibration: &CalibrationSettings, point: V2) -> bool {
-    let (range, angle) = seen_from_sensor(calibration, point);
-    let half = (FIELD_OF_VIEW_DEG / 2.0).to_radians();
-    let to_side_m = (half - angle.abs()) * range;
-    range < RANGE_M.0 + EDGE_WARNING_M
-        || range > RANGE_M.1 - EDGE_WARNING_M
-        || to_side_m < EDGE_WARNING_M
+/// Whether a performer at `point` is within [`EDGE_WARNING_M`] of leaving what the sensors
+/// see: no sensor has them further inside its view than that.
+pub fn near_an_edge(sensors: &[MapSensor], point: V2) -> bool {
+    sensors
+        .iter()
+        .filter_map(|sensor| sensor.inside_by(point))
+        .fold(-1.0f32, f32::max)
+        < EDGE_WARNING_M
 }
 
 /// The aspect a frustum is drawn for when the output's picture fills whatever it is shown on.
@@ -85,56 +158,72 @@ pub fn stage_map_ui(ui: &mut egui::Ui, view: &OperatorView) {
         .as_ref()
         .map(|s| s.calibration)
         .unwrap_or_default();
+    let nodes = view.status.as_ref().and_then(|s| s.nodes.as_deref());
+    let sensors = sensors_on_map(&calibration, nodes);
     let width = ui.available_width().min(900.0);
     let height = (ui.available_height() - 160.0).clamp(240.0, width * 0.75);
     let (response, painter) = ui.allocate_painter(Vec2::new(width, height), egui::Sense::hover());
     let rect = response.rect;
     painter.rect_filled(rect, 8.0, Color32::from_gray(24));
 
-    // 8 m wide and 6 m deep around the sensor's field of view, sensor near the bottom.
-    let (sensor, facing) = sensor_on_floor(&calibration);
-    let scale = (rect.width() / 8.0).min(rect.height() / 5.6);
-    let centre = sensor + facing * 2.5;
+    // Everything the sensors see, at least 8 m wide and 5.6 m deep, +Z (toward the audience)
+    // down the screen.
+    let steps = 14;
+    let wedge = |sensor: &MapSensor| -> Vec<(V2, V2)> {
+        let half = (sensor.fov_deg / 2.0).to_radians();
+        (0..=steps)
+            .map(|i| {
+                let angle = -half + 2.0 * half * i as f32 / steps as f32;
+                let (s, c) = angle.sin_cos();
+                let f = sensor.facing;
+                let dir = V2::new(f.x * c - f.y * s, f.x * s + f.y * c);
+                (
+                    sensor.position + dir * sensor.range_m.0,
+                    sensor.position + dir * sensor.range_m.1,
+                )
+            })
+            .collect()
+    };
+    let wedges: Vec<Vec<(V2, V2)>> = sensors.iter().map(wedge).collect();
+    let (mut low, mut high) = (V2::splat(f32::INFINITY), V2::splat(f32::NEG_INFINITY));
+    for (sensor, points) in sensors.iter().zip(&wedges) {
+        for p in points
+            .iter()
+            .flat_map(|(a, b)| [*a, *b])
+            .chain([sensor.position])
+        {
+            (low, high) = (low.min(p), high.max(p));
+        }
+    }
+    if !low.is_finite() {
+        (low, high) = (V2::new(-4.0, -5.0), V2::new(4.0, 0.6));
+    }
+    let centre = (low + high) / 2.0;
+    let extent = (high - low).max(V2::new(8.0, 5.6)) + V2::splat(1.0);
+    let scale = (rect.width() / extent.x).min(rect.height() / extent.y);
     let to_screen = |p: V2| -> Pos2 {
         let d = p - centre;
-        // +Z (toward the audience) is down the screen, so the sensor sits at the bottom.
         rect.center() + Vec2::new(d.x, d.y) * scale
     };
 
-    let half = (FIELD_OF_VIEW_DEG / 2.0).to_radians();
-    let steps = 14;
-    let dir = |t: f32| {
-        let angle = -half + 2.0 * half * t;
-        let (s, c) = angle.sin_cos();
-        // Rotate the facing by the angle.
-        V2::new(facing.x * c - facing.y * s, facing.x * s + facing.y * c)
-    };
     let fill = Color32::from_rgba_unmultiplied(60, 120, 200, 50);
-    for i in 0..steps {
-        let (a, b) = (
-            dir(i as f32 / steps as f32),
-            dir((i + 1) as f32 / steps as f32),
-        );
-        let quad = vec![
-            to_screen(sensor + a * RANGE_M.0),
-            to_screen(sensor + a * RANGE_M.1),
-            to_screen(sensor + b * RANGE_M.1),
-            to_screen(sensor + b * RANGE_M.0),
-        ];
-        painter.add(egui::Shape::convex_polygon(quad, fill, Stroke::NONE));
-    }
     let edge = Stroke::new(2.0, Color32::from_rgb(90, 150, 230));
-    let mut outline: Vec<Pos2> = (0..=steps)
-        .map(|i| to_screen(sensor + dir(i as f32 / steps as f32) * RANGE_M.1))
-        .collect();
-    outline.extend(
-        (0..=steps)
-            .rev()
-            .map(|i| to_screen(sensor + dir(i as f32 / steps as f32) * RANGE_M.0)),
-    );
-    painter.add(egui::Shape::closed_line(outline, edge));
-    // Each output's camera: its picture's edges across the floor, named where it looks.
     let clipped = painter.with_clip_rect(rect);
+    for points in &wedges {
+        for pair in points.windows(2) {
+            let quad = vec![
+                to_screen(pair[0].0),
+                to_screen(pair[0].1),
+                to_screen(pair[1].1),
+                to_screen(pair[1].0),
+            ];
+            clipped.add(egui::Shape::convex_polygon(quad, fill, Stroke::NONE));
+        }
+        let mut outline: Vec<Pos2> = points.iter().map(|(_, far)| to_screen(*far)).collect();
+        outline.extend(points.iter().rev().map(|(near, _)| to_screen(*near)));
+        clipped.add(egui::Shape::closed_line(outline, edge));
+    }
+    // Each output's camera: its picture's edges across the floor, named where it looks.
     let outputs = view
         .show
         .as_ref()
@@ -154,62 +243,20 @@ pub fn stage_map_ui(ui: &mut egui::Ui, view: &OperatorView) {
             Color32::from_rgb(230, 180, 60),
         );
     }
-    painter.circle_filled(to_screen(sensor), 9.0, Color32::WHITE);
-    painter.text(
-        to_screen(sensor) + Vec2::new(0.0, 16.0),
-        egui::Align2::CENTER_TOP,
-        "sensor",
-        egui::FontId::proportional(15.0),
-        Color32::WHITE,
-    );
-
-    let mut lines = Vec::new();
-    if let Some(frame) = &view.latest {
-        for slot in &frame.slots {
-            if slot.state == SlotState::Empty {
-                continue;
-            }
-            let Some(joint) = slot.joint(JointId::SpineBase) else {
-                continue;
-            };
-            let floor = V2::new(joint.position_m.x, joint.position_m.z);
-            let color =
-                SLOT_COLORS[usize::from(slot.index) % SLOT_COLORS.len()].map(|c| (c * 255.0) as u8);
-            let at = to_screen(floor);
-            let warn = near_an_edge(&calibration, floor);
-            if warn {
-                painter.circle_stroke(at, 19.0, Stroke::new(4.0, Color32::YELLOW));
-            }
-            painter.circle_filled(at, 14.0, Color32::from_rgb(color[0], color[1], color[2]));
-            painter.text(
-                at,
-                egui::Align2::CENTER_CENTER,
-                format!("{}", slot.index + 1),
-                egui::FontId::proportional(16.0),
-                Color32::WHITE,
-            );
-            let (range, angle) = seen_from_sensor(&calibration, floor);
-            lines.push((
-                format!(
-                    "Slot {}: {range:.1} m from the sensor, {:.0}° off its axis{}",
-                    slot.index + 1,
-                    angle.to_degrees(),
-                    if warn {
-                        " — about to leave the tracked area"
-                    } else {
-                        ""
-                    }
-                ),
-                warn,
-            ));
-        }
+    for sensor in &sensors {
+        clipped.circle_filled(to_screen(sensor.position), 9.0, Color32::WHITE);
+        clipped.text(
+            to_screen(sensor.position) + Vec2::new(0.0, 16.0),
+            egui::Align2::CENTER_TOP,
+            &sensor.name,
+            egui::FontId::proportional(15.0),
+            Color32::WHITE,
+        );
     }
-    ui.label(
-        RichText::new(
-            "White: the sensor. Blue: what it sees (70°, 0.5–4.5 m). Yellow ring: about to leave.",
-        )
-        .color(Color32::from_gray(190)),
-    );
+
+    let lines = performers_on_map(&clipped, &to_screen, view, &sensors, nodes.is_some());
+    let legend = legend(nodes);
+    ui.label(RichText::new(legend).color(Color32::from_gray(190)));
     if lines.is_empty() {
         ui.label("Nobody on stage.");
     }
@@ -223,13 +270,113 @@ pub fn stage_map_ui(ui: &mut egui::Ui, view: &OperatorView) {
     }
 }
 
+/// Each performer as a dot on the map, and a line saying where they are.
+fn performers_on_map(
+    painter: &egui::Painter,
+    to_screen: &impl Fn(V2) -> Pos2,
+    view: &OperatorView,
+    sensors: &[MapSensor],
+    fed_by_nodes: bool,
+) -> Vec<(String, bool)> {
+    let calibration = view
+        .show
+        .as_ref()
+        .map(|s| s.calibration)
+        .unwrap_or_default();
+    let mut lines = Vec::new();
+    if let Some(frame) = &view.latest {
+        for slot in &frame.slots {
+            if slot.state == SlotState::Empty {
+                continue;
+            }
+            let Some(joint) = slot.joint(JointId::SpineBase) else {
+                continue;
+            };
+            let floor = V2::new(joint.position_m.x, joint.position_m.z);
+            let color =
+                SLOT_COLORS[usize::from(slot.index) % SLOT_COLORS.len()].map(|c| (c * 255.0) as u8);
+            let at = to_screen(floor);
+            let warn = near_an_edge(sensors, floor);
+            if warn {
+                painter.circle_stroke(at, 19.0, Stroke::new(4.0, Color32::YELLOW));
+            }
+            painter.circle_filled(at, 14.0, Color32::from_rgb(color[0], color[1], color[2]));
+            painter.text(
+                at,
+                egui::Align2::CENTER_CENTER,
+                format!("{}", slot.index + 1),
+                egui::FontId::proportional(16.0),
+                Color32::WHITE,
+            );
+            let whereabouts = if fed_by_nodes {
+                let seeing: Vec<&str> = sensors
+                    .iter()
+                    .filter(|s| s.inside_by(floor).is_some())
+                    .map(|s| s.name.as_str())
+                    .collect();
+                if seeing.is_empty() {
+                    "seen by no sensor".to_owned()
+                } else {
+                    format!("seen by {}", seeing.join(", "))
+                }
+            } else {
+                let (range, angle) = seen_from_sensor(&calibration, floor);
+                format!(
+                    "{range:.1} m from the sensor, {:.0}° off its axis",
+                    angle.to_degrees()
+                )
+            };
+            lines.push((
+                format!(
+                    "Slot {}: {whereabouts}{}",
+                    slot.index + 1,
+                    if warn {
+                        " — about to leave the tracked area"
+                    } else {
+                        ""
+                    }
+                ),
+                warn,
+            ));
+        }
+    }
+    lines
+}
+
+/// What the map's colours mean, and which nodes it cannot draw yet.
+fn legend(nodes: Option<&NodesStatus>) -> String {
+    match nodes {
+        Some(status) => {
+            let unplaced: Vec<&str> = status
+                .nodes
+                .iter()
+                .filter(|n| n.on_stage.is_none())
+                .map(|n| n.name.as_str())
+                .collect();
+            let mut legend = "White: each sensor node where the walk placed it. Blue: what it \
+                              sees, deeper where views overlap. Yellow ring: about to leave."
+                .to_owned();
+            if !unplaced.is_empty() {
+                legend.push_str(&format!(
+                    " Not on the map until a walk places them: {}.",
+                    unplaced.join(", ")
+                ));
+            }
+            legend
+        }
+        None => "White: the sensor. Blue: what it sees (70°, 0.5–4.5 m). Yellow ring: about to \
+                 leave."
+            .to_owned(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use egui_kittest::kittest::Queryable as _;
     use glam::Vec3;
 
     use super::super::Panel;
-    use super::super::test_support::{harness, live_view};
+    use super::super::test_support::{harness, live_view, quiet_status};
     use super::*;
 
     #[test]
@@ -237,11 +384,13 @@ mod tests {
         let calibration = CalibrationSettings::default();
         let (at, facing) = sensor_on_floor(&calibration);
         assert!(at.length() < 1e-6 && (facing - V2::new(0.0, -1.0)).length() < 1e-6);
-        assert!(!near_an_edge(&calibration, V2::new(0.0, -2.5)));
-        assert!(near_an_edge(&calibration, V2::new(0.0, -4.3)), "too far");
-        assert!(near_an_edge(&calibration, V2::new(0.0, -0.6)), "too near");
+        let sensors = sensors_on_map(&calibration, None);
+        assert!(!near_an_edge(&sensors, V2::new(0.0, -2.5)));
+        assert!(near_an_edge(&sensors, V2::new(0.0, -4.3)), "too far");
+        assert!(near_an_edge(&sensors, V2::new(0.0, -0.6)), "too near");
         // 2 m out, the field is ±1.4 m wide: 1.2 m to the side is 0.2 m from its edge.
-        assert!(near_an_edge(&calibration, V2::new(1.2, -2.0)));
+        assert!(near_an_edge(&sensors, V2::new(1.2, -2.0)));
+        assert!(near_an_edge(&sensors, V2::new(3.0, -2.0)), "outside");
         let (range, angle) = seen_from_sensor(&calibration, V2::new(1.0, -1.0));
         assert!((range - 2f32.sqrt()).abs() < 1e-5);
         assert!((angle.abs().to_degrees() - 45.0).abs() < 1e-3);
@@ -274,6 +423,83 @@ mod tests {
         );
         assert!(
             h.query_by_label_contains("about to leave the tracked area")
+                .is_some()
+        );
+    }
+
+    fn node(name: &str, at: [f32; 2], facing: [f32; 2]) -> shared::nodes::NodeReport {
+        shared::nodes::NodeReport {
+            name: name.to_owned(),
+            present: true,
+            frames_per_s: 30.0,
+            clock_offset_ms: 0.0,
+            lost: 0,
+            bodies: 1,
+            since_s: 5.0,
+            placed: shared::nodes::NodePlaced::Reference,
+            disagreement_mm: None,
+            view: Some(shared::nodes::NodeSensor::KinectV2.typical_view()),
+            on_stage: Some(shared::nodes::NodeOnStage {
+                position_m: at,
+                facing,
+            }),
+        }
+    }
+
+    fn three_nodes() -> NodesStatus {
+        let mut unplaced = node("spare", [0.0, 0.0], [0.0, -1.0]);
+        unplaced.on_stage = None;
+        NodesStatus {
+            nodes: vec![
+                node("front", [0.0, 0.0], [0.0, -1.0]),
+                node("left", [-6.0, -4.5], [1.0, 0.0]),
+                node("right", [6.0, -4.5], [-1.0, 0.0]),
+                unplaced,
+            ],
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn with_nodes_a_performer_warned_of_is_one_no_node_sees_well() {
+        let nodes = three_nodes();
+        let sensors = sensors_on_map(&CalibrationSettings::default(), Some(&nodes));
+        assert_eq!(
+            sensors.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(),
+            ["front", "left", "right"],
+            "the unplaced node is not drawn"
+        );
+        // At the front's far edge but well inside the left wing's view: not about to leave.
+        let far_for_front = V2::new(-2.0, -4.0);
+        assert!(
+            sensors[0]
+                .inside_by(far_for_front)
+                .is_some_and(|m| m < EDGE_WARNING_M)
+        );
+        assert!(!near_an_edge(&sensors, far_for_front));
+        // Upstage of everyone's view: warned.
+        assert!(near_an_edge(&sensors, V2::new(0.0, -8.0)));
+    }
+
+    #[test]
+    fn the_map_draws_every_placed_node_and_says_who_sees_each_performer() {
+        let mut view = live_view();
+        view.status.get_or_insert_with(quiet_status).nodes = Some(Box::new(three_nodes()));
+        if let Some(frame) = view.latest.as_mut() {
+            let mut joints = [shared::StageJoint::default(); JointId::COUNT];
+            joints[JointId::SpineBase.index()].position_m = Vec3::new(-2.0, 0.9, -4.0);
+            frame.slots[0].joints = Some(joints);
+            joints[JointId::SpineBase.index()].position_m = Vec3::new(0.0, 0.9, -9.0);
+            frame.slots[2].joints = Some(joints);
+        }
+        let h = harness(view, Panel::StageMap, egui::vec2(1024.0, 768.0));
+        assert!(h.query_by_label("Slot 1: seen by front, left").is_some());
+        assert!(
+            h.query_by_label("Slot 3: seen by no sensor — about to leave the tracked area")
+                .is_some()
+        );
+        assert!(
+            h.query_by_label_contains("Not on the map until a walk places them: spare.")
                 .is_some()
         );
     }
