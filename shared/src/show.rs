@@ -185,7 +185,15 @@ pub struct ShowState {
     /// The nodes' walk calibration: under way, or its last result. Not kept in the show file.
     #[serde(default)]
     pub node_walk: Option<crate::nodes::WalkStatus>,
+    /// Blackout: every avatar faded out on every output, whatever the slots and cues say, until
+    /// the operator brings them back. Kept in the show file, so a restart stays dark.
+    #[serde(default)]
+    pub blackout: bool,
 }
+
+/// How long a blackout takes to fade every avatar out, and back in, seconds (whatever the cues'
+/// fade: a blackout is quick).
+pub const BLACKOUT_FADE_S: f32 = 1.0;
 
 /// What an operator asks the bridge to do.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -280,6 +288,8 @@ pub enum Command {
     },
     /// GO: runs a cue, which the stage fades to over the cue's time.
     Go(CueTarget),
+    /// Blackout on (every avatar out, with a short fade) or off (back as they were).
+    SetBlackout(bool),
 }
 
 impl Command {
@@ -383,6 +393,10 @@ impl ShowState {
             Command::SetSkeleton { slot, skeleton } => {
                 let slot = self.slot_index(*slot)?;
                 self.slots[slot].skeleton = *skeleton;
+                Effect::None
+            }
+            Command::SetBlackout(on) => {
+                self.blackout = *on;
                 Effect::None
             }
             Command::Pin { slot, tracking_id } => self.pin(*slot, *tracking_id)?,
@@ -841,6 +855,24 @@ mod tests {
             })
             .expect("back to the default");
         assert_eq!(state.slots[0].model, None);
+    }
+
+    #[test]
+    fn a_blackout_is_kept_in_the_show_file_and_an_older_file_is_not_dark() {
+        let mut state = ShowState::default();
+        assert_eq!(state.apply(&Command::SetBlackout(true)), Ok(Effect::None));
+        assert!(state.blackout);
+        let saved = serde_json::to_string(&state).expect("serialises");
+        let loaded: ShowState = serde_json::from_str(&saved).expect("reads back");
+        assert!(loaded.blackout, "a restart stays dark");
+        let mut older: serde_json::Value = serde_json::from_str(&saved).expect("json");
+        older.as_object_mut().expect("an object").remove("blackout");
+        let older: ShowState = serde_json::from_value(older).expect("reads an older file");
+        assert!(!older.blackout);
+        assert!(
+            !Command::SetBlackout(true).changes_look(),
+            "no cue stores a blackout"
+        );
     }
 
     #[test]

@@ -53,6 +53,23 @@ fn pink_pixels(shot: &image::RgbaImage) -> usize {
     })
 }
 
+/// Pixels that are not the backdrop: a gradient is one colour across each row, so anything
+/// off its row's left-edge colour by more than a few steps is drawn on top of it.
+fn off_backdrop(shot: &image::RgbaImage) -> usize {
+    let (width, height) = shot.dimensions();
+    (0..height)
+        .map(|y| {
+            let edge = shot.get_pixel(2, y).0;
+            (0..width)
+                .filter(|&x| {
+                    let p = shot.get_pixel(x, y).0;
+                    p.iter().zip(edge).take(3).any(|(a, b)| a.abs_diff(b) > 12)
+                })
+                .count()
+        })
+        .sum()
+}
+
 /// Opens a stage page at `url` and waits until it draws with the bridge's show.
 pub(crate) async fn open_stage(binary: &std::path::Path, url: &str) -> anyhow::Result<Chromium> {
     let mut stage = Chromium::launch(binary).await?;
@@ -224,12 +241,12 @@ async fn go_on_the_tablet_runs_a_cue_on_one_output_and_not_the_other() -> anyhow
                  && kehastusStage.drawnSlots.split(',').includes('0')";
     main.wait_for(shown, Duration::from_secs(40)).await?;
     let deadline = Instant::now() + Duration::from_secs(20);
-    let pink = loop {
+    let (pink, pink_shot) = loop {
         let shot = decode(&main.screenshot().await?)?;
         let pink = pink_pixels(&shot);
         if pink > 200 || Instant::now() >= deadline {
             shot.save(test_output_dir().join("cues-main-pink.png"))?;
-            break pink;
+            break (pink, shot);
         }
         tokio::time::sleep(Duration::from_millis(200)).await;
     };
@@ -241,6 +258,69 @@ async fn go_on_the_tablet_runs_a_cue_on_one_output_and_not_the_other() -> anyhow
     assert!(
         shows_background(&side_after, DAY),
         "the side output changed with cue 2"
+    );
+    // Blackout, tapped on the tablet where its layout puts it: no avatar on the stage within
+    // its 1 s fade (a loaded machine gets 5 s); tapped again, the pink avatars are back.
+    let layout = dashboard_page::layout(addr, TABLET, None).await?;
+    let blackout = layout.get_by_label("Blackout").rect();
+    let revision = operator.eval("kehastusOperator.showRevision").await?;
+    let tapped = Instant::now();
+    dashboard_page::click(&mut operator, blackout.center()).await?;
+    main.wait_for("kehastusStage.drawnSlots === ''", Duration::from_secs(6))
+        .await
+        .map_err(|err| anyhow::anyhow!("the stage still draws after the blackout: {err:#}"))?;
+    let dark_after = tapped.elapsed();
+    let dark = decode(&main.screenshot().await?)?;
+    dark.save(test_output_dir().join("cues-main-blackout.png"))?;
+    let shown_before = off_backdrop(&pink_shot);
+    assert!(
+        shown_before > 1000,
+        "{shown_before} pixels drawn over the backdrop before"
+    );
+    assert_eq!(
+        off_backdrop(&dark),
+        0,
+        "something drawn on stage in the blackout"
+    );
+    assert!(
+        shows_background(&dark, DUSK),
+        "a blackout keeps the backdrop"
+    );
+    assert!(
+        api_state(addr).await?.blackout,
+        "the show keeps the blackout"
+    );
+    // The tablet has the dark show (its button now says so) before it is tapped again.
+    operator
+        .wait_for(
+            &format!("kehastusOperator.showRevision > {revision}"),
+            Duration::from_secs(6),
+        )
+        .await?;
+    dashboard_page::repainted(&mut operator).await?;
+    let layout = dashboard_page::layout(addr, TABLET, None).await?;
+    let back = layout.get_by_label("Bring them back").rect();
+    dashboard_page::click(&mut operator, back.center()).await?;
+    // Back as they were: whoever is on stage now (the demo's performers come and go).
+    main.wait_for("kehastusStage.drawnSlots !== ''", Duration::from_secs(6))
+        .await?;
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let drawn_back = loop {
+        let drawn = off_backdrop(&decode(&main.screenshot().await?)?);
+        if drawn > 1000 || Instant::now() >= deadline {
+            break drawn;
+        }
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    };
+    assert!(
+        drawn_back > 1000,
+        "nobody back after the blackout: {drawn_back} pixels"
+    );
+    assert!(!api_state(addr).await?.blackout);
+    println!(
+        "blackout tapped on the tablet: the stage drew no avatar {:.2} s later, back after a \
+         second tap",
+        dark_after.as_secs_f64()
     );
     // A projector page opened now, mid-show, shows cue 2 at once: it does not fade to it.
     main.navigate(&format!("{base}/")).await?;

@@ -116,9 +116,12 @@ fn slot_draw(show: &ShowState, look: &Look, slot: &SlotFrame, view: PageView) ->
     }
     let settings = &show.slots[index];
     let shown = look.slots[index];
-    // The output's own slots bound everything; the operator's hide fades the avatar only.
+    // The output's own slots bound everything; the operator's hide fades the avatar only; a
+    // blackout darkens every page the audience sees (an operator's skeleton page keeps showing
+    // where the performers are).
     let avatar = view.avatars && shown.weight > 0.0 && slot.pose.is_some();
-    let skeleton = shown.on_output && (view.skeleton || settings.skeleton);
+    let dark = look.blackout && view.avatars;
+    let skeleton = shown.on_output && !dark && (view.skeleton || settings.skeleton);
     if !avatar && !skeleton {
         return None;
     }
@@ -186,6 +189,26 @@ mod tests {
         let skeletons = plan(&show, &look_of(&show, "main"), &frame, operator);
         assert_eq!(skeletons.len(), 6);
         assert!(skeletons.iter().all(|d| d.skeleton && d.label && !d.avatar));
+    }
+
+    #[test]
+    fn a_blackout_draws_no_performer_for_the_audience_but_the_operator_s_skeletons_stay() {
+        let mut show = ShowState::default();
+        show.slots[2].skeleton = true;
+        show.blackout = true;
+        let frame = full_frame();
+        let look = look_of(&show, "main");
+        let both = PageView {
+            avatars: true,
+            skeleton: true,
+        };
+        assert_eq!(plan(&show, &look, &frame, PageView::default()), []);
+        assert_eq!(plan(&show, &look, &frame, both), []);
+        let operator = PageView {
+            avatars: false,
+            skeleton: true,
+        };
+        assert_eq!(plan(&show, &look, &frame, operator).len(), 6);
     }
 
     #[test]

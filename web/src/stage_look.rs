@@ -5,7 +5,7 @@
 use glam::Vec3;
 use shared::SLOT_COUNT;
 use shared::look::{Framing, Lights, Projection, SlotLook, StageOutput, linear_from_srgb};
-use shared::show::ShowState;
+use shared::show::{BLACKOUT_FADE_S, ShowState};
 
 use crate::camera::{CameraProjection, StageCamera};
 
@@ -16,8 +16,11 @@ pub struct TargetLook {
     pub output: StageOutput,
     /// Each slot's look.
     pub slots: [SlotLook; SLOT_COUNT],
-    /// Each slot drawn on this output at all (the operator's visible and the output's slots).
+    /// Each slot drawn on this output at all (the operator's visible and the output's slots,
+    /// and no blackout).
     pub shown: [bool; SLOT_COUNT],
+    /// The show is blacked out.
+    pub blackout: bool,
 }
 
 impl TargetLook {
@@ -26,7 +29,10 @@ impl TargetLook {
         Self {
             output: output.clone(),
             slots: std::array::from_fn(|i| show.slots[i].look),
-            shown: std::array::from_fn(|i| show.slots[i].visible && output.slots[i]),
+            shown: std::array::from_fn(|i| {
+                !show.blackout && show.slots[i].visible && output.slots[i]
+            }),
+            blackout: show.blackout,
         }
     }
 }
@@ -70,6 +76,8 @@ pub struct Look {
     /// How much of it, 0..1: a change of set fades the old one out over the first half of the
     /// fade and the new one in over the second.
     pub set_weight: f32,
+    /// The show is blacked out (pages for the audience draw no performer, skeletons included).
+    pub blackout: bool,
     /// Each slot.
     pub slots: [SlotShown; SLOT_COUNT],
 }
@@ -92,6 +100,7 @@ impl Look {
             shadows: if output.shadows { 1.0 } else { 0.0 },
             set: output.set.clone(),
             set_weight: 1.0,
+            blackout: target.blackout,
             slots: std::array::from_fn(|i| {
                 let look = target.slots[i];
                 SlotShown {
@@ -160,6 +169,7 @@ impl Look {
             } else {
                 self.set_weight * (1.0 - 2.0 * t)
             },
+            blackout: pick(late, self.blackout, to.blackout),
             slots: std::array::from_fn(|i| {
                 let (a, b) = (self.slots[i], to.slots[i]);
                 SlotShown {
@@ -192,12 +202,16 @@ pub struct LookFade {
 }
 
 impl LookFade {
-    /// Aims at `target`, fading over `fade_s` from the look at `now_ms` if it is new. The
-    /// first target is shown at once.
+    /// Aims at `target`, fading over `fade_s` from the look at `now_ms` if it is new (over
+    /// [`BLACKOUT_FADE_S`] when the blackout goes on or off). The first target is shown at once.
     pub fn aim(&mut self, target: TargetLook, fade_s: f32, now_ms: f64) {
         if self.target.as_ref() == Some(&target) {
             return;
         }
+        let fade_s = match &self.target {
+            Some(old) if old.blackout != target.blackout => BLACKOUT_FADE_S,
+            _ => fade_s,
+        };
         let to = Look::reached(&target);
         let shown = self.at(now_ms);
         // Nothing shown yet: the first look is there at once, not faded to.
@@ -257,6 +271,43 @@ mod tests {
     fn target(show: &ShowState) -> TargetLook {
         let output = show.stage_outputs.for_page("main").0;
         TargetLook::of(show, &output)
+    }
+
+    #[test]
+    fn a_blackout_fades_every_avatar_out_in_a_second_and_back_whatever_the_cues_fade() {
+        let mut show = ShowState::default();
+        show.slots[3].visible = false;
+        let mut fade = LookFade::default();
+        fade.aim(target(&show), 8.0, 0.0);
+        show.blackout = true;
+        fade.aim(target(&show), 8.0, 1000.0);
+        let weights =
+            |fade: &LookFade, at_ms| fade.at(at_ms).map(|l| l.slots.map(|s| s.weight)).unwrap();
+        let half = weights(&fade, 1500.0);
+        assert!(
+            half.iter().enumerate().all(|(i, w)| if i == 3 {
+                *w == 0.0
+            } else {
+                *w > 0.2 && *w < 0.8
+            }),
+            "{half:?}"
+        );
+        assert_eq!(
+            weights(&fade, 2000.0),
+            [0.0; SLOT_COUNT],
+            "out in one second"
+        );
+        // Back: as they were, the hidden slot still hidden.
+        show.blackout = false;
+        fade.aim(target(&show), 8.0, 5000.0);
+        assert_eq!(weights(&fade, 6000.0), [1.0, 1.0, 1.0, 0.0, 1.0, 1.0]);
+        // A cue's change afterwards fades over the cue's time again.
+        show.slots[0].visible = false;
+        fade.aim(target(&show), 8.0, 7000.0);
+        assert!(
+            weights(&fade, 8000.0)[0] > 0.9,
+            "still fading over the cue's 8 s"
+        );
     }
 
     #[test]

@@ -11,6 +11,7 @@
 //! | `/kehastus/slot/N/show`, `/kehastus/slot/N/hide` | — | the same |
 //! | `/kehastus/slot/N/skeleton` | flag | the skeleton view |
 //! | `/kehastus/swap` | slot, slot | exchange two slots' performers |
+//! | `/kehastus/blackout` | flag | every avatar out (with a 1 s fade), or back |
 //! | `/kehastus/record/start`, `/kehastus/record/stop` | — | a take |
 //! | `/kehastus/source/demo` | seed (1) | the demo performers |
 //! | `/kehastus/source/take` | file, speed (1), loop flag (off) | replay a take |
@@ -198,6 +199,10 @@ pub fn command(message: &OscMessage) -> Result<Command, String> {
                 b: slot(b)?,
             }
         }
+        ["blackout"] => {
+            args.at_most(1)?;
+            Command::SetBlackout(args.flag(0, true)?)
+        }
         ["record", "start"] => {
             args.at_most(0)?;
             Command::StartRecording
@@ -309,6 +314,14 @@ mod tests {
     fn every_cue_becomes_the_dashboards_command() {
         use OscType::{Bool, Float, Int, String as S};
         let cases = [
+            (
+                cue("/kehastus/blackout", vec![]),
+                Command::SetBlackout(true),
+            ),
+            (
+                cue("/kehastus/blackout", vec![Int(0)]),
+                Command::SetBlackout(false),
+            ),
             (
                 cue("/kehastus/slot/2/model", vec![S("robot.vrm".into())]),
                 Command::SetModel {

@@ -215,6 +215,7 @@ fn sample_commands() -> Vec<Command> {
             slot: 5,
             skeleton: true,
         },
+        Command::SetBlackout(true),
         Command::Pin {
             slot: 1,
             tracking_id: Some(72_057_594_037_931_101),

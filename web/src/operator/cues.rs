@@ -5,6 +5,7 @@ use egui::{Color32, RichText, TextEdit};
 use shared::cue::{CueTarget, MAX_CUE_NAME_LEN, validate_cue_name};
 use shared::show::{Command, ShowState};
 
+use super::hold::hold_button;
 use super::{Action, OperatorView, TRACKING_GREEN};
 
 /// The fades a stored cue can have, seconds.
@@ -155,17 +156,16 @@ fn store_ui(ui: &mut egui::Ui, show: &ShowState, draft: &mut Draft, actions: &mu
             draft.name.clear();
         }
         if let Some(chosen) = draft.chosen {
-            if ui
-                .add_enabled(
-                    name_ok.is_ok(),
-                    egui::Button::new(format!("Replace cue {}", chosen + 1)),
-                )
-                .clicked()
-            {
+            // Both lose a cue the show may need: held, never a tap.
+            if hold_button(
+                ui,
+                name_ok.is_ok(),
+                &format!("Hold to replace cue {}", chosen + 1),
+            ) {
                 actions.push(store(chosen + 1));
                 draft.name.clear();
             }
-            if ui.button(format!("Delete cue {}", chosen + 1)).clicked() {
+            if hold_button(ui, true, &format!("Hold to delete cue {}", chosen + 1)) {
                 actions.push(Action::Command(Command::DeleteCue {
                     number: cue_number(chosen),
                 }));
@@ -189,7 +189,7 @@ mod tests {
     use egui_kittest::kittest::Queryable as _;
 
     use super::super::Panel;
-    use super::super::test_support::{harness, live_view};
+    use super::super::test_support::{harness, hold, live_view};
     use super::*;
 
     fn view_with_cues(names: &[&str], current: Option<u16>) -> OperatorView {
@@ -244,10 +244,15 @@ mod tests {
         h.run();
         h.get_by_label("5 s").click();
         h.run();
-        h.get_by_label("Replace cue 1").click();
+        // A tap on either does nothing; held, each acts.
+        h.get_by_label("Hold to replace cue 1").click();
         h.run();
-        h.get_by_label("Delete cue 1").click();
+        h.get_by_label("Hold to delete cue 1").click();
         h.run();
+        assert_eq!(h.state().actions.len(), 1, "taps replaced or deleted a cue");
+        for label in ["Hold to replace cue 1", "Hold to delete cue 1"] {
+            hold(&mut h, label);
+        }
         let actions = &h.state().actions;
         assert_eq!(actions.len(), 3, "{actions:?}");
         assert_eq!(

@@ -6,6 +6,7 @@
 
 mod cues;
 pub mod fonts;
+mod hold;
 mod looks;
 mod nodes;
 mod outputs;
@@ -188,7 +189,7 @@ pub fn dashboard_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) -
 pub fn operator_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) -> Vec<Action> {
     tablet_style(ui);
     let mut actions = Vec::new();
-    link_ui(ui, view);
+    link_ui(ui, view, &mut actions);
     tabs_ui(ui, panel);
     ui.separator();
     match panel {
@@ -223,9 +224,11 @@ fn tablet_style(ui: &mut egui::Ui) {
     }
 }
 
-/// The top bar: title, the link to the bridge, what this dashboard may do, the last notice.
-pub fn link_ui(ui: &mut egui::Ui, view: &OperatorView) {
+/// The top bar: title, the link to the bridge, the blackout, what this dashboard may do, the
+/// last notice.
+pub fn link_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
     ui.horizontal_wrapped(|ui| {
+        blackout_ui(ui, view, actions);
         ui.heading(RichText::new("Kehastus operator").strong());
         let (text, color) = match &view.link {
             LinkStatus::Connecting => ("Connecting to the bridge…".to_owned(), Color32::YELLOW),
@@ -281,6 +284,41 @@ pub fn link_ui(ui: &mut egui::Ui, view: &OperatorView) {
     }
 }
 
+/// The blackout, on every tab: one tap takes every avatar off every output (a 1 s fade), one
+/// tap brings them back as they were.
+fn blackout_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let Some(show) = &view.show else {
+        return;
+    };
+    let can = view.can_control();
+    let size = egui::vec2(150.0, 44.0);
+    if show.blackout {
+        let back = egui::Button::new(RichText::new("Bring them back").strong()).min_size(size);
+        if ui.add_enabled(can, back).clicked() {
+            actions.push(Action::Command(Command::SetBlackout(false)));
+        }
+        ui.label(
+            RichText::new("BLACKOUT: no performer on any output")
+                .strong()
+                .color(NOT_TRACKING_RED),
+        );
+    } else {
+        let out = egui::Button::new(RichText::new("Blackout").strong().color(Color32::WHITE))
+            .fill(Color32::from_gray(10))
+            .stroke(egui::Stroke::new(2.0, Color32::from_gray(140)))
+            .min_size(size);
+        if ui
+            .add_enabled(can, out)
+            .on_hover_text(
+                "Every avatar off every output, with a 1 s fade; tap again to bring them back",
+            )
+            .clicked()
+        {
+            actions.push(Action::Command(Command::SetBlackout(true)));
+        }
+    }
+}
+
 fn tabs_ui(ui: &mut egui::Ui, panel: &mut Panel) {
     ui.horizontal_wrapped(|ui| {
         for tab in Panel::ALL {
@@ -332,6 +370,24 @@ pub(crate) mod test_support {
                     actions: Vec::new(),
                 },
             )
+    }
+
+    /// Holds the control labelled `label` down for a second (each step is a quarter), then lets
+    /// go: what a hold-to-confirm button asks.
+    pub fn hold(h: &mut Harness<'static, Dashboard>, label: &str) {
+        use egui_kittest::kittest::Queryable as _;
+        let at = h.get_by_label(label).rect().center();
+        let press = |pressed| egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::default(),
+        };
+        h.event(egui::Event::PointerMoved(at));
+        h.event(press(true));
+        h.run_steps(5);
+        h.event(press(false));
+        h.run_steps(2);
     }
 
     /// The bridge's status for a demo run with nobody else connected and nothing measured.
@@ -400,6 +456,45 @@ mod tests {
 
     use super::test_support::{harness, live_view};
     use super::*;
+
+    #[test]
+    fn blackout_is_one_tap_away_on_every_tab_and_one_tap_brings_them_back() {
+        for panel in Panel::ALL {
+            let mut h = harness(live_view(), panel, egui::vec2(1024.0, 768.0));
+            h.get_by_label("Blackout").click();
+            h.run();
+            assert_eq!(
+                h.state().actions,
+                [Action::Command(Command::SetBlackout(true))],
+                "{panel:?}"
+            );
+        }
+        let mut dark = live_view();
+        if let Some(show) = dark.show.as_mut() {
+            show.blackout = true;
+        }
+        let mut h = harness(dark.clone(), Panel::Cues, egui::vec2(390.0, 844.0));
+        assert!(
+            h.query_by_label("BLACKOUT: no performer on any output")
+                .is_some()
+        );
+        assert!(h.query_by_label("Blackout").is_none());
+        h.get_by_label("Bring them back").click();
+        h.run();
+        assert_eq!(
+            h.state().actions,
+            [Action::Command(Command::SetBlackout(false))]
+        );
+        // A dashboard that may only watch cannot black out the show.
+        let watching = OperatorView {
+            access: Some(Access::Watch),
+            ..live_view()
+        };
+        let mut h = harness(watching, Panel::Slots, egui::vec2(1024.0, 768.0));
+        h.get_by_label("Blackout").click();
+        h.run();
+        assert!(h.state().actions.is_empty());
+    }
 
     #[test]
     fn a_lost_bridge_and_a_missing_token_are_shown() {

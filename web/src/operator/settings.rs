@@ -222,7 +222,8 @@ pub fn calibration_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<
             &mut calibration.mirror,
             "Mirror (performers see themselves)",
         );
-        if ui.button("Reset calibration").clicked() {
+        // Every turn and shift measured for this stage, gone: held, never a tap.
+        if super::hold::hold_button(ui, true, "Hold to reset calibration") {
             calibration = CalibrationSettings::default();
         }
     });
