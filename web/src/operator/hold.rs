@@ -61,25 +61,9 @@ mod tests {
         h.get_by_label("Hold to delete cue 1").click();
         h.run_steps(8);
         assert_eq!(*h.state(), 0, "a tap");
-        let at = h.get_by_label("Hold to delete cue 1").rect().center();
-        let press = |pressed| egui::Event::PointerButton {
-            pos: at,
-            button: egui::PointerButton::Primary,
-            pressed,
-            modifiers: egui::Modifiers::default(),
-        };
-        h.event(egui::Event::PointerMoved(at));
-        h.event(press(true));
-        // Each step is a quarter of a second: held for half a second, then let go.
-        h.run_steps(2);
-        h.event(press(false));
-        h.run_steps(2);
-        assert_eq!(*h.state(), 0, "let go too soon");
-        h.event(press(true));
-        h.run_steps(6);
+        super::super::test_support::press_for(&mut h, "Hold to delete cue 1", 2);
+        assert_eq!(*h.state(), 0, "let go after half a second");
+        super::super::test_support::press_for(&mut h, "Hold to delete cue 1", 6);
         assert_eq!(*h.state(), 1, "held 1.5 s: once");
-        h.event(press(false));
-        h.run_steps(2);
-        assert_eq!(*h.state(), 1);
     }
 }

@@ -372,9 +372,9 @@ pub(crate) mod test_support {
             )
     }
 
-    /// Holds the control labelled `label` down for a second (each step is a quarter), then lets
-    /// go: what a hold-to-confirm button asks.
-    pub fn hold(h: &mut Harness<'static, Dashboard>, label: &str) {
+    /// Holds the control labelled `label` down for `steps` frames (a quarter of a second
+    /// each), then lets go.
+    pub fn press_for<S>(h: &mut Harness<'_, S>, label: &str, steps: usize) {
         use egui_kittest::kittest::Queryable as _;
         let at = h.get_by_label(label).rect().center();
         let press = |pressed| egui::Event::PointerButton {
@@ -385,9 +385,15 @@ pub(crate) mod test_support {
         };
         h.event(egui::Event::PointerMoved(at));
         h.event(press(true));
-        h.run_steps(5);
+        h.run_steps(steps);
         h.event(press(false));
         h.run_steps(2);
+    }
+
+    /// Holds the control labelled `label` for more than a second: what a hold-to-confirm
+    /// button asks.
+    pub fn hold<S>(h: &mut Harness<'_, S>, label: &str) {
+        press_for(h, label, 5);
     }
 
     /// The bridge's status for a demo run with nobody else connected and nothing measured.
