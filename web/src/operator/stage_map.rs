@@ -402,16 +402,24 @@ mod tests {
         assert!((sensor_on_floor(&turned).1 - V2::new(-1.0, 0.0)).length() < 1e-6);
     }
 
+    /// Puts the live view's two performers (slots 1 and 3) with their hips at `hips`.
+    fn place_hips(view: &mut OperatorView, hips: [Vec3; 2]) {
+        if let Some(frame) = view.latest.as_mut() {
+            for (slot, at) in [0, 2].into_iter().zip(hips) {
+                let mut joints = [shared::StageJoint::default(); JointId::COUNT];
+                joints[JointId::SpineBase.index()].position_m = at;
+                frame.slots[slot].joints = Some(joints);
+            }
+        }
+    }
+
     #[test]
     fn performers_are_listed_with_their_distance() {
         let mut view = live_view();
-        if let Some(frame) = view.latest.as_mut() {
-            let mut joints = [shared::StageJoint::default(); JointId::COUNT];
-            joints[JointId::SpineBase.index()].position_m = Vec3::new(0.0, 0.9, -2.0);
-            frame.slots[0].joints = Some(joints);
-            joints[JointId::SpineBase.index()].position_m = Vec3::new(0.0, 0.9, -4.4);
-            frame.slots[2].joints = Some(joints);
-        }
+        place_hips(
+            &mut view,
+            [Vec3::new(0.0, 0.9, -2.0), Vec3::new(0.0, 0.9, -4.4)],
+        );
         let h = harness(view, Panel::StageMap, egui::vec2(1024.0, 768.0));
         assert!(
             h.query_by_label("Slot 1: 2.0 m from the sensor, 0° off its axis")
@@ -485,13 +493,10 @@ mod tests {
     fn the_map_draws_every_placed_node_and_says_who_sees_each_performer() {
         let mut view = live_view();
         view.status.get_or_insert_with(quiet_status).nodes = Some(Box::new(three_nodes()));
-        if let Some(frame) = view.latest.as_mut() {
-            let mut joints = [shared::StageJoint::default(); JointId::COUNT];
-            joints[JointId::SpineBase.index()].position_m = Vec3::new(-2.0, 0.9, -4.0);
-            frame.slots[0].joints = Some(joints);
-            joints[JointId::SpineBase.index()].position_m = Vec3::new(0.0, 0.9, -9.0);
-            frame.slots[2].joints = Some(joints);
-        }
+        place_hips(
+            &mut view,
+            [Vec3::new(-2.0, 0.9, -4.0), Vec3::new(0.0, 0.9, -9.0)],
+        );
         let h = harness(view, Panel::StageMap, egui::vec2(1024.0, 768.0));
         assert!(h.query_by_label("Slot 1: seen by front, left").is_some());
         assert!(
