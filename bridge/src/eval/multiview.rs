@@ -25,8 +25,10 @@ pub struct VirtualSensor {
     pub range_m: f32,
     /// Depth noise at 1 m, metres; it grows with the square of the distance.
     pub noise_at_1m_m: f32,
-    /// How far its clock is behind the stage's, microseconds.
+    /// How far its clock is behind the stage's at stage time 0, microseconds.
     pub clock_behind_micros: i64,
+    /// How much faster its clock runs than the stage's, parts per million (negative: slower).
+    pub clock_drift_ppm: f64,
     /// One frame in this many is dropped.
     pub drop_every: u64,
     /// Seeds its noise.
@@ -68,12 +70,52 @@ impl VirtualSensor {
                 *at + along * noise.x * sigma + Vec3::new(0.0, noise.y, noise.z) * sigma / 3.0;
             joints[joint] = Some(noisy);
         }
-        // The sensor's own clock, with a few milliseconds of jitter.
-        let jitter = (hash_noise(self.seed ^ 0xc10c, frame, 0).x * 3000.0) as i64;
         Some(WalkerSample {
-            t_micros: t_micros - self.clock_behind_micros + jitter,
+            t_micros: self.clock_micros(frame, t_micros),
             joints,
         })
+    }
+
+    /// Its own clock at stage time `t_micros` of frame `frame`: behind, drifting, and with a
+    /// few milliseconds of jitter.
+    pub fn clock_micros(&self, frame: u64, t_micros: i64) -> i64 {
+        let jitter = (hash_noise(self.seed ^ 0xc10c, frame, 0).x * 3000.0) as i64;
+        let drift = (t_micros as f64 * self.clock_drift_ppm * 1e-6) as i64;
+        t_micros - self.clock_behind_micros + drift + jitter
+    }
+}
+
+/// A node's frames on their way to the bridge: each delayed by the network (at least 300 µs,
+/// mostly under 3 ms, one in forty held up to 40 ms) and put on the bridge's clock by the node
+/// link's own clock model, as the live link does.
+#[derive(Clone, Debug, Default)]
+pub struct SimulatedLink {
+    clock: Option<crate::node::clock::NodeClock>,
+    seed: u64,
+}
+
+impl SimulatedLink {
+    /// A link whose delays are drawn from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self { clock: None, seed }
+    }
+
+    /// When a frame taken at stage time `t_micros` (frame `frame`) with sensor time
+    /// `sensor_micros` was taken, as the bridge works it out when the frame comes.
+    pub fn captured_micros(&mut self, frame: u64, t_micros: i64, sensor_micros: i64) -> i64 {
+        use crate::node::clock::NodeClock;
+        let unit = (hash_noise(self.seed ^ 0xde1a, frame, 0).x + 1.0) / 2.0;
+        let delay_micros = if frame % 40 == self.seed % 40 {
+            300 + (f64::from(unit) * 40_000.0) as i64
+        } else {
+            300 + (-(1.0 - f64::from(unit).min(0.999)).ln() * 800.0) as i64
+        };
+        let arrived = t_micros + delay_micros;
+        let clock = self
+            .clock
+            .get_or_insert_with(|| NodeClock::start(sensor_micros, arrived));
+        clock.follow(sensor_micros, arrived);
+        clock.bridge_micros(sensor_micros)
     }
 }
 
@@ -285,10 +327,9 @@ impl SimulatedNode {
             * (stage_m - self.sensor.stage_from_node.translation_m)
     }
 
-    /// The sensor's clock at stage time `t_micros` of frame `frame`.
+    /// The sensor's clock at stage time `t_micros` of frame `frame`, counting from 10 s.
     fn sensor_time(&self, frame: u64, t_micros: i64) -> u64 {
-        let jitter = (hash_noise(self.sensor.seed ^ 0xc10c, frame, 0).x * 3000.0) as i64;
-        u64::try_from(t_micros - self.sensor.clock_behind_micros + jitter + 10_000_000).unwrap_or(0)
+        u64::try_from(self.sensor.clock_micros(frame, t_micros) + 10_000_000).unwrap_or(0)
     }
 
     /// Whether the sensor drops frame `frame`.
@@ -492,15 +533,21 @@ pub fn score_frame(
 
 /// Three nodes round a 10 m stage: one in front (downstage of the edge, where a single
 /// sensor would be) and one in each wing looking across, each mounted at its own height and
-/// tilt, the wings' clocks 200 ms ahead and behind.
+/// tilt, the wings' clocks 200 ms ahead and behind and drifting 90 ppm fast and 120 ppm slow
+/// (their crystals' worst and a little more).
 pub fn ten_metre_nodes() -> Vec<(&'static str, SimulatedNode)> {
     ten_metre_nodes_with_noise(0)
 }
 
 /// [`ten_metre_nodes`] with their noise drawn from `noise_seed` (0 is theirs).
 pub fn ten_metre_nodes_with_noise(noise_seed: u64) -> Vec<(&'static str, SimulatedNode)> {
-    let sensor =
-        |yaw_deg: f32, x: f32, z: f32, range_m, clock_behind_micros, seed: u64| VirtualSensor {
+    let sensor = |yaw_deg: f32,
+                  x: f32,
+                  z: f32,
+                  range_m,
+                  (clock_behind_micros, clock_drift_ppm),
+                  seed: u64| {
+        VirtualSensor {
             stage_from_node: StageFromNode {
                 yaw_rad: yaw_deg.to_radians(),
                 translation_m: Vec3::new(x, 0.0, z),
@@ -509,21 +556,27 @@ pub fn ten_metre_nodes_with_noise(noise_seed: u64) -> Vec<(&'static str, Simulat
             range_m,
             noise_at_1m_m: 0.003,
             clock_behind_micros,
+            clock_drift_ppm,
             drop_every: 23,
             seed: seed + noise_seed,
-        };
+        }
+    };
     vec![
         (
             "front",
-            SimulatedNode::new(sensor(180.0, 0.0, 1.5, 5.5, 0, 11), 1.0, 4.0),
+            SimulatedNode::new(sensor(180.0, 0.0, 1.5, 5.5, (0, 0.0), 11), 1.0, 4.0),
         ),
         (
             "left",
-            SimulatedNode::new(sensor(90.0, -6.0, -3.0, 4.5, 200_000, 12), 1.2, 6.0),
+            SimulatedNode::new(sensor(90.0, -6.0, -3.0, 4.5, (200_000, 90.0), 12), 1.2, 6.0),
         ),
         (
             "right",
-            SimulatedNode::new(sensor(-90.0, 6.0, -3.0, 4.5, -200_000, 13), 1.1, 3.0),
+            SimulatedNode::new(
+                sensor(-90.0, 6.0, -3.0, 4.5, (-200_000, -120.0), 13),
+                1.1,
+                3.0,
+            ),
         ),
     ]
 }
@@ -549,6 +602,7 @@ mod tests {
             range_m: 4.5,
             noise_at_1m_m: 0.002,
             clock_behind_micros,
+            clock_drift_ppm: 0.0,
             drop_every: 17,
             seed,
         };
@@ -622,6 +676,7 @@ mod tests {
             range_m: 4.5,
             noise_at_1m_m: 0.003,
             clock_behind_micros: 0,
+            clock_drift_ppm: 0.0,
             drop_every: 23,
             seed,
         };
@@ -764,10 +819,24 @@ mod tests {
         assert!(by_any > by_front);
     }
 
-    /// When node `n`'s frame was taken on the bridge's clock, as the node link's clock model
-    /// recovers it (the sensor's own time less its offset).
-    fn captured(node: &SimulatedNode, frame: &crate::source::RawFrame) -> i64 {
-        frame.sensor_time_micros as i64 + node.sensor.clock_behind_micros - 10_000_000
+    /// When a node's frame `frame` (taken at stage time `t_micros`) was taken on the bridge's
+    /// clock, as the node link's clock model works it out from the sensor's time when the
+    /// frame comes over `link`.
+    fn captured(
+        link: &mut SimulatedLink,
+        frame: u64,
+        t_micros: i64,
+        raw: &crate::source::RawFrame,
+    ) -> i64 {
+        link.captured_micros(frame, t_micros, raw.sensor_time_micros as i64)
+    }
+
+    /// One link for each node.
+    fn links(nodes: &[(&'static str, SimulatedNode)]) -> Vec<SimulatedLink> {
+        nodes
+            .iter()
+            .map(|(_, node)| SimulatedLink::new(node.sensor.seed))
+            .collect()
     }
 
     /// The walk, 20 s, each node's frames as its sensor gives them, through the bridge's walk
@@ -779,11 +848,12 @@ mod tests {
         use std::collections::BTreeMap;
         let mut samples: BTreeMap<String, Vec<WalkerSample>> = BTreeMap::new();
         let walk_frames = (crate::source::demo::CALIBRATION_WALK_S * 30.0) as u64;
+        let mut links = links(nodes);
         for frame in 0..walk_frames {
             let t_micros = frame as i64 * 1_000_000 / 30;
-            for (name, node) in nodes {
+            for ((name, node), link) in nodes.iter().zip(&mut links) {
                 if let Some(raw) = node.walk_frame(frame, t_micros)
-                    && let Some(sample) = walker_sample(&raw, captured(node, &raw))
+                    && let Some(sample) = walker_sample(&raw, captured(link, frame, t_micros, &raw))
                 {
                     samples.entry((*name).to_owned()).or_default().push(sample);
                 }
@@ -912,11 +982,13 @@ mod tests {
             let mut pipeline = Pipeline::new(turned, Default::default(), Default::default());
             let mut fuser = Fuser::new();
             let mut landed = None;
+            let mut link = SimulatedLink::new(node.sensor.seed);
             for frame in 1..12 {
-                let Some(raw) = node.crowd_frame(frame, frame as i64 * 33_333, &person) else {
+                let t_micros = frame as i64 * 33_333;
+                let Some(raw) = node.crowd_frame(frame, t_micros, &person) else {
                     continue;
                 };
-                let at_micros = captured(node, &raw);
+                let at_micros = captured(&mut link, frame, t_micros, &raw);
                 let views = [NodeView {
                     name,
                     stage_from_node: place,
@@ -978,12 +1050,13 @@ mod tests {
         let mut id_owner: std::collections::HashMap<u64, usize> = Default::default();
         let (mut id_switches, mut new_ids) = (0u64, 0u64);
         let mut doubled = 0u64;
+        let mut links = links(&nodes);
         for frame in 0..2 * loop_frames() {
             let t_micros = frame as i64 * 1_000_000 / 30;
             let everyone = widen(&scene.everyone_at(frame), TEN_METRE_WIDENING);
             for (i, (_, node)) in nodes.iter_mut().enumerate() {
                 if let Some(raw) = node.crowd_frame(frame, t_micros, &everyone) {
-                    let at = captured(node, &raw);
+                    let at = captured(&mut links[i], frame, t_micros, &raw);
                     previous[i] = newest[i].replace((raw, at));
                 }
             }

@@ -1,8 +1,10 @@
 //! Sensor nodes (issue 28): a source on a sensor PC sending its frames to the bridge over
 //! Zenoh. [`wire`] is what one message holds and how it is signed; [`link`] the sessions'
 //! configuration and keys; [`publish`] the node (`kehastus node`); [`receive`] the bridge's
-//! side, every node's newest frame and presence.
+//! side, every node's newest frame and presence; [`clock`] each node's sensor clock on the
+//! bridge's.
 
+pub mod clock;
 pub mod link;
 #[cfg(feature = "nodes")]
 pub mod publish;

@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Instant;
 
+use super::clock::{Followed, NodeClock};
 #[cfg(feature = "nodes")]
 use super::link::{self, LinkOptions};
 use super::wire::{self, NodeKey, NodeMessage};
@@ -42,10 +43,8 @@ pub struct NodeState {
     pub present: bool,
     /// When it was last seen to come or go.
     pub since: Instant,
-    /// The bridge's clock minus the sensor's, microseconds: the least seen lately (the
-    /// frame that took the shortest way), let out by [`CLOCK_SLACK_MICROS`] a frame so a
-    /// drifting clock is followed.
-    pub sensor_to_bridge_micros: Option<i64>,
+    /// Its sensor's clock on the bridge's, once a frame came.
+    pub clock: Option<NodeClock>,
     /// Its wall clock minus the bridge's when the newest frame came, microseconds (what the
     /// dashboard shows; frames are put on the bridge's clock by the sensor's time either way).
     pub wall_offset_micros: i64,
@@ -62,7 +61,7 @@ impl NodeState {
             lost: 0,
             present,
             since: now,
-            sensor_to_bridge_micros: None,
+            clock: None,
             wall_offset_micros: 0,
             interval_micros: 0.0,
         }
@@ -81,13 +80,6 @@ impl NodeState {
         }
     }
 }
-
-/// How far the clock offset is let out each frame, microseconds (30 µs a second at 30 Hz: a
-/// drift of 30 ppm, far more than a PC's crystal, is followed).
-pub const CLOCK_SLACK_MICROS: i64 = 1;
-/// A sensor time further than this from the clock model is a new clock (the node restarted),
-/// microseconds.
-const CLOCK_JUMP_MICROS: i64 = 1_000_000;
 
 /// What the bridge hears from the show's nodes. Cheap to clone.
 #[derive(Clone, Debug)]
@@ -184,17 +176,20 @@ impl Nodes {
             }
         }
         let sensor_micros = i64::try_from(message.frame.sensor_time_micros).unwrap_or(i64::MAX);
-        let sample = arrived_micros.saturating_sub(sensor_micros);
-        let offset = match state.sensor_to_bridge_micros {
-            Some(offset) if !restarted && (sample - offset).abs() < CLOCK_JUMP_MICROS => {
-                sample.min(offset + CLOCK_SLACK_MICROS)
+        let clock = match &mut state.clock {
+            Some(clock) if !restarted => {
+                if clock.follow(sensor_micros, arrived_micros) == Followed::Restarted {
+                    state.previous = None;
+                }
+                *clock
             }
             _ => {
                 state.previous = None;
-                sample
+                *state
+                    .clock
+                    .insert(NodeClock::start(sensor_micros, arrived_micros))
             }
         };
-        state.sensor_to_bridge_micros = Some(offset);
         state.wall_offset_micros = i64::try_from(message.sent_unix_micros)
             .unwrap_or(i64::MAX)
             .saturating_sub(i64::try_from(crate::time::unix_time_micros()).unwrap_or(i64::MAX));
@@ -212,7 +207,7 @@ impl Nodes {
         let frame = TimedFrame {
             message,
             arrived: now,
-            captured_micros: sensor_micros.saturating_add(offset),
+            captured_micros: clock.bridge_micros(sensor_micros),
         };
         state.previous = state.newest.replace(frame);
         if restarted {
