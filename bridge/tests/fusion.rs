@@ -18,7 +18,7 @@ use common::{Ws, client_from, command, free_port, node_command, start_bridge_wit
 use futures_util::StreamExt as _;
 use glam::{Quat, Vec3};
 use shared::frame::{SlotState, StageFrame};
-use shared::nodes::{NodesStatus, WalkAsk, WalkStatus};
+use shared::nodes::{FuseAgainStatus, NodesStatus, WalkAsk, WalkStatus};
 use shared::protocol::{BridgeStatus, Message as _};
 use shared::show::{Command, ShowState};
 use shared::{JointId, Role, ServerMsg};
@@ -233,6 +233,63 @@ fn against_truth(
     }
 }
 
+/// The take just recorded kept the three nodes' streams; fused again with the places now, it
+/// is a new take of about as many frames as the fused one.
+async fn fuse_the_take_again(operator: &mut Ws, data: &Path) -> anyhow::Result<()> {
+    let listed = loop {
+        if let Heard::Show(show) = next(operator, Duration::from_secs(10)).await?
+            && let Some(take) = show.takes.iter().find(|t| !t.node_streams.is_empty())
+        {
+            break take.clone();
+        }
+    };
+    println!(
+        "recorded {}: {} frames, the streams of {:?}",
+        listed.name, listed.frames, listed.node_streams
+    );
+    assert_eq!(listed.node_streams, ["front", "left", "right"]);
+    let stem = listed.name.trim_end_matches(".take");
+    for node in &listed.node_streams {
+        let stream = bridge::take::read(&data.join(format!("takes/{stem}.nodes/{node}.take")))?;
+        println!("  {node}'s stream: {} frames", stream.frames.len());
+        // The left node was killed for the show's last six seconds.
+        assert!(stream.frames.len() > 200, "{node}: {}", stream.frames.len());
+    }
+    let again = Command::FuseAgain {
+        take: listed.name.clone(),
+    };
+    assert_eq!(command(operator, 6, again).await?, Ok(()));
+    let started = Instant::now();
+    let (new_take, frames) = loop {
+        if let Heard::Show(show) = next(operator, Duration::from_secs(20)).await? {
+            match &show.fuse_again {
+                Some(FuseAgainStatus::Done {
+                    new_take, frames, ..
+                }) => break (new_take.clone(), *frames),
+                Some(FuseAgainStatus::Failed { why, .. }) => anyhow::bail!("not fused: {why}"),
+                _ => {}
+            }
+        }
+    };
+    println!(
+        "fused again in {:.2} s: {new_take}, {frames} frames (the live fusion kept {})",
+        started.elapsed().as_secs_f32(),
+        listed.frames
+    );
+    let ratio = f64::from(frames) / f64::from(listed.frames);
+    assert!(
+        (0.85..1.15).contains(&ratio),
+        "{frames} against {}",
+        listed.frames
+    );
+    let again = bridge::take::read(&data.join("takes").join(&new_take))?;
+    assert_eq!(again.frames.len(), frames as usize);
+    assert!(
+        again.frames.iter().filter(|f| !f.bodies.is_empty()).count() * 10 > frames as usize * 9
+    );
+    Ok(())
+}
+
 /// The walk calibration run from the operator's socket: 20 s against the front node, each
 /// wing's place checked against where the simulator put it.
 async fn walk_and_check(
@@ -443,7 +500,17 @@ async fn three_nodes_are_found_walked_fused_and_survive_one_lost() -> anyhow::Re
     })
     .await?;
     check_views(&placed, &simulated);
+    // The show recorded, each node's own stream kept beside the fused take (the default).
+    assert_eq!(
+        command(&mut operator, 4, Command::StartRecording).await?,
+        Ok(())
+    );
     watch_the_show(&mut operator, &mut nodes, &simulated).await?;
+    assert_eq!(
+        command(&mut operator, 5, Command::StopRecording).await?,
+        Ok(())
+    );
+    fuse_the_take_again(&mut operator, &bridge.dir).await?;
     let lost = status_where(&mut operator, Duration::from_secs(5), |n| {
         n.nodes
             .iter()

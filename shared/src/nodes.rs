@@ -43,14 +43,59 @@ impl NodePlacement {
     }
 }
 
-/// The nodes' calibration: which node the stage is measured from, and every other node's place.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// The nodes' calibration: which node the stage is measured from, and every other node's place;
+/// and whether takes keep each node's own stream.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NodeSetup {
     /// The node whose view is the stage (placed as a single sensor is, by the calibration tab);
     /// `None` before the first walk.
     pub reference: Option<String>,
     /// The other nodes' places, by name.
     pub placements: Vec<NodePlacement>,
+    /// Whether a take also keeps what each node sent, as it came (`<take>.nodes/<node>.take`),
+    /// so a rehearsal can be fused again after a better walk. Shows saved before keep them.
+    #[serde(default = "keeps_streams")]
+    pub keep_streams: bool,
+}
+
+fn keeps_streams() -> bool {
+    true
+}
+
+impl Default for NodeSetup {
+    fn default() -> Self {
+        Self {
+            reference: None,
+            placements: Vec::new(),
+            keep_streams: keeps_streams(),
+        }
+    }
+}
+
+/// A take's node streams fused again with the places now: under way, or its last result.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FuseAgainStatus {
+    /// Fusing this take's streams.
+    Fusing {
+        /// The take.
+        take: String,
+    },
+    /// Done: a new take.
+    Done {
+        /// The take fused again.
+        take: String,
+        /// The new take's name in the takes folder.
+        new_take: String,
+        /// Fused frames in it.
+        frames: u32,
+    },
+    /// Nothing was written, and why.
+    Failed {
+        /// The take.
+        take: String,
+        /// Why.
+        why: String,
+    },
 }
 
 impl NodeSetup {
@@ -312,6 +357,7 @@ mod tests {
         let mut setup = NodeSetup {
             reference: Some("centre".to_owned()),
             placements: vec![place("left", 30.0), place("right", -30.0)],
+            ..NodeSetup::default()
         };
         assert_eq!(setup.validate(), Ok(()));
         assert_eq!(setup.placement("left").map(|p| p.yaw_deg), Some(30.0));

@@ -153,8 +153,9 @@ pub struct ShowState {
     /// but would be lost in a restart; the bridge keeps trying to save it.
     #[serde(default)]
     pub unsaved: Option<String>,
-    /// Why the last recording stopped by itself (the disk filled), and what its take keeps;
-    /// cleared when the next one starts. Not kept in the show file.
+    /// Why the last recording stopped by itself (the disk filled), and what its take keeps; or
+    /// why a node's stream is not being kept beside the recording under way. Cleared when the
+    /// next one starts. Not kept in the show file.
     #[serde(default)]
     pub recording_failed: Option<String>,
     /// The cameras' "stand still" helper: under way, or its last result. Not kept in the show
@@ -189,6 +190,10 @@ pub struct ShowState {
     /// the operator brings them back. Kept in the show file, so a restart stays dark.
     #[serde(default)]
     pub blackout: bool,
+    /// A take's node streams fused again: under way, or the last result. Not kept in the show
+    /// file.
+    #[serde(default)]
+    pub fuse_again: Option<crate::nodes::FuseAgainStatus>,
 }
 
 /// How long a blackout takes to fade every avatar out, and back in, seconds (whatever the cues'
@@ -290,6 +295,13 @@ pub enum Command {
     Go(CueTarget),
     /// Blackout on (every avatar out, with a short fade) or off (back as they were).
     SetBlackout(bool),
+    /// Whether takes keep each sensor node's own stream beside the fused one.
+    SetKeepNodeStreams(bool),
+    /// Fuses a take's node streams again with the nodes' places now, into a new take beside it.
+    FuseAgain {
+        /// The take's name in the takes folder.
+        take: String,
+    },
 }
 
 impl Command {
@@ -318,6 +330,9 @@ pub enum Effect {
     StartRecording,
     /// Close the take.
     StopRecording,
+    /// Fuse this take's node streams again (the bridge names the new take and fills in
+    /// [`ShowState::fuse_again`]).
+    FuseAgain(String),
     /// Play, pause or seek the running replay.
     Transport(Transport),
     /// Watch the cameras for the helper's seconds, then measure; `mount` is the one in use
@@ -399,6 +414,11 @@ impl ShowState {
                 self.blackout = *on;
                 Effect::None
             }
+            Command::SetKeepNodeStreams(on) => {
+                self.nodes.keep_streams = *on;
+                Effect::None
+            }
+            Command::FuseAgain { take } => self.fuse_again(take)?,
             Command::Pin { slot, tracking_id } => self.pin(*slot, *tracking_id)?,
             Command::Swap { a, b } => self.swap(*a, *b)?,
             Command::SetFilter(filter) => {
@@ -606,6 +626,34 @@ impl ShowState {
             until_unix_micros: 0,
         });
         Ok(Effect::CalibrateNodes(ask.clone()))
+    }
+
+    /// Fuses `take`'s node streams again: a take of the folder that has some, one at a time.
+    fn fuse_again(&mut self, take: &str) -> Result<Effect, CommandError> {
+        crate::names::validate_take_name(take).map_err(CommandError::OutOfRange)?;
+        let Some(info) = self.takes.iter().find(|t| t.name == take) else {
+            return Err(CommandError::NotNow(format!(
+                "there is no take {take:?} in the takes folder"
+            )));
+        };
+        if info.node_streams.is_empty() {
+            return Err(CommandError::NotNow(format!(
+                "{take} kept no sensor node's stream: only a take recorded from Sensors (fused) \
+                 with the nodes' streams kept can be fused again"
+            )));
+        }
+        if matches!(
+            self.fuse_again,
+            Some(crate::nodes::FuseAgainStatus::Fusing { .. })
+        ) {
+            return Err(CommandError::NotNow(
+                "a take is being fused again already".to_owned(),
+            ));
+        }
+        self.fuse_again = Some(crate::nodes::FuseAgainStatus::Fusing {
+            take: take.to_owned(),
+        });
+        Ok(Effect::FuseAgain(take.to_owned()))
     }
 
     /// Stores `cue` as number `number`: its look checked, its models and sets usable.
@@ -933,6 +981,61 @@ mod tests {
     }
 
     #[test]
+    fn only_a_take_that_kept_node_streams_is_fused_again_and_one_at_a_time() {
+        let take = |name: &str, node_streams: &[&str]| TakeInfo {
+            name: name.to_owned(),
+            size_bytes: 100,
+            frames: 30,
+            duration_s: 1.0,
+            problem: None,
+            node_streams: node_streams.iter().map(|n| (*n).to_owned()).collect(),
+        };
+        let mut state = ShowState {
+            takes: vec![
+                take("fused.take", &["front", "left"]),
+                take("demo.take", &[]),
+            ],
+            ..ShowState::default()
+        };
+        let again = |take: &str| Command::FuseAgain {
+            take: take.to_owned(),
+        };
+        assert!(
+            refused(&mut state, again("demo.take"))
+                .to_string()
+                .contains("kept no")
+        );
+        assert!(
+            refused(&mut state, again("gone.take"))
+                .to_string()
+                .contains("no take")
+        );
+        refused(&mut state, again("../show.json"));
+        assert_eq!(
+            state.apply(&again("fused.take")),
+            Ok(Effect::FuseAgain("fused.take".to_owned()))
+        );
+        assert!(
+            refused(&mut state, again("fused.take"))
+                .to_string()
+                .contains("already")
+        );
+        // Shows saved before there was a choice keep the nodes' streams.
+        let mut older = serde_json::to_value(ShowState::default()).expect("json");
+        older["nodes"]
+            .as_object_mut()
+            .expect("an object")
+            .remove("keep_streams");
+        let older: ShowState = serde_json::from_value(older).expect("reads an older file");
+        assert!(older.nodes.keep_streams);
+        assert_eq!(
+            state.apply(&Command::SetKeepNodeStreams(false)),
+            Ok(Effect::None)
+        );
+        assert!(!state.nodes.keep_streams);
+    }
+
+    #[test]
     fn recording_starts_once_and_stops_once() {
         let mut state = ShowState::default();
         refused(&mut state, Command::StopRecording);
@@ -1014,6 +1117,7 @@ mod tests {
             frames: 30,
             duration_s: 1.0,
             problem: problem.map(str::to_owned),
+            node_streams: Vec::new(),
         };
         let mut state = ShowState {
             takes: vec![

@@ -234,6 +234,10 @@ pub struct TakeInfo {
     pub duration_s: f32,
     /// Why it cannot be replayed, if the bridge found it broken.
     pub problem: Option<String>,
+    /// The sensor nodes whose own streams it kept (`<take>.nodes/<node>.take`), by name: a take
+    /// with some can be fused again.
+    #[serde(default)]
+    pub node_streams: Vec<String>,
 }
 
 /// Where the running source stands.

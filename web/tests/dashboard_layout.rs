@@ -72,6 +72,12 @@ fn busy_view() -> OperatorView {
             problem: name
                 .starts_with("broken")
                 .then(|| "KinectReader CSV, line 1: 3 values, not 101".to_owned()),
+            // A fused rehearsal that kept its nodes' streams: "Fuse again" is laid out too.
+            node_streams: if *name == "rehearsal.take" {
+                vec!["front".to_owned(), "left".to_owned()]
+            } else {
+                Vec::new()
+            },
         })
         .collect(),
         models: models

@@ -1170,6 +1170,118 @@ mod tests {
         assert_eq!(run.id_switches, 0);
     }
 
+    /// What fused frames show against the truth: bodies more than the performers in view, and
+    /// how far each fused body's hips lie from the nearest performer's (mean, metres).
+    fn fused_against_truth(
+        fused: &[crate::source::RawFrame],
+        truth: &[Vec<(usize, [Vec3; JointId::COUNT], f32)>],
+        nodes: &[(&'static str, SimulatedNode)],
+    ) -> (u64, f64) {
+        let calibration = crate::calibrate::Calibration {
+            offset_m: Vec3::new(0.0, 0.0, 1.5), // The front node stands 1.5 m downstage.
+            ..Default::default()
+        };
+        let pipeline =
+            crate::pipeline::Pipeline::new(calibration, Default::default(), Default::default());
+        let (mut doubled, mut error_m, mut bodies) = (0u64, 0.0f64, 0u64);
+        for raw in fused {
+            // The bridge's clock is the stage's, plus the network's shortest way.
+            let frame = ((raw.sensor_time_micros * 30 + 500_000) / 1_000_000) as usize;
+            let Some(everyone) = truth.get(frame) else {
+                continue;
+            };
+            let hips = JointId::SpineBase.index();
+            let people = everyone
+                .iter()
+                .filter(|(_, j, _)| nodes.iter().any(|(_, n)| n.sensor.sees_floor(j[hips])))
+                .count();
+            doubled += raw.bodies.len().saturating_sub(people) as u64;
+            for body in &raw.bodies {
+                let at = pipeline
+                    .stage_from_sensor()
+                    .transform_point(body.joints[hips].position_m);
+                if let Some(d) = everyone
+                    .iter()
+                    .map(|(_, j, _)| j[hips].distance(at))
+                    .min_by(f32::total_cmp)
+                {
+                    error_m += f64::from(d);
+                    bodies += 1;
+                }
+            }
+        }
+        (doubled, error_m / bodies.max(1) as f64)
+    }
+
+    /// A rehearsal recorded with the left wing's place 40 cm and 3° off (the sensor knocked
+    /// after its walk), its nodes' streams kept as the bridge keeps them (each frame timed by the
+    /// node link), fused again with the places a new walk finds: the second fusing shows each
+    /// performer once and closer to the truth.
+    #[test]
+    fn a_rehearsal_fused_again_after_a_better_walk_is_closer_to_the_truth() {
+        use crate::fusion::again::fuse_streams;
+        use crate::source::demo::DemoScene;
+        use shared::nodes::{NodePlacement, NodeSetup};
+        use std::collections::BTreeMap;
+        let mut nodes = ten_metre_nodes();
+        let places = walk_and_place(&nodes);
+        let setup_of = |places: &BTreeMap<&'static str, StageFromNode>| NodeSetup {
+            reference: Some("front".to_owned()),
+            placements: places
+                .iter()
+                .filter(|(name, _)| **name != "front")
+                .map(|(name, place)| NodePlacement {
+                    node: (*name).to_owned(),
+                    yaw_deg: place.yaw_rad.to_degrees(),
+                    offset_m: place.translation_m.to_array(),
+                    residual_mm: 0.0,
+                    extent_m: 0.0,
+                })
+                .collect(),
+            keep_streams: true,
+        };
+        let mut knocked = places.clone();
+        if let Some(left) = knocked.get_mut("left") {
+            left.yaw_rad += 3f32.to_radians();
+            left.translation_m += Vec3::new(0.4, 0.0, 0.1);
+        }
+        // Forty seconds of the show, as the bridge keeps each node's stream.
+        let scene = DemoScene::crossings(1);
+        let mut links = links(&nodes);
+        let mut streams: BTreeMap<String, Vec<crate::source::RawFrame>> = BTreeMap::new();
+        let mut truth = Vec::new();
+        for frame in 0..40 * 30 {
+            let t_micros = frame as i64 * 1_000_000 / 30;
+            let everyone = widen(&scene.everyone_at(frame), TEN_METRE_WIDENING);
+            for (i, (name, node)) in nodes.iter_mut().enumerate() {
+                if let Some(mut raw) = node.crowd_frame(frame, t_micros, &everyone) {
+                    let at = captured(&mut links[i], frame, t_micros, &raw);
+                    raw.sensor_time_micros = u64::try_from(at).unwrap_or(0);
+                    streams.entry((*name).to_owned()).or_default().push(raw);
+                }
+            }
+            truth.push(everyone);
+        }
+        let as_recorded = fuse_streams(&streams, &setup_of(&knocked));
+        let again = fuse_streams(&streams, &setup_of(&places));
+        let (doubled_before, error_before) = fused_against_truth(&as_recorded, &truth, &nodes);
+        let (doubled_again, error_again) = fused_against_truth(&again, &truth, &nodes);
+        println!(
+            "a 40 s rehearsal with the left wing knocked 40 cm and 3°: fused as recorded {} \
+             frames, {doubled_before} extra bodies, hips {:.1} cm from the truth; fused again \
+             after a new walk {} frames, {doubled_again} extra bodies, hips {:.1} cm",
+            as_recorded.len(),
+            100.0 * error_before,
+            again.len(),
+            100.0 * error_again
+        );
+        // 30 fused frames a second, as live.
+        assert!((1150..=1201).contains(&again.len()), "{}", again.len());
+        assert!(doubled_again * 100 < again.len() as u64, "{doubled_again}");
+        assert!(doubled_again < doubled_before);
+        assert!(error_again * 2.0 < error_before && error_again < 0.05);
+    }
+
     /// The same run over six draws of the nodes' noise, for docs/BENCHMARKS.md:
     /// `cargo test -p bridge --lib ten_metre_identity_over_noise -- --ignored --nocapture`.
     #[test]

@@ -170,10 +170,13 @@ pub fn reference<'a>(
     setup: &'a NodeSetup,
     nodes: &'a BTreeMap<String, NodeState>,
 ) -> Option<&'a str> {
-    setup
-        .reference
-        .as_deref()
-        .or_else(|| nodes.keys().next().map(String::as_str))
+    reference_for(setup, nodes.keys().next().map(String::as_str))
+}
+
+/// The node the stage is measured from: the setup's, or before any walk `first` (the first
+/// node by name).
+pub fn reference_for<'a>(setup: &'a NodeSetup, first: Option<&'a str>) -> Option<&'a str> {
+    setup.reference.as_deref().or(first)
 }
 
 /// Each usable node's place: the reference (the setup's, or before any walk the first node by
@@ -182,7 +185,15 @@ pub fn places<'a>(
     setup: &'a NodeSetup,
     nodes: &'a BTreeMap<String, NodeState>,
 ) -> BTreeMap<&'a str, StageFromNode> {
-    let reference = reference(setup, nodes);
+    places_for(setup, nodes.keys().next().map(String::as_str))
+}
+
+/// [`places`] with `first` the first node by name.
+pub fn places_for<'a>(
+    setup: &'a NodeSetup,
+    first: Option<&'a str>,
+) -> BTreeMap<&'a str, StageFromNode> {
+    let reference = reference_for(setup, first);
     let mut places = BTreeMap::new();
     if let Some(reference) = reference {
         places.insert(

@@ -4,6 +4,7 @@
 //! only if signed with the show's node key.
 
 use std::collections::BTreeMap;
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Instant;
@@ -12,6 +13,8 @@ use super::clock::{Followed, NodeClock};
 #[cfg(feature = "nodes")]
 use super::link::{self, LinkOptions};
 use super::wire::{self, NodeKey, NodeMessage};
+use crate::source::RawFrame;
+use crate::take::{Recorder, RecorderHandle};
 
 /// The most nodes one show takes.
 pub const MAX_NODES: usize = 16;
@@ -87,6 +90,7 @@ pub struct Nodes {
     inner: Arc<Mutex<BTreeMap<String, NodeState>>>,
     refused: Arc<AtomicU64>,
     last_refusal: Arc<Mutex<Option<String>>>,
+    streams: Arc<Mutex<Option<StreamTakes>>>,
     epoch: Instant,
 }
 
@@ -96,8 +100,57 @@ impl Default for Nodes {
             inner: Arc::default(),
             refused: Arc::default(),
             last_refusal: Arc::default(),
+            streams: Arc::default(),
             epoch: Instant::now(),
         }
+    }
+}
+
+/// Every node's own stream being kept beside a take: one take per node in a folder, each
+/// opened when its node's first frame comes, each frame timed on the bridge's clock so the
+/// streams line up with each other and with the fused take.
+#[derive(Debug)]
+struct StreamTakes {
+    dir: PathBuf,
+    takes: BTreeMap<String, RecorderHandle>,
+    /// Nodes whose stream could not be kept, and why.
+    failed: BTreeMap<String, String>,
+}
+
+impl StreamTakes {
+    fn record(&mut self, node: &str, frame: &RawFrame, captured_micros: i64) {
+        if self.failed.contains_key(node) {
+            return;
+        }
+        if !self.takes.contains_key(node) {
+            let path = self.dir.join(format!("{node}.take"));
+            match std::fs::create_dir_all(&self.dir).and_then(|()| Recorder::start(&path)) {
+                Ok(take) => {
+                    tracing::info!("keeping node {node}'s stream in {}", path.display());
+                    self.takes.insert(node.to_owned(), take);
+                }
+                Err(err) => {
+                    let why = format!(
+                        "cannot keep node {node}'s stream in {}: {err}",
+                        path.display()
+                    );
+                    tracing::error!("{why}");
+                    self.failed.insert(node.to_owned(), why);
+                    return;
+                }
+            }
+        }
+        let Some(take) = self.takes.get(node) else {
+            return;
+        };
+        if let Some(failure) = take.watch().failure() {
+            self.failed.insert(node.to_owned(), failure);
+            self.takes.remove(node);
+            return;
+        }
+        let mut frame = frame.clone();
+        frame.sensor_time_micros = u64::try_from(captured_micros).unwrap_or(0);
+        take.record(&frame);
     }
 }
 
@@ -114,6 +167,27 @@ impl Nodes {
     /// `at` on [`Self::now_micros`]'s clock.
     pub fn micros_at(&self, at: Instant) -> i64 {
         i64::try_from(at.saturating_duration_since(self.epoch).as_micros()).unwrap_or(i64::MAX)
+    }
+
+    /// Starts keeping every node's own stream in `dir` (one take per node), or with `None`
+    /// stops and closes them. Each node's file is a take like any other: the frames as the
+    /// node sent them, timed on the bridge's clock.
+    pub fn keep_streams(&self, dir: Option<PathBuf>) {
+        *self.streams.lock().unwrap_or_else(PoisonError::into_inner) = dir.map(|dir| StreamTakes {
+            dir,
+            takes: BTreeMap::new(),
+            failed: BTreeMap::new(),
+        });
+    }
+
+    /// Why a node's stream is not being kept, for each node whose stream failed (a full disk).
+    pub fn stream_failures(&self) -> Vec<String> {
+        self.streams
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .as_ref()
+            .map(|streams| streams.failed.values().cloned().collect())
+            .unwrap_or_default()
     }
 
     /// Every node now, by name.
@@ -209,6 +283,18 @@ impl Nodes {
             arrived: now,
             captured_micros: clock.bridge_micros(sensor_micros),
         };
+        if let Some(streams) = self
+            .streams
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .as_mut()
+        {
+            streams.record(
+                &frame.message.node,
+                &frame.message.frame,
+                frame.captured_micros,
+            );
+        }
         state.previous = state.newest.replace(frame);
         if restarted {
             state.previous = None;

@@ -127,6 +127,7 @@ impl<K: LibraryKind> Shelf for Library<K> {
 pub struct Libraries {
     shelves: Arc<[Arc<dyn Shelf>]>,
     models: Library<Models>,
+    takes: Library<Takes>,
     sets: Library<Sets>,
 }
 
@@ -144,14 +145,16 @@ impl Libraries {
     pub fn open(data: &DataDir) -> Self {
         let models = library::<Models>(data);
         let sets = library::<Sets>(data);
+        let takes = library::<Takes>(data);
         let shelves: Vec<Arc<dyn Shelf>> = vec![
             Arc::new(models.clone()),
-            Arc::new(library::<Takes>(data)),
+            Arc::new(takes.clone()),
             Arc::new(sets.clone()),
         ];
         Self {
             shelves: shelves.into(),
             models,
+            takes,
             sets,
         }
     }
@@ -178,6 +181,11 @@ impl Libraries {
     /// The models, for the exports that pose them.
     pub fn models(&self) -> &Library<Models> {
         &self.models
+    }
+
+    /// The takes, for a take fused again.
+    pub fn takes(&self) -> &Library<Takes> {
+        &self.takes
     }
 
     /// The sets, seeded with the studio set.
@@ -220,7 +228,7 @@ async fn scan<K: LibraryKind>(library: &Library<K>, checks: &Checks) -> Vec<K::I
         let FileVersion {
             name, size_bytes, ..
         } = file;
-        K::info(name, size_bytes, checked)
+        K::info(library.dir(), name, size_bytes, checked)
     });
     futures_util::future::join_all(checked).await
 }
@@ -293,7 +301,7 @@ mod tests {
         // With time enough, the same upload is kept, and listed where its name sorts.
         let long = Checks::new(2, Duration::from_secs(5));
         let mut show = ShowState {
-            models: vec![Models::info("b".into(), 1, Ok(()))],
+            models: vec![Models::info(Path::new(""), "b".into(), 1, Ok(()))],
             ..ShowState::default()
         };
         let stored = library.upload(&long, "a".into(), b"slow".to_vec()).await;

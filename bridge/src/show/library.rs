@@ -78,8 +78,13 @@ pub trait LibraryKind: Clone + Send + Sync + 'static {
     /// Reads the file as it will be used; `Err` says why it cannot be. A reader that has the
     /// time for it asks `stop` between its costly steps and gives up when it says so.
     fn check(name: &str, bytes: &[u8], stop: Stop<'_>) -> Result<Self::Summary, String>;
-    /// The listing of a file.
-    fn info(name: String, size_bytes: u64, checked: Result<Self::Summary, String>) -> Self::Info;
+    /// The listing of a file in `dir`.
+    fn info(
+        dir: &Path,
+        name: String,
+        size_bytes: u64,
+        checked: Result<Self::Summary, String>,
+    ) -> Self::Info;
     /// Where the show lists the library.
     fn listing(show: &mut ShowState) -> &mut Vec<Self::Info>;
     /// A file's name in its listing.
@@ -108,7 +113,7 @@ impl LibraryKind for Models {
         check_model(bytes, stop)
     }
 
-    fn info(name: String, size_bytes: u64, checked: Result<(), String>) -> ModelInfo {
+    fn info(_dir: &Path, name: String, size_bytes: u64, checked: Result<(), String>) -> ModelInfo {
         ModelInfo {
             name,
             size_bytes,
@@ -152,7 +157,7 @@ impl LibraryKind for Sets {
         Ok(set.triangles().try_into().unwrap_or(u32::MAX))
     }
 
-    fn info(name: String, size_bytes: u64, checked: Result<u32, String>) -> SetInfo {
+    fn info(_dir: &Path, name: String, size_bytes: u64, checked: Result<u32, String>) -> SetInfo {
         SetInfo {
             name,
             size_bytes,
@@ -204,9 +209,16 @@ impl LibraryKind for Takes {
         Ok((frames.len().try_into().unwrap_or(u32::MAX), duration_s))
     }
 
-    fn info(name: String, size_bytes: u64, checked: Result<(u32, f32), String>) -> TakeInfo {
+    /// With the nodes whose streams it kept.
+    fn info(
+        dir: &Path,
+        name: String,
+        size_bytes: u64,
+        checked: Result<(u32, f32), String>,
+    ) -> TakeInfo {
         let (frames, duration_s) = checked.as_ref().map_or((0, 0.0), |summary| *summary);
         TakeInfo {
+            node_streams: node_streams(&dir.join(node_streams_dir(&name))),
             name,
             size_bytes,
             frames,
@@ -226,6 +238,34 @@ impl LibraryKind for Takes {
     fn describe(info: &TakeInfo) -> String {
         format!("({} frames)", info.frames)
     }
+}
+
+/// The folder beside take `take` that keeps its nodes' own streams: `show.take` →
+/// `show.nodes`.
+pub fn node_streams_dir(take: &str) -> String {
+    let stem = take.rsplit_once('.').map_or(take, |(stem, _)| stem);
+    format!("{stem}.nodes")
+}
+
+/// The nodes whose streams `dir` keeps (`<node>.take`, the name a node name), sorted, at most
+/// [`crate::node::receive::MAX_NODES`].
+pub fn node_streams(dir: &Path) -> Vec<String> {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut nodes: Vec<String> = entries
+        .filter_map(Result::ok)
+        .filter(|entry| entry.metadata().is_ok_and(|meta| meta.is_file()))
+        .filter_map(|entry| {
+            let name = entry.file_name().into_string().ok()?;
+            let node = name.strip_suffix(".take")?;
+            shared::names::validate_node_name(node).ok()?;
+            Some(node.to_owned())
+        })
+        .take(crate::node::receive::MAX_NODES)
+        .collect();
+    nodes.sort();
+    nodes
 }
 
 /// What checking a file found: what it is, or why it cannot be used.
@@ -359,7 +399,7 @@ impl<K: LibraryKind> Library<K> {
                     self.remember(&file, checked.clone());
                     checked
                 });
-                K::info(file.name, file.size_bytes, checked)
+                K::info(&self.dir, file.name, file.size_bytes, checked)
             })
             .collect()
     }
@@ -431,7 +471,12 @@ impl<K: LibraryKind> Library<K> {
                     (meta.len(), meta.modified().ok(), Ok(summary.clone())),
                 );
         }
-        Ok(K::info(name.to_owned(), bytes.len() as u64, Ok(summary)))
+        Ok(K::info(
+            &self.dir,
+            name.to_owned(),
+            bytes.len() as u64,
+            Ok(summary),
+        ))
     }
 }
 
@@ -488,8 +533,8 @@ impl LibraryKind for Testing {
         }
         Ok(())
     }
-    fn info(name: String, size_bytes: u64, checked: Result<(), String>) -> ModelInfo {
-        Models::info(name, size_bytes, checked)
+    fn info(_dir: &Path, name: String, size_bytes: u64, checked: Result<(), String>) -> ModelInfo {
+        Models::info(_dir, name, size_bytes, checked)
     }
     fn listing(show: &mut ShowState) -> &mut Vec<ModelInfo> {
         &mut show.models

@@ -4,6 +4,7 @@
 //! state (swap performers, start or stop a take) goes to it as a [`PipelineControl`].
 
 pub mod checks;
+pub mod fuse_again;
 pub mod libraries;
 pub mod library;
 pub mod store;
@@ -15,7 +16,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use shared::camera::{CameraMount, MeasureStatus};
-use shared::nodes::{WalkOutcome, WalkStatus};
+use shared::nodes::{FuseAgainStatus, WalkOutcome, WalkStatus};
 use shared::show::{Command, CommandError, Effect, RecordingStatus, ShowState};
 use shared::source::{SourceChoice, Transport};
 use tokio::sync::{mpsc, oneshot, watch};
@@ -192,6 +193,7 @@ impl ShowService {
         let (requests, requests_rx) = mpsc::channel(REQUEST_QUEUE);
         let (measured, measured_rx) = mpsc::channel(1);
         let (walked, walked_rx) = mpsc::channel(1);
+        let (fused_again, fused_again_rx) = mpsc::channel(1);
         let saves = Arc::new(SaveCounters::default());
         let task = ShowTask {
             state: state_tx,
@@ -206,9 +208,10 @@ impl ShowService {
             measured,
             nodes,
             walked,
+            fused_again,
             saves: saves.clone(),
         };
-        tokio::spawn(task.run(requests_rx, measured_rx, walked_rx));
+        tokio::spawn(task.run(requests_rx, measured_rx, walked_rx, fused_again_rx));
         Ok(Self {
             requests,
             state: state_rx,
@@ -345,6 +348,8 @@ struct ShowTask {
     nodes: crate::node::receive::Nodes,
     /// Where a walk calibration ends.
     walked: mpsc::Sender<Walked>,
+    /// Where a take fused again ends.
+    fused_again: mpsc::Sender<FuseAgainStatus>,
     /// How saving goes.
     saves: Arc<SaveCounters>,
 }
@@ -403,6 +408,7 @@ impl ShowTask {
         mut requests: mpsc::Receiver<Request>,
         mut measured: mpsc::Receiver<Result<CameraMount, String>>,
         mut walked: mpsc::Receiver<Walked>,
+        mut fused_again: mpsc::Receiver<FuseAgainStatus>,
     ) {
         let mut rescan = tokio::time::interval(RESCAN_EVERY);
         rescan.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
@@ -454,6 +460,7 @@ impl ShowTask {
                 }
                 Some(result) = measured.recv() => self.camera_measured(result).await,
                 Some(result) = walked.recv() => self.nodes_walked(result).await,
+                Some(status) = fused_again.recv() => self.take_fused_again(status),
                 _ = rescan.tick() => {
                     self.check_recording().await;
                     if !scan.running {
@@ -512,6 +519,15 @@ impl ShowTask {
         self.state.send_replace(Arc::new(next));
     }
 
+    /// A take fused again, or not: every dashboard says so; the new take is listed by the next
+    /// scan.
+    fn take_fused_again(&mut self, status: FuseAgainStatus) {
+        let mut next = ShowState::clone(&self.state.borrow());
+        next.fuse_again = Some(status);
+        next.revision = next.revision.wrapping_add(1);
+        self.state.send_replace(Arc::new(next));
+    }
+
     /// The walk is over: every node it placed keeps its new place in the show (the others keep
     /// theirs), and every dashboard says how each came out.
     async fn nodes_walked(&mut self, walked: Walked) {
@@ -562,9 +578,21 @@ impl ShowTask {
     /// and what the take keeps (within one rescan, 2 s).
     async fn check_recording(&mut self) {
         let Some(failure) = self.recording.as_ref().and_then(RecordingWatch::failure) else {
+            // The fused take goes on; a node's stream that could not be kept is said.
+            let streams = self.nodes.stream_failures().join("; ");
+            if self.recording.is_some()
+                && !streams.is_empty()
+                && self.state.borrow().recording_failed.as_deref() != Some(streams.as_str())
+            {
+                let mut next = ShowState::clone(&self.state.borrow());
+                next.recording_failed = Some(streams);
+                next.revision = next.revision.wrapping_add(1);
+                self.state.send_replace(Arc::new(next));
+            }
             return;
         };
         self.recording = None;
+        self.nodes.keep_streams(None);
         self.tell_pipeline(PipelineControl::Record(None)).await.ok();
         let mut next = ShowState::clone(&self.state.borrow());
         next.recording = None;
@@ -599,14 +627,33 @@ impl ShowTask {
                     started_unix_micros: unix_time_micros(),
                 });
                 tracing::info!("recording to {}", path.display());
+                if next.nodes.keep_streams
+                    && let Some(name) = path.file_name().and_then(|n| n.to_str())
+                {
+                    self.nodes
+                        .keep_streams(Some(self.takes_dir.join(library::node_streams_dir(name))));
+                }
                 self.recording = Some(handle.watch());
                 self.tell_pipeline(PipelineControl::Record(Some(handle)))
                     .await?;
             }
             Effect::StopRecording => {
                 self.recording = None;
+                self.nodes.keep_streams(None);
                 self.tell_pipeline(PipelineControl::Record(None)).await?;
                 tracing::info!("recording stopped");
+            }
+            Effect::FuseAgain(take) => {
+                let (takes, setup, done) = (
+                    self.libraries.takes().clone(),
+                    next.nodes.clone(),
+                    self.fused_again.clone(),
+                );
+                tracing::info!("fusing {take} again with the places now");
+                tokio::task::spawn_blocking(move || {
+                    let status = fuse_again::fuse_take_again(&takes, &take, &setup);
+                    done.blocking_send(status).ok();
+                });
             }
             Effect::CalibrateNodes(ask) => {
                 let (nodes, done) = (self.nodes.clone(), self.walked.clone());

@@ -69,6 +69,7 @@ impl SavedShow {
         saved.show.recording_failed = None;
         saved.show.camera_measure = None;
         saved.show.node_walk = None;
+        saved.show.fuse_again = None;
         // Pretty, so that a person can read it in an emergency.
         serde_json::to_string_pretty(&saved)
     }

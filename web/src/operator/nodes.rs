@@ -45,6 +45,32 @@ pub fn nodes_ui(
     };
     node_list_ui(ui, show, nodes);
     walk_ui(ui, show, nodes, command);
+    keep_streams_ui(ui, show, command);
+}
+
+/// Whether a take keeps what each node sent, to be fused again after a better walk.
+fn keep_streams_ui(ui: &mut egui::Ui, show: &ShowState, command: &mut impl FnMut(Command)) {
+    let keep = show.nodes.keep_streams;
+    ui.horizontal_wrapped(|ui| {
+        if ui
+            .add(
+                egui::Button::selectable(keep, "Keep each sensor's stream with a take")
+                    .min_size(egui::vec2(0.0, 44.0)),
+            )
+            .on_hover_text(
+                "A take recorded from Sensors (fused) also keeps what every node sent, so the \
+                 rehearsal can be fused again after a better calibration walk",
+            )
+            .clicked()
+        {
+            command(Command::SetKeepNodeStreams(!keep));
+        }
+        ui.label(if keep {
+            "on"
+        } else {
+            "off: a take keeps the fused performers only"
+        });
+    });
 }
 
 fn node_list_ui(ui: &mut egui::Ui, show: &ShowState, nodes: &NodesStatus) {

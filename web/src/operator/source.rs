@@ -234,9 +234,61 @@ fn choices_ui(
                     ));
                 }
             }
+            fuse_again_ui(ui, show, take, command);
         });
     }
     cameras_ui(ui, show, status, command);
+}
+
+/// A take that kept its sensor nodes' streams: fuse them again with the nodes' places now, into
+/// a new take beside it; and how the last fusing went.
+fn fuse_again_ui(
+    ui: &mut egui::Ui,
+    show: &ShowState,
+    take: &shared::source::TakeInfo,
+    command: &mut impl FnMut(Command),
+) {
+    use shared::nodes::FuseAgainStatus;
+    if take.node_streams.is_empty() {
+        return;
+    }
+    let fusing = matches!(show.fuse_again, Some(FuseAgainStatus::Fusing { .. }));
+    if ui
+        .add_enabled(
+            !fusing,
+            egui::Button::new("Fuse again").min_size(egui::vec2(0.0, 44.0)),
+        )
+        .on_hover_text(format!(
+            "Fuses what {} sent again, with the places the last walk found, into a new take",
+            take.node_streams.join(", ")
+        ))
+        .clicked()
+    {
+        command(Command::FuseAgain {
+            take: take.name.clone(),
+        });
+    }
+    match &show.fuse_again {
+        Some(FuseAgainStatus::Fusing { take: t }) if *t == take.name => {
+            ui.label("fusing…");
+        }
+        Some(FuseAgainStatus::Done {
+            take: t,
+            new_take,
+            frames,
+        }) if *t == take.name => {
+            ui.label(
+                RichText::new(format!("fused again: {new_take}, {frames} frames"))
+                    .color(TRACKING_GREEN),
+            );
+        }
+        Some(FuseAgainStatus::Failed { take: t, why }) if *t == take.name => {
+            ui.label(RichText::new(format!("not fused again: {why}")).color(NOT_TRACKING_RED));
+        }
+        _ => {
+            ui.label(format!("{} sensors' streams kept", take.node_streams.len()));
+        }
+    }
 }
 
 /// Cameras (clients with the camera role): how many are connected, and how they are mounted.

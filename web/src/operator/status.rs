@@ -319,6 +319,7 @@ mod tests {
                 frames: 900,
                 duration_s: 30.0,
                 problem: None,
+                node_streams: Vec::new(),
             }];
         }
         let h = harness(view, Panel::Source, egui::vec2(1024.0, 768.0));
@@ -339,6 +340,7 @@ mod tests {
                 frames: 900,
                 duration_s: 30.0,
                 problem: None,
+                node_streams: Vec::new(),
             }];
         }
         let mut h = harness(view, Panel::Source, egui::vec2(1024.0, 2400.0));
@@ -363,6 +365,32 @@ mod tests {
                     .iter()
                     .all(|p| p.ends_with("slot2.bvh") || p.ends_with("slot3.glb")),
             "{downloads:?}"
+        );
+    }
+
+    #[test]
+    fn a_fused_rehearsal_is_fused_again_from_its_take_row() {
+        let mut view = live_view();
+        if let Some(show) = view.show.as_mut() {
+            show.takes = vec![shared::source::TakeInfo {
+                name: "act 1.take".to_owned(),
+                size_bytes: 1000,
+                frames: 900,
+                duration_s: 30.0,
+                problem: None,
+                node_streams: vec!["front".to_owned(), "left".to_owned()],
+            }];
+        }
+        let mut h = harness(view, Panel::Source, egui::vec2(1024.0, 2400.0));
+        h.run();
+        assert!(h.get_by_label("Fuse again").rect().height() >= 44.0);
+        h.get_by_label("Fuse again").click();
+        h.run();
+        assert_eq!(
+            h.state().actions,
+            vec![Action::Command(Command::FuseAgain {
+                take: "act 1.take".to_owned()
+            })]
         );
     }
 
