@@ -113,13 +113,24 @@ impl Default for Nodes {
 struct StreamTakes {
     dir: PathBuf,
     takes: BTreeMap<String, RecorderHandle>,
+    /// Each node's last frame kept, on the bridge's clock.
+    last_micros: BTreeMap<String, i64>,
     /// Nodes whose stream could not be kept, and why.
     failed: BTreeMap<String, String>,
 }
 
+/// A node's frames kept at most this often, microseconds (120 a second: a sensor's rate with
+/// room to spare, so a node sending far faster cannot fill the disk faster).
+const STREAM_MIN_INTERVAL_MICROS: i64 = 8_333;
+
 impl StreamTakes {
     fn record(&mut self, node: &str, frame: &RawFrame, captured_micros: i64) {
-        if self.failed.contains_key(node) {
+        if self.failed.contains_key(node)
+            || self
+                .last_micros
+                .get(node)
+                .is_some_and(|last| (captured_micros - last).abs() < STREAM_MIN_INTERVAL_MICROS)
+        {
             return;
         }
         if !self.takes.contains_key(node) {
@@ -148,6 +159,7 @@ impl StreamTakes {
             self.takes.remove(node);
             return;
         }
+        self.last_micros.insert(node.to_owned(), captured_micros);
         let mut frame = frame.clone();
         frame.sensor_time_micros = u64::try_from(captured_micros).unwrap_or(0);
         take.record(&frame);
@@ -176,6 +188,7 @@ impl Nodes {
         *self.streams.lock().unwrap_or_else(PoisonError::into_inner) = dir.map(|dir| StreamTakes {
             dir,
             takes: BTreeMap::new(),
+            last_micros: BTreeMap::new(),
             failed: BTreeMap::new(),
         });
     }
@@ -449,5 +462,67 @@ mod tests {
         assert_eq!(nodes.snapshot().len(), MAX_NODES);
         nodes.presence("one-more", true);
         assert!(!nodes.snapshot().contains_key("one-more"));
+    }
+
+    #[test]
+    fn a_node_s_stream_is_kept_on_the_bridge_s_clock_and_no_faster_than_120_a_second() {
+        let key = NodeKey::of_show("a-show-token-of-some-length");
+        let dir = std::env::temp_dir().join(format!("kehastus-streams-{}", std::process::id()));
+        std::fs::remove_dir_all(&dir).ok();
+        let nodes = Nodes::default();
+        nodes.receive(&sent(1, 1_000_001, &key), &key); // Before the take: not kept.
+        nodes.keep_streams(Some(dir.join("act.nodes")));
+        // Ten frames as a sensor sends them, 33 ms apart.
+        for sequence in 2..12 {
+            std::thread::sleep(std::time::Duration::from_millis(33));
+            nodes.receive(&sent(sequence, 1_000_000 + sequence, &key), &key);
+        }
+        // A node sending its frames 1 ms apart (the demo's frames are 33 ms apart in sensor
+        // time, so these are numbered and timed past them).
+        let burst = |sequence: u64| {
+            let mut message =
+                wire::decode(&sent(sequence, 2_000_000 + sequence, &key), &key).expect("decodes");
+            message.frame.sensor_time_micros = 100_000_000 + sequence * 1_000;
+            wire::encode(&message, &key).expect("encodes")
+        };
+        for sequence in 100..200 {
+            std::thread::sleep(std::time::Duration::from_millis(1));
+            nodes.receive(&burst(sequence), &key);
+        }
+        nodes.keep_streams(None);
+        let path = dir.join("act.nodes").join("left.take");
+        let deadline = Instant::now() + std::time::Duration::from_secs(5);
+        // The recorder thread ends on its own: read until the take stops growing.
+        let mut frames = Vec::new();
+        loop {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+            let now = crate::take::read(&path)
+                .map(|c| c.frames)
+                .unwrap_or_default();
+            if (now.len() == frames.len() && now.len() >= 15) || Instant::now() > deadline {
+                break;
+            }
+            frames = now;
+        }
+        // Ten frames, then the burst's 99 ms (its sensor's, and so the bridge's clock: the
+        // clock model never lets frames lie further apart than their sensor says) at most one
+        // in 8.3 ms: 12 or 13.
+        assert!((22..=23).contains(&frames.len()), "{} frames", frames.len());
+        let snapshot = nodes.snapshot()["left"].clone();
+        let newest = snapshot.newest.expect("a frame");
+        // Timed on the bridge's clock: the last kept is the newest, or one of the 8.3 ms before.
+        let newest = u64::try_from(newest.captured_micros).unwrap_or(0);
+        let last = frames.last().map_or(0, |f| f.sensor_time_micros);
+        assert!(
+            last <= newest && newest - last < 8_334,
+            "{last} against {newest}"
+        );
+        assert!(
+            frames
+                .windows(2)
+                .all(|w| w[0].sensor_time_micros < w[1].sensor_time_micros)
+        );
+        assert!(nodes.stream_failures().is_empty());
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
