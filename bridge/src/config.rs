@@ -174,8 +174,9 @@ pub enum SourceCommand {
         /// The show's node key (64 hexadecimal digits, from the bridge).
         #[arg(long, env = "KEHASTUS_NODE_KEY")]
         key: String,
-        /// This PC's sensor: `kinect2` (Windows, the Kinect for Windows SDK 2.0) or
-        /// `azure-kinect` (an Azure Kinect or Orbbec Femto; `--k4a-dir` as for the bridge).
+        /// This PC's sensor: `kinect2` (Windows, the Kinect for Windows SDK 2.0),
+        /// `azure-kinect` (an Azure Kinect or Orbbec Femto; `--k4a-dir` as for the bridge) or
+        /// `camera` (a webcam: open the node's camera page in a browser on this PC).
         #[arg(long, value_enum, conflicts_with = "take")]
         sensor: Option<NodeSensorArg>,
         /// With `--sensor azure-kinect`: where body tracking runs (gpu, cpu, cuda, directml,
@@ -209,6 +210,13 @@ pub enum SourceCommand {
         /// of view and range (`70.6,0.5,4.5`, a Kinect v2's, by default).
         #[arg(long, value_name = "FOV_DEG,NEAR_M,FAR_M", value_parser = parse_view)]
         view: Option<shared::nodes::SensorView>,
+        /// With `--sensor camera`: the port of the node's camera page on this PC's localhost.
+        #[arg(long, default_value_t = crate::node::DEFAULT_CAMERA_PAGE_PORT)]
+        camera_port: u16,
+        /// With `--sensor camera`: how the camera is mounted, `HEIGHT_M,TILT_DOWN_DEG,
+        /// VERTICAL_FOV_DEG` (`1.1,5,50`, a webcam on a tripod at chest height, by default).
+        #[arg(long, value_name = "HEIGHT_M,TILT_DEG,FOV_DEG", value_parser = parse_mount)]
+        camera_mount: Option<shared::camera::CameraMount>,
     },
     /// Render a take (or any recording `replay` reads) as a film: every frame drawn offscreen
     /// by the stage's renderer from the stage's camera, with the show's models, as PNGs in a new
@@ -308,7 +316,8 @@ fn parse_processing(text: &str) -> Result<ProcessingMode, String> {
         .ok_or_else(|| format!("{text:?} is not one of gpu, cpu, cuda, directml, tensorrt"))
 }
 
-fn default_www_dir() -> PathBuf {
+/// The pages: `www` in the current folder, or the checkout's beside the binary.
+pub fn default_www_dir() -> PathBuf {
     let here = PathBuf::from("www");
     if here.join("stage.html").is_file() {
         return here;
@@ -331,6 +340,34 @@ pub enum NodeSensorArg {
     Kinect2,
     /// An Azure Kinect or Orbbec Femto.
     AzureKinect,
+    /// A webcam, through the node's own camera page.
+    Camera,
+}
+
+/// A camera's mount from `HEIGHT_M,TILT_DOWN_DEG,VERTICAL_FOV_DEG`.
+fn parse_mount(text: &str) -> Result<shared::camera::CameraMount, String> {
+    let numbers: Vec<f32> = text
+        .split(',')
+        .map(|n| {
+            n.trim()
+                .parse::<f32>()
+                .map_err(|err| format!("{n:?}: {err}"))
+        })
+        .collect::<Result<_, _>>()?;
+    let [height_m, tilt_down_deg, vertical_fov_deg] = numbers[..] else {
+        return Err(
+            "three numbers: the lens's height in metres, how far it looks down in degrees, and \
+             the picture's vertical field of view in degrees (1.1,5,50)"
+                .to_owned(),
+        );
+    };
+    let mount = shared::camera::CameraMount {
+        height_m,
+        tilt_down_deg,
+        vertical_fov_deg,
+    };
+    mount.validate()?;
+    Ok(mount)
 }
 
 /// A replayed sensor's view from `FOV_DEG,NEAR_M,FAR_M`.

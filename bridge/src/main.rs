@@ -55,74 +55,7 @@ async fn run() -> anyhow::Result<()> {
             anyhow::bail!("this kehastus was built without sensor nodes (the `nodes` feature)");
         }
         #[cfg(feature = "nodes")]
-        Some(bridge::config::SourceCommand::Node {
-            name,
-            key,
-            sensor,
-            processing,
-            device,
-            take,
-            seed,
-            listen,
-            connect,
-            no_scouting,
-            in_step,
-            view,
-        }) => {
-            use bridge::config::NodeSensorArg;
-            use shared::nodes::NodeSensor;
-            use shared::source::SourceChoice;
-            let (source, kind) = match (take, sensor) {
-                (Some(take), _) => (
-                    SourceChoice::File {
-                        path: std::path::absolute(take)
-                            .unwrap_or_else(|_| take.clone())
-                            .display()
-                            .to_string(),
-                        speed: 1.0,
-                        looped: true,
-                    },
-                    NodeSensor::Replay,
-                ),
-                (None, Some(NodeSensorArg::Kinect2)) => {
-                    (SourceChoice::Kinect2, NodeSensor::KinectV2)
-                }
-                (None, Some(NodeSensorArg::AzureKinect)) => (
-                    SourceChoice::AzureKinect {
-                        processing: *processing,
-                        device: *device,
-                    },
-                    NodeSensor::AzureKinect,
-                ),
-                (None, None) => (SourceChoice::Demo { seed: *seed }, NodeSensor::Replay),
-            };
-            // The sensor's own figures unless told otherwise (a replay: what recorded it).
-            let view = view.map_or(kind.typical_view(), |view| shared::nodes::SensorView {
-                kind,
-                ..view
-            });
-            let options = bridge::node::publish::NodeOptions {
-                name: name.clone(),
-                source,
-                takes_dir: cli.data.join("takes"),
-                key: bridge::node::wire::NodeKey::from_hex(key)
-                    .map_err(|why| anyhow::anyhow!("{why}"))?,
-                link: bridge::node::link::LinkOptions {
-                    listen: listen.clone(),
-                    connect: connect.clone(),
-                    scouting: !no_scouting,
-                },
-                in_step: *in_step,
-                view,
-                sensors: cli.sensor_options(),
-            };
-            let stop = async {
-                tokio::signal::ctrl_c().await.ok();
-            };
-            return bridge::node::publish::run(options, stop)
-                .await
-                .map_err(|why| anyhow::anyhow!("{why}"));
-        }
+        Some(bridge::config::SourceCommand::Node { .. }) => return run_node(&cli).await,
         Some(bridge::config::SourceCommand::Sensors) => {
             let probes = bridge::source::probe::probe_all(&cli.sensor_options(), None, true);
             print!("{}", bridge::source::probe::describe(&probes));
@@ -356,4 +289,91 @@ fn qr_text(text: &str) -> Option<String> {
             .quiet_zone(true)
             .build(),
     )
+}
+
+/// `kehastus node`: this PC's sensor sent to the show's bridge until Ctrl-C.
+#[cfg(feature = "nodes")]
+async fn run_node(cli: &bridge::config::Cli) -> anyhow::Result<()> {
+    use bridge::config::NodeSensorArg;
+    use shared::nodes::NodeSensor;
+    use shared::source::SourceChoice;
+    let Some(bridge::config::SourceCommand::Node {
+        name,
+        key,
+        sensor,
+        processing,
+        device,
+        take,
+        seed,
+        listen,
+        connect,
+        no_scouting,
+        in_step,
+        view,
+        camera_port,
+        camera_mount,
+    }) = &cli.source
+    else {
+        anyhow::bail!("not a node");
+    };
+    let (source, kind) = match (take, sensor) {
+        (Some(take), _) => (
+            SourceChoice::File {
+                path: std::path::absolute(take)
+                    .unwrap_or_else(|_| take.clone())
+                    .display()
+                    .to_string(),
+                speed: 1.0,
+                looped: true,
+            },
+            NodeSensor::Replay,
+        ),
+        (None, Some(NodeSensorArg::Kinect2)) => (SourceChoice::Kinect2, NodeSensor::KinectV2),
+        (None, Some(NodeSensorArg::AzureKinect)) => (
+            SourceChoice::AzureKinect {
+                processing: *processing,
+                device: *device,
+            },
+            NodeSensor::AzureKinect,
+        ),
+        (None, Some(NodeSensorArg::Camera)) => (
+            SourceChoice::Cameras {
+                mount: camera_mount.unwrap_or_default(),
+                slots: Default::default(),
+            },
+            NodeSensor::Camera,
+        ),
+        (None, None) => (SourceChoice::Demo { seed: *seed }, NodeSensor::Replay),
+    };
+    // The sensor's own figures unless told otherwise (a replay: what recorded it).
+    let view = view.map_or(kind.typical_view(), |view| shared::nodes::SensorView {
+        kind,
+        ..view
+    });
+    let options = bridge::node::publish::NodeOptions {
+        name: name.clone(),
+        source,
+        takes_dir: cli.data.join("takes"),
+        key: bridge::node::wire::NodeKey::from_hex(key).map_err(|why| anyhow::anyhow!("{why}"))?,
+        link: bridge::node::link::LinkOptions {
+            listen: listen.clone(),
+            connect: connect.clone(),
+            scouting: !no_scouting,
+        },
+        in_step: *in_step,
+        view,
+        sensors: cli.sensor_options(),
+        camera_page: Some((
+            std::net::SocketAddr::from(([127, 0, 0, 1], *camera_port)),
+            cli.www
+                .clone()
+                .unwrap_or_else(bridge::config::default_www_dir),
+        )),
+    };
+    let stop = async {
+        tokio::signal::ctrl_c().await.ok();
+    };
+    bridge::node::publish::run(options, stop)
+        .await
+        .map_err(|why| anyhow::anyhow!("{why}"))
 }

@@ -446,6 +446,7 @@ async fn an_azure_kinect_on_a_sensor_node_reaches_the_stage() -> anyhow::Result<
         in_step: false,
         view: NodeSensor::AzureKinect.typical_view(),
         sensors,
+        camera_page: None,
     };
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
     let node = tokio::spawn(run(options, async {

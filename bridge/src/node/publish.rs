@@ -1,7 +1,8 @@
 //! `kehastus node`: a source run on a sensor PC (the bridge's own supervised sources: a Kinect
-//! v2, an Azure Kinect or Femto, the demo or a take) and each of its frames sent to the show's
-//! bridge, signed, with what its sensor sees, the newest only (a frame the network cannot take
-//! at once is dropped, never queued), with a presence token while it runs.
+//! v2, an Azure Kinect or Femto, a webcam through the node's own camera page, the demo or a
+//! take) and each of its frames sent to the show's bridge, signed, with what its sensor sees,
+//! the newest only (a frame the network cannot take at once is dropped, never queued), with a
+//! presence token while it runs.
 
 use std::time::Duration;
 
@@ -10,6 +11,7 @@ use shared::source::SourceChoice;
 use super::link::{self, LinkOptions};
 use super::wire::{self, NodeKey, NodeMessage};
 use crate::source;
+use crate::source::camera::feed::CameraFeeds;
 
 /// What a node runs.
 #[derive(Clone, Debug)]
@@ -30,10 +32,12 @@ pub struct NodeOptions {
     pub view: shared::nodes::SensorView,
     /// Where the sensors' libraries are.
     pub sensors: source::SensorOptions,
+    /// With a webcam: where its camera page is served (a loopback address), and the pages.
+    pub camera_page: Option<(std::net::SocketAddr, std::path::PathBuf)>,
 }
 
 /// The node's source, opened anew after every failure.
-fn backend(options: &NodeOptions) -> Box<dyn source::Backend> {
+fn backend(options: &NodeOptions, cameras: &CameraFeeds) -> Box<dyn source::Backend> {
     match &options.source {
         SourceChoice::File { path, .. } if options.in_step => {
             Box::new(source::replay::ReplayBackend {
@@ -44,12 +48,9 @@ fn backend(options: &NodeOptions) -> Box<dyn source::Backend> {
                 in_step: true,
             })
         }
-        choice => source::choose::backend_for(
-            choice,
-            &options.takes_dir,
-            &options.sensors,
-            &source::camera::feed::CameraFeeds::default(),
-        ),
+        choice => {
+            source::choose::backend_for(choice, &options.takes_dir, &options.sensors, cameras)
+        }
     }
 }
 
@@ -73,7 +74,25 @@ pub async fn run(options: NodeOptions, stop: impl Future<Output = ()>) -> Result
         .express(true)
         .await
         .map_err(|err| format!("cannot send the node's frames: {err}"))?;
-    let mut feed = source::spawn(backend(&options))
+    let cameras = CameraFeeds::default();
+    let _camera_page = match (&options.source, &options.camera_page) {
+        (SourceChoice::Cameras { .. }, Some((listen, www_dir))) => {
+            let page =
+                super::camera_page::serve(*listen, www_dir, cameras.clone(), &options.name).await?;
+            tracing::info!(
+                "node {:?}: open http://localhost:{}/camera in a browser on this PC and allow \
+                 the camera",
+                options.name,
+                page.addr.port()
+            );
+            Some(page)
+        }
+        (SourceChoice::Cameras { .. }, None) => {
+            return Err("a webcam node needs its camera page's address".to_owned());
+        }
+        _ => None,
+    };
+    let mut feed = source::spawn(backend(&options, &cameras))
         .map_err(|err| format!("cannot start the source: {err}"))?;
     tracing::info!(
         "node {:?}: sending {} as {}",
@@ -91,7 +110,7 @@ pub async fn run(options: NodeOptions, stop: impl Future<Output = ()>) -> Result
         let Some(frame) = frame else {
             // The source's thread is gone: start it again, as the bridge does.
             tokio::time::sleep(Duration::from_millis(250)).await;
-            feed = source::spawn(backend(&options))
+            feed = source::spawn(backend(&options, &cameras))
                 .map_err(|err| format!("cannot start the source: {err}"))?;
             continue;
         };
