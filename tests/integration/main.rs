@@ -22,6 +22,7 @@ mod film;
 mod glb_export;
 mod handshake;
 mod k4abt;
+mod kinect2_wine;
 mod metrics;
 mod osc_in;
 mod osc_out;

@@ -14,6 +14,7 @@ mod system;
 mod test;
 mod toolchain;
 mod web;
+mod windows;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -66,6 +67,9 @@ fn run() -> anyhow::Result<()> {
             run_command(&mut cargo)
         }
         "test" => test::run_all(&root),
+        // The Windows bridge and the Wine test's files alone, to run that test by hand:
+        // `KEHASTUS_WINDOWS_DIR=target/windows-test cargo test -p integration_tests kinect2_wine`.
+        "windows" => windows::build_for_wine(&root).map(|_| ()),
         "fuzz" => {
             let mut seconds = 60;
             let mut targets: Vec<&str> = Vec::new();
@@ -87,7 +91,7 @@ fn run() -> anyhow::Result<()> {
         }
         _ => bail!(
             "unknown command {command:?}; one of: show [bridge args], test, \
-             fuzz [--seconds N] [target…], web [--dev], setup"
+             fuzz [--seconds N] [target…], web [--dev], setup, windows"
         ),
     }
 }

@@ -66,6 +66,8 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
 
     web::build_all(root, &wasm, web::Profile::Release)?;
     ensure_test_tools(root)?;
+    // The Kinect v2 path run under Wine (tests/integration/kinect2_wine.rs).
+    let windows_dir = crate::windows::build_for_wine(root)?;
 
     run_command(
         Command::new(cargo())
@@ -74,6 +76,8 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
             // The page tests must run here, not skip: the bundles and Chromium are in place.
             .env("KEHASTUS_REQUIRE_BROWSER", "1")
             .env("KEHASTUS_REQUIRE_GPU", "1")
+            .env("KEHASTUS_REQUIRE_WINE", "1")
+            .env("KEHASTUS_WINDOWS_DIR", &windows_dir)
             // The fuzz crate's seed test writes the seeds as it checks them: no second build.
             .env("KEHASTUS_FUZZ_SEEDS", fuzz::seeds_dir(root)),
     )?;

@@ -69,6 +69,20 @@ fn ensure(root: &Path, target: &'static str, force_variable: &str) -> anyhow::Re
     debian_toolchain(root, target)
 }
 
+/// Adds rustup's `target` if it is missing (no fallback: a target that must link needs rustup's
+/// own standard library).
+pub fn ensure_target(target: &str) -> anyhow::Result<()> {
+    if rustup_has_target(target) {
+        return Ok(());
+    }
+    eprintln!("xtask: adding the {target} target with rustup");
+    crate::run_command(Command::new("rustup").args(["target", "add", target]))?;
+    if !rustup_has_target(target) {
+        bail!("rustup did not add {target}");
+    }
+    Ok(())
+}
+
 fn rustup_has_target(target: &str) -> bool {
     Command::new("rustup")
         .args(["target", "list", "--installed"])

@@ -469,13 +469,17 @@ fn read_body(body: &IBody) -> Option<SdkBody> {
 pub fn probe(dirs: &[PathBuf], in_use: bool, thorough: bool) -> BackendProbe {
     let mut probe = BackendProbe {
         kind: SensorKind::Kinect2,
-        lines: vec![format!(
-            "looked for Kinect20.dll and Kinect20.Face.dll in {} and the system's search path",
-            dirs.iter()
-                .map(|d| d.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )],
+        lines: vec![if dirs.is_empty() {
+            "looked for Kinect20.dll and Kinect20.Face.dll on the system's search path".to_owned()
+        } else {
+            format!(
+                "looked for Kinect20.dll and Kinect20.Face.dll in {} and the system's search path",
+                dirs.iter()
+                    .map(|d| d.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        }],
         devices: Vec::new(),
         available: false,
         summary: String::new(),

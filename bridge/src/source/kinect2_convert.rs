@@ -83,6 +83,10 @@ pub struct SdkBody {
     pub face: Option<Vector4>,
 }
 
+/// The furthest a joint the SDK reports can be from the sensor along any axis, metres (a Kinect
+/// v2 tracks to 4.5 m and sees depth to 8 m); a value beyond is garbage, not a place.
+pub const MAX_CAMERA_SPACE_M: f32 = 20.0;
+
 /// A body from the SDK's values.
 pub fn body_from_sdk(body: &SdkBody) -> RawBody {
     let mut joints = [RawJoint::default(); JointId::COUNT];
@@ -91,14 +95,13 @@ pub fn body_from_sdk(body: &SdkBody) -> RawBody {
             continue;
         };
         let position_m = Vec3::new(joint.position.x, joint.position.y, joint.position.z);
-        joints[id.index()].position_m = if position_m.is_finite() {
-            position_m
-        } else {
-            Vec3::ZERO
-        };
+        // Not a number, or further than any Kinect sees: not a measurement.
+        let measured =
+            position_m.is_finite() && position_m.abs().max_element() <= MAX_CAMERA_SPACE_M;
+        joints[id.index()].position_m = if measured { position_m } else { Vec3::ZERO };
         joints[id.index()].state = match joint.tracking_state {
-            2 if position_m.is_finite() => TrackingState::Tracked,
-            1 if position_m.is_finite() => TrackingState::Inferred,
+            2 if measured => TrackingState::Tracked,
+            1 if measured => TrackingState::Inferred,
             _ => TrackingState::NotTracked,
         };
     }
@@ -169,7 +172,7 @@ mod tests {
             body.joints[slot] = SdkJoint {
                 joint_type: joint.index() as i32,
                 position: CameraSpacePoint {
-                    x: joint.index() as f32,
+                    x: joint.index() as f32 / 8.0,
                     y: 1.0,
                     z: 2.0,
                 },
@@ -190,7 +193,7 @@ mod tests {
         let raw = body_from_sdk(&body);
         assert_eq!(
             raw.joints[JointId::Head.index()].position_m,
-            Vec3::new(3.0, 1.0, 2.0)
+            Vec3::new(3.0 / 8.0, 1.0, 2.0)
         );
         assert_eq!(
             raw.joints[JointId::ThumbRight.index()].state,
@@ -261,12 +264,23 @@ mod tests {
             },
             tracking_state: 2,
         };
+        // 1e30 m away: finite, and found so under Wine (the Kinect20.dll double's "huge" mode
+        // reached the stage before this).
+        body.joints[2] = SdkJoint {
+            joint_type: 2,
+            position: CameraSpacePoint {
+                x: 0.0,
+                y: 1e30,
+                z: 2.0,
+            },
+            tracking_state: 2,
+        };
         let raw = body_from_sdk(&body);
-        assert_eq!(
-            raw.joints[JointId::Head.index()].state,
-            TrackingState::NotTracked
-        );
+        for joint in [JointId::Head, JointId::Neck] {
+            assert_eq!(raw.joints[joint.index()].state, TrackingState::NotTracked);
+        }
         assert!(raw.joints.iter().all(|j| j.position_m.is_finite()));
+        assert!(raw.joints.iter().all(|j| j.position_m.length() <= 20.0));
         assert_eq!(raw.hands, [Hand::default(); 2]);
         assert_eq!(raw.face, None);
     }

@@ -165,9 +165,12 @@ pub fn show_commands(data: &[u8]) {
     let loaded = show_file_at()
         .parse(text.clone().into_bytes())
         .unwrap_or_else(|err| panic!("the saved show does not read back: {err}\n{text}"));
-    // Except what the file does not keep: a measurement of the cameras under way.
+    // Except what the file does not keep: a measurement of the cameras, a walk or a take fused
+    // again, under way.
     let mut kept = state;
     kept.camera_measure = None;
+    kept.node_walk = None;
+    kept.fuse_again = None;
     assert_eq!(loaded.show, kept, "the show changed through its file");
 }
 

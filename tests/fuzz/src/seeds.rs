@@ -78,6 +78,11 @@ pub fn show_with_libraries() -> ShowState {
             frames: 60,
             duration_s: 2.0,
             problem: name.starts_with("broken").then(|| "damaged".to_owned()),
+            node_streams: if name == "a.take" {
+                vec!["front".to_owned(), "left".to_owned()]
+            } else {
+                Vec::new()
+            },
         })
         .collect();
     let sets = ["studio.glb", "broken.gltf"]
@@ -216,6 +221,10 @@ fn sample_commands() -> Vec<Command> {
             skeleton: true,
         },
         Command::SetBlackout(true),
+        Command::SetKeepNodeStreams(false),
+        Command::FuseAgain {
+            take: "a.take".to_owned(),
+        },
         Command::Pin {
             slot: 1,
             tracking_id: Some(72_057_594_037_931_101),
