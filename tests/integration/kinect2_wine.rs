@@ -404,6 +404,75 @@ async fn the_windows_bridge_runs_a_kinect_v2_under_wine() -> anyhow::Result<()> 
     assert!(compared > 100, "{compared}");
     assert!(worst_mm <= 1.0 && worst_deg <= 0.5);
     assert!(faces * 2 > compared, "{faces} faces in {compared} bodies");
+
+    kinect_v2_node(&windows, &prefix, &dir, &sdk, &control).await?;
     std::fs::remove_dir_all(&dir).ok();
+    Ok(())
+}
+
+/// The same Kinect v2 on a Windows sensor node: `kehastus.exe node --sensor kinect2` under
+/// Wine, its frames over Zenoh (TCP on 127.0.0.9, scouting off) to a receiving link here.
+async fn kinect_v2_node(
+    windows: &Path,
+    prefix: &Path,
+    dir: &Path,
+    sdk: &Path,
+    control: &Path,
+) -> anyhow::Result<()> {
+    use bridge::node::receive::{Nodes, listen};
+    use bridge::node::wire::NodeKey;
+    let key = NodeKey::of_show("the-show-token-of-the-wine-node-test");
+    let port = {
+        let listener = std::net::TcpListener::bind("127.0.0.9:0")?;
+        listener.local_addr()?.port()
+    };
+    let node_at = format!("tcp/127.0.0.9:{port}");
+    let started = Instant::now();
+    let _node = wine(windows, prefix, &dir.join("script.kdbl"), control)
+        .args(["--kinect2-dir", &on_z(sdk), "node", "--name", "stage-left"])
+        .args([
+            "--key",
+            &key.to_hex(),
+            "--no-scouting",
+            "--listen",
+            &node_at,
+        ])
+        .args(["--sensor", "kinect2"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()?;
+    let nodes = Nodes::default();
+    let listening = listen(
+        &bridge::node::link::LinkOptions {
+            listen: Vec::new(),
+            connect: vec![node_at],
+            scouting: false,
+        },
+        key,
+        nodes.clone(),
+    )
+    .await
+    .map_err(|why| anyhow::anyhow!("{why}"))?;
+    let mut heard = None;
+    while started.elapsed() < Duration::from_secs(30) {
+        if let Some(state) = nodes.snapshot().get("stage-left")
+            && state.frames >= 30
+            && let Some(newest) = &state.newest
+            && !newest.message.frame.bodies.is_empty()
+        {
+            heard = Some((state.frames, newest.message.view));
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let (frames, view) = heard
+        .ok_or_else(|| anyhow::anyhow!("the Windows node's Kinect v2 never reached the link"))?;
+    println!(
+        "a Windows sensor node under Wine: {frames} frames with the performer over Zenoh {:.1} s \
+         after it started, its sensor {view:?}",
+        started.elapsed().as_secs_f32()
+    );
+    assert_eq!(view.kind, shared::nodes::NodeSensor::KinectV2);
+    listening.close().await;
     Ok(())
 }
