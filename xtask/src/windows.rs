@@ -1,7 +1,8 @@
 //! The Windows bridge built for real (`x86_64-pc-windows-gnu`, linked by Debian's mingw-w64) with
 //! what runs it under Wine in the tests: the `Kinect20.dll` double and a `bcryptprimitives.dll`
 //! shim Wine 8 lacks. Films stay out (wgpu for Windows would cost minutes and test nothing of
-//! ours that the Linux films do not); the node link is in.
+//! ours that the Linux films do not); the node link is in. Not the show PC's build: that one is
+//! a release build (issue 31's package, not yet built).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -22,6 +23,8 @@ pub fn build_for_wine(root: &Path) -> anyhow::Result<PathBuf> {
         "build",
         "--target",
         WINDOWS_GNU,
+        "--profile",
+        "wine",
         "--package",
         "bridge",
         "--no-default-features",
@@ -34,11 +37,15 @@ pub fn build_for_wine(root: &Path) -> anyhow::Result<PathBuf> {
         "build",
         "--target",
         WINDOWS_GNU,
+        "--profile",
+        "wine",
         "--package",
         "kinect20_double",
         "--lib",
     ]))?;
-    let built = root.join("target").join(WINDOWS_GNU).join("debug");
+    // The `wine` profile: dependencies unoptimised (175 s cold here, against 383 s with the dev
+    // profile's optimised dependencies), which a minute under Wine does not notice.
+    let built = root.join("target").join(WINDOWS_GNU).join("wine");
     let dir = root.join("target").join("windows-test");
     std::fs::create_dir_all(dir.join("double"))
         .with_context(|| format!("creating {}", dir.display()))?;
