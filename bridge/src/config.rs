@@ -344,8 +344,8 @@ pub enum NodeSensorArg {
     Camera,
 }
 
-/// A camera's mount from `HEIGHT_M,TILT_DOWN_DEG,VERTICAL_FOV_DEG`.
-fn parse_mount(text: &str) -> Result<shared::camera::CameraMount, String> {
+/// Three numbers from `A,B,C`; `Err` says what they are (`what`) when there are not three.
+fn three_numbers(text: &str, what: &str) -> Result<[f32; 3], String> {
     let numbers: Vec<f32> = text
         .split(',')
         .map(|n| {
@@ -354,13 +354,16 @@ fn parse_mount(text: &str) -> Result<shared::camera::CameraMount, String> {
                 .map_err(|err| format!("{n:?}: {err}"))
         })
         .collect::<Result<_, _>>()?;
-    let [height_m, tilt_down_deg, vertical_fov_deg] = numbers[..] else {
-        return Err(
-            "three numbers: the lens's height in metres, how far it looks down in degrees, and \
-             the picture's vertical field of view in degrees (1.1,5,50)"
-                .to_owned(),
-        );
-    };
+    <[f32; 3]>::try_from(numbers).map_err(|_| format!("three numbers: {what}"))
+}
+
+/// A camera's mount from `HEIGHT_M,TILT_DOWN_DEG,VERTICAL_FOV_DEG`.
+fn parse_mount(text: &str) -> Result<shared::camera::CameraMount, String> {
+    let [height_m, tilt_down_deg, vertical_fov_deg] = three_numbers(
+        text,
+        "the lens's height in metres, how far it looks down in degrees, and the picture's \
+         vertical field of view in degrees (1.1,5,50)",
+    )?;
     let mount = shared::camera::CameraMount {
         height_m,
         tilt_down_deg,
@@ -372,21 +375,10 @@ fn parse_mount(text: &str) -> Result<shared::camera::CameraMount, String> {
 
 /// A replayed sensor's view from `FOV_DEG,NEAR_M,FAR_M`.
 fn parse_view(text: &str) -> Result<shared::nodes::SensorView, String> {
-    let numbers: Vec<f32> = text
-        .split(',')
-        .map(|n| {
-            n.trim()
-                .parse::<f32>()
-                .map_err(|err| format!("{n:?}: {err}"))
-        })
-        .collect::<Result<_, _>>()?;
-    let [fov_deg, near_m, far_m] = numbers[..] else {
-        return Err(
-            "three numbers: the field of view in degrees, the nearest and farthest \
-                    metres (70.6,0.5,4.5)"
-                .to_owned(),
-        );
-    };
+    let [fov_deg, near_m, far_m] = three_numbers(
+        text,
+        "the field of view in degrees, the nearest and farthest metres (70.6,0.5,4.5)",
+    )?;
     let view = shared::nodes::SensorView {
         kind: shared::nodes::NodeSensor::Replay,
         fov_deg,

@@ -284,9 +284,18 @@ async fn fuse_the_take_again(operator: &mut Ws, data: &Path) -> anyhow::Result<(
     );
     let again = bridge::take::read(&data.join("takes").join(&new_take))?;
     assert_eq!(again.frames.len(), frames as usize);
-    assert!(
-        again.frames.iter().filter(|f| !f.bodies.is_empty()).count() * 10 > frames as usize * 9
+    // As many moments with a performer as live (which part of the show the nodes played, and
+    // so how often nobody was in view, depends on the time of day).
+    let live = bridge::take::read(&data.join("takes").join(&listed.name))?;
+    let share = |frames: &[bridge::source::RawFrame]| {
+        frames.iter().filter(|f| !f.bodies.is_empty()).count() as f64 / frames.len().max(1) as f64
+    };
+    println!(
+        "frames with a performer: live {:.1} %, fused again {:.1} %",
+        100.0 * share(&live.frames),
+        100.0 * share(&again.frames)
     );
+    assert!((share(&again.frames) - share(&live.frames)).abs() < 0.05);
     Ok(())
 }
 

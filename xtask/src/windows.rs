@@ -19,12 +19,15 @@ pub const WINDOWS_GNU: &str = "x86_64-pc-windows-gnu";
 pub fn build_for_wine(root: &Path) -> anyhow::Result<PathBuf> {
     system::apt_install(&["gcc-mingw-w64-x86-64", "wine", "wine64"])?;
     crate::toolchain::ensure_target(WINDOWS_GNU)?;
-    run_command(Command::new(cargo()).current_dir(root).args([
-        "build",
-        "--target",
-        WINDOWS_GNU,
-        "--profile",
-        "wine",
+    let build = |args: &[&str]| {
+        run_command(
+            Command::new(cargo())
+                .current_dir(root)
+                .args(["build", "--target", WINDOWS_GNU, "--profile", "wine"])
+                .args(args),
+        )
+    };
+    build(&[
         "--package",
         "bridge",
         "--no-default-features",
@@ -32,17 +35,8 @@ pub fn build_for_wine(root: &Path) -> anyhow::Result<PathBuf> {
         "nodes",
         "--bin",
         "kehastus",
-    ]))?;
-    run_command(Command::new(cargo()).current_dir(root).args([
-        "build",
-        "--target",
-        WINDOWS_GNU,
-        "--profile",
-        "wine",
-        "--package",
-        "kinect20_double",
-        "--lib",
-    ]))?;
+    ])?;
+    build(&["--package", "kinect20_double", "--lib"])?;
     // The `wine` profile: dependencies unoptimised (175 s cold here, against 383 s with the dev
     // profile's optimised dependencies), which a minute under Wine does not notice.
     let built = root.join("target").join(WINDOWS_GNU).join("wine");

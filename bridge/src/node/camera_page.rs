@@ -10,16 +10,17 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use axum::Router;
-use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::ws::{WebSocket, WebSocketUpgrade};
 use axum::extract::{Query, State};
 use axum::response::Response;
 use axum::routing::get;
 use serde::Deserialize;
-use shared::protocol::{Access, ClientMsg, Message as _, PROTOCOL_VERSION, ServerHello};
+use shared::protocol::{Access, ClientMsg, PROTOCOL_VERSION, ServerHello};
 use shared::{Role, ServerMsg};
 
 use crate::fanout::Format;
 use crate::rate_log::{RateLimited, suppressed_note};
+use crate::server::session::decode;
 use crate::source::camera::feed::CameraFeeds;
 
 /// How long a page may take to say Hello.
@@ -100,14 +101,6 @@ async fn upgrade(
                 tracing::debug!("camera page session ended: {reason}");
             }
         })
-}
-
-fn decode(message: Message) -> Option<Result<ClientMsg, String>> {
-    match message {
-        Message::Binary(bytes) => Some(ClientMsg::decode(&bytes).map_err(|e| e.to_string())),
-        Message::Text(text) => Some(ClientMsg::from_json(&text).map_err(|e| e.to_string())),
-        Message::Ping(_) | Message::Pong(_) | Message::Close(_) => None,
-    }
 }
 
 async fn send(socket: &mut WebSocket, format: Format, msg: &ServerMsg) -> Result<(), String> {

@@ -10,7 +10,7 @@ mod exports;
 mod health;
 pub mod host;
 pub mod listen;
-mod session;
+pub(crate) mod session;
 mod uploads;
 
 use std::path::PathBuf;

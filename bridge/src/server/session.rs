@@ -97,7 +97,7 @@ pub(super) async fn ws_upgrade(
 }
 
 /// A client's message, if it is one of the protocol's (pings, pongs and closes are the socket's).
-fn decode(message: Message) -> Option<Result<ClientMsg, String>> {
+pub(crate) fn decode(message: Message) -> Option<Result<ClientMsg, String>> {
     match message {
         Message::Binary(bytes) => Some(ClientMsg::decode(&bytes).map_err(|e| e.to_string())),
         Message::Text(text) => Some(ClientMsg::from_json(&text).map_err(|e| e.to_string())),

@@ -246,6 +246,18 @@ mod tests {
     use super::super::test_support::{harness, live_view, quiet_status};
     use super::*;
 
+    /// A take of 30 s in the listing, with the nodes whose streams it kept.
+    fn take_info(name: &str, node_streams: &[&str]) -> shared::source::TakeInfo {
+        shared::source::TakeInfo {
+            name: name.to_owned(),
+            size_bytes: 1000,
+            frames: 900,
+            duration_s: 30.0,
+            problem: None,
+            node_streams: node_streams.iter().map(|n| (*n).to_owned()).collect(),
+        }
+    }
+
     #[test]
     fn clients_are_listed_with_their_rates() {
         let mut view = live_view();
@@ -313,14 +325,7 @@ mod tests {
             .to_vec();
         }
         if let Some(show) = view.show.as_mut() {
-            show.takes = vec![shared::source::TakeInfo {
-                name: "crowd.take".to_owned(),
-                size_bytes: 1000,
-                frames: 900,
-                duration_s: 30.0,
-                problem: None,
-                node_streams: Vec::new(),
-            }];
+            show.takes = vec![take_info("crowd.take", &[])];
         }
         let h = harness(view, Panel::Source, egui::vec2(1024.0, 768.0));
         // With a row to spare: the page's own layout adds a line or two to this one.
@@ -334,14 +339,7 @@ mod tests {
     fn a_takes_performer_is_downloaded_as_bvh_or_glb() {
         let mut view = live_view();
         if let Some(show) = view.show.as_mut() {
-            show.takes = vec![shared::source::TakeInfo {
-                name: "act 1.take".to_owned(),
-                size_bytes: 1000,
-                frames: 900,
-                duration_s: 30.0,
-                problem: None,
-                node_streams: Vec::new(),
-            }];
+            show.takes = vec![take_info("act 1.take", &[])];
         }
         let mut h = harness(view, Panel::Source, egui::vec2(1024.0, 2400.0));
         h.run();
@@ -372,14 +370,7 @@ mod tests {
     fn a_fused_rehearsal_is_fused_again_from_its_take_row() {
         let mut view = live_view();
         if let Some(show) = view.show.as_mut() {
-            show.takes = vec![shared::source::TakeInfo {
-                name: "act 1.take".to_owned(),
-                size_bytes: 1000,
-                frames: 900,
-                duration_s: 30.0,
-                problem: None,
-                node_streams: vec!["front".to_owned(), "left".to_owned()],
-            }];
+            show.takes = vec![take_info("act 1.take", &["front", "left"])];
         }
         let mut h = harness(view, Panel::Source, egui::vec2(1024.0, 2400.0));
         h.run();
