@@ -34,6 +34,8 @@ pub struct Config {
     pub allowed_hosts: Vec<String>,
     /// How the link to the sensor nodes is made, when they feed the stage.
     pub nodes: crate::node::link::LinkOptions,
+    /// Open the stage in the default browser once it is served.
+    pub open_stage: bool,
 }
 
 /// Kehastus: performers on a projected stage as 3D avatars.
@@ -92,9 +94,50 @@ pub struct Cli {
     /// have them call `--nodes-listen`).
     #[arg(long = "nodes-no-scouting")]
     pub nodes_no_scouting: bool,
+    /// Open the stage in the default browser once the show is served (a package does this
+    /// by itself: see `--no-browser`).
+    #[arg(long, conflicts_with = "no_browser")]
+    pub open_stage: bool,
+    /// Run the show in a child process, started again whenever it stops without Ctrl-C (a
+    /// crash, a kill). `service install` asks for it on Windows, whose scheduled tasks do not
+    /// restart what dies.
+    #[arg(long)]
+    pub keep_running: bool,
+    /// Do not open the stage in a browser, even from a package (whose `PACKAGE` file beside
+    /// the program makes a double-click open it).
+    #[arg(long)]
+    pub no_browser: bool,
     /// The body-tracking source; without one, the show's own choice (the demo in a new show).
     #[command(subcommand)]
     pub source: Option<SourceCommand>,
+}
+
+/// `kehastus service`'s actions.
+#[derive(Debug, Subcommand)]
+pub enum ServiceAction {
+    /// Start the show (with the options given before `service`) whenever this user logs on:
+    /// a systemd user service on Linux, a scheduled task on Windows. The source is the
+    /// show's own, as the dashboard last chose it.
+    Install {
+        /// Also open this output's stage in kiosk mode (`open-stage`).
+        #[arg(long, value_name = "OUTPUT")]
+        stage: Option<String>,
+        /// With `--stage`: the top-left corner of the projector's display (`1920,0`).
+        #[arg(long, value_name = "X,Y", value_parser = parse_position, requires = "stage")]
+        stage_position: Option<(i32, i32)>,
+        /// With `--stage`: the browser to use (Chromium, Chrome or Edge, found by default).
+        #[arg(long, value_name = "PROGRAM", requires = "stage")]
+        stage_browser: Option<PathBuf>,
+        /// Write the files only, registering nothing (for a machine image being prepared).
+        #[arg(long)]
+        write_only: bool,
+    },
+    /// Undo `service install`.
+    Uninstall {
+        /// Remove the files only, telling systemd nothing.
+        #[arg(long)]
+        write_only: bool,
+    },
 }
 
 /// Sources to choose from on the command line.
@@ -218,6 +261,32 @@ pub enum SourceCommand {
         #[arg(long, value_name = "HEIGHT_M,TILT_DEG,FOV_DEG", value_parser = parse_mount)]
         camera_mount: Option<shared::camera::CameraMount>,
     },
+    /// Open the stage in a kiosk window (no bars; Chromium, Chrome or Edge) on the projector's
+    /// display, once the bridge answers, and again if the browser crashes; runs until the
+    /// browser is closed (Alt+F4) or Ctrl-C.
+    OpenStage {
+        /// The show's output to show.
+        #[arg(long, default_value = shared::look::MAIN_OUTPUT)]
+        output: String,
+        /// The bridge (`http://192.168.1.10:8420`); by default this PC's, on `--port`.
+        #[arg(long, value_name = "ADDRESS")]
+        bridge: Option<crate::browser::kiosk::BridgeAddress>,
+        /// The browser's program; by default the first Chromium, Chrome or Edge found.
+        #[arg(long, value_name = "PROGRAM")]
+        browser: Option<PathBuf>,
+        /// The top-left corner of the projector's display on the desktop (`1920,0`).
+        #[arg(long, value_name = "X,Y", value_parser = parse_position)]
+        position: Option<(i32, i32)>,
+        /// One more argument for the browser; may be given more than once.
+        #[arg(long = "browser-arg", value_name = "ARG", allow_hyphen_values = true)]
+        browser_args: Vec<String>,
+    },
+    /// Start the show with this user's session, so a show PC comes back after a power cut.
+    Service {
+        /// Install or uninstall.
+        #[command(subcommand)]
+        action: ServiceAction,
+    },
     /// Render a take (or any recording `replay` reads) as a film: every frame drawn offscreen
     /// by the stage's renderer from the stage's camera, with the show's models, as PNGs in a new
     /// folder, and a video where ffmpeg is installed; then exit.
@@ -241,6 +310,20 @@ pub enum SourceCommand {
         #[arg(long, default_value_t = 30)]
         fps: u32,
     },
+}
+
+impl SourceCommand {
+    /// Whether this command runs the show (a source), rather than a tool that exits or a node.
+    pub fn is_show(&self) -> bool {
+        matches!(
+            self,
+            Self::Demo { .. }
+                | Self::Replay { .. }
+                | Self::Kinect2
+                | Self::AzureKinect { .. }
+                | Self::Nodes
+        )
+    }
 }
 
 impl Cli {
@@ -288,10 +371,14 @@ impl Cli {
                 | SourceCommand::Export { .. }
                 | SourceCommand::Render { .. }
                 | SourceCommand::Node { .. }
+                | SourceCommand::OpenStage { .. }
+                | SourceCommand::Service { .. }
                 | SourceCommand::Sensors,
             ) => return None,
         };
+        let open_stage = self.open_stage || (!self.no_browser && package_identity().is_some());
         Some(Config {
+            open_stage,
             listen: SocketAddr::new(self.bind, self.port),
             www_dir: self.www.unwrap_or_else(default_www_dir),
             source,
@@ -331,6 +418,122 @@ pub fn default_www_dir() -> PathBuf {
                 .find(|dir| dir.join("stage.html").is_file())
         })
         .unwrap_or(here)
+}
+
+/// The package this program was unpacked from: the first line of the `PACKAGE` file beside it
+/// (`cargo xtask dist` writes it), or `None` outside a package.
+pub fn package_identity() -> Option<String> {
+    let exe = std::env::current_exe().ok()?;
+    let text = std::fs::read_to_string(exe.parent()?.join("PACKAGE")).ok()?;
+    text.lines()
+        .next()
+        .map(str::trim)
+        .filter(|line| !line.is_empty())
+        .map(str::to_owned)
+}
+
+impl Cli {
+    /// The options a service starts the bridge with: these, every path made absolute (the
+    /// service starts elsewhere), and no browser (the kiosk stage is its own).
+    ///
+    /// # Errors
+    /// A path that is not valid Unicode (a task's or a unit's text could not carry it).
+    pub fn service_bridge_args(&self) -> Result<Vec<String>, String> {
+        let absolute = |path: &std::path::Path| -> Result<String, String> {
+            let path = std::path::absolute(path).unwrap_or_else(|_| path.to_owned());
+            path.to_str()
+                .map(str::to_owned)
+                .ok_or_else(|| format!("{} is not a Unicode path", path.display()))
+        };
+        let mut args = vec![
+            "--bind".to_owned(),
+            self.bind.to_string(),
+            "--port".to_owned(),
+            self.port.to_string(),
+            "--data".to_owned(),
+            absolute(&self.data)?,
+            "--www".to_owned(),
+            absolute(&self.www.clone().unwrap_or_else(default_www_dir))?,
+            "--no-browser".to_owned(),
+        ];
+        if cfg!(windows) {
+            args.push(crate::service::keep_running::FLAG.to_owned());
+        }
+        for dir in &self.k4a_dirs {
+            args.extend(["--k4a-dir".to_owned(), absolute(dir)?]);
+        }
+        if let Some(layout) = self.k4abt_version {
+            args.extend(["--k4abt-version".to_owned(), layout.label().to_owned()]);
+        }
+        for dir in &self.kinect2_dirs {
+            args.extend(["--kinect2-dir".to_owned(), absolute(dir)?]);
+        }
+        for host in &self.allowed_hosts {
+            args.extend(["--allow-host".to_owned(), host.clone()]);
+        }
+        for endpoint in &self.nodes_listen {
+            args.extend(["--nodes-listen".to_owned(), endpoint.clone()]);
+        }
+        for endpoint in &self.nodes_connect {
+            args.extend(["--nodes-connect".to_owned(), endpoint.clone()]);
+        }
+        if self.nodes_no_scouting {
+            args.push("--nodes-no-scouting".to_owned());
+        }
+        Ok(args)
+    }
+
+    /// The options the service's kiosk stage starts with.
+    ///
+    /// # Errors
+    /// As [`Cli::service_bridge_args`].
+    pub fn service_stage_args(
+        &self,
+        output: &str,
+        position: Option<(i32, i32)>,
+        browser: Option<&std::path::Path>,
+    ) -> Result<Vec<String>, String> {
+        shared::names::validate_output_name(output)?;
+        let data = std::path::absolute(&self.data).unwrap_or_else(|_| self.data.clone());
+        let mut args = vec![
+            "--port".to_owned(),
+            self.port.to_string(),
+            "--data".to_owned(),
+            data.to_str()
+                .ok_or_else(|| format!("{} is not a Unicode path", data.display()))?
+                .to_owned(),
+            "open-stage".to_owned(),
+            "--output".to_owned(),
+            output.to_owned(),
+        ];
+        if let Some((x, y)) = position {
+            args.extend(["--position".to_owned(), format!("{x},{y}")]);
+        }
+        if let Some(browser) = browser {
+            args.extend([
+                "--browser".to_owned(),
+                browser
+                    .to_str()
+                    .ok_or_else(|| format!("{} is not a Unicode path", browser.display()))?
+                    .to_owned(),
+            ]);
+        }
+        Ok(args)
+    }
+}
+
+fn parse_position(text: &str) -> Result<(i32, i32), String> {
+    let (x, y) = text
+        .split_once(',')
+        .ok_or_else(|| format!("{text}: a position is X,Y in pixels (1920,0)"))?;
+    let number = |part: &str| {
+        part.trim()
+            .parse::<i32>()
+            .ok()
+            .filter(|n| n.unsigned_abs() <= 100_000)
+            .ok_or_else(|| format!("{text}: a position is X,Y in whole pixels (1920,0)"))
+    };
+    Ok((number(x)?, number(y)?))
 }
 
 /// The sensors a node runs.

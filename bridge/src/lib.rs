@@ -4,6 +4,7 @@
 //!
 //! [`start`] runs it in-process (tests use `127.0.0.1:0`); the `kehastus` binary wraps it.
 
+pub mod browser;
 pub mod calibrate;
 pub mod clients;
 pub mod config;
@@ -27,7 +28,9 @@ pub mod pipeline;
 pub mod pipeline_task;
 pub mod pose;
 pub mod rate_log;
+pub mod restart;
 pub mod server;
+pub mod service;
 pub mod show;
 pub mod source;
 pub mod take;

@@ -21,6 +21,24 @@ async fn main() {
 
 async fn run() -> anyhow::Result<()> {
     let cli = bridge::config::Cli::parse();
+    if cli.keep_running
+        && cli
+            .source
+            .as_ref()
+            .is_none_or(bridge::config::SourceCommand::is_show)
+    {
+        let exe = std::env::current_exe().context("cannot tell where this program is")?;
+        let stop = async {
+            tokio::signal::ctrl_c().await.ok();
+        };
+        return bridge::service::keep_running::supervise(
+            &exe,
+            &bridge::service::keep_running::child_args(),
+            stop,
+        )
+        .await
+        .with_context(|| format!("cannot start {}", exe.display()));
+    }
     match &cli.source {
         Some(bridge::config::SourceCommand::Import { file, output }) => {
             return import(file, output);
@@ -56,6 +74,37 @@ async fn run() -> anyhow::Result<()> {
         }
         #[cfg(feature = "nodes")]
         Some(bridge::config::SourceCommand::Node { .. }) => return run_node(&cli).await,
+        Some(bridge::config::SourceCommand::OpenStage {
+            output,
+            bridge: address,
+            browser,
+            position,
+            browser_args,
+        }) => {
+            let browser = match browser {
+                Some(browser) => browser.clone(),
+                None => bridge::browser::find::find_browser()?,
+            };
+            let options = bridge::browser::kiosk::KioskOptions {
+                bridge: address
+                    .clone()
+                    .unwrap_or_else(|| bridge::browser::kiosk::BridgeAddress {
+                        host: "localhost".to_owned(),
+                        port: cli.port,
+                    }),
+                output: output.clone(),
+                browser,
+                profile_dir: std::path::absolute(cli.data.join("stage-browser").join(output))
+                    .unwrap_or_else(|_| cli.data.join("stage-browser").join(output)),
+                position: *position,
+                extra_args: browser_args.clone(),
+            };
+            let stop = async {
+                tokio::signal::ctrl_c().await.ok();
+            };
+            return Ok(bridge::browser::kiosk::run(&options, stop).await?);
+        }
+        Some(bridge::config::SourceCommand::Service { action }) => return service(&cli, action),
         Some(bridge::config::SourceCommand::Sensors) => {
             let probes = bridge::source::probe::probe_all(&cli.sensor_options(), None, true);
             print!("{}", bridge::source::probe::describe(&probes));
@@ -79,9 +128,24 @@ async fn run() -> anyhow::Result<()> {
             config.www_dir.display()
         );
     }
+    if let Some(package) = bridge::config::package_identity() {
+        println!("{package}");
+    }
     let bridge = bridge::start(config.clone()).await?;
     let addr = bridge.local_addr();
     print_urls(addr.ip(), addr.port(), bridge.token());
+    if config.open_stage {
+        let url = match addr.ip() {
+            ip if ip.is_unspecified() => format!("http://localhost:{}/", addr.port()),
+            IpAddr::V6(v6) => format!("http://[{v6}]:{}/", addr.port()),
+            IpAddr::V4(v4) => format!("http://{v4}:{}/", addr.port()),
+        };
+        match bridge::browser::open_default(&url) {
+            Ok(()) => println!("Opening the stage in the browser ({url})."),
+            // Said, not fatal: the show runs, and the addresses are printed above.
+            Err(why) => println!("Could not open a browser on the stage ({why}): open {url}."),
+        }
+    }
     tokio::select! {
         result = bridge.wait() => result,
         signal = tokio::signal::ctrl_c() => {
@@ -90,6 +154,50 @@ async fn run() -> anyhow::Result<()> {
             Ok(())
         }
     }
+}
+
+/// `kehastus service install|uninstall`.
+fn service(
+    cli: &bridge::config::Cli,
+    action: &bridge::config::ServiceAction,
+) -> anyhow::Result<()> {
+    use bridge::config::ServiceAction;
+    let report = match action {
+        ServiceAction::Install {
+            stage,
+            stage_position,
+            stage_browser,
+            write_only,
+        } => {
+            let exe = std::env::current_exe().context("cannot tell where this program is")?;
+            let data = std::path::absolute(&cli.data).unwrap_or_else(|_| cli.data.clone());
+            let plan = bridge::service::ServicePlan {
+                exe,
+                working_dir: data
+                    .parent()
+                    .map_or_else(|| data.clone(), std::path::Path::to_path_buf),
+                bridge_args: cli
+                    .service_bridge_args()
+                    .map_err(|why| anyhow::anyhow!("{why}"))?,
+                stage_args: stage
+                    .as_deref()
+                    .map(|output| {
+                        cli.service_stage_args(output, *stage_position, stage_browser.as_deref())
+                    })
+                    .transpose()
+                    .map_err(|why| anyhow::anyhow!("{why}"))?,
+            };
+            bridge::service::install(&plan, *write_only)?
+        }
+        ServiceAction::Uninstall { write_only } => bridge::service::uninstall(*write_only)?,
+    };
+    for file in &report.files {
+        println!("  {}", file.display());
+    }
+    for note in &report.notes {
+        println!("{note}");
+    }
+    Ok(())
 }
 
 fn import(file: &std::path::Path, output: &std::path::Path) -> anyhow::Result<()> {

@@ -19,7 +19,7 @@ use crate::Ws;
 
 /// Flags under which SwiftShader renders both WebGPU and WebGL2 headless
 /// (../shared/notes/toolchain.md).
-const FLAGS: &[&str] = &[
+pub const FLAGS: &[&str] = &[
     "--headless",
     "--no-sandbox",
     "--disable-gpu-sandbox",

@@ -86,6 +86,7 @@ pub fn config(
         allowed_hosts: Vec::new(),
         // Never multicast from a test: a test that uses nodes names its endpoints.
         nodes: bridge::node::link::LinkOptions::default(),
+        open_stage: false,
     }
 }
 
