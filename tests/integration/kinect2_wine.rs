@@ -94,7 +94,7 @@ fn on_z(path: &Path) -> String {
 
 /// The Windows files, or `None` (said) where they are not built and the run does not require
 /// them (`KEHASTUS_REQUIRE_WINE=1`, as CI sets, makes it an error).
-fn windows_dir() -> anyhow::Result<Option<PathBuf>> {
+pub(crate) fn windows_dir() -> anyhow::Result<Option<PathBuf>> {
     let dir = std::env::var_os("KEHASTUS_WINDOWS_DIR").map(PathBuf::from);
     let ready = dir.as_ref().filter(|d| {
         [

@@ -5,8 +5,11 @@
 //! - `cargo xtask web [--dev]`: build the web bundles into `www/pkg` (and install `www`'s npm
 //!   packages).
 //! - `cargo xtask fuzz [--seconds N] [TARGET…]`: run the fuzz targets (all by default, 60 s each).
+//! - `cargo xtask dist [--windows] [--linux]`: the show PC packages in `target/dist`
+//!   (`--test-binaries`: CI's, of the tests' binaries, in `target/dist-test`).
 //! - `cargo xtask setup`: only install what the build needs.
 
+mod dist;
 mod fuzz;
 mod npm;
 mod python;
@@ -67,6 +70,7 @@ fn run() -> anyhow::Result<()> {
             run_command(&mut cargo)
         }
         "test" => test::run_all(&root),
+        "dist" => dist::run(&root, &rest).map(|_| ()),
         // The Windows bridge and the Wine test's files alone, to run that test by hand:
         // `KEHASTUS_WINDOWS_DIR=target/windows-test cargo test -p integration_tests kinect2_wine`.
         "windows" => windows::build_for_wine(&root).map(|_| ()),
@@ -91,7 +95,7 @@ fn run() -> anyhow::Result<()> {
         }
         _ => bail!(
             "unknown command {command:?}; one of: show [bridge args], test, \
-             fuzz [--seconds N] [target…], web [--dev], setup, windows"
+             fuzz [--seconds N] [target…], web [--dev], dist [--windows] [--linux], setup, windows"
         ),
     }
 }

@@ -15,7 +15,14 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
     // Headless Chromium for the page tests (Debian's: it carries SwiftShader for WebGPU/WebGL2).
     // Chromium for the pages; lavapipe (a CPU Vulkan) for the offscreen render test; ffmpeg for
     // a film's video (and ffprobe, which reads it back).
-    system::apt_install(&["chromium", "mesa-vulkan-drivers", "ffmpeg"])?;
+    // systemd-analyze and desktop-file-validate check what `kehastus service install` writes.
+    system::apt_install(&[
+        "chromium",
+        "mesa-vulkan-drivers",
+        "ffmpeg",
+        "systemd",
+        "desktop-file-utils",
+    ])?;
     let wasm = toolchain::ensure_wasm(root)?;
 
     run_command(
@@ -69,10 +76,26 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
     // The Kinect v2 path run under Wine (tests/integration/kinect2_wine.rs).
     let windows_dir = crate::windows::build_for_wine(root)?;
 
+    // The show PC packages, made of the binaries the tests build (a release build of each
+    // would add minutes and test nothing the packages' own test does not):
+    // tests/integration/dist.rs unpacks them and serves the stage from each.
+    run_command(
+        Command::new(cargo())
+            .current_dir(root)
+            .args(["test", "--workspace", "--no-run"]),
+    )?;
+    let packages = crate::dist::test_packages(root, &windows_dir)?;
+    let dist_dir = packages
+        .first()
+        .and_then(|p| p.parent())
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+
     run_command(
         Command::new(cargo())
             .current_dir(root)
             .args(["test", "--workspace"])
+            .env("KEHASTUS_DIST_DIR", &dist_dir)
             // The page tests must run here, not skip: the bundles and Chromium are in place.
             .env("KEHASTUS_REQUIRE_BROWSER", "1")
             .env("KEHASTUS_REQUIRE_GPU", "1")
