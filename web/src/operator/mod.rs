@@ -33,6 +33,14 @@ pub const TRACKING_GREEN: Color32 = Color32::from_rgb(40, 190, 80);
 /// The seed's "Not Tracking" red.
 pub const NOT_TRACKING_RED: Color32 = Color32::from_rgb(215, 50, 50);
 
+/// The slot's colour as the stage draws its avatar: the mannequin's linear colour, encoded for
+/// the screen (the stage's output is sRGB).
+pub fn slot_color(index: u8) -> Color32 {
+    use shared::avatar::mannequin::SLOT_COLORS;
+    let [r, g, b] = SLOT_COLORS[usize::from(index) % SLOT_COLORS.len()];
+    Color32::from(egui::Rgba::from_rgb(r, g, b))
+}
+
 /// How the dashboard's link to the bridge stands.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub enum LinkStatus {

@@ -1,11 +1,79 @@
-//! The six slot cards: Tracking / Not Tracking as in the seed, the performer, the slot's state,
-//! and the controls: model, hide/show, skeleton view, pin, swap.
+//! The six slot cards: each in its slot's colour (the avatar's on stage and the map's), its
+//! state in the operator's words (Tracking and Not Tracking as in the seed; Held, Fading out and
+//! Hidden for what the stage shows in between), the performer as "P3", and the controls: model,
+//! hide/show, skeleton view, pin, swap.
 
 use egui::{Color32, RichText};
 use shared::show::{Command, SlotSettings};
 use shared::{SLOT_COUNT, SlotFrame, SlotState};
 
-use super::{Action, NOT_TRACKING_RED, OperatorView, TRACKING_GREEN};
+use super::{Action, NOT_TRACKING_RED, OperatorView, TRACKING_GREEN, slot_color};
+
+/// The slot's avatar is on stage without its performer: held, or fading out.
+const HELD_AMBER: Color32 = Color32::from_rgb(230, 160, 40);
+const FADING_ORANGE: Color32 = Color32::from_rgb(235, 115, 45);
+const HIDDEN_GREY: Color32 = Color32::from_gray(150);
+
+/// What a card says about its slot, in the operator's words.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CardState {
+    /// The performer is seen and drawn (fading in, too).
+    Tracking,
+    /// The performer is hidden from the sensor; the avatar holds its pose on stage.
+    Held,
+    /// The performer is gone; the avatar is fading out.
+    FadingOut,
+    /// Nobody on the slot (the seed's red).
+    NotTracking,
+    /// The operator hid the avatar.
+    Hidden,
+}
+
+impl CardState {
+    /// The card's state for a slot in `state` whose avatar is `visible` (the show's setting).
+    pub fn of(state: SlotState, visible: bool) -> Self {
+        match state {
+            _ if !visible => Self::Hidden,
+            SlotState::Entering | SlotState::Tracked => Self::Tracking,
+            SlotState::Occluded => Self::Held,
+            SlotState::Leaving => Self::FadingOut,
+            SlotState::Empty => Self::NotTracking,
+        }
+    }
+
+    /// The card's big word.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Tracking => "Tracking",
+            Self::Held => "Held",
+            Self::FadingOut => "Fading out",
+            Self::NotTracking => "Not Tracking",
+            Self::Hidden => "Hidden",
+        }
+    }
+
+    /// Its colour, also the card's border.
+    pub fn color(self) -> Color32 {
+        match self {
+            Self::Tracking => TRACKING_GREEN,
+            Self::Held => HELD_AMBER,
+            Self::FadingOut => FADING_ORANGE,
+            Self::NotTracking => NOT_TRACKING_RED,
+            Self::Hidden => HIDDEN_GREY,
+        }
+    }
+
+    /// What it means on stage, for the hover text.
+    fn meaning(self) -> &'static str {
+        match self {
+            Self::Tracking => "the performer is seen and the avatar follows them",
+            Self::Held => "the sensor lost the performer for a moment: the avatar holds its pose",
+            Self::FadingOut => "the performer is gone: the avatar is fading out",
+            Self::NotTracking => "nobody is on this slot",
+            Self::Hidden => "the avatar is hidden from the stage (Show avatar brings it back)",
+        }
+    }
+}
 
 /// The label of the built-in avatar in the model picker.
 pub const DEFAULT_MODEL_LABEL: &str = "Default mannequin";
@@ -39,8 +107,7 @@ pub fn card_columns(width: f32, spacing: f32) -> usize {
     (((width + spacing) / (MIN_CARD_WIDTH + spacing)).floor() as usize).clamp(1, 3)
 }
 
-/// One slot: its number, Tracking / Not Tracking, the tracking id, the slot's state and its
-/// controls.
+/// One slot: its colour and number, its state, the performer, and its controls.
 pub fn slot_card_ui(
     ui: &mut egui::Ui,
     view: &OperatorView,
@@ -48,15 +115,21 @@ pub fn slot_card_ui(
     width: f32,
     actions: &mut Vec<Action>,
 ) {
-    let tracking = slot.state.is_tracking();
-    let accent = if tracking {
-        TRACKING_GREEN
-    } else {
-        NOT_TRACKING_RED
-    };
+    let settings = view
+        .show
+        .as_ref()
+        .and_then(|show| show.slots.get(usize::from(slot.index)))
+        .cloned()
+        .unwrap_or_default();
+    let state = CardState::of(slot.state, settings.visible);
     egui::Frame::new()
-        .fill(Color32::from_gray(32))
-        .stroke(egui::Stroke::new(3.0, accent))
+        // A hidden slot's card is dimmed; its controls stay as they are (Show avatar is one).
+        .fill(if state == CardState::Hidden {
+            Color32::from_gray(20)
+        } else {
+            Color32::from_gray(32)
+        })
+        .stroke(egui::Stroke::new(3.0, state.color()))
         .corner_radius(10.0)
         .inner_margin(12.0)
         .show(ui, |ui| {
@@ -64,13 +137,7 @@ pub fn slot_card_ui(
             ui.set_width(width - 30.0);
             ui.vertical(|ui| {
                 ui.spacing_mut().item_spacing.y = 6.0;
-                slot_status_ui(ui, slot, accent);
-                let settings = view
-                    .show
-                    .as_ref()
-                    .and_then(|show| show.slots.get(usize::from(slot.index)))
-                    .cloned()
-                    .unwrap_or_default();
+                slot_status_ui(ui, slot, state);
                 ui.add_enabled_ui(view.can_control(), |ui| {
                     slot_controls_ui(ui, view, slot, &settings, actions);
                 });
@@ -78,19 +145,30 @@ pub fn slot_card_ui(
         });
 }
 
-fn slot_status_ui(ui: &mut egui::Ui, slot: &SlotFrame, accent: Color32) {
+fn slot_status_ui(ui: &mut egui::Ui, slot: &SlotFrame, state: CardState) {
+    // The slot's colour as a band across the card: what the avatar wears on stage.
+    let (band, _) =
+        ui.allocate_exact_size(egui::vec2(ui.available_width(), 8.0), egui::Sense::hover());
+    ui.painter().rect_filled(band, 4.0, slot_color(slot.index));
     ui.horizontal(|ui| {
+        let (swatch, _) = ui.allocate_exact_size(egui::vec2(22.0, 22.0), egui::Sense::hover());
+        ui.painter()
+            .circle_filled(swatch.center(), 11.0, slot_color(slot.index));
         ui.label(
             RichText::new(format!("Slot {}", slot.index + 1))
                 .size(22.0)
                 .strong(),
         );
-        let status = if slot.state.is_tracking() {
-            "Tracking"
+        let word = RichText::new(state.label()).size(22.0).strong();
+        let said = if state == CardState::Hidden {
+            // A badge, not a word among others: the one state the operator made.
+            ui.add(egui::Label::new(
+                word.color(Color32::BLACK).background_color(state.color()),
+            ))
         } else {
-            "Not Tracking"
+            ui.label(word.color(state.color()))
         };
-        ui.label(RichText::new(status).size(22.0).strong().color(accent));
+        said.on_hover_text(state.meaning());
     });
     let who = label_of(slot);
     let line = ui.label(
@@ -103,12 +181,12 @@ fn slot_status_ui(ui: &mut egui::Ui, slot: &SlotFrame, accent: Color32) {
     }
 }
 
-/// Who is on the slot, in words an operator can read out: "performer 12", or the sensor's id
-/// where the bridge gave no number, or "no performer".
+/// Who is on the slot, short enough to read out: "P12", or "a new performer" where the bridge
+/// gave no number yet, or "no performer". (The sensor's id is in the card's tooltip.)
 pub fn label_of(slot: &SlotFrame) -> String {
     match (slot.performer, slot.tracking_id) {
-        (Some(number), _) => format!("performer {number}"),
-        (None, Some(id)) => format!("id {id}"),
+        (Some(number), _) => format!("P{number}"),
+        (None, Some(_)) => "a new performer".to_owned(),
         (None, None) => "no performer".to_owned(),
     }
 }
@@ -202,7 +280,7 @@ fn slot_controls_ui(
             Some(id) => {
                 // The pinned performer's number while they are on this slot.
                 let label = match slot.performer.filter(|_| slot.tracking_id == Some(id)) {
-                    Some(number) => format!("Unpin performer {number}"),
+                    Some(number) => format!("Unpin P{number}"),
                     None => "Unpin".to_owned(),
                 };
                 let unpin = ui
@@ -271,7 +349,7 @@ mod tests {
             }
             assert_eq!(h.query_all_by_label("Tracking").count(), 2);
             assert_eq!(h.query_all_by_label("Not Tracking").count(), 4);
-            assert!(h.query_by_label("performer 3 · tracked").is_some());
+            assert!(h.query_by_label("P3 · tracked").is_some());
         }
         assert_eq!(
             live_view().tracking(),
@@ -331,8 +409,8 @@ mod tests {
             show.slots[0].pinned_tracking_id = Some(72_057_594_037_927_951);
         }
         let h = harness(view, Panel::Slots, egui::vec2(1024.0, 768.0));
-        assert!(h.query_by_label("performer 12 · tracked").is_some());
-        assert!(h.query_by_label("Unpin performer 12").is_some());
+        assert!(h.query_by_label("P12 · tracked").is_some());
+        assert!(h.query_by_label("Unpin P12").is_some());
         assert!(
             h.query_by_label_contains("72057594037927951").is_none(),
             "the long id is shown on the card"
@@ -340,7 +418,85 @@ mod tests {
         let mut empty = SlotFrame::empty(3);
         assert_eq!(label_of(&empty), "no performer");
         empty.tracking_id = Some(7);
-        assert_eq!(label_of(&empty), "id 7");
+        assert_eq!(label_of(&empty), "a new performer");
+    }
+
+    /// Regression (issue 29): a hidden avatar's card stayed green "Tracking", and an occluded
+    /// performer whose avatar was still held on stage showed red "Not Tracking".
+    #[test]
+    fn each_card_says_what_its_slot_shows_on_stage() {
+        let mut view = live_view();
+        if let Some(frame) = view.latest.as_mut() {
+            frame.slots[1].state = SlotState::Occluded;
+            frame.slots[1].performer = Some(2);
+            frame.slots[3].state = SlotState::Leaving;
+            frame.slots[4].state = SlotState::Entering;
+        }
+        if let Some(show) = view.show.as_mut() {
+            // Slot 3's performer is tracked, but the operator hid the avatar.
+            show.slots[2].visible = false;
+        }
+        let h = harness(view, Panel::Slots, egui::vec2(1024.0, 768.0));
+        let words: Vec<String> = (0..SLOT_COUNT)
+            .map(|index| {
+                let title = format!("Slot {}", index + 1);
+                let card = h.get_by_label(&title).rect();
+                ["Tracking", "Held", "Fading out", "Not Tracking", "Hidden"]
+                    .into_iter()
+                    .find(|word| {
+                        h.query_all_by_label(word).any(|node| {
+                            // The word on the same row as the slot's title.
+                            (node.rect().center().y - card.center().y).abs() < 6.0
+                                && (node.rect().left() - card.left()).abs() < 260.0
+                        })
+                    })
+                    .unwrap_or("?")
+                    .to_owned()
+            })
+            .collect();
+        assert_eq!(
+            words,
+            [
+                "Tracking",
+                "Held",
+                "Hidden",
+                "Fading out",
+                "Tracking",
+                "Not Tracking"
+            ]
+        );
+        assert!(h.query_by_label("P2 · occluded").is_some());
+        assert!(
+            h.query_by_label("P3 · tracked").is_some(),
+            "a hidden slot still says who is on it"
+        );
+    }
+
+    #[test]
+    fn the_slot_colour_is_the_stage_avatars_encoded_for_the_screen() {
+        // The mannequin's linear colours through the sRGB curve, computed here, not by egui.
+        let encode = |linear: f32| {
+            let srgb = if linear <= 0.003_130_8 {
+                12.92 * linear
+            } else {
+                1.055 * linear.powf(1.0 / 2.4) - 0.055
+            };
+            (srgb * 255.0).round() as i32
+        };
+        for index in 0..SLOT_COUNT as u8 {
+            let [r, g, b] = shared::avatar::mannequin::SLOT_COLORS[usize::from(index)];
+            let shown = slot_color(index);
+            for (want, got) in [
+                (encode(r), shown.r()),
+                (encode(g), shown.g()),
+                (encode(b), shown.b()),
+            ] {
+                assert!(
+                    (want - i32::from(got)).abs() <= 1,
+                    "slot {index}: {want} against {got}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -5,7 +5,6 @@
 
 use egui::{Color32, Pos2, RichText, Stroke, Vec2};
 use glam::Vec2 as V2;
-use shared::avatar::mannequin::SLOT_COLORS;
 use shared::look::{Framing, Projection};
 use shared::nodes::NodesStatus;
 use shared::show::CalibrationSettings;
@@ -293,14 +292,12 @@ fn performers_on_map(
                 continue;
             };
             let floor = V2::new(joint.position_m.x, joint.position_m.z);
-            let color =
-                SLOT_COLORS[usize::from(slot.index) % SLOT_COLORS.len()].map(|c| (c * 255.0) as u8);
             let at = to_screen(floor);
             let warn = near_an_edge(sensors, floor);
             if warn {
                 painter.circle_stroke(at, 19.0, Stroke::new(4.0, Color32::YELLOW));
             }
-            painter.circle_filled(at, 14.0, Color32::from_rgb(color[0], color[1], color[2]));
+            painter.circle_filled(at, 14.0, super::slot_color(slot.index));
             painter.text(
                 at,
                 egui::Align2::CENTER_CENTER,
