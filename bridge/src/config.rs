@@ -423,8 +423,12 @@ pub fn default_www_dir() -> PathBuf {
 /// The package this program was unpacked from: the first line of the `PACKAGE` file beside it
 /// (`cargo xtask dist` writes it), or `None` outside a package.
 pub fn package_identity() -> Option<String> {
+    use std::io::Read as _;
     let exe = std::env::current_exe().ok()?;
-    let text = std::fs::read_to_string(exe.parent()?.join("PACKAGE")).ok()?;
+    let file = std::fs::File::open(exe.parent()?.join("PACKAGE")).ok()?;
+    // One line is all it holds: a file grown past that is not read whole.
+    let mut text = String::new();
+    file.take(4096).read_to_string(&mut text).ok()?;
     text.lines()
         .next()
         .map(str::trim)
