@@ -563,6 +563,13 @@ impl ShowState {
                         .to_owned(),
                 ));
             }
+            SourceChoice::Take { file, .. }
+                if self.recording.as_ref().is_some_and(|r| &r.file == file) =>
+            {
+                return Err(CommandError::NotNow(format!(
+                    "{file} is being recorded: it can be replayed once the recording stops"
+                )));
+            }
             SourceChoice::Take { file, .. } => match self.takes.iter().find(|t| &t.name == file) {
                 None => {
                     return Err(CommandError::NotNow(format!(
@@ -1156,6 +1163,17 @@ mod tests {
                 .to_string()
                 .contains("speed")
         );
+        // The take being recorded is not replayed until it is closed (issue 29).
+        state.recording = Some(RecordingStatus {
+            file: "rehearsal.take".to_owned(),
+            started_unix_micros: 1,
+        });
+        assert!(
+            refused(&mut state, replay("rehearsal.take", 1.0))
+                .to_string()
+                .contains("being recorded")
+        );
+        state.recording = None;
         let outside = Command::SetSource(SourceChoice::File {
             path: "/etc/passwd".to_owned(),
             speed: 1.0,

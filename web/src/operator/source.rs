@@ -212,7 +212,9 @@ fn choices_ui(
                 speed: 1.0,
                 looped: true,
             };
-            let usable = take.problem.is_none() && !in_use(&choice);
+            // The take being recorded is still being written: not offered until it is closed.
+            let recording = show.recording.as_ref().is_some_and(|r| r.file == take.name);
+            let usable = take.problem.is_none() && !in_use(&choice) && !recording;
             if ui
                 .add_enabled(usable, egui::Button::new(format!("Replay {}", take.name)))
                 .clicked()
@@ -220,6 +222,12 @@ fn choices_ui(
                 command(Command::SetSource(choice.clone()));
             }
             match &take.problem {
+                _ if recording => {
+                    ui.label(
+                        RichText::new("recording now: replay it once it is stopped")
+                            .color(NOT_TRACKING_RED),
+                    );
+                }
                 Some(problem) => {
                     ui.label(RichText::new(problem).color(NOT_TRACKING_RED));
                 }

@@ -241,6 +241,7 @@ mod tests {
     use egui_kittest::kittest::Queryable as _;
     use shared::protocol::{BridgeStatus, ClientStats, ClientSummary};
     use shared::show::RecordingStatus;
+    use shared::source::SourceChoice;
 
     use super::super::Panel;
     use super::super::test_support::{harness, live_view, quiet_status};
@@ -335,6 +336,42 @@ mod tests {
         }
     }
 
+    /// Regression (issue 29): the take being recorded was offered for replay.
+    #[test]
+    fn the_take_being_recorded_is_not_offered_for_replay() {
+        let mut view = live_view();
+        if let Some(show) = view.show.as_mut() {
+            show.takes = vec![take_info("act 1.take", &[]), take_info("act 2.take", &[])];
+            show.recording = Some(RecordingStatus {
+                file: "act 2.take".to_owned(),
+                started_unix_micros: 1,
+            });
+        }
+        let mut h = harness(view, Panel::Source, egui::vec2(1024.0, 2400.0));
+        h.run();
+        assert!(
+            h.query_by_label("recording now: replay it once it is stopped")
+                .is_some()
+        );
+        h.get_by_label("Replay act 1.take").click();
+        h.get_by_label("Replay act 2.take").click();
+        h.run();
+        let replays: Vec<&Action> = h
+            .state()
+            .actions
+            .iter()
+            .filter(|a| matches!(a, Action::Command(Command::SetSource(_))))
+            .collect();
+        assert_eq!(
+            replays,
+            [&Action::Command(Command::SetSource(SourceChoice::Take {
+                file: "act 1.take".to_owned(),
+                speed: 1.0,
+                looped: true,
+            }))]
+        );
+    }
+
     #[test]
     fn a_takes_performer_is_downloaded_as_bvh_or_glb() {
         let mut view = live_view();
@@ -390,7 +427,7 @@ mod tests {
         use shared::camera::CameraMount;
         let mut view = live_view();
         if let Some(show) = view.show.as_mut() {
-            show.source = shared::source::SourceChoice::Cameras {
+            show.source = SourceChoice::Cameras {
                 mount: CameraMount::default(),
                 slots: Default::default(),
             };
@@ -420,12 +457,10 @@ mod tests {
         slots[2] = Some("squats".to_owned());
         assert_eq!(
             h.state().actions,
-            vec![Action::Command(Command::SetSource(
-                shared::source::SourceChoice::Cameras {
-                    mount: CameraMount::default(),
-                    slots,
-                }
-            ))]
+            vec![Action::Command(Command::SetSource(SourceChoice::Cameras {
+                mount: CameraMount::default(),
+                slots,
+            }))]
         );
     }
 
@@ -434,7 +469,7 @@ mod tests {
         use shared::camera::{CameraMount, MeasureStatus, MountMeasure};
         let mut view = live_view();
         if let Some(show) = view.show.as_mut() {
-            show.source = shared::source::SourceChoice::Cameras {
+            show.source = SourceChoice::Cameras {
                 mount: CameraMount::default(),
                 slots: Default::default(),
             };
