@@ -25,9 +25,10 @@ pub async fn supervise(
 ) -> std::io::Result<()> {
     tokio::pin!(stop);
     let mut backoff = Backoff::default();
+    let mut args = args.to_vec();
     loop {
         let mut child = tokio::process::Command::new(exe)
-            .args(args)
+            .args(&args)
             .kill_on_drop(true)
             .spawn()?;
         let started = tokio::time::Instant::now();
@@ -49,7 +50,21 @@ pub async fn supervise(
             () = tokio::time::sleep(backoff.after(started.elapsed())) => {}
             () = &mut stop => return Ok(()),
         }
+        args = restart_args(&args);
     }
+}
+
+/// The arguments of a restarted show: the same, but opening no browser. The stage the first
+/// start opened is still there and reconnects by itself; a crash must not add a window.
+pub fn restart_args(args: &[OsString]) -> Vec<OsString> {
+    let mut restarted: Vec<OsString> = args
+        .iter()
+        .filter(|arg| *arg != "--open-stage" && *arg != "--no-browser")
+        .cloned()
+        .collect();
+    // Before any subcommand, where the bridge's own options go.
+    restarted.insert(0, "--no-browser".into());
+    restarted
 }
 
 /// This process's arguments (the program's name left out) without [`FLAG`].
@@ -58,4 +73,22 @@ pub fn child_args() -> Vec<OsString> {
         .skip(1)
         .filter(|arg| arg != FLAG)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_restarted_show_opens_no_second_browser() {
+        let args: Vec<OsString> = ["--open-stage", "--port", "8420", "demo"]
+            .map(OsString::from)
+            .to_vec();
+        let again = restart_args(&args);
+        assert_eq!(
+            again,
+            ["--no-browser", "--port", "8420", "demo"].map(OsString::from)
+        );
+        assert_eq!(restart_args(&again), again, "the same after every restart");
+    }
 }
