@@ -103,6 +103,11 @@ async fn a_stalled_output_slows_neither_the_stage_nor_the_other_receivers() -> a
             && let Some(health) = status.outputs.iter().find(|o| o.name == "VMC")
             && health.errors > 0
         {
+            let why = health.last_error.clone().unwrap_or_default();
+            anyhow::ensure!(
+                why.contains("nothing is listening"),
+                "VMC's error does not say the receiver is missing: {why}"
+            );
             break health.errors;
         }
     };
