@@ -29,6 +29,7 @@ pub mod control;
 pub mod cue;
 pub mod filter;
 pub mod frame;
+pub mod history;
 pub mod humanoid;
 pub mod look;
 pub mod names;

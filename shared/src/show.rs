@@ -194,6 +194,10 @@ pub struct ShowState {
     /// file.
     #[serde(default)]
     pub fuse_again: Option<crate::nodes::FuseAgainStatus>,
+    /// The recent confirmed versions, for Undo, Redo and restore (kept in the show file; the
+    /// versions' contents are the bridge's files). Shows saved before there was undo have none.
+    #[serde(default)]
+    pub history: crate::history::History,
 }
 
 /// How long a blackout takes to fade every avatar out, and back in, seconds (whatever the cues'
@@ -302,9 +306,67 @@ pub enum Command {
         /// The take's name in the takes folder.
         take: String,
     },
+    /// Back to the version before the one the show is at.
+    Undo,
+    /// Forward to the version after it (after an undo).
+    Redo,
+    /// To any kept version.
+    Restore {
+        /// Its id in [`ShowState::history`].
+        version: u64,
+    },
 }
 
 impl Command {
+    /// What this command changes, in the operator's words, when it is a change Undo takes
+    /// back: the settings of the show. Actions (GO, a blackout, a recording, a swap) and the
+    /// history's own moves are not: they have their own way back.
+    pub fn undo_label(&self) -> Option<String> {
+        let slot = |n: &u8| u16::from(*n) + 1;
+        let on_off = |on: &bool| if *on { "on" } else { "off" };
+        Some(match self {
+            Self::SetModel { slot: n, model } => format!(
+                "slot {}: {}",
+                slot(n),
+                model.as_deref().unwrap_or("the default avatar")
+            ),
+            Self::SetVisible { slot: n, visible } => format!(
+                "slot {} {}",
+                slot(n),
+                if *visible { "shown" } else { "hidden" }
+            ),
+            Self::SetSkeleton { slot: n, skeleton } => {
+                format!("slot {}: skeleton {}", slot(n), on_off(skeleton))
+            }
+            Self::SetSlotLook { slot: n, .. } => format!("slot {}: size, place or colour", slot(n)),
+            Self::SetFilter(_) => "smoothing".to_owned(),
+            Self::SetTrack(_) => "slot assignment".to_owned(),
+            Self::SetCalibration(_) => "sensor placement".to_owned(),
+            Self::SetSource(choice) => format!("source: {}", choice.label()),
+            Self::SetVmc(_) => "VMC output".to_owned(),
+            Self::SetOscOut(_) => "OSC output".to_owned(),
+            Self::SetOscIn(_) => "OSC cues in".to_owned(),
+            Self::SetStageOutput(output) => format!("output {}", output.name),
+            Self::RemoveStageOutput { name } => format!("output {name} removed"),
+            Self::StoreCue { number, .. } => format!("cue {number} stored"),
+            Self::DeleteCue { number } => format!("cue {number} deleted"),
+            Self::SetKeepNodeStreams(on) => format!("keep node streams {}", on_off(on)),
+            Self::Pin { .. }
+            | Self::Swap { .. }
+            | Self::StartRecording
+            | Self::StopRecording
+            | Self::Transport(_)
+            | Self::MeasureCameras(_)
+            | Self::CalibrateNodes(_)
+            | Self::Go(_)
+            | Self::SetBlackout(_)
+            | Self::FuseAgain { .. }
+            | Self::Undo
+            | Self::Redo
+            | Self::Restore { .. } => return None,
+        })
+    }
+
     /// Whether it changes what the stage shows (the look a cue would store).
     pub fn changes_look(&self) -> bool {
         matches!(
@@ -345,6 +407,8 @@ pub enum Effect {
     },
     /// Record the nodes' views of the walker for the walk's seconds, then place them.
     CalibrateNodes(crate::nodes::WalkAsk),
+    /// Read the kept version of this id and go to it ([`ShowState::restore`]).
+    Restore(u64),
 }
 
 /// Why a command was refused. Every variant reads as a sentence for the operator.
@@ -376,6 +440,11 @@ pub enum CommandError {
         "done, but NOT SAVED: {0}. A restart now would lose it; the bridge keeps trying to save"
     )]
     NotSaved(String),
+}
+
+/// A restore refused because of what the version names.
+fn cannot_go_back(id: u64, err: &CommandError) -> CommandError {
+    CommandError::NotNow(format!("cannot go back to version {id}: {err}"))
 }
 
 impl From<CueError> for CommandError {
@@ -508,6 +577,22 @@ impl ShowState {
                 return Ok(Effect::None);
             }
             Command::Go(target) => return self.go(target),
+            Command::Undo => match self.history.undo_target() {
+                Some(version) => return Ok(Effect::Restore(version.id)),
+                None => return Err(CommandError::NotNow("there is nothing to undo".to_owned())),
+            },
+            Command::Redo => match self.history.redo_target() {
+                Some(version) => return Ok(Effect::Restore(version.id)),
+                None => return Err(CommandError::NotNow("there is nothing to redo".to_owned())),
+            },
+            Command::Restore { version } => {
+                if self.history.index_of(*version).is_none() {
+                    return Err(CommandError::NotNow(format!(
+                        "version {version} is no longer kept"
+                    )));
+                }
+                return Ok(Effect::Restore(*version));
+            }
         };
         // Any other change of the look is seen at once; only a GO fades.
         if command.changes_look() {
@@ -739,7 +824,94 @@ impl ShowState {
         }
         self.stage_outputs.validate()?;
         self.nodes.validate()?;
+        self.history.validate()?;
         self.cues.validate()
+    }
+
+    /// What a kept version of the show holds: the operator's settings, without what the bridge
+    /// fills in (libraries), what the moment decides (a recording, helpers under way) or the
+    /// history itself.
+    pub fn version(&self) -> ShowState {
+        ShowState {
+            revision: 0,
+            recording: None,
+            models: Vec::new(),
+            takes: Vec::new(),
+            sets: Vec::new(),
+            unsaved: None,
+            recording_failed: None,
+            camera_measure: None,
+            node_walk: None,
+            fuse_again: None,
+            history: crate::history::History::default(),
+            ..self.clone()
+        }
+    }
+
+    /// Goes to `version`'s settings (its id `id`, which the history then points at). What
+    /// the moment decides stays as it is: the libraries, a recording, the blackout, the pins of
+    /// tracked performers, which cue is on stage. Refused, changing nothing, when the version
+    /// names a model, a set or a take the libraries no longer have, or is not a valid show.
+    pub fn restore(&mut self, version: &ShowState, id: u64) -> Result<(), CommandError> {
+        let index = self
+            .history
+            .index_of(id)
+            .ok_or_else(|| CommandError::NotNow(format!("version {id} is no longer kept")))?;
+        let mut next = version.version();
+        for (slot, now) in next.slots.iter_mut().zip(&self.slots) {
+            slot.pinned_tracking_id = now.pinned_tracking_id;
+            if slot.model != now.model
+                && let Some(name) = &slot.model
+            {
+                self.usable_model(name)
+                    .map_err(|err| cannot_go_back(id, &err))?;
+            }
+        }
+        self.usable_sets(next.stage_outputs.all())
+            .map_err(|err| cannot_go_back(id, &err))?;
+        if !next.source.same_source(&self.source) {
+            ShowState {
+                takes: self.takes.clone(),
+                recording: self.recording.clone(),
+                ..ShowState::default()
+            }
+            .set_source(&next.source)
+            .map_err(|err| cannot_go_back(id, &err))?;
+        }
+        // The cue on stage stays on stage: found by what it is (a delete moved the numbers),
+        // else by its number.
+        let on_stage = self
+            .cues
+            .current
+            .and_then(|i| self.cues.cues.get(usize::from(i)));
+        next.cues.current = on_stage
+            .and_then(|cue| next.cues.cues.iter().position(|c| c == cue))
+            .and_then(|i| u16::try_from(i).ok())
+            .or(self.cues.current)
+            .filter(|current| usize::from(*current) < next.cues.cues.len());
+        next.cues.fade_s = 0.0;
+        next.validate()
+            .map_err(|why| CommandError::NotNow(format!("version {id} is damaged: {why}")))?;
+        let history = std::mem::take(&mut self.history);
+        *self = ShowState {
+            revision: self.revision.wrapping_add(1),
+            recording: self.recording.take(),
+            models: std::mem::take(&mut self.models),
+            takes: std::mem::take(&mut self.takes),
+            sets: std::mem::take(&mut self.sets),
+            unsaved: self.unsaved.take(),
+            recording_failed: self.recording_failed.take(),
+            camera_measure: self.camera_measure.take(),
+            node_walk: self.node_walk.take(),
+            fuse_again: self.fuse_again.take(),
+            blackout: self.blackout,
+            history: crate::history::History {
+                position: index,
+                ..history
+            },
+            ..next
+        };
+        Ok(())
     }
 
     /// Checks that `name` is a model of the library that can be drawn.
@@ -1498,5 +1670,125 @@ mod tests {
         assert_eq!(old.cues, CueList::default());
         assert_eq!(old.slots[0].look, SlotLook::default());
         assert_eq!(old.validate(), Ok(()));
+    }
+
+    /// Applies `command` as the bridge does and keeps the version it makes, as the bridge's
+    /// files would; returns the kept versions by id.
+    fn apply_and_keep(
+        state: &mut ShowState,
+        kept: &mut std::collections::BTreeMap<u64, ShowState>,
+        command: &Command,
+    ) {
+        if state.history.versions.is_empty() {
+            let id = state.history.next_id();
+            kept.insert(id, state.version());
+            state.history.record(crate::history::Version {
+                id,
+                unix_micros: 0,
+                what: "the show before the first change".to_owned(),
+            });
+        }
+        state.apply(command).expect("applied");
+        let id = state.history.next_id();
+        kept.insert(id, state.version());
+        state.history.record(crate::history::Version {
+            id,
+            unix_micros: 0,
+            what: command.undo_label().expect("undoable"),
+        });
+    }
+
+    #[test]
+    fn undo_goes_back_to_the_version_before_and_keeps_what_the_moment_decides() {
+        let mut state = with_models(&["robot.glb"]);
+        let mut kept = std::collections::BTreeMap::new();
+        let model = Command::SetModel {
+            slot: 2,
+            model: Some("robot.glb".to_owned()),
+        };
+        apply_and_keep(&mut state, &mut kept, &model);
+        let store = Command::StoreCue {
+            number: 1,
+            cue: Box::new(state.cue_of_now("robot", 0.0)),
+        };
+        apply_and_keep(&mut state, &mut kept, &store);
+        assert_eq!(
+            state.history.current().map(|v| v.what.as_str()),
+            Some("cue 1 stored")
+        );
+        // What the moment decides: a pin, a recording, a blackout.
+        state.slots[0].pinned_tracking_id = Some(7);
+        state.blackout = true;
+        state.recording = Some(RecordingStatus {
+            file: "take.take".to_owned(),
+            started_unix_micros: 1,
+        });
+
+        let Ok(Effect::Restore(id)) = state.apply(&Command::Undo) else {
+            panic!("no undo");
+        };
+        let revision = state.revision;
+        state.restore(&kept[&id], id).expect("restored");
+        assert!(state.cues.cues.is_empty(), "the stored cue is undone");
+        assert_eq!(state.slots[2].model.as_deref(), Some("robot.glb"));
+        assert_eq!(state.slots[0].pinned_tracking_id, Some(7));
+        assert!(state.blackout && state.recording.is_some());
+        assert_eq!(state.models.len(), 1, "the library stays");
+        assert!(state.revision > revision);
+        assert_eq!(state.history.position, 1);
+
+        // Once more back to the start, then forward again.
+        let Ok(Effect::Restore(id)) = state.apply(&Command::Undo) else {
+            panic!("no undo");
+        };
+        state.restore(&kept[&id], id).expect("restored");
+        assert_eq!(state.slots[2].model, None);
+        assert_eq!(
+            state.apply(&Command::Undo),
+            Err(CommandError::NotNow("there is nothing to undo".to_owned()))
+        );
+        let Ok(Effect::Restore(id)) = state.apply(&Command::Redo) else {
+            panic!("no redo");
+        };
+        state.restore(&kept[&id], id).expect("restored");
+        assert_eq!(state.slots[2].model.as_deref(), Some("robot.glb"));
+        assert_eq!(state.validate(), Ok(()));
+    }
+
+    #[test]
+    fn a_version_naming_a_model_that_is_gone_is_refused_and_changes_nothing() {
+        let mut state = with_models(&["robot.glb", "dancer.vrm"]);
+        let mut kept = std::collections::BTreeMap::new();
+        for model in ["robot.glb", "dancer.vrm"] {
+            let command = Command::SetModel {
+                slot: 0,
+                model: Some(model.to_owned()),
+            };
+            apply_and_keep(&mut state, &mut kept, &command);
+        }
+        state.models.retain(|m| m.name != "robot.glb");
+        let before = state.clone();
+        let Ok(Effect::Restore(id)) = state.apply(&Command::Undo) else {
+            panic!("no undo");
+        };
+        let err = state.restore(&kept[&id], id).expect_err("refused");
+        assert!(err.to_string().contains("robot.glb"), "{err}");
+        assert_eq!(state, before);
+        assert!(matches!(
+            state.apply(&Command::Restore { version: 99 }),
+            Err(CommandError::NotNow(_))
+        ));
+        // Actions are not undone: they have their own way back.
+        assert_eq!(Command::Go(CueTarget::Next).undo_label(), None);
+        assert_eq!(Command::SetBlackout(true).undo_label(), None);
+        assert_eq!(
+            Command::SetVisible {
+                slot: 2,
+                visible: false
+            }
+            .undo_label()
+            .as_deref(),
+            Some("slot 3 hidden")
+        );
     }
 }

@@ -39,4 +39,5 @@ mod show;
 mod stage_timing;
 mod stream;
 mod three_vrm;
+mod undo;
 mod vmc;

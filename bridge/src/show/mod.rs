@@ -5,6 +5,7 @@
 
 pub mod checks;
 pub mod fuse_again;
+pub mod history;
 pub mod libraries;
 pub mod library;
 pub mod store;
@@ -22,6 +23,7 @@ use shared::source::{SourceChoice, Transport};
 use tokio::sync::{mpsc, oneshot, watch};
 
 use self::checks::Checks;
+use self::history::VersionStore;
 use self::libraries::{Libraries, Listing, Stored};
 use self::library::{LibraryKind, Models, SetLibrary, Sets, Takes, UploadError};
 use self::store::{SavedShow, ShowFile};
@@ -74,6 +76,10 @@ impl DataDir {
     /// The sets (scenery) library.
     pub fn sets(&self) -> PathBuf {
         self.0.join(Sets::FOLDER)
+    }
+    /// The show's kept versions, for undo.
+    pub fn history(&self) -> PathBuf {
+        self.0.join("history")
     }
 }
 
@@ -189,6 +195,8 @@ impl ShowService {
             }
         }
 
+        let versions = VersionStore::new(data.history());
+        versions.prune(&show.history);
         let (state_tx, state_rx) = watch::channel(Arc::new(show));
         let (requests, requests_rx) = mpsc::channel(REQUEST_QUEUE);
         let (measured, measured_rx) = mpsc::channel(1);
@@ -210,6 +218,7 @@ impl ShowService {
             walked,
             fused_again,
             saves: saves.clone(),
+            versions,
         };
         tokio::spawn(task.run(requests_rx, measured_rx, walked_rx, fused_again_rx));
         Ok(Self {
@@ -352,6 +361,8 @@ struct ShowTask {
     fused_again: mpsc::Sender<FuseAgainStatus>,
     /// How saving goes.
     saves: Arc<SaveCounters>,
+    /// The show's kept versions.
+    versions: VersionStore,
 }
 
 /// How the show file's saves go, for `/metrics`: every change is saved before it is answered,
@@ -497,7 +508,8 @@ impl ShowTask {
     /// The helper's seconds are over: the measured mount feeds the cameras (if they still feed
     /// the stage), and every dashboard says what came of it.
     async fn camera_measured(&mut self, result: Result<CameraMount, String>) {
-        let mut next = ShowState::clone(&self.state.borrow());
+        let before = self.state.borrow().clone();
+        let mut next = ShowState::clone(&before);
         let status = match (result, &mut next.source) {
             (Ok(measured), SourceChoice::Cameras { mount, .. }) => {
                 tracing::info!("the cameras' mount measured: {measured:?}");
@@ -515,6 +527,9 @@ impl ShowTask {
         };
         next.camera_measure = Some(status);
         next.revision = next.revision.wrapping_add(1);
+        let mut next = self
+            .keep_version(before, next, "cameras measured".to_owned())
+            .await;
         next.unsaved = self.save(&next).await.err();
         self.state.send_replace(Arc::new(next));
     }
@@ -531,7 +546,8 @@ impl ShowTask {
     /// The walk is over: every node it placed keeps its new place in the show (the others keep
     /// theirs), and every dashboard says how each came out.
     async fn nodes_walked(&mut self, walked: Walked) {
-        let mut next = ShowState::clone(&self.state.borrow());
+        let before = self.state.borrow().clone();
+        let mut next = ShowState::clone(&before);
         let status = match walked {
             Ok((reference, outcomes)) => {
                 if next.nodes.reference.as_deref() != Some(reference.as_str()) {
@@ -570,6 +586,9 @@ impl ShowTask {
         };
         next.node_walk = Some(status);
         next.revision = next.revision.wrapping_add(1);
+        let mut next = self
+            .keep_version(before, next, "sensor nodes placed by the walk".to_owned())
+            .await;
         next.unsaved = self.save(&next).await.err();
         self.state.send_replace(Arc::new(next));
     }
@@ -603,10 +622,25 @@ impl ShowTask {
     }
 
     async fn command(&mut self, command: Command) -> Result<(), CommandError> {
-        let mut next = ShowState::clone(&self.state.borrow());
+        let before = self.state.borrow().clone();
+        let mut next = ShowState::clone(&before);
         let effect = next.apply(&command)?;
         match effect {
             Effect::None => {}
+            Effect::Restore(id) => {
+                let versions = self.versions.clone();
+                let version = tokio::task::spawn_blocking(move || versions.read(id))
+                    .await
+                    .map_err(|err| CommandError::NotNow(err.to_string()))?
+                    .map_err(|err| {
+                        CommandError::NotNow(format!("version {id} cannot be read: {err}"))
+                    })?;
+                next.restore(&version, id)?;
+                tracing::info!(
+                    "the show went to version {id}: {}",
+                    next.history.current().map_or("", |v| v.what.as_str())
+                );
+            }
             Effect::Swap(a, b) => self.tell_pipeline(PipelineControl::Swap(a, b)).await?,
             Effect::Transport(transport) => {
                 self.tell_pipeline(PipelineControl::Transport(transport))
@@ -682,6 +716,9 @@ impl ShowTask {
                 });
             }
         }
+        if let Some(what) = command.undo_label() {
+            next = self.keep_version(before, next, what).await;
+        }
         // The show goes on either way: the change is on stage; a save that failed is said in the
         // reply and in the state (every dashboard shows it) and tried again every rescan.
         next.unsaved = self.save(&next).await.err();
@@ -691,6 +728,27 @@ impl ShowTask {
             None => Ok(()),
             Some(reason) => Err(CommandError::NotSaved(reason)),
         }
+    }
+
+    /// Keeps the change from `before` to `next` as a version for undo, and returns `next` with
+    /// its history so. Written before the show file that lists it: a crash between leaves an
+    /// orphan file (pruned at the next start), never a listed version without its file.
+    async fn keep_version(
+        &self,
+        before: Arc<ShowState>,
+        next: ShowState,
+        what: String,
+    ) -> ShowState {
+        let versions = self.versions.clone();
+        let now = unix_time_micros();
+        let fallback = next.clone();
+        tokio::task::spawn_blocking(move || {
+            let mut next = next;
+            versions.keep(&before, &mut next, what, now);
+            next
+        })
+        .await
+        .unwrap_or(fallback)
     }
 
     /// Writes `show` to the show file; the error says why not.

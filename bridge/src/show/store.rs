@@ -157,29 +157,12 @@ impl ShowFile {
 
     /// Writes the show atomically.
     pub fn save(&self, saved: &SavedShow) -> Result<(), StoreError> {
-        let io = |source| StoreError::Io {
+        let text = saved.to_json().map_err(|e| StoreError::Io {
             path: self.path.clone(),
-            source,
-        };
-        let text = saved.to_json().map_err(|e| io(std::io::Error::other(e)))?;
-        let dir = self.path.parent().unwrap_or(Path::new("."));
-        fs::create_dir_all(dir).map_err(io)?;
-        let tmp = self.path.with_extension("json.tmp");
-        let written = (|| {
-            // The token is in it: for its owner's eyes only.
-            let mut file = create_private(&tmp)?;
-            file.write_all(text.as_bytes())?;
-            file.sync_all()?;
-            drop(file);
-            fs::rename(&tmp, &self.path)
-        })();
-        if let Err(err) = written {
-            // A full disk leaves no half-written file behind; the old show file stands.
-            fs::remove_file(&tmp).ok();
-            return Err(io(err));
-        }
-        sync_dir(dir);
-        Ok(())
+            source: std::io::Error::other(e),
+        })?;
+        // The token is in it: for its owner's eyes only.
+        write_atomically(&self.path, text.as_bytes())
     }
 
     /// Moves an unreadable show file aside (never deletes what a user made) and says where.
@@ -194,6 +177,34 @@ impl ShowFile {
             n += 1;
         }
     }
+}
+
+/// Writes `bytes` to `path` atomically and durably, readable by its owner only: a temporary
+/// file beside it, flushed, renamed over it, the folder flushed. A failure (a full disk) leaves
+/// no half-written file behind and the old one standing.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+    let io = |source| StoreError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    fs::create_dir_all(dir).map_err(io)?;
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    let written = (|| {
+        let mut file = create_private(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        drop(file);
+        fs::rename(&tmp, path)
+    })();
+    if let Err(err) = written {
+        fs::remove_file(&tmp).ok();
+        return Err(io(err));
+    }
+    sync_dir(dir);
+    Ok(())
 }
 
 /// Creates (or truncates) a file only its owner may read and write.

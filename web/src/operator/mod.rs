@@ -15,6 +15,7 @@ mod slots;
 mod source;
 mod stage_map;
 mod status;
+mod undo;
 
 use egui::{Color32, RichText};
 use shared::protocol::{Access, BridgeStatus};
@@ -232,11 +233,12 @@ fn tablet_style(ui: &mut egui::Ui) {
     }
 }
 
-/// The top bar: title, the link to the bridge, the blackout, what this dashboard may do, the
+/// The top bar: title, the link to the bridge, the blackout, undo and redo, what this dashboard may do, the
 /// last notice.
 pub fn link_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
     ui.horizontal_wrapped(|ui| {
         blackout_ui(ui, view, actions);
+        undo::undo_ui(ui, view, actions);
         ui.heading(RichText::new("Kehastus operator").strong());
         let (text, color) = match &view.link {
             LinkStatus::Connecting => ("Connecting to the bridge…".to_owned(), Color32::YELLOW),

@@ -1,0 +1,239 @@
+//! The show's kept versions on disk: `DATA/history/<id>.json`, one per confirmed change, each
+//! written atomically as the show file is. The list of them (what changed, when, which one the
+//! show is at) is in the show itself ([`shared::history::History`]); this is their content.
+
+use std::fs::{self, File};
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use shared::history::{History, Version};
+use shared::show::ShowState;
+
+use super::store::{StoreError, write_atomically};
+
+/// The first field of every version file.
+const FORMAT: &str = "kehastus-show-version";
+const FORMAT_VERSION: u32 = 1;
+/// A version holds settings only (no libraries): far below this.
+const MAX_VERSION_FILE_BYTES: u64 = 16 * 1024 * 1024;
+/// At most this many files of the folder are looked at when pruning orphans.
+const MAX_FILES_LOOKED_AT: usize = 10_000;
+
+/// What a version file holds.
+#[derive(Debug, Serialize, Deserialize)]
+struct VersionFile {
+    format: String,
+    format_version: u32,
+    id: u64,
+    show: ShowState,
+}
+
+/// The folder of kept versions.
+#[derive(Clone, Debug)]
+pub struct VersionStore {
+    dir: PathBuf,
+}
+
+impl VersionStore {
+    /// The versions in `dir`.
+    pub fn new(dir: PathBuf) -> Self {
+        Self { dir }
+    }
+
+    fn path(&self, id: u64) -> PathBuf {
+        self.dir.join(format!("{id:08}.json"))
+    }
+
+    /// Keeps `show`'s settings as version `id`.
+    pub fn write(&self, id: u64, show: &ShowState) -> Result<(), StoreError> {
+        let file = VersionFile {
+            format: FORMAT.to_owned(),
+            format_version: FORMAT_VERSION,
+            id,
+            show: show.version(),
+        };
+        let path = self.path(id);
+        let text = serde_json::to_vec_pretty(&file).map_err(|e| StoreError::Io {
+            path: path.clone(),
+            source: std::io::Error::other(e),
+        })?;
+        write_atomically(&path, &text)
+    }
+
+    /// Reads version `id` back, checked as a show file is.
+    pub fn read(&self, id: u64) -> Result<ShowState, StoreError> {
+        let path = self.path(id);
+        let unreadable = |reason: String| StoreError::Unreadable {
+            path: path.clone(),
+            reason,
+        };
+        let mut bytes = Vec::new();
+        File::open(&path)
+            .and_then(|file| {
+                file.take(MAX_VERSION_FILE_BYTES + 1)
+                    .read_to_end(&mut bytes)
+            })
+            .map_err(|source| StoreError::Io {
+                path: path.clone(),
+                source,
+            })?;
+        if bytes.len() as u64 > MAX_VERSION_FILE_BYTES {
+            return Err(unreadable(format!(
+                "it is more than a version can be ({MAX_VERSION_FILE_BYTES} bytes)"
+            )));
+        }
+        let file: VersionFile =
+            serde_json::from_slice(&bytes).map_err(|e| unreadable(e.to_string()))?;
+        if file.format != FORMAT || file.format_version != FORMAT_VERSION || file.id != id {
+            return Err(unreadable(format!(
+                "format {:?} version {} id {}, expected {FORMAT:?} version {FORMAT_VERSION} id {id}",
+                file.format, file.format_version, file.id
+            )));
+        }
+        file.show.validate().map_err(unreadable)?;
+        Ok(file.show)
+    }
+
+    /// Keeps the change from `before` to `next` (described as `what`) as a new version, the
+    /// show then at it; the first change keeps the show before it too, so it can be undone.
+    /// Nothing is kept when the settings did not change. A version that cannot be written (a
+    /// full disk) is not listed, and the history says so until one is kept again.
+    pub fn keep(&self, before: &ShowState, next: &mut ShowState, what: String, unix_micros: u64) {
+        if next.version() == before.version() {
+            return;
+        }
+        if next.history.versions.is_empty() {
+            let id = next.history.next_id();
+            if let Err(err) = self.write(id, before) {
+                self.cannot_keep(&mut next.history, &err);
+                return;
+            }
+            next.history.record(Version {
+                id,
+                unix_micros,
+                what: "the show before the first change".to_owned(),
+            });
+        }
+        let id = next.history.next_id();
+        if let Err(err) = self.write(id, next) {
+            self.cannot_keep(&mut next.history, &err);
+            return;
+        }
+        let dropped = next.history.record(Version {
+            id,
+            unix_micros,
+            what,
+        });
+        for id in dropped {
+            fs::remove_file(self.path(id)).ok();
+        }
+    }
+
+    fn cannot_keep(&self, history: &mut History, err: &StoreError) {
+        tracing::error!("a change could not be kept for undo: {err}");
+        history.problem = Some(format!("the last change cannot be undone: {err}"));
+    }
+
+    /// Removes the version files `history` does not list (left by a crash between a version's
+    /// file and the show file that lists it, or by a show file set aside).
+    pub fn prune(&self, history: &History) {
+        let Ok(entries) = fs::read_dir(&self.dir) else {
+            return;
+        };
+        for entry in entries.flatten().take(MAX_FILES_LOOKED_AT) {
+            let path = entry.path();
+            if let Some(id) = version_id(&path)
+                && history.index_of(id).is_none()
+            {
+                fs::remove_file(&path).ok();
+            }
+        }
+    }
+}
+
+/// The id of a version file's name (`00000042.json`), `None` for any other file.
+fn version_id(path: &Path) -> Option<u64> {
+    let name = path.file_name()?.to_str()?;
+    let digits = name.strip_suffix(".json")?;
+    if digits.len() != 8 || !digits.chars().all(|c| c.is_ascii_digit()) {
+        return None;
+    }
+    digits.parse().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared::show::Command;
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("kehastus-history-{name}-{}", std::process::id()));
+        fs::remove_dir_all(&dir).ok();
+        dir
+    }
+
+    #[test]
+    fn a_change_is_kept_with_the_show_before_it_and_read_back() {
+        let dir = temp_dir("keep");
+        let store = VersionStore::new(dir.clone());
+        let before = ShowState::default();
+        let mut next = before.clone();
+        let hide = Command::SetVisible {
+            slot: 1,
+            visible: false,
+        };
+        next.apply(&hide).unwrap();
+        store.keep(&before, &mut next, hide.undo_label().unwrap(), 5);
+        let ids: Vec<u64> = next.history.versions.iter().map(|v| v.id).collect();
+        assert_eq!(ids, vec![1, 2]);
+        assert_eq!(next.history.position, 1);
+        assert_eq!(store.read(1).unwrap(), before.version());
+        assert!(!store.read(2).unwrap().slots[1].visible);
+
+        // No change, no version.
+        let same = next.clone();
+        store.keep(&same, &mut next, "nothing".to_owned(), 6);
+        assert_eq!(next.history.versions.len(), 2);
+
+        // A file that is not a version, or another version's, is refused.
+        fs::write(dir.join("00000002.json"), "{}").unwrap();
+        assert!(matches!(store.read(2), Err(StoreError::Unreadable { .. })));
+        fs::copy(dir.join("00000001.json"), dir.join("00000002.json")).unwrap();
+        assert!(store.read(2).unwrap_err().to_string().contains("id 1"));
+        assert!(matches!(store.read(9), Err(StoreError::Io { .. })));
+
+        // Orphans go, listed versions and other files stay.
+        fs::write(dir.join("00000077.json"), "{}").unwrap();
+        fs::write(dir.join("notes.txt"), "mine").unwrap();
+        store.prune(&next.history);
+        assert!(!dir.join("00000077.json").exists());
+        assert!(dir.join("00000001.json").exists() && dir.join("notes.txt").exists());
+        fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_version_that_cannot_be_written_is_not_listed_and_is_said() {
+        let dir = temp_dir("full");
+        // A file where the folder should be: nothing can be written under it.
+        fs::create_dir_all(dir.parent().unwrap()).unwrap();
+        fs::write(&dir, "in the way").unwrap();
+        let store = VersionStore::new(dir.clone());
+        let before = ShowState::default();
+        let mut next = before.clone();
+        next.blackout = true;
+        next.filter.moving_average_frames = 3;
+        store.keep(&before, &mut next, "smoothing".to_owned(), 1);
+        assert!(next.history.versions.is_empty());
+        assert!(
+            next.history
+                .problem
+                .as_deref()
+                .is_some_and(|p| p.contains("cannot be undone")),
+            "{:?}",
+            next.history.problem
+        );
+        fs::remove_file(&dir).ok();
+    }
+}

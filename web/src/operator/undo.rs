@@ -1,0 +1,209 @@
+//! Undo and Redo beside the blackout on every tab, saying what they take back, and the show's
+//! history: every kept version with what changed and how long ago, any of them one tap away.
+
+use egui::{Color32, RichText};
+use shared::history::History;
+use shared::show::Command;
+
+use super::{Action, NOT_TRACKING_RED, OperatorView};
+
+/// The size of the top bar's Undo, Redo and History buttons (finger-sized).
+const BUTTON: egui::Vec2 = egui::vec2(96.0, 44.0);
+
+/// Undo, Redo and History, for the top bar.
+pub fn undo_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let Some(show) = &view.show else {
+        return;
+    };
+    let can = view.can_control();
+    let history = &show.history;
+    // What Undo takes back is the change that made the version the show is at.
+    let undoes = history
+        .undo_target()
+        .and(history.current())
+        .map(|v| v.what.as_str());
+    let redoes = history.redo_target().map(|v| v.what.as_str());
+    let undo = ui.add_enabled(
+        can && undoes.is_some(),
+        egui::Button::new(RichText::new("Undo").strong()).min_size(BUTTON),
+    );
+    if undo.clicked() {
+        actions.push(Action::Command(Command::Undo));
+    }
+    if let Some(what) = undoes {
+        ui.label(RichText::new(format!("takes back: {what}")).small());
+    }
+    let redo = ui.add_enabled(
+        can && redoes.is_some(),
+        egui::Button::new("Redo").min_size(BUTTON),
+    );
+    if redo.clicked() {
+        actions.push(Action::Command(Command::Redo));
+    }
+    if !history.versions.is_empty() {
+        let menu = egui::Button::new("History").min_size(BUTTON);
+        egui::containers::menu::MenuButton::from_button(menu).ui(ui, |ui| {
+            history_list_ui(ui, history, view.now_unix_micros, can, actions);
+        });
+    }
+    if let Some(problem) = &history.problem {
+        ui.label(RichText::new(problem).color(NOT_TRACKING_RED));
+    }
+}
+
+/// The kept versions, newest first: when, what changed, and a button to go there.
+fn history_list_ui(
+    ui: &mut egui::Ui,
+    history: &History,
+    now_unix_micros: u64,
+    can: bool,
+    actions: &mut Vec<Action>,
+) {
+    ui.set_min_width(380.0);
+    ui.label(RichText::new("The show's last changes, newest first").strong());
+    egui::ScrollArea::vertical()
+        .max_height(420.0)
+        .show(ui, |ui| {
+            for (index, version) in history.versions.iter().enumerate().rev() {
+                ui.horizontal(|ui| {
+                    ui.set_min_height(BUTTON.y);
+                    let age = age_words(now_unix_micros.saturating_sub(version.unix_micros));
+                    if index == history.position {
+                        ui.label(
+                            RichText::new(format!("{age} · {} (now)", version.what))
+                                .strong()
+                                .color(Color32::WHITE),
+                        );
+                    } else {
+                        let text = if index < history.position {
+                            "Go back here"
+                        } else {
+                            "Go forward here"
+                        };
+                        let button = egui::Button::new(text).min_size(egui::vec2(150.0, 44.0));
+                        if ui.add_enabled(can, button).clicked() {
+                            actions.push(Action::Command(Command::Restore {
+                                version: version.id,
+                            }));
+                            ui.close();
+                        }
+                        ui.label(format!("{age} · {}", version.what));
+                    }
+                });
+            }
+        });
+}
+
+/// How long ago, in words: "just now", "40 s ago", "12 min ago", "3 h ago", "2 days ago".
+pub fn age_words(micros: u64) -> String {
+    let s = micros / 1_000_000;
+    match s {
+        0..10 => "just now".to_owned(),
+        10..60 => format!("{s} s ago"),
+        60..3_600 => format!("{} min ago", s / 60),
+        3_600..86_400 => format!("{} h ago", s / 3_600),
+        _ => match s / 86_400 {
+            1 => "1 day ago".to_owned(),
+            days => format!("{days} days ago"),
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use egui_kittest::kittest::Queryable as _;
+    use shared::history::Version;
+
+    use super::super::Panel;
+    use super::super::test_support::{harness, live_view};
+    use super::*;
+
+    fn with_history(position: usize) -> OperatorView {
+        let mut view = live_view();
+        view.now_unix_micros = 1_000_000_000;
+        if let Some(show) = view.show.as_mut() {
+            for (id, what) in [
+                (1, "the show before the first change"),
+                (2, "slot 3: robot.glb"),
+                (3, "cue 1 deleted"),
+            ] {
+                show.history.record(Version {
+                    id,
+                    unix_micros: 1_000_000_000 - (4 - id) * 60_000_000,
+                    what: what.to_owned(),
+                });
+            }
+            show.history.position = position;
+        }
+        view
+    }
+
+    #[test]
+    fn undo_says_what_it_takes_back_and_redo_follows_an_undo() {
+        let mut h = harness(with_history(2), Panel::Cues, egui::vec2(1024.0, 768.0));
+        assert!(h.query_by_label("takes back: cue 1 deleted").is_some());
+        h.get_by_label("Undo").click();
+        h.run();
+        h.get_by_label("Redo").click(); // nothing to redo: disabled
+        h.run();
+        assert_eq!(h.state().actions, [Action::Command(Command::Undo)]);
+
+        let mut h = harness(with_history(1), Panel::Slots, egui::vec2(390.0, 844.0));
+        assert!(h.query_by_label("takes back: slot 3: robot.glb").is_some());
+        h.get_by_label("Redo").click();
+        h.run();
+        assert_eq!(h.state().actions, [Action::Command(Command::Redo)]);
+
+        // At the first version there is nothing to undo.
+        let mut h = harness(with_history(0), Panel::Slots, egui::vec2(1024.0, 768.0));
+        h.get_by_label("Undo").click();
+        h.run();
+        assert!(h.state().actions.is_empty());
+        assert!(h.query_by_label_contains("takes back").is_none());
+    }
+
+    #[test]
+    fn the_history_lists_every_version_and_goes_to_any() {
+        let mut h = harness(with_history(2), Panel::Slots, egui::vec2(1024.0, 768.0));
+        h.get_by_label("History").click();
+        h.run();
+        assert!(
+            h.query_by_label("1 min ago · cue 1 deleted (now)")
+                .is_some()
+        );
+        assert!(
+            h.query_by_label("3 min ago · the show before the first change")
+                .is_some()
+        );
+        assert_eq!(h.query_all_by_label("Go back here").count(), 2);
+        h.get_all_by_label("Go back here").last().unwrap().click();
+        h.run();
+        assert_eq!(
+            h.state().actions,
+            [Action::Command(Command::Restore { version: 1 })]
+        );
+    }
+
+    #[test]
+    fn a_change_that_could_not_be_kept_is_said_and_a_viewer_cannot_undo() {
+        let mut view = with_history(2);
+        if let Some(show) = view.show.as_mut() {
+            show.history.problem = Some("the last change cannot be undone: disk full".to_owned());
+        }
+        view.access = Some(shared::protocol::Access::Watch);
+        let mut h = harness(view, Panel::Slots, egui::vec2(1024.0, 768.0));
+        assert!(h.query_by_label_contains("disk full").is_some());
+        h.get_by_label("Undo").click();
+        h.run();
+        assert!(h.state().actions.is_empty());
+    }
+
+    #[test]
+    fn ages_are_in_words() {
+        assert_eq!(age_words(3_000_000), "just now");
+        assert_eq!(age_words(45_000_000), "45 s ago");
+        assert_eq!(age_words(12 * 60_000_000), "12 min ago");
+        assert_eq!(age_words(3 * 3_600_000_000), "3 h ago");
+        assert_eq!(age_words(2 * 86_400_000_000), "2 days ago");
+    }
+}
