@@ -37,6 +37,7 @@ pub mod nodes;
 pub mod output;
 pub mod protocol;
 pub mod show;
+pub mod show_mode;
 pub mod source;
 pub mod track;
 

@@ -12,6 +12,7 @@ use crate::filter::FilterSettings;
 use crate::frame::SLOT_COUNT;
 use crate::look::{SlotLook, StageOutput, StageOutputs};
 use crate::names::{validate_model_name, validate_set_name};
+use crate::show_mode::ShowMode;
 use crate::source::{SourceChoice, TakeInfo, Transport};
 use crate::track::TrackSettings;
 
@@ -198,6 +199,10 @@ pub struct ShowState {
     /// versions' contents are the bridge's files). Shows saved before there was undo have none.
     #[serde(default)]
     pub history: crate::history::History,
+    /// Rehearsal, or show with the setup locked (kept in the show file, so a restart in the
+    /// middle of a show stays locked). Shows saved before there were modes rehearse.
+    #[serde(default)]
+    pub mode: ShowMode,
 }
 
 /// How long a blackout takes to fade every avatar out, and back in, seconds (whatever the cues'
@@ -315,6 +320,8 @@ pub enum Command {
         /// Its id in [`ShowState::history`].
         version: u64,
     },
+    /// Rehearsal (the setup may change) or show (it is locked).
+    SetMode(ShowMode),
 }
 
 impl Command {
@@ -363,7 +370,8 @@ impl Command {
             | Self::FuseAgain { .. }
             | Self::Undo
             | Self::Redo
-            | Self::Restore { .. } => return None,
+            | Self::Restore { .. }
+            | Self::SetMode(_) => return None,
         })
     }
 
@@ -435,6 +443,11 @@ pub enum CommandError {
     /// The client may watch but not change anything.
     #[error("this client cannot change the show: {0}")]
     NotAllowed(String),
+    /// Show mode: the setup is locked.
+    #[error(
+        "the setup is locked for the show: unlock it on the dashboard (rehearsal mode) to change it"
+    )]
+    Locked,
     /// Applied, but the show file could not be written.
     #[error(
         "done, but NOT SAVED: {0}. A restart now would lose it; the bridge keeps trying to save"
@@ -460,7 +473,14 @@ impl ShowState {
     /// Checks `command` against this state and applies it; on an error nothing has changed.
     /// The revision is bumped on success.
     pub fn apply(&mut self, command: &Command) -> Result<Effect, CommandError> {
+        if self.mode == ShowMode::Show && command.is_setup() {
+            return Err(CommandError::Locked);
+        }
         let effect = match command {
+            Command::SetMode(mode) => {
+                self.mode = *mode;
+                Effect::None
+            }
             Command::SetModel { slot, model } => {
                 let slot = self.slot_index(*slot)?;
                 if let Some(name) = model {
@@ -828,6 +848,21 @@ impl ShowState {
         self.cues.validate()
     }
 
+    /// Whether `other` has the same setup as this show (what show mode locks).
+    fn same_setup(&self, other: &ShowState) -> bool {
+        let looks = |s: &ShowState| s.slots.iter().map(|slot| slot.look).collect::<Vec<_>>();
+        self.filter == other.filter
+            && self.track == other.track
+            && self.calibration == other.calibration
+            && self.source == other.source
+            && self.outputs == other.outputs
+            && self.osc_in == other.osc_in
+            && self.stage_outputs == other.stage_outputs
+            && self.cues.cues == other.cues.cues
+            && self.nodes == other.nodes
+            && looks(self) == looks(other)
+    }
+
     /// What a kept version of the show holds: the operator's settings, without what the bridge
     /// fills in (libraries), what the moment decides (a recording, helpers under way) or the
     /// history itself.
@@ -892,6 +927,12 @@ impl ShowState {
         next.cues.fade_s = 0.0;
         next.validate()
             .map_err(|why| CommandError::NotNow(format!("version {id} is damaged: {why}")))?;
+        if self.mode == ShowMode::Show && !next.same_setup(self) {
+            return Err(CommandError::NotNow(format!(
+                "going to version {id} would change the setup, which is locked for the show: \
+                 unlock it on the dashboard first"
+            )));
+        }
         let history = std::mem::take(&mut self.history);
         *self = ShowState {
             revision: self.revision.wrapping_add(1),
@@ -905,6 +946,7 @@ impl ShowState {
             node_walk: self.node_walk.take(),
             fuse_again: self.fuse_again.take(),
             blackout: self.blackout,
+            mode: self.mode,
             history: crate::history::History {
                 position: index,
                 ..history
@@ -1790,5 +1832,68 @@ mod tests {
             .as_deref(),
             Some("slot 3 hidden")
         );
+    }
+
+    #[test]
+    fn show_mode_locks_the_setup_and_leaves_what_runs_a_show() {
+        let mut state = with_models(&["robot.glb"]);
+        let mut kept = std::collections::BTreeMap::new();
+        let smoothing = Command::SetFilter(FilterSettings {
+            moving_average_frames: 4,
+            ..FilterSettings::default()
+        });
+        apply_and_keep(&mut state, &mut kept, &smoothing);
+        state
+            .apply(&Command::SetMode(ShowMode::Show))
+            .expect("locked");
+        let locked = [
+            smoothing.clone(),
+            Command::SetCalibration(CalibrationSettings::default()),
+            Command::SetSource(SourceChoice::default()),
+            Command::DeleteCue { number: 1 },
+            Command::RemoveStageOutput {
+                name: "side".to_owned(),
+            },
+            Command::SetKeepNodeStreams(false),
+        ];
+        for command in locked {
+            assert!(command.is_setup(), "{command:?}");
+            assert_eq!(refused(&mut state, command), CommandError::Locked);
+        }
+        // Undo would change the smoothing: refused, nothing changed.
+        let before = state.clone();
+        let Ok(Effect::Restore(id)) = state.apply(&Command::Undo) else {
+            panic!("no undo");
+        };
+        let err = state.restore(&kept[&id], id).expect_err("locked");
+        assert!(err.to_string().contains("locked for the show"), "{err}");
+        assert_eq!(state, before);
+        // What runs a show goes on, and undo of it too.
+        let hide = Command::SetVisible {
+            slot: 0,
+            visible: false,
+        };
+        apply_and_keep(&mut state, &mut kept, &hide);
+        let Ok(Effect::Restore(id)) = state.apply(&Command::Undo) else {
+            panic!("no undo");
+        };
+        state
+            .restore(&kept[&id], id)
+            .expect("a hide undone in show mode");
+        assert!(state.slots[0].visible);
+        assert_eq!(state.mode, ShowMode::Show, "a version never unlocks");
+        for command in [
+            Command::SetModel {
+                slot: 1,
+                model: Some("robot.glb".to_owned()),
+            },
+            Command::SetBlackout(true),
+            Command::StartRecording,
+            Command::SetMode(ShowMode::Rehearsal),
+        ] {
+            assert!(!command.is_setup());
+            state.apply(&command).expect("runs the show");
+        }
+        state.apply(&smoothing).expect("unlocked");
     }
 }

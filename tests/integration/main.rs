@@ -36,6 +36,7 @@ mod replay;
 mod retarget;
 mod served;
 mod show;
+mod show_mode;
 mod stage_timing;
 mod stream;
 mod three_vrm;

@@ -40,6 +40,33 @@ const CONTROLS: [Role; 6] = [
 
 /// A show in full swing: six performers with the sensor's long ids, long model names, a filter
 /// readout and a few clients.
+/// Changes kept for undo, one with a long name, the show one undo back.
+fn undo_history() -> shared::history::History {
+    let mut history = shared::history::History::default();
+    for (id, what) in [
+        (1, "the show before the first change"),
+        (2, "slot 2: Alicia_solid_with_long_name.vrm"),
+        (3, "cue 3 stored"),
+    ] {
+        history.record(shared::history::Version {
+            id,
+            unix_micros: id * 1_000_000,
+            what: what.to_owned(),
+        });
+    }
+    history.position = 1;
+    history
+}
+
+/// The busy show locked for the show.
+fn locked_view() -> OperatorView {
+    let mut view = busy_view();
+    if let Some(show) = view.show.as_mut() {
+        show.mode = shared::show_mode::ShowMode::Show;
+    }
+    view
+}
+
 fn busy_view() -> OperatorView {
     let mut frame = StageFrame::empty(1234);
     for (index, slot) in frame.slots.iter_mut().enumerate() {
@@ -101,6 +128,7 @@ fn busy_view() -> OperatorView {
         show.cues.cues.push(cue);
     }
     show.cues.current = Some(1);
+    show.history = undo_history();
     let client = |id: u64, role: ClientRole, name: &str| ClientSummary {
         id,
         role,
@@ -336,6 +364,8 @@ fn every_panel_fits_every_operator_device() {
                 (cameras_view(), Panel::Source, true),
                 (nodes_view(), Panel::Source, false),
                 (nodes_view(), Panel::StageMap, false),
+                (locked_view(), Panel::Filters, false),
+                (locked_view(), Panel::Cues, false),
             ]);
         for (view, panel, cameras) in views {
             let harness = harness_of(view, egui::vec2(width, height), panel);

@@ -12,6 +12,8 @@ use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
 
 use super::{AppState, check_token};
+use shared::show_mode::ShowMode;
+
 use crate::show::library::UploadError;
 
 #[derive(Debug, Deserialize)]
@@ -35,6 +37,10 @@ pub(super) async fn upload(
         )
             .into_response();
     };
+    // Refused before a byte of the body is read.
+    if state.show.current().mode == ShowMode::Show {
+        return upload_response::<()>(Err(UploadError::Locked));
+    }
     let body = match authorized_body(&state, &query, &headers, body, library.max_bytes()).await {
         Ok(body) => body,
         Err(refused) => return refused,
@@ -78,6 +84,7 @@ fn upload_response<T: serde::Serialize>(stored: Result<T, UploadError>) -> Respo
         Err(err @ UploadError::TooLarge { .. }) => {
             (StatusCode::PAYLOAD_TOO_LARGE, err.to_string()).into_response()
         }
+        Err(err @ UploadError::Locked) => (StatusCode::LOCKED, err.to_string()).into_response(),
         Err(err @ UploadError::Io { .. }) => {
             tracing::error!("{err}");
             (StatusCode::INTERNAL_SERVER_ERROR, err.to_string()).into_response()

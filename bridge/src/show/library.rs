@@ -43,6 +43,9 @@ pub enum UploadError {
         /// Why.
         reason: String,
     },
+    /// Show mode: the libraries are locked with the rest of the setup.
+    #[error("{}", shared::show::CommandError::Locked)]
+    Locked,
     /// Writing it failed.
     #[error("could not store {name}: {source}")]
     Io {

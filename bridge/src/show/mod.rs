@@ -19,6 +19,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use shared::camera::{CameraMount, MeasureStatus};
 use shared::nodes::{FuseAgainStatus, WalkOutcome, WalkStatus};
 use shared::show::{Command, CommandError, Effect, RecordingStatus, ShowState};
+use shared::show_mode::ShowMode;
 use shared::source::{SourceChoice, Transport};
 use tokio::sync::{mpsc, oneshot, watch};
 
@@ -436,6 +437,10 @@ impl ShowTask {
                         reply.send(result).ok();
                     }
                     Some(Request::Upload { folder, name, bytes, reply }) => {
+                        if self.state.borrow().mode == ShowMode::Show {
+                            reply.send(Err(UploadError::Locked)).ok();
+                            continue;
+                        }
                         let Some(library) = self.libraries.get(folder).cloned() else {
                             reply.send(Err(UploadError::BadName(format!(
                                 "there is no library {folder:?}"

@@ -66,7 +66,10 @@ pub fn cues_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
             });
         }
         ui.separator();
-        store_ui(ui, &show, &mut draft, actions);
+        ui.add_enabled_ui(view.can_set_up(), |ui| {
+            super::locked_note_ui(ui, view);
+            store_ui(ui, &show, &mut draft, actions);
+        });
     });
     ui.data_mut(|d| d.insert_temp(id, draft));
 }

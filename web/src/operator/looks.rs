@@ -84,7 +84,7 @@ pub fn looks_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action
     if show.stage_outputs.get(&editing.output).is_none() {
         editing.output = MAIN_OUTPUT.to_owned();
     }
-    ui.add_enabled_ui(view.can_control(), |ui| {
+    ui.add_enabled_ui(view.can_set_up(), |ui| {
         outputs_ui(ui, view, &show, &mut editing, actions);
         ui.separator();
         slot_looks_ui(ui, &show, actions);

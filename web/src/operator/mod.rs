@@ -20,6 +20,7 @@ mod undo;
 use egui::{Color32, RichText};
 use shared::protocol::{Access, BridgeStatus};
 use shared::show::{Command, ShowState};
+use shared::show_mode::ShowMode;
 use shared::{SLOT_COUNT, StageFrame};
 
 pub use self::cues::cues_ui;
@@ -114,6 +115,18 @@ impl OperatorView {
             && self.access == Some(Access::Control)
             && self.show.is_some()
     }
+
+    /// Whether the setup's controls work: as [`Self::can_control`], and not in show mode.
+    pub fn can_set_up(&self) -> bool {
+        self.can_control() && !self.locked()
+    }
+
+    /// Whether the show is in show mode, its setup locked.
+    pub fn locked(&self) -> bool {
+        self.show
+            .as_ref()
+            .is_some_and(|show| show.mode == ShowMode::Show)
+    }
 }
 
 /// What the operator asked for.
@@ -167,6 +180,14 @@ impl Panel {
         Self::Source,
     ];
 
+    /// Whether the panel is setup that show mode locks (the cue list locks only its storing).
+    pub fn is_setup(self) -> bool {
+        matches!(
+            self,
+            Self::Looks | Self::Filters | Self::Calibration | Self::Source
+        )
+    }
+
     /// The tab's label.
     pub fn label(self) -> &'static str {
         match self {
@@ -201,6 +222,9 @@ pub fn operator_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) ->
     link_ui(ui, view, &mut actions);
     tabs_ui(ui, panel);
     ui.separator();
+    if panel.is_setup() {
+        locked_note_ui(ui, view);
+    }
     match panel {
         Panel::Slots => slots_ui(ui, view, &mut actions),
         Panel::Cues => cues_ui(ui, view, &mut actions),
@@ -239,6 +263,7 @@ pub fn link_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     ui.horizontal_wrapped(|ui| {
         blackout_ui(ui, view, actions);
         undo::undo_ui(ui, view, actions);
+        mode_ui(ui, view, actions);
         ui.heading(RichText::new("Kehastus operator").strong());
         let (text, color) = match &view.link {
             LinkStatus::Connecting => ("Connecting to the bridge…".to_owned(), Color32::YELLOW),
@@ -326,6 +351,46 @@ fn blackout_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
         {
             actions.push(Action::Command(Command::SetBlackout(true)));
         }
+    }
+}
+
+/// Rehearsal or show: one tap locks the setup for the show, unlocking it takes a hold.
+fn mode_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    if view.show.is_none() {
+        return;
+    }
+    let can = view.can_control();
+    if view.locked() {
+        ui.label(
+            RichText::new("SHOW: setup locked")
+                .strong()
+                .color(Color32::from_rgb(240, 170, 40)),
+        );
+        if hold::hold_button(ui, can, "Hold to unlock") {
+            actions.push(Action::Command(Command::SetMode(ShowMode::Rehearsal)));
+        }
+    } else {
+        let lock = egui::Button::new("Lock for the show").min_size(egui::vec2(150.0, 44.0));
+        if ui
+            .add_enabled(can, lock)
+            .on_hover_text("Locks calibration, filters, source, outputs, looks, cues and libraries")
+            .clicked()
+        {
+            actions.push(Action::Command(Command::SetMode(ShowMode::Show)));
+        }
+    }
+}
+
+/// Said at the top of a panel of setup while the show has it locked.
+fn locked_note_ui(ui: &mut egui::Ui, view: &OperatorView) {
+    if view.locked() {
+        ui.label(
+            RichText::new(
+                "Locked for the show: GO, Back, blackout, hide and show work; hold \"Hold to \
+                 unlock\" at the top to change the setup.",
+            )
+            .color(Color32::from_rgb(240, 170, 40)),
+        );
     }
 }
 
@@ -510,6 +575,49 @@ mod tests {
         h.get_by_label("Blackout").click();
         h.run();
         assert!(h.state().actions.is_empty());
+    }
+
+    #[test]
+    fn show_mode_locks_the_setup_panels_and_a_hold_unlocks() {
+        let mut h = harness(live_view(), Panel::Cues, egui::vec2(1024.0, 768.0));
+        h.get_by_label("Lock for the show").click();
+        h.run();
+        assert_eq!(
+            h.state().actions,
+            [Action::Command(Command::SetMode(ShowMode::Show))]
+        );
+
+        let mut locked = live_view();
+        if let Some(show) = locked.show.as_mut() {
+            show.mode = ShowMode::Show;
+        }
+        let mut h = harness(locked.clone(), Panel::Filters, egui::vec2(1024.0, 768.0));
+        assert!(h.query_by_label("SHOW: setup locked").is_some());
+        assert!(h.query_by_label_contains("Locked for the show").is_some());
+        h.get_by_label("Holt (Kinect SDK)").click();
+        h.run();
+        assert!(h.state().actions.is_empty(), "{:?}", h.state().actions);
+        // A tap does not unlock; a hold does.
+        h.get_by_label("Hold to unlock").click();
+        h.run();
+        assert!(h.state().actions.is_empty());
+        test_support::hold(&mut h, "Hold to unlock");
+        assert_eq!(
+            h.state().actions,
+            [Action::Command(Command::SetMode(ShowMode::Rehearsal))]
+        );
+        // Hide and show still work in show mode.
+        let mut h = harness(locked, Panel::Slots, egui::vec2(1024.0, 768.0));
+        h.get_all_by_label("Hide avatar").next().unwrap().click();
+        h.run();
+        assert!(
+            matches!(
+                h.state().actions.as_slice(),
+                [Action::Command(Command::SetVisible { visible: false, .. })]
+            ),
+            "{:?}",
+            h.state().actions
+        );
     }
 
     #[test]

@@ -28,7 +28,7 @@ pub fn outputs_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Acti
     };
     let before = show.outputs.vmc.clone();
     let mut vmc = before.clone();
-    ui.add_enabled_ui(view.can_control(), |ui| {
+    ui.add_enabled_ui(view.can_set_up(), |ui| {
         ui.checkbox(
             &mut vmc.enabled,
             "Send VMC: each slot's performer to one receiver (VSeeFace, Warudo, VNyan)",
@@ -48,7 +48,7 @@ pub fn outputs_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Acti
 
     let before = show.outputs.osc.clone();
     let mut osc = before.clone();
-    ui.add_enabled_ui(view.can_control(), |ui| {
+    ui.add_enabled_ui(view.can_set_up(), |ui| {
         ui.checkbox(
             &mut osc.enabled,
             "Send OSC: every performer's joints to one receiver (TouchDesigner, Isadora, Vuo)",
@@ -168,7 +168,7 @@ pub fn cues_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     };
     let before = show.osc_in.clone();
     let mut cues = before.clone();
-    ui.add_enabled_ui(view.can_control(), |ui| {
+    ui.add_enabled_ui(view.can_set_up(), |ui| {
         ui.checkbox(
             &mut cues.enabled,
             "Take cues (/kehastus/slot/1/model, /kehastus/record/start…) from the machines below",

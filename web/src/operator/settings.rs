@@ -12,7 +12,7 @@ use super::{Action, OperatorView};
 pub fn filters_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
     let show = view.show.clone().unwrap_or_default();
     readout_ui(ui, view);
-    ui.add_enabled_ui(view.can_control(), |ui| {
+    ui.add_enabled_ui(view.can_set_up(), |ui| {
         let mut filter = show.filter;
         filter_settings_ui(ui, &mut filter);
         if filter != show.filter {
@@ -191,7 +191,7 @@ pub fn calibration_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<
         None => "The sensor reports no floor: the fixed height below is used.".to_owned(),
     };
     ui.label(RichText::new(measured).size(20.0));
-    ui.add_enabled_ui(view.can_control(), |ui| {
+    ui.add_enabled_ui(view.can_set_up(), |ui| {
         ui.checkbox(
             &mut calibration.use_floor_plane,
             "Height and tilt from the floor the sensor sees",

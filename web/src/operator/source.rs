@@ -26,6 +26,7 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
         }
     }
     let mut command = |c: Command| actions.push(Action::Command(c));
+    // The replay's transport runs the show; choosing the source is setup.
     ui.add_enabled_ui(view.can_control(), |ui| {
         let progress = view
             .status
@@ -35,7 +36,9 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
         if let Some(progress) = progress {
             transport_ui(ui, &show.source, &progress, &mut command);
         }
-        ui.separator();
+    });
+    ui.separator();
+    ui.add_enabled_ui(view.can_set_up(), |ui| {
         ui.label(RichText::new("Feed the stage from").size(20.0).strong());
         choices_ui(ui, show, view.status.as_ref(), &mut command);
     });

@@ -208,7 +208,7 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
     ui.separator();
     super::source::source_ui(ui, view, actions);
     ui.separator();
-    ui.add_enabled_ui(view.can_control(), |ui| {
+    ui.add_enabled_ui(view.can_set_up(), |ui| {
         let models = view.show.as_ref().map_or(0, |s| s.models.len());
         ui.label(format!(
             "Model library: {models} models (.glb, .gltf, .vrm; at most 64 MB each)"
