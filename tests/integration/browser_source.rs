@@ -62,8 +62,8 @@ async fn the_tablet_switches_the_stage_to_a_take() -> anyhow::Result<()> {
     })
     .await??;
     let mut layout = dashboard_page::layout(addr, TABLET, Some(status)).await?;
-    let tab = layout.get_by_label("Source & recording").rect();
-    layout.get_by_label("Source & recording").click();
+    let tab = layout.get_by_label("Source & REC").rect();
+    layout.get_by_label("Source & REC").click();
     layout.run();
     let replay = layout.get_by_label("Replay crowd.take").rect();
 

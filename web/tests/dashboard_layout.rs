@@ -390,7 +390,9 @@ fn every_panel_fits_every_operator_device() {
                     "{device} ({width}×{height}), {}: {role:?} {text:?}",
                     panel.label()
                 );
-                if rect.x1 as f32 > width + 0.5 || (rect.x0 as f32) < -0.5 {
+                // A phone's tabs are one row that swipes sideways: past the edge by design.
+                let swiped_tab = width < 600.0 && Panel::ALL.iter().any(|p| p.label() == text);
+                if !swiped_tab && (rect.x1 as f32 > width + 0.5 || (rect.x0 as f32) < -0.5) {
                     problems.push(format!(
                         "{what} reaches past the edge: x {:.0}..{:.0}",
                         rect.x0, rect.x1
@@ -459,4 +461,43 @@ fn a_word_broken_across_lines_is_caught() {
         sentence.len() > 1 && !breaks_a_word(&sentence),
         "{sentence:?}"
     );
+}
+
+/// The bars that stay in view (the top bar, the status bar, the tabs) leave the open panel most
+/// of the screen: at most a quarter of a tablet's height, a third of a phone's.
+#[test]
+fn the_bars_that_stay_in_view_leave_the_panel_most_of_the_screen() {
+    let mut problems = Vec::new();
+    for (device, width, height) in DEVICES {
+        let h = harness_of(busy_view(), egui::vec2(width, height), Panel::Slots);
+        let bottom_of = |label: &str| {
+            h.get_by_label(label)
+                .accesskit_node()
+                .bounding_box()
+                .map_or(0.0, |r| r.y1 as f32)
+        };
+        let top_of = |label: &str| {
+            h.get_by_label(label)
+                .accesskit_node()
+                .bounding_box()
+                .map_or(0.0, |r| r.y0 as f32)
+        };
+        // The status bar's last item, and the tabs (under it, or at the bottom on a phone).
+        let status_bottom = bottom_of("rear-projector-left 58/s");
+        let tabs = (top_of("Slots"), bottom_of("Slots"));
+        let kept = if tabs.0 > height / 2.0 {
+            status_bottom + (height - tabs.0)
+        } else {
+            tabs.1
+        };
+        let most = if width < 600.0 { 0.34 } else { 0.25 };
+        println!("{device}: the bars take {:.0} of {height} points", kept);
+        if kept > height * most {
+            problems.push(format!(
+                "{device}: the bars take {kept:.0} of {height} points, more than {:.0} %",
+                most * 100.0
+            ));
+        }
+    }
+    assert!(problems.is_empty(), "{problems:#?}");
 }

@@ -15,6 +15,7 @@ mod slots;
 mod source;
 mod stage_map;
 mod status;
+mod status_bar;
 mod undo;
 
 use egui::{Color32, RichText};
@@ -198,44 +199,78 @@ impl Panel {
             Self::Filters => "Filters",
             Self::Calibration => "Calibration",
             Self::Clients => "Clients",
-            Self::Source => "Source & recording",
+            Self::Source => "Source & REC",
         }
     }
 }
 
-/// The dashboard filling the page, scrolling when it must: what the operator page runs (and
-/// what a test that clicks the page by position lays out to find where things are).
+/// The dashboard filling the page: the top bar, the status bar and the tabs stay in view (a
+/// panel of their own), the open panel scrolls under them. What the operator page runs (and what
+/// a test that clicks the page by position lays out to find where things are).
 pub fn dashboard_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) -> Vec<Action> {
-    egui::CentralPanel::default()
-        .show(ui, |ui| {
-            egui::ScrollArea::vertical()
-                .show(ui, |ui| operator_ui(ui, view, panel))
-                .inner
-        })
-        .inner
+    let mut actions = Vec::new();
+    egui::Panel::top("show bar").show(ui, |ui| {
+        tablet_style(ui);
+        top_ui(ui, view, panel, &mut actions);
+    });
+    if is_phone(ui) {
+        egui::Panel::bottom("tabs").show(ui, |ui| {
+            tablet_style(ui);
+            ui.add_space(4.0);
+            tabs_ui(ui, panel);
+        });
+    }
+    egui::CentralPanel::default().show(ui, |ui| {
+        tablet_style(ui);
+        egui::ScrollArea::vertical().show(ui, |ui| panel_ui(ui, view, *panel, &mut actions));
+    });
+    actions
 }
 
-/// The whole dashboard: the top bar, the tabs and the open panel.
+/// The whole dashboard in one column, unscrolled (the panels' tests).
 pub fn operator_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) -> Vec<Action> {
     tablet_style(ui);
     let mut actions = Vec::new();
-    link_ui(ui, view, &mut actions);
-    tabs_ui(ui, panel);
-    ui.separator();
+    top_ui(ui, view, panel, &mut actions);
+    if is_phone(ui) {
+        tabs_ui(ui, panel);
+    }
+    panel_ui(ui, view, *panel, &mut actions);
+    actions
+}
+
+/// What stays in view: the top bar, the status bar, the tabs (at the bottom on a phone).
+fn top_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel, actions: &mut Vec<Action>) {
+    link_ui(ui, view, actions);
+    status_bar::status_bar_ui(ui, view);
+    if !is_phone(ui) {
+        tabs_ui(ui, panel);
+    }
+    ui.add_space(4.0);
+}
+
+/// Narrower than this the tabs go to the bottom, under the thumb, as phone apps have them.
+const PHONE_WIDTH: f32 = 600.0;
+
+fn is_phone(ui: &egui::Ui) -> bool {
+    ui.ctx().content_rect().width() < PHONE_WIDTH
+}
+
+/// The open panel.
+fn panel_ui(ui: &mut egui::Ui, view: &OperatorView, panel: Panel, actions: &mut Vec<Action>) {
     if panel.is_setup() {
         locked_note_ui(ui, view);
     }
     match panel {
-        Panel::Slots => slots_ui(ui, view, &mut actions),
-        Panel::Cues => cues_ui(ui, view, &mut actions),
-        Panel::Looks => looks_ui(ui, view, &mut actions),
+        Panel::Slots => slots_ui(ui, view, actions),
+        Panel::Cues => cues_ui(ui, view, actions),
+        Panel::Looks => looks_ui(ui, view, actions),
         Panel::StageMap => stage_map_ui(ui, view),
-        Panel::Filters => filters_ui(ui, view, &mut actions),
-        Panel::Calibration => calibration_ui(ui, view, &mut actions),
+        Panel::Filters => filters_ui(ui, view, actions),
+        Panel::Calibration => calibration_ui(ui, view, actions),
         Panel::Clients => clients_ui(ui, view),
-        Panel::Source => source_ui(ui, view, &mut actions),
+        Panel::Source => source_ui(ui, view, actions),
     }
-    actions
 }
 
 /// Large text and finger-sized targets.
@@ -264,26 +299,23 @@ pub fn link_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
         blackout_ui(ui, view, actions);
         undo::undo_ui(ui, view, actions);
         mode_ui(ui, view, actions);
-        ui.heading(RichText::new("Kehastus operator").strong());
-        let (text, color) = match &view.link {
-            LinkStatus::Connecting => ("Connecting to the bridge…".to_owned(), Color32::YELLOW),
-            LinkStatus::Connected => (
-                format!(
-                    "Bridge {} · {:.0} frames/s",
-                    view.bridge_version.as_deref().unwrap_or("?"),
-                    view.frames_per_s
-                ),
-                TRACKING_GREEN,
-            ),
-            LinkStatus::Lost { reason } => (
+        // Connected, the status bar says it (the link's rate); otherwise this is what matters.
+        let text = match &view.link {
+            LinkStatus::Connecting => {
+                Some(("Connecting to the bridge…".to_owned(), Color32::YELLOW))
+            }
+            LinkStatus::Connected => None,
+            LinkStatus::Lost { reason } => Some((
                 format!("Bridge unreachable ({reason}); retrying…"),
                 NOT_TRACKING_RED,
-            ),
+            )),
             LinkStatus::Refused { reason } => {
-                (format!("Refused by the bridge: {reason}"), NOT_TRACKING_RED)
+                Some((format!("Refused by the bridge: {reason}"), NOT_TRACKING_RED))
             }
         };
-        ui.label(RichText::new(text).color(color));
+        if let Some((text, color)) = text {
+            ui.label(RichText::new(text).color(color));
+        }
     });
     if view.link == LinkStatus::Connected && view.access != Some(Access::Control) {
         let note = view
@@ -394,15 +426,26 @@ fn locked_note_ui(ui: &mut egui::Ui, view: &OperatorView) {
     }
 }
 
+/// The tabs: one row on a tablet, compact (still 44 points tall); on a phone one row that
+/// swipes sideways, as phone apps' bottom bars do.
 fn tabs_ui(ui: &mut egui::Ui, panel: &mut Panel) {
-    ui.horizontal_wrapped(|ui| {
+    let tabs = |ui: &mut egui::Ui| {
+        ui.spacing_mut().item_spacing.x = 6.0;
+        ui.spacing_mut().button_padding.x = 10.0;
         for tab in Panel::ALL {
-            let text = RichText::new(tab.label()).size(19.0);
+            let text = RichText::new(tab.label()).size(18.0);
             if ui.selectable_label(*panel == tab, text).clicked() {
                 *panel = tab;
             }
         }
-    });
+    };
+    if is_phone(ui) {
+        egui::ScrollArea::horizontal()
+            .id_salt("tabs")
+            .show(ui, |ui| ui.horizontal(tabs));
+    } else {
+        ui.horizontal_wrapped(tabs);
+    }
 }
 
 #[cfg(test)]
@@ -661,7 +704,7 @@ mod tests {
                 ("Filters", "Position filter"),
                 ("Calibration", "Sensor height"),
                 ("Clients", "No client list yet"),
-                ("Source & recording", "Start recording"),
+                ("Source & REC", "Start recording"),
                 ("Slots", "Slot 6"),
             ] {
                 h.get_by_label(tab).click();

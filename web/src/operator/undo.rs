@@ -8,7 +8,7 @@ use shared::show::Command;
 use super::{Action, NOT_TRACKING_RED, OperatorView};
 
 /// The size of the top bar's Undo, Redo and History buttons (finger-sized).
-const BUTTON: egui::Vec2 = egui::vec2(96.0, 44.0);
+const BUTTON: egui::Vec2 = egui::vec2(84.0, 44.0);
 
 /// Undo, Redo and History, for the top bar.
 pub fn undo_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
@@ -30,8 +30,11 @@ pub fn undo_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     if undo.clicked() {
         actions.push(Action::Command(Command::Undo));
     }
-    if let Some(what) = undoes {
-        ui.label(RichText::new(format!("takes back: {what}")).small());
+    // On a tablet it says what it takes back (on a phone, the History does).
+    if let Some(what) = undoes
+        && ui.ctx().content_rect().width() >= 1000.0
+    {
+        ui.label(RichText::new(format!("takes back: {}", shortened(what, 28))).small());
     }
     let redo = ui.add_enabled(
         can && redoes.is_some(),
@@ -94,6 +97,14 @@ fn history_list_ui(
         });
 }
 
+/// `text`, cut to `chars` characters with an ellipsis.
+pub fn shortened(text: &str, chars: usize) -> String {
+    match text.char_indices().nth(chars) {
+        Some((cut, _)) => format!("{}…", &text[..cut]),
+        None => text.to_owned(),
+    }
+}
+
 /// How long ago, in words: "just now", "40 s ago", "12 min ago", "3 h ago", "2 days ago".
 pub fn age_words(micros: u64) -> String {
     let s = micros / 1_000_000;
@@ -148,8 +159,9 @@ mod tests {
         h.run();
         assert_eq!(h.state().actions, [Action::Command(Command::Undo)]);
 
+        // On a phone the History says it: the top bar has no room.
         let mut h = harness(with_history(1), Panel::Slots, egui::vec2(390.0, 844.0));
-        assert!(h.query_by_label("takes back: slot 3: robot.glb").is_some());
+        assert!(h.query_by_label_contains("takes back").is_none());
         h.get_by_label("Redo").click();
         h.run();
         assert_eq!(h.state().actions, [Action::Command(Command::Redo)]);
