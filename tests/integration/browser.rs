@@ -631,9 +631,12 @@ async fn the_stage_reports_its_sensor_to_screen_latency() -> anyhow::Result<()> 
         };
         for ms in page_ms.iter().copied().chain([f64::from(listed)]) {
             assert!(
-                // A page's clock is compared to the bridge's within half a ping's round trip.
-                (-30.0..1000.0).contains(&ms),
-                "{name}: {ms} ms is no latency a local stage has"
+                // A page's clock is compared to the bridge's within half a ping's round trip;
+                // a clock or unit mistake is off by far more than a loaded machine's few
+                // hundred milliseconds (every browser test at once failed a 1 s bound once).
+                (-30.0..3000.0).contains(&ms),
+                "{name}: {ms} ms is no latency a local stage has (the page said {page_ms:?}, \
+                 the bridge listed {listed})"
             );
         }
         figures.push((timing, mean_ms, listed));
