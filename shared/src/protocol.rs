@@ -712,6 +712,7 @@ mod tests {
                 },
                 sensors: vec![SensorReport {
                     kind: crate::source::SensorKind::AzureKinect,
+                    runnable: true,
                     available: true,
                     devices: vec!["#0: 000123".to_owned()],
                     detail: "1 sensor(s) found".to_owned(),

@@ -303,6 +303,9 @@ pub enum SensorKind {
 pub struct SensorReport {
     /// The kind.
     pub kind: SensorKind,
+    /// Whether the source can run on this machine at all (its SDK loads here); one that cannot
+    /// is not offered. A runnable one may still wait for its device to be plugged in.
+    pub runnable: bool,
     /// Whether the source can be chosen now (libraries found, a device plugged in).
     pub available: bool,
     /// The devices found (serial numbers or names).

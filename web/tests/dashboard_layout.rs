@@ -58,6 +58,26 @@ fn undo_history() -> shared::history::History {
     history
 }
 
+/// A Linux bridge's sensors: no Kinect v2 SDK, one Azure Kinect.
+fn sensors() -> Vec<SensorReport> {
+    vec![
+        SensorReport {
+            kind: SensorKind::Kinect2,
+            runnable: false,
+            available: false,
+            devices: Vec::new(),
+            detail: "the Kinect for Windows SDK 2.0 runs only on Windows".to_owned(),
+        },
+        SensorReport {
+            kind: SensorKind::AzureKinect,
+            runnable: true,
+            available: true,
+            devices: vec!["#0: 000123412312".to_owned()],
+            detail: "1 sensor(s) found".to_owned(),
+        },
+    ]
+}
+
 /// The busy show locked for the show.
 fn locked_view() -> OperatorView {
     let mut view = busy_view();
@@ -165,20 +185,7 @@ fn busy_view() -> OperatorView {
                 looped: true,
             }),
         },
-        sensors: vec![
-            SensorReport {
-                kind: SensorKind::Kinect2,
-                available: false,
-                devices: Vec::new(),
-                detail: "the Kinect for Windows SDK 2.0 runs only on Windows".to_owned(),
-            },
-            SensorReport {
-                kind: SensorKind::AzureKinect,
-                available: true,
-                devices: vec!["#0: 000123412312".to_owned()],
-                detail: "1 sensor(s) found".to_owned(),
-            },
-        ],
+        sensors: sensors(),
         source_frames_per_s: 30.0,
         newest_frame_age_ms: 4.0,
         uptime_s: 1000.0,

@@ -481,6 +481,7 @@ pub fn probe(dirs: &[PathBuf], in_use: bool, thorough: bool) -> BackendProbe {
             )
         }],
         devices: Vec::new(),
+        runnable: false,
         available: false,
         summary: String::new(),
     };
@@ -493,6 +494,7 @@ pub fn probe(dirs: &[PathBuf], in_use: bool, thorough: bool) -> BackendProbe {
         }
     };
     probe.lines.push(format!("SDK: {}", sdk.path.display()));
+    probe.runnable = true;
     probe.lines.push(match &sdk.face {
         Ok(path) => format!("face runtime: {}", path.display()),
         Err(err) => format!("face runtime: {err} (heads will follow the neck)"),

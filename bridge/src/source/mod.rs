@@ -206,6 +206,8 @@ pub struct BackendProbe {
     pub lines: Vec<String>,
     /// The devices found.
     pub devices: Vec<String>,
+    /// Whether its SDK loads on this machine (it may wait for a device).
+    pub runnable: bool,
     /// Whether it can be chosen now.
     pub available: bool,
     /// The one-line summary for the dashboard.
@@ -217,6 +219,7 @@ impl BackendProbe {
     pub fn report(&self) -> SensorReport {
         SensorReport {
             kind: self.kind,
+            runnable: self.runnable,
             available: self.available,
             devices: self.devices.clone(),
             detail: self.summary.clone(),

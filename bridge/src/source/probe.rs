@@ -80,6 +80,7 @@ fn probe_k4a(options: &SensorOptions, in_use: bool) -> BackendProbe {
         kind: SensorKind::AzureKinect,
         lines: vec![looked],
         devices: Vec::new(),
+        runnable: false,
         available: false,
         summary: String::new(),
     };
@@ -107,6 +108,7 @@ fn probe_k4a(options: &SensorOptions, in_use: bool) -> BackendProbe {
             return probe;
         }
     }
+    probe.runnable = true;
     let count = k4a.installed_count();
     if in_use {
         probe
@@ -147,6 +149,7 @@ fn probe_kinect2(_options: &SensorOptions, _in_use: bool, _thorough: bool) -> Ba
         kind: SensorKind::Kinect2,
         lines: vec![format!("not looked for: {why} (Kinect20.dll)")],
         devices: Vec::new(),
+        runnable: false,
         available: false,
         summary: why,
     }

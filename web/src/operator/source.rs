@@ -517,10 +517,25 @@ fn sensor_ui(
     };
     let detail = report.map_or("not looked for yet", |r| r.detail.as_str());
     ui.label(RichText::new(format!("{title}: {detail}")).color(detail_color));
+    let runnable = report.is_some_and(|r| r.runnable);
+    ui.add_enabled_ui(runnable, |ui| {
+        sensor_choice_ui(ui, kind, report, current, command)
+    });
+}
+
+/// A sensor's controls: "use it", and the Azure Kinect's processing and device.
+fn sensor_choice_ui(
+    ui: &mut egui::Ui,
+    kind: SensorKind,
+    report: Option<&SensorReport>,
+    current: &SourceChoice,
+    command: &mut impl FnMut(Command),
+) {
     ui.horizontal_wrapped(|ui| match kind {
         SensorKind::Kinect2 => {
             let chosen = matches!(current, SourceChoice::Kinect2);
-            // Chosen even when not found: the bridge keeps trying, and takes it when plugged in.
+            // Chosen even when unplugged (the bridge keeps trying, and takes it when plugged
+            // in), but never where it cannot run: the line above says why.
             if ui
                 .add_enabled(!chosen, egui::Button::new("Use the Kinect v2"))
                 .clicked()
@@ -578,4 +593,56 @@ pub fn duration(seconds: u64) -> String {
         seconds / 60 % 60,
         seconds % 60
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use egui_kittest::kittest::Queryable as _;
+    use shared::source::{SensorKind, SensorReport};
+
+    use super::super::test_support::{harness, live_view, quiet_status};
+    use super::super::Panel;
+    use super::*;
+
+    fn with_kinect2(runnable: bool, detail: &str) -> OperatorView {
+        let mut view = live_view();
+        let mut status = quiet_status();
+        status.sensors = vec![SensorReport {
+            kind: SensorKind::Kinect2,
+            runnable,
+            available: false,
+            devices: Vec::new(),
+            detail: detail.to_owned(),
+        }];
+        view.status = Some(status);
+        view
+    }
+
+    #[test]
+    fn a_sensor_that_cannot_run_here_says_why_and_cannot_be_chosen() {
+        let why = "the Kinect for Windows SDK 2.0 runs only on Windows";
+        let mut h = harness(
+            with_kinect2(false, why),
+            Panel::Source,
+            egui::vec2(1024.0, 768.0),
+        );
+        assert!(h.query_by_label(&format!("Kinect v2: {why}")).is_some());
+        h.get_by_label("Use the Kinect v2").click();
+        h.run();
+        assert!(h.state().actions.is_empty(), "{:?}", h.state().actions);
+
+        // Installed but unplugged: chosen, the bridge takes it when it is plugged in.
+        let detail = "the SDK is installed, no Kinect v2 is plugged in";
+        let mut h = harness(
+            with_kinect2(true, detail),
+            Panel::Source,
+            egui::vec2(1024.0, 768.0),
+        );
+        h.get_by_label("Use the Kinect v2").click();
+        h.run();
+        assert_eq!(
+            h.state().actions,
+            [Action::Command(Command::SetSource(SourceChoice::Kinect2))]
+        );
+    }
 }

@@ -319,6 +319,7 @@ mod tests {
             ]
             .map(|(kind, detail)| SensorReport {
                 kind,
+                runnable: false,
                 available: false,
                 devices: Vec::new(),
                 detail: detail.to_owned(),
