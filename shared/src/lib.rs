@@ -31,6 +31,7 @@ pub mod filter;
 pub mod frame;
 pub mod history;
 pub mod humanoid;
+pub mod library_files;
 pub mod look;
 pub mod names;
 pub mod nodes;

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::cue::{Cue, CueError, CueList, CueSlot, CueTarget};
 use crate::filter::FilterSettings;
 use crate::frame::SLOT_COUNT;
+use crate::library_files::LibraryName;
 use crate::look::{SlotLook, StageOutput, StageOutputs};
 use crate::names::{validate_model_name, validate_set_name};
 use crate::show_mode::ShowMode;
@@ -322,6 +323,23 @@ pub enum Command {
     },
     /// Rehearsal (the setup may change) or show (it is locked).
     SetMode(ShowMode),
+    /// Takes a file out of a library (the bridge keeps it in `DATA/deleted/`); refused while
+    /// anything uses it.
+    DeleteFile {
+        /// Which library.
+        library: LibraryName,
+        /// The file's name.
+        name: String,
+    },
+    /// Renames a library's file (the same kind of file); refused while anything uses it.
+    RenameFile {
+        /// Which library.
+        library: LibraryName,
+        /// Its name now.
+        from: String,
+        /// Its new name.
+        to: String,
+    },
 }
 
 impl Command {
@@ -371,7 +389,9 @@ impl Command {
             | Self::Undo
             | Self::Redo
             | Self::Restore { .. }
-            | Self::SetMode(_) => return None,
+            | Self::SetMode(_)
+            | Self::DeleteFile { .. }
+            | Self::RenameFile { .. } => return None,
         })
     }
 
@@ -417,6 +437,22 @@ pub enum Effect {
     CalibrateNodes(crate::nodes::WalkAsk),
     /// Read the kept version of this id and go to it ([`ShowState::restore`]).
     Restore(u64),
+    /// Move the file out of its library's folder (the listing no longer has it).
+    DeleteFile {
+        /// Which library.
+        library: LibraryName,
+        /// The file.
+        name: String,
+    },
+    /// Rename the file in its library's folder (the listing has the new name).
+    RenameFile {
+        /// Which library.
+        library: LibraryName,
+        /// Its name now.
+        from: String,
+        /// Its new name.
+        to: String,
+    },
 }
 
 /// Why a command was refused. Every variant reads as a sentence for the operator.
@@ -481,6 +517,8 @@ impl ShowState {
                 self.mode = *mode;
                 Effect::None
             }
+            Command::DeleteFile { library, name } => self.delete_file(*library, name)?,
+            Command::RenameFile { library, from, to } => self.rename_file(*library, from, to)?,
             Command::SetModel { slot, model } => {
                 let slot = self.slot_index(*slot)?;
                 if let Some(name) = model {

@@ -47,7 +47,9 @@ impl Command {
             | Self::StoreCue { .. }
             | Self::DeleteCue { .. }
             | Self::SetKeepNodeStreams(_)
-            | Self::FuseAgain { .. } => true,
+            | Self::FuseAgain { .. }
+            | Self::DeleteFile { .. }
+            | Self::RenameFile { .. } => true,
             Self::SetModel { .. }
             | Self::SetVisible { .. }
             | Self::SetSkeleton { .. }

@@ -24,6 +24,7 @@ mod glb_export;
 mod handshake;
 mod k4abt;
 mod kinect2_wine;
+mod library_files;
 mod metrics;
 mod open_stage;
 mod osc_in;

@@ -8,6 +8,7 @@ pub mod fuse_again;
 pub mod history;
 pub mod libraries;
 pub mod library;
+pub mod library_files;
 pub mod store;
 pub mod token;
 
@@ -17,6 +18,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use shared::camera::{CameraMount, MeasureStatus};
+use shared::library_files::LibraryName;
 use shared::nodes::{FuseAgainStatus, WalkOutcome, WalkStatus};
 use shared::show::{Command, CommandError, Effect, RecordingStatus, ShowState};
 use shared::show_mode::ShowMode;
@@ -81,6 +83,10 @@ impl DataDir {
     /// The show's kept versions, for undo.
     pub fn history(&self) -> PathBuf {
         self.0.join("history")
+    }
+    /// Where the libraries' deleted files go.
+    pub fn deleted(&self) -> PathBuf {
+        self.0.join("deleted")
     }
 }
 
@@ -220,6 +226,7 @@ impl ShowService {
             fused_again,
             saves: saves.clone(),
             versions,
+            deleted_dir: data.deleted(),
         };
         tokio::spawn(task.run(requests_rx, measured_rx, walked_rx, fused_again_rx));
         Ok(Self {
@@ -364,6 +371,8 @@ struct ShowTask {
     saves: Arc<SaveCounters>,
     /// The show's kept versions.
     versions: VersionStore,
+    /// Where deleted library files go.
+    deleted_dir: PathBuf,
 }
 
 /// How the show file's saves go, for `/metrics`: every change is saved before it is answered,
@@ -433,7 +442,16 @@ impl ShowTask {
                 request = requests.recv() => match request {
                     None => break,
                     Some(Request::Command(command, reply)) => {
+                        let moves_files = matches!(
+                            command,
+                            Command::DeleteFile { .. } | Command::RenameFile { .. }
+                        );
                         let result = self.command(command).await;
+                        // A scan that read the folder before the file moved would list it
+                        // as it was: its result is not used.
+                        if moves_files && result.is_ok() {
+                            scan.stale = true;
+                        }
                         reply.send(result).ok();
                     }
                     Some(Request::Upload { folder, name, bytes, reply }) => {
@@ -632,6 +650,32 @@ impl ShowTask {
         let effect = next.apply(&command)?;
         match effect {
             Effect::None => {}
+            Effect::DeleteFile { library, name } => {
+                let (dir, deleted) = (self.library_dir(library), self.deleted_dir.clone());
+                let log = name.clone();
+                let went = tokio::task::spawn_blocking(move || {
+                    library_files::delete(library, &dir, &deleted, &name)
+                })
+                .await
+                .map_err(|err| CommandError::NotNow(err.to_string()))?
+                .map_err(|err| {
+                    CommandError::NotNow(format!("{log} could not be deleted: {err}"))
+                })?;
+                tracing::info!("{log} deleted: kept as {}", went.display());
+            }
+            Effect::RenameFile { library, from, to } => {
+                let dir = self.library_dir(library);
+                let log = format!("{from} → {to}");
+                tokio::task::spawn_blocking(move || {
+                    library_files::rename(library, &dir, &from, &to)
+                })
+                .await
+                .map_err(|err| CommandError::NotNow(err.to_string()))?
+                .map_err(|err| {
+                    CommandError::NotNow(format!("{log} could not be renamed: {err}"))
+                })?;
+                tracing::info!("renamed {log}");
+            }
             Effect::Restore(id) => {
                 let versions = self.versions.clone();
                 let version = tokio::task::spawn_blocking(move || versions.read(id))
@@ -732,6 +776,15 @@ impl ShowTask {
         match unsaved {
             None => Ok(()),
             Some(reason) => Err(CommandError::NotSaved(reason)),
+        }
+    }
+
+    /// The folder of `library`.
+    fn library_dir(&self, library: LibraryName) -> PathBuf {
+        match library {
+            LibraryName::Models => self.libraries.models().dir().to_owned(),
+            LibraryName::Takes => self.libraries.takes().dir().to_owned(),
+            LibraryName::Sets => self.libraries.sets().dir().to_owned(),
         }
     }
 

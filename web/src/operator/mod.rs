@@ -7,6 +7,7 @@
 mod cues;
 pub mod fonts;
 mod hold;
+mod library;
 mod looks;
 mod nodes;
 mod outputs;

@@ -280,7 +280,7 @@ mod tests {
 
     #[test]
     fn the_panel_turns_cues_on_from_a_typed_sender() {
-        let mut h = harness(live_view(), Panel::Source, egui::vec2(1024.0, 1800.0));
+        let mut h = harness(live_view(), Panel::Source, egui::vec2(1024.0, 2200.0));
         h.run();
         let fields: Vec<_> = h
             .get_all_by_role(egui::accesskit::Role::TextInput)
@@ -323,7 +323,7 @@ mod tests {
 
     #[test]
     fn the_panel_sends_osc_joints_in_the_flat_profile() {
-        let mut h = harness(live_view(), Panel::Source, egui::vec2(1024.0, 1800.0));
+        let mut h = harness(live_view(), Panel::Source, egui::vec2(1024.0, 2200.0));
         h.run();
         h.get_by_label(OscProfile::Flat.label()).click();
         h.run();

@@ -600,8 +600,8 @@ mod tests {
     use egui_kittest::kittest::Queryable as _;
     use shared::source::{SensorKind, SensorReport};
 
-    use super::super::test_support::{harness, live_view, quiet_status};
     use super::super::Panel;
+    use super::super::test_support::{harness, live_view, quiet_status};
     use super::*;
 
     fn with_kinect2(runnable: bool, detail: &str) -> OperatorView {

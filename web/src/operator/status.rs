@@ -229,6 +229,9 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
         {
             actions.push(Action::UploadTake);
         }
+        if let Some(show) = &view.show {
+            super::library::library_ui(ui, show, actions);
+        }
     });
     ui.separator();
     super::outputs::outputs_ui(ui, view, actions);

@@ -1,0 +1,364 @@
+//! The libraries' files as the operator manages them: where each is used, and the checks of a
+//! rename or a delete (refused with the reason while a slot, a cue, an output, the source or the
+//! recording uses the file). The bridge moves the files; this decides.
+
+use serde::{Deserialize, Serialize};
+
+use crate::names::{validate_model_name, validate_set_name, validate_take_name};
+use crate::show::{CommandError, Effect, ShowState};
+
+/// One of the show's libraries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LibraryName {
+    /// Avatars: glTF, GLB, VRM.
+    Models,
+    /// Recordings to replay.
+    Takes,
+    /// Scenery.
+    Sets,
+}
+
+impl LibraryName {
+    /// Every library.
+    pub const ALL: [Self; 3] = [Self::Models, Self::Takes, Self::Sets];
+
+    /// Its folder in the data folder, as the bridge names it.
+    pub fn folder(self) -> &'static str {
+        match self {
+            Self::Models => "models",
+            Self::Takes => "takes",
+            Self::Sets => "sets",
+        }
+    }
+
+    /// What the operator calls one of its files.
+    pub fn item(self) -> &'static str {
+        match self {
+            Self::Models => "model",
+            Self::Takes => "take",
+            Self::Sets => "set",
+        }
+    }
+
+    /// Checks `name` as a file of this library.
+    pub fn validate_name(self, name: &str) -> Result<(), String> {
+        match self {
+            Self::Models => validate_model_name(name),
+            Self::Takes => validate_take_name(name),
+            Self::Sets => validate_set_name(name),
+        }
+    }
+}
+
+/// A file's extension, lower case (what decides how it is read).
+fn extension(name: &str) -> String {
+    name.rsplit_once('.')
+        .map(|(_, ext)| ext.to_ascii_lowercase())
+        .unwrap_or_default()
+}
+
+impl ShowState {
+    /// The files of `library` with their sizes, in the show's listing order.
+    pub fn library_files(&self, library: LibraryName) -> Vec<(&str, u64)> {
+        match library {
+            LibraryName::Models => self
+                .models
+                .iter()
+                .map(|m| (m.name.as_str(), m.size_bytes))
+                .collect(),
+            LibraryName::Takes => self
+                .takes
+                .iter()
+                .map(|t| (t.name.as_str(), t.size_bytes))
+                .collect(),
+            LibraryName::Sets => self
+                .sets
+                .iter()
+                .map(|s| (s.name.as_str(), s.size_bytes))
+                .collect(),
+        }
+    }
+
+    /// Where `name` of `library` is used, in the operator's words ("slot 3", "cue 2 Forest").
+    pub fn uses_of(&self, library: LibraryName, name: &str) -> Vec<String> {
+        let mut uses = Vec::new();
+        match library {
+            LibraryName::Models => {
+                for (i, slot) in self.slots.iter().enumerate() {
+                    if slot.model.as_deref() == Some(name) {
+                        uses.push(format!("slot {}", i + 1));
+                    }
+                }
+                for (i, cue) in self.cues.cues.iter().enumerate() {
+                    if cue.slots.iter().any(|s| s.model.as_deref() == Some(name)) {
+                        uses.push(format!("cue {} {}", i + 1, cue.name));
+                    }
+                }
+            }
+            LibraryName::Sets => {
+                for output in self.stage_outputs.all() {
+                    if output.set.as_deref() == Some(name) {
+                        uses.push(format!("output {}", output.name));
+                    }
+                }
+                for (i, cue) in self.cues.cues.iter().enumerate() {
+                    if cue.outputs.iter().any(|o| o.set.as_deref() == Some(name)) {
+                        uses.push(format!("cue {} {}", i + 1, cue.name));
+                    }
+                }
+            }
+            LibraryName::Takes => {
+                if let crate::source::SourceChoice::Take { file, .. } = &self.source
+                    && file == name
+                {
+                    uses.push("the source".to_owned());
+                }
+                if self.recording.as_ref().is_some_and(|r| r.file == name) {
+                    uses.push("the recording under way".to_owned());
+                }
+                if let Some(crate::nodes::FuseAgainStatus::Fusing { take }) = &self.fuse_again
+                    && take == name
+                {
+                    uses.push("fusing again".to_owned());
+                }
+            }
+        }
+        uses
+    }
+
+    /// Checks that `name` is a file of `library` that nothing uses.
+    fn unused_file(
+        &self,
+        library: LibraryName,
+        name: &str,
+        doing: &str,
+    ) -> Result<(), CommandError> {
+        library
+            .validate_name(name)
+            .map_err(CommandError::OutOfRange)?;
+        if !self.library_files(library).iter().any(|(n, _)| *n == name) {
+            return Err(CommandError::NotNow(format!(
+                "there is no {} {name:?} in the {} library",
+                library.item(),
+                library.folder()
+            )));
+        }
+        let uses = self.uses_of(library, name);
+        if !uses.is_empty() {
+            return Err(CommandError::NotNow(format!(
+                "{name} cannot be {doing}: {} uses it; choose another there first",
+                uses.join(", ")
+            )));
+        }
+        Ok(())
+    }
+
+    /// Checks a delete; the listing loses the file (the bridge moves it aside).
+    pub(crate) fn delete_file(
+        &mut self,
+        library: LibraryName,
+        name: &str,
+    ) -> Result<Effect, CommandError> {
+        self.unused_file(library, name, "deleted")?;
+        match library {
+            LibraryName::Models => self.models.retain(|m| m.name != name),
+            LibraryName::Takes => self.takes.retain(|t| t.name != name),
+            LibraryName::Sets => self.sets.retain(|s| s.name != name),
+        }
+        Ok(Effect::DeleteFile {
+            library,
+            name: name.to_owned(),
+        })
+    }
+
+    /// Checks a rename (the same kind of file, a name not taken); the listing has the new name.
+    pub(crate) fn rename_file(
+        &mut self,
+        library: LibraryName,
+        from: &str,
+        to: &str,
+    ) -> Result<Effect, CommandError> {
+        self.unused_file(library, from, "renamed")?;
+        library
+            .validate_name(to)
+            .map_err(CommandError::OutOfRange)?;
+        if extension(from) != extension(to) {
+            return Err(CommandError::OutOfRange(format!(
+                "a rename keeps the kind of file: {to} must end in .{} as {from} does",
+                extension(from)
+            )));
+        }
+        if self
+            .library_files(library)
+            .iter()
+            .any(|(n, _)| n.eq_ignore_ascii_case(to))
+        {
+            return Err(CommandError::NotNow(format!(
+                "there is a {} named {to} already",
+                library.item()
+            )));
+        }
+        let rename = |name: &mut String| {
+            if name == from {
+                to.clone_into(name);
+            }
+        };
+        match library {
+            LibraryName::Models => {
+                self.models.iter_mut().for_each(|m| rename(&mut m.name));
+                self.models.sort_by(|a, b| a.name.cmp(&b.name));
+            }
+            LibraryName::Takes => {
+                self.takes.iter_mut().for_each(|t| rename(&mut t.name));
+                self.takes.sort_by(|a, b| a.name.cmp(&b.name));
+            }
+            LibraryName::Sets => {
+                self.sets.iter_mut().for_each(|s| rename(&mut s.name));
+                self.sets.sort_by(|a, b| a.name.cmp(&b.name));
+            }
+        }
+        Ok(Effect::RenameFile {
+            library,
+            from: from.to_owned(),
+            to: to.to_owned(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::show::{Command, ModelInfo};
+
+    fn show_with(models: &[&str]) -> ShowState {
+        ShowState {
+            models: models
+                .iter()
+                .map(|n| ModelInfo {
+                    name: (*n).to_owned(),
+                    size_bytes: 10,
+                    problem: None,
+                })
+                .collect(),
+            ..ShowState::default()
+        }
+    }
+
+    fn refused(show: &mut ShowState, command: &Command) -> String {
+        let before = show.clone();
+        let err = show.apply(command).expect_err("refused").to_string();
+        assert_eq!(*show, before, "{command:?} changed the show");
+        err
+    }
+
+    #[test]
+    fn a_file_in_use_is_neither_deleted_nor_renamed_and_says_where() {
+        let mut show = show_with(&["robot.glb", "spare.vrm"]);
+        show.apply(&Command::SetModel {
+            slot: 2,
+            model: Some("robot.glb".to_owned()),
+        })
+        .unwrap();
+        let cue = show.cue_of_now("Forest", 1.0);
+        show.cues.cues.push(cue);
+        show.apply(&Command::SetModel {
+            slot: 2,
+            model: None,
+        })
+        .unwrap();
+        assert_eq!(
+            show.uses_of(LibraryName::Models, "robot.glb"),
+            ["cue 1 Forest"]
+        );
+        show.apply(&Command::SetModel {
+            slot: 0,
+            model: Some("robot.glb".to_owned()),
+        })
+        .unwrap();
+        let delete = Command::DeleteFile {
+            library: LibraryName::Models,
+            name: "robot.glb".to_owned(),
+        };
+        let err = refused(&mut show, &delete);
+        assert!(err.contains("slot 1, cue 1 Forest uses it"), "{err}");
+        let rename = Command::RenameFile {
+            library: LibraryName::Models,
+            from: "robot.glb".to_owned(),
+            to: "android.glb".to_owned(),
+        };
+        assert!(refused(&mut show, &rename).contains("cannot be renamed"));
+        // Gone from the listing once deleted; a file not there is said.
+        let spare = Command::DeleteFile {
+            library: LibraryName::Models,
+            name: "spare.vrm".to_owned(),
+        };
+        assert_eq!(
+            show.apply(&spare),
+            Ok(Effect::DeleteFile {
+                library: LibraryName::Models,
+                name: "spare.vrm".to_owned()
+            })
+        );
+        assert_eq!(show.library_files(LibraryName::Models), [("robot.glb", 10)]);
+        assert!(refused(&mut show, &spare).contains("there is no model"));
+    }
+
+    #[test]
+    fn a_rename_keeps_the_kind_of_file_and_takes_no_name_in_use() {
+        let mut show = show_with(&["a.glb", "b.glb"]);
+        let rename = |to: &str| Command::RenameFile {
+            library: LibraryName::Models,
+            from: "a.glb".to_owned(),
+            to: to.to_owned(),
+        };
+        assert!(refused(&mut show, &rename("a.vrm")).contains("must end in .glb"));
+        assert!(refused(&mut show, &rename("B.glb")).contains("already"));
+        assert!(
+            refused(&mut show, &rename("../x.glb")).contains(".."),
+            "a path"
+        );
+        show.apply(&rename("zebra.glb")).unwrap();
+        let names: Vec<&str> = show
+            .library_files(LibraryName::Models)
+            .iter()
+            .map(|(n, _)| *n)
+            .collect();
+        assert_eq!(names, ["b.glb", "zebra.glb"]);
+    }
+
+    #[test]
+    fn the_take_replayed_or_recorded_is_in_use() {
+        let mut show = ShowState {
+            takes: vec![crate::source::TakeInfo {
+                name: "rehearsal.take".to_owned(),
+                size_bytes: 1,
+                frames: 1,
+                duration_s: 1.0,
+                problem: None,
+                node_streams: Vec::new(),
+            }],
+            ..ShowState::default()
+        };
+        show.recording = Some(crate::show::RecordingStatus {
+            file: "rehearsal.take".to_owned(),
+            started_unix_micros: 0,
+        });
+        assert_eq!(
+            show.uses_of(LibraryName::Takes, "rehearsal.take"),
+            ["the recording under way"]
+        );
+        let delete = Command::DeleteFile {
+            library: LibraryName::Takes,
+            name: "rehearsal.take".to_owned(),
+        };
+        refused(&mut show, &delete);
+        // Show mode locks the libraries.
+        show.recording = None;
+        show.mode = crate::show_mode::ShowMode::Show;
+        assert_eq!(
+            show.apply(&delete),
+            Err(CommandError::Locked),
+            "deleted in show mode"
+        );
+    }
+}
