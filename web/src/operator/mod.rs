@@ -17,6 +17,7 @@ mod source;
 mod stage_map;
 mod status;
 mod status_bar;
+mod toast;
 mod undo;
 
 use egui::{Color32, RichText};
@@ -31,6 +32,7 @@ pub use self::settings::{calibration_ui, filters_ui};
 pub use self::slots::{slot_card_ui, slots_ui, state_name};
 pub use self::stage_map::stage_map_ui;
 pub use self::status::{clients_ui, source_ui};
+pub use self::toast::notice;
 
 /// The seed's "Tracking" green.
 pub const TRACKING_GREEN: Color32 = Color32::from_rgb(40, 190, 80);
@@ -72,6 +74,8 @@ pub struct Notice {
     pub text: String,
     /// Whether it went wrong.
     pub error: bool,
+    /// When it came, microseconds since the Unix epoch (the toast goes a few seconds after).
+    pub at_unix_micros: u64,
 }
 
 /// Everything the dashboard shows.
@@ -225,6 +229,7 @@ pub fn dashboard_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) -
         tablet_style(ui);
         egui::ScrollArea::vertical().show(ui, |ui| panel_ui(ui, view, *panel, &mut actions));
     });
+    toast::toast_ui(ui, view);
     actions
 }
 
@@ -237,6 +242,7 @@ pub fn operator_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) ->
         tabs_ui(ui, panel);
     }
     panel_ui(ui, view, *panel, &mut actions);
+    toast::toast_ui(ui, view);
     actions
 }
 
@@ -341,14 +347,6 @@ pub fn link_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
                 .strong()
                 .color(NOT_TRACKING_RED),
         );
-    }
-    if let Some(notice) = &view.notice {
-        let color = if notice.error {
-            NOT_TRACKING_RED
-        } else {
-            TRACKING_GREEN
-        };
-        ui.label(RichText::new(&notice.text).color(color));
     }
 }
 

@@ -7,7 +7,7 @@ use shared::Role;
 use shared::protocol::ClientStats;
 use wasm_bindgen::prelude::*;
 
-use crate::operator::{self, Action, LinkStatus, Notice, OperatorView, Panel};
+use crate::operator::{self, Action, LinkStatus, OperatorView, Panel};
 
 use super::link::Link;
 use super::page;
@@ -117,10 +117,11 @@ impl OperatorApp {
         self.view.show = self.link.show.clone();
         self.view.status = self.link.status_report();
         self.view.now_unix_micros = (js_sys::Date::now() * 1e3) as u64;
+        let now = self.view.now_unix_micros;
         for (_, result) in self.link.replies.drain(..) {
             self.view.notice = match result {
                 Ok(()) => None,
-                Err(text) => Some(Notice { text, error: true }),
+                Err(text) => Some(operator::notice(text, true, now)),
             };
         }
         // The page's upload script leaves its outcome in `window.kehastusUpload`.
@@ -128,10 +129,7 @@ impl OperatorApp {
             && self.last_upload_message.as_ref() != Some(&message)
         {
             self.last_upload_message = Some(message.clone());
-            self.view.notice = Some(Notice {
-                text: message,
-                error: state == "error",
-            });
+            self.view.notice = Some(operator::notice(message, state == "error", now));
         }
     }
 

@@ -1,0 +1,199 @@
+//! Feedback where the finger is: the answer to the last action as a toast floating near the
+//! last touch (never moving the layout), gone by itself after a few seconds, in plain words
+//! with the bridge's own detail behind a "Details" tap.
+//!
+//! [`plain_words`] turns a refusal into words for the operator (pure, tested);
+//! [`toast_ui`] draws.
+
+use egui::{Color32, RichText};
+
+use super::{NOT_TRACKING_RED, Notice, OperatorView, TRACKING_GREEN};
+
+/// How long a confirmation stays, seconds.
+pub const DONE_S: f64 = 4.0;
+/// How long a refusal stays, seconds (long enough to read, and to tap "Details").
+pub const ERROR_S: f64 = 10.0;
+
+/// What a refusal says to the operator, and the detail behind it (the bridge's own words).
+pub fn plain_words(raw: &str) -> (String, Option<String>) {
+    if let Some((name, reason)) = raw.split_once(" was refused: ") {
+        let ext = name.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase());
+        let what = match ext.as_deref() {
+            Some("glb" | "gltf" | "vrm") => {
+                "is not a 3D model or scene the bridge can use (glTF, GLB or VRM)"
+            }
+            Some("take" | "json" | "csv" | "skeleton") => {
+                "is not a recording the bridge can replay (a take, Kinectron or Azure Kinect \
+                 JSON, KinectReader CSV, NTU RGB+D .skeleton)"
+            }
+            _ => "is not a file this library takes",
+        };
+        return (format!("{name} {what}."), Some(reason.to_owned()));
+    }
+    if raw.contains("larger than") || (raw.contains("at most") && raw.contains("bytes")) {
+        return (
+            "The file is too large for this library.".to_owned(),
+            Some(raw.to_owned()),
+        );
+    }
+    if let Some(rest) = raw.strip_prefix("Upload of ") {
+        let name = rest.split(" failed").next().unwrap_or(rest);
+        return (
+            format!("{name} did not reach the bridge: is the network up?"),
+            Some(raw.to_owned()),
+        );
+    }
+    (raw.to_owned(), None)
+}
+
+/// The toast for `view.notice`, if it is still due.
+pub fn toast_ui(ui: &egui::Ui, view: &OperatorView) {
+    let Some(notice) = &view.notice else {
+        return;
+    };
+    let ctx = ui.ctx().clone();
+    let id = egui::Id::unique("toast").with(notice.at_unix_micros);
+    let age_s = view.now_unix_micros.saturating_sub(notice.at_unix_micros) as f64 / 1e6;
+    let due_s = if notice.error { ERROR_S } else { DONE_S };
+    let dismissed = ctx.data(|d| d.get_temp::<bool>(id.with("dismissed")).unwrap_or(false));
+    if dismissed || age_s > due_s {
+        return;
+    }
+    // Where the finger last was when this notice came, kept while it shows.
+    let screen = ctx.content_rect();
+    let finger = ctx
+        .input(|i| i.pointer.latest_pos())
+        .unwrap_or(egui::pos2(screen.center().x, screen.bottom() - 120.0));
+    let anchor = ctx.data_mut(|d| *d.get_temp_mut_or_insert_with(id.with("at"), || finger));
+    let width = (screen.width() - 32.0).min(460.0);
+    let x = (anchor.x - width / 2.0).clamp(screen.left() + 16.0, screen.right() - 16.0 - width);
+    // Above the finger, so the hand does not hide it; below it near the top.
+    let y = if anchor.y > screen.top() + 200.0 {
+        anchor.y - 150.0
+    } else {
+        anchor.y + 60.0
+    };
+    let (text, detail) = if notice.error {
+        plain_words(&notice.text)
+    } else {
+        (notice.text.clone(), None)
+    };
+    let color = if notice.error {
+        NOT_TRACKING_RED
+    } else {
+        TRACKING_GREEN
+    };
+    egui::Area::new(id)
+        .order(egui::Order::Foreground)
+        .fixed_pos(egui::pos2(x, y.max(screen.top() + 8.0)))
+        .show(&ctx, |ui| {
+            egui::Frame::popup(ui.style())
+                .fill(Color32::from_gray(28))
+                .stroke(egui::Stroke::new(2.0, color))
+                .show(ui, |ui| {
+                    ui.set_width(width - 16.0);
+                    ui.label(RichText::new(text).size(18.0).color(Color32::WHITE));
+                    ui.horizontal(|ui| {
+                        if let Some(detail) = &detail {
+                            let open_id = id.with("details");
+                            let mut open = ui.data(|d| d.get_temp(open_id).unwrap_or(false));
+                            if ui.toggle_value(&mut open, "Details").changed() {
+                                ui.data_mut(|d| d.insert_temp(open_id, open));
+                            }
+                            if open {
+                                ui.label(RichText::new(detail).small());
+                            }
+                        }
+                        if ui.button("OK").clicked() {
+                            ui.data_mut(|d| d.insert_temp(id.with("dismissed"), true));
+                        }
+                    });
+                });
+        });
+    ui.ctx()
+        .request_repaint_after(std::time::Duration::from_millis(500));
+}
+
+/// A notice that came now.
+pub fn notice(text: String, error: bool, now_unix_micros: u64) -> Notice {
+    Notice {
+        text,
+        error,
+        at_unix_micros: now_unix_micros,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use egui_kittest::kittest::Queryable as _;
+
+    use super::super::Panel;
+    use super::super::test_support::{harness, live_view};
+    use super::*;
+
+    #[test]
+    fn refusals_are_in_plain_words_with_the_detail_behind() {
+        let (text, detail) =
+            plain_words("4.glb was refused: invalid type: integer `4`, expected struct Root");
+        assert_eq!(
+            text,
+            "4.glb is not a 3D model or scene the bridge can use (glTF, GLB or VRM)."
+        );
+        assert_eq!(
+            detail.as_deref(),
+            Some("invalid type: integer `4`, expected struct Root")
+        );
+        let (text, _) = plain_words("notes.csv was refused: line 1: 3 values, not 101");
+        assert!(text.starts_with("notes.csv is not a recording"), "{text}");
+        let (text, detail) = plain_words("upload refused: the file is larger than 67108864 bytes");
+        assert_eq!(text, "The file is too large for this library.");
+        assert!(detail.is_some());
+        // The bridge's sentences are plain already.
+        let said = "there is no slot 9: slots are 1 to 6";
+        assert_eq!(plain_words(said), (said.to_owned(), None));
+    }
+
+    fn rects(
+        h: &egui_kittest::Harness<'_, super::super::test_support::Dashboard>,
+    ) -> Vec<egui::Rect> {
+        ["Blackout", "Undo", "Slots", "Cues", "Hide avatar"]
+            .iter()
+            .filter_map(|l| h.get_all_by_label(l).next().map(|n| n.rect()))
+            .collect()
+    }
+
+    #[test]
+    fn a_toast_floats_moves_no_control_and_goes_by_itself() {
+        let size = egui::vec2(1024.0, 768.0);
+        let quiet = harness(live_view(), Panel::Slots, size);
+        let mut view = live_view();
+        view.now_unix_micros = 50_000_000;
+        view.notice = Some(notice(
+            "4.glb was refused: invalid type: integer `4`".to_owned(),
+            true,
+            49_000_000,
+        ));
+        let mut h = harness(view.clone(), Panel::Slots, size);
+        assert!(h.query_by_label_contains("is not a 3D model").is_some());
+        assert_eq!(rects(&h), rects(&quiet), "the toast moved a control");
+        assert!(h.query_by_label("invalid type: integer `4`").is_none());
+        h.get_by_label("Details").click();
+        h.run();
+        assert!(h.query_by_label("invalid type: integer `4`").is_some());
+        h.get_by_label("OK").click();
+        h.run();
+        assert!(h.query_by_label_contains("is not a 3D model").is_none());
+
+        // Gone by itself: a confirmation after 4 s, a refusal after 10 s.
+        view.now_unix_micros = 49_000_000 + 11_000_000;
+        let h = harness(view.clone(), Panel::Slots, size);
+        assert!(h.query_by_label_contains("is not a 3D model").is_none());
+        view.notice = Some(notice(
+            "robot.glb is in the library".to_owned(),
+            false,
+            57_000_000,
+        ));
+        let h = harness(view, Panel::Slots, size);
+        assert!(h.query_by_label("robot.glb is in the library").is_some());
+    }
+}
