@@ -148,6 +148,10 @@ pub enum SourceCommand {
         /// Seed of the demo's noise.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// The calm demo: six performers who stay on their slots (for rehearsing the
+        /// dashboard).
+        #[arg(long)]
+        calm: bool,
     },
     /// Replay a take, or a Kinectron JSON, KinectReader CSV, NTU RGB+D .skeleton or Azure Kinect
     /// offline_processor JSON recording, through the live pipeline.
@@ -345,7 +349,8 @@ impl Cli {
         let mut start_at_s = 0.0;
         let source = match self.source {
             None => None,
-            Some(SourceCommand::Demo { seed }) => Some(SourceChoice::Demo { seed }),
+            Some(SourceCommand::Demo { calm: true, .. }) => Some(SourceChoice::CalmDemo),
+            Some(SourceCommand::Demo { seed, calm: false }) => Some(SourceChoice::Demo { seed }),
             Some(SourceCommand::Replay {
                 file,
                 speed,

@@ -62,6 +62,9 @@ pub enum SourceChoice {
     /// The show's sensor nodes (`kehastus node` on the sensor PCs), placed by the walk
     /// calibration and fused into one body per performer.
     Nodes,
+    /// The calm demo: six performers side by side who stay on their slots, sway and wave, for
+    /// rehearsing the dashboard.
+    CalmDemo,
 }
 
 impl Default for SourceChoice {
@@ -83,6 +86,7 @@ impl SourceChoice {
             }
             Self::Cameras { .. } => "camera pages".to_owned(),
             Self::Nodes => "sensors (fused)".to_owned(),
+            Self::CalmDemo => "calm demo".to_owned(),
         }
     }
 

@@ -138,6 +138,26 @@ mod tests {
     }
 
     #[test]
+    fn the_calm_demo_keeps_six_performers_in_view_on_their_own_slots() {
+        let frames = 2 * loop_frames();
+        let scene = DemoScene::of(crate::source::demo::Scenario::Calm, 1);
+        // The sensor sees all six in every frame, each under one id through both loops.
+        for frame_index in (0..frames).step_by(15) {
+            let truth = scene.truth_at(frame_index);
+            assert_eq!(truth.len(), 6, "frame {frame_index}");
+            for t in &truth {
+                assert_eq!(t.tracking_id, scene.truth_at(0)[t.performer].tracking_id);
+            }
+        }
+        let figures = evaluate(&scene, TrackSettings::default(), frames);
+        eprintln!("calm default {figures:?}");
+        assert_eq!(figures.switches, 0, "{figures:?}");
+        assert_eq!(figures.wrong_avatar_frames, 0, "{figures:?}");
+        // Only the first frames, before each avatar fades in, miss anyone.
+        assert!(figures.missing_frames < 30, "{figures:?}");
+    }
+
+    #[test]
     fn the_figures_hold_for_other_noise() {
         // The scenarios' sensor noise and outliers from other seeds: no tuning to one.
         for seed in 2..=4 {

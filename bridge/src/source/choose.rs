@@ -6,7 +6,7 @@ use shared::source::SourceChoice;
 
 use super::camera::feed::{CameraFeeds, CameraSetup};
 use super::camera::source::CameraBackend;
-use super::demo::DemoBackend;
+use super::demo::{DemoBackend, Scenario};
 use super::k4abt::K4abtBackend;
 use super::replay::ReplayBackend;
 use super::{Backend, SensorOptions};
@@ -20,7 +20,14 @@ pub fn backend_for(
     cameras: &CameraFeeds,
 ) -> Box<dyn Backend> {
     match choice {
-        SourceChoice::Demo { seed } => Box::new(DemoBackend { seed: *seed }),
+        SourceChoice::Demo { seed } => Box::new(DemoBackend {
+            seed: *seed,
+            scenario: Scenario::Show,
+        }),
+        SourceChoice::CalmDemo => Box::new(DemoBackend {
+            seed: 1,
+            scenario: Scenario::Calm,
+        }),
         SourceChoice::Take {
             file,
             speed,

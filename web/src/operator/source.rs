@@ -195,6 +195,17 @@ fn choices_ui(
         if matches!(current, SourceChoice::Demo { .. }) {
             ui.label(RichText::new("in use").color(TRACKING_GREEN));
         }
+        let calm = *current == SourceChoice::CalmDemo;
+        if ui
+            .add_enabled(!calm, egui::Button::new("Calm demo"))
+            .on_hover_text("Six performers who stay on their slots: for rehearsing the dashboard")
+            .clicked()
+        {
+            command(Command::SetSource(SourceChoice::CalmDemo));
+        }
+        if calm {
+            ui.label(RichText::new("in use").color(TRACKING_GREEN));
+        }
     });
 
     let sensors = status.map_or(&[][..], |s| s.sensors.as_slice());

@@ -25,6 +25,9 @@ pub enum Scenario {
     /// hidden behind each other for seconds, leaving at one side and returning at the other, and
     /// swapping places while hidden.
     Crossings,
+    /// The calm demo: six performers side by side, each on their own spot all along (none
+    /// hides another), swaying, waving and turning now and then: for rehearsing the dashboard.
+    Calm,
 }
 
 /// Frames per second of the demo (the Kinect v2's rate).
@@ -183,6 +186,7 @@ impl DemoScene {
         let performers = match scenario {
             Scenario::Show => scripts::show(),
             Scenario::Crossings => scripts::crossings(),
+            Scenario::Calm => scripts::calm(),
         };
         let frames = loop_frames() as usize;
         let mut seen = Vec::with_capacity(frames);
@@ -647,11 +651,16 @@ pub const LIVE_START_FRAME: u64 = 150;
 pub struct DemoBackend {
     /// Seed of the demo's noise.
     pub seed: u64,
+    /// Which scene.
+    pub scenario: Scenario,
 }
 
 impl super::Backend for DemoBackend {
     fn name(&self) -> String {
-        "demo".to_owned()
+        match self.scenario {
+            Scenario::Calm => "calm demo".to_owned(),
+            Scenario::Show | Scenario::Crossings => "demo".to_owned(),
+        }
     }
 
     fn rate_hz(&self) -> f32 {
@@ -659,7 +668,7 @@ impl super::Backend for DemoBackend {
     }
 
     fn open(&mut self) -> Result<Box<dyn Source>, super::SourceError> {
-        Ok(Box::new(DemoSource::new(self.seed)))
+        Ok(Box::new(DemoSource::of(self.scenario, self.seed)))
     }
 }
 
@@ -673,8 +682,13 @@ pub struct DemoSource {
 impl DemoSource {
     /// A live demo of [`DemoScene::new`] with `seed`.
     pub fn new(seed: u64) -> Self {
+        Self::of(Scenario::Show, seed)
+    }
+
+    /// A live demo of `scenario` with `seed`.
+    pub fn of(scenario: Scenario, seed: u64) -> Self {
         Self {
-            scene: DemoScene::new(seed),
+            scene: DemoScene::of(scenario, seed),
             start: Instant::now(),
             frame_index: 0,
         }

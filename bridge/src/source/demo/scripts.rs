@@ -2,6 +2,36 @@
 
 use super::{Action, Performer, key};
 
+/// The calm demo: six performers of different heights side by side, 0.62 m apart at one
+/// depth (so none hides another from the sensor), each keeping to their spot for the whole
+/// loop: a small sway, a wave and a turn now and then, at times that differ between them.
+pub(super) fn calm() -> Vec<Performer> {
+    use Action::*;
+    let heights_m = [1.80, 1.65, 1.72, 1.58, 1.92, 1.69];
+    heights_m
+        .iter()
+        .enumerate()
+        .map(|(i, &height_m)| {
+            let x = -1.55 + 0.62 * i as f32;
+            let offset_s = 7.0 * i as f32;
+            Performer {
+                height_m,
+                path: vec![
+                    key(0.0, x, -3.0),
+                    key(15.0, x + 0.08, -3.05),
+                    key(30.0, x, -2.95),
+                    key(45.0, x - 0.08, -3.0),
+                    key(60.0, x, -3.0),
+                ],
+                actions: vec![
+                    (2.0 + offset_s, 6.0 + offset_s, Wave),
+                    (46.0 - offset_s * 0.5, 50.0 - offset_s * 0.5, TurnBack),
+                ],
+            }
+        })
+        .collect()
+}
+
 /// The show demo: six performers of different heights entering and leaving from the wings,
 /// passing behind each other, turning their backs, waving and crouching.
 pub(super) fn show() -> Vec<Performer> {
