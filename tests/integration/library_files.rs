@@ -1,12 +1,12 @@
 //! The libraries managed from the dashboard, on the real bridge: a model in use is neither
-//! renamed nor deleted, a rename moves the file, a delete keeps it in `deleted/` and a later
-//! scan of the folder does not bring it back.
+//! replaced by an upload unless asked, nor renamed nor deleted; a rename moves the file, a
+//! delete keeps it in `deleted/` and a later scan of the folder does not bring it back.
 
 use std::net::SocketAddr;
 use std::time::Duration;
 
 use integration_tests::{
-    api_state, command, connect_with_token, spawn_bridge_with, temp_dir, upload,
+    api_state, command, connect_with_token, http, spawn_bridge_with, temp_dir, upload,
 };
 use shared::Role;
 use shared::avatar::mannequin::mannequin_glb;
@@ -45,6 +45,25 @@ async fn a_model_is_renamed_and_deleted_only_when_nothing_uses_it() -> anyhow::R
         library: LibraryName::Models,
         name: name.to_owned(),
     };
+    // Uploading that name again asks first: 409 with where it is used, the file as it was.
+    let orange = mannequin_glb([0.9, 0.5, 0.1]);
+    let (status, body) = upload(addr, "teal.glb", Some(&token), &orange).await?;
+    assert_eq!(status, 409, "{body}");
+    assert!(body.contains("in use (slot 1)"), "{body}");
+    assert_eq!(
+        std::fs::read(data.join("models/teal.glb"))?,
+        mannequin_glb([0.1, 0.7, 0.7])
+    );
+    let bearer = format!("Bearer {token}");
+    let (status, body) = http(
+        "POST",
+        &format!("http://{addr}/api/models?name=teal.glb&replace=true"),
+        &[("Authorization", bearer.as_str())],
+        &mannequin_glb([0.1, 0.7, 0.7]),
+    )
+    .await?;
+    assert_eq!(status, 201, "replaced when asked: {body}");
+
     let refused = command(&mut ws, 2, delete("teal.glb")).await?;
     assert!(
         refused

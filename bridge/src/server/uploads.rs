@@ -12,6 +12,7 @@ use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
 
 use super::{AppState, check_token};
+use shared::library_files::LibraryName;
 use shared::show_mode::ShowMode;
 
 use crate::show::library::UploadError;
@@ -20,6 +21,9 @@ use crate::show::library::UploadError;
 pub(super) struct UploadQuery {
     name: String,
     token: Option<String>,
+    /// Replace a file of that name that the show uses (asked of the operator first).
+    #[serde(default)]
+    replace: bool,
 }
 
 /// The upload into the library named in the path.
@@ -38,8 +42,26 @@ pub(super) async fn upload(
             .into_response();
     };
     // Refused before a byte of the body is read.
-    if state.show.current().mode == ShowMode::Show {
+    let show = state.show.current();
+    if show.mode == ShowMode::Show {
         return upload_response::<()>(Err(UploadError::Locked));
+    }
+    // A file the show uses is replaced only when the operator said so.
+    let uses = LibraryName::ALL
+        .into_iter()
+        .find(|l| l.folder() == library.folder())
+        .map(|l| show.uses_of(l, &query.name))
+        .unwrap_or_default();
+    if !uses.is_empty() && !query.replace {
+        return (
+            StatusCode::CONFLICT,
+            format!(
+                "{} is in use ({}): replacing it changes what the stage shows",
+                query.name,
+                uses.join(", ")
+            ),
+        )
+            .into_response();
     }
     let body = match authorized_body(&state, &query, &headers, body, library.max_bytes()).await {
         Ok(body) => body,
