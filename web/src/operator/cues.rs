@@ -1,5 +1,6 @@
-//! The cue list, where the show is run: GO (the next cue), back, every cue with its own GO, and
-//! storing the look on stage as a new cue or over the chosen one.
+//! The cue list, where the show is run: GO (the next cue), back, every cue with its own GO and
+//! its held Replace (the look on stage, keeping the cue's name and fade) and Delete, and storing
+//! the look on stage as a new cue.
 
 use egui::{Color32, RichText, TextEdit};
 use shared::cue::{CueTarget, MAX_CUE_NAME_LEN, validate_cue_name};
@@ -11,11 +12,9 @@ use super::{Action, OperatorView, TRACKING_GREEN};
 /// The fades a stored cue can have, seconds.
 const FADES_S: [f32; 5] = [0.0, 1.0, 3.0, 5.0, 10.0];
 
-/// What the panel remembers between refreshes: the cue chosen for replace and delete, the name
-/// and fade for the next store.
+/// What the panel remembers between refreshes: the name and fade for the next store.
 #[derive(Clone, Debug, PartialEq)]
 struct Draft {
-    chosen: Option<usize>,
     name: String,
     fade_s: f32,
 }
@@ -23,7 +22,6 @@ struct Draft {
 impl Default for Draft {
     fn default() -> Self {
         Self {
-            chosen: None,
             name: String::new(),
             fade_s: 3.0,
         }
@@ -36,7 +34,6 @@ pub fn cues_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     let id = ui.make_persistent_id("cue draft");
     let mut draft: Draft = ui.data_mut(|d| d.get_temp(id)).unwrap_or_default();
     let cues = &show.cues;
-    draft.chosen = draft.chosen.filter(|&i| i < cues.cues.len());
     ui.add_enabled_ui(view.can_control(), |ui| {
         go_ui(ui, &show, actions);
         ui.separator();
@@ -54,14 +51,22 @@ pub fn cues_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
                 } else {
                     RichText::new(text)
                 };
-                if ui
-                    .selectable_label(draft.chosen == Some(index), text)
-                    .clicked()
-                {
-                    draft.chosen = Some(index);
-                }
+                ui.label(text);
                 if ui.button(format!("GO {}", index + 1)).clicked() {
                     actions.push(go(CueTarget::Number(cue_number(index))));
+                }
+                // Both lose a cue the show may need: held, never a tap; setup, so locked in
+                // show mode.
+                let number = cue_number(index);
+                let can = view.can_set_up();
+                if hold_button(ui, can, &format!("Hold to replace cue {number}")) {
+                    actions.push(Action::Command(Command::StoreCue {
+                        number,
+                        cue: Box::new(show.cue_of_now(&cue.name, cue.fade_s)),
+                    }));
+                }
+                if hold_button(ui, can, &format!("Hold to delete cue {number}")) {
+                    actions.push(Action::Command(Command::DeleteCue { number }));
                 }
             });
         }
@@ -158,23 +163,6 @@ fn store_ui(ui: &mut egui::Ui, show: &ShowState, draft: &mut Draft, actions: &mu
             actions.push(store(count + 1));
             draft.name.clear();
         }
-        if let Some(chosen) = draft.chosen {
-            // Both lose a cue the show may need: held, never a tap.
-            if hold_button(
-                ui,
-                name_ok.is_ok(),
-                &format!("Hold to replace cue {}", chosen + 1),
-            ) {
-                actions.push(store(chosen + 1));
-                draft.name.clear();
-            }
-            if hold_button(ui, true, &format!("Hold to delete cue {}", chosen + 1)) {
-                actions.push(Action::Command(Command::DeleteCue {
-                    number: cue_number(chosen),
-                }));
-                draft.chosen = None;
-            }
-        }
     });
 }
 
@@ -235,15 +223,13 @@ mod tests {
     }
 
     #[test]
-    fn the_look_on_stage_is_stored_as_a_new_cue_or_over_the_chosen_one() {
+    fn the_look_on_stage_is_stored_as_a_new_cue_or_over_one_keeping_its_name() {
         let view = view_with_cues(&["Open"], None);
         let show = view.show.clone().unwrap_or_default();
         let mut h = harness(view, Panel::Cues, egui::vec2(1024.0, 768.0));
         // Nothing has run: GO runs cue 1, and there is no going back.
         assert!(h.query_by_label_contains("GO: 1 Open").is_some());
         h.get_by_label("Store as cue 2").click();
-        h.run();
-        h.get_by_label_contains("1  Open").click();
         h.run();
         h.get_by_label("5 s").click();
         h.run();
@@ -265,11 +251,12 @@ mod tests {
                 cue: Box::new(show.cue_of_now("Cue 2", 3.0)),
             })
         );
+        // Replaced with the look on stage; its name and fade are its own.
         assert_eq!(
             actions[1],
             Action::Command(Command::StoreCue {
                 number: 1,
-                cue: Box::new(show.cue_of_now("Cue 2", 5.0)),
+                cue: Box::new(show.cue_of_now("Open", 2.0)),
             })
         );
         assert_eq!(
