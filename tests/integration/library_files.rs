@@ -2,20 +2,12 @@
 //! replaced by an upload unless asked, nor renamed nor deleted; a rename moves the file, a
 //! delete keeps it in `deleted/` and a later scan of the folder does not bring it back.
 
-use std::net::SocketAddr;
 use std::time::Duration;
 
-use integration_tests::{
-    api_state, command, connect_with_token, http, spawn_bridge_with, temp_dir, upload,
-};
-use shared::Role;
+use integration_tests::{api_state, bridge_with_teal, command, http, teal_glb, temp_dir, upload};
 use shared::avatar::mannequin::mannequin_glb;
 use shared::library_files::LibraryName;
 use shared::show::Command;
-
-fn loopback() -> SocketAddr {
-    SocketAddr::from(([127, 0, 0, 1], 0))
-}
 
 fn model_names(show: &shared::show::ShowState) -> Vec<String> {
     show.models.iter().map(|m| m.name.clone()).collect()
@@ -24,18 +16,8 @@ fn model_names(show: &shared::show::ShowState) -> Vec<String> {
 #[tokio::test]
 async fn a_model_is_renamed_and_deleted_only_when_nothing_uses_it() -> anyhow::Result<()> {
     let data = temp_dir("library-files");
-    let bridge = spawn_bridge_with(loopback(), data.clone()).await?;
+    let (bridge, mut ws, token) = bridge_with_teal(data.clone()).await?;
     let addr = bridge.local_addr();
-    let token = bridge.token().to_owned();
-    let (status, body) = upload(
-        addr,
-        "teal.glb",
-        Some(&token),
-        &mannequin_glb([0.1, 0.7, 0.7]),
-    )
-    .await?;
-    assert_eq!(status, 201, "{body}");
-    let (mut ws, _, _) = connect_with_token(addr, Role::Operator, Some(&token)).await?;
     let teal = Command::SetModel {
         slot: 0,
         model: Some("teal.glb".to_owned()),
@@ -50,16 +32,13 @@ async fn a_model_is_renamed_and_deleted_only_when_nothing_uses_it() -> anyhow::R
     let (status, body) = upload(addr, "teal.glb", Some(&token), &orange).await?;
     assert_eq!(status, 409, "{body}");
     assert!(body.contains("in use (slot 1)"), "{body}");
-    assert_eq!(
-        std::fs::read(data.join("models/teal.glb"))?,
-        mannequin_glb([0.1, 0.7, 0.7])
-    );
+    assert_eq!(std::fs::read(data.join("models/teal.glb"))?, teal_glb());
     let bearer = format!("Bearer {token}");
     let (status, body) = http(
         "POST",
         &format!("http://{addr}/api/models?name=teal.glb&replace=true"),
         &[("Authorization", bearer.as_str())],
-        &mannequin_glb([0.1, 0.7, 0.7]),
+        &teal_glb(),
     )
     .await?;
     assert_eq!(status, 201, "replaced when asked: {body}");
@@ -91,7 +70,7 @@ async fn a_model_is_renamed_and_deleted_only_when_nothing_uses_it() -> anyhow::R
     assert!(!data.join("models/sea.glb").exists());
     assert_eq!(
         std::fs::read(data.join("deleted/models/sea.glb"))?,
-        mannequin_glb([0.1, 0.7, 0.7]),
+        teal_glb(),
         "a deleted file is kept aside, whole"
     );
     // The folder is scanned every 2 s: the file stays gone.

@@ -2,20 +2,13 @@
 //! socket, an upload over HTTP before its body is read), what runs a show still works, the lock
 //! survives a restart, and one unlock brings the setup back.
 
-use std::net::SocketAddr;
-
 use integration_tests::{
-    api_state, command, connect_with_token, spawn_bridge_with, temp_dir, upload,
+    api_state, command, connect_with_token, loopback, spawn_bridge_with, teal_glb, temp_dir, upload,
 };
 use shared::Role;
-use shared::avatar::mannequin::mannequin_glb;
 use shared::filter::FilterSettings;
 use shared::show::{Command, CommandError};
 use shared::show_mode::ShowMode;
-
-fn loopback() -> SocketAddr {
-    SocketAddr::from(([127, 0, 0, 1], 0))
-}
 
 #[tokio::test]
 async fn show_mode_is_locked_on_the_bridge_and_survives_a_restart() -> anyhow::Result<()> {
@@ -34,13 +27,7 @@ async fn show_mode_is_locked_on_the_bridge_and_survives_a_restart() -> anyhow::R
     });
     let locked = Err(CommandError::Locked.to_string());
     assert_eq!(command(&mut ws, 2, smoothing.clone()).await?, locked);
-    let (status, body) = upload(
-        addr,
-        "teal.glb",
-        Some(&token),
-        &mannequin_glb([0.1, 0.7, 0.7]),
-    )
-    .await?;
+    let (status, body) = upload(addr, "teal.glb", Some(&token), &teal_glb()).await?;
     assert_eq!(status, 423, "{body}");
     assert!(body.contains("locked"), "{body}");
     assert!(!data.join("models/teal.glb").exists());
@@ -74,13 +61,7 @@ async fn show_mode_is_locked_on_the_bridge_and_survives_a_restart() -> anyhow::R
         Ok(())
     );
     assert_eq!(command(&mut ws, 3, smoothing).await?, Ok(()));
-    let (status, body) = upload(
-        addr,
-        "teal.glb",
-        Some(&token),
-        &mannequin_glb([0.1, 0.7, 0.7]),
-    )
-    .await?;
+    let (status, body) = upload(addr, "teal.glb", Some(&token), &teal_glb()).await?;
     assert_eq!(status, 201, "{body}");
     drop(ws);
     bridge.shutdown().await?;

@@ -2,18 +2,11 @@
 //! model change) taken back by Undo, Redo, the history kept through a restart, the versions'
 //! files on disk matching the list, and a viewer who cannot undo.
 
-use std::net::SocketAddr;
-
 use integration_tests::{
-    api_state, command, connect_with_token, spawn_bridge_with, temp_dir, upload,
+    api_state, bridge_with_teal, command, connect_with_token, loopback, spawn_bridge_with, temp_dir,
 };
 use shared::Role;
-use shared::avatar::mannequin::mannequin_glb;
 use shared::show::{Command, ShowState};
-
-fn loopback() -> SocketAddr {
-    SocketAddr::from(([127, 0, 0, 1], 0))
-}
 
 /// The cue names in order.
 fn cue_names(show: &ShowState) -> Vec<String> {
@@ -32,18 +25,8 @@ fn version_files(data: &std::path::Path) -> anyhow::Result<usize> {
 async fn one_undo_takes_back_a_wrong_tap_and_the_history_survives_a_restart() -> anyhow::Result<()>
 {
     let data = temp_dir("undo");
-    let bridge = spawn_bridge_with(loopback(), data.clone()).await?;
+    let (bridge, mut ws, token) = bridge_with_teal(data.clone()).await?;
     let addr = bridge.local_addr();
-    let token = bridge.token().to_owned();
-    let (status, body) = upload(
-        addr,
-        "teal.glb",
-        Some(&token),
-        &mannequin_glb([0.1, 0.7, 0.7]),
-    )
-    .await?;
-    assert_eq!(status, 201, "{body}");
-    let (mut ws, _, _) = connect_with_token(addr, Role::Operator, Some(&token)).await?;
     let mut id = 0;
     let mut send = async |ws: &mut integration_tests::Ws, c: Command| {
         id += 1;

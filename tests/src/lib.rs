@@ -61,6 +61,28 @@ pub async fn spawn_bridge_at(listen: SocketAddr) -> anyhow::Result<bridge::Bridg
 }
 
 /// A demo bridge keeping its show in `data_dir` (to restart one on the same show).
+/// 127.0.0.1 on a port the system chooses.
+pub fn loopback() -> SocketAddr {
+    SocketAddr::from(([127, 0, 0, 1], 0))
+}
+
+/// The teal mannequin the show tests keep as `teal.glb`.
+pub fn teal_glb() -> Vec<u8> {
+    shared::avatar::mannequin::mannequin_glb([0.1, 0.7, 0.7])
+}
+
+/// A bridge on loopback over the data folder `data`, `teal.glb` in its models, and a dashboard
+/// connected with its operator token: the bridge, the dashboard's socket and the token.
+pub async fn bridge_with_teal(data: PathBuf) -> anyhow::Result<(bridge::Bridge, Ws, String)> {
+    let bridge = spawn_bridge_with(loopback(), data).await?;
+    let addr = bridge.local_addr();
+    let token = bridge.token().to_owned();
+    let (status, body) = upload(addr, "teal.glb", Some(&token), &teal_glb()).await?;
+    anyhow::ensure!(status == 201, "teal.glb was not kept: {status} {body}");
+    let (ws, _, _) = connect_with_token(addr, Role::Operator, Some(&token)).await?;
+    Ok((bridge, ws, token))
+}
+
 pub async fn spawn_bridge_with(
     listen: SocketAddr,
     data_dir: PathBuf,
