@@ -32,8 +32,10 @@ const DAY: Background = Background {
     top: [120, 170, 230],
     bottom: [230, 228, 215],
 };
-/// Cue 2's fade, seconds: long enough to be seen half way on a loaded machine.
-const FADE_S: f32 = 4.0;
+/// Cue 2's fade, seconds: long enough to be seen half way on a loaded machine. The first
+/// picture after the tablet's GO is asked 2.3 s after the click alone, 4.6 s in a full test run
+/// (session 21): a 4 s fade was over by then.
+const FADE_S: f32 = 8.0;
 
 /// Whether the picture's top-left and bottom-left corners are `background`'s colours (within a
 /// few steps: the page composites what the shader wrote).
