@@ -17,6 +17,10 @@ const FORMAT: &str = "kehastus-show-version";
 const FORMAT_VERSION: u32 = 1;
 /// A version holds settings only (no libraries): far below this.
 const MAX_VERSION_FILE_BYTES: u64 = 16 * 1024 * 1024;
+/// A change of the same thing within this long of the last one (a slider dragged, a name
+/// typed) goes into the last version instead of a new one, so one gesture is one undo and
+/// does not push the history's older versions out.
+const SAME_GESTURE_MICROS: u64 = 2_000_000;
 /// At most this many files of the folder are looked at when pruning orphans.
 const MAX_FILES_LOOKED_AT: usize = 10_000;
 
@@ -115,6 +119,27 @@ impl VersionStore {
                 what: "the show before the first change".to_owned(),
             });
         }
+        // The same gesture as the last version, nothing undone since: that version becomes
+        // this one (its file rewritten), keeping the one before it as Undo's target.
+        let position = next.history.position;
+        let last = next.history.versions.len().saturating_sub(1);
+        if position == last
+            && position > 0
+            && let Some(current) = next.history.versions.get(position)
+            && current.what == what
+            && unix_micros.saturating_sub(current.unix_micros) < SAME_GESTURE_MICROS
+        {
+            let id = current.id;
+            match self.write(id, next) {
+                Ok(()) => {
+                    if let Some(current) = next.history.versions.get_mut(position) {
+                        current.unix_micros = unix_micros;
+                    }
+                }
+                Err(err) => self.cannot_keep(&mut next.history, &err),
+            }
+            return;
+        }
         let id = next.history.next_id();
         if let Err(err) = self.write(id, next) {
             self.cannot_keep(&mut next.history, &err);
@@ -210,6 +235,37 @@ mod tests {
         store.prune(&next.history);
         assert!(!dir.join("00000077.json").exists());
         assert!(dir.join("00000001.json").exists() && dir.join("notes.txt").exists());
+        fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_dragged_slider_is_one_version_and_a_pause_makes_another() {
+        let dir = temp_dir("gesture");
+        let store = VersionStore::new(dir.clone());
+        let mut show = ShowState::default();
+        let set = |frames: u8, at_micros: u64, show: &mut ShowState| {
+            let before = show.clone();
+            show.filter.moving_average_frames = frames;
+            store.keep(&before, show, "smoothing".to_owned(), at_micros);
+        };
+        // One drag: twenty changes, 50 ms apart.
+        for (i, frames) in (2..22).enumerate() {
+            set(frames, 1_000_000 + i as u64 * 50_000, &mut show);
+        }
+        assert_eq!(show.history.versions.len(), 2, "{:?}", show.history);
+        assert_eq!(store.read(2).unwrap().filter.moving_average_frames, 21);
+        assert_eq!(
+            store.read(1).unwrap().filter,
+            shared::filter::FilterSettings::default()
+        );
+        // After a pause, the next drag is a version of its own.
+        set(5, 10_000_000, &mut show);
+        assert_eq!(show.history.versions.len(), 3);
+        // Another kind of change is always a version of its own.
+        let before = show.clone();
+        show.slots[0].visible = false;
+        store.keep(&before, &mut show, "slot 1 hidden".to_owned(), 10_100_000);
+        assert_eq!(show.history.versions.len(), 4);
         fs::remove_dir_all(&dir).ok();
     }
 
