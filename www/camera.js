@@ -2,7 +2,28 @@
 // JavaScript-only package) are the browser's; the link to the bridge and the checks of each
 // result are Rust (pkg/camera.js, `web::wasm::camera_page`). window.kehastusCameraPage says what
 // happens, for tests and the curious.
-import init, { start_camera, camera_pose, camera_status } from './pkg/camera.js';
+import init, {
+  start_camera, camera_pose, camera_status, text, translate_page,
+} from './pkg/camera.js';
+
+// The page's words (web/texts/*/camera.ftl), in the device's language once the bundle is in.
+let ready = false;
+const t = (key, args) => (ready ? text(key, args ?? {}) : key);
+// The link's state ("connected", "lost: why") in words; the why is the browser's.
+const LINK_WORDS = {
+  connecting: 'link-connecting', connected: 'link-connected', lost: 'link-lost',
+  refused: 'link-refused',
+};
+const PHASE_WORDS = {
+  starting: 'phase-starting', opening: 'phase-opening', loading: 'phase-loading',
+  finding: 'phase-finding',
+};
+const MODEL_WORDS = { lite: 'model-lite', full: 'model-full', heavy: 'model-heavy' };
+const ACCESS_WORDS = { control: 'access-control', watch: 'access-watch' };
+const linkWords = (status) => {
+  const [state, ...why] = status.split(': ');
+  return [t(LINK_WORDS[state] ?? state), ...why].join(': ');
+};
 
 const MODELS = ['lite', 'full', 'heavy'];
 const params = new URLSearchParams(location.search);
@@ -64,14 +85,15 @@ async function openCamera(deviceId) {
   });
   video.srcObject = stream;
   await video.play();
-  state.camera = stream.getVideoTracks()[0]?.label || 'camera';
+  state.camera = stream.getVideoTracks()[0]?.label || t('camera-unnamed');
 }
 
 async function listCameras() {
   const cameras = (await navigator.mediaDevices.enumerateDevices())
     .filter((device) => device.kind === 'videoinput');
   cameraChoice.replaceChildren(
-    ...cameras.map((camera, i) => new Option(camera.label || `camera ${i + 1}`, camera.deviceId)),
+    ...cameras.map((camera, i) => new Option(
+      camera.label || t('camera-numbered', { number: i + 1 }), camera.deviceId)),
   );
   cameraLabel.hidden = cameras.length < 2;
 }
@@ -139,36 +161,42 @@ function showStatus() {
     link: status.link, access: status.access, note: status.note,
     clockRoundTripMs: status.clockRoundTripMs,
   });
-  figures.textContent = state.phase !== 'running' ? `${state.phase}…`
-    : `${state.camera} · BlazePose ${state.model} on the ${state.inference} · `
-      + `${state.picturesPerSecond.toFixed(1)} pictures/s · ${state.sent} sent`;
+  figures.textContent = state.phase !== 'running' ? t(PHASE_WORDS[state.phase])
+    : t('camera-figures', {
+      camera: state.camera,
+      model: t(MODEL_WORDS[state.model]),
+      inference: state.inference.toUpperCase(),
+      rate: state.picturesPerSecond.toFixed(1),
+      sent: state.sent,
+    });
   statusLine.textContent = [
-    `bridge: ${status.link}`,
-    status.access && `this camera ${status.access}`,
+    linkWords(status.link),
+    status.access && t(ACCESS_WORDS[status.access]),
     status.note,
-    status.refusal && `last result refused: ${status.refusal}`,
+    status.refusal && t('camera-refused', { why: status.refusal }),
   ].filter(Boolean).join(' · ');
 }
 
 async function main() {
   await init();
+  ready = true;
+  translate_page();
   start_camera();
   // Often: the link's answers (the bridge's clock among them) are read here.
   setInterval(showStatus, 50);
   if (!navigator.mediaDevices?.getUserMedia) {
-    fail('This browser gives cameras only to https:// pages and to http://localhost: open the '
-      + 'camera page on the bridge\'s own machine (http://localhost:8420/camera?token=…).');
+    fail(t('camera-needs-https'));
     return;
   }
   if (!window.Pose) {
-    fail('BlazePose did not load (node_modules/@mediapipe/pose): build the pages with cargo xtask web.');
+    fail(t('camera-no-blazepose'));
     return;
   }
-  state.phase = 'opening the camera';
+  state.phase = 'opening';
   await openCamera();
   await listCameras();
   cameraChoice.addEventListener('change', () => openCamera(cameraChoice.value).catch(
-    (err) => fail(`The camera could not be opened: ${err}`)));
+    (err) => fail(t('camera-cannot-open', { error: String(err) }))));
   const pose = new window.Pose({ locateFile: (file) => `node_modules/@mediapipe/pose/${file}` });
   const options = (model) => ({
     modelComplexity: MODELS.indexOf(model),
@@ -186,16 +214,16 @@ async function main() {
     state.model = MODELS[Number(modelChoice.value)];
     pose.setOptions(options(state.model));
   });
-  state.phase = 'loading BlazePose';
+  state.phase = 'loading';
   await pose.initialize();
-  state.phase = 'finding the body in the first picture (the first takes longest)';
+  state.phase = 'finding';
   for (;;) {
     if (video.readyState >= 2 && video.videoWidth > 0) {
       try {
         takenMs = performance.now();
         await pose.send({ image: video });
       } catch (err) {
-        fail(`BlazePose failed: ${err}`);
+        fail(t('camera-blazepose-failed', { error: String(err) }));
         await sleep(1000);
       }
       // `send` settles without ever giving the page's other tasks a turn (timers, the link to
@@ -207,4 +235,6 @@ async function main() {
   }
 }
 
-main().catch((err) => fail(`The camera page could not start: ${err}`));
+main().catch((err) => fail(ready ? t('camera-cannot-start', { error: String(err) })
+  // not words: before the bundle loads there are none; both languages, then.
+  : `Kaameraleht ei käivitunud / The camera page could not start: ${err}`));

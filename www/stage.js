@@ -55,9 +55,24 @@ window.kehastusDrawIntoCanvas = (gl) => {
   gl.drawBuffers = (buffers) => drawBuffers(drawingIntoCanvas ? [gl.BACK] : buffers);
 };
 
+// The page's words (web/texts/*/stage.ftl), from the bundle once it is in.
+let text = null;
+const t = (key, args) => (text ? text(key, args ?? {}) : key);
+// The link's state ("connected", "lost: why") in words; the why is the browser's.
+const LINK_WORDS = {
+  connecting: 'link-connecting', connected: 'link-connected', lost: 'link-lost',
+  refused: 'link-refused',
+};
+const linkWords = (status) => {
+  const [state, ...why] = status.split(': ');
+  return [t(LINK_WORDS[state] ?? state), ...why].join(': ');
+};
+
 async function boot(bundle) {
   const module = await import(`./pkg/${bundle}.js`);
   await module.default();
+  text = module.text;
+  module.translate_page();
   await module.start_stage('stage', 'labels');
 }
 
@@ -72,7 +87,9 @@ async function main() {
   }
 }
 
-main().catch((err) => showError(`The stage could not start: ${err}`));
+main().catch((err) => showError(text ? t('stage-cannot-start', { error: String(err) })
+  // not words: before the bundle loads there are none; both languages, then.
+  : `Lava ei käivitunud / The stage could not start: ${err}`));
 
 // Fullscreen on F (for the projector) and on double click.
 function toggleFullscreen() {
@@ -88,10 +105,16 @@ const statusBox = document.getElementById('status');
 function showStatus() {
   const s = window.kehastusStage;
   statusBox.textContent = s
-    ? `${s.backend} · ${s.status} · drawn ${s.drawnPerS.toFixed(0)}/s · received ` +
-      `${s.receivedPerS.toFixed(0)}/s · ${s.occupiedSlots} on stage · frame ${s.lastSeq}` +
-      ` · reconnects ${s.reconnects}`
-    : 'starting…';
+    ? t('stage-status', {
+      backend: s.backend,
+      link: linkWords(s.status),
+      drawn: s.drawnPerS.toFixed(0),
+      received: s.receivedPerS.toFixed(0),
+      on_stage: s.occupiedSlots,
+      frame: s.lastSeq,
+      reconnects: s.reconnects,
+    })
+    : t('stage-starting');
 }
 setInterval(() => { if (!statusBox.hidden) showStatus(); }, 500);
 

@@ -2,6 +2,8 @@
 //! rename or a delete (refused with the reason while a slot, a cue, an output, the source or the
 //! recording uses the file). The bridge moves the files; this decides.
 
+use std::fmt;
+
 use serde::{Deserialize, Serialize};
 
 use crate::names::{validate_model_name, validate_set_name, validate_take_name};
@@ -57,6 +59,51 @@ fn extension(name: &str) -> String {
         .unwrap_or_default()
 }
 
+/// Something in the show that uses a library file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum FileUse {
+    /// The model of slot N (from 1).
+    Slot(usize),
+    /// A stored cue, by number (from 1) and name.
+    Cue {
+        /// From 1.
+        number: usize,
+        /// The cue's name.
+        name: String,
+    },
+    /// The set of this output.
+    Output(String),
+    /// The take being replayed.
+    Source,
+    /// The take being recorded.
+    Recording,
+    /// The take being fused again.
+    FusingAgain,
+}
+
+impl fmt::Display for FileUse {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Slot(number) => write!(f, "slot {number}"),
+            Self::Cue { number, name } => write!(f, "cue {number} {name}"),
+            Self::Output(name) => write!(f, "output {name}"),
+            Self::Source => f.write_str("the source"),
+            Self::Recording => f.write_str("the recording under way"),
+            Self::FusingAgain => f.write_str("fusing again"),
+        }
+    }
+}
+
+impl FileUse {
+    /// The uses as one English phrase: "slot 3, cue 2 Forest".
+    pub fn list(uses: &[Self]) -> String {
+        uses.iter()
+            .map(ToString::to_string)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
 impl ShowState {
     /// The files of `library` with their sizes, in the show's listing order.
     pub fn library_files(&self, library: LibraryName) -> Vec<(&str, u64)> {
@@ -79,31 +126,38 @@ impl ShowState {
         }
     }
 
-    /// Where `name` of `library` is used, in the operator's words ("slot 3", "cue 2 Forest").
-    pub fn uses_of(&self, library: LibraryName, name: &str) -> Vec<String> {
+    /// Where `name` of `library` is used (each says itself in the operator's words in English:
+    /// "slot 3", "cue 2 Forest"; the dashboard says them in its language).
+    pub fn uses_of(&self, library: LibraryName, name: &str) -> Vec<FileUse> {
         let mut uses = Vec::new();
         match library {
             LibraryName::Models => {
                 for (i, slot) in self.slots.iter().enumerate() {
                     if slot.model.as_deref() == Some(name) {
-                        uses.push(format!("slot {}", i + 1));
+                        uses.push(FileUse::Slot(i + 1));
                     }
                 }
                 for (i, cue) in self.cues.cues.iter().enumerate() {
                     if cue.slots.iter().any(|s| s.model.as_deref() == Some(name)) {
-                        uses.push(format!("cue {} {}", i + 1, cue.name));
+                        uses.push(FileUse::Cue {
+                            number: i + 1,
+                            name: cue.name.clone(),
+                        });
                     }
                 }
             }
             LibraryName::Sets => {
                 for output in self.stage_outputs.all() {
                     if output.set.as_deref() == Some(name) {
-                        uses.push(format!("output {}", output.name));
+                        uses.push(FileUse::Output(output.name.clone()));
                     }
                 }
                 for (i, cue) in self.cues.cues.iter().enumerate() {
                     if cue.outputs.iter().any(|o| o.set.as_deref() == Some(name)) {
-                        uses.push(format!("cue {} {}", i + 1, cue.name));
+                        uses.push(FileUse::Cue {
+                            number: i + 1,
+                            name: cue.name.clone(),
+                        });
                     }
                 }
             }
@@ -111,15 +165,15 @@ impl ShowState {
                 if let crate::source::SourceChoice::Take { file, .. } = &self.source
                     && file == name
                 {
-                    uses.push("the source".to_owned());
+                    uses.push(FileUse::Source);
                 }
                 if self.recording.as_ref().is_some_and(|r| r.file == name) {
-                    uses.push("the recording under way".to_owned());
+                    uses.push(FileUse::Recording);
                 }
                 if let Some(crate::nodes::FuseAgainStatus::Fusing { take }) = &self.fuse_again
                     && take == name
                 {
-                    uses.push("fusing again".to_owned());
+                    uses.push(FileUse::FusingAgain);
                 }
             }
         }
@@ -147,7 +201,7 @@ impl ShowState {
         if !uses.is_empty() {
             return Err(CommandError::NotNow(format!(
                 "{name} cannot be {doing}: {} uses it; choose another there first",
-                uses.join(", ")
+                FileUse::list(&uses)
             )));
         }
         Ok(())
@@ -267,8 +321,8 @@ mod tests {
         })
         .unwrap();
         assert_eq!(
-            show.uses_of(LibraryName::Models, "robot.glb"),
-            ["cue 1 Forest"]
+            FileUse::list(&show.uses_of(LibraryName::Models, "robot.glb")),
+            "cue 1 Forest"
         );
         show.apply(&Command::SetModel {
             slot: 0,
@@ -345,7 +399,7 @@ mod tests {
         });
         assert_eq!(
             show.uses_of(LibraryName::Takes, "rehearsal.take"),
-            ["the recording under way"]
+            [FileUse::Recording]
         );
         let delete = Command::DeleteFile {
             library: LibraryName::Takes,

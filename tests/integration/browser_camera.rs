@@ -160,7 +160,7 @@ async fn a_person_in_front_of_a_webcam_is_a_performer_whose_knees_bend() -> anyh
          {tracked_frames} of {frames} frames with a tracked performer; knee angle {min:.0}°–{max:.0}°; \
          hips {low:.2}–{high:.2} m up; pictures {picture_age_ms:.0} ms old on arrival"
     );
-    assert_eq!(page_state["access"], "feeds the show", "{page_state}");
+    assert_eq!(page_state["access"], "control", "{page_state}");
     let round_trip_ms = page_state["clockRoundTripMs"].as_f64().unwrap_or(f64::NAN);
     // The page's CPU inference holds its event loop for a picture at a time (0.4 s each at
     // 2.4 pictures/s beside another browser test on two cores: a best round trip of 1.4 s was

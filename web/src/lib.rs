@@ -12,6 +12,7 @@
 //! - [`stage_models`]: which model each stage slot draws, and why the default stands in;
 //!   [`model_fade`]: a slot's crossfade from one model to the next;
 //! - [`slot_pose`]: a slot's model posed for one picture (the stage's and the film's);
+//! - [`texts`]: the pages' words in Estonian and English (Fluent bundles in `web/texts`);
 //! - [`stage_figures`]: what a stage page reports of itself (`window.kehastusStage`);
 //! - [`stage_look`]: an output's look at a moment (framing, background, light, slot looks),
 //!   faded over a cue's time; [`draw_plan`]: what each slot draws this refresh.
@@ -35,6 +36,7 @@ pub mod slot_pose;
 pub mod stage_figures;
 pub mod stage_look;
 pub mod stage_models;
+pub mod texts;
 
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;

@@ -2,7 +2,7 @@
 //! tablet, an Android tablet and a phone for emergencies. On each, in every panel, with a busy
 //! show: nothing reaches past the right edge (no horizontal scrolling, nothing cut off), every
 //! control is at least 44 points high (a fingertip), no single word is broken across lines, and
-//! the six slot cards are all there.
+//! the six slot cards are all there. In both languages: Estonian words are longer.
 //!
 //! The page lays out in CSS pixels whatever the device's pixel ratio (the browser test checks the
 //! canvas), so these sizes in points are the devices' CSS sizes.
@@ -17,6 +17,7 @@ use shared::source::{
 };
 use shared::{Role as ClientRole, SlotState, StageFrame};
 use web::operator::{LinkStatus, OperatorView, Panel, dashboard_ui};
+use web::texts::{FluentArgs, Language, Page, Texts};
 
 /// The devices, CSS pixels.
 const DEVICES: [(&str, f32, f32); 6] = [
@@ -363,7 +364,32 @@ fn breaks_a_word(rows: &[String]) -> bool {
 #[test]
 fn every_panel_fits_every_operator_device() {
     let mut problems = Vec::new();
-    for (device, width, height) in DEVICES {
+    for language in Language::ALL {
+        let texts = Texts::new(Page::Dashboard, language);
+        for device in DEVICES {
+            panels_fit(&texts, device, &mut problems);
+        }
+    }
+    assert!(
+        problems.is_empty(),
+        "{} problems:\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+}
+
+/// Every panel on one device in one language, its problems added to `problems`.
+fn panels_fit(
+    texts: &Texts,
+    (device, width, height): (&str, f32, f32),
+    problems: &mut Vec<String>,
+) {
+    let in_language = |view: OperatorView| OperatorView {
+        texts: texts.clone(),
+        ..view
+    };
+    let language = texts.language();
+    {
         let views = Panel::ALL
             .map(|panel| (busy_view(), panel, false))
             .into_iter()
@@ -375,11 +401,13 @@ fn every_panel_fits_every_operator_device() {
                 (locked_view(), Panel::Cues, false),
             ]);
         for (view, panel, cameras) in views {
-            let harness = harness_of(view, egui::vec2(width, height), panel);
-            if panel == Panel::Source && harness.query_by_label("Sensors (fused)").is_none() {
+            let harness = harness_of(in_language(view), egui::vec2(width, height), panel);
+            let nodes_choice = texts.format("nodes-choice", None);
+            if panel == Panel::Source && harness.query_by_label(&nodes_choice).is_none() {
                 problems.push(format!("{device}: no choice of the sensor nodes"));
             }
-            if cameras && harness.query_by_label("Measure: stand still 3 s").is_none() {
+            let measure = texts.format("measure-start", None);
+            if cameras && harness.query_by_label(&measure).is_none() {
                 problems.push(format!(
                     "{device}: no \"stand still\" helper for the cameras"
                 ));
@@ -394,11 +422,11 @@ fn every_panel_fits_every_operator_device() {
                 }
                 let text = text_of(&node);
                 let what = format!(
-                    "{device} ({width}×{height}), {}: {role:?} {text:?}",
-                    panel.label()
+                    "{device} ({width}×{height}) in {language:?}, {}: {role:?} {text:?}",
+                    panel.label(texts)
                 );
                 // A phone's tabs are one row that swipes sideways: past the edge by design.
-                let swiped_tab = width < 600.0 && Panel::ALL.iter().any(|p| p.label() == text);
+                let swiped_tab = width < 600.0 && Panel::ALL.iter().any(|p| p.label(texts) == text);
                 if !swiped_tab && (rect.x1 as f32 > width + 0.5 || (rect.x0 as f32) < -0.5) {
                     problems.push(format!(
                         "{what} reaches past the edge: x {:.0}..{:.0}",
@@ -422,19 +450,16 @@ fn every_panel_fits_every_operator_device() {
             }
             if panel == Panel::Slots {
                 for n in 1..=6 {
-                    if harness.query_by_label(&format!("Slot {n}")).is_none() {
-                        problems.push(format!("{device}: no card for slot {n}"));
+                    let mut args = FluentArgs::new();
+                    args.set("number", n);
+                    let title = texts.format("slot-title", Some(&args));
+                    if harness.query_by_label(&title).is_none() {
+                        problems.push(format!("{device} in {language:?}: no card for slot {n}"));
                     }
                 }
             }
         }
     }
-    assert!(
-        problems.is_empty(),
-        "{} problems:\n{}",
-        problems.len(),
-        problems.join("\n")
-    );
 }
 
 /// The word check can fail: "Model" squeezed into 30 points is caught, a sentence wrapped at
@@ -475,8 +500,16 @@ fn a_word_broken_across_lines_is_caught() {
 #[test]
 fn the_bars_that_stay_in_view_leave_the_panel_most_of_the_screen() {
     let mut problems = Vec::new();
-    for (device, width, height) in DEVICES {
-        let h = harness_of(busy_view(), egui::vec2(width, height), Panel::Slots);
+    for (language, (device, width, height)) in Language::ALL
+        .into_iter()
+        .flat_map(|l| DEVICES.map(|d| (l, d)))
+    {
+        let texts = Texts::new(Page::Dashboard, language);
+        let view = OperatorView {
+            texts: texts.clone(),
+            ..busy_view()
+        };
+        let h = harness_of(view, egui::vec2(width, height), Panel::Slots);
         let bottom_of = |label: &str| {
             h.get_by_label(label)
                 .accesskit_node()
@@ -491,17 +524,19 @@ fn the_bars_that_stay_in_view_leave_the_panel_most_of_the_screen() {
         };
         // The status bar's last item, and the tabs (under it, or at the bottom on a phone).
         let status_bottom = bottom_of("rear-projector-left 58/s");
-        let tabs = (top_of("Slots"), bottom_of("Slots"));
+        let slots = Panel::Slots.label(&texts);
+        let tabs = (top_of(&slots), bottom_of(&slots));
         let kept = if tabs.0 > height / 2.0 {
             status_bottom + (height - tabs.0)
         } else {
             tabs.1
         };
         let most = if width < 600.0 { 0.34 } else { 0.25 };
-        println!("{device}: the bars take {:.0} of {height} points", kept);
+        println!("{device} in {language:?}: the bars take {kept:.0} of {height} points");
         if kept > height * most {
             problems.push(format!(
-                "{device}: the bars take {kept:.0} of {height} points, more than {:.0} %",
+                "{device} in {language:?}: the bars take {kept:.0} of {height} points, more than \
+                 {:.0} %",
                 most * 100.0
             ));
         }

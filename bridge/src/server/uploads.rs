@@ -58,7 +58,7 @@ pub(super) async fn upload(
             format!(
                 "{} is in use ({}): replacing it changes what the stage shows",
                 query.name,
-                uses.join(", ")
+                shared::library_files::FileUse::list(&uses)
             ),
         )
             .into_response();

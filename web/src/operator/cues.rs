@@ -8,6 +8,7 @@ use shared::show::{Command, ShowState};
 
 use super::hold::hold_button;
 use super::{Action, OperatorView, TRACKING_GREEN};
+use crate::texts::{Texts, tr};
 
 /// The fades a stored cue can have, seconds.
 const FADES_S: [f32; 5] = [0.0, 1.0, 3.0, 5.0, 10.0];
@@ -34,38 +35,59 @@ pub fn cues_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     let id = ui.make_persistent_id("cue draft");
     let mut draft: Draft = ui.data_mut(|d| d.get_temp(id)).unwrap_or_default();
     let cues = &show.cues;
+    let texts = &view.texts;
     ui.add_enabled_ui(view.can_control(), |ui| {
-        go_ui(ui, &show, actions);
+        go_ui(ui, texts, &show, actions);
         ui.separator();
         if cues.cues.is_empty() {
-            ui.label("No cues yet: set the stage up, then store it below as cue 1.");
+            ui.label(tr!(texts, "cues-none"));
         }
         for (index, cue) in cues.cues.iter().enumerate() {
             ui.horizontal_wrapped(|ui| {
                 let running = cues.current == u16::try_from(index).ok();
-                let text = format!("{}  {}  ({} s)", index + 1, cue.name, cue.fade_s);
+                let fade_s = texts.decimal(f64::from(cue.fade_s), 0);
+                let text = tr!(
+                    texts,
+                    "cue-row",
+                    number = index + 1,
+                    name = cue.name.as_str(),
+                    fade_s = fade_s
+                );
                 let text = if running {
-                    RichText::new(format!("{text}  ON STAGE"))
+                    RichText::new(tr!(texts, "cue-row-on-stage", row = text))
                         .color(TRACKING_GREEN)
                         .strong()
                 } else {
                     RichText::new(text)
                 };
                 ui.label(text);
-                if ui.button(format!("GO {}", index + 1)).clicked() {
+                if ui
+                    .button(tr!(texts, "cue-go", number = index + 1))
+                    .clicked()
+                {
                     actions.push(go(CueTarget::Number(cue_number(index))));
                 }
                 // Both lose a cue the show may need: held, never a tap; setup, so locked in
                 // show mode.
                 let number = cue_number(index);
                 let can = view.can_set_up();
-                if hold_button(ui, can, &format!("Hold to replace cue {number}")) {
+                if hold_button(
+                    ui,
+                    texts,
+                    can,
+                    &tr!(texts, "cue-hold-to-replace", number = number),
+                ) {
                     actions.push(Action::Command(Command::StoreCue {
                         number,
                         cue: Box::new(show.cue_of_now(&cue.name, cue.fade_s)),
                     }));
                 }
-                if hold_button(ui, can, &format!("Hold to delete cue {number}")) {
+                if hold_button(
+                    ui,
+                    texts,
+                    can,
+                    &tr!(texts, "cue-hold-to-delete", number = number),
+                ) {
                     actions.push(Action::Command(Command::DeleteCue { number }));
                 }
             });
@@ -73,29 +95,41 @@ pub fn cues_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
         ui.separator();
         ui.add_enabled_ui(view.can_set_up(), |ui| {
             super::locked_note_ui(ui, view);
-            store_ui(ui, &show, &mut draft, actions);
+            store_ui(ui, texts, &show, &mut draft, actions);
         });
     });
     ui.data_mut(|d| d.insert_temp(id, draft));
 }
 
 /// The big GO and the back button.
-fn go_ui(ui: &mut egui::Ui, show: &ShowState, actions: &mut Vec<Action>) {
+fn go_ui(ui: &mut egui::Ui, texts: &Texts, show: &ShowState, actions: &mut Vec<Action>) {
     let cues = &show.cues;
     let now = cues
         .current
         .and_then(|i| cues.cues.get(usize::from(i)).map(|cue| (i, cue)))
         .map_or_else(
-            || "Nothing run yet".to_owned(),
-            |(i, cue)| format!("On stage: {} {}", i + 1, cue.name),
+            || tr!(texts, "cues-nothing-run"),
+            |(i, cue)| {
+                tr!(
+                    texts,
+                    "cues-on-stage",
+                    number = i + 1,
+                    name = cue.name.as_str()
+                )
+            },
         );
     ui.label(RichText::new(now).size(20.0).strong());
     ui.horizontal_wrapped(|ui| {
         let next = cues.find(&CueTarget::Next).ok();
         let label = match next {
-            Some(i) => format!("GO: {} {}", i + 1, cues.cues[i].name),
-            None if cues.cues.is_empty() => "GO".to_owned(),
-            None => "GO: end of the list".to_owned(),
+            Some(i) => tr!(
+                texts,
+                "cues-go-next",
+                number = i + 1,
+                name = cues.cues[i].name.as_str()
+            ),
+            None if cues.cues.is_empty() => tr!(texts, "cues-go"),
+            None => tr!(texts, "cues-go-end"),
         };
         let go_button = egui::Button::new(RichText::new(label).size(26.0).strong())
             .fill(Color32::from_rgb(30, 110, 50))
@@ -107,7 +141,7 @@ fn go_ui(ui: &mut egui::Ui, show: &ShowState, actions: &mut Vec<Action>) {
         if ui
             .add_enabled(
                 back,
-                egui::Button::new("Back").min_size(egui::vec2(100.0, 64.0)),
+                egui::Button::new(tr!(texts, "cues-back")).min_size(egui::vec2(100.0, 64.0)),
             )
             .clicked()
         {
@@ -117,12 +151,22 @@ fn go_ui(ui: &mut egui::Ui, show: &ShowState, actions: &mut Vec<Action>) {
 }
 
 /// Name, fade, and store as new / replace / delete.
-fn store_ui(ui: &mut egui::Ui, show: &ShowState, draft: &mut Draft, actions: &mut Vec<Action>) {
+fn store_ui(
+    ui: &mut egui::Ui,
+    texts: &Texts,
+    show: &ShowState,
+    draft: &mut Draft,
+    actions: &mut Vec<Action>,
+) {
     let count = show.cues.cues.len();
-    ui.label(RichText::new("Store the look on stage").size(20.0).strong());
-    let default_name = format!("Cue {}", count + 1);
+    ui.label(
+        RichText::new(tr!(texts, "cues-store-title"))
+            .size(20.0)
+            .strong(),
+    );
+    let default_name = tr!(texts, "cue-default-name", number = count + 1);
     ui.horizontal_wrapped(|ui| {
-        ui.label("Name");
+        ui.label(tr!(texts, "cues-name"));
         ui.add(
             TextEdit::singleline(&mut draft.name)
                 .hint_text(&default_name)
@@ -132,9 +176,14 @@ fn store_ui(ui: &mut egui::Ui, show: &ShowState, draft: &mut Draft, actions: &mu
         );
     });
     ui.horizontal_wrapped(|ui| {
-        ui.label("Fade");
+        ui.label(tr!(texts, "cues-fade"));
         for fade_s in FADES_S {
-            ui.selectable_value(&mut draft.fade_s, fade_s, format!("{fade_s} s"));
+            let label = tr!(
+                texts,
+                "seconds",
+                value = texts.decimal(f64::from(fade_s), 0)
+            );
+            ui.selectable_value(&mut draft.fade_s, fade_s, label);
         }
     });
     let name = if draft.name.trim().is_empty() {
@@ -143,7 +192,8 @@ fn store_ui(ui: &mut egui::Ui, show: &ShowState, draft: &mut Draft, actions: &mu
         draft.name.trim().to_owned()
     };
     let name_ok = validate_cue_name(&name);
-    if let Err(why) = &name_ok {
+    if name_ok.is_err() {
+        let why = tr!(texts, "cues-name-invalid", max = MAX_CUE_NAME_LEN);
         ui.label(RichText::new(why).color(Color32::YELLOW));
     }
     ui.horizontal_wrapped(|ui| {
@@ -156,7 +206,7 @@ fn store_ui(ui: &mut egui::Ui, show: &ShowState, draft: &mut Draft, actions: &mu
         if ui
             .add_enabled(
                 name_ok.is_ok(),
-                egui::Button::new(format!("Store as cue {}", count + 1)),
+                egui::Button::new(tr!(texts, "cues-store-as", number = count + 1)),
             )
             .clicked()
         {

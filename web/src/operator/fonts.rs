@@ -8,6 +8,7 @@ use egui::{FontData, FontDefinitions, FontFamily, FontTweak};
 
 /// The fonts to install in the dashboard's context, before its first frame.
 pub fn definitions() -> FontDefinitions {
+    // not words, below: the fonts' names.
     let mut fonts = FontDefinitions::empty();
     fonts.font_data.insert(
         "Ubuntu-Light".to_owned(),
@@ -30,6 +31,7 @@ pub fn definitions() -> FontDefinitions {
         );
     }
     fonts
+    // words again
 }
 
 #[cfg(test)]

@@ -3,12 +3,14 @@
 
 use egui::{Color32, Response};
 
+use crate::texts::{Texts, tr};
+
 /// How long a destructive button must be held, seconds.
 pub const HOLD_S: f64 = 0.8;
 
 /// A button labelled `label` that returns true once, on the frame it has been held for
 /// [`HOLD_S`]; letting go earlier does nothing.
-pub fn hold_button(ui: &mut egui::Ui, enabled: bool, label: &str) -> bool {
+pub fn hold_button(ui: &mut egui::Ui, texts: &Texts, enabled: bool, label: &str) -> bool {
     // Held still longer than a click, a press is a drag to egui: the button must take both.
     let button = egui::Button::new(label).sense(egui::Sense::click_and_drag());
     let response: Response = ui.add_enabled(enabled, button);
@@ -17,7 +19,8 @@ pub fn hold_button(ui: &mut egui::Ui, enabled: bool, label: &str) -> bool {
     if !(enabled && response.is_pointer_button_down_on()) {
         ui.data_mut(|data| data.remove::<f64>(id));
         // Not while held: a tooltip over the button would take the press away.
-        response.on_hover_text(format!("Hold for {HOLD_S} s: a tap does nothing"));
+        let seconds = texts.decimal(HOLD_S, 1);
+        response.on_hover_text(tr!(texts, "hold-hint", seconds = seconds));
         return false;
     }
     let since = ui.data_mut(|data| *data.get_temp_mut_or(id, now));
@@ -52,7 +55,7 @@ mod tests {
             .with_context_setup(|ctx| ctx.set_fonts(super::super::fonts::definitions()))
             .build_ui_state(
                 |ui, fired: &mut u32| {
-                    if hold_button(ui, true, "Hold to delete cue 1") {
+                    if hold_button(ui, &Texts::default(), true, "Hold to delete cue 1") {
                         *fired += 1;
                     }
                 },

@@ -3,10 +3,11 @@
 //! bridge checks too). A deleted file is kept in the bridge's `deleted/` folder.
 
 use egui::RichText;
-use shared::library_files::LibraryName;
+use shared::library_files::{FileUse, LibraryName};
 use shared::show::{Command, ShowState};
 
 use super::{Action, TRACKING_GREEN};
+use crate::texts::{Texts, tr};
 
 /// A rename being typed: which file, and the name so far.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -16,28 +17,45 @@ struct Renaming {
 }
 
 /// The three libraries, each a section that opens.
-pub fn library_ui(ui: &mut egui::Ui, show: &ShowState, actions: &mut Vec<Action>) {
+pub fn library_ui(ui: &mut egui::Ui, texts: &Texts, show: &ShowState, actions: &mut Vec<Action>) {
     let id = ui.make_persistent_id("renaming");
     let mut renaming: Renaming = ui.data_mut(|d| d.get_temp(id)).unwrap_or_default();
     for library in LibraryName::ALL {
         let files = show.library_files(library);
-        let title = match library {
-            LibraryName::Models => "Models",
-            LibraryName::Takes => "Takes",
-            LibraryName::Sets => "Sets",
+        let (title, none) = match library {
+            LibraryName::Models => (
+                tr!(texts, "library-models"),
+                tr!(texts, "library-no-models"),
+            ),
+            LibraryName::Takes => (tr!(texts, "library-takes"), tr!(texts, "library-no-takes")),
+            LibraryName::Sets => (tr!(texts, "library-sets"), tr!(texts, "library-no-sets")),
         };
         egui::CollapsingHeader::new(
-            RichText::new(format!("{title} ({})", files.len()))
-                .size(20.0)
-                .strong(),
+            RichText::new(tr!(
+                texts,
+                "library-title",
+                title = title,
+                count = files.len()
+            ))
+            .size(20.0)
+            .strong(),
         )
         .id_salt(("library", library.folder()))
         .show(ui, |ui| {
             if files.is_empty() {
-                ui.label(format!("No {}s yet: upload one above.", library.item()));
+                ui.label(none);
             }
             for (name, size_bytes) in files {
-                file_row_ui(ui, show, library, name, size_bytes, &mut renaming, actions);
+                file_row_ui(
+                    ui,
+                    texts,
+                    show,
+                    library,
+                    name,
+                    size_bytes,
+                    &mut renaming,
+                    actions,
+                );
             }
         });
     }
@@ -45,8 +63,13 @@ pub fn library_ui(ui: &mut egui::Ui, show: &ShowState, actions: &mut Vec<Action>
 }
 
 /// One file: its name, size and uses; Rename, and a held Delete.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "one row's state, passed down as it is"
+)]
 fn file_row_ui(
     ui: &mut egui::Ui,
+    texts: &Texts,
     show: &ShowState,
     library: LibraryName,
     name: &str,
@@ -57,11 +80,14 @@ fn file_row_ui(
     let uses = show.uses_of(library, name);
     ui.horizontal_wrapped(|ui| {
         ui.label(RichText::new(name).strong());
-        ui.label(format!("{:.1} MB", size_bytes as f64 / 1e6));
+        ui.label(format!("{} MB", texts.decimal(size_bytes as f64 / 1e6, 1)));
         if uses.is_empty() {
-            ui.label("not used");
+            ui.label(tr!(texts, "library-not-used"));
         } else {
-            ui.label(RichText::new(format!("used by {}", uses.join(", "))).color(TRACKING_GREEN));
+            let uses = uses_words(texts, &uses);
+            ui.label(
+                RichText::new(tr!(texts, "library-used-by", uses = uses)).color(TRACKING_GREEN),
+            );
         }
     });
     let editing = renaming
@@ -71,12 +97,12 @@ fn file_row_ui(
     ui.horizontal_wrapped(|ui| {
         let free = uses.is_empty();
         if editing {
-            let label = ui.label("New name");
+            let label = ui.label(tr!(texts, "library-new-name"));
             ui.add(egui::TextEdit::singleline(&mut renaming.to).desired_width(240.0))
                 .labelled_by(label.id);
             let changed = renaming.to.trim() != name && !renaming.to.trim().is_empty();
             if ui
-                .add_enabled(changed, egui::Button::new("Save the name"))
+                .add_enabled(changed, egui::Button::new(tr!(texts, "library-save-name")))
                 .clicked()
             {
                 actions.push(Action::Command(Command::RenameFile {
@@ -86,11 +112,14 @@ fn file_row_ui(
                 }));
                 *renaming = Renaming::default();
             }
-            if ui.button("Cancel").clicked() {
+            if ui.button(tr!(texts, "cancel")).clicked() {
                 *renaming = Renaming::default();
             }
         } else if ui
-            .add_enabled(free, egui::Button::new(format!("Rename {name}")))
+            .add_enabled(
+                free,
+                egui::Button::new(tr!(texts, "library-rename", name = name)),
+            )
             .clicked()
         {
             *renaming = Renaming {
@@ -98,13 +127,38 @@ fn file_row_ui(
                 to: name.to_owned(),
             };
         }
-        if !editing && super::hold::hold_button(ui, free, &format!("Hold to delete {name}")) {
+        if !editing
+            && super::hold::hold_button(
+                ui,
+                texts,
+                free,
+                &tr!(texts, "library-hold-to-delete", name = name),
+            )
+        {
             actions.push(Action::Command(Command::DeleteFile {
                 library,
                 name: name.to_owned(),
             }));
         }
     });
+}
+
+/// Where a file is used, in the dashboard's language: "slot 3, cue 2 Forest".
+pub fn uses_words(texts: &Texts, uses: &[FileUse]) -> String {
+    let words: Vec<String> = uses
+        .iter()
+        .map(|use_| match use_ {
+            FileUse::Slot(number) => tr!(texts, "use-slot", number = *number),
+            FileUse::Cue { number, name } => {
+                tr!(texts, "use-cue", number = *number, name = name.as_str())
+            }
+            FileUse::Output(name) => tr!(texts, "use-output", name = name.as_str()),
+            FileUse::Source => tr!(texts, "use-source"),
+            FileUse::Recording => tr!(texts, "use-recording"),
+            FileUse::FusingAgain => tr!(texts, "use-fusing-again"),
+        })
+        .collect();
+    words.join(", ")
 }
 
 #[cfg(test)]

@@ -12,33 +12,34 @@ use shared::names::validate_output_name;
 use shared::show::{Command, ShowState};
 
 use super::{Action, OperatorView};
+use crate::texts::{Texts, tr};
 
-/// Backgrounds a button each: (name, top, bottom).
+/// Backgrounds a button each: (its name's key, top, bottom).
 const BACKGROUNDS: [(&str, Srgb, Srgb); 5] = [
-    ("Black", [0, 0, 0], [0, 0, 0]),
-    ("Night", [13, 16, 29], [13, 16, 29]),
-    ("Dusk", [30, 40, 90], [200, 120, 80]),
-    ("Day", [120, 170, 230], [230, 228, 215]),
-    ("White", [255, 255, 255], [255, 255, 255]),
+    ("background-black", [0, 0, 0], [0, 0, 0]),
+    ("background-night", [13, 16, 29], [13, 16, 29]),
+    ("background-dusk", [30, 40, 90], [200, 120, 80]),
+    ("background-day", [120, 170, 230], [230, 228, 215]),
+    ("background-white", [255, 255, 255], [255, 255, 255]),
 ];
 
-/// Tints a button each.
+/// Tints a button each (its name's key, the tint).
 const TINTS: [(&str, Srgb); 6] = [
-    ("None", [255, 255, 255]),
-    ("Warm", [255, 205, 150]),
-    ("Cool", [160, 200, 255]),
-    ("Red", [255, 90, 90]),
-    ("Green", [110, 255, 130]),
-    ("Shade", [90, 90, 110]),
+    ("tint-none", [255, 255, 255]),
+    ("tint-warm", [255, 205, 150]),
+    ("tint-cool", [160, 200, 255]),
+    ("tint-red", [255, 90, 90]),
+    ("tint-green", [110, 255, 130]),
+    ("tint-shade", [90, 90, 110]),
 ];
 
-/// Light setups a button each.
+/// Light setups a button each (its name's key, the lights).
 fn light_presets() -> [(&'static str, Lights); 3] {
     let stage = Lights::default();
     [
-        ("Stage", stage),
+        ("light-stage", stage),
         (
-            "Soft",
+            "light-soft",
             Lights {
                 key: Light {
                     intensity: 0.45,
@@ -52,7 +53,7 @@ fn light_presets() -> [(&'static str, Lights); 3] {
             },
         ),
         (
-            "Dramatic",
+            "light-dramatic",
             Lights {
                 key: Light {
                     azimuth_deg: 80.0,
@@ -87,7 +88,7 @@ pub fn looks_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action
     ui.add_enabled_ui(view.can_set_up(), |ui| {
         outputs_ui(ui, view, &show, &mut editing, actions);
         ui.separator();
-        slot_looks_ui(ui, &show, actions);
+        slot_looks_ui(ui, &view.texts, &show, actions);
     });
     ui.data_mut(|d| d.insert_temp(id, editing));
 }
@@ -99,7 +100,12 @@ fn outputs_ui(
     editing: &mut Editing,
     actions: &mut Vec<Action>,
 ) {
-    ui.label(RichText::new("Outputs").size(20.0).strong());
+    let texts = &view.texts;
+    ui.label(
+        RichText::new(tr!(texts, "outputs-title"))
+            .size(20.0)
+            .strong(),
+    );
     ui.horizontal_wrapped(|ui| {
         for output in show.stage_outputs.all() {
             let text = format!("{} ({})", output.name, output_health(view, &output.name));
@@ -112,10 +118,10 @@ fn outputs_ui(
         }
     });
     ui.horizontal_wrapped(|ui| {
-        let label = ui.label("New output");
+        let label = ui.label(tr!(texts, "outputs-new"));
         ui.add(
             TextEdit::singleline(&mut editing.new_name)
-                .hint_text("e.g. side")
+                .hint_text(tr!(texts, "outputs-new-hint"))
                 .min_size(egui::vec2(240.0, 44.0))
                 .font(egui::TextStyle::Body),
         )
@@ -123,33 +129,38 @@ fn outputs_ui(
         let name = editing.new_name.trim().to_owned();
         let valid = validate_output_name(&name);
         if ui
-            .add_enabled(valid.is_ok(), egui::Button::new("Add output"))
+            .add_enabled(valid.is_ok(), egui::Button::new(tr!(texts, "outputs-add")))
             .clicked()
         {
             actions.push(set_output(StageOutput::named(&name)));
             editing.output = name.clone();
             editing.new_name.clear();
         }
-        if let (false, Err(why)) = (name.is_empty(), valid) {
+        if !name.is_empty() && valid.is_err() {
+            let why = tr!(
+                texts,
+                "outputs-name-invalid",
+                max = shared::names::MAX_OUTPUT_NAME_LEN
+            );
             ui.label(RichText::new(why).color(Color32::YELLOW));
         }
     });
     let Some(current) = show.stage_outputs.get(&editing.output) else {
         return;
     };
-    ui.label(format!(
-        "A projector shows it at /?output={} (main: the plain address).",
-        current.name
-    ));
+    ui.label(tr!(texts, "outputs-address", name = current.name.as_str()));
     let mut output = current.clone();
     ui.horizontal_wrapped(|ui| {
-        ui.label("Framing");
+        ui.label(tr!(texts, "look-framing"));
         for preset in FramingPreset::ALL {
             let framing = preset.framing();
             let chosen = output.framing.eye_m == framing.eye_m
                 && output.framing.target_m == framing.target_m
                 && output.framing.projection == framing.projection;
-            if ui.selectable_label(chosen, preset.label()).clicked() {
+            if ui
+                .selectable_label(chosen, framing_label(texts, preset))
+                .clicked()
+            {
                 output.framing = shared::look::Framing {
                     mirror: output.framing.mirror,
                     aspect: output.framing.aspect,
@@ -160,39 +171,42 @@ fn outputs_ui(
         }
     });
     ui.horizontal_wrapped(|ui| {
-        ui.toggle_value(&mut output.framing.mirror, "Mirror (rear projection)");
-        ui.toggle_value(&mut output.grid, "Floor grid");
-        ui.toggle_value(&mut output.shadows, "Shadows");
+        ui.toggle_value(&mut output.framing.mirror, tr!(texts, "look-mirror"));
+        ui.toggle_value(&mut output.grid, tr!(texts, "look-grid"));
+        ui.toggle_value(&mut output.shadows, tr!(texts, "look-shadows"));
     });
     ui.horizontal_wrapped(|ui| {
-        ui.label("Picture");
+        ui.label(tr!(texts, "look-picture"));
         for (label, aspect) in [
-            ("Fill", None),
-            ("16:9", Some(16.0 / 9.0)),
-            ("4:3", Some(4.0 / 3.0)),
+            (tr!(texts, "look-fill"), None),
+            ("16:9".to_owned(), Some(16.0 / 9.0)),
+            ("4:3".to_owned(), Some(4.0 / 3.0)),
         ] {
             ui.selectable_value(&mut output.framing.aspect, aspect, label);
         }
-        for (label, safe) in [("Edge to edge", 1.0), ("Safe 90 %", 0.9)] {
+        for (label, safe) in [
+            (tr!(texts, "look-edge-to-edge"), 1.0),
+            (tr!(texts, "look-safe-area", percent = 90), 0.9),
+        ] {
             ui.selectable_value(&mut output.framing.safe_area, safe, label);
         }
     });
-    set_ui(ui, show, &mut output, actions);
+    set_ui(ui, texts, show, &mut output, actions);
     ui.horizontal_wrapped(|ui| {
-        ui.label("Background");
-        for (label, top, bottom) in BACKGROUNDS {
+        ui.label(tr!(texts, "look-background"));
+        for (key, top, bottom) in BACKGROUNDS {
             let background = Background { top, bottom };
-            ui.selectable_value(&mut output.background, background, label);
+            ui.selectable_value(&mut output.background, background, texts.format(key, None));
         }
     });
     ui.horizontal_wrapped(|ui| {
-        ui.label("Light");
-        for (label, lights) in light_presets() {
-            ui.selectable_value(&mut output.lights, lights, label);
+        ui.label(tr!(texts, "look-light"));
+        for (key, lights) in light_presets() {
+            ui.selectable_value(&mut output.lights, lights, texts.format(key, None));
         }
     });
     ui.horizontal_wrapped(|ui| {
-        ui.label("Slots shown");
+        ui.label(tr!(texts, "look-slots-shown"));
         for (slot, shown) in output.slots.iter_mut().enumerate() {
             ui.toggle_value(shown, format!("{}", slot + 1));
         }
@@ -202,7 +216,7 @@ fn outputs_ui(
     }
     if current.name != MAIN_OUTPUT
         && ui
-            .button(format!("Remove output {}", current.name))
+            .button(tr!(texts, "outputs-remove", name = current.name.as_str()))
             .clicked()
     {
         actions.push(Action::Command(Command::RemoveStageOutput {
@@ -215,26 +229,27 @@ fn outputs_ui(
 /// why), and an upload.
 fn set_ui(
     ui: &mut egui::Ui,
+    texts: &Texts,
     show: &ShowState,
     output: &mut StageOutput,
     actions: &mut Vec<Action>,
 ) {
     ui.horizontal_wrapped(|ui| {
-        ui.label("Set");
-        ui.selectable_value(&mut output.set, None, "No set");
+        ui.label(tr!(texts, "look-set"));
+        ui.selectable_value(&mut output.set, None, tr!(texts, "look-no-set"));
         for set in &show.sets {
             let chosen = output.set.as_deref() == Some(set.name.as_str());
             let button = egui::Button::selectable(chosen, set.name.as_str());
             let response = ui.add_enabled(set.problem.is_none() || chosen, button);
             let response = match &set.problem {
                 Some(problem) => response.on_disabled_hover_text(problem.as_str()),
-                None => response.on_hover_text(format!("{} triangles", set.triangles)),
+                None => response.on_hover_text(tr!(texts, "look-triangles", count = set.triangles)),
             };
             if response.clicked() {
                 output.set = Some(set.name.clone());
             }
         }
-        if ui.button("Upload a set…").clicked() {
+        if ui.button(tr!(texts, "look-upload-set")).clicked() {
             actions.push(Action::UploadSet);
         }
     });
@@ -243,44 +258,58 @@ fn set_ui(
         return;
     };
     let problem = match show.sets.iter().find(|s| &s.name == name) {
-        None => Some("it is not in the sets library".to_owned()),
+        None => Some(tr!(texts, "look-set-not-in-library")),
         Some(set) => set.problem.clone(),
     };
     if let Some(problem) = problem {
         ui.label(
-            RichText::new(format!(
-                "The set {name} cannot be shown ({problem}); the stage is drawn without it."
+            RichText::new(tr!(
+                texts,
+                "look-set-cannot-show",
+                name = name.as_str(),
+                problem = problem
             ))
             .color(Color32::YELLOW),
         );
     }
 }
 
-fn slot_looks_ui(ui: &mut egui::Ui, show: &ShowState, actions: &mut Vec<Action>) {
-    ui.label(RichText::new("Each slot's look").size(20.0).strong());
+fn slot_looks_ui(ui: &mut egui::Ui, texts: &Texts, show: &ShowState, actions: &mut Vec<Action>) {
+    ui.label(
+        RichText::new(tr!(texts, "look-each-slot"))
+            .size(20.0)
+            .strong(),
+    );
     for slot in 0..SLOT_COUNT {
         let current = show.slots[slot].look;
         let mut look = current;
         ui.horizontal_wrapped(|ui| {
-            ui.label(RichText::new(format!("Slot {}", slot + 1)).strong());
-            ui.label(format!("size {:.1}×", look.scale));
+            ui.label(RichText::new(tr!(texts, "slot-title", number = slot + 1)).strong());
+            let scale = texts.decimal(f64::from(look.scale), 1);
+            ui.label(tr!(texts, "look-size", scale = scale));
             let step = |scale: f32, by: f32| ((scale + by) * 10.0).round() / 10.0;
-            if ui.button(format!("Smaller {}", slot + 1)).clicked() {
+            if ui
+                .button(tr!(texts, "look-smaller", number = slot + 1))
+                .clicked()
+            {
                 look.scale = step(look.scale, -0.1).max(SCALE_RANGE.0);
             }
-            if ui.button(format!("Larger {}", slot + 1)).clicked() {
+            if ui
+                .button(tr!(texts, "look-larger", number = slot + 1))
+                .clicked()
+            {
                 look.scale = step(look.scale, 0.1).min(SCALE_RANGE.1);
             }
-            ui.selectable_value(&mut look.scale, 0.6, "Child");
-            ui.selectable_value(&mut look.scale, 1.0, "Adult");
+            ui.selectable_value(&mut look.scale, 0.6, tr!(texts, "look-child"));
+            ui.selectable_value(&mut look.scale, 1.0, tr!(texts, "look-adult"));
         });
         ui.horizontal_wrapped(|ui| {
-            ui.label("Tint");
-            for (label, tint) in TINTS {
-                ui.selectable_value(&mut look.tint, tint, label);
+            ui.label(tr!(texts, "look-tint"));
+            for (key, tint) in TINTS {
+                ui.selectable_value(&mut look.tint, tint, texts.format(key, None));
             }
-            ui.toggle_value(&mut look.label, "Number over head");
-            if look != SlotLook::default() && ui.button("Reset").clicked() {
+            ui.toggle_value(&mut look.label, tr!(texts, "look-number-over-head"));
+            if look != SlotLook::default() && ui.button(tr!(texts, "look-reset")).clicked() {
                 look = SlotLook::default();
             }
         });
@@ -305,10 +334,25 @@ fn output_health(view: &OperatorView, name: &str) -> String {
         .filter(|s| s.output.as_deref().unwrap_or(MAIN_OUTPUT) == name)
         .map(|s| s.frames_drawn_per_s)
         .collect();
+    let texts = &view.texts;
     match rates.iter().copied().reduce(f32::min) {
-        None => "no stage".to_owned(),
-        Some(slowest) if rates.len() == 1 => format!("1 stage, {slowest:.0}/s"),
-        Some(slowest) => format!("{} stages, slowest {slowest:.0}/s", rates.len()),
+        None => tr!(texts, "output-no-stage"),
+        Some(slowest) => tr!(
+            texts,
+            "output-stages",
+            count = rates.len(),
+            slowest = format!("{slowest:.0}")
+        ),
+    }
+}
+
+/// A framing preset's name.
+fn framing_label(texts: &Texts, preset: FramingPreset) -> String {
+    match preset {
+        FramingPreset::Front => tr!(texts, "framing-front"),
+        FramingPreset::Wide => tr!(texts, "framing-wide"),
+        FramingPreset::High => tr!(texts, "framing-high"),
+        FramingPreset::Flat => tr!(texts, "framing-flat"),
     }
 }
 
@@ -346,7 +390,7 @@ mod tests {
         h.run();
         h.get_by_label("New output").type_text("Side Screen");
         h.run();
-        assert!(h.query_by_label_contains("lower-case letters").is_some());
+        assert!(h.query_by_label_contains("small letters").is_some());
         h.get_by_label("Add output").click();
         h.run();
         assert!(h.state().actions.is_empty(), "{:?}", h.state().actions);

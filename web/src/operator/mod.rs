@@ -26,6 +26,8 @@ use shared::show::{Command, ShowState};
 use shared::show_mode::ShowMode;
 use shared::{SLOT_COUNT, StageFrame};
 
+use crate::texts::{Language, Texts, tr};
+
 pub use self::cues::cues_ui;
 pub use self::looks::looks_ui;
 pub use self::settings::{calibration_ui, filters_ui};
@@ -101,6 +103,8 @@ pub struct OperatorView {
     pub notice: Option<Notice>,
     /// The time now, microseconds since the Unix epoch (for the recording's length).
     pub now_unix_micros: u64,
+    /// The dashboard's words, in this device's language.
+    pub texts: Texts,
 }
 
 impl OperatorView {
@@ -149,6 +153,8 @@ pub enum Action {
     /// Fetch this path from the bridge with the operator token and save what comes (the page
     /// does it; a refusal's sentence shows like an upload's).
     Download(String),
+    /// Speak this language on this device from now on (the page remembers it).
+    SetLanguage(Language),
 }
 
 /// The dashboard's own state: which panel is open.
@@ -195,16 +201,16 @@ impl Panel {
     }
 
     /// The tab's label.
-    pub fn label(self) -> &'static str {
+    pub fn label(self, texts: &Texts) -> String {
         match self {
-            Self::Slots => "Slots",
-            Self::Cues => "Cues",
-            Self::Looks => "Look",
-            Self::StageMap => "Stage map",
-            Self::Filters => "Filters",
-            Self::Calibration => "Calibration",
-            Self::Clients => "Clients",
-            Self::Source => "Source & REC",
+            Self::Slots => tr!(texts, "tab-slots"),
+            Self::Cues => tr!(texts, "tab-cues"),
+            Self::Looks => tr!(texts, "tab-look"),
+            Self::StageMap => tr!(texts, "tab-stage-map"),
+            Self::Filters => tr!(texts, "tab-filters"),
+            Self::Calibration => tr!(texts, "tab-calibration"),
+            Self::Clients => tr!(texts, "tab-clients"),
+            Self::Source => tr!(texts, "tab-source"),
         }
     }
 }
@@ -222,7 +228,7 @@ pub fn dashboard_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) -
         egui::Panel::bottom("tabs").show(ui, |ui| {
             tablet_style(ui);
             ui.add_space(4.0);
-            tabs_ui(ui, panel);
+            tabs_ui(ui, view, panel);
         });
     }
     egui::CentralPanel::default().show(ui, |ui| {
@@ -239,7 +245,7 @@ pub fn operator_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) ->
     let mut actions = Vec::new();
     top_ui(ui, view, panel, &mut actions);
     if is_phone(ui) {
-        tabs_ui(ui, panel);
+        tabs_ui(ui, view, panel);
     }
     panel_ui(ui, view, *panel, &mut actions);
     toast::toast_ui(ui, view);
@@ -251,7 +257,7 @@ fn top_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel, actions: &m
     link_ui(ui, view, actions);
     status_bar::status_bar_ui(ui, view);
     if !is_phone(ui) {
-        tabs_ui(ui, panel);
+        tabs_ui(ui, view, panel);
     }
     ui.add_space(4.0);
 }
@@ -306,19 +312,19 @@ pub fn link_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
         blackout_ui(ui, view, actions);
         undo::undo_ui(ui, view, actions);
         mode_ui(ui, view, actions);
+        language_ui(ui, view, actions);
         // Connected, the status bar says it (the link's rate); otherwise this is what matters.
         let text = match &view.link {
-            LinkStatus::Connecting => {
-                Some(("Connecting to the bridge…".to_owned(), Color32::YELLOW))
-            }
+            LinkStatus::Connecting => Some((tr!(view.texts, "link-connecting"), Color32::YELLOW)),
             LinkStatus::Connected => None,
             LinkStatus::Lost { reason } => Some((
-                format!("Bridge unreachable ({reason}); retrying…"),
+                tr!(view.texts, "link-lost", reason = reason.as_str()),
                 NOT_TRACKING_RED,
             )),
-            LinkStatus::Refused { reason } => {
-                Some((format!("Refused by the bridge: {reason}"), NOT_TRACKING_RED))
-            }
+            LinkStatus::Refused { reason } => Some((
+                tr!(view.texts, "link-refused", reason = reason.as_str()),
+                NOT_TRACKING_RED,
+            )),
         };
         if let Some((text, color)) = text {
             ui.label(RichText::new(text).color(color));
@@ -327,25 +333,26 @@ pub fn link_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     if view.link == LinkStatus::Connected && view.access != Some(Access::Control) {
         let note = view
             .access_note
-            .as_deref()
-            .unwrap_or("this dashboard can watch but not change anything");
-        ui.label(RichText::new(format!("View only: {note}")).color(Color32::YELLOW));
+            .clone()
+            .unwrap_or_else(|| tr!(view.texts, "view-only-default"));
+        ui.label(RichText::new(tr!(view.texts, "view-only", note = note)).color(Color32::YELLOW));
     }
     if let Some(reason) = view.show.as_ref().and_then(|s| s.unsaved.as_ref()) {
         ui.label(
-            RichText::new(format!(
-                "NOT SAVED: {reason}. The show runs, but a restart would lose the last changes; \
-                 the bridge keeps trying."
-            ))
-            .strong()
-            .color(NOT_TRACKING_RED),
+            RichText::new(tr!(view.texts, "not-saved", reason = reason.as_str()))
+                .strong()
+                .color(NOT_TRACKING_RED),
         );
     }
     if let Some(reason) = view.show.as_ref().and_then(|s| s.recording_failed.as_ref()) {
         ui.label(
-            RichText::new(format!("RECORDING STOPPED: {reason}."))
-                .strong()
-                .color(NOT_TRACKING_RED),
+            RichText::new(tr!(
+                view.texts,
+                "recording-stopped",
+                reason = reason.as_str()
+            ))
+            .strong()
+            .color(NOT_TRACKING_RED),
         );
     }
 }
@@ -359,25 +366,28 @@ fn blackout_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     let can = view.can_control();
     let size = egui::vec2(150.0, 44.0);
     if show.blackout {
-        let back = egui::Button::new(RichText::new("Bring them back").strong()).min_size(size);
+        let back = egui::Button::new(RichText::new(tr!(view.texts, "blackout-back")).strong())
+            .min_size(size);
         if ui.add_enabled(can, back).clicked() {
             actions.push(Action::Command(Command::SetBlackout(false)));
         }
         ui.label(
-            RichText::new("BLACKOUT: no performer on any output")
+            RichText::new(tr!(view.texts, "blackout-on"))
                 .strong()
                 .color(NOT_TRACKING_RED),
         );
     } else {
-        let out = egui::Button::new(RichText::new("Blackout").strong().color(Color32::WHITE))
-            .fill(Color32::from_gray(10))
-            .stroke(egui::Stroke::new(2.0, Color32::from_gray(140)))
-            .min_size(size);
+        let out = egui::Button::new(
+            RichText::new(tr!(view.texts, "blackout"))
+                .strong()
+                .color(Color32::WHITE),
+        )
+        .fill(Color32::from_gray(10))
+        .stroke(egui::Stroke::new(2.0, Color32::from_gray(140)))
+        .min_size(size);
         if ui
             .add_enabled(can, out)
-            .on_hover_text(
-                "Every avatar off every output, with a 1 s fade; tap again to bring them back",
-            )
+            .on_hover_text(tr!(view.texts, "blackout-hint"))
             .clicked()
         {
             actions.push(Action::Command(Command::SetBlackout(true)));
@@ -393,18 +403,23 @@ fn mode_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
     let can = view.can_control();
     if view.locked() {
         ui.label(
-            RichText::new("SHOW: setup locked")
+            RichText::new(tr!(view.texts, "mode-locked"))
                 .strong()
                 .color(Color32::from_rgb(240, 170, 40)),
         );
-        if hold::hold_button(ui, can, "Hold to unlock") {
+        if hold::hold_button(
+            ui,
+            &view.texts,
+            can,
+            &tr!(view.texts, "mode-hold-to-unlock"),
+        ) {
             actions.push(Action::Command(Command::SetMode(ShowMode::Rehearsal)));
         }
     } else {
-        let lock = egui::Button::new("Lock for the show").min_size(egui::vec2(150.0, 44.0));
+        let lock = egui::Button::new(tr!(view.texts, "mode-lock")).min_size(egui::vec2(0.0, 44.0));
         if ui
             .add_enabled(can, lock)
-            .on_hover_text("Locks calibration, filters, source, outputs, looks, cues and libraries")
+            .on_hover_text(tr!(view.texts, "mode-lock-hint"))
             .clicked()
         {
             actions.push(Action::Command(Command::SetMode(ShowMode::Show)));
@@ -412,27 +427,40 @@ fn mode_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
     }
 }
 
+/// The device's language: one button with the other language's code ("ET", "EN", as Estonian
+/// sites have them), that switches to it.
+fn language_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let spoken = view.texts.language();
+    let Some(other) = Language::ALL.into_iter().find(|l| *l != spoken) else {
+        return;
+    };
+    let hint = tr!(view.texts, "language-hint", language = other.own_name());
+    if ui
+        .add(egui::Button::new(other.code().to_uppercase()).min_size(egui::vec2(50.0, 44.0)))
+        .on_hover_text(hint)
+        .clicked()
+    {
+        actions.push(Action::SetLanguage(other));
+    }
+}
+
 /// Said at the top of a panel of setup while the show has it locked.
 fn locked_note_ui(ui: &mut egui::Ui, view: &OperatorView) {
     if view.locked() {
         ui.label(
-            RichText::new(
-                "Locked for the show: GO, Back, blackout, hide and show work; hold \"Hold to \
-                 unlock\" at the top to change the setup.",
-            )
-            .color(Color32::from_rgb(240, 170, 40)),
+            RichText::new(tr!(view.texts, "locked-note")).color(Color32::from_rgb(240, 170, 40)),
         );
     }
 }
 
 /// The tabs: one row on a tablet, compact (still 44 points tall); on a phone one row that
 /// swipes sideways, as phone apps' bottom bars do.
-fn tabs_ui(ui: &mut egui::Ui, panel: &mut Panel) {
+fn tabs_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) {
     let tabs = |ui: &mut egui::Ui| {
         ui.spacing_mut().item_spacing.x = 6.0;
         ui.spacing_mut().button_padding.x = 10.0;
         for tab in Panel::ALL {
-            let text = RichText::new(tab.label()).size(18.0);
+            let text = RichText::new(tab.label(&view.texts)).size(18.0);
             if ui.selectable_label(*panel == tab, text).clicked() {
                 *panel = tab;
             }

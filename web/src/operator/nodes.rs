@@ -9,6 +9,7 @@ use shared::show::{Command, ShowState};
 use shared::source::SourceChoice;
 
 use super::{NOT_TRACKING_RED, TRACKING_GREEN};
+use crate::texts::{Texts, tr};
 
 /// A warning's colour: something to look at, not yet a failure.
 const WARNING_AMBER: Color32 = Color32::from_rgb(230, 160, 40);
@@ -16,6 +17,7 @@ const WARNING_AMBER: Color32 = Color32::from_rgb(230, 160, 40);
 /// The nodes' part of the source panel.
 pub fn nodes_ui(
     ui: &mut egui::Ui,
+    texts: &Texts,
     show: &ShowState,
     status: Option<&BridgeStatus>,
     command: &mut impl FnMut(Command),
@@ -23,62 +25,58 @@ pub fn nodes_ui(
     let chosen = show.source == SourceChoice::Nodes;
     ui.horizontal_wrapped(|ui| {
         if ui
-            .add_enabled(!chosen, egui::Button::new("Sensors (fused)"))
-            .on_hover_text(
-                "Every sensor PC running `kehastus node` for this show, placed by a walk and \
-                 fused into one body per performer",
-            )
+            .add_enabled(!chosen, egui::Button::new(tr!(texts, "nodes-choice")))
+            .on_hover_text(tr!(texts, "nodes-choice-hint"))
             .clicked()
         {
             command(Command::SetSource(SourceChoice::Nodes));
         }
         if chosen {
-            ui.label(RichText::new("in use").color(TRACKING_GREEN));
+            ui.label(RichText::new(tr!(texts, "in-use")).color(TRACKING_GREEN));
         }
     });
     if !chosen {
         return;
     }
     let Some(nodes) = status.and_then(|s| s.nodes.as_deref()) else {
-        ui.label("Listening for the sensor nodes…");
+        ui.label(tr!(texts, "nodes-listening"));
         return;
     };
-    node_list_ui(ui, show, nodes);
-    walk_ui(ui, show, nodes, command);
-    keep_streams_ui(ui, show, command);
+    node_list_ui(ui, texts, show, nodes);
+    walk_ui(ui, texts, show, nodes, command);
+    keep_streams_ui(ui, texts, show, command);
 }
 
 /// Whether a take keeps what each node sent, to be fused again after a better walk.
-fn keep_streams_ui(ui: &mut egui::Ui, show: &ShowState, command: &mut impl FnMut(Command)) {
+fn keep_streams_ui(
+    ui: &mut egui::Ui,
+    texts: &Texts,
+    show: &ShowState,
+    command: &mut impl FnMut(Command),
+) {
     let keep = show.nodes.keep_streams;
     ui.horizontal_wrapped(|ui| {
         if ui
             .add(
-                egui::Button::selectable(keep, "Keep each sensor's stream with a take")
+                egui::Button::selectable(keep, tr!(texts, "nodes-keep-streams"))
                     .min_size(egui::vec2(0.0, 44.0)),
             )
-            .on_hover_text(
-                "A take recorded from Sensors (fused) also keeps what every node sent, so the \
-                 rehearsal can be fused again after a better calibration walk",
-            )
+            .on_hover_text(tr!(texts, "nodes-keep-streams-hint"))
             .clicked()
         {
             command(Command::SetKeepNodeStreams(!keep));
         }
         ui.label(if keep {
-            "on"
+            tr!(texts, "on")
         } else {
-            "off: a take keeps the fused performers only"
+            tr!(texts, "nodes-keep-streams-off")
         });
     });
 }
 
-fn node_list_ui(ui: &mut egui::Ui, show: &ShowState, nodes: &NodesStatus) {
+fn node_list_ui(ui: &mut egui::Ui, texts: &Texts, show: &ShowState, nodes: &NodesStatus) {
     if nodes.nodes.is_empty() {
-        ui.label(
-            "No sensor node heard yet. On each sensor PC run `kehastus node --name NAME --key \
-             KEY` (docs/SHOW-PC.md).",
-        );
+        ui.label(tr!(texts, "nodes-none"));
     }
     for node in &nodes.nodes {
         // One wrapped row each: a phone's width holds it on two lines.
@@ -86,40 +84,53 @@ fn node_list_ui(ui: &mut egui::Ui, show: &ShowState, nodes: &NodesStatus) {
             ui.label(RichText::new(&node.name).strong());
             if node.present {
                 ui.label(
-                    RichText::new(format!("{:.0} frames/s", node.frames_per_s))
-                        .color(TRACKING_GREEN),
+                    RichText::new(tr!(
+                        texts,
+                        "frames-per-s",
+                        rate = format!("{:.0}", node.frames_per_s)
+                    ))
+                    .color(TRACKING_GREEN),
                 );
             } else {
                 ui.label(
-                    RichText::new(format!("lost {:.0} s ago", node.since_s))
-                        .color(NOT_TRACKING_RED),
+                    RichText::new(tr!(
+                        texts,
+                        "nodes-lost-ago",
+                        seconds = format!("{:.0}", node.since_s)
+                    ))
+                    .color(NOT_TRACKING_RED),
                 );
             }
             if let Some(view) = node.view {
                 ui.label(format!(
-                    "{} {:.0}°, {:.1}–{:.1} m",
-                    view.kind.label(),
+                    "{} {:.0}°, {}–{} m",
+                    sensor_kind(texts, view.kind),
                     view.fov_deg,
-                    view.near_m,
-                    view.far_m
+                    texts.decimal(f64::from(view.near_m), 1),
+                    texts.decimal(f64::from(view.far_m), 1)
                 ));
             }
-            ui.label(format!(
-                "{} bodies · clock {:+.0} ms",
-                node.bodies, node.clock_offset_ms
+            ui.label(tr!(
+                texts,
+                "nodes-bodies-clock",
+                bodies = node.bodies,
+                offset_ms = format!("{:+.0}", node.clock_offset_ms)
             ));
             let place = match node.placed {
-                NodePlaced::Reference => RichText::new("the stage is measured from it"),
-                NodePlaced::Placed { residual_mm } => {
-                    RichText::new(format!("placed, ±{residual_mm:.0} mm")).color(TRACKING_GREEN)
-                }
+                NodePlaced::Reference => RichText::new(tr!(texts, "nodes-reference")),
+                NodePlaced::Placed { residual_mm } => RichText::new(tr!(
+                    texts,
+                    "nodes-placed",
+                    residual_mm = format!("{residual_mm:.0}")
+                ))
+                .color(TRACKING_GREEN),
                 NodePlaced::NotPlaced => {
-                    RichText::new("not placed: walk to place it").color(WARNING_AMBER)
+                    RichText::new(tr!(texts, "nodes-not-placed")).color(WARNING_AMBER)
                 }
             };
             ui.label(place);
             if let Some(mm) = node.disagreement_mm {
-                ui.label(format!("agrees within {:.0} cm", mm / 10.0));
+                ui.label(tr!(texts, "nodes-agrees", cm = format!("{:.0}", mm / 10.0)));
             }
         });
     }
@@ -129,21 +140,22 @@ fn node_list_ui(ui: &mut egui::Ui, show: &ShowState, nodes: &NodesStatus) {
     if nodes.refused > 0 {
         ui.add(
             egui::Label::new(
-                RichText::new(format!(
-                    "{} messages refused (not this show's key, or broken){}",
-                    nodes.refused,
-                    nodes
-                        .last_refusal
-                        .as_ref()
-                        .map_or(String::new(), |why| format!(": {why}"))
-                ))
+                RichText::new(match &nodes.last_refusal {
+                    None => tr!(texts, "nodes-refused", count = nodes.refused),
+                    Some(why) => tr!(
+                        texts,
+                        "nodes-refused-why",
+                        count = nodes.refused,
+                        why = why.as_str()
+                    ),
+                })
                 .color(WARNING_AMBER),
             )
             .wrap(),
         );
     }
     if let Some(key) = &nodes.key {
-        ui.label(RichText::new("Node key for a new sensor PC").strong());
+        ui.label(RichText::new(tr!(texts, "nodes-key")).strong());
         // In groups of eight, as `kehastus node --key` takes it too.
         let grouped: Vec<String> = key
             .as_bytes()
@@ -153,29 +165,28 @@ fn node_list_ui(ui: &mut egui::Ui, show: &ShowState, nodes: &NodesStatus) {
         ui.add(egui::Label::new(RichText::new(grouped.join(" ")).monospace()).wrap());
     }
     if let Some(reference) = &show.nodes.reference {
-        ui.label(format!("Placed against node {reference:?}."));
+        ui.label(tr!(
+            texts,
+            "nodes-placed-against",
+            name = reference.as_str()
+        ));
     }
 }
 
 fn walk_ui(
     ui: &mut egui::Ui,
+    texts: &Texts,
     show: &ShowState,
     nodes: &NodesStatus,
     command: &mut impl FnMut(Command),
 ) {
     let walking = matches!(show.node_walk, Some(WalkStatus::Walking { .. }));
-    ui.label(
-        RichText::new(
-            "Calibrate: one performer walks for 20 s across where the sensors see, the others \
-             off stage.",
-        )
-        .color(Color32::from_gray(170)),
-    );
+    ui.label(RichText::new(tr!(texts, "walk-how")).color(Color32::from_gray(170)));
     let present = nodes.nodes.iter().filter(|n| n.present).count();
     if ui
         .add_enabled(
             !walking && present >= 2,
-            egui::Button::new("Calibrate: walk 20 s"),
+            egui::Button::new(tr!(texts, "walk-start")),
         )
         .clicked()
     {
@@ -187,17 +198,20 @@ fn walk_ui(
     match &show.node_walk {
         None => {}
         Some(WalkStatus::Walking { .. }) => {
-            ui.label(RichText::new("walking: one person only…").color(TRACKING_GREEN));
+            ui.label(RichText::new(tr!(texts, "walk-walking")).color(TRACKING_GREEN));
         }
         Some(WalkStatus::Done { reference, nodes }) => {
-            ui.label(format!("Walk done, against {reference:?}:"));
+            ui.label(tr!(texts, "walk-done", name = reference.as_str()));
             for outcome in nodes {
                 match &outcome.result {
                     Ok(place) => ui.add(
                         egui::Label::new(
-                            RichText::new(format!(
-                                "{}: placed, ±{:.0} mm over {:.1} m",
-                                outcome.node, place.residual_mm, place.extent_m
+                            RichText::new(tr!(
+                                texts,
+                                "walk-placed",
+                                name = outcome.node.as_str(),
+                                residual_mm = format!("{:.0}", place.residual_mm),
+                                extent_m = texts.decimal(f64::from(place.extent_m), 1)
                             ))
                             .color(TRACKING_GREEN),
                         )
@@ -205,8 +219,13 @@ fn walk_ui(
                     ),
                     Err(why) => ui.add(
                         egui::Label::new(
-                            RichText::new(format!("{}: not placed: {why}", outcome.node))
-                                .color(NOT_TRACKING_RED),
+                            RichText::new(tr!(
+                                texts,
+                                "walk-not-placed",
+                                name = outcome.node.as_str(),
+                                why = why.as_str()
+                            ))
+                            .color(NOT_TRACKING_RED),
                         )
                         .wrap(),
                     ),
@@ -216,10 +235,21 @@ fn walk_ui(
         Some(WalkStatus::Failed(why)) => {
             ui.add(
                 egui::Label::new(
-                    RichText::new(format!("not calibrated: {why}")).color(NOT_TRACKING_RED),
+                    RichText::new(tr!(texts, "walk-failed", why = why.as_str()))
+                        .color(NOT_TRACKING_RED),
                 )
                 .wrap(),
             );
         }
+    }
+}
+
+/// A sensor's kind: its product name, or what it is.
+fn sensor_kind(texts: &Texts, kind: shared::nodes::NodeSensor) -> String {
+    use shared::nodes::NodeSensor;
+    match kind {
+        NodeSensor::KinectV2 | NodeSensor::AzureKinect => kind.label().to_owned(),
+        NodeSensor::Camera => tr!(texts, "kind-webcam"),
+        NodeSensor::Replay => tr!(texts, "kind-replay"),
     }
 }

@@ -15,12 +15,18 @@ use shared::show::Command;
 
 use super::settings::slider_row;
 use super::{Action, OperatorView};
+use crate::texts::{Texts, tr};
 
 /// The outputs section: health lines, then the VMC settings.
 pub fn outputs_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
-    ui.label(RichText::new("Outputs").size(20.0).strong());
+    let texts = &view.texts;
+    ui.label(
+        RichText::new(tr!(texts, "outputs-title"))
+            .size(20.0)
+            .strong(),
+    );
     for health in view.status.iter().flat_map(|s| &s.outputs) {
-        let (text, colour) = health_line(health);
+        let (text, colour) = health_line(texts, health);
         ui.label(RichText::new(text).color(colour));
     }
     let Some(show) = &view.show else {
@@ -29,16 +35,13 @@ pub fn outputs_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Acti
     let before = show.outputs.vmc.clone();
     let mut vmc = before.clone();
     ui.add_enabled_ui(view.can_set_up(), |ui| {
-        ui.checkbox(
-            &mut vmc.enabled,
-            "Send VMC: each slot's performer to one receiver (VSeeFace, Warudo, VNyan)",
-        );
+        ui.checkbox(&mut vmc.enabled, tr!(texts, "vmc-send"));
         for slot in 0..SLOT_COUNT {
-            target_ui(ui, slot, &mut vmc.targets[slot]);
+            target_ui(ui, texts, slot, &mut vmc.targets[slot]);
         }
         slider_row(
             ui,
-            "VMC bundles a second, at most",
+            tr!(texts, "vmc-rate"),
             Slider::new(&mut vmc.max_rate_hz, VmcSettings::RATES_HZ),
         );
     });
@@ -49,18 +52,15 @@ pub fn outputs_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Acti
     let before = show.outputs.osc.clone();
     let mut osc = before.clone();
     ui.add_enabled_ui(view.can_set_up(), |ui| {
-        ui.checkbox(
-            &mut osc.enabled,
-            "Send OSC: every performer's joints to one receiver (TouchDesigner, Isadora, Vuo)",
-        );
+        ui.checkbox(&mut osc.enabled, tr!(texts, "osc-send"));
         ui.horizontal_wrapped(|ui| {
-            ui.label("To");
+            ui.label(tr!(texts, "osc-to"));
             if let Some(parsed) = typed_field(
                 ui,
                 ui.make_persistent_id("osc target"),
                 osc.target.map(|t| t.to_string()).unwrap_or_default(),
-                &format!("address:{NI_MATE_DEFAULT_PORT}"),
-                "an IP address and port, e.g. 192.168.1.20:7000",
+                &tr!(texts, "address-hint", port = NI_MATE_DEFAULT_PORT),
+                &tr!(texts, "address-wrong", example = "192.168.1.20:7000"),
                 |text| parse_address(text, NI_MATE_DEFAULT_PORT),
             ) {
                 osc.target = parsed;
@@ -68,12 +68,12 @@ pub fn outputs_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Acti
         });
         ui.horizontal_wrapped(|ui| {
             for profile in OscProfile::ALL {
-                ui.radio_value(&mut osc.profile, profile, profile.label());
+                ui.radio_value(&mut osc.profile, profile, osc_profile(texts, profile));
             }
         });
         slider_row(
             ui,
-            "OSC frames a second, at most",
+            tr!(texts, "osc-rate"),
             Slider::new(&mut osc.max_rate_hz, VmcSettings::RATES_HZ),
         );
     });
@@ -83,16 +83,18 @@ pub fn outputs_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Acti
 }
 
 /// "VMC: 60 packets/s · 2 errors (the last: …)", coloured by how it goes.
-pub fn health_line(health: &OutputHealth) -> (String, Color32) {
+pub fn health_line(texts: &Texts, health: &OutputHealth) -> (String, Color32) {
+    let name = health.name.as_str();
     if !health.enabled {
-        return (format!("{}: off", health.name), Color32::GRAY);
+        return (tr!(texts, "output-off", name = name), Color32::GRAY);
     }
-    let mut text = format!("{}: {:.0} packets/s", health.name, health.packets_per_s);
+    let rate = format!("{:.0}", health.packets_per_s);
+    let mut text = tr!(texts, "output-packets", name = name, rate = rate);
     if health.errors > 0 {
-        text.push_str(&format!(" · {} errors", health.errors));
+        text.push_str(&tr!(texts, "output-errors", count = health.errors));
     }
     if let Some(error) = &health.last_error {
-        text.push_str(&format!(" (the last: {error})"));
+        text.push_str(&tr!(texts, "output-last-error", error = error.as_str()));
     }
     let colour = if health.last_error.is_some() {
         Color32::YELLOW
@@ -138,16 +140,16 @@ fn typed_field<T>(
 }
 
 /// One slot's VMC receiver.
-fn target_ui(ui: &mut egui::Ui, slot: usize, target: &mut Option<SocketAddr>) {
+fn target_ui(ui: &mut egui::Ui, texts: &Texts, slot: usize, target: &mut Option<SocketAddr>) {
     let id = ui.make_persistent_id(("vmc target", slot));
     ui.horizontal_wrapped(|ui| {
-        ui.label(format!("Slot {} to", slot + 1));
+        ui.label(tr!(texts, "vmc-slot-to", number = slot + 1));
         if let Some(parsed) = typed_field(
             ui,
             id,
             target.map(|t| t.to_string()).unwrap_or_default(),
-            &format!("address:{VMC_DEFAULT_PORT}"),
-            "an IP address and port, e.g. 192.168.1.20:39539",
+            &tr!(texts, "address-hint", port = VMC_DEFAULT_PORT),
+            &tr!(texts, "address-wrong", example = "192.168.1.20:39539"),
             |text| parse_address(text, VMC_DEFAULT_PORT),
         ) {
             *target = parsed;
@@ -158,8 +160,9 @@ fn target_ui(ui: &mut egui::Ui, slot: usize, target: &mut Option<SocketAddr>) {
 /// The OSC cues section: its health is among the outputs'; here whether cues come in, on which
 /// port and from whom.
 pub fn cues_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let texts = &view.texts;
     ui.label(
-        RichText::new("Cues in (OSC: QLab, TouchOSC…)")
+        RichText::new(tr!(texts, "osc-in-title"))
             .size(20.0)
             .strong(),
     );
@@ -169,31 +172,28 @@ pub fn cues_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     let before = show.osc_in.clone();
     let mut cues = before.clone();
     ui.add_enabled_ui(view.can_set_up(), |ui| {
-        ui.checkbox(
-            &mut cues.enabled,
-            "Take cues (/kehastus/slot/1/model, /kehastus/record/start…) from the machines below",
-        );
+        ui.checkbox(&mut cues.enabled, tr!(texts, "osc-in-take"));
         ui.horizontal_wrapped(|ui| {
-            ui.label("UDP port");
+            ui.label(tr!(texts, "osc-in-port"));
             if let Some(port) = typed_field(
                 ui,
                 ui.make_persistent_id("cue port"),
                 cues.port.to_string(),
                 &OSC_IN_DEFAULT_PORT.to_string(),
-                "a port from 1 to 65535",
+                &tr!(texts, "osc-in-port-wrong"),
                 |text| text.trim().parse::<u16>().ok().filter(|p| *p > 0).ok_or(()),
             ) {
                 cues.port = port;
             }
         });
         ui.horizontal_wrapped(|ui| {
-            ui.label("Allowed senders");
+            ui.label(tr!(texts, "osc-in-senders"));
             if let Some(senders) = typed_field(
                 ui,
                 ui.make_persistent_id("cue senders"),
                 join_senders(&cues.allowed_senders),
                 "192.168.1.30, 127.0.0.1",
-                "IP addresses separated by commas",
+                &tr!(texts, "osc-in-senders-wrong"),
                 parse_senders,
             ) {
                 cues.allowed_senders = senders;
@@ -202,6 +202,14 @@ pub fn cues_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     });
     if cues != before {
         actions.push(Action::Command(Command::SetOscIn(cues)));
+    }
+}
+
+/// An OSC profile's name: what it is for.
+fn osc_profile(texts: &Texts, profile: OscProfile) -> String {
+    match profile {
+        OscProfile::NiMate => tr!(texts, "osc-profile-ni-mate"),
+        OscProfile::Flat => tr!(texts, "osc-profile-flat"),
     }
 }
 

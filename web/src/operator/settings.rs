@@ -7,20 +7,22 @@ use shared::show::{CalibrationSettings, Command};
 use shared::track::{TrackPolicy, TrackSettings};
 
 use super::{Action, OperatorView};
+use crate::texts::{Texts, tr};
 
 /// Filter kind, its parameters, the readout, and the tracking rule.
 pub fn filters_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
     let show = view.show.clone().unwrap_or_default();
+    let texts = &view.texts;
     readout_ui(ui, view);
     ui.add_enabled_ui(view.can_set_up(), |ui| {
         let mut filter = show.filter;
-        filter_settings_ui(ui, &mut filter);
+        filter_settings_ui(ui, texts, &mut filter);
         if filter != show.filter {
             actions.push(Action::Command(Command::SetFilter(filter)));
         }
         ui.separator();
         let mut track = show.track;
-        track_settings_ui(ui, &mut track);
+        track_settings_ui(ui, texts, &mut track);
         if track != show.track {
             actions.push(Action::Command(Command::SetTrack(track)));
         }
@@ -28,36 +30,47 @@ pub fn filters_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Acti
 }
 
 fn readout_ui(ui: &mut egui::Ui, view: &OperatorView) {
+    let texts = &view.texts;
     let text = match view.status.as_ref().and_then(|s| s.filter) {
-        Some(r) => format!(
-            "Live: jitter {:.1} mm raw, {:.1} mm filtered · lag {:.0} ms",
-            r.raw_jitter_mm, r.jitter_mm, r.lag_ms
+        Some(r) => tr!(
+            texts,
+            "filter-live",
+            raw_mm = texts.decimal(f64::from(r.raw_jitter_mm), 1),
+            filtered_mm = texts.decimal(f64::from(r.jitter_mm), 1),
+            lag_ms = format!("{:.0}", r.lag_ms)
         ),
-        None => "Live: no tracked performer to measure".to_owned(),
+        None => tr!(texts, "filter-live-none"),
     };
     ui.label(RichText::new(text).size(20.0).strong());
 }
 
-fn filter_settings_ui(ui: &mut egui::Ui, filter: &mut FilterSettings) {
-    ui.label(RichText::new("Position filter").size(20.0).strong());
+fn filter_settings_ui(ui: &mut egui::Ui, texts: &Texts, filter: &mut FilterSettings) {
+    ui.label(
+        RichText::new(tr!(texts, "filter-title"))
+            .size(20.0)
+            .strong(),
+    );
     ui.horizontal_wrapped(|ui| {
         for (kind, label) in [
-            (PositionFilterKind::None, "None"),
-            (PositionFilterKind::MovingAverage, "Moving average"),
-            (PositionFilterKind::Holt, "Holt (Kinect SDK)"),
-            (PositionFilterKind::OneEuro, "One Euro"),
+            (PositionFilterKind::None, tr!(texts, "filter-none")),
+            (
+                PositionFilterKind::MovingAverage,
+                tr!(texts, "filter-average"),
+            ),
+            (PositionFilterKind::Holt, tr!(texts, "filter-holt")),
+            (PositionFilterKind::OneEuro, tr!(texts, "filter-one-euro")),
         ] {
             ui.selectable_value(&mut filter.kind, kind, label);
         }
     });
     match filter.kind {
         PositionFilterKind::None => {
-            ui.label("Raw positions: no lag, all the sensor's jitter.");
+            ui.label(tr!(texts, "filter-none-note"));
         }
         PositionFilterKind::MovingAverage => {
             slider_row(
                 ui,
-                "frames averaged",
+                tr!(texts, "filter-frames-averaged"),
                 Slider::new(&mut filter.moving_average_frames, 1..=30),
             );
         }
@@ -65,27 +78,27 @@ fn filter_settings_ui(ui: &mut egui::Ui, filter: &mut FilterSettings) {
             let holt = &mut filter.holt;
             slider_row(
                 ui,
-                "smoothing",
+                tr!(texts, "filter-smoothing"),
                 Slider::new(&mut holt.smoothing, 0.0..=0.99),
             );
             slider_row(
                 ui,
-                "correction",
+                tr!(texts, "filter-correction"),
                 Slider::new(&mut holt.correction, 0.0..=1.0),
             );
             slider_row(
                 ui,
-                "prediction (frames)",
+                tr!(texts, "filter-prediction"),
                 Slider::new(&mut holt.prediction, 0.0..=3.0),
             );
             slider_row(
                 ui,
-                "jitter radius (m)",
+                tr!(texts, "filter-jitter-radius"),
                 Slider::new(&mut holt.jitter_radius_m, 0.0..=0.2),
             );
             slider_row(
                 ui,
-                "max deviation (m)",
+                tr!(texts, "filter-max-deviation"),
                 Slider::new(&mut holt.max_deviation_radius_m, 0.0..=0.5),
             );
         }
@@ -93,62 +106,62 @@ fn filter_settings_ui(ui: &mut egui::Ui, filter: &mut FilterSettings) {
             let one_euro = &mut filter.one_euro;
             slider_row(
                 ui,
-                "min cutoff (Hz): lower is steadier",
+                tr!(texts, "filter-steadiness"),
                 Slider::new(&mut one_euro.min_cutoff_hz, 0.05..=10.0).logarithmic(true),
             );
             slider_row(
                 ui,
-                "beta: higher is less lag",
+                tr!(texts, "filter-speed"),
                 Slider::new(&mut one_euro.beta_hz_per_m_s, 0.0..=50.0),
             );
         }
     }
     slider_row(
         ui,
-        "extra smoothing of guessed joints",
+        tr!(texts, "filter-guessed"),
         Slider::new(&mut filter.inferred_factor, 1.0..=10.0),
     );
     slider_row(
         ui,
-        "outlier jump (m, 0 = off)",
+        tr!(texts, "filter-outlier"),
         Slider::new(&mut filter.outlier_jump_m, 0.0..=1.0),
     );
 }
 
-fn track_settings_ui(ui: &mut egui::Ui, track: &mut TrackSettings) {
-    ui.label(RichText::new("Tracking").size(20.0).strong());
+fn track_settings_ui(ui: &mut egui::Ui, texts: &Texts, track: &mut TrackSettings) {
+    ui.label(RichText::new(tr!(texts, "track-title")).size(20.0).strong());
     ui.horizontal_wrapped(|ui| {
         ui.selectable_value(
             &mut track.policy,
             TrackPolicy::Default,
-            "Hold and recognise",
+            tr!(texts, "track-hold"),
         );
         ui.selectable_value(
             &mut track.policy,
             TrackPolicy::Seed,
-            "2018 rule (hide at once)",
+            tr!(texts, "track-seed"),
         );
     });
     if track.policy == TrackPolicy::Default {
         slider_row(
             ui,
-            "hold a lost performer (s)",
+            tr!(texts, "track-grace"),
             Slider::new(&mut track.grace_s, 0.0..=10.0),
         );
         slider_row(
             ui,
-            "recognise within (m)",
+            tr!(texts, "track-reid"),
             Slider::new(&mut track.reid_radius_m, 0.0..=3.0),
         );
     }
     slider_row(
         ui,
-        "fade in (s)",
+        tr!(texts, "track-fade-in"),
         Slider::new(&mut track.fade_in_s, 0.0..=3.0),
     );
     slider_row(
         ui,
-        "fade out (s)",
+        tr!(texts, "track-fade-out"),
         Slider::new(&mut track.fade_out_s, 0.0..=3.0),
     );
 }
@@ -161,8 +174,19 @@ pub(super) fn slider_row(
     slider: Slider<'_>,
 ) {
     let label = label.into();
-    let beside = ui.spacing().slider_width + 330.0;
-    if ui.available_width() >= beside {
+    // The rail, its value box, and the label as it is written.
+    let label_width = label
+        .clone()
+        .into_galley(
+            ui,
+            Some(egui::TextWrapMode::Extend),
+            f32::INFINITY,
+            egui::TextStyle::Body,
+        )
+        .size()
+        .x;
+    let beside = ui.spacing().slider_width + 130.0 + label_width;
+    if ui.available_width() >= beside.max(ui.spacing().slider_width + 330.0) {
         ui.add(slider.text(label));
         return;
     }
@@ -180,50 +204,61 @@ pub fn calibration_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<
     let show = view.show.clone().unwrap_or_default();
     let before = show.calibration;
     let mut calibration = before;
+    let texts = &view.texts;
     let measured = match view.status.as_ref().and_then(|s| s.sensor) {
-        Some(s) => format!(
-            "Measured from the floor: sensor {:.2} m high, tilted {:.1}° {}, roll {:.1}°",
-            s.height_m,
-            s.tilt_deg.abs(),
-            if s.tilt_deg >= 0.0 { "down" } else { "up" },
-            s.roll_deg
-        ),
-        None => "The sensor reports no floor: the fixed height below is used.".to_owned(),
+        Some(s) => {
+            let height_m = texts.decimal(f64::from(s.height_m), 2);
+            let tilt_deg = texts.decimal(f64::from(s.tilt_deg.abs()), 1);
+            let roll_deg = texts.decimal(f64::from(s.roll_deg), 1);
+            if s.tilt_deg >= 0.0 {
+                tr!(
+                    texts,
+                    "calibration-measured-down",
+                    height_m = height_m,
+                    tilt_deg = tilt_deg,
+                    roll_deg = roll_deg
+                )
+            } else {
+                tr!(
+                    texts,
+                    "calibration-measured-up",
+                    height_m = height_m,
+                    tilt_deg = tilt_deg,
+                    roll_deg = roll_deg
+                )
+            }
+        }
+        None => tr!(texts, "calibration-no-floor"),
     };
     ui.label(RichText::new(measured).size(20.0));
     ui.add_enabled_ui(view.can_set_up(), |ui| {
         ui.checkbox(
             &mut calibration.use_floor_plane,
-            "Height and tilt from the floor the sensor sees",
+            tr!(texts, "calibration-use-floor"),
         );
         ui.add_enabled_ui(!calibration.use_floor_plane, |ui| {
             slider_row(
                 ui,
-                "Sensor height (m)",
+                tr!(texts, "calibration-height"),
                 Slider::new(&mut calibration.sensor_height_m, 0.0..=3.0),
             );
         });
         slider_row(
             ui,
-            "Yaw (°)",
+            tr!(texts, "calibration-yaw"),
             Slider::new(&mut calibration.yaw_deg, -180.0..=180.0),
         );
-        for (axis, value) in ["x (left/right)", "y (up)", "z (toward the audience)"]
-            .iter()
-            .zip(calibration.offset_m.iter_mut())
-        {
-            slider_row(
-                ui,
-                format!("Offset {axis} (m)"),
-                Slider::new(value, -5.0..=5.0),
-            );
+        let axes = [
+            tr!(texts, "calibration-offset-x"),
+            tr!(texts, "calibration-offset-y"),
+            tr!(texts, "calibration-offset-z"),
+        ];
+        for (axis, value) in axes.into_iter().zip(calibration.offset_m.iter_mut()) {
+            slider_row(ui, axis, Slider::new(value, -5.0..=5.0));
         }
-        ui.checkbox(
-            &mut calibration.mirror,
-            "Mirror (performers see themselves)",
-        );
+        ui.checkbox(&mut calibration.mirror, tr!(texts, "calibration-mirror"));
         // Every turn and shift measured for this stage, gone: held, never a tap.
-        if super::hold::hold_button(ui, true, "Hold to reset calibration") {
+        if super::hold::hold_button(ui, texts, true, &tr!(texts, "calibration-hold-to-reset")) {
             calibration = CalibrationSettings::default();
         }
     });

@@ -8,6 +8,7 @@ use shared::show::{Command, SlotSettings};
 use shared::{SLOT_COUNT, SlotFrame, SlotState};
 
 use super::{Action, NOT_TRACKING_RED, OperatorView, TRACKING_GREEN, slot_color};
+use crate::texts::{Texts, tr};
 
 /// The slot's avatar is on stage without its performer: held, or fading out.
 const HELD_AMBER: Color32 = Color32::from_rgb(230, 160, 40);
@@ -42,13 +43,13 @@ impl CardState {
     }
 
     /// The card's big word.
-    pub fn label(self) -> &'static str {
+    pub fn label(self, texts: &Texts) -> String {
         match self {
-            Self::Tracking => "Tracking",
-            Self::Held => "Held",
-            Self::FadingOut => "Fading out",
-            Self::NotTracking => "Not Tracking",
-            Self::Hidden => "Hidden",
+            Self::Tracking => tr!(texts, "card-tracking"),
+            Self::Held => tr!(texts, "card-held"),
+            Self::FadingOut => tr!(texts, "card-fading-out"),
+            Self::NotTracking => tr!(texts, "card-not-tracking"),
+            Self::Hidden => tr!(texts, "card-hidden"),
         }
     }
 
@@ -64,19 +65,16 @@ impl CardState {
     }
 
     /// What it means on stage, for the hover text.
-    fn meaning(self) -> &'static str {
+    fn meaning(self, texts: &Texts) -> String {
         match self {
-            Self::Tracking => "the performer is seen and the avatar follows them",
-            Self::Held => "the sensor lost the performer for a moment: the avatar holds its pose",
-            Self::FadingOut => "the performer is gone: the avatar is fading out",
-            Self::NotTracking => "nobody is on this slot",
-            Self::Hidden => "the avatar is hidden from the stage (Show avatar brings it back)",
+            Self::Tracking => tr!(texts, "card-tracking-hint"),
+            Self::Held => tr!(texts, "card-held-hint"),
+            Self::FadingOut => tr!(texts, "card-fading-out-hint"),
+            Self::NotTracking => tr!(texts, "card-not-tracking-hint"),
+            Self::Hidden => tr!(texts, "card-hidden-hint"),
         }
     }
 }
-
-/// The label of the built-in avatar in the model picker.
-pub const DEFAULT_MODEL_LABEL: &str = "Default mannequin";
 
 /// The narrowest a slot card gets, points: room for the picker, its label and two buttons.
 const MIN_CARD_WIDTH: f32 = 290.0;
@@ -137,7 +135,7 @@ pub fn slot_card_ui(
             ui.set_width(width - 30.0);
             ui.vertical(|ui| {
                 ui.spacing_mut().item_spacing.y = 6.0;
-                slot_status_ui(ui, slot, state);
+                slot_status_ui(ui, &view.texts, slot, state);
                 ui.add_enabled_ui(view.can_control(), |ui| {
                     slot_controls_ui(ui, view, slot, &settings, actions);
                 });
@@ -145,7 +143,7 @@ pub fn slot_card_ui(
         });
 }
 
-fn slot_status_ui(ui: &mut egui::Ui, slot: &SlotFrame, state: CardState) {
+fn slot_status_ui(ui: &mut egui::Ui, texts: &Texts, slot: &SlotFrame, state: CardState) {
     // The slot's colour as a band across the card: what the avatar wears on stage.
     let (band, _) =
         ui.allocate_exact_size(egui::vec2(ui.available_width(), 8.0), egui::Sense::hover());
@@ -155,11 +153,11 @@ fn slot_status_ui(ui: &mut egui::Ui, slot: &SlotFrame, state: CardState) {
         ui.painter()
             .circle_filled(swatch.center(), 11.0, slot_color(slot.index));
         ui.label(
-            RichText::new(format!("Slot {}", slot.index + 1))
+            RichText::new(tr!(texts, "slot-title", number = slot.index + 1))
                 .size(22.0)
                 .strong(),
         );
-        let word = RichText::new(state.label()).size(22.0).strong();
+        let word = RichText::new(state.label(texts)).size(22.0).strong();
         let said = if state == CardState::Hidden {
             // A badge, not a word among others: the one state the operator made.
             ui.add(egui::Label::new(
@@ -168,26 +166,26 @@ fn slot_status_ui(ui: &mut egui::Ui, slot: &SlotFrame, state: CardState) {
         } else {
             ui.label(word.color(state.color()))
         };
-        said.on_hover_text(state.meaning());
+        said.on_hover_text(state.meaning(texts));
     });
-    let who = label_of(slot);
+    let who = label_of(texts, slot);
     let line = ui.label(
-        RichText::new(format!("{who} · {}", state_name(slot.state)))
+        RichText::new(format!("{who} · {}", state_name(texts, slot.state)))
             .size(16.0)
             .color(Color32::from_gray(190)),
     );
     if let Some(id) = slot.tracking_id {
-        line.on_hover_text(format!("the sensor's tracking id {id}"));
+        line.on_hover_text(tr!(texts, "slot-tracking-id", id = id.to_string()));
     }
 }
 
 /// Who is on the slot, short enough to read out: "P12", or "a new performer" where the bridge
 /// gave no number yet, or "no performer". (The sensor's id is in the card's tooltip.)
-pub fn label_of(slot: &SlotFrame) -> String {
+pub fn label_of(texts: &Texts, slot: &SlotFrame) -> String {
     match (slot.performer, slot.tracking_id) {
-        (Some(number), _) => format!("P{number}"),
-        (None, Some(_)) => "a new performer".to_owned(),
-        (None, None) => "no performer".to_owned(),
+        (Some(number), _) => tr!(texts, "performer-short", number = number),
+        (None, Some(_)) => tr!(texts, "performer-new"),
+        (None, None) => tr!(texts, "performer-none"),
     }
 }
 
@@ -199,6 +197,7 @@ fn slot_controls_ui(
     actions: &mut Vec<Action>,
 ) {
     let index = slot.index;
+    let texts = &view.texts;
     let mut command = |c: Command| actions.push(Action::Command(c));
     let models = view
         .show
@@ -209,29 +208,31 @@ fn slot_controls_ui(
         .model
         .as_ref()
         .is_some_and(|name| !models.iter().any(|m| &m.name == name));
+    let default_model = tr!(texts, "model-default");
     let selected = match &settings.model {
-        None => DEFAULT_MODEL_LABEL.to_owned(),
-        Some(name) if missing => format!("{name} (missing)"),
+        None => default_model.clone(),
+        Some(name) if missing => tr!(texts, "model-missing", name = name.as_str()),
         Some(name) => name.clone(),
     };
+    let model_label = tr!(texts, "slot-model");
     // The picker's own label names it for screen readers and tests; the picker takes the rest
     // of the row, measured, so the label never wraps.
     let label_width = ui
         .painter()
         .layout_no_wrap(
-            "Model".to_owned(),
+            model_label.clone(),
             egui::TextStyle::Body.resolve(ui.style()),
             Color32::WHITE,
         )
         .size()
         .x;
     let width = (ui.available_width() - label_width - 2.0 * ui.spacing().item_spacing.x).max(80.0);
-    egui::ComboBox::new(("model", index), "Model")
+    egui::ComboBox::new(("model", index), model_label)
         .selected_text(selected)
         .width(width)
         .show_ui(ui, |ui| {
             if ui
-                .selectable_label(settings.model.is_none(), DEFAULT_MODEL_LABEL)
+                .selectable_label(settings.model.is_none(), &default_model)
                 .clicked()
                 && settings.model.is_some()
             {
@@ -244,7 +245,10 @@ fn slot_controls_ui(
                 let chosen = settings.model.as_ref() == Some(&model.name);
                 if model.problem.is_some() {
                     // Listed, so the operator sees it is there, but not choosable.
-                    ui.add_enabled(false, egui::Button::new(format!("{} (broken)", model.name)));
+                    ui.add_enabled(
+                        false,
+                        egui::Button::new(tr!(texts, "model-broken", name = model.name.as_str())),
+                    );
                     continue;
                 }
                 if ui.selectable_label(chosen, &model.name).clicked() && !chosen {
@@ -257,9 +261,9 @@ fn slot_controls_ui(
         });
     ui.horizontal_wrapped(|ui| {
         let (label, visible) = if settings.visible {
-            ("Hide avatar", false)
+            (tr!(texts, "slot-hide"), false)
         } else {
-            ("Show avatar", true)
+            (tr!(texts, "slot-show"), true)
         };
         if ui.button(label).clicked() {
             command(Command::SetVisible {
@@ -268,7 +272,10 @@ fn slot_controls_ui(
             });
         }
         let mut skeleton = settings.skeleton;
-        if ui.toggle_value(&mut skeleton, "Skeleton").changed() {
+        if ui
+            .toggle_value(&mut skeleton, tr!(texts, "slot-skeleton"))
+            .changed()
+        {
             command(Command::SetSkeleton {
                 slot: index,
                 skeleton,
@@ -280,12 +287,14 @@ fn slot_controls_ui(
             Some(id) => {
                 // The pinned performer's number while they are on this slot.
                 let label = match slot.performer.filter(|_| slot.tracking_id == Some(id)) {
-                    Some(number) => format!("Unpin P{number}"),
-                    None => "Unpin".to_owned(),
+                    Some(number) => tr!(texts, "slot-unpin-performer", number = number),
+                    None => tr!(texts, "slot-unpin"),
                 };
-                let unpin = ui
-                    .button(label)
-                    .on_hover_text(format!("pinned: the sensor's tracking id {id}"));
+                let unpin = ui.button(label).on_hover_text(tr!(
+                    texts,
+                    "slot-pinned-hint",
+                    id = id.to_string()
+                ));
                 if unpin.clicked() {
                     command(Command::Pin {
                         slot: index,
@@ -294,7 +303,12 @@ fn slot_controls_ui(
                 }
             }
             None => {
-                let pin = ui.add_enabled(slot.tracking_id.is_some(), egui::Button::new("Pin"));
+                let pin = ui
+                    .add_enabled(
+                        slot.tracking_id.is_some(),
+                        egui::Button::new(tr!(texts, "slot-pin")),
+                    )
+                    .on_hover_text(tr!(texts, "slot-pin-hint"));
                 if pin.clicked() {
                     command(Command::Pin {
                         slot: index,
@@ -303,12 +317,12 @@ fn slot_controls_ui(
                 }
             }
         }
-        egui::ComboBox::new(("swap", index), "Swap")
-            .selected_text("with…")
+        egui::ComboBox::new(("swap", index), tr!(texts, "slot-swap"))
+            .selected_text(tr!(texts, "slot-swap-with"))
             .show_ui(ui, |ui| {
                 for other in (0..SLOT_COUNT as u8).filter(|&o| o != index) {
                     if ui
-                        .selectable_label(false, format!("Slot {}", other + 1))
+                        .selectable_label(false, tr!(texts, "slot-title", number = other + 1))
                         .clicked()
                     {
                         command(Command::Swap { a: index, b: other });
@@ -319,13 +333,13 @@ fn slot_controls_ui(
 }
 
 /// The slot state's name for people.
-pub fn state_name(state: SlotState) -> &'static str {
+pub fn state_name(texts: &Texts, state: SlotState) -> String {
     match state {
-        SlotState::Empty => "empty",
-        SlotState::Entering => "entering",
-        SlotState::Tracked => "tracked",
-        SlotState::Occluded => "occluded",
-        SlotState::Leaving => "leaving",
+        SlotState::Empty => tr!(texts, "state-empty"),
+        SlotState::Entering => tr!(texts, "state-entering"),
+        SlotState::Tracked => tr!(texts, "state-tracked"),
+        SlotState::Occluded => tr!(texts, "state-occluded"),
+        SlotState::Leaving => tr!(texts, "state-leaving"),
     }
 }
 
@@ -373,7 +387,7 @@ mod tests {
         h.get_by_label("robot.glb").click();
         h.run();
         // Pin slot 3's performer; slot 2 has none, so its Pin is disabled.
-        let pins: Vec<_> = h.get_all_by_label("Pin").collect();
+        let pins: Vec<_> = h.get_all_by_label("Keep this performer").collect();
         pins[1].click();
         pins[2].click();
         h.run();
@@ -410,15 +424,19 @@ mod tests {
         }
         let h = harness(view, Panel::Slots, egui::vec2(1024.0, 768.0));
         assert!(h.query_by_label("P12 · tracked").is_some());
-        assert!(h.query_by_label("Unpin P12").is_some());
+        assert!(h.query_by_label("Let go of P12").is_some());
         assert!(
             h.query_by_label_contains("72057594037927951").is_none(),
             "the long id is shown on the card"
         );
         let mut empty = SlotFrame::empty(3);
-        assert_eq!(label_of(&empty), "no performer");
+        use crate::texts::{Language, Page};
+        let texts = Texts::default();
+        assert_eq!(label_of(&texts, &empty), "no performer");
         empty.tracking_id = Some(7);
-        assert_eq!(label_of(&empty), "a new performer");
+        assert_eq!(label_of(&texts, &empty), "a new performer");
+        let estonian = Texts::new(Page::Dashboard, Language::Estonian);
+        assert_eq!(label_of(&estonian, &empty), "uus esineja");
     }
 
     /// Regression (issue 29): a hidden avatar's card stayed green "Tracking", and an occluded
@@ -465,7 +483,7 @@ mod tests {
                 "Not Tracking"
             ]
         );
-        assert!(h.query_by_label("P2 · occluded").is_some());
+        assert!(h.query_by_label("P2 · hidden from the sensor").is_some());
         assert!(
             h.query_by_label("P3 · tracked").is_some(),
             "a hidden slot still says who is on it"

@@ -12,17 +12,19 @@ use shared::source::{
 
 use super::settings::slider_row;
 use super::{Action, NOT_TRACKING_RED, OperatorView, TRACKING_GREEN};
+use crate::texts::{Texts, tr};
 
 /// The source now, the replay's controls and the choice of source.
 pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let texts = &view.texts;
     let Some(show) = view.show.as_ref() else {
-        ui.label("Waiting for the show…");
+        ui.label(tr!(texts, "waiting-for-show"));
         return;
     };
     match &view.status {
-        Some(status) => health_ui(ui, status),
+        Some(status) => health_ui(ui, texts, status),
         None => {
-            ui.label("Waiting for the bridge's status…");
+            ui.label(tr!(texts, "waiting-for-status"));
         }
     }
     let mut command = |c: Command| actions.push(Action::Command(c));
@@ -34,37 +36,40 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
             .and_then(|s| s.source.replay)
             .filter(|_| show.source.playback().is_some());
         if let Some(progress) = progress {
-            transport_ui(ui, &show.source, &progress, &mut command);
+            transport_ui(ui, texts, &show.source, &progress, &mut command);
         }
     });
     ui.separator();
     ui.add_enabled_ui(view.can_set_up(), |ui| {
-        ui.label(RichText::new("Feed the stage from").size(20.0).strong());
-        choices_ui(ui, show, view.status.as_ref(), &mut command);
+        ui.label(
+            RichText::new(tr!(texts, "source-title"))
+                .size(20.0)
+                .strong(),
+        );
+        choices_ui(ui, texts, show, view.status.as_ref(), &mut command);
     });
-    ui.add_enabled_ui(view.can_control(), |ui| exports_ui(ui, show, actions));
+    ui.add_enabled_ui(view.can_control(), |ui| {
+        exports_ui(ui, texts, show, actions)
+    });
 }
 
 /// The path of a take's download for slot `n` (counted from 1): `kind` "bvh" or "glb".
 pub fn download_path(take: &str, n: usize, kind: &str) -> String {
     // Take names are plain (letters, digits, '-', '_', '.', spaces): only spaces need escaping.
+    // not words: an address.
     format!("/api/takes/{}/slot{n}.{kind}", take.replace(' ', "%20"))
 }
 
 /// Each usable take's performers to download, one slot at a time: as BVH, or on the slot's
 /// model as an animated GLB.
-fn exports_ui(ui: &mut egui::Ui, show: &ShowState, actions: &mut Vec<Action>) {
+fn exports_ui(ui: &mut egui::Ui, texts: &Texts, show: &ShowState, actions: &mut Vec<Action>) {
     let usable: Vec<_> = show.takes.iter().filter(|t| t.problem.is_none()).collect();
     if usable.is_empty() {
         return;
     }
-    ui.label(
-        RichText::new(
-            "Download a performer: BVH (Blender, MotionBuilder), or GLB on the slot's model",
-        )
-        .strong(),
-    );
+    ui.label(RichText::new(tr!(texts, "source-download")).strong());
     for take in usable {
+        // not words: the file formats' names.
         for (kind, label) in [("bvh", "BVH"), ("glb", "GLB")] {
             ui.horizontal_wrapped(|ui| {
                 ui.label(format!("{} {label}:", take.name));
@@ -78,61 +83,79 @@ fn exports_ui(ui: &mut egui::Ui, show: &ShowState, actions: &mut Vec<Action>) {
     }
 }
 
-fn health_ui(ui: &mut egui::Ui, status: &BridgeStatus) {
+fn health_ui(ui: &mut egui::Ui, texts: &Texts, status: &BridgeStatus) {
     let SourceHealth {
         name,
         state,
         restarts,
         ..
     } = &status.source;
+    let name = name.as_str();
     let (text, color) = match state {
-        SourceState::Starting => (format!("{name}: starting…"), Color32::YELLOW),
+        SourceState::Starting => (tr!(texts, "source-starting", name = name), Color32::YELLOW),
         SourceState::Running => (
-            format!(
-                "{name}: running · {:.1} frames/s · newest frame {:.0} ms old",
-                status.source_frames_per_s, status.newest_frame_age_ms
+            tr!(
+                texts,
+                "source-running",
+                name = name,
+                rate = texts.decimal(f64::from(status.source_frames_per_s), 1),
+                age_ms = format!("{:.0}", status.newest_frame_age_ms)
             ),
             TRACKING_GREEN,
         ),
         SourceState::Retrying { reason, attempt } => (
-            format!("{name}: not working, trying again (attempt {attempt}): {reason}"),
+            tr!(
+                texts,
+                "source-retrying",
+                name = name,
+                attempt = *attempt,
+                reason = reason.as_str()
+            ),
             NOT_TRACKING_RED,
         ),
-        SourceState::Ended => (format!("{name}: played to its end"), Color32::YELLOW),
+        SourceState::Ended => (tr!(texts, "source-ended", name = name), Color32::YELLOW),
     };
     ui.label(RichText::new(text).size(20.0).color(color));
     if *restarts > 0 {
-        ui.label(format!("It failed and was opened again {restarts} times."));
+        ui.label(tr!(texts, "source-restarts", count = *restarts));
     }
-    ui.label(format!(
-        "Bridge up for {}",
-        duration(status.uptime_s as u64)
+    ui.label(tr!(
+        texts,
+        "bridge-uptime",
+        duration = duration(status.uptime_s as u64)
     ));
 }
 
 fn transport_ui(
     ui: &mut egui::Ui,
+    texts: &Texts,
     source: &SourceChoice,
     progress: &ReplayProgress,
     command: &mut impl FnMut(Command),
 ) {
     ui.separator();
-    ui.label(format!(
-        "{} of {}{}",
-        duration(progress.position_s as u64),
-        duration(progress.duration_s as u64),
-        if progress.paused { " · paused" } else { "" }
-    ));
+    let position = duration(progress.position_s as u64);
+    let length = duration(progress.duration_s as u64);
+    ui.label(if progress.paused {
+        tr!(
+            texts,
+            "replay-at-paused",
+            position = position,
+            length = length
+        )
+    } else {
+        tr!(texts, "replay-at", position = position, length = length)
+    });
     ui.horizontal_wrapped(|ui| {
         let (label, transport) = if progress.paused {
-            ("Play", Transport::Play)
+            (tr!(texts, "replay-play"), Transport::Play)
         } else {
-            ("Pause", Transport::Pause)
+            (tr!(texts, "replay-pause"), Transport::Pause)
         };
         if ui.button(label).clicked() {
             command(Command::Transport(transport));
         }
-        if ui.button("Back to the start").clicked() {
+        if ui.button(tr!(texts, "replay-to-start")).clicked() {
             command(Command::Transport(Transport::Seek { at_s: 0.0 }));
         }
     });
@@ -140,7 +163,7 @@ fn transport_ui(
     let seek = ui.add(
         egui::Slider::new(&mut at_s, 0.0..=progress.duration_s.max(0.1))
             .show_value(false)
-            .text("position"),
+            .text(tr!(texts, "replay-position")),
     );
     if seek.drag_stopped() || (seek.changed() && !seek.dragged()) {
         command(Command::Transport(Transport::Seek { at_s }));
@@ -150,10 +173,12 @@ fn transport_ui(
     };
     let (mut new_speed, mut new_loop) = (speed, looped);
     ui.horizontal_wrapped(|ui| {
-        for preset in [0.5, 1.0, 2.0, 4.0] {
-            ui.selectable_value(&mut new_speed, preset, format!("{preset}×"));
+        for preset in [0.5_f32, 1.0, 2.0, 4.0] {
+            let places = usize::from(preset.fract() != 0.0);
+            let label = format!("{}×", texts.decimal(f64::from(preset), places));
+            ui.selectable_value(&mut new_speed, preset, label);
         }
-        ui.toggle_value(&mut new_loop, "Loop");
+        ui.toggle_value(&mut new_loop, tr!(texts, "replay-loop"));
     });
     if (new_speed, new_loop) != (speed, looped) {
         let with = match source.clone() {
@@ -175,6 +200,7 @@ fn transport_ui(
 
 fn choices_ui(
     ui: &mut egui::Ui,
+    texts: &Texts,
     show: &ShowState,
     status: Option<&BridgeStatus>,
     command: &mut impl FnMut(Command),
@@ -186,38 +212,38 @@ fn choices_ui(
         if ui
             .add_enabled(
                 !matches!(current, SourceChoice::Demo { .. }),
-                egui::Button::new("Demo performers"),
+                egui::Button::new(tr!(texts, "source-demo")),
             )
             .clicked()
         {
             command(Command::SetSource(demo));
         }
         if matches!(current, SourceChoice::Demo { .. }) {
-            ui.label(RichText::new("in use").color(TRACKING_GREEN));
+            ui.label(RichText::new(tr!(texts, "in-use")).color(TRACKING_GREEN));
         }
         let calm = *current == SourceChoice::CalmDemo;
         if ui
-            .add_enabled(!calm, egui::Button::new("Calm demo"))
-            .on_hover_text("Six performers who stay on their slots: for rehearsing the dashboard")
+            .add_enabled(!calm, egui::Button::new(tr!(texts, "source-calm-demo")))
+            .on_hover_text(tr!(texts, "source-calm-demo-hint"))
             .clicked()
         {
             command(Command::SetSource(SourceChoice::CalmDemo));
         }
         if calm {
-            ui.label(RichText::new("in use").color(TRACKING_GREEN));
+            ui.label(RichText::new(tr!(texts, "in-use")).color(TRACKING_GREEN));
         }
     });
 
     let sensors = status.map_or(&[][..], |s| s.sensors.as_slice());
     for kind in [SensorKind::Kinect2, SensorKind::AzureKinect] {
         let report = sensors.iter().find(|r| r.kind == kind);
-        sensor_ui(ui, kind, report, current, command);
+        sensor_ui(ui, texts, kind, report, current, command);
     }
-    super::nodes::nodes_ui(ui, show, status, command);
+    super::nodes::nodes_ui(ui, texts, show, status, command);
 
-    ui.label(RichText::new("Recordings in the takes folder").strong());
+    ui.label(RichText::new(tr!(texts, "source-takes")).strong());
     if show.takes.is_empty() {
-        ui.label("None yet: record one below, or upload a take or a Kinect recording.");
+        ui.label(tr!(texts, "source-no-takes"));
     }
     for take in &show.takes {
         ui.horizontal_wrapped(|ui| {
@@ -230,7 +256,10 @@ fn choices_ui(
             let recording = show.recording.as_ref().is_some_and(|r| r.file == take.name);
             let usable = take.problem.is_none() && !in_use(&choice) && !recording;
             if ui
-                .add_enabled(usable, egui::Button::new(format!("Replay {}", take.name)))
+                .add_enabled(
+                    usable,
+                    egui::Button::new(tr!(texts, "source-replay", name = take.name.as_str())),
+                )
                 .clicked()
             {
                 command(Command::SetSource(choice.clone()));
@@ -238,34 +267,35 @@ fn choices_ui(
             match &take.problem {
                 _ if recording => {
                     ui.label(
-                        RichText::new("recording now: replay it once it is stopped")
-                            .color(NOT_TRACKING_RED),
+                        RichText::new(tr!(texts, "source-take-recording")).color(NOT_TRACKING_RED),
                     );
                 }
                 Some(problem) => {
                     ui.label(RichText::new(problem).color(NOT_TRACKING_RED));
                 }
                 None if in_use(&choice) => {
-                    ui.label(RichText::new("in use").color(TRACKING_GREEN));
+                    ui.label(RichText::new(tr!(texts, "in-use")).color(TRACKING_GREEN));
                 }
                 None => {
-                    ui.label(format!(
-                        "{} · {} frames",
-                        duration(take.duration_s as u64),
-                        take.frames
+                    ui.label(tr!(
+                        texts,
+                        "source-take-length",
+                        duration = duration(take.duration_s as u64),
+                        frames = take.frames
                     ));
                 }
             }
-            fuse_again_ui(ui, show, take, command);
+            fuse_again_ui(ui, texts, show, take, command);
         });
     }
-    cameras_ui(ui, show, status, command);
+    cameras_ui(ui, texts, show, status, command);
 }
 
 /// A take that kept its sensor nodes' streams: fuse them again with the nodes' places now, into
 /// a new take beside it; and how the last fusing went.
 fn fuse_again_ui(
     ui: &mut egui::Ui,
+    texts: &Texts,
     show: &ShowState,
     take: &shared::source::TakeInfo,
     command: &mut impl FnMut(Command),
@@ -278,11 +308,12 @@ fn fuse_again_ui(
     if ui
         .add_enabled(
             !fusing,
-            egui::Button::new("Fuse again").min_size(egui::vec2(0.0, 44.0)),
+            egui::Button::new(tr!(texts, "fuse-again")).min_size(egui::vec2(0.0, 44.0)),
         )
-        .on_hover_text(format!(
-            "Fuses what {} sent again, with the places the last walk found, into a new take",
-            take.node_streams.join(", ")
+        .on_hover_text(tr!(
+            texts,
+            "fuse-again-hint",
+            nodes = take.node_streams.join(", ")
         ))
         .clicked()
     {
@@ -292,7 +323,7 @@ fn fuse_again_ui(
     }
     match &show.fuse_again {
         Some(FuseAgainStatus::Fusing { take: t }) if *t == take.name => {
-            ui.label("fusing…");
+            ui.label(tr!(texts, "fuse-again-fusing"));
         }
         Some(FuseAgainStatus::Done {
             take: t,
@@ -300,15 +331,25 @@ fn fuse_again_ui(
             frames,
         }) if *t == take.name => {
             ui.label(
-                RichText::new(format!("fused again: {new_take}, {frames} frames"))
-                    .color(TRACKING_GREEN),
+                RichText::new(tr!(
+                    texts,
+                    "fuse-again-done",
+                    take = new_take.as_str(),
+                    frames = *frames
+                ))
+                .color(TRACKING_GREEN),
             );
         }
         Some(FuseAgainStatus::Failed { take: t, why }) if *t == take.name => {
-            ui.label(RichText::new(format!("not fused again: {why}")).color(NOT_TRACKING_RED));
+            let text = tr!(texts, "fuse-again-failed", why = why.as_str());
+            ui.label(RichText::new(text).color(NOT_TRACKING_RED));
         }
         _ => {
-            ui.label(format!("{} sensors' streams kept", take.node_streams.len()));
+            ui.label(tr!(
+                texts,
+                "fuse-again-kept",
+                count = take.node_streams.len()
+            ));
         }
     }
 }
@@ -316,6 +357,7 @@ fn fuse_again_ui(
 /// Cameras (clients with the camera role): how many are connected, and how they are mounted.
 fn cameras_ui(
     ui: &mut egui::Ui,
+    texts: &Texts,
     show: &ShowState,
     status: Option<&BridgeStatus>,
     command: &mut impl FnMut(Command),
@@ -333,11 +375,12 @@ fn cameras_ui(
         .iter()
         .map(|c| {
             let rate = c.stats.as_ref().map_or(0.0, |s| s.frames_drawn_per_s);
-            format!("{} ({rate:.1} pictures/s)", c.name)
+            let rate = texts.decimal(f64::from(rate), 1);
+            tr!(texts, "camera-rate", name = c.name.as_str(), rate = rate)
         })
         .collect();
     let detail = if rates.is_empty() {
-        "none connected".to_owned()
+        tr!(texts, "cameras-none")
     } else {
         rates.join(", ")
     };
@@ -346,7 +389,7 @@ fn cameras_ui(
     } else {
         TRACKING_GREEN
     };
-    ui.label(RichText::new(format!("Cameras: {detail}")).color(color));
+    ui.label(RichText::new(tr!(texts, "cameras", detail = detail)).color(color));
     let id = ui.scope_id().with("camera-mount");
     let chosen = matches!(current, SourceChoice::Cameras { .. });
     let mut mount = match current {
@@ -358,39 +401,39 @@ fn cameras_ui(
         _ => Default::default(),
     };
     if chosen {
-        camera_slots_ui(ui, &cameras, mount, &slots, command);
+        camera_slots_ui(ui, texts, &cameras, mount, &slots, command);
     }
     let before = mount;
     use shared::camera::mount_limits as limits;
-    egui::CollapsingHeader::new("How the cameras are mounted")
+    egui::CollapsingHeader::new(tr!(texts, "cameras-mount"))
         .id_salt(id)
         .default_open(chosen)
         .show(ui, |ui| {
             slider_row(
                 ui,
-                "camera height (m)",
+                tr!(texts, "cameras-height"),
                 egui::Slider::new(&mut mount.height_m, limits::HEIGHT_M).fixed_decimals(2),
             );
             slider_row(
                 ui,
-                "tilt down (°)",
+                tr!(texts, "cameras-tilt"),
                 egui::Slider::new(&mut mount.tilt_down_deg, limits::TILT_DOWN_DEG)
                     .fixed_decimals(0),
             );
             slider_row(
                 ui,
-                "field of view, vertical (°)",
+                tr!(texts, "cameras-fov"),
                 egui::Slider::new(&mut mount.vertical_fov_deg, limits::VERTICAL_FOV_DEG)
                     .fixed_decimals(0),
             );
             if chosen {
-                measure_ui(ui, show, command);
+                measure_ui(ui, texts, show, command);
             }
         });
     ui.data_mut(|d| d.insert_temp(id, mount));
     ui.horizontal_wrapped(|ui| {
         if ui
-            .add_enabled(!chosen, egui::Button::new("Use the cameras"))
+            .add_enabled(!chosen, egui::Button::new(tr!(texts, "cameras-use")))
             .clicked()
         {
             command(Command::SetSource(SourceChoice::Cameras {
@@ -399,7 +442,7 @@ fn cameras_ui(
             }));
         }
         if chosen {
-            ui.label(RichText::new("in use").color(TRACKING_GREEN));
+            ui.label(RichText::new(tr!(texts, "in-use")).color(TRACKING_GREEN));
         }
     });
     if chosen && mount != before {
@@ -411,6 +454,7 @@ fn cameras_ui(
 /// picture rate and a choice of "any slot" (the tracker's) or one slot.
 fn camera_slots_ui(
     ui: &mut egui::Ui,
+    texts: &Texts,
     connected: &[&shared::protocol::ClientSummary],
     mount: shared::camera::CameraMount,
     slots: &shared::camera::CameraSlots,
@@ -420,8 +464,12 @@ fn camera_slots_ui(
     names.extend(slots.iter().flatten().map(String::as_str));
     names.sort_unstable();
     names.dedup();
-    let label =
-        |slot: Option<usize>| slot.map_or("any slot".to_owned(), |i| format!("slot {}", i + 1));
+    let label = |slot: Option<usize>| {
+        slot.map_or_else(
+            || tr!(texts, "cameras-any-slot"),
+            |i| tr!(texts, "use-slot", number = i + 1),
+        )
+    };
     for name in names {
         let stats = connected
             .iter()
@@ -432,12 +480,20 @@ fn camera_slots_ui(
         // as one control).
         // The age is the bridge's: how old the newest picture was when it arrived.
         let says = match stats {
-            Some(s) if s.newest_frame_age_ms > 0.0 => format!(
-                "{name}: {:.1} pictures/s, {:.0} ms old on arrival",
-                s.frames_drawn_per_s, s.newest_frame_age_ms
+            Some(s) if s.newest_frame_age_ms > 0.0 => tr!(
+                texts,
+                "camera-rate-age",
+                name = name,
+                rate = texts.decimal(f64::from(s.frames_drawn_per_s), 1),
+                age_ms = format!("{:.0}", s.newest_frame_age_ms)
             ),
-            Some(s) => format!("{name}: {:.1} pictures/s", s.frames_drawn_per_s),
-            None => format!("{name}: not connected"),
+            Some(s) => tr!(
+                texts,
+                "camera-rate-alone",
+                name = name,
+                rate = texts.decimal(f64::from(s.frames_drawn_per_s), 1)
+            ),
+            None => tr!(texts, "camera-not-connected", name = name),
         };
         ui.horizontal_wrapped(|ui| {
             egui::ComboBox::new(("camera-slot", name), says)
@@ -460,32 +516,31 @@ fn camera_slots_ui(
 
 /// The "stand still for 3 s" helper: the bridge measures the tilt and field of view from a
 /// person of known height on a mark at a known distance (the camera's height is the slider's).
-fn measure_ui(ui: &mut egui::Ui, show: &ShowState, command: &mut impl FnMut(Command)) {
+fn measure_ui(
+    ui: &mut egui::Ui,
+    texts: &Texts,
+    show: &ShowState,
+    command: &mut impl FnMut(Command),
+) {
     use shared::camera::{MeasureStatus, MountMeasure, measure_limits as limits};
     let id = ui.scope_id().with("camera-measure");
     let mut ask: MountMeasure = ui.data(|d| d.get_temp(id)).unwrap_or_default();
-    ui.label(
-        RichText::new(
-            "Or measure the tilt and field of view: a person stands still on a floor mark in \
-             the middle of the picture, facing the camera.",
-        )
-        .color(Color32::from_gray(170)),
-    );
+    ui.label(RichText::new(tr!(texts, "measure-how")).color(Color32::from_gray(170)));
     slider_row(
         ui,
-        "person's height (m)",
+        tr!(texts, "measure-person-height"),
         egui::Slider::new(&mut ask.person_height_m, limits::PERSON_HEIGHT_M).fixed_decimals(2),
     );
     slider_row(
         ui,
-        "mark's distance from the camera (m)",
+        tr!(texts, "measure-distance"),
         egui::Slider::new(&mut ask.distance_m, limits::DISTANCE_M).fixed_decimals(2),
     );
     ui.data_mut(|d| d.insert_temp(id, ask));
     let measuring = show.camera_measure == Some(MeasureStatus::Measuring);
     ui.horizontal_wrapped(|ui| {
         if ui
-            .add_enabled(!measuring, egui::Button::new("Measure: stand still 3 s"))
+            .add_enabled(!measuring, egui::Button::new(tr!(texts, "measure-start")))
             .clicked()
         {
             command(Command::MeasureCameras(ask));
@@ -493,19 +548,22 @@ fn measure_ui(ui: &mut egui::Ui, show: &ShowState, command: &mut impl FnMut(Comm
         match &show.camera_measure {
             None => {}
             Some(MeasureStatus::Measuring) => {
-                ui.label(RichText::new("measuring: stand still…").color(TRACKING_GREEN));
+                ui.label(RichText::new(tr!(texts, "measure-measuring")).color(TRACKING_GREEN));
             }
             Some(MeasureStatus::Measured(mount)) => {
                 ui.label(
-                    RichText::new(format!(
-                        "measured: tilt {:.1}° down, field of view {:.0}°",
-                        mount.tilt_down_deg, mount.vertical_fov_deg
+                    RichText::new(tr!(
+                        texts,
+                        "measure-done",
+                        tilt_deg = texts.decimal(f64::from(mount.tilt_down_deg), 1),
+                        fov_deg = format!("{:.0}", mount.vertical_fov_deg)
                     ))
                     .color(TRACKING_GREEN),
                 );
             }
             Some(MeasureStatus::Failed(why)) => {
-                ui.label(RichText::new(format!("not measured: {why}")).color(NOT_TRACKING_RED));
+                let text = tr!(texts, "measure-failed", why = why.as_str());
+                ui.label(RichText::new(text).color(NOT_TRACKING_RED));
             }
         }
     });
@@ -513,6 +571,7 @@ fn measure_ui(ui: &mut egui::Ui, show: &ShowState, command: &mut impl FnMut(Comm
 
 fn sensor_ui(
     ui: &mut egui::Ui,
+    texts: &Texts,
     kind: SensorKind,
     report: Option<&SensorReport>,
     current: &SourceChoice,
@@ -523,20 +582,23 @@ fn sensor_ui(
         _ => Color32::from_gray(170),
     };
     let title = match kind {
+        // not words: the sensors' product names.
         SensorKind::Kinect2 => "Kinect v2",
+        // not words: the sensors' product names.
         SensorKind::AzureKinect => "Azure Kinect / Femto",
     };
-    let detail = report.map_or("not looked for yet", |r| r.detail.as_str());
+    let detail = report.map_or_else(|| tr!(texts, "sensor-not-looked-for"), |r| r.detail.clone());
     ui.label(RichText::new(format!("{title}: {detail}")).color(detail_color));
     let runnable = report.is_some_and(|r| r.runnable);
     ui.add_enabled_ui(runnable, |ui| {
-        sensor_choice_ui(ui, kind, report, current, command)
+        sensor_choice_ui(ui, texts, kind, report, current, command)
     });
 }
 
 /// A sensor's controls: "use it", and the Azure Kinect's processing and device.
 fn sensor_choice_ui(
     ui: &mut egui::Ui,
+    texts: &Texts,
     kind: SensorKind,
     report: Option<&SensorReport>,
     current: &SourceChoice,
@@ -548,13 +610,13 @@ fn sensor_choice_ui(
             // Chosen even when unplugged (the bridge keeps trying, and takes it when plugged
             // in), but never where it cannot run: the line above says why.
             if ui
-                .add_enabled(!chosen, egui::Button::new("Use the Kinect v2"))
+                .add_enabled(!chosen, egui::Button::new(tr!(texts, "sensor-use-kinect2")))
                 .clicked()
             {
                 command(Command::SetSource(SourceChoice::Kinect2));
             }
             if chosen {
-                ui.label(RichText::new("in use").color(TRACKING_GREEN));
+                ui.label(RichText::new(tr!(texts, "in-use")).color(TRACKING_GREEN));
             }
         }
         SensorKind::AzureKinect => {
@@ -565,7 +627,7 @@ fn sensor_choice_ui(
                     .data(|d| d.get_temp(id))
                     .unwrap_or((ProcessingMode::Gpu, 0)),
             };
-            egui::ComboBox::new(("processing", kind as u8), "processing")
+            egui::ComboBox::new(("processing", kind as u8), tr!(texts, "sensor-processing"))
                 .selected_text(processing.label())
                 .show_ui(ui, |ui| {
                     for mode in ProcessingMode::ALL {
@@ -573,7 +635,7 @@ fn sensor_choice_ui(
                     }
                 });
             let devices = report.map_or(0, |r| r.devices.len()).max(1) as u32;
-            egui::ComboBox::new(("device", kind as u8), "sensor")
+            egui::ComboBox::new(("device", kind as u8), tr!(texts, "sensor-device"))
                 .selected_text(format!("#{device}"))
                 .show_ui(ui, |ui| {
                     for index in 0..devices.max(device + 1) {
@@ -584,13 +646,13 @@ fn sensor_choice_ui(
             let choice = SourceChoice::AzureKinect { processing, device };
             let chosen = current == &choice;
             if ui
-                .add_enabled(!chosen, egui::Button::new("Use this sensor"))
+                .add_enabled(!chosen, egui::Button::new(tr!(texts, "sensor-use-this")))
                 .clicked()
             {
                 command(Command::SetSource(choice));
             }
             if chosen {
-                ui.label(RichText::new("in use").color(TRACKING_GREEN));
+                ui.label(RichText::new(tr!(texts, "in-use")).color(TRACKING_GREEN));
             }
         }
     });

@@ -11,6 +11,7 @@ use shared::show::CalibrationSettings;
 use shared::{JointId, SlotState};
 
 use super::OperatorView;
+use crate::texts::{Texts, tr};
 
 /// The Kinect v2's horizontal field of view, degrees.
 pub const FIELD_OF_VIEW_DEG: f32 = 70.0;
@@ -84,7 +85,8 @@ pub fn sensors_on_map(
         None => {
             let (position, facing) = sensor_on_floor(calibration);
             vec![MapSensor {
-                name: "sensor".to_owned(),
+                // not words: replaced by the map's own word for it where it is drawn.
+                name: String::new(),
                 position,
                 facing,
                 fov_deg: FIELD_OF_VIEW_DEG,
@@ -237,7 +239,7 @@ pub fn stage_map_ui(ui: &mut egui::Ui, view: &OperatorView) {
         clipped.text(
             to_screen(target),
             egui::Align2::CENTER_BOTTOM,
-            format!("{} camera", output.name),
+            tr!(view.texts, "map-camera", name = output.name.as_str()),
             egui::FontId::proportional(15.0),
             Color32::from_rgb(230, 180, 60),
         );
@@ -247,17 +249,21 @@ pub fn stage_map_ui(ui: &mut egui::Ui, view: &OperatorView) {
         clipped.text(
             to_screen(sensor.position) + Vec2::new(0.0, 16.0),
             egui::Align2::CENTER_TOP,
-            &sensor.name,
+            if sensor.name.is_empty() {
+                tr!(view.texts, "map-sensor")
+            } else {
+                sensor.name.clone()
+            },
             egui::FontId::proportional(15.0),
             Color32::WHITE,
         );
     }
 
     let lines = performers_on_map(&clipped, &to_screen, view, &sensors, nodes.is_some());
-    let legend = legend(nodes);
+    let legend = legend(&view.texts, nodes);
     ui.label(RichText::new(legend).color(Color32::from_gray(190)));
     if lines.is_empty() {
-        ui.label("Nobody on stage.");
+        ui.label(tr!(view.texts, "map-nobody"));
     }
     for (line, warn) in lines {
         let color = if warn {
@@ -282,6 +288,7 @@ fn performers_on_map(
         .as_ref()
         .map(|s| s.calibration)
         .unwrap_or_default();
+    let texts = &view.texts;
     let mut lines = Vec::new();
     if let Some(frame) = &view.latest {
         for slot in &frame.slots {
@@ -312,36 +319,43 @@ fn performers_on_map(
                     .map(|s| s.name.as_str())
                     .collect();
                 if seeing.is_empty() {
-                    "seen by no sensor".to_owned()
+                    tr!(texts, "map-seen-by-none")
                 } else {
-                    format!("seen by {}", seeing.join(", "))
+                    tr!(texts, "map-seen-by", sensors = seeing.join(", "))
                 }
             } else {
                 let (range, angle) = seen_from_sensor(&calibration, floor);
-                format!(
-                    "{range:.1} m from the sensor, {:.0}° off its axis",
-                    angle.to_degrees()
+                tr!(
+                    texts,
+                    "map-from-sensor",
+                    range_m = texts.decimal(f64::from(range), 1),
+                    angle_deg = format!("{:.0}", angle.to_degrees())
                 )
             };
-            lines.push((
-                format!(
-                    "Slot {}: {whereabouts}{}",
-                    slot.index + 1,
-                    if warn {
-                        " — about to leave the tracked area"
-                    } else {
-                        ""
-                    }
-                ),
-                warn,
-            ));
+            let number = slot.index + 1;
+            let line = if warn {
+                tr!(
+                    texts,
+                    "map-slot-leaving",
+                    number = number,
+                    whereabouts = whereabouts
+                )
+            } else {
+                tr!(
+                    texts,
+                    "map-slot",
+                    number = number,
+                    whereabouts = whereabouts
+                )
+            };
+            lines.push((line, warn));
         }
     }
     lines
 }
 
 /// What the map's colours mean, and which nodes it cannot draw yet.
-fn legend(nodes: Option<&NodesStatus>) -> String {
+fn legend(texts: &Texts, nodes: Option<&NodesStatus>) -> String {
     match nodes {
         Some(status) => {
             let unplaced: Vec<&str> = status
@@ -350,20 +364,17 @@ fn legend(nodes: Option<&NodesStatus>) -> String {
                 .filter(|n| n.on_stage.is_none())
                 .map(|n| n.name.as_str())
                 .collect();
-            let mut legend = "White: each sensor node where the walk placed it. Blue: what it \
-                              sees, deeper where views overlap. Yellow ring: about to leave."
-                .to_owned();
-            if !unplaced.is_empty() {
-                legend.push_str(&format!(
-                    " Not on the map until a walk places them: {}.",
-                    unplaced.join(", ")
-                ));
+            if unplaced.is_empty() {
+                tr!(texts, "map-legend-nodes")
+            } else {
+                tr!(
+                    texts,
+                    "map-legend-nodes-unplaced",
+                    nodes = unplaced.join(", ")
+                )
             }
-            legend
         }
-        None => "White: the sensor. Blue: what it sees (70°, 0.5–4.5 m). Yellow ring: about to \
-                 leave."
-            .to_owned(),
+        None => tr!(texts, "map-legend-sensor"),
     }
 }
 

@@ -8,22 +8,29 @@ use shared::show::Command;
 
 use super::source::duration;
 use super::{Action, NOT_TRACKING_RED, OperatorView};
+use crate::texts::{Texts, tr};
 
 /// Everyone connected to the bridge: a table where it fits, a block per client on a phone.
 pub fn clients_ui(ui: &mut egui::Ui, view: &OperatorView) {
+    let texts = &view.texts;
     let Some(status) = &view.status else {
-        ui.label("No client list yet: it comes once a second from the bridge.");
+        ui.label(tr!(texts, "clients-none-yet"));
         return;
     };
     if view.access != Some(Access::Control) {
-        ui.label(format!(
-            "{} clients connected: the list is for dashboards with the operator token.",
-            status.clients_total
+        ui.label(tr!(
+            texts,
+            "clients-count-only",
+            count = status.clients_total
         ));
-        door_ui(ui, &status.door);
+        door_ui(ui, texts, &status.door);
         return;
     }
-    let rows: Vec<ClientRow> = status.clients.iter().map(ClientRow::new).collect();
+    let rows: Vec<ClientRow> = status
+        .clients
+        .iter()
+        .map(|c| ClientRow::new(texts, c))
+        .collect();
     // The table needs 760 points with the plainest roles; a stage's output name widens its
     // role column by about 10 points a letter.
     let longest_role = rows
@@ -31,31 +38,35 @@ pub fn clients_ui(ui: &mut egui::Ui, view: &OperatorView) {
         .map(|r| r.role.chars().count())
         .max()
         .unwrap_or(0);
-    let table_width = 760.0 + 10.0 * longest_role.saturating_sub("dashboard".len()) as f32;
+    let dashboard = tr!(texts, "role-dashboard").chars().count();
+    let table_width = 760.0 + 10.0 * longest_role.saturating_sub(dashboard) as f32;
     if ui.available_width() >= table_width {
-        clients_table_ui(ui, &rows);
+        clients_table_ui(ui, texts, &rows);
     } else {
         for row in &rows {
             ui.label(RichText::new(&row.name).strong());
-            ui.label(format!("{} · may {}", row.role, row.access));
-            ui.label(format!(
-                "drawn {}/s · received {}/s · latency {} · skipped {}",
-                row.drawn, row.received, row.latency, row.skipped
+            ui.label(format!("{} · {}", row.role, row.access));
+            ui.label(tr!(
+                texts,
+                "client-figures",
+                drawn = row.drawn.as_str(),
+                received = row.received.as_str(),
+                latency = row.latency.as_str(),
+                skipped = row.skipped.as_str()
             ));
             ui.separator();
         }
     }
     let unlisted = (status.clients_total as usize).saturating_sub(status.clients.len());
     if unlisted > 0 {
-        ui.label(format!(
-            "… and {unlisted} more (previews and other clients)"
-        ));
+        ui.label(tr!(texts, "clients-unlisted", count = unlisted));
     }
-    door_ui(ui, &status.door);
+    door_ui(ui, texts, &status.door);
     // What a stage could not do as asked (a model it cannot draw), where the operator looks.
     for client in &status.clients {
         for problem in client.stats.iter().flat_map(|s| &s.problems) {
-            ui.label(RichText::new(format!("{}: {problem}", client.name)).color(NOT_TRACKING_RED));
+            let text = format!("{}: {problem}", client.name);
+            ui.label(RichText::new(text).color(NOT_TRACKING_RED));
         }
     }
 }
@@ -63,10 +74,14 @@ pub fn clients_ui(ui: &mut egui::Ui, view: &OperatorView) {
 /// The bridge's door: connections open against its limit, and what it refused since it
 /// started (a crowd, or an attack, shows here before anyone is locked out). Red once the
 /// connections near the limit.
-fn door_ui(ui: &mut egui::Ui, door: &shared::protocol::DoorStatus) {
-    let line = format!(
-        "Connections: {} of {} open · {} refused · {} commands refused",
-        door.open, door.limit, door.connections_refused, door.commands_refused
+fn door_ui(ui: &mut egui::Ui, texts: &Texts, door: &shared::protocol::DoorStatus) {
+    let line = tr!(
+        texts,
+        "door",
+        open = door.open,
+        limit = door.limit,
+        refused = door.connections_refused,
+        commands_refused = door.commands_refused
     );
     let crowded = door.limit > 0 && door.open * 5 >= door.limit * 4;
     if crowded {
@@ -81,7 +96,7 @@ struct ClientRow {
     name: String,
     /// Its role, and the output a stage shows.
     role: String,
-    access: &'static str,
+    access: String,
     drawn: String,
     received: String,
     latency: String,
@@ -89,7 +104,7 @@ struct ClientRow {
 }
 
 impl ClientRow {
-    fn new(client: &shared::protocol::ClientSummary) -> Self {
+    fn new(texts: &Texts, client: &shared::protocol::ClientSummary) -> Self {
         let stats = client.stats.as_ref();
         let backend = stats.and_then(|s| s.backend.as_deref()).unwrap_or("");
         let figure = |f: &dyn Fn(&shared::protocol::ClientStats) -> String| {
@@ -99,20 +114,20 @@ impl ClientRow {
             name: client.name.clone(),
             role: {
                 let role = match client.role {
-                    Role::Stage => "stage",
-                    Role::Operator => "dashboard",
-                    Role::Preview => "preview",
-                    Role::Camera => "camera",
-                    Role::Other => "other",
+                    Role::Stage => tr!(texts, "role-stage"),
+                    Role::Operator => tr!(texts, "role-dashboard"),
+                    Role::Preview => tr!(texts, "role-preview"),
+                    Role::Camera => tr!(texts, "role-camera"),
+                    Role::Other => tr!(texts, "role-other"),
                 };
                 match stats.and_then(|s| s.output.as_deref()) {
                     Some(output) => format!("{role} {output}"),
-                    None => role.to_owned(),
+                    None => role,
                 }
             },
             access: match client.access {
-                Access::Control => "control",
-                Access::Watch => "watch",
+                Access::Control => tr!(texts, "access-control"),
+                Access::Watch => tr!(texts, "access-watch"),
             },
             drawn: figure(&|s| format!("{:.0} {backend}", s.frames_drawn_per_s)),
             received: figure(&|s| format!("{:.0}", s.frames_received_per_s)),
@@ -128,27 +143,26 @@ impl ClientRow {
     }
 }
 
-fn clients_table_ui(ui: &mut egui::Ui, rows: &[ClientRow]) {
+fn clients_table_ui(ui: &mut egui::Ui, texts: &Texts, rows: &[ClientRow]) {
     egui::Grid::new("clients")
         .striped(true)
         .spacing(egui::vec2(18.0, 10.0))
         .show(ui, |ui| {
-            for title in [
-                "Client",
-                "Role",
-                "May",
-                "Drawn/s",
-                "Received/s",
-                "Latency",
-                "Skipped",
-            ] {
+            for (column, title) in [
+                tr!(texts, "clients-client"),
+                tr!(texts, "clients-role"),
+                tr!(texts, "clients-access"),
+                tr!(texts, "clients-drawn"),
+                tr!(texts, "clients-received"),
+                tr!(texts, "clients-latency"),
+                tr!(texts, "clients-skipped"),
+            ]
+            .into_iter()
+            .enumerate()
+            {
                 let header = ui.label(RichText::new(title).strong());
-                if title == "Latency" {
-                    header.on_hover_text(
-                        "A stage's: from the bridge taking the sensor's frame to the refresh \
-                         that shows it, and the stage's timing (predict or delay). Others': how \
-                         old the newest frame was when drawn.",
-                    );
+                if column == 5 {
+                    header.on_hover_text(tr!(texts, "clients-latency-hint"));
                 }
             }
             ui.end_row();
@@ -156,7 +170,7 @@ fn clients_table_ui(ui: &mut egui::Ui, rows: &[ClientRow]) {
                 for cell in [
                     row.name.as_str(),
                     row.role.as_str(),
-                    row.access,
+                    row.access.as_str(),
                     &row.drawn,
                     &row.received,
                     &row.latency,
@@ -172,6 +186,7 @@ fn clients_table_ui(ui: &mut egui::Ui, rows: &[ClientRow]) {
 /// Record start/stop first (it must be at hand during a show), then what feeds the stage, then
 /// the libraries' uploads.
 pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let texts = &view.texts;
     let recording = view.show.as_ref().and_then(|s| s.recording.as_ref());
     ui.add_enabled_ui(view.can_control(), |ui| match recording {
         Some(take) => {
@@ -180,25 +195,26 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
                 .saturating_sub(take.started_unix_micros)
                 / 1_000_000;
             ui.label(
-                RichText::new(format!(
-                    "REC  Recording {} ({})",
-                    take.file,
-                    duration(elapsed_s)
+                RichText::new(tr!(
+                    texts,
+                    "rec-recording",
+                    file = take.file.as_str(),
+                    duration = duration(elapsed_s)
                 ))
                 .size(20.0)
                 .color(Color32::from_rgb(230, 60, 60)),
             );
             if ui
-                .button(RichText::new("Stop recording").size(20.0))
+                .button(RichText::new(tr!(texts, "rec-stop")).size(20.0))
                 .clicked()
             {
                 actions.push(Action::Command(Command::StopRecording));
             }
         }
         None => {
-            ui.label("Not recording. Takes go to the bridge's takes folder.");
+            ui.label(tr!(texts, "rec-not-recording"));
             if ui
-                .button(RichText::new("Start recording").size(20.0))
+                .button(RichText::new(tr!(texts, "rec-start")).size(20.0))
                 .clicked()
             {
                 actions.push(Action::Command(Command::StartRecording));
@@ -210,27 +226,22 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
     ui.separator();
     ui.add_enabled_ui(view.can_set_up(), |ui| {
         let models = view.show.as_ref().map_or(0, |s| s.models.len());
-        ui.label(format!(
-            "Model library: {models} models (.glb, .gltf, .vrm; at most 64 MB each)"
-        ));
+        ui.label(tr!(texts, "upload-models", count = models));
         if ui
-            .button(RichText::new("Upload a model…").size(20.0))
+            .button(RichText::new(tr!(texts, "upload-model")).size(20.0))
             .clicked()
         {
             actions.push(Action::UploadModel);
         }
-        ui.label(
-            "Recordings to replay: takes, Kinectron or Azure Kinect JSON, KinectReader CSV, \
-             NTU RGB+D .skeleton (at most 512 MB each)",
-        );
+        ui.label(tr!(texts, "upload-recordings"));
         if ui
-            .button(RichText::new("Upload a recording…").size(20.0))
+            .button(RichText::new(tr!(texts, "upload-recording")).size(20.0))
             .clicked()
         {
             actions.push(Action::UploadTake);
         }
         if let Some(show) = &view.show {
-            super::library::library_ui(ui, show, actions);
+            super::library::library_ui(ui, &view.texts, show, actions);
         }
     });
     ui.separator();
@@ -292,7 +303,7 @@ mod tests {
         for text in [
             "Projector",
             "stage",
-            "watch",
+            "watches only",
             "60 WebGPU",
             "52 ms predict",
             "Projector: Slot 2: bad.glb cannot be shown",

@@ -10,6 +10,7 @@ use shared::look::MAIN_OUTPUT;
 use shared::source::SourceState;
 
 use super::{LinkStatus, NOT_TRACKING_RED, OperatorView, TRACKING_GREEN};
+use crate::texts::tr;
 
 /// A stage drawing fewer frames a second than this is amber.
 pub const AMBER_BELOW_FPS: f32 = 24.0;
@@ -58,6 +59,7 @@ fn item(text: impl Into<String>, level: Level) -> Item {
 /// What the bar says, left to right, and whether the whole bar is red: the stage is empty
 /// because the source failed (or the link to the bridge is gone).
 pub fn bar_items(view: &OperatorView) -> (Vec<Item>, bool) {
+    let texts = &view.texts;
     let mut items = Vec::new();
     let link_lost = match &view.link {
         LinkStatus::Connected => {
@@ -68,15 +70,16 @@ pub fn bar_items(view: &OperatorView) -> (Vec<Item>, bool) {
             } else {
                 Level::Good
             };
-            items.push(item(format!("Link {:.0}/s", view.frames_per_s), level));
+            let rate = format!("{:.0}", view.frames_per_s);
+            items.push(item(tr!(texts, "bar-link", rate = rate), level));
             false
         }
         LinkStatus::Connecting => {
-            items.push(item("Connecting…", Level::Warn));
+            items.push(item(tr!(texts, "bar-connecting"), Level::Warn));
             true
         }
         LinkStatus::Lost { .. } | LinkStatus::Refused { .. } => {
-            items.push(item("NO LINK to the bridge", Level::Bad));
+            items.push(item(tr!(texts, "bar-no-link"), Level::Bad));
             true
         }
     };
@@ -91,28 +94,34 @@ pub fn bar_items(view: &OperatorView) -> (Vec<Item>, bool) {
     });
     let mut source_failed = false;
     if let Some(status) = &view.status {
-        let name = &status.source.name;
+        let name = status.source.name.as_str();
         items.push(match &status.source.state {
             SourceState::Running if status.newest_frame_age_ms > 1_000.0 => {
                 source_failed = true;
+                let seconds = texts.decimal(f64::from(status.newest_frame_age_ms) / 1_000.0, 1);
                 item(
-                    format!(
-                        "{name}: no frame for {:.1} s",
-                        status.newest_frame_age_ms / 1_000.0
-                    ),
+                    tr!(texts, "bar-no-frame", name = name, seconds = seconds),
                     Level::Bad,
                 )
             }
             SourceState::Running => item(
-                format!("{name} {:.0}/s", status.source_frames_per_s),
+                tr!(
+                    texts,
+                    "bar-source",
+                    name = name,
+                    rate = format!("{:.0}", status.source_frames_per_s)
+                ),
                 Level::Good,
             ),
-            SourceState::Starting => item(format!("{name}: starting"), Level::Warn),
+            SourceState::Starting => item(tr!(texts, "bar-starting", name = name), Level::Warn),
             SourceState::Retrying { reason, .. } => {
                 source_failed = true;
-                item(format!("{name} FAILED: {reason}"), Level::Bad)
+                item(
+                    tr!(texts, "bar-failed", name = name, reason = reason.as_str()),
+                    Level::Bad,
+                )
             }
-            SourceState::Ended => item(format!("{name}: ended"), Level::Warn),
+            SourceState::Ended => item(tr!(texts, "bar-ended", name = name), Level::Warn),
         });
     }
     if let Some(take) = &show.recording {
@@ -121,11 +130,12 @@ pub fn bar_items(view: &OperatorView) -> (Vec<Item>, bool) {
             .saturating_sub(take.started_unix_micros)
             / 1_000_000;
         items.push(item(
+            // not words: REC, as every recorder writes it.
             format!("REC {:02}:{:02}", elapsed_s / 60, elapsed_s % 60),
             Level::Bad,
         ));
     } else if show.recording_failed.is_some() {
-        items.push(item("REC STOPPED", Level::Bad));
+        items.push(item(tr!(texts, "bar-rec-stopped"), Level::Bad));
     }
     let cues = &show.cues;
     if !cues.cues.is_empty() {
@@ -133,16 +143,19 @@ pub fn bar_items(view: &OperatorView) -> (Vec<Item>, bool) {
         let now = cues
             .current
             .and_then(|i| name(usize::from(i)))
-            .unwrap_or_else(|| "no cue yet".to_owned());
+            .unwrap_or_else(|| tr!(texts, "bar-no-cue"));
         let next = cues
             .find(&shared::cue::CueTarget::Next)
             .ok()
             .and_then(name)
-            .unwrap_or_else(|| "end".to_owned());
-        items.push(item(format!("Cue {now} · next {next}"), Level::Good));
+            .unwrap_or_else(|| tr!(texts, "bar-cue-end"));
+        items.push(item(
+            tr!(texts, "bar-cue", now = now, next = next),
+            Level::Good,
+        ));
     }
     if show.blackout {
-        items.push(item("BLACKOUT", Level::Warn));
+        items.push(item(tr!(texts, "bar-blackout"), Level::Warn));
     }
     if let Some(status) = &view.status {
         for output in show.stage_outputs.all() {
@@ -155,7 +168,10 @@ pub fn bar_items(view: &OperatorView) -> (Vec<Item>, bool) {
                 .map(|s| s.frames_drawn_per_s)
                 .reduce(f32::min);
             items.push(match slowest {
-                None => item(format!("{}: no screen", output.name), Level::Warn),
+                None => item(
+                    tr!(texts, "bar-no-screen", name = output.name.as_str()),
+                    Level::Warn,
+                ),
                 Some(fps) => item(
                     format!("{} {fps:.0}/s", output.name),
                     if fps < RED_BELOW_FPS {
@@ -171,7 +187,7 @@ pub fn bar_items(view: &OperatorView) -> (Vec<Item>, bool) {
     }
     let empty_because_failed = source_failed && !on_stage;
     if empty_because_failed {
-        items.insert(0, item("STAGE EMPTY: the source failed", Level::Bad));
+        items.insert(0, item(tr!(texts, "bar-stage-empty"), Level::Bad));
     }
     (items, link_lost || empty_because_failed)
 }

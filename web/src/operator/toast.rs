@@ -8,6 +8,7 @@
 use egui::{Color32, RichText};
 
 use super::{NOT_TRACKING_RED, Notice, OperatorView, TRACKING_GREEN};
+use crate::texts::{Texts, tr};
 
 /// How long a confirmation stays, seconds.
 pub const DONE_S: f64 = 4.0;
@@ -15,33 +16,24 @@ pub const DONE_S: f64 = 4.0;
 pub const ERROR_S: f64 = 10.0;
 
 /// What a refusal says to the operator, and the detail behind it (the bridge's own words).
-pub fn plain_words(raw: &str) -> (String, Option<String>) {
+pub fn plain_words(texts: &Texts, raw: &str) -> (String, Option<String>) {
+    // not words: the bridge's own sentences (English), recognised to be said plainly.
     if let Some((name, reason)) = raw.split_once(" was refused: ") {
         let ext = name.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase());
         let what = match ext.as_deref() {
-            Some("glb" | "gltf" | "vrm") => {
-                "is not a 3D model or scene the bridge can use (glTF, GLB or VRM)"
-            }
+            // not words: file extensions.
+            Some("glb" | "gltf" | "vrm") => tr!(texts, "refused-not-a-model", name = name),
+            // not words: file extensions.
             Some("take" | "json" | "csv" | "skeleton") => {
-                "is not a recording the bridge can replay (a take, Kinectron or Azure Kinect \
-                 JSON, KinectReader CSV, NTU RGB+D .skeleton)"
+                tr!(texts, "refused-not-a-recording", name = name)
             }
-            _ => "is not a file this library takes",
+            _ => tr!(texts, "refused-not-for-library", name = name),
         };
-        return (format!("{name} {what}."), Some(reason.to_owned()));
+        return (what, Some(reason.to_owned()));
     }
+    // not words: the bridge's own sentences (English), recognised to be said plainly.
     if raw.contains("larger than") || (raw.contains("at most") && raw.contains("bytes")) {
-        return (
-            "The file is too large for this library.".to_owned(),
-            Some(raw.to_owned()),
-        );
-    }
-    if let Some(rest) = raw.strip_prefix("Upload of ") {
-        let name = rest.split(" failed").next().unwrap_or(rest);
-        return (
-            format!("{name} did not reach the bridge: is the network up?"),
-            Some(raw.to_owned()),
-        );
+        return (tr!(texts, "refused-too-large"), Some(raw.to_owned()));
     }
     (raw.to_owned(), None)
 }
@@ -74,7 +66,7 @@ pub fn toast_ui(ui: &egui::Ui, view: &OperatorView) {
         anchor.y + 60.0
     };
     let (text, detail) = if notice.error {
-        plain_words(&notice.text)
+        plain_words(&view.texts, &notice.text)
     } else {
         (notice.text.clone(), None)
     };
@@ -97,14 +89,17 @@ pub fn toast_ui(ui: &egui::Ui, view: &OperatorView) {
                         if let Some(detail) = &detail {
                             let open_id = id.with("details");
                             let mut open = ui.data(|d| d.get_temp(open_id).unwrap_or(false));
-                            if ui.toggle_value(&mut open, "Details").changed() {
+                            if ui
+                                .toggle_value(&mut open, tr!(view.texts, "details"))
+                                .changed()
+                            {
                                 ui.data_mut(|d| d.insert_temp(open_id, open));
                             }
                             if open {
                                 ui.label(RichText::new(detail).small());
                             }
                         }
-                        if ui.button("OK").clicked() {
+                        if ui.button(tr!(view.texts, "ok")).clicked() {
                             ui.data_mut(|d| d.insert_temp(id.with("dismissed"), true));
                         }
                     });
@@ -133,8 +128,10 @@ mod tests {
 
     #[test]
     fn refusals_are_in_plain_words_with_the_detail_behind() {
-        let (text, detail) =
-            plain_words("4.glb was refused: invalid type: integer `4`, expected struct Root");
+        let (text, detail) = plain_words(
+            &Texts::default(),
+            "4.glb was refused: invalid type: integer `4`, expected struct Root",
+        );
         assert_eq!(
             text,
             "4.glb is not a 3D model or scene the bridge can use (glTF, GLB or VRM)."
@@ -143,14 +140,23 @@ mod tests {
             detail.as_deref(),
             Some("invalid type: integer `4`, expected struct Root")
         );
-        let (text, _) = plain_words("notes.csv was refused: line 1: 3 values, not 101");
+        let (text, _) = plain_words(
+            &Texts::default(),
+            "notes.csv was refused: line 1: 3 values, not 101",
+        );
         assert!(text.starts_with("notes.csv is not a recording"), "{text}");
-        let (text, detail) = plain_words("upload refused: the file is larger than 67108864 bytes");
+        let (text, detail) = plain_words(
+            &Texts::default(),
+            "upload refused: the file is larger than 67108864 bytes",
+        );
         assert_eq!(text, "The file is too large for this library.");
         assert!(detail.is_some());
         // The bridge's sentences are plain already.
         let said = "there is no slot 9: slots are 1 to 6";
-        assert_eq!(plain_words(said), (said.to_owned(), None));
+        assert_eq!(
+            plain_words(&Texts::default(), said),
+            (said.to_owned(), None)
+        );
     }
 
     fn rects(

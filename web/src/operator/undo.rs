@@ -6,6 +6,7 @@ use shared::history::History;
 use shared::show::Command;
 
 use super::{Action, NOT_TRACKING_RED, OperatorView};
+use crate::texts::{Texts, tr};
 
 /// The size of the top bar's Undo, Redo and History buttons (finger-sized).
 const BUTTON: egui::Vec2 = egui::vec2(84.0, 44.0);
@@ -16,6 +17,7 @@ pub fn undo_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
         return;
     };
     let can = view.can_control();
+    let texts = &view.texts;
     let history = &show.history;
     // What Undo takes back is the change that made the version the show is at.
     let undoes = history
@@ -25,7 +27,7 @@ pub fn undo_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     let redoes = history.redo_target().map(|v| v.what.as_str());
     let undo = ui.add_enabled(
         can && undoes.is_some(),
-        egui::Button::new(RichText::new("Undo").strong()).min_size(BUTTON),
+        egui::Button::new(RichText::new(tr!(texts, "undo")).strong()).min_size(BUTTON),
     );
     if undo.clicked() {
         actions.push(Action::Command(Command::Undo));
@@ -34,19 +36,20 @@ pub fn undo_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     if let Some(what) = undoes
         && ui.ctx().content_rect().width() >= 1000.0
     {
-        ui.label(RichText::new(format!("takes back: {}", shortened(what, 28))).small());
+        let what = shortened(what, 28);
+        ui.label(RichText::new(tr!(texts, "undo-takes-back", what = what)).small());
     }
     let redo = ui.add_enabled(
         can && redoes.is_some(),
-        egui::Button::new("Redo").min_size(BUTTON),
+        egui::Button::new(tr!(texts, "redo")).min_size(BUTTON),
     );
     if redo.clicked() {
         actions.push(Action::Command(Command::Redo));
     }
     if !history.versions.is_empty() {
-        let menu = egui::Button::new("History").min_size(BUTTON);
+        let menu = egui::Button::new(tr!(texts, "history")).min_size(BUTTON);
         egui::containers::menu::MenuButton::from_button(menu).ui(ui, |ui| {
-            history_list_ui(ui, history, view.now_unix_micros, can, actions);
+            history_list_ui(ui, texts, history, view.now_unix_micros, can, actions);
         });
     }
     if let Some(problem) = &history.problem {
@@ -57,31 +60,33 @@ pub fn undo_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
 /// The kept versions, newest first: when, what changed, and a button to go there.
 fn history_list_ui(
     ui: &mut egui::Ui,
+    texts: &Texts,
     history: &History,
     now_unix_micros: u64,
     can: bool,
     actions: &mut Vec<Action>,
 ) {
     ui.set_min_width(380.0);
-    ui.label(RichText::new("The show's last changes, newest first").strong());
+    ui.label(RichText::new(tr!(texts, "history-title")).strong());
     egui::ScrollArea::vertical()
         .max_height(420.0)
         .show(ui, |ui| {
             for (index, version) in history.versions.iter().enumerate().rev() {
                 ui.horizontal(|ui| {
                     ui.set_min_height(BUTTON.y);
-                    let age = age_words(now_unix_micros.saturating_sub(version.unix_micros));
+                    let age = age_words(texts, now_unix_micros.saturating_sub(version.unix_micros));
+                    let what = version.what.as_str();
                     if index == history.position {
                         ui.label(
-                            RichText::new(format!("{age} · {} (now)", version.what))
+                            RichText::new(tr!(texts, "history-now", age = age, what = what))
                                 .strong()
                                 .color(Color32::WHITE),
                         );
                     } else {
                         let text = if index < history.position {
-                            "Go back here"
+                            tr!(texts, "history-back-here")
                         } else {
-                            "Go forward here"
+                            tr!(texts, "history-forward-here")
                         };
                         let button = egui::Button::new(text).min_size(egui::vec2(150.0, 44.0));
                         if ui.add_enabled(can, button).clicked() {
@@ -90,7 +95,7 @@ fn history_list_ui(
                             }));
                             ui.close();
                         }
-                        ui.label(format!("{age} · {}", version.what));
+                        ui.label(format!("{age} · {what}"));
                     }
                 });
             }
@@ -106,17 +111,14 @@ pub fn shortened(text: &str, chars: usize) -> String {
 }
 
 /// How long ago, in words: "just now", "40 s ago", "12 min ago", "3 h ago", "2 days ago".
-pub fn age_words(micros: u64) -> String {
+pub fn age_words(texts: &Texts, micros: u64) -> String {
     let s = micros / 1_000_000;
     match s {
-        0..10 => "just now".to_owned(),
-        10..60 => format!("{s} s ago"),
-        60..3_600 => format!("{} min ago", s / 60),
-        3_600..86_400 => format!("{} h ago", s / 3_600),
-        _ => match s / 86_400 {
-            1 => "1 day ago".to_owned(),
-            days => format!("{days} days ago"),
-        },
+        0..10 => tr!(texts, "age-now"),
+        10..60 => tr!(texts, "age-seconds", count = s),
+        60..3_600 => tr!(texts, "age-minutes", count = s / 60),
+        3_600..86_400 => tr!(texts, "age-hours", count = s / 3_600),
+        _ => tr!(texts, "age-days", count = s / 86_400),
     }
 }
 
@@ -212,10 +214,13 @@ mod tests {
 
     #[test]
     fn ages_are_in_words() {
-        assert_eq!(age_words(3_000_000), "just now");
-        assert_eq!(age_words(45_000_000), "45 s ago");
-        assert_eq!(age_words(12 * 60_000_000), "12 min ago");
-        assert_eq!(age_words(3 * 3_600_000_000), "3 h ago");
-        assert_eq!(age_words(2 * 86_400_000_000), "2 days ago");
+        assert_eq!(age_words(&Texts::default(), 3_000_000), "just now");
+        assert_eq!(age_words(&Texts::default(), 45_000_000), "45 s ago");
+        assert_eq!(age_words(&Texts::default(), 12 * 60_000_000), "12 min ago");
+        assert_eq!(age_words(&Texts::default(), 3 * 3_600_000_000), "3 h ago");
+        assert_eq!(
+            age_words(&Texts::default(), 2 * 86_400_000_000),
+            "2 days ago"
+        );
     }
 }

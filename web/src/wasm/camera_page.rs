@@ -10,7 +10,6 @@ use wasm_bindgen::prelude::*;
 
 use super::link::Link;
 use super::page;
-use crate::operator::LinkStatus;
 
 struct CameraPage {
     link: Link,
@@ -31,6 +30,7 @@ pub fn start_camera() {
     page::init_logging();
     let name = page::query_param("name")
         .map(|n| n.chars().take(60).collect())
+        // not words: the bridge's name for an unnamed camera.
         .unwrap_or_else(|| "camera".to_owned());
     let link = Link::new(Role::Camera, name, page::query_param("token"), None);
     PAGE.with(|p| {
@@ -103,20 +103,19 @@ pub fn camera_status(pictures_per_s: f32, model: &str) -> JsValue {
                     0.0
                 },
                 backend: Some(format!(
+                    // not words: the model's name, for the bridge.
                     "BlazePose {}",
                     model.chars().take(12).collect::<String>()
                 )),
                 ..ClientStats::default()
             });
         }
-        let link = match &page.link.status {
-            LinkStatus::Connected => "connected".to_owned(),
-            LinkStatus::Connecting => "connecting".to_owned(),
-            other => format!("{other:?}"),
-        };
+        // not words, below: codes and figures, which the page's script says in the device's
+        // language.
+        let link = crate::stage_figures::StageFigures::status_of(&page.link.status);
         let (access, note) = match &page.link.access {
-            Some((Access::Control, note)) => ("feeds the show", note.clone()),
-            Some((Access::Watch, note)) => ("not used", note.clone()),
+            Some((Access::Control, note)) => ("control", note.clone()),
+            Some((Access::Watch, note)) => ("watch", note.clone()),
             None => ("", None),
         };
         let status = js_sys::Object::new();
@@ -145,6 +144,7 @@ pub fn camera_status(pictures_per_s: f32, model: &str) -> JsValue {
         ] {
             js_sys::Reflect::set(&status, &JsValue::from_str(key), &value).ok();
         }
+        // words again
         status.into()
     })
 }

@@ -29,6 +29,8 @@ mod stage_files;
 #[cfg(feature = "operator")]
 mod operator_app;
 
+mod words;
+
 #[cfg(feature = "camera")]
 mod camera_page;
 

@@ -10,13 +10,14 @@ use wasm_bindgen::prelude::*;
 use crate::operator::{self, Action, LinkStatus, OperatorView, Panel};
 
 use super::link::Link;
-use super::page;
+use super::{page, words};
 
 /// Starts the dashboard in the canvas with id `canvas_id`.
 #[wasm_bindgen]
 pub async fn start_operator(canvas_id: String) -> Result<(), JsValue> {
     page::init_logging();
     let (_, canvas) = page::canvas(&canvas_id)?;
+    // not words: the bridge's name for an unnamed dashboard.
     let name = page::query_param("name").unwrap_or_else(|| "operator".to_owned());
     let token = page::query_param("token");
     let app_canvas = canvas.clone();
@@ -33,7 +34,10 @@ pub async fn start_operator(canvas_id: String) -> Result<(), JsValue> {
                 Ok(Box::new(OperatorApp {
                     canvas: app_canvas,
                     link: Link::new(Role::Operator, name, token, Some(wake_up)),
-                    view: OperatorView::default(),
+                    view: OperatorView {
+                        texts: words::texts(),
+                        ..OperatorView::default()
+                    },
                     panel: Panel::default(),
                     window_start_ms: 0.0,
                     frames_at_window_start: 0,
@@ -97,6 +101,10 @@ impl eframe::App for OperatorApp {
                 Action::UploadTake => page::call_global("kehastusPickTake"),
                 Action::UploadSet => page::call_global("kehastusPickSet"),
                 Action::Download(path) => page::call_global_with("kehastusDownload", &path),
+                Action::SetLanguage(language) => {
+                    words::remember_language(language);
+                    self.view.texts = words::texts();
+                }
             }
         }
         self.export(ui.ctx());
@@ -129,6 +137,7 @@ impl OperatorApp {
             && self.last_upload_message.as_ref() != Some(&message)
         {
             self.last_upload_message = Some(message.clone());
+            // not words: the page script's code.
             self.view.notice = Some(operator::notice(message, state == "error", now));
         }
     }
@@ -136,6 +145,7 @@ impl OperatorApp {
     /// Publishes what the page knows as `window.kehastusOperator`, so that a test waits for an
     /// event (a frame received, a repaint) instead of a state that is also true before it.
     fn export(&self, ctx: &egui::Context) {
+        // not words, below: figures for tests and the console, in English whatever the language.
         let repaints = ctx.cumulative_frame_nr();
         let screen = ctx.content_rect().size();
         let tracking: Vec<&str> = self
@@ -199,7 +209,12 @@ impl OperatorApp {
                     JsValue::from_f64(f64::from(self.commands_sent)),
                 ),
                 ("notice", JsValue::from_str(notice)),
+                (
+                    "language",
+                    JsValue::from_str(self.view.texts.language().code()),
+                ),
             ],
         );
+        // words again
     }
 }
