@@ -6,7 +6,11 @@
 //! Undo goes to the one before it, Redo to the one after, and a new change after an undo drops
 //! the versions that were undone, as every editor does.
 
+use std::fmt;
+
 use serde::{Deserialize, Serialize};
+
+use crate::source::SourceChoice;
 
 /// Versions kept; a change beyond it drops the oldest.
 pub const MAX_VERSIONS: usize = 100;
@@ -14,18 +18,126 @@ pub const MAX_VERSIONS: usize = 100;
 pub const MAX_WHAT_CHARS: usize = 200;
 
 /// One confirmed version of the show.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Version {
     /// Its number, increasing through the show's life (its file's name on the bridge).
     pub id: u64,
     /// When it was confirmed, microseconds since the Unix epoch.
     pub unix_micros: u64,
-    /// The change that made it, in the operator's words ("slot 3 hidden").
+    /// The change that made it, in the operator's words in English ("slot 3 hidden"): for
+    /// logs, files and other programs.
     pub what: String,
+    /// The change that made it, for a page to say in its own language (none in a version
+    /// kept before there was this field).
+    #[serde(default)]
+    pub change: Option<Change>,
+}
+
+impl Version {
+    /// A version made by `change` at `unix_micros`, listed as `id`.
+    pub fn of(id: u64, unix_micros: u64, change: Change) -> Self {
+        Self {
+            id,
+            unix_micros,
+            what: change.to_string(),
+            change: Some(change),
+        }
+    }
+}
+
+/// What changed the show into a version: what Undo takes back.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Change {
+    /// The show as it was before its first kept change.
+    First,
+    /// Slot N's model (from 1; none: the default avatar).
+    SlotModel {
+        /// From 1.
+        slot: u16,
+        /// The model's file, or none for the default avatar.
+        model: Option<String>,
+    },
+    /// Slot N shown or hidden.
+    SlotShown {
+        /// From 1.
+        slot: u16,
+        /// Shown (true) or hidden.
+        shown: bool,
+    },
+    /// Slot N's skeleton view on or off.
+    SlotSkeleton {
+        /// From 1.
+        slot: u16,
+        /// On or off.
+        on: bool,
+    },
+    /// Slot N's size, place or colour.
+    SlotLook(u16),
+    /// The position filter.
+    Filter,
+    /// How performers are kept on slots.
+    Track,
+    /// The sensor's placement.
+    Calibration,
+    /// What feeds the stage.
+    Source(SourceChoice),
+    /// The VMC output's settings.
+    Vmc,
+    /// The OSC output's settings.
+    OscOut,
+    /// The OSC cues coming in.
+    OscIn,
+    /// An output's look, by name.
+    Output(String),
+    /// An output removed, by name.
+    OutputRemoved(String),
+    /// Cue N stored.
+    CueStored(u16),
+    /// Cue N deleted.
+    CueDeleted(u16),
+    /// Whether a take keeps each sensor node's stream.
+    KeepNodeStreams(bool),
+    /// The cameras' mount, measured.
+    CamerasMeasured,
+    /// The sensor nodes, placed by the walk.
+    NodesWalked,
+}
+
+impl fmt::Display for Change {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let on_off = |on: &bool| if *on { "on" } else { "off" };
+        match self {
+            Self::First => f.write_str("the show before the first change"),
+            Self::SlotModel { slot, model } => write!(
+                f,
+                "slot {slot}: {}",
+                model.as_deref().unwrap_or("the default avatar")
+            ),
+            Self::SlotShown { slot, shown } => {
+                write!(f, "slot {slot} {}", if *shown { "shown" } else { "hidden" })
+            }
+            Self::SlotSkeleton { slot, on } => write!(f, "slot {slot}: skeleton {}", on_off(on)),
+            Self::SlotLook(slot) => write!(f, "slot {slot}: size, place or colour"),
+            Self::Filter => f.write_str("smoothing"),
+            Self::Track => f.write_str("slot assignment"),
+            Self::Calibration => f.write_str("sensor placement"),
+            Self::Source(choice) => write!(f, "source: {}", choice.label()),
+            Self::Vmc => f.write_str("VMC output"),
+            Self::OscOut => f.write_str("OSC output"),
+            Self::OscIn => f.write_str("OSC cues in"),
+            Self::Output(name) => write!(f, "output {name}"),
+            Self::OutputRemoved(name) => write!(f, "output {name} removed"),
+            Self::CueStored(number) => write!(f, "cue {number} stored"),
+            Self::CueDeleted(number) => write!(f, "cue {number} deleted"),
+            Self::KeepNodeStreams(on) => write!(f, "keep node streams {}", on_off(on)),
+            Self::CamerasMeasured => f.write_str("cameras measured"),
+            Self::NodesWalked => f.write_str("sensor nodes placed by the walk"),
+        }
+    }
 }
 
 /// The versions kept, oldest first, and which one the show is at.
-#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct History {
     /// Oldest first, ids increasing.
     pub versions: Vec<Version>,
@@ -123,11 +235,32 @@ impl History {
 mod tests {
     use super::*;
 
+    /// A version keeps its English words beside the change, and a version of a show file from
+    /// before there were changes (no `change`) still reads.
+    #[test]
+    fn a_version_says_its_change_in_english_and_an_old_one_still_reads() {
+        let version = Version::of(
+            7,
+            1,
+            Change::SlotShown {
+                slot: 3,
+                shown: false,
+            },
+        );
+        assert_eq!(version.what, "slot 3 hidden");
+        let old: Version =
+            serde_json::from_str(r#"{"id":7,"unix_micros":1,"what":"slot 3 hidden"}"#)
+                .expect("an old version");
+        assert_eq!(old.change, None);
+        assert_eq!(old.what, version.what);
+    }
+
     fn version(id: u64, what: &str) -> Version {
         Version {
             id,
             unix_micros: id * 1_000_000,
             what: what.to_owned(),
+            change: None,
         }
     }
 

@@ -347,35 +347,40 @@ impl Command {
     /// back: the settings of the show. Actions (GO, a blackout, a recording, a swap) and the
     /// history's own moves are not: they have their own way back.
     pub fn undo_label(&self) -> Option<String> {
+        self.undo_change().map(|change| change.to_string())
+    }
+
+    /// The change it makes, for Undo: `None` for an action with its own way back (GO, a pin,
+    /// a recording) and for going through the history itself.
+    pub fn undo_change(&self) -> Option<crate::history::Change> {
+        use crate::history::Change;
         let slot = |n: &u8| u16::from(*n) + 1;
-        let on_off = |on: &bool| if *on { "on" } else { "off" };
         Some(match self {
-            Self::SetModel { slot: n, model } => format!(
-                "slot {}: {}",
-                slot(n),
-                model.as_deref().unwrap_or("the default avatar")
-            ),
-            Self::SetVisible { slot: n, visible } => format!(
-                "slot {} {}",
-                slot(n),
-                if *visible { "shown" } else { "hidden" }
-            ),
-            Self::SetSkeleton { slot: n, skeleton } => {
-                format!("slot {}: skeleton {}", slot(n), on_off(skeleton))
-            }
-            Self::SetSlotLook { slot: n, .. } => format!("slot {}: size, place or colour", slot(n)),
-            Self::SetFilter(_) => "smoothing".to_owned(),
-            Self::SetTrack(_) => "slot assignment".to_owned(),
-            Self::SetCalibration(_) => "sensor placement".to_owned(),
-            Self::SetSource(choice) => format!("source: {}", choice.label()),
-            Self::SetVmc(_) => "VMC output".to_owned(),
-            Self::SetOscOut(_) => "OSC output".to_owned(),
-            Self::SetOscIn(_) => "OSC cues in".to_owned(),
-            Self::SetStageOutput(output) => format!("output {}", output.name),
-            Self::RemoveStageOutput { name } => format!("output {name} removed"),
-            Self::StoreCue { number, .. } => format!("cue {number} stored"),
-            Self::DeleteCue { number } => format!("cue {number} deleted"),
-            Self::SetKeepNodeStreams(on) => format!("keep node streams {}", on_off(on)),
+            Self::SetModel { slot: n, model } => Change::SlotModel {
+                slot: slot(n),
+                model: model.clone(),
+            },
+            Self::SetVisible { slot: n, visible } => Change::SlotShown {
+                slot: slot(n),
+                shown: *visible,
+            },
+            Self::SetSkeleton { slot: n, skeleton } => Change::SlotSkeleton {
+                slot: slot(n),
+                on: *skeleton,
+            },
+            Self::SetSlotLook { slot: n, .. } => Change::SlotLook(slot(n)),
+            Self::SetFilter(_) => Change::Filter,
+            Self::SetTrack(_) => Change::Track,
+            Self::SetCalibration(_) => Change::Calibration,
+            Self::SetSource(choice) => Change::Source(choice.clone()),
+            Self::SetVmc(_) => Change::Vmc,
+            Self::SetOscOut(_) => Change::OscOut,
+            Self::SetOscIn(_) => Change::OscIn,
+            Self::SetStageOutput(output) => Change::Output(output.name.clone()),
+            Self::RemoveStageOutput { name } => Change::OutputRemoved(name.clone()),
+            Self::StoreCue { number, .. } => Change::CueStored(*number),
+            Self::DeleteCue { number } => Change::CueDeleted(*number),
+            Self::SetKeepNodeStreams(on) => Change::KeepNodeStreams(*on),
             Self::Pin { .. }
             | Self::Swap { .. }
             | Self::StartRecording
@@ -1762,20 +1767,20 @@ mod tests {
         if state.history.versions.is_empty() {
             let id = state.history.next_id();
             kept.insert(id, state.version());
-            state.history.record(crate::history::Version {
+            state.history.record(crate::history::Version::of(
                 id,
-                unix_micros: 0,
-                what: "the show before the first change".to_owned(),
-            });
+                0,
+                crate::history::Change::First,
+            ));
         }
         state.apply(command).expect("applied");
         let id = state.history.next_id();
         kept.insert(id, state.version());
-        state.history.record(crate::history::Version {
+        state.history.record(crate::history::Version::of(
             id,
-            unix_micros: 0,
-            what: command.undo_label().expect("undoable"),
-        });
+            0,
+            command.undo_change().expect("undoable"),
+        ));
     }
 
     #[test]

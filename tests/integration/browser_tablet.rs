@@ -3,7 +3,8 @@
 //! size times the ratio (sharp), egui lays out in CSS pixels (the layout checked natively in
 //! `web/tests/dashboard_layout.rs` is the one shown), and it follows a rotation or a zoom without
 //! a reload. At ratio 2 a tap on the touch screen changes a slot's model: taps land where the
-//! controls are drawn. Screenshots go to `target/test-output/tablet-*.png`.
+//! controls are drawn. Every tab is shot in both languages, and the tablet keeps the language
+//! it was switched to. Screenshots go to `target/test-output/tablet-*.png`.
 
 use std::net::SocketAddr;
 use std::time::Duration;
@@ -13,6 +14,8 @@ use integration_tests::chromium::Chromium;
 use integration_tests::{api_state, spawn_bridge_with, temp_dir, test_output_dir, upload};
 use serde_json::{Value, json};
 use shared::avatar::mannequin::mannequin_glb;
+use web::operator::Panel;
+use web::texts::{Language, Page, Texts};
 
 use crate::browser::{decode, prerequisites};
 use crate::dashboard_page;
@@ -171,6 +174,86 @@ async fn the_dashboard_is_sharp_and_whole_at_every_pixel_ratio() -> anyhow::Resu
     std::fs::write(&path, serde_json::to_string_pretty(&figures)?)?;
     chromium.close().await;
     bridge.shutdown().await
+}
+
+/// Every tab on an iPad in both languages, as the operator sees it (screenshots
+/// `tablet-LANG-TAB.png`), and the language chosen on the tablet kept by the browser across a
+/// reload (the device's choice, in `localStorage`), also for the stage page on that browser.
+#[tokio::test]
+async fn every_tab_in_both_languages_and_the_tablet_keeps_its_language() -> anyhow::Result<()> {
+    let Some(binary) = prerequisites()? else {
+        return Ok(());
+    };
+    let data = temp_dir("browser-languages");
+    let bridge = spawn_bridge_with(SocketAddr::from(([127, 0, 0, 1], 0)), data).await?;
+    let addr = bridge.local_addr();
+    let url = format!("http://{addr}/operator?token={}", bridge.token());
+    let size = egui::vec2(1024.0, 768.0);
+    // Headless Chromium asks for English: the page starts in it.
+    let mut chromium =
+        dashboard_page::open_on_tablet(&binary, &url, size, "kehastusOperator.language === 'en'")
+            .await?;
+    shoot_every_tab(&mut chromium, addr, size, Language::English).await?;
+
+    // "ET" in the top bar, where the English layout has it; then a reload keeps Estonian.
+    let english = dashboard_page::layout(addr, size, None).await?;
+    let switch = english.get_by_label("ET").rect().center();
+    dashboard_page::click(&mut chromium, switch).await?;
+    chromium
+        .wait_for(
+            "kehastusOperator.language === 'et'",
+            Duration::from_secs(10),
+        )
+        .await?;
+    chromium.navigate(&url).await?;
+    chromium
+        .wait_for(
+            "window.kehastusOperator && kehastusOperator.language === 'et'              && kehastusOperator.framesSinceConnect > 0 && document.documentElement.lang === 'et'",
+            Duration::from_secs(30),
+        )
+        .await
+        .map_err(|err| anyhow::anyhow!("Estonian was not kept over a reload: {err:#}"))?;
+    shoot_every_tab(&mut chromium, addr, size, Language::Estonian).await?;
+
+    // The stage page on the same browser speaks it too (its title, from its own bundle).
+    chromium.navigate(&format!("http://{addr}/")).await?;
+    chromium
+        .wait_for(
+            "document.title === 'Kehastus — lava' && document.documentElement.lang === 'et'",
+            Duration::from_secs(30),
+        )
+        .await?;
+    chromium.close().await;
+    bridge.shutdown().await
+}
+
+/// Opens every tab of the dashboard in `chromium` (in `language`, at `size`) by a click where
+/// the native layout has it, waits until the page has it open, and saves a screenshot.
+async fn shoot_every_tab(
+    chromium: &mut Chromium,
+    addr: SocketAddr,
+    size: egui::Vec2,
+    language: Language,
+) -> anyhow::Result<()> {
+    let texts = Texts::new(Page::Dashboard, language);
+    let layout = dashboard_page::layout_in(addr, size, None, texts.clone()).await?;
+    for panel in Panel::ALL {
+        let label = panel.label(&texts);
+        let at = layout.get_by_label(&label).rect().center();
+        dashboard_page::click(chromium, at).await?;
+        chromium
+            .wait_for(
+                &format!("kehastusOperator.panel === '{panel:?}'"),
+                Duration::from_secs(10),
+            )
+            .await
+            .map_err(|err| anyhow::anyhow!("{label} did not open: {err:#}"))?;
+        dashboard_page::repainted(chromium).await?;
+        let shot = decode(&chromium.screenshot().await?)?;
+        let name = format!("tablet-{}-{panel:?}.png", language.code()).to_lowercase();
+        shot.save(test_output_dir().join(name))?;
+    }
+    Ok(())
 }
 
 /// A finger on the touch screen at `at` (CSS pixels), lifted, and the repaints that follow.

@@ -11,6 +11,7 @@ use integration_tests::chromium::Chromium;
 use serde_json::json;
 use shared::protocol::{Access, BridgeStatus};
 use web::operator::{LinkStatus, OperatorView, Panel, dashboard_ui};
+use web::texts::Texts;
 
 /// The dashboard at `url` (with the operator token in it) in a new headless Chromium of
 /// `tablet`'s size at pixel ratio 1, once it has control and a frame and `ready` (a further
@@ -47,7 +48,18 @@ pub(crate) async fn layout(
     size: egui::Vec2,
     status: Option<BridgeStatus>,
 ) -> anyhow::Result<Harness<'static, (OperatorView, Panel)>> {
+    layout_in(addr, size, status, Texts::default()).await
+}
+
+/// As [`layout`], in the language of `texts`.
+pub(crate) async fn layout_in(
+    addr: SocketAddr,
+    size: egui::Vec2,
+    status: Option<BridgeStatus>,
+    texts: Texts,
+) -> anyhow::Result<Harness<'static, (OperatorView, Panel)>> {
     let view = OperatorView {
+        texts,
         link: LinkStatus::Connected,
         access: Some(Access::Control),
         show: Some(api_state(addr).await?),

@@ -81,15 +81,27 @@ impl Page {
     /// Every page.
     pub const ALL: [Self; 3] = [Self::Dashboard, Self::Stage, Self::Camera];
 
-    /// The page's Fluent source in `language`.
+    /// The page's Fluent source in `language`. A wasm bundle holds only its own page's (the
+    /// others are empty there): the dashboard's words are 35 kB the stage need not download.
     pub fn source(self, language: Language) -> &'static str {
         match (self, language) {
+            #[cfg(any(not(target_arch = "wasm32"), feature = "operator"))]
             (Self::Dashboard, Language::English) => include_str!("../texts/en/dashboard.ftl"),
+            #[cfg(any(not(target_arch = "wasm32"), feature = "operator"))]
             (Self::Dashboard, Language::Estonian) => include_str!("../texts/et/dashboard.ftl"),
+            #[cfg(any(not(target_arch = "wasm32"), feature = "render"))]
             (Self::Stage, Language::English) => include_str!("../texts/en/stage.ftl"),
+            #[cfg(any(not(target_arch = "wasm32"), feature = "render"))]
             (Self::Stage, Language::Estonian) => include_str!("../texts/et/stage.ftl"),
+            #[cfg(any(not(target_arch = "wasm32"), feature = "camera"))]
             (Self::Camera, Language::English) => include_str!("../texts/en/camera.ftl"),
+            #[cfg(any(not(target_arch = "wasm32"), feature = "camera"))]
             (Self::Camera, Language::Estonian) => include_str!("../texts/et/camera.ftl"),
+            #[cfg(all(
+                target_arch = "wasm32",
+                not(all(feature = "operator", feature = "render", feature = "camera"))
+            ))]
+            _ => "",
         }
     }
 }
@@ -180,6 +192,20 @@ impl Texts {
         key.to_owned()
     }
 
+    /// Message `key` with its variables as `(name, value)` pairs: what [`tr!`] says, one
+    /// function for every call (not a copy of the arguments' building at each).
+    pub fn format_with(
+        &self,
+        key: &str,
+        args: &[(&str, fluent_bundle::FluentValue<'_>)],
+    ) -> String {
+        let mut fluent = FluentArgs::with_capacity(args.len());
+        for (name, value) in args {
+            fluent.set(*name, value.clone());
+        }
+        self.format(key, Some(&fluent))
+    }
+
     /// `value` with `places` decimals, written as the language writes it ("2.5" or "2,5").
     pub fn decimal(&self, value: f64, places: usize) -> String {
         let text = format!("{value:.places$}");
@@ -201,11 +227,9 @@ macro_rules! tr {
     ($texts:expr, $key:literal) => {
         $texts.format($key, None)
     };
-    ($texts:expr, $key:literal, $($name:ident = $value:expr),+ $(,)?) => {{
-        let mut args = fluent_bundle::FluentArgs::new();
-        $( args.set(stringify!($name), $crate::texts::arg($value)); )+
-        $texts.format($key, Some(&args))
-    }};
+    ($texts:expr, $key:literal, $($name:ident = $value:expr),+ $(,)?) => {
+        $texts.format_with($key, &[$((stringify!($name), $crate::texts::arg($value))),+])
+    };
 }
 pub(crate) use tr;
 

@@ -44,16 +44,19 @@ const CONTROLS: [Role; 6] = [
 /// Changes kept for undo, one with a long name, the show one undo back.
 fn undo_history() -> shared::history::History {
     let mut history = shared::history::History::default();
-    for (id, what) in [
-        (1, "the show before the first change"),
-        (2, "slot 2: Alicia_solid_with_long_name.vrm"),
-        (3, "cue 3 stored"),
+    use shared::history::{Change, Version};
+    for (id, change) in [
+        (1, Change::First),
+        (
+            2,
+            Change::SlotModel {
+                slot: 2,
+                model: Some("Alicia_solid_with_long_name.vrm".to_owned()),
+            },
+        ),
+        (3, Change::CueStored(3)),
     ] {
-        history.record(shared::history::Version {
-            id,
-            unix_micros: id * 1_000_000,
-            what: what.to_owned(),
-        });
+        history.record(Version::of(id, id * 1_000_000, change));
     }
     history.position = 1;
     history

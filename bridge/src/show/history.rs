@@ -7,7 +7,7 @@ use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use shared::history::{History, Version};
+use shared::history::{Change, History, Version};
 use shared::show::ShowState;
 
 use super::store::{StoreError, write_atomically};
@@ -99,11 +99,11 @@ impl VersionStore {
         Ok(file.show)
     }
 
-    /// Keeps the change from `before` to `next` (described as `what`) as a new version, the
+    /// Keeps the change from `before` to `next` (made by `change`) as a new version, the
     /// show then at it; the first change keeps the show before it too, so it can be undone.
     /// Nothing is kept when the settings did not change. A version that cannot be written (a
     /// full disk) is not listed, and the history says so until one is kept again.
-    pub fn keep(&self, before: &ShowState, next: &mut ShowState, what: String, unix_micros: u64) {
+    pub fn keep(&self, before: &ShowState, next: &mut ShowState, change: Change, unix_micros: u64) {
         if next.version() == before.version() {
             return;
         }
@@ -113,11 +113,8 @@ impl VersionStore {
                 self.cannot_keep(&mut next.history, &err);
                 return;
             }
-            next.history.record(Version {
-                id,
-                unix_micros,
-                what: "the show before the first change".to_owned(),
-            });
+            next.history
+                .record(Version::of(id, unix_micros, Change::First));
         }
         // The same gesture as the last version, nothing undone since: that version becomes
         // this one (its file rewritten), keeping the one before it as Undo's target.
@@ -126,7 +123,7 @@ impl VersionStore {
         if position == last
             && position > 0
             && let Some(current) = next.history.versions.get(position)
-            && current.what == what
+            && current.change.as_ref() == Some(&change)
             && unix_micros.saturating_sub(current.unix_micros) < SAME_GESTURE_MICROS
         {
             let id = current.id;
@@ -145,11 +142,7 @@ impl VersionStore {
             self.cannot_keep(&mut next.history, &err);
             return;
         }
-        let dropped = next.history.record(Version {
-            id,
-            unix_micros,
-            what,
-        });
+        let dropped = next.history.record(Version::of(id, unix_micros, change));
         for id in dropped {
             fs::remove_file(self.path(id)).ok();
         }
@@ -210,7 +203,7 @@ mod tests {
             visible: false,
         };
         next.apply(&hide).unwrap();
-        store.keep(&before, &mut next, hide.undo_label().unwrap(), 5);
+        store.keep(&before, &mut next, hide.undo_change().unwrap(), 5);
         let ids: Vec<u64> = next.history.versions.iter().map(|v| v.id).collect();
         assert_eq!(ids, vec![1, 2]);
         assert_eq!(next.history.position, 1);
@@ -219,7 +212,7 @@ mod tests {
 
         // No change, no version.
         let same = next.clone();
-        store.keep(&same, &mut next, "nothing".to_owned(), 6);
+        store.keep(&same, &mut next, Change::Filter, 6);
         assert_eq!(next.history.versions.len(), 2);
 
         // A file that is not a version, or another version's, is refused.
@@ -246,7 +239,7 @@ mod tests {
         let set = |frames: u8, at_micros: u64, show: &mut ShowState| {
             let before = show.clone();
             show.filter.moving_average_frames = frames;
-            store.keep(&before, show, "smoothing".to_owned(), at_micros);
+            store.keep(&before, show, Change::Filter, at_micros);
         };
         // One drag: twenty changes, 50 ms apart.
         for (i, frames) in (2..22).enumerate() {
@@ -264,7 +257,15 @@ mod tests {
         // Another kind of change is always a version of its own.
         let before = show.clone();
         show.slots[0].visible = false;
-        store.keep(&before, &mut show, "slot 1 hidden".to_owned(), 10_100_000);
+        store.keep(
+            &before,
+            &mut show,
+            Change::SlotShown {
+                slot: 1,
+                shown: false,
+            },
+            10_100_000,
+        );
         assert_eq!(show.history.versions.len(), 4);
         fs::remove_dir_all(&dir).ok();
     }
@@ -280,7 +281,7 @@ mod tests {
         let mut next = before.clone();
         next.blackout = true;
         next.filter.moving_average_frames = 3;
-        store.keep(&before, &mut next, "smoothing".to_owned(), 1);
+        store.keep(&before, &mut next, Change::Filter, 1);
         assert!(next.history.versions.is_empty());
         assert!(
             next.history

@@ -18,6 +18,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use shared::camera::{CameraMount, MeasureStatus};
+use shared::history::Change;
 use shared::library_files::LibraryName;
 use shared::nodes::{FuseAgainStatus, WalkOutcome, WalkStatus};
 use shared::show::{Command, CommandError, Effect, RecordingStatus, ShowState};
@@ -551,7 +552,7 @@ impl ShowTask {
         next.camera_measure = Some(status);
         next.revision = next.revision.wrapping_add(1);
         let mut next = self
-            .keep_version(before, next, "cameras measured".to_owned())
+            .keep_version(before, next, Change::CamerasMeasured)
             .await;
         next.unsaved = self.save(&next).await.err();
         self.state.send_replace(Arc::new(next));
@@ -609,9 +610,7 @@ impl ShowTask {
         };
         next.node_walk = Some(status);
         next.revision = next.revision.wrapping_add(1);
-        let mut next = self
-            .keep_version(before, next, "sensor nodes placed by the walk".to_owned())
-            .await;
+        let mut next = self.keep_version(before, next, Change::NodesWalked).await;
         next.unsaved = self.save(&next).await.err();
         self.state.send_replace(Arc::new(next));
     }
@@ -765,8 +764,8 @@ impl ShowTask {
                 });
             }
         }
-        if let Some(what) = command.undo_label() {
-            next = self.keep_version(before, next, what).await;
+        if let Some(change) = command.undo_change() {
+            next = self.keep_version(before, next, change).await;
         }
         // The show goes on either way: the change is on stage; a save that failed is said in the
         // reply and in the state (every dashboard shows it) and tried again every rescan.
@@ -795,14 +794,14 @@ impl ShowTask {
         &self,
         before: Arc<ShowState>,
         next: ShowState,
-        what: String,
+        change: Change,
     ) -> ShowState {
         let versions = self.versions.clone();
         let now = unix_time_micros();
         let fallback = next.clone();
         tokio::task::spawn_blocking(move || {
             let mut next = next;
-            versions.keep(&before, &mut next, what, now);
+            versions.keep(&before, &mut next, change, now);
             next
         })
         .await

@@ -2,8 +2,9 @@
 //! history: every kept version with what changed and how long ago, any of them one tap away.
 
 use egui::{Color32, RichText};
-use shared::history::History;
+use shared::history::{Change, History, Version};
 use shared::show::Command;
+use shared::source::SourceChoice;
 
 use super::{Action, NOT_TRACKING_RED, OperatorView};
 use crate::texts::{Texts, tr};
@@ -23,8 +24,8 @@ pub fn undo_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     let undoes = history
         .undo_target()
         .and(history.current())
-        .map(|v| v.what.as_str());
-    let redoes = history.redo_target().map(|v| v.what.as_str());
+        .map(|v| change_words(texts, v));
+    let redoes = history.redo_target().map(|v| change_words(texts, v));
     let undo = ui.add_enabled(
         can && undoes.is_some(),
         egui::Button::new(RichText::new(tr!(texts, "undo")).strong()).min_size(BUTTON),
@@ -36,7 +37,7 @@ pub fn undo_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     if let Some(what) = undoes
         && ui.ctx().content_rect().width() >= 1000.0
     {
-        let what = shortened(what, 28);
+        let what = shortened(&what, 28);
         ui.label(RichText::new(tr!(texts, "undo-takes-back", what = what)).small());
     }
     let redo = ui.add_enabled(
@@ -75,7 +76,8 @@ fn history_list_ui(
                 ui.horizontal(|ui| {
                     ui.set_min_height(BUTTON.y);
                     let age = age_words(texts, now_unix_micros.saturating_sub(version.unix_micros));
-                    let what = version.what.as_str();
+                    let what = change_words(texts, version);
+                    let what = what.as_str();
                     if index == history.position {
                         ui.label(
                             RichText::new(tr!(texts, "history-now", age = age, what = what))
@@ -100,6 +102,65 @@ fn history_list_ui(
                 });
             }
         });
+}
+
+/// What made `version`, in the dashboard's language (a version kept before the bridge said it
+/// as a [`Change`] keeps its English words).
+pub fn change_words(texts: &Texts, version: &Version) -> String {
+    let Some(change) = &version.change else {
+        return version.what.clone();
+    };
+    match change {
+        Change::First => tr!(texts, "change-first"),
+        Change::SlotModel { slot, model } => match model {
+            Some(model) => tr!(
+                texts,
+                "change-slot-model",
+                slot = *slot,
+                model = model.as_str()
+            ),
+            None => tr!(texts, "change-slot-default-model", slot = *slot),
+        },
+        Change::SlotShown { slot, shown: true } => tr!(texts, "change-slot-shown", slot = *slot),
+        Change::SlotShown { slot, shown: false } => {
+            tr!(texts, "change-slot-hidden", slot = *slot)
+        }
+        Change::SlotSkeleton { slot, on: true } => {
+            tr!(texts, "change-slot-skeleton-on", slot = *slot)
+        }
+        Change::SlotSkeleton { slot, on: false } => {
+            tr!(texts, "change-slot-skeleton-off", slot = *slot)
+        }
+        Change::SlotLook(slot) => tr!(texts, "change-slot-look", slot = *slot),
+        Change::Filter => tr!(texts, "change-filter"),
+        Change::Track => tr!(texts, "change-track"),
+        Change::Calibration => tr!(texts, "change-calibration"),
+        Change::Source(choice) => tr!(texts, "change-source", source = source_words(texts, choice)),
+        Change::Vmc => tr!(texts, "change-vmc"),
+        Change::OscOut => tr!(texts, "change-osc-out"),
+        Change::OscIn => tr!(texts, "change-osc-in"),
+        Change::Output(name) => tr!(texts, "change-output", name = name.as_str()),
+        Change::OutputRemoved(name) => tr!(texts, "change-output-removed", name = name.as_str()),
+        Change::CueStored(number) => tr!(texts, "change-cue-stored", number = *number),
+        Change::CueDeleted(number) => tr!(texts, "change-cue-deleted", number = *number),
+        Change::KeepNodeStreams(true) => tr!(texts, "change-keep-streams-on"),
+        Change::KeepNodeStreams(false) => tr!(texts, "change-keep-streams-off"),
+        Change::CamerasMeasured => tr!(texts, "change-cameras-measured"),
+        Change::NodesWalked => tr!(texts, "change-nodes-walked"),
+    }
+}
+
+/// A source by the name its button has.
+fn source_words(texts: &Texts, choice: &SourceChoice) -> String {
+    match choice {
+        SourceChoice::Demo { .. } => tr!(texts, "source-demo"),
+        SourceChoice::CalmDemo => tr!(texts, "source-calm-demo"),
+        SourceChoice::Take { file, .. } => file.clone(),
+        SourceChoice::Cameras { .. } => tr!(texts, "cameras-source"),
+        SourceChoice::Nodes => tr!(texts, "nodes-choice"),
+        // Product names and paths, as the bridge says them.
+        other => other.label(),
+    }
 }
 
 /// `text`, cut to `chars` characters with an ellipsis.
@@ -135,20 +196,41 @@ mod tests {
         let mut view = live_view();
         view.now_unix_micros = 1_000_000_000;
         if let Some(show) = view.show.as_mut() {
-            for (id, what) in [
-                (1, "the show before the first change"),
-                (2, "slot 3: robot.glb"),
-                (3, "cue 1 deleted"),
+            for (id, change) in [
+                (1, Change::First),
+                (
+                    2,
+                    Change::SlotModel {
+                        slot: 3,
+                        model: Some("robot.glb".to_owned()),
+                    },
+                ),
+                (3, Change::CueDeleted(1)),
             ] {
-                show.history.record(Version {
-                    id,
-                    unix_micros: 1_000_000_000 - (4 - id) * 60_000_000,
-                    what: what.to_owned(),
-                });
+                let at = 1_000_000_000 - (4 - id) * 60_000_000;
+                show.history.record(Version::of(id, at, change));
             }
             show.history.position = position;
         }
         view
+    }
+
+    /// The history says each change in the dashboard's language; a version kept before the
+    /// bridge said changes as such keeps its English words.
+    #[test]
+    fn changes_are_said_in_the_dashboards_language() {
+        use crate::texts::{Language, Page};
+        let estonian = Texts::new(Page::Dashboard, Language::Estonian);
+        let deleted = Version::of(3, 0, Change::CueDeleted(1));
+        assert_eq!(change_words(&estonian, &deleted), "märk 1 kustutatud");
+        assert_eq!(change_words(&Texts::default(), &deleted), "cue 1 deleted");
+        let source = Version::of(4, 0, Change::Source(SourceChoice::CalmDemo));
+        assert_eq!(change_words(&estonian, &source), "allikas: Rahulik näidis");
+        let old = Version {
+            change: None,
+            ..deleted
+        };
+        assert_eq!(change_words(&estonian, &old), "cue 1 deleted");
     }
 
     #[test]

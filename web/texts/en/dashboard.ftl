@@ -438,3 +438,30 @@ upload-failed = { $name } did not reach the bridge: is the network up? ({ $error
 download-exporting = Exporting { $path }…
 download-done = { $name } is downloaded
 download-failed = The export of { $path } failed: { $error }
+
+## What a change was (Undo, History)
+
+change-first = the show before the first change
+change-slot-model = slot { $slot }: { $model }
+change-slot-default-model = slot { $slot }: the default avatar
+change-slot-shown = slot { $slot } shown
+change-slot-hidden = slot { $slot } hidden
+change-slot-skeleton-on = slot { $slot }: skeleton on
+change-slot-skeleton-off = slot { $slot }: skeleton off
+change-slot-look = slot { $slot }: size, place or colour
+change-filter = smoothing
+change-track = slot assignment
+change-calibration = sensor placement
+change-source = source: { $source }
+cameras-source = the cameras
+change-vmc = VMC output
+change-osc-out = OSC output
+change-osc-in = OSC cues in
+change-output = output { $name }
+change-output-removed = output { $name } removed
+change-cue-stored = cue { $number } stored
+change-cue-deleted = cue { $number } deleted
+change-keep-streams-on = keep each sensor's stream: on
+change-keep-streams-off = keep each sensor's stream: off
+change-cameras-measured = cameras measured
+change-nodes-walked = sensor nodes placed by the walk

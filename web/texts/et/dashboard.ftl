@@ -438,3 +438,30 @@ upload-failed = { $name } ei jõudnud sillani: kas võrk töötab? ({ $error })
 download-exporting = Ekspordin { $path }…
 download-done = { $name } on alla laaditud
 download-failed = { $path } eksport ebaõnnestus: { $error }
+
+## Mis muudatus oli (tagasivõtmine, ajalugu)
+
+change-first = etendus enne esimest muudatust
+change-slot-model = koht { $slot }: { $model }
+change-slot-default-model = koht { $slot }: vaikeavatar
+change-slot-shown = koht { $slot } näidatud
+change-slot-hidden = koht { $slot } peidetud
+change-slot-skeleton-on = koht { $slot }: skelett sees
+change-slot-skeleton-off = koht { $slot }: skelett väljas
+change-slot-look = koht { $slot }: suurus, asukoht või värv
+change-filter = silumine
+change-track = kohtade jagamine
+change-calibration = anduri paigutus
+change-source = allikas: { $source }
+cameras-source = kaamerad
+change-vmc = VMC-väljund
+change-osc-out = OSC-väljund
+change-osc-in = OSC-märgid sisse
+change-output = väljund { $name }
+change-output-removed = väljund { $name } eemaldatud
+change-cue-stored = märk { $number } salvestatud
+change-cue-deleted = märk { $number } kustutatud
+change-keep-streams-on = hoia iga anduri voog: sees
+change-keep-streams-off = hoia iga anduri voog: väljas
+change-cameras-measured = kaamerad mõõdetud
+change-nodes-walked = andurisõlmed kõnniga paigutatud
