@@ -85,10 +85,15 @@ pub fn looks_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action
     if show.stage_outputs.get(&editing.output).is_none() {
         editing.output = MAIN_OUTPUT.to_owned();
     }
+    let texts = &view.texts;
     ui.add_enabled_ui(view.can_set_up(), |ui| {
-        outputs_ui(ui, view, &show, &mut editing, actions);
+        super::section_ui(ui, tr!(texts, "outputs-title"), "look-outputs", |ui| {
+            outputs_ui(ui, view, &show, &mut editing, actions);
+        });
         ui.separator();
-        slot_looks_ui(ui, &view.texts, &show, actions);
+        super::section_ui(ui, tr!(texts, "look-each-slot"), "slot-looks", |ui| {
+            slot_looks_ui(ui, texts, &show, actions);
+        });
     });
     ui.data_mut(|d| d.insert_temp(id, editing));
 }
@@ -101,11 +106,6 @@ fn outputs_ui(
     actions: &mut Vec<Action>,
 ) {
     let texts = &view.texts;
-    ui.label(
-        RichText::new(tr!(texts, "outputs-title"))
-            .size(20.0)
-            .strong(),
-    );
     ui.horizontal_wrapped(|ui| {
         for output in show.stage_outputs.all() {
             let text = format!("{} ({})", output.name, output_health(view, &output.name));
@@ -275,11 +275,6 @@ fn set_ui(
 }
 
 fn slot_looks_ui(ui: &mut egui::Ui, texts: &Texts, show: &ShowState, actions: &mut Vec<Action>) {
-    ui.label(
-        RichText::new(tr!(texts, "look-each-slot"))
-            .size(20.0)
-            .strong(),
-    );
     for slot in 0..SLOT_COUNT {
         let current = show.slots[slot].look;
         let mut look = current;

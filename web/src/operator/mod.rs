@@ -444,6 +444,20 @@ fn language_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>
     }
 }
 
+/// A section of a long tab under its title, which folds it away (open at first; egui keeps
+/// each section's state for the page's life).
+pub(crate) fn section_ui<R>(
+    ui: &mut egui::Ui,
+    title: String,
+    id: &str,
+    add_contents: impl FnOnce(&mut egui::Ui) -> R,
+) {
+    egui::CollapsingHeader::new(RichText::new(title).size(20.0).strong())
+        .id_salt(("section", id))
+        .default_open(true)
+        .show(ui, add_contents);
+}
+
 /// Said at the top of a panel of setup while the show has it locked.
 fn locked_note_ui(ui: &mut egui::Ui, view: &OperatorView) {
     if view.locked() {

@@ -17,14 +17,9 @@ use super::settings::slider_row;
 use super::{Action, OperatorView};
 use crate::texts::{Texts, tr};
 
-/// The outputs section: health lines, then the VMC settings.
+/// The outputs section (under its title): health lines, then the VMC and OSC settings.
 pub fn outputs_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
     let texts = &view.texts;
-    ui.label(
-        RichText::new(tr!(texts, "outputs-title"))
-            .size(20.0)
-            .strong(),
-    );
     for health in view.status.iter().flat_map(|s| &s.outputs) {
         let (text, colour) = health_line(texts, health);
         ui.label(RichText::new(text).color(colour));
@@ -161,11 +156,6 @@ fn target_ui(ui: &mut egui::Ui, texts: &Texts, slot: usize, target: &mut Option<
 /// port and from whom.
 pub fn cues_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
     let texts = &view.texts;
-    ui.label(
-        RichText::new(tr!(texts, "osc-in-title"))
-            .size(20.0)
-            .strong(),
-    );
     let Some(show) = &view.show else {
         return;
     };
@@ -363,7 +353,7 @@ mod tests {
             }],
             ..quiet_status()
         });
-        let mut h = harness(view, Panel::Source, egui::vec2(1024.0, 1400.0));
+        let mut h = harness(view, Panel::Source, egui::vec2(1024.0, 1800.0));
         h.run();
         assert!(
             h.query_by_label(

@@ -40,6 +40,7 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
         }
     });
     ui.separator();
+    // The tab's reason to be: never folded away.
     ui.add_enabled_ui(view.can_set_up(), |ui| {
         ui.label(
             RichText::new(tr!(texts, "source-title"))

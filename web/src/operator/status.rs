@@ -224,6 +224,22 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
     ui.separator();
     super::source::source_ui(ui, view, actions);
     ui.separator();
+    super::section_ui(ui, tr!(texts, "libraries-title"), "libraries", |ui| {
+        libraries_ui(ui, view, actions);
+    });
+    ui.separator();
+    super::section_ui(ui, tr!(texts, "outputs-title"), "outputs", |ui| {
+        super::outputs::outputs_ui(ui, view, actions);
+    });
+    ui.separator();
+    super::section_ui(ui, tr!(texts, "osc-in-title"), "osc-in", |ui| {
+        super::outputs::cues_ui(ui, view, actions);
+    });
+}
+
+/// The uploads and the libraries' files.
+fn libraries_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Action>) {
+    let texts = &view.texts;
     ui.add_enabled_ui(view.can_set_up(), |ui| {
         let models = view.show.as_ref().map_or(0, |s| s.models.len());
         ui.label(tr!(texts, "upload-models", count = models));
@@ -244,10 +260,6 @@ pub fn source_ui(ui: &mut egui::Ui, view: &OperatorView, actions: &mut Vec<Actio
             super::library::library_ui(ui, &view.texts, show, actions);
         }
     });
-    ui.separator();
-    super::outputs::outputs_ui(ui, view, actions);
-    ui.separator();
-    super::outputs::cues_ui(ui, view, actions);
 }
 
 #[cfg(test)]

@@ -455,6 +455,7 @@ fn no_words_are_written_in_the_pages_code_outside_the_bundles() {
                     "Panel::bottom(",
                     "ComboBox::new((",
                     "get_temp",
+                    "section_ui(",
                     "query_param(",
                     "call_global",
                     "log::",

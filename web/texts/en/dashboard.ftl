@@ -93,6 +93,7 @@ cues-store-as = Store as cue { $number }
 
 ## Libraries
 
+libraries-title = Libraries
 library-title = { $title } ({ $count })
 library-models = Models
 library-takes = Takes

@@ -93,6 +93,7 @@ cues-store-as = Salvesta märgiks { $number }
 
 ## Kogud
 
+libraries-title = Kogud
 library-title = { $title } ({ $count })
 library-models = Mudelid
 library-takes = Salvestised
