@@ -48,13 +48,15 @@ pub struct Bundle {
 
 /// Every bundle the pages load.
 pub const BUNDLES: [Bundle; 5] = [
-    // Every browser with WebGPU has wasm SIMD.
+    // Every browser with WebGPU has wasm SIMD. 400 kB until the pages spoke two languages:
+    // Fluent (its parser, resolver and CLDR plural rules) costs every bundle about 130 kB raw,
+    // 57 kB gzip (353 446 → 410 835 in session 22, measured in one run).
     Bundle {
         name: "stage_webgpu",
         features: "stage-webgpu",
         simd: true,
         optimize: true,
-        gzip_budget: 400_000,
+        gzip_budget: 425_000,
         brotli_budget: None,
         raw_budget: Some(1_200_000),
     },
@@ -70,14 +72,16 @@ pub const BUNDLES: [Bundle; 5] = [
     },
     // The dashboard, on a tablet over the theatre's Wi-Fi. 1.0 MB until the cue list and the
     // look panels (13 kB with brotli); egui's own text stack (skrifa, harfrust, vello_cpu) is
-    // most of it and not ours to cut.
+    // most of it and not ours to cut. 1.05 MB until two languages: Fluent and both languages'
+    // words cost 49 kB brotli (1 034 856 → 1 083 919, session 22). Issue 34 brings it back
+    // (the font's subset).
     Bundle {
         name: "operator",
         features: "operator",
         simd: true,
         optimize: true,
-        gzip_budget: 1_400_000,
-        brotli_budget: Some(1_050_000),
+        gzip_budget: 1_450_000,
+        brotli_budget: Some(1_100_000),
         raw_budget: None,
     },
     // The dashboard for a browser without wasm SIMD (an iPad that stopped at iOS 15): not
@@ -92,12 +96,13 @@ pub const BUNDLES: [Bundle; 5] = [
         raw_budget: None,
     },
     // The link and the checks only; BlazePose is @mediapipe/pose's (about 10 MB, cached).
+    // 150 kB until two languages (Fluent: 90 993 → 150 999 gzip, session 22).
     Bundle {
         name: "camera",
         features: "camera",
         simd: false,
         optimize: true,
-        gzip_budget: 150_000,
+        gzip_budget: 175_000,
         brotli_budget: None,
         raw_budget: None,
     },
