@@ -213,6 +213,7 @@ impl OperatorApp {
                     "language",
                     JsValue::from_str(self.view.texts.language().code()),
                 ),
+                ("panel", JsValue::from_str(&format!("{:?}", self.panel))),
             ],
         );
         // words again
