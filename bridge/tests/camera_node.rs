@@ -106,7 +106,12 @@ async fn a_webcam_node_serves_its_camera_page_on_localhost_and_sends_the_perform
         "{}",
         &html[..html.len().min(200)]
     );
-    assert!(html.contains("<title>Kehastus — camera</title>"));
+    // The page's own title (its words fill in from its bundle once it runs).
+    assert!(
+        html.contains(">Kehastus — camera</title>"),
+        "{}",
+        &html[..html.len().min(400)]
+    );
     println!(
         "the camera page served after {:.2} s",
         started.elapsed().as_secs_f32()

@@ -237,7 +237,11 @@ fn rust_literals(source: &str) -> Vec<Literal> {
     let mut out = Vec::new();
     let chars: Vec<char> = code.chars().collect();
     let exempted = exempt_lines(code);
-    let exempt = |line: usize| exempted.get(line).copied().unwrap_or(false);
+    let push = |out: &mut Vec<Literal>, line: usize, text: String| {
+        if !exempted.get(line).copied().unwrap_or(false) {
+            out.push(Literal { line, text });
+        }
+    };
     let (mut i, mut line) = (0, 1);
     while i < chars.len() {
         let c = chars[i];
@@ -297,12 +301,7 @@ fn rust_literals(source: &str) -> Vec<Literal> {
                         text.push(ch);
                         j += 1;
                     }
-                    if !exempt(start_line) {
-                        out.push(Literal {
-                            line: start_line,
-                            text,
-                        });
-                    }
+                    push(&mut out, start_line, text);
                     i = j;
                     continue;
                 }
@@ -323,12 +322,7 @@ fn rust_literals(source: &str) -> Vec<Literal> {
                     }
                     i += 1;
                 }
-                if !exempt(start_line) {
-                    out.push(Literal {
-                        line: start_line,
-                        text,
-                    });
-                }
+                push(&mut out, start_line, text);
             }
             _ => {}
         }
