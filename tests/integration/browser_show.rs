@@ -259,3 +259,86 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
     operator.close().await;
     bridge.shutdown().await
 }
+
+/// Uploading a model under the name of one the show uses, through the dashboard page: the bridge
+/// answers 409 before taking the file, the page asks (its `confirm`, answered here by the
+/// test), and the file is replaced only when the operator says yes (issue 29).
+#[tokio::test]
+async fn an_upload_over_a_model_in_use_asks_first() -> anyhow::Result<()> {
+    let Some(binary) = prerequisites()? else {
+        return Ok(());
+    };
+    let data = temp_dir("browser-upload-in-use");
+    let bridge = spawn_bridge_with(SocketAddr::from(([127, 0, 0, 1], 0)), data.clone()).await?;
+    let addr = bridge.local_addr();
+    let token = bridge.token().to_owned();
+    let first = mannequin_glb(PINK);
+    let (status, body) = upload(addr, "pink.glb", Some(&token), &first).await?;
+    anyhow::ensure!(status == 201, "upload: {status} {body}");
+    let (mut ws, _, _) = connect_with_token(addr, Role::Operator, Some(&token)).await?;
+    let set = Command::SetModel {
+        slot: 0,
+        model: Some("pink.glb".to_owned()),
+    };
+    command(&mut ws, 1, set)
+        .await?
+        .map_err(anyhow::Error::msg)?;
+
+    let mut operator = dashboard_page::open_on_tablet(
+        &binary,
+        &format!("http://{addr}/operator?token={token}"),
+        TABLET,
+        "kehastusOperator.showRevision >= 0",
+    )
+    .await?;
+    let second = mannequin_glb([0.3, 0.3, 0.9]);
+    let file = data.join("pink.glb");
+    std::fs::write(&file, &second)?;
+    let on_disk = || std::fs::read(data.join("models").join("pink.glb"));
+    for (answer, kept) in [(false, &first), (true, &second)] {
+        operator
+            .eval(&format!(
+                "window.kehastusUpload = null; window.kehastusAsked = []; \
+                 window.confirm = (m) => {{ kehastusAsked.push(m); return {answer}; }}; true"
+            ))
+            .await?;
+        let document = operator.call("DOM.getDocument", json!({})).await?;
+        let input = operator
+            .call(
+                "DOM.querySelector",
+                json!({"nodeId": document["root"]["nodeId"], "selector": "#model-file"}),
+            )
+            .await?;
+        operator
+            .call(
+                "DOM.setFileInputFiles",
+                json!({"nodeId": input["nodeId"], "files": [file.display().to_string()]}),
+            )
+            .await?;
+        let outcome = operator
+            .wait_for(
+                "window.kehastusUpload && kehastusUpload.state !== 'uploading' && kehastusUpload",
+                Duration::from_secs(20),
+            )
+            .await?;
+        let asked = operator.eval("kehastusAsked").await?;
+        assert_eq!(outcome["state"], "done", "answered {answer}: {outcome}");
+        let question = asked[0].as_str().unwrap_or_default();
+        assert!(
+            asked.as_array().map(Vec::len) == Some(1)
+                && question.contains("pink.glb")
+                && question.contains("slot 1"),
+            "answered {answer}: asked {asked}"
+        );
+        assert!(
+            on_disk()? == *kept,
+            "answered {answer}: the library's pink.glb is not the expected file ({outcome})"
+        );
+    }
+    assert_eq!(
+        api_state(addr).await?.slots[0].model.as_deref(),
+        Some("pink.glb")
+    );
+    operator.close().await;
+    bridge.shutdown().await
+}
