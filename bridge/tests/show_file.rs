@@ -100,7 +100,9 @@ async fn kill_9_during_saves_never_leaves_a_broken_show_file() {
                 tokio::time::timeout(Duration::from_millis(2), ws.next()).await
             {
                 if let Message::Binary(bytes) = message
-                    && let Ok(ServerMsg::Reply { id, result: Ok(()) }) = ServerMsg::decode(&bytes)
+                    && let Ok(ServerMsg::Reply {
+                        id, result: Ok(()), ..
+                    }) = ServerMsg::decode(&bytes)
                 {
                     last_confirmed_yaw = last_confirmed_yaw.max(sent_yaw[&id].min(180.0));
                 }

@@ -8,6 +8,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::frame::SLOT_COUNT;
 use crate::look::{SlotLook, StageOutput, StageOutputs, validate_outputs_in_cue};
+use crate::said;
+use crate::said::Said;
 
 /// The most cues a show holds.
 pub const MAX_CUES: usize = 100;
@@ -81,14 +83,14 @@ pub fn validate_cue_name(name: &str) -> Result<(), String> {
 }
 
 /// Why the cue list refused an edit or a GO: a sentence for the operator.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum CueError {
     /// Not possible in the list as it is (no such cue, the list is full).
     #[error("{0}")]
-    NotNow(String),
+    NotNow(Said),
     /// A number no cue could be stored as.
     #[error("{0}")]
-    OutOfRange(String),
+    OutOfRange(Said),
 }
 
 /// Which cue GO runs.
@@ -143,35 +145,35 @@ impl CueList {
     }
 
     /// The index `target` names, or why there is none.
-    pub fn find(&self, target: &CueTarget) -> Result<usize, String> {
+    pub fn find(&self, target: &CueTarget) -> Result<usize, Said> {
         let count = self.cues.len();
         if count == 0 {
-            return Err("there are no cues: store one first".to_owned());
+            return Err(said!("bridge-no-cues"));
         }
         let current = self.current.map(usize::from);
         match target {
             CueTarget::Next => match current {
                 None => Ok(0),
                 Some(i) if i + 1 < count => Ok(i + 1),
-                Some(i) => Err(format!("cue {} is the last one", i + 1)),
+                Some(i) => Err(said!("bridge-last-cue", number = i + 1)),
             },
             CueTarget::Previous => match current {
                 Some(i) if i > 0 => Ok(i - 1),
-                _ => Err("there is no cue before this one".to_owned()),
+                _ => Err(said!("bridge-first-cue")),
             },
             CueTarget::Number(number) => {
                 let number = usize::from(*number);
                 if (1..=count).contains(&number) {
                     Ok(number - 1)
                 } else {
-                    Err(format!("there is no cue {number}: cues are 1 to {count}"))
+                    Err(said!("bridge-no-cue", number = number, count = count))
                 }
             }
             CueTarget::Name(name) => self
                 .cues
                 .iter()
                 .position(|cue| &cue.name == name)
-                .ok_or_else(|| format!("there is no cue named {name:?}")),
+                .ok_or_else(|| said!("bridge-no-cue-named", name = name)),
         }
     }
 
@@ -183,14 +185,16 @@ impl CueList {
             n @ 1.. if n <= count => self.cues[n - 1] = cue.clone(),
             n if n == count + 1 && count < MAX_CUES => self.cues.push(cue.clone()),
             _ if count >= MAX_CUES => {
-                return Err(CueError::NotNow(format!(
-                    "a show holds at most {MAX_CUES} cues: replace or delete one"
+                return Err(CueError::NotNow(said!(
+                    "bridge-cues-full",
+                    count = MAX_CUES
                 )));
             }
             n => {
-                return Err(CueError::OutOfRange(format!(
-                    "cue {n} cannot be stored: store as 1 to {}",
-                    count + 1
+                return Err(CueError::OutOfRange(said!(
+                    "bridge-cue-number",
+                    number = n,
+                    count = count + 1
                 )));
             }
         }
@@ -224,9 +228,13 @@ impl CueList {
         let cue = self.cues[index].clone();
         let mut outputs = outputs.clone();
         for output in &cue.outputs {
-            outputs
-                .set(output.clone())
-                .map_err(|why| CueError::NotNow(format!("cue {} cannot run: {why}", index + 1)))?;
+            outputs.set(output.clone()).map_err(|why| {
+                CueError::NotNow(said!(
+                    "bridge-cue-cannot-run",
+                    number = index + 1,
+                    why = why
+                ))
+            })?;
         }
         self.current = u16::try_from(index).ok();
         self.fade_s = cue.fade_s;
@@ -266,10 +274,18 @@ mod tests {
         assert_eq!(list.find(&CueTarget::Number(3)), Ok(2));
         assert_eq!(list.find(&CueTarget::Name("Forest".into())), Ok(1));
         list.current = Some(2);
-        let last = list.find(&CueTarget::Next).err().unwrap_or_default();
+        let last = list
+            .find(&CueTarget::Next)
+            .err()
+            .map(|s| s.to_string())
+            .unwrap_or_default();
         assert!(last.contains("last"), "{last}");
         for missing in [CueTarget::Number(0), CueTarget::Number(4)] {
-            let error = list.find(&missing).err().unwrap_or_default();
+            let error = list
+                .find(&missing)
+                .err()
+                .map(|s| s.to_string())
+                .unwrap_or_default();
             assert!(error.contains("cues are 1 to 3"), "{error}");
         }
         assert!(list.find(&CueTarget::Name("Sea".into())).is_err());

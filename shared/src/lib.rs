@@ -9,6 +9,7 @@
 //! - [`protocol`]: [`protocol::ServerMsg`] / [`protocol::ClientMsg`], encoded as postcard behind a
 //!   magic and a protocol version, or as JSON for third-party clients.
 //! - [`compact`]: the quantized binary form of a stage frame (1.4 kB for six performers).
+//! - [`said`]: sentences for a person ([`said::Said`]), said in each page's language.
 //! - [`names`]: the names of library files and stage outputs, checked the one way.
 //! - [`nodes`]: sensor nodes: their places on the stage (the walk calibration) and reports.
 //! - [`look`]: how the stage looks: each output's framing, background, light; each slot's look.
@@ -37,6 +38,7 @@ pub mod names;
 pub mod nodes;
 pub mod output;
 pub mod protocol;
+pub mod said;
 pub mod show;
 pub mod show_mode;
 pub mod source;

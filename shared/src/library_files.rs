@@ -7,6 +7,8 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 
 use crate::names::{validate_model_name, validate_set_name, validate_take_name};
+use crate::said;
+use crate::said::Said;
 use crate::show::{CommandError, Effect, ShowState};
 
 /// One of the show's libraries.
@@ -30,15 +32,6 @@ impl LibraryName {
             Self::Models => "models",
             Self::Takes => "takes",
             Self::Sets => "sets",
-        }
-    }
-
-    /// What the operator calls one of its files.
-    pub fn item(self) -> &'static str {
-        match self {
-            Self::Models => "model",
-            Self::Takes => "take",
-            Self::Sets => "set",
         }
     }
 
@@ -83,18 +76,28 @@ pub enum FileUse {
 
 impl fmt::Display for FileUse {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::Slot(number) => write!(f, "slot {number}"),
-            Self::Cue { number, name } => write!(f, "cue {number} {name}"),
-            Self::Output(name) => write!(f, "output {name}"),
-            Self::Source => f.write_str("the source"),
-            Self::Recording => f.write_str("the recording under way"),
-            Self::FusingAgain => f.write_str("fusing again"),
-        }
+        self.said().fmt(f)
     }
 }
 
 impl FileUse {
+    /// What it says to the operator: "slot 3", "cue 2 Forest".
+    pub fn said(&self) -> Said {
+        match self {
+            Self::Slot(number) => said!("bridge-use-slot", number = *number),
+            Self::Cue { number, name } => said!("bridge-use-cue", number = *number, name = name),
+            Self::Output(name) => said!("bridge-use-output", name = name),
+            Self::Source => said!("bridge-use-source"),
+            Self::Recording => said!("bridge-use-recording"),
+            Self::FusingAgain => said!("bridge-use-fusing"),
+        }
+    }
+
+    /// The uses as one list to say: "slot 3, cue 2 Forest".
+    pub fn said_list(uses: &[Self]) -> Vec<Said> {
+        uses.iter().map(Self::said).collect()
+    }
+
     /// The uses as one English phrase: "slot 3, cue 2 Forest".
     pub fn list(uses: &[Self]) -> String {
         uses.iter()
@@ -189,19 +192,21 @@ impl ShowState {
     ) -> Result<(), CommandError> {
         library
             .validate_name(name)
-            .map_err(CommandError::OutOfRange)?;
+            .map_err(CommandError::out_of_range)?;
         if !self.library_files(library).iter().any(|(n, _)| *n == name) {
-            return Err(CommandError::NotNow(format!(
-                "there is no {} {name:?} in the {} library",
-                library.item(),
-                library.folder()
+            return Err(CommandError::NotNow(said!(
+                "bridge-no-file",
+                library = library.folder(),
+                name = name
             )));
         }
         let uses = self.uses_of(library, name);
         if !uses.is_empty() {
-            return Err(CommandError::NotNow(format!(
-                "{name} cannot be {doing}: {} uses it; choose another there first",
-                FileUse::list(&uses)
+            return Err(CommandError::NotNow(said!(
+                "bridge-file-in-use",
+                name = name,
+                doing = doing,
+                uses = FileUse::said_list(&uses)
             )));
         }
         Ok(())
@@ -235,11 +240,13 @@ impl ShowState {
         self.unused_file(library, from, "renamed")?;
         library
             .validate_name(to)
-            .map_err(CommandError::OutOfRange)?;
+            .map_err(CommandError::out_of_range)?;
         if extension(from) != extension(to) {
-            return Err(CommandError::OutOfRange(format!(
-                "a rename keeps the kind of file: {to} must end in .{} as {from} does",
-                extension(from)
+            return Err(CommandError::OutOfRange(said!(
+                "bridge-rename-extension",
+                from = from,
+                to = to,
+                extension = extension(from)
             )));
         }
         if self
@@ -247,9 +254,10 @@ impl ShowState {
             .iter()
             .any(|(n, _)| n.eq_ignore_ascii_case(to))
         {
-            return Err(CommandError::NotNow(format!(
-                "there is a {} named {to} already",
-                library.item()
+            return Err(CommandError::NotNow(said!(
+                "bridge-name-taken",
+                library = library.folder(),
+                name = to
             )));
         }
         let rename = |name: &mut String| {

@@ -28,7 +28,7 @@ pub const MAX_PROBLEM_BYTES: usize = 300;
 pub const MAX_BACKEND_BYTES: usize = 32;
 
 /// Bumped whenever a message changes shape; both sides must speak the same version.
-pub const PROTOCOL_VERSION: u16 = 21;
+pub const PROTOCOL_VERSION: u16 = 22;
 
 const HEADER_LEN: usize = MAGIC.len() + 2;
 
@@ -279,8 +279,11 @@ pub enum ServerMsg {
     Reply {
         /// The command's id.
         id: u32,
-        /// `Err` says why nothing changed.
+        /// `Err` says why nothing changed, in English (for logs and third-party clients).
         result: Result<(), String>,
+        /// The same refusal as a sentence to say in the page's language; `None` when done.
+        #[serde(default)]
+        said: Option<crate::said::Said>,
     },
     /// The bridge's health, for dashboards.
     Status(BridgeStatus),
@@ -693,11 +696,17 @@ mod tests {
             }),
             ServerMsg::Reply {
                 id: 7,
-                result: Err("there is no slot 9".to_owned()),
+                result: Err("there is no slot 9: slots are 1 to 6".to_owned()),
+                said: Some(crate::said!(
+                    "bridge-no-slot",
+                    number = 9_u16,
+                    count = 6_usize
+                )),
             },
             ServerMsg::Reply {
                 id: 8,
                 result: Ok(()),
+                said: None,
             },
             ServerMsg::Status(BridgeStatus {
                 source: SourceHealth {

@@ -5,6 +5,8 @@
 //! was. Side effects outside the state (swapping performers, starting a recording) come back as
 //! an [`Effect`] for the bridge to carry out.
 
+use std::fmt;
+
 use serde::{Deserialize, Serialize};
 
 use crate::cue::{Cue, CueError, CueList, CueSlot, CueTarget};
@@ -13,6 +15,8 @@ use crate::frame::SLOT_COUNT;
 use crate::library_files::LibraryName;
 use crate::look::{SlotLook, StageOutput, StageOutputs};
 use crate::names::{validate_model_name, validate_set_name};
+use crate::said;
+use crate::said::Said;
 use crate::show_mode::ShowMode;
 use crate::source::{SourceChoice, TakeInfo, Transport};
 use crate::track::TrackSettings;
@@ -460,45 +464,64 @@ pub enum Effect {
     },
 }
 
-/// Why a command was refused. Every variant reads as a sentence for the operator.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+/// Why a command was refused. Every variant says a sentence for the operator ([`Self::said`]),
+/// in the dashboard's language; its [`Display`](fmt::Display) is the English.
+#[derive(Clone, Debug, PartialEq)]
 pub enum CommandError {
     /// Slot out of range.
-    #[error("there is no slot {number}: slots are 1 to {SLOT_COUNT}")]
     UnknownSlot {
         /// The slot as the operator counts them (from 1).
         number: u16,
     },
     /// A model name that is not in the library.
-    #[error("there is no model {0:?} in the library")]
     UnknownModel(String),
-    /// A model name that could never be a library file.
-    #[error("{0}")]
+    /// A model name that could never be a library file (the check's English).
     BadModelName(String),
     /// A value out of its range.
-    #[error("{0}")]
-    OutOfRange(String),
+    OutOfRange(Said),
     /// A command that makes no sense in the current state.
-    #[error("{0}")]
-    NotNow(String),
-    /// The client may watch but not change anything.
-    #[error("this client cannot change the show: {0}")]
-    NotAllowed(String),
+    NotNow(Said),
+    /// The client may watch but not change anything, for this reason.
+    NotAllowed(Said),
     /// Show mode: the setup is locked.
-    #[error(
-        "the setup is locked for the show: unlock it on the dashboard (rehearsal mode) to change it"
-    )]
     Locked,
-    /// Applied, but the show file could not be written.
-    #[error(
-        "done, but NOT SAVED: {0}. A restart now would lose it; the bridge keeps trying to save"
-    )]
+    /// Applied, but the show file could not be written (the file system's English).
     NotSaved(String),
 }
 
+impl CommandError {
+    /// A value a check refused, in the check's own (English) words.
+    pub fn out_of_range(why: impl Into<String>) -> Self {
+        Self::OutOfRange(said!("bridge-invalid", why = why.into()))
+    }
+
+    /// What it says to the operator.
+    pub fn said(&self) -> Said {
+        match self {
+            Self::UnknownSlot { number } => {
+                said!("bridge-no-slot", number = *number, count = SLOT_COUNT)
+            }
+            Self::UnknownModel(name) => said!("bridge-no-model", name = name),
+            Self::BadModelName(why) => said!("bridge-bad-model-name", why = why),
+            Self::OutOfRange(said) | Self::NotNow(said) => said.clone(),
+            Self::NotAllowed(why) => said!("bridge-not-allowed", why = why.clone()),
+            Self::Locked => said!("bridge-locked"),
+            Self::NotSaved(why) => said!("bridge-not-saved", why = why),
+        }
+    }
+}
+
+impl fmt::Display for CommandError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.said().fmt(f)
+    }
+}
+
+impl std::error::Error for CommandError {}
+
 /// A restore refused because of what the version names.
 fn cannot_go_back(id: u64, err: &CommandError) -> CommandError {
-    CommandError::NotNow(format!("cannot go back to version {id}: {err}"))
+    CommandError::NotNow(said!("bridge-cannot-go-back", id = id, why = err.said()))
 }
 
 impl From<CueError> for CommandError {
@@ -554,44 +577,28 @@ impl ShowState {
             Command::Pin { slot, tracking_id } => self.pin(*slot, *tracking_id)?,
             Command::Swap { a, b } => self.swap(*a, *b)?,
             Command::SetFilter(filter) => {
-                filter.validate().map_err(CommandError::OutOfRange)?;
+                filter.validate().map_err(CommandError::out_of_range)?;
                 self.filter = *filter;
                 Effect::None
             }
             Command::SetTrack(track) => {
-                track.validate().map_err(CommandError::OutOfRange)?;
+                track.validate().map_err(CommandError::out_of_range)?;
                 self.track = *track;
                 Effect::None
             }
             Command::SetCalibration(calibration) => {
-                calibration.validate().map_err(CommandError::OutOfRange)?;
+                calibration.validate().map_err(CommandError::out_of_range)?;
                 self.calibration = *calibration;
                 Effect::None
             }
-            Command::StartRecording => {
-                if let Some(recording) = &self.recording {
-                    return Err(CommandError::NotNow(format!(
-                        "already recording to {}",
-                        recording.file
-                    )));
-                }
-                self.recording_failed = None;
-                Effect::StartRecording
-            }
-            Command::StopRecording => {
-                if self.recording.is_none() {
-                    return Err(CommandError::NotNow("nothing is being recorded".to_owned()));
-                }
-                self.recording = None;
-                Effect::StopRecording
-            }
+            Command::StartRecording | Command::StopRecording => self.record(command)?,
             Command::SetSource(choice) => self.set_source(choice)?,
             Command::Transport(transport) => {
-                transport.validate().map_err(CommandError::OutOfRange)?;
+                transport.validate().map_err(CommandError::out_of_range)?;
                 if self.source.playback().is_none() {
-                    return Err(CommandError::NotNow(format!(
-                        "{} is live: only a replay can be played, paused or moved",
-                        self.source.label()
+                    return Err(CommandError::NotNow(said!(
+                        "bridge-live-source",
+                        source = self.source.said()
                     )));
                 }
                 Effect::Transport(*transport)
@@ -599,24 +606,29 @@ impl ShowState {
             Command::MeasureCameras(ask) => self.measure_cameras(ask)?,
             Command::CalibrateNodes(ask) => self.calibrate_nodes(ask)?,
             Command::SetVmc(settings) => {
-                settings.validate().map_err(CommandError::OutOfRange)?;
+                settings.validate().map_err(CommandError::out_of_range)?;
                 self.outputs.vmc = settings.clone();
                 Effect::None
             }
             Command::SetOscOut(settings) => {
-                settings.validate().map_err(CommandError::OutOfRange)?;
+                settings.validate().map_err(CommandError::out_of_range)?;
                 self.outputs.osc = settings.clone();
                 Effect::None
             }
             Command::SetOscIn(settings) => {
-                settings.validate().map_err(CommandError::OutOfRange)?;
+                settings.validate().map_err(CommandError::out_of_range)?;
                 self.osc_in = settings.clone();
                 Effect::None
             }
             Command::SetSlotLook { slot, look } => {
                 let slot = self.slot_index(*slot)?;
-                look.validate()
-                    .map_err(|e| CommandError::OutOfRange(format!("slot {}: {e}", slot + 1)))?;
+                look.validate().map_err(|e| {
+                    CommandError::OutOfRange(said!(
+                        "bridge-slot-invalid",
+                        number = slot + 1,
+                        why = e
+                    ))
+                })?;
                 self.slots[slot].look = *look;
                 Effect::None
             }
@@ -624,13 +636,13 @@ impl ShowState {
                 self.usable_sets(std::slice::from_ref(output))?;
                 self.stage_outputs
                     .set(StageOutput::clone(output))
-                    .map_err(CommandError::OutOfRange)?;
+                    .map_err(CommandError::out_of_range)?;
                 Effect::None
             }
             Command::RemoveStageOutput { name } => {
-                self.stage_outputs
-                    .remove(name)
-                    .map_err(CommandError::NotNow)?;
+                self.stage_outputs.remove(name).map_err(|why| {
+                    CommandError::NotNow(said!("bridge-cannot-remove-output", why = why))
+                })?;
                 Effect::None
             }
             Command::StoreCue { number, cue } => return self.store_cue(*number, cue),
@@ -642,16 +654,17 @@ impl ShowState {
             Command::Go(target) => return self.go(target),
             Command::Undo => match self.history.undo_target() {
                 Some(version) => return Ok(Effect::Restore(version.id)),
-                None => return Err(CommandError::NotNow("there is nothing to undo".to_owned())),
+                None => return Err(CommandError::NotNow(said!("bridge-nothing-to-undo"))),
             },
             Command::Redo => match self.history.redo_target() {
                 Some(version) => return Ok(Effect::Restore(version.id)),
-                None => return Err(CommandError::NotNow("there is nothing to redo".to_owned())),
+                None => return Err(CommandError::NotNow(said!("bridge-nothing-to-redo"))),
             },
             Command::Restore { version } => {
                 if self.history.index_of(*version).is_none() {
-                    return Err(CommandError::NotNow(format!(
-                        "version {version} is no longer kept"
+                    return Err(CommandError::NotNow(said!(
+                        "bridge-version-gone",
+                        id = *version
                     )));
                 }
                 return Ok(Effect::Restore(*version));
@@ -663,6 +676,26 @@ impl ShowState {
         }
         self.revision = self.revision.wrapping_add(1);
         Ok(effect)
+    }
+
+    /// Starts or stops the recording.
+    fn record(&mut self, command: &Command) -> Result<Effect, CommandError> {
+        if matches!(command, Command::StartRecording) {
+            if let Some(recording) = &self.recording {
+                return Err(CommandError::NotNow(said!(
+                    "bridge-already-recording",
+                    file = &recording.file
+                )));
+            }
+            self.recording_failed = None;
+            Ok(Effect::StartRecording)
+        } else {
+            if self.recording.is_none() {
+                return Err(CommandError::NotNow(said!("bridge-not-recording")));
+            }
+            self.recording = None;
+            Ok(Effect::StopRecording)
+        }
     }
 
     /// Pins `tracking_id` to `slot` (an id lives on one slot at most), or unpins the slot.
@@ -684,9 +717,9 @@ impl ShowState {
     fn swap(&mut self, a: u8, b: u8) -> Result<Effect, CommandError> {
         let (a, b) = (self.slot_index(a)?, self.slot_index(b)?);
         if a == b {
-            return Err(CommandError::NotNow(format!(
-                "slot {} cannot swap with itself",
-                a + 1
+            return Err(CommandError::NotNow(said!(
+                "bridge-swap-itself",
+                number = a + 1
             )));
         }
         // Pins follow the performers.
@@ -702,34 +735,31 @@ impl ShowState {
     /// Feeds the stage from `choice`: a take must be a usable file of the takes folder, a file
     /// outside it only the command line's own.
     fn set_source(&mut self, choice: &SourceChoice) -> Result<Effect, CommandError> {
-        choice.validate().map_err(CommandError::OutOfRange)?;
+        choice.validate().map_err(CommandError::out_of_range)?;
         match choice {
             SourceChoice::File { .. } if !choice.same_source(&self.source) => {
-                return Err(CommandError::NotAllowed(
-                    "a recording outside the takes folder can be chosen only on the \
-                     bridge's command line; upload it to the takes instead"
-                        .to_owned(),
-                ));
+                return Err(CommandError::NotAllowed(said!("bridge-file-outside-takes")));
             }
             SourceChoice::Take { file, .. }
                 if self.recording.as_ref().is_some_and(|r| &r.file == file) =>
             {
-                return Err(CommandError::NotNow(format!(
-                    "{file} is being recorded: it can be replayed once the recording stops"
+                return Err(CommandError::NotNow(said!(
+                    "bridge-take-being-recorded",
+                    file = file
                 )));
             }
             SourceChoice::Take { file, .. } => match self.takes.iter().find(|t| &t.name == file) {
                 None => {
-                    return Err(CommandError::NotNow(format!(
-                        "there is no take {file:?} in the takes folder"
-                    )));
+                    return Err(CommandError::NotNow(said!("bridge-no-take", file = file)));
                 }
                 Some(TakeInfo {
                     problem: Some(problem),
                     ..
                 }) => {
-                    return Err(CommandError::NotNow(format!(
-                        "{file} cannot be replayed: {problem}"
+                    return Err(CommandError::NotNow(said!(
+                        "bridge-take-unusable",
+                        file = file,
+                        why = problem
                     )));
                 }
                 Some(_) => {}
@@ -745,16 +775,12 @@ impl ShowState {
         &mut self,
         ask: &crate::camera::MountMeasure,
     ) -> Result<Effect, CommandError> {
-        ask.validate().map_err(CommandError::OutOfRange)?;
+        ask.validate().map_err(CommandError::out_of_range)?;
         let SourceChoice::Cameras { mount, .. } = self.source else {
-            return Err(CommandError::NotNow(
-                "the cameras do not feed the stage: use the cameras first".to_owned(),
-            ));
+            return Err(CommandError::NotNow(said!("bridge-cameras-not-source")));
         };
         if self.camera_measure == Some(crate::camera::MeasureStatus::Measuring) {
-            return Err(CommandError::NotNow(
-                "the cameras are being measured already".to_owned(),
-            ));
+            return Err(CommandError::NotNow(said!("bridge-cameras-measuring")));
         }
         self.camera_measure = Some(crate::camera::MeasureStatus::Measuring);
         Ok(Effect::MeasureCameras { ask: *ask, mount })
@@ -762,19 +788,15 @@ impl ShowState {
 
     /// Starts the nodes' walk calibration, while they feed the stage, once at a time.
     fn calibrate_nodes(&mut self, ask: &crate::nodes::WalkAsk) -> Result<Effect, CommandError> {
-        ask.validate().map_err(CommandError::OutOfRange)?;
+        ask.validate().map_err(CommandError::out_of_range)?;
         if self.source != SourceChoice::Nodes {
-            return Err(CommandError::NotNow(
-                "the sensor nodes do not feed the stage: choose Sensors (fused) first".to_owned(),
-            ));
+            return Err(CommandError::NotNow(said!("bridge-nodes-not-source")));
         }
         if matches!(
             self.node_walk,
             Some(crate::nodes::WalkStatus::Walking { .. })
         ) {
-            return Err(CommandError::NotNow(
-                "a calibration walk is under way already".to_owned(),
-            ));
+            return Err(CommandError::NotNow(said!("bridge-walk-under-way")));
         }
         // The bridge fills in when it ends.
         self.node_walk = Some(crate::nodes::WalkStatus::Walking {
@@ -785,25 +807,21 @@ impl ShowState {
 
     /// Fuses `take`'s node streams again: a take of the folder that has some, one at a time.
     fn fuse_again(&mut self, take: &str) -> Result<Effect, CommandError> {
-        crate::names::validate_take_name(take).map_err(CommandError::OutOfRange)?;
+        crate::names::validate_take_name(take).map_err(CommandError::out_of_range)?;
         let Some(info) = self.takes.iter().find(|t| t.name == take) else {
-            return Err(CommandError::NotNow(format!(
-                "there is no take {take:?} in the takes folder"
-            )));
+            return Err(CommandError::NotNow(said!("bridge-no-take", file = take)));
         };
         if info.node_streams.is_empty() {
-            return Err(CommandError::NotNow(format!(
-                "{take} kept no sensor node's stream: only a take recorded from Sensors (fused) \
-                 with the nodes' streams kept can be fused again"
+            return Err(CommandError::NotNow(said!(
+                "bridge-take-without-nodes",
+                file = take
             )));
         }
         if matches!(
             self.fuse_again,
             Some(crate::nodes::FuseAgainStatus::Fusing { .. })
         ) {
-            return Err(CommandError::NotNow(
-                "a take is being fused again already".to_owned(),
-            ));
+            return Err(CommandError::NotNow(said!("bridge-fusing-under-way")));
         }
         self.fuse_again = Some(crate::nodes::FuseAgainStatus::Fusing {
             take: take.to_owned(),
@@ -813,12 +831,13 @@ impl ShowState {
 
     /// Stores `cue` as number `number`: its look checked, its models and sets usable.
     fn store_cue(&mut self, number: u16, cue: &Cue) -> Result<Effect, CommandError> {
-        cue.validate().map_err(CommandError::OutOfRange)?;
+        cue.validate().map_err(CommandError::out_of_range)?;
         self.usable_sets(&cue.outputs)?;
         for (i, slot) in cue.slots.iter().enumerate() {
             if let Some(name) = &slot.model {
-                self.usable_model(name)
-                    .map_err(|e| CommandError::NotNow(format!("slot {} of the cue: {e}", i + 1)))?;
+                self.usable_model(name).map_err(|e| {
+                    CommandError::NotNow(said!("bridge-cue-slot", number = i + 1, why = e.said()))
+                })?;
             }
         }
         self.cues.store(number, cue)?;
@@ -934,7 +953,7 @@ impl ShowState {
         let index = self
             .history
             .index_of(id)
-            .ok_or_else(|| CommandError::NotNow(format!("version {id} is no longer kept")))?;
+            .ok_or_else(|| CommandError::NotNow(said!("bridge-version-gone", id = id)))?;
         let mut next = version.version();
         for (slot, now) in next.slots.iter_mut().zip(&self.slots) {
             slot.pinned_tracking_id = now.pinned_tracking_id;
@@ -968,12 +987,13 @@ impl ShowState {
             .or(self.cues.current)
             .filter(|current| usize::from(*current) < next.cues.cues.len());
         next.cues.fade_s = 0.0;
-        next.validate()
-            .map_err(|why| CommandError::NotNow(format!("version {id} is damaged: {why}")))?;
+        next.validate().map_err(|why| {
+            CommandError::NotNow(said!("bridge-version-damaged", id = id, why = why))
+        })?;
         if self.mode == ShowMode::Show && !next.same_setup(self) {
-            return Err(CommandError::NotNow(format!(
-                "going to version {id} would change the setup, which is locked for the show: \
-                 unlock it on the dashboard first"
+            return Err(CommandError::NotNow(said!(
+                "bridge-version-changes-setup",
+                id = id
             )));
         }
         let history = std::mem::take(&mut self.history);
@@ -1007,8 +1027,10 @@ impl ShowState {
             Some(ModelInfo {
                 problem: Some(problem),
                 ..
-            }) => Err(CommandError::NotNow(format!(
-                "{name} cannot be used: {problem}"
+            }) => Err(CommandError::NotNow(said!(
+                "bridge-model-unusable",
+                name = name,
+                why = problem
             ))),
             Some(_) => Ok(()),
         }
@@ -1029,19 +1051,25 @@ impl ShowState {
             if shown == Some(name) {
                 continue;
             }
-            validate_set_name(name)
-                .map_err(|e| CommandError::OutOfRange(format!("output {}: {e}", output.name)))?;
+            validate_set_name(name).map_err(|e| {
+                CommandError::OutOfRange(said!(
+                    "bridge-output-invalid",
+                    output = &output.name,
+                    why = e
+                ))
+            })?;
             let problem = match self.sets.iter().find(|s| &s.name == name) {
-                None => format!("there is no set {name:?} in the sets library"),
+                None => said!("bridge-no-set", name = name),
                 Some(SetInfo {
                     problem: Some(problem),
                     ..
-                }) => format!("the set {name} cannot be used: {problem}"),
+                }) => said!("bridge-set-unusable", name = name, why = problem),
                 Some(_) => continue,
             };
-            return Err(CommandError::NotNow(format!(
-                "output {}: {problem}",
-                output.name
+            return Err(CommandError::NotNow(said!(
+                "bridge-output-refused",
+                output = &output.name,
+                why = problem
             )));
         }
         Ok(())
@@ -1830,7 +1858,7 @@ mod tests {
         assert_eq!(state.slots[2].model, None);
         assert_eq!(
             state.apply(&Command::Undo),
-            Err(CommandError::NotNow("there is nothing to undo".to_owned()))
+            Err(CommandError::NotNow(said!("bridge-nothing-to-undo")))
         );
         let Ok(Effect::Restore(id)) = state.apply(&Command::Redo) else {
             panic!("no redo");

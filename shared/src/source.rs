@@ -3,6 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::said;
+use crate::said::Said;
+
 /// Replay speeds the operator may choose.
 pub const REPLAY_SPEEDS: std::ops::RangeInclusive<f32> = 0.1..=10.0;
 
@@ -74,19 +77,26 @@ impl Default for SourceChoice {
 }
 
 impl SourceChoice {
-    /// A short name for the dashboard and logs.
+    /// A short name for logs: the English of [`Self::said`].
     pub fn label(&self) -> String {
+        self.said().english()
+    }
+
+    /// Its short name, said in a page's language.
+    pub fn said(&self) -> Said {
         match self {
-            Self::Demo { .. } => "demo performers".to_owned(),
-            Self::Take { file, .. } => format!("take {file}"),
-            Self::File { path, .. } => format!("recording {path}"),
-            Self::Kinect2 => "Kinect v2".to_owned(),
-            Self::AzureKinect { processing, device } => {
-                format!("Azure Kinect / Femto #{device} ({})", processing.label())
-            }
-            Self::Cameras { .. } => "camera pages".to_owned(),
-            Self::Nodes => "sensors (fused)".to_owned(),
-            Self::CalmDemo => "calm demo".to_owned(),
+            Self::Demo { .. } => said!("bridge-source-demo"),
+            Self::Take { file, .. } => said!("bridge-source-take", file = file),
+            Self::File { path, .. } => said!("bridge-source-file", path = path),
+            Self::Kinect2 => said!("bridge-source-kinect2"),
+            Self::AzureKinect { processing, device } => said!(
+                "bridge-source-azure",
+                device = *device,
+                processing = processing.label()
+            ),
+            Self::Cameras { .. } => said!("bridge-source-cameras"),
+            Self::Nodes => said!("bridge-source-nodes"),
+            Self::CalmDemo => said!("bridge-source-calm-demo"),
         }
     }
 

@@ -317,6 +317,7 @@ pub async fn command(ws: &mut Ws, id: u32, command: Command) -> anyhow::Result<R
         if let ServerMsg::Reply {
             id: reply_id,
             result,
+            ..
         } = next_msg(ws).await?
             && reply_id == id
         {

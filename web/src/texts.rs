@@ -16,6 +16,7 @@ use std::fmt;
 use std::rc::Rc;
 
 use fluent_bundle::{FluentBundle, FluentResource};
+use shared::said::Said;
 
 pub use fluent_bundle::FluentArgs;
 
@@ -104,6 +105,18 @@ impl Page {
             _ => "",
         }
     }
+
+    /// The bridge's sentences (`shared/texts/<lang>/bridge.ftl`) for the page that says them:
+    /// the dashboard, which shows the bridge's refusals.
+    pub fn bridge_source(self, language: Language) -> &'static str {
+        match (self, language) {
+            #[cfg(any(not(target_arch = "wasm32"), feature = "operator"))]
+            (Self::Dashboard, Language::English) => shared::said::ENGLISH,
+            #[cfg(any(not(target_arch = "wasm32"), feature = "operator"))]
+            (Self::Dashboard, Language::Estonian) => shared::said::ESTONIAN,
+            _ => "",
+        }
+    }
 }
 
 type Bundle = FluentBundle<FluentResource>;
@@ -138,16 +151,21 @@ impl PartialEq for Texts {
 }
 
 fn bundle(page: Page, language: Language) -> Bundle {
-    let resource = FluentResource::try_new(page.source(language).to_owned())
-        // A message that does not parse is left out (and the tests fail); the rest stand.
-        .unwrap_or_else(|(resource, errors)| {
-            log::error!("{page:?} in {language:?}: {errors:?}");
-            resource
-        });
     let mut bundle = FluentBundle::new(vec![language_id(language)]);
     bundle.set_use_isolating(false);
-    if let Err(errors) = bundle.add_resource(resource) {
-        log::error!("{page:?} in {language:?}: {errors:?}");
+    for source in [page.source(language), page.bridge_source(language)] {
+        if source.is_empty() {
+            continue;
+        }
+        let resource = FluentResource::try_new(source.to_owned())
+            // A message that does not parse is left out (and the tests fail); the rest stand.
+            .unwrap_or_else(|(resource, errors)| {
+                log::error!("{page:?} in {language:?}: {errors:?}");
+                resource
+            });
+        if let Err(errors) = bundle.add_resource(resource) {
+            log::error!("{page:?} in {language:?}: {errors:?}");
+        }
     }
     bundle
 }
@@ -204,6 +222,18 @@ impl Texts {
             fluent.set(*name, value.clone());
         }
         self.format(key, Some(&fluent))
+    }
+
+    /// A sentence of the bridge's, in this language where the page has the bridge's words
+    /// (the dashboard), in English otherwise; the sentences inside it likewise.
+    pub fn said(&self, said: &Said) -> String {
+        if !self.bundles.iter().any(|b| b.has_message(&said.id)) {
+            return said.english();
+        }
+        let args = said.fluent_args(&|inner| self.said(inner), &|value, places| {
+            self.decimal(value, usize::from(places))
+        });
+        self.format(&said.id, Some(&args))
     }
 
     /// `value` with `places` decimals, written as the language writes it ("2.5" or "2,5").

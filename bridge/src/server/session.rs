@@ -345,9 +345,9 @@ impl Session {
                             let result = if access == Access::Control {
                                 state.show.command(command).await
                             } else {
-                                Err(CommandError::NotAllowed(
-                                    "it connected without the operator token".to_owned(),
-                                ))
+                                Err(CommandError::NotAllowed(shared::said!(
+                                    "bridge-without-token"
+                                )))
                             };
                             if let Err(err) = &result {
                                 state.commands_refused.fetch_add(1, Ordering::Relaxed);
@@ -362,9 +362,11 @@ impl Session {
                                     );
                                 }
                             }
+                            let said = result.as_ref().err().map(CommandError::said);
                             let reply = message(&ServerMsg::Reply {
                                 id: command_id,
                                 result: result.map_err(|e| e.to_string()),
+                                said,
                             });
                             link.send(reply).await?;
                         }

@@ -21,6 +21,7 @@ use shared::camera::{CameraMount, MeasureStatus};
 use shared::history::Change;
 use shared::library_files::LibraryName;
 use shared::nodes::{FuseAgainStatus, WalkOutcome, WalkStatus};
+use shared::said;
 use shared::show::{Command, CommandError, Effect, RecordingStatus, ShowState};
 use shared::show_mode::ShowMode;
 use shared::source::{SourceChoice, Transport};
@@ -335,7 +336,7 @@ fn seed_sets(sets: &SetLibrary) {
 }
 
 fn stopped() -> CommandError {
-    CommandError::NotNow("the bridge is shutting down".to_owned())
+    CommandError::NotNow(said!("bridge-shutting-down"))
 }
 
 /// Where the folder scan that runs beside the service stands.
@@ -656,9 +657,13 @@ impl ShowTask {
                     library_files::delete(library, &dir, &deleted, &name)
                 })
                 .await
-                .map_err(|err| CommandError::NotNow(err.to_string()))?
+                .map_err(|err| CommandError::NotNow(said!("bridge-failed", why = err.to_string())))?
                 .map_err(|err| {
-                    CommandError::NotNow(format!("{log} could not be deleted: {err}"))
+                    CommandError::NotNow(said!(
+                        "bridge-not-deleted",
+                        name = &log,
+                        why = err.to_string()
+                    ))
                 })?;
                 tracing::info!("{log} deleted: kept as {}", went.display());
             }
@@ -669,9 +674,13 @@ impl ShowTask {
                     library_files::rename(library, &dir, &from, &to)
                 })
                 .await
-                .map_err(|err| CommandError::NotNow(err.to_string()))?
+                .map_err(|err| CommandError::NotNow(said!("bridge-failed", why = err.to_string())))?
                 .map_err(|err| {
-                    CommandError::NotNow(format!("{log} could not be renamed: {err}"))
+                    CommandError::NotNow(said!(
+                        "bridge-not-renamed",
+                        name = &log,
+                        why = err.to_string()
+                    ))
                 })?;
                 tracing::info!("renamed {log}");
             }
@@ -679,9 +688,15 @@ impl ShowTask {
                 let versions = self.versions.clone();
                 let version = tokio::task::spawn_blocking(move || versions.read(id))
                     .await
-                    .map_err(|err| CommandError::NotNow(err.to_string()))?
                     .map_err(|err| {
-                        CommandError::NotNow(format!("version {id} cannot be read: {err}"))
+                        CommandError::NotNow(said!("bridge-failed", why = err.to_string()))
+                    })?
+                    .map_err(|err| {
+                        CommandError::NotNow(said!(
+                            "bridge-version-unreadable",
+                            id = id,
+                            why = err.to_string()
+                        ))
                     })?;
                 next.restore(&version, id)?;
                 tracing::info!(
@@ -699,7 +714,11 @@ impl ShowTask {
                 let handle = std::fs::create_dir_all(&self.takes_dir)
                     .and_then(|()| Recorder::start(&path))
                     .map_err(|err| {
-                        CommandError::NotNow(format!("cannot record to {}: {err}", path.display()))
+                        CommandError::NotNow(said!(
+                            "bridge-cannot-record",
+                            path = path.display().to_string(),
+                            why = err.to_string()
+                        ))
                     })?;
                 next.recording = Some(RecordingStatus {
                     file: path

@@ -262,7 +262,9 @@ pub async fn command(ws: &mut Ws, id: u32, command: Command) -> anyhow::Result<R
             anyhow::ensure!(message.is_some(), "the connection closed before the reply");
             continue;
         };
-        if let Ok(ServerMsg::Reply { id: got, result }) = ServerMsg::decode(&bytes)
+        if let Ok(ServerMsg::Reply {
+            id: got, result, ..
+        }) = ServerMsg::decode(&bytes)
             && got == id
         {
             return Ok(result);

@@ -199,6 +199,11 @@ fn server_msgs() -> Vec<ServerMsg> {
         ServerMsg::Reply {
             id: 7,
             result: Err("there is no slot 9".to_owned()),
+            said: Some(shared::said!(
+                "bridge-no-slot",
+                number = 9_u16,
+                count = 6_usize
+            )),
         },
         ServerMsg::Refused {
             reason: "wrong version".to_owned(),

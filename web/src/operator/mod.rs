@@ -34,7 +34,7 @@ pub use self::settings::{calibration_ui, filters_ui};
 pub use self::slots::{slot_card_ui, slots_ui, state_name};
 pub use self::stage_map::stage_map_ui;
 pub use self::status::{clients_ui, source_ui};
-pub use self::toast::notice;
+pub use self::toast::{notice, notice_words, refusal};
 
 /// The seed's "Tracking" green.
 pub const TRACKING_GREEN: Color32 = Color32::from_rgb(40, 190, 80);
@@ -70,10 +70,12 @@ pub enum LinkStatus {
 }
 
 /// A line for the operator: the answer to their last action.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Notice {
-    /// What happened.
+    /// What happened, in English (the bridge's words, or the page script's).
     pub text: String,
+    /// The same as the bridge's sentence, to say in the dashboard's language.
+    pub said: Option<shared::said::Said>,
     /// Whether it went wrong.
     pub error: bool,
     /// When it came, microseconds since the Unix epoch (the toast goes a few seconds after).

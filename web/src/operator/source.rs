@@ -122,7 +122,7 @@ fn health_ui(ui: &mut egui::Ui, texts: &Texts, status: &BridgeStatus) {
     }
     ui.label(tr!(
         texts,
-        "bridge-uptime",
+        "uptime",
         duration = duration(status.uptime_s as u64)
     ));
 }

@@ -7,6 +7,8 @@
 
 use egui::{Color32, RichText};
 
+use shared::said::Said;
+
 use super::{NOT_TRACKING_RED, Notice, OperatorView, TRACKING_GREEN};
 use crate::texts::{Texts, tr};
 
@@ -65,11 +67,7 @@ pub fn toast_ui(ui: &egui::Ui, view: &OperatorView) {
     } else {
         anchor.y + 60.0
     };
-    let (text, detail) = if notice.error {
-        plain_words(&view.texts, &notice.text)
-    } else {
-        (notice.text.clone(), None)
-    };
+    let (text, detail) = notice_words(&view.texts, notice);
     let color = if notice.error {
         NOT_TRACKING_RED
     } else {
@@ -113,8 +111,36 @@ pub fn toast_ui(ui: &egui::Ui, view: &OperatorView) {
 pub fn notice(text: String, error: bool, now_unix_micros: u64) -> Notice {
     Notice {
         text,
+        said: None,
         error,
         at_unix_micros: now_unix_micros,
+    }
+}
+
+/// A refusal of the bridge's that came now: its English and, from a bridge that says it, its
+/// sentence.
+pub fn refusal(text: String, said: Option<Said>, now_unix_micros: u64) -> Notice {
+    Notice {
+        text,
+        said,
+        error: true,
+        at_unix_micros: now_unix_micros,
+    }
+}
+
+/// What a notice says in the dashboard's language, and the detail behind "Details": the
+/// bridge's sentence said in it (its English behind, where that reads otherwise), or a
+/// refusal's plain words.
+pub fn notice_words(texts: &Texts, notice: &Notice) -> (String, Option<String>) {
+    if let Some(said) = &notice.said {
+        let words = texts.said(said);
+        let detail = (words != notice.text).then(|| notice.text.clone());
+        return (words, detail);
+    }
+    if notice.error {
+        plain_words(texts, &notice.text)
+    } else {
+        (notice.text.clone(), None)
     }
 }
 
@@ -156,6 +182,32 @@ mod tests {
         assert_eq!(
             plain_words(&Texts::default(), said),
             (said.to_owned(), None)
+        );
+    }
+
+    #[test]
+    fn a_refusal_of_the_bridges_is_said_in_the_dashboards_language_with_its_english_behind() {
+        let size = egui::vec2(1024.0, 768.0);
+        let mut view = live_view();
+        view.texts = Texts::new(
+            crate::texts::Page::Dashboard,
+            crate::texts::Language::Estonian,
+        );
+        view.now_unix_micros = 50_000_000;
+        let said = shared::said!("bridge-nothing-to-undo");
+        view.notice = Some(refusal(said.to_string(), Some(said), 49_000_000));
+        let mut h = harness(view, Panel::Slots, size);
+        assert!(h.query_by_label("pole midagi tagasi võtta").is_some());
+        assert!(h.query_by_label("there is nothing to undo").is_none());
+        h.get_by_label("Üksikasjad").click();
+        h.run();
+        assert!(h.query_by_label("there is nothing to undo").is_some());
+        // In English the sentence is its English, with nothing behind it.
+        let said = shared::said!("bridge-no-cue", number = 9_usize, count = 5_usize);
+        let notice = refusal(said.to_string(), Some(said), 0);
+        assert_eq!(
+            notice_words(&Texts::default(), &notice),
+            ("there is no cue 9: cues are 1 to 5".to_owned(), None)
         );
     }
 

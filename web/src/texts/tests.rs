@@ -9,7 +9,20 @@ use super::*;
 
 /// Each message's variables, by id (attributes are not used by the pages).
 fn messages(page: Page, language: Language) -> BTreeMap<String, BTreeSet<String>> {
-    let source = page.source(language);
+    messages_in(&format!("{page:?}"), page.source(language), language)
+}
+
+/// The bridge's sentences' variables, by id.
+fn bridge_messages(language: Language) -> BTreeMap<String, BTreeSet<String>> {
+    messages_in(
+        "bridge.ftl",
+        Page::Dashboard.bridge_source(language),
+        language,
+    )
+}
+
+/// Each message's variables in one file, by id.
+fn messages_in(page: &str, source: &str, language: Language) -> BTreeMap<String, BTreeSet<String>> {
     let resource = fluent_syntax::parser::parse(source).unwrap_or_else(|(_, errors)| {
         panic!("{page:?} in {language:?} does not parse: {errors:?}")
     });
@@ -68,11 +81,27 @@ fn inline_variables(inline: &ast::InlineExpression<&str>, out: &mut BTreeSet<Str
     }
 }
 
+/// A file's messages and their variables, by id.
+type Words = BTreeMap<String, BTreeSet<String>>;
+
+/// Every file of words, by name, in both languages.
+fn all_words() -> Vec<(String, [Words; 2])> {
+    let mut all: Vec<_> = Page::ALL
+        .iter()
+        .map(|&page| {
+            (
+                format!("{page:?}"),
+                Language::ALL.map(|language| messages(page, language)),
+            )
+        })
+        .collect();
+    all.push(("bridge.ftl".to_owned(), Language::ALL.map(bridge_messages)));
+    all
+}
+
 #[test]
 fn every_message_is_in_both_languages_with_the_same_variables() {
-    for page in Page::ALL {
-        let english = messages(page, Language::English);
-        let estonian = messages(page, Language::Estonian);
+    for (page, [estonian, english]) in all_words() {
         let only_english: Vec<_> = english
             .keys()
             .filter(|k| !estonian.contains_key(*k))
@@ -96,11 +125,77 @@ fn every_message_is_in_both_languages_with_the_same_variables() {
 }
 
 #[test]
+fn the_bridges_sentences_have_ids_of_their_own() {
+    // The dashboard's bundles hold its words and the bridge's: no id may be in both.
+    for language in Language::ALL {
+        let bridge = bridge_messages(language);
+        assert!(
+            bridge.len() >= 60,
+            "only {} of the bridge's sentences",
+            bridge.len()
+        );
+        assert!(bridge.keys().all(|k| k.starts_with("bridge-")));
+        for page in Page::ALL {
+            let words = messages(page, language);
+            let theirs: Vec<_> = words.keys().filter(|k| k.starts_with("bridge-")).collect();
+            assert!(
+                theirs.is_empty(),
+                "{page:?} uses the bridge's prefix: {theirs:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_bridges_sentences_are_said_in_the_dashboards_language_and_english_elsewhere() {
+    let refusal = shared::said!(
+        "bridge-cannot-go-back",
+        id = 7_u64,
+        why = shared::said!(
+            "bridge-file-in-use",
+            name = "pink.glb",
+            doing = "deleted",
+            uses = vec![
+                shared::said!("bridge-use-slot", number = 2_usize),
+                shared::said!("bridge-use-cue", number = 3_usize, name = "Metsas"),
+            ]
+        )
+    );
+    assert_eq!(
+        Texts::new(Page::Dashboard, Language::Estonian).said(&refusal),
+        "versioonile 7 ei saa tagasi minna: pink.glb ei saa kustutada: seda kasutab koht 2, \
+         märk 3 Metsas; vali seal enne midagi muud"
+    );
+    let english = "cannot go back to version 7: pink.glb cannot be deleted: slot 2, cue 3 Metsas \
+                   uses it; choose another there first";
+    assert_eq!(
+        Texts::new(Page::Dashboard, Language::English).said(&refusal),
+        english
+    );
+    assert_eq!(refusal.to_string(), english);
+    // A page without the bridge's words says its English.
+    assert_eq!(
+        Texts::new(Page::Stage, Language::Estonian).said(&refusal),
+        english
+    );
+    // A choice made by a value.
+    let renamed = shared::said!("bridge-name-taken", library = "sets", name = "Mets.glb");
+    assert_eq!(
+        Texts::new(Page::Dashboard, Language::Estonian).said(&renamed),
+        "dekoratsioon nimega Mets.glb on juba olemas"
+    );
+}
+
+#[test]
 fn every_message_formats_without_errors_in_both_languages() {
     for page in Page::ALL {
         for language in Language::ALL {
             let texts = Texts::new(page, language);
-            for (key, variables) in messages(page, language) {
+            let mut all = messages(page, language);
+            if page == Page::Dashboard {
+                all.extend(bridge_messages(language));
+            }
+            for (key, variables) in all {
                 let mut args = FluentArgs::new();
                 for name in &variables {
                     args.set(name.as_str(), "x");

@@ -42,7 +42,7 @@ pub struct Link {
     /// The bridge's status (dashboards only).
     pub bridge_status: Option<BridgeStatus>,
     /// Replies not yet read by the page: command id and result.
-    pub replies: Vec<(u32, Result<(), String>)>,
+    pub replies: Vec<(u32, Result<(), String>, Option<shared::said::Said>)>,
     next_command_id: u32,
     /// The bridge's clock against this page's `performance.now()` (from [`Link::send_ping`]).
     pub clock: shared::clock::ClockSync,
@@ -156,12 +156,12 @@ impl Link {
                             }
                             Ok(ServerMsg::Show(show)) => self.show = Some(*show),
                             Ok(ServerMsg::Status(status)) => self.bridge_status = Some(status),
-                            Ok(ServerMsg::Reply { id, result }) => {
+                            Ok(ServerMsg::Reply { id, result, said }) => {
                                 // Bounded: a page that never reads its replies keeps the last 32.
                                 if self.replies.len() >= 32 {
                                     let _oldest = self.replies.remove(0);
                                 }
-                                self.replies.push((id, result));
+                                self.replies.push((id, result, said));
                             }
                             Ok(ServerMsg::Pong {
                                 sent_micros,

@@ -126,10 +126,10 @@ impl OperatorApp {
         self.view.status = self.link.status_report();
         self.view.now_unix_micros = (js_sys::Date::now() * 1e3) as u64;
         let now = self.view.now_unix_micros;
-        for (_, result) in self.link.replies.drain(..) {
+        for (_, result, said) in self.link.replies.drain(..) {
             self.view.notice = match result {
                 Ok(()) => None,
-                Err(text) => Some(operator::notice(text, true, now)),
+                Err(text) => Some(operator::refusal(text, said, now)),
             };
         }
         // The page's upload script leaves its outcome in `window.kehastusUpload`.
@@ -167,6 +167,9 @@ impl OperatorApp {
         };
         let revision = self.view.show.as_ref().map_or(-1.0, |s| s.revision as f64);
         let notice = self.view.notice.as_ref().map_or("", |n| n.text.as_str());
+        let notice_words = self.view.notice.as_ref().map_or(String::new(), |n| {
+            operator::notice_words(&self.view.texts, n).0
+        });
         let last_seq = self.link.latest.as_ref().map_or(-1.0, |f| f.seq as f64);
         page::export(
             "kehastusOperator",
@@ -209,6 +212,7 @@ impl OperatorApp {
                     JsValue::from_f64(f64::from(self.commands_sent)),
                 ),
                 ("notice", JsValue::from_str(notice)),
+                ("notice_words", JsValue::from_str(&notice_words)),
                 (
                     "language",
                     JsValue::from_str(self.view.texts.language().code()),
