@@ -101,6 +101,10 @@ pub enum Change {
     CamerasMeasured,
     /// The sensor nodes, placed by the walk.
     NodesWalked,
+    /// The show as it stood before the next change, after GOs (or Back) had changed its look
+    /// since the last kept version: what Undo of that change goes back to. The cue then on
+    /// stage, from 1.
+    OnStage(Option<u16>),
 }
 
 impl fmt::Display for Change {
@@ -132,6 +136,8 @@ impl fmt::Display for Change {
             Self::KeepNodeStreams(on) => write!(f, "keep node streams {}", on_off(on)),
             Self::CamerasMeasured => f.write_str("cameras measured"),
             Self::NodesWalked => f.write_str("sensor nodes placed by the walk"),
+            Self::OnStage(Some(number)) => write!(f, "cue {number} on stage"),
+            Self::OnStage(None) => f.write_str("the show as it was on stage"),
         }
     }
 }

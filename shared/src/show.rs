@@ -925,6 +925,20 @@ impl ShowState {
             && looks(self) == looks(other)
     }
 
+    /// Whether going to version `kept` would leave this show as it is: what [`Self::restore`]
+    /// takes from a version is the same here (what the moment decides is not compared).
+    pub fn is_at_version(&self, kept: &ShowState) -> bool {
+        let mut kept = kept.version();
+        kept.blackout = self.blackout;
+        kept.mode = self.mode;
+        kept.cues.current = self.cues.current;
+        kept.cues.fade_s = self.cues.fade_s;
+        for (slot, now) in kept.slots.iter_mut().zip(&self.slots) {
+            slot.pinned_tracking_id = now.pinned_tracking_id;
+        }
+        kept == self.version()
+    }
+
     /// What a kept version of the show holds: the operator's settings, without what the bridge
     /// fills in (libraries), what the moment decides (a recording, helpers under way) or the
     /// history itself.

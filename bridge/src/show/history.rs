@@ -5,6 +5,7 @@
 use std::fs::{self, File};
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use serde::{Deserialize, Serialize};
 use shared::history::{Change, History, Version};
@@ -37,12 +38,35 @@ struct VersionFile {
 #[derive(Clone, Debug)]
 pub struct VersionStore {
     dir: PathBuf,
+    /// The version last written, by id: what the show's current version holds, without
+    /// reading its file back at every change.
+    last_written: Arc<Mutex<Option<(u64, ShowState)>>>,
 }
 
 impl VersionStore {
     /// The versions in `dir`.
     pub fn new(dir: PathBuf) -> Self {
-        Self { dir }
+        Self {
+            dir,
+            last_written: Arc::default(),
+        }
+    }
+
+    /// Whether `show` is still as its version `id` holds it (false when a GO changed its look
+    /// since); true when that version cannot be read (then nothing more is kept for it).
+    fn still_at(&self, id: u64, show: &ShowState) -> bool {
+        let cached = self.last_written.lock().ok().and_then(|last| {
+            last.as_ref()
+                .filter(|(at, _)| *at == id)
+                .map(|(_, s)| s.clone())
+        });
+        match cached.map_or_else(|| self.read(id), Ok) {
+            Ok(kept) => show.is_at_version(&kept),
+            Err(err) => {
+                tracing::warn!("version {id} cannot be compared with the show: {err}");
+                true
+            }
+        }
     }
 
     fn path(&self, id: u64) -> PathBuf {
@@ -62,7 +86,11 @@ impl VersionStore {
             path: path.clone(),
             source: std::io::Error::other(e),
         })?;
-        write_atomically(&path, &text)
+        write_atomically(&path, &text)?;
+        if let Ok(mut last) = self.last_written.lock() {
+            *last = Some((id, file.show));
+        }
+        Ok(())
     }
 
     /// Reads version `id` back, checked as a show file is.
@@ -115,6 +143,23 @@ impl VersionStore {
             }
             next.history
                 .record(Version::of(id, unix_micros, Change::First));
+        } else if let Some(current) = next.history.current()
+            && !self.still_at(current.id, before)
+        {
+            // GOs changed the look since the show's version was kept: keep the show as it
+            // stands, so that Undo of this change goes back to it and not to before the GOs.
+            let id = next.history.next_id();
+            let on_stage = before.cues.current.map(|i| i.saturating_add(1));
+            if let Err(err) = self.write(id, before) {
+                self.cannot_keep(&mut next.history, &err);
+                return;
+            }
+            let dropped =
+                next.history
+                    .record(Version::of(id, unix_micros, Change::OnStage(on_stage)));
+            for id in dropped {
+                fs::remove_file(self.path(id)).ok();
+            }
         }
         // The same gesture as the last version, nothing undone since: that version becomes
         // this one (its file rewritten), keeping the one before it as Undo's target.
@@ -228,6 +273,86 @@ mod tests {
         store.prune(&next.history);
         assert!(!dir.join("00000077.json").exists());
         assert!(dir.join("00000001.json").exists() && dir.join("notes.txt").exists());
+        fs::remove_dir_all(&dir).ok();
+    }
+
+    /// The operator's wrong tap in a show run by cues: Undo goes back to the cue's look, not to
+    /// the show before the GOs; what the moment decides (a blackout) keeps nothing more.
+    #[test]
+    fn a_change_after_a_go_keeps_the_look_the_go_made_for_its_undo() {
+        let dir = temp_dir("on-stage");
+        let store = VersionStore::new(dir.clone());
+        let mut show = ShowState::default();
+        for name in ["Open", "Forest", "Storm"] {
+            let cue = show.cue_of_now(name, 1.0);
+            show.cues.cues.push(cue);
+        }
+        let change = |show: &mut ShowState, command: Command, at: u64| {
+            let before = show.clone();
+            show.apply(&command).unwrap();
+            store.keep(&before, show, command.undo_change().unwrap(), at);
+        };
+        change(
+            &mut show,
+            Command::SetSkeleton {
+                slot: 2,
+                skeleton: true,
+            },
+            1_000_000,
+        );
+        assert_eq!(show.history.versions.len(), 2);
+        // A GO (not a change Undo takes back) gives slot 1 a model and runs cue 3.
+        show.slots[0].model = Some("pink.glb".to_owned());
+        show.cues.current = Some(2);
+        show.blackout = true;
+        let after_go = show.version();
+        let hide = Command::SetVisible {
+            slot: 0,
+            visible: false,
+        };
+        change(&mut show, hide, 9_000_000);
+        let changes: Vec<_> = show
+            .history
+            .versions
+            .iter()
+            .map(|v| v.what.clone())
+            .collect();
+        assert_eq!(
+            changes,
+            [
+                "the show before the first change",
+                "slot 3: skeleton on",
+                "cue 3 on stage",
+                "slot 1 hidden"
+            ]
+        );
+        let undo = show.history.undo_target().unwrap();
+        assert_eq!(store.read(undo.id).unwrap(), after_go);
+        // Only the moment changed (the blackout off, another cue on stage): no more versions.
+        show.blackout = false;
+        show.cues.current = Some(1);
+        show.cues.fade_s = 1.0;
+        let shown = Command::SetVisible {
+            slot: 0,
+            visible: true,
+        };
+        change(&mut show, shown, 20_000_000);
+        assert_eq!(show.history.versions.len(), 5, "{:?}", show.history);
+        // A store started again (a restart) compares with the file: the show as its version
+        // holds it keeps one version more, a show a GO moved since keeps two.
+        let skeleton_off = |show: &ShowState| {
+            let mut next = show.clone();
+            next.slots[2].skeleton = false;
+            next
+        };
+        let mut next = skeleton_off(&show);
+        VersionStore::new(dir.clone()).keep(&show, &mut next, Change::Filter, 30_000_000);
+        assert_eq!(next.history.versions.len(), 6);
+        let mut moved = show.clone();
+        moved.slots[0].model = None;
+        let mut next = skeleton_off(&moved);
+        VersionStore::new(dir.clone()).keep(&moved, &mut next, Change::Filter, 40_000_000);
+        assert_eq!(next.history.versions.len(), 7, "{:?}", next.history);
         fs::remove_dir_all(&dir).ok();
     }
 

@@ -147,6 +147,8 @@ pub fn change_words(texts: &Texts, version: &Version) -> String {
         Change::KeepNodeStreams(false) => tr!(texts, "change-keep-streams-off"),
         Change::CamerasMeasured => tr!(texts, "change-cameras-measured"),
         Change::NodesWalked => tr!(texts, "change-nodes-walked"),
+        Change::OnStage(Some(number)) => tr!(texts, "change-on-stage", number = *number),
+        Change::OnStage(None) => tr!(texts, "change-as-on-stage"),
     }
 }
 

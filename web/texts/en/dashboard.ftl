@@ -466,3 +466,5 @@ change-keep-streams-on = keep each sensor's stream: on
 change-keep-streams-off = keep each sensor's stream: off
 change-cameras-measured = cameras measured
 change-nodes-walked = sensor nodes placed by the walk
+change-on-stage = cue { $number } on stage
+change-as-on-stage = the show as it was on stage

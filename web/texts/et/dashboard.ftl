@@ -466,3 +466,5 @@ change-keep-streams-on = hoia iga anduri voog: sees
 change-keep-streams-off = hoia iga anduri voog: väljas
 change-cameras-measured = kaamerad mõõdetud
 change-nodes-walked = andurisõlmed kõnniga paigutatud
+change-on-stage = märk { $number } laval
+change-as-on-stage = etendus, nagu see laval oli
