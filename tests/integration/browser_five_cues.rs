@@ -29,17 +29,17 @@ const DUSK: Background = Background {
 
 /// What each cue shows: name, fade, the main output's set and framing, its background's top,
 /// slot 1's model, the side output's set.
-struct Planned {
-    name: &'static str,
+pub(crate) struct Planned {
+    pub(crate) name: &'static str,
     fade_s: f32,
     main_set: Option<&'static str>,
     framing: FramingPreset,
     background: Background,
-    slot_1: Option<&'static str>,
+    pub(crate) slot_1: Option<&'static str>,
     side_set: Option<&'static str>,
 }
 
-const CUES: [Planned; 5] = [
+pub(crate) const CUES: [Planned; 5] = [
     Planned {
         name: "Open",
         fade_s: 0.0,
@@ -96,7 +96,7 @@ const CUES: [Planned; 5] = [
     },
 ];
 
-async fn ok(ws: &mut Ws, id: &mut u32, c: Command) -> anyhow::Result<()> {
+pub(crate) async fn ok(ws: &mut Ws, id: &mut u32, c: Command) -> anyhow::Result<()> {
     *id += 1;
     command(ws, *id, c.clone())
         .await?
@@ -113,24 +113,18 @@ async fn shown(page: &mut Chromium) -> anyhow::Result<serde_json::Value> {
     .await
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn five_cues_built_survive_a_restart_and_run_on_two_outputs() -> anyhow::Result<()> {
-    let Some(binary) = prerequisites()? else {
-        return Ok(());
-    };
-    let data = temp_dir("five-cues");
-    let bridge = spawn_bridge_with(SocketAddr::from(([127, 0, 0, 1], 0)), data.clone()).await?;
-    let addr = bridge.local_addr();
-    let token = bridge.token().to_owned();
+/// The five cues on the bridge at `addr`, built as on the tablet (change the look,
+/// store it as the next cue) with the models and the set they use uploaded; the ids used.
+pub(crate) async fn build_five_cues(addr: SocketAddr, token: &str) -> anyhow::Result<u32> {
     for (name, color) in [
         ("pink.glb", [0.95, 0.25, 0.6]),
         ("teal.glb", [0.1, 0.7, 0.7]),
     ] {
-        let (status, body) = upload(addr, name, Some(&token), &mannequin_glb(color)).await?;
+        let (status, body) = upload(addr, name, Some(token), &mannequin_glb(color)).await?;
         anyhow::ensure!(status == 201, "{name}: {status} {body}");
     }
     let statue = mannequin_glb([0.2, 0.5, 0.2]);
-    let (status, body) = upload_to(addr, "sets", "statue.glb", Some(&token), &statue).await?;
+    let (status, body) = upload_to(addr, "sets", "statue.glb", Some(token), &statue).await?;
     anyhow::ensure!(status == 201, "statue.glb: {status} {body}");
     let deadline = Instant::now() + Duration::from_secs(10);
     while !api_state(addr)
@@ -144,7 +138,7 @@ async fn five_cues_built_survive_a_restart_and_run_on_two_outputs() -> anyhow::R
     }
 
     // Built as on the tablet: change the look, store it as the next cue.
-    let (mut ws, _, _) = connect_with_token(addr, Role::Operator, Some(&token)).await?;
+    let (mut ws, _, _) = connect_with_token(addr, Role::Operator, Some(token)).await?;
     let mut id = 0;
     let side_framing = FramingPreset::High.framing();
     for (number, cue) in (1..).zip(&CUES) {
@@ -173,7 +167,19 @@ async fn five_cues_built_survive_a_restart_and_run_on_two_outputs() -> anyhow::R
         };
         ok(&mut ws, &mut id, store).await?;
     }
-    drop(ws);
+    Ok(id)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn five_cues_built_survive_a_restart_and_run_on_two_outputs() -> anyhow::Result<()> {
+    let Some(binary) = prerequisites()? else {
+        return Ok(());
+    };
+    let data = temp_dir("five-cues");
+    let bridge = spawn_bridge_with(SocketAddr::from(([127, 0, 0, 1], 0)), data.clone()).await?;
+    let addr = bridge.local_addr();
+    let token = bridge.token().to_owned();
+    let mut id = build_five_cues(addr, &token).await?;
     let before = api_state(addr).await?;
     bridge.shutdown().await?;
 

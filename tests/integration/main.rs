@@ -8,6 +8,7 @@
 mod browser;
 mod browser_camera;
 mod browser_cues;
+mod browser_estonian_show;
 mod browser_five_cues;
 mod browser_sets;
 mod browser_show;

@@ -25,8 +25,8 @@ bridge-use-fusing = uuesti liitmine
 
 bridge-not-allowed = see klient ei saa etendust muuta: { $why }
 bridge-without-token = see ühendus tuli ilma operaatori võtmeta
-bridge-locked = seadistus on etenduseks lukus: muutmiseks ava see juhtpaneelil (prooviolek)
-bridge-version-changes-setup = versioonile { $id } minek muudaks seadistust, mis on etenduseks lukus: ava see enne juhtpaneelil
+bridge-locked = seadistus on etenduseks lukus: muutmiseks hoia juhtpaneelil nuppu „Hoia avamiseks“
+bridge-version-changes-setup = versioonile { $id } minek muudaks seadistust, mis on etenduseks lukus: ava see enne juhtpaneelil nupuga „Hoia avamiseks“
 bridge-shutting-down = sild sulgub
 
 ## Tagasi lükatud: väärtus lubatust väljas (kontrolli enda ingliskeelsed sõnad on $why-s)

@@ -34,7 +34,7 @@ pub use self::settings::{calibration_ui, filters_ui};
 pub use self::slots::{slot_card_ui, slots_ui, state_name};
 pub use self::stage_map::stage_map_ui;
 pub use self::status::{clients_ui, source_ui};
-pub use self::toast::{notice, notice_words, refusal};
+pub use self::toast::{ERROR_S, notice, notice_words, refusal};
 
 /// The seed's "Tracking" green.
 pub const TRACKING_GREEN: Color32 = Color32::from_rgb(40, 190, 80);
@@ -233,11 +233,15 @@ pub fn dashboard_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) -
             tabs_ui(ui, view, panel);
         });
     }
-    egui::CentralPanel::default().show(ui, |ui| {
-        tablet_style(ui);
-        egui::ScrollArea::vertical().show(ui, |ui| panel_ui(ui, view, *panel, &mut actions));
-    });
-    toast::toast_ui(ui, view);
+    let within = egui::CentralPanel::default()
+        .show(ui, |ui| {
+            tablet_style(ui);
+            egui::ScrollArea::vertical().show(ui, |ui| panel_ui(ui, view, *panel, &mut actions));
+        })
+        .response
+        .rect;
+    // Between what stays in view: a refusal never hides the status or a tab.
+    toast::toast_ui(ui, view, within);
     actions
 }
 
@@ -250,7 +254,7 @@ pub fn operator_ui(ui: &mut egui::Ui, view: &OperatorView, panel: &mut Panel) ->
         tabs_ui(ui, view, panel);
     }
     panel_ui(ui, view, *panel, &mut actions);
-    toast::toast_ui(ui, view);
+    toast::toast_ui(ui, view, ui.ctx().content_rect());
     actions
 }
 

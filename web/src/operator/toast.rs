@@ -40,8 +40,11 @@ pub fn plain_words(texts: &Texts, raw: &str) -> (String, Option<String>) {
     (raw.to_owned(), None)
 }
 
-/// The toast for `view.notice`, if it is still due.
-pub fn toast_ui(ui: &egui::Ui, view: &OperatorView) {
+/// The toast for `view.notice`, if it is still due, inside `within` (the panel between the bars
+/// that stay in view: the top bar, the status bar, the tabs), so it never hides the status or
+/// a tab. After a tap in those bars it stands at the panel's foot, clear of the panel's top
+/// (where GO is).
+pub fn toast_ui(ui: &egui::Ui, view: &OperatorView, within: egui::Rect) {
     let Some(notice) = &view.notice else {
         return;
     };
@@ -62,10 +65,12 @@ pub fn toast_ui(ui: &egui::Ui, view: &OperatorView) {
     let width = (screen.width() - 32.0).min(460.0);
     let x = (anchor.x - width / 2.0).clamp(screen.left() + 16.0, screen.right() - 16.0 - width);
     // Above the finger, so the hand does not hide it; below it near the top.
-    let y = if anchor.y > screen.top() + 200.0 {
-        anchor.y - 150.0
+    let (y, pivot) = if !within.y_range().contains(anchor.y) {
+        (within.bottom() - 16.0, egui::Align2::LEFT_BOTTOM)
+    } else if anchor.y > within.top() + 200.0 {
+        (anchor.y - 150.0, egui::Align2::LEFT_TOP)
     } else {
-        anchor.y + 60.0
+        (anchor.y + 60.0, egui::Align2::LEFT_TOP)
     };
     let (text, detail) = notice_words(&view.texts, notice);
     let color = if notice.error {
@@ -75,7 +80,8 @@ pub fn toast_ui(ui: &egui::Ui, view: &OperatorView) {
     };
     egui::Area::new(id)
         .order(egui::Order::Foreground)
-        .fixed_pos(egui::pos2(x, y.max(screen.top() + 8.0)))
+        .pivot(pivot)
+        .fixed_pos(egui::pos2(x, y.max(within.top() + 8.0)))
         .show(&ctx, |ui| {
             egui::Frame::popup(ui.style())
                 .fill(Color32::from_gray(28))
@@ -208,6 +214,41 @@ mod tests {
         assert_eq!(
             notice_words(&Texts::default(), &notice),
             ("there is no cue 9: cues are 1 to 5".to_owned(), None)
+        );
+    }
+
+    /// A refusal of a tap in the top bar floats below the bars that stay in view: the status
+    /// and the tabs stay readable and tappable while it shows.
+    #[test]
+    fn a_toast_after_a_tap_up_top_keeps_the_status_and_the_tabs_clear() {
+        let mut view = live_view();
+        view.now_unix_micros = 50_000_000;
+        let mut h = egui_kittest::Harness::builder()
+            .with_size(egui::vec2(1024.0, 768.0))
+            .with_context_setup(|ctx| ctx.set_fonts(super::super::fonts::definitions()))
+            .build_ui_state(
+                |ui, view: &mut OperatorView| {
+                    let mut panel = Panel::Slots;
+                    super::super::dashboard_ui(ui, view, &mut panel);
+                },
+                view,
+            );
+        h.run();
+        let undo = h.get_by_label("Undo").rect().center();
+        let tab = h.get_by_label("Cues").rect();
+        h.input_mut().events.push(egui::Event::PointerMoved(undo));
+        h.run();
+        let said = shared::said!("bridge-nothing-to-undo");
+        h.state_mut().notice = Some(refusal(said.to_string(), Some(said), 49_000_000));
+        h.run();
+        let toast = h.get_by_label("there is nothing to undo").rect();
+        assert!(
+            toast.top() > tab.bottom(),
+            "the toast at {toast:?} covers the tabs at {tab:?}"
+        );
+        assert!(
+            toast.top() > 600.0,
+            "the toast at {toast:?} is not at the panel's foot"
         );
     }
 

@@ -212,7 +212,7 @@ impl OperatorApp {
                     JsValue::from_f64(f64::from(self.commands_sent)),
                 ),
                 ("notice", JsValue::from_str(notice)),
-                ("notice_words", JsValue::from_str(&notice_words)),
+                ("noticeWords", JsValue::from_str(&notice_words)),
                 (
                     "language",
                     JsValue::from_str(self.view.texts.language().code()),
