@@ -527,7 +527,9 @@ async fn three_nodes_are_found_walked_fused_and_survive_one_lost() -> anyhow::Re
     })
     .await?;
     assert!(
-        lost.warnings.iter().any(|w| w.contains("\"left\" lost")),
+        lost.warnings
+            .iter()
+            .any(|w| w.to_string().contains("\"left\" lost")),
         "{lost:?}"
     );
     let restarted = Instant::now();

@@ -337,8 +337,9 @@ pub struct NodesStatus {
     pub last_refusal: Option<String>,
     /// The key to give a node (`kehastus node --key …`): only to dashboards with the token.
     pub key: Option<String>,
-    /// Warnings for the operator ("node 'left' disagrees by 14 cm: recalibrate").
-    pub warnings: Vec<String>,
+    /// Warnings for the operator ("node 'left' disagrees by 14 cm: recalibrate"), each said in
+    /// the page's language.
+    pub warnings: Vec<crate::said::Said>,
 }
 
 #[cfg(test)]

@@ -324,8 +324,11 @@ pub struct SensorReport {
     pub available: bool,
     /// The devices found (serial numbers or names).
     pub devices: Vec<String>,
-    /// What was found or what is missing, in words for the operator.
+    /// What was found or what is missing, in words for the operator (English).
     pub detail: String,
+    /// The same as a sentence, to say in the page's language.
+    #[serde(default)]
+    pub said: Option<Said>,
 }
 
 #[cfg(test)]

@@ -280,7 +280,7 @@ async fn the_k4abt_source_runs_against_a_double_of_the_sdks() -> anyhow::Result<
     let text =
         bridge::source::probe::describe(&bridge::source::probe::probe_all(&options, None, true));
     assert!(
-        text.contains("Azure Kinect / Orbbec Femto (k4abt): available: 1 sensor(s) found")
+        text.contains("Azure Kinect / Orbbec Femto (k4abt): available: 1 sensor found")
             && text.contains("body tracking SDK 1.1")
             && text.contains("#0: 000123412312"),
         "{text}"

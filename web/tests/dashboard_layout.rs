@@ -71,13 +71,15 @@ fn sensors() -> Vec<SensorReport> {
             available: false,
             devices: Vec::new(),
             detail: "the Kinect for Windows SDK 2.0 runs only on Windows".to_owned(),
+            said: Some(shared::said!("bridge-kinect2-windows-only")),
         },
         SensorReport {
             kind: SensorKind::AzureKinect,
             runnable: true,
             available: true,
             devices: vec!["#0: 000123412312".to_owned()],
-            detail: "1 sensor(s) found".to_owned(),
+            detail: "1 sensor found".to_owned(),
+            said: Some(shared::said!("bridge-sensors-found", count = 1_u32)),
         },
     ]
 }
@@ -316,10 +318,16 @@ fn nodes_view() -> OperatorView {
             last_refusal: Some("not signed with the show's node key".to_owned()),
             key: Some("0123456789abcdef".repeat(4)),
             warnings: vec![
-                "sensor node \"stage-right-wing\" lost 12 s ago".to_owned(),
-                "sensor node \"stage-left-wing\" disagrees with the others by 14 cm: it may \
-                 have moved, recalibrate"
-                    .to_owned(),
+                shared::said!(
+                    "bridge-node-lost",
+                    name = "stage-right-wing",
+                    seconds = shared::said::decimal(12.0, 0)
+                ),
+                shared::said!(
+                    "bridge-node-moved",
+                    name = "stage-left-wing",
+                    cm = shared::said::decimal(14.0, 0)
+                ),
             ],
         }));
     }

@@ -11,6 +11,8 @@ use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use shared::nodes::{NodePlaced, NodeReport, NodesStatus};
 use shared::protocol::{Access, BridgeStatus, DoorStatus, PROTOCOL_VERSION};
+use shared::said;
+use shared::said::decimal;
 use shared::source::SourceChoice;
 
 use super::AppState;
@@ -101,16 +103,17 @@ impl AppState {
                 if let Some(mm) = disagreement_mm
                     && mm > DISAGREEMENT_WARNING_MM
                 {
-                    warnings.push(format!(
-                        "sensor node {name:?} disagrees with the others by {:.0} cm: it may have \
-                         moved, recalibrate",
-                        mm / 10.0
+                    warnings.push(said!(
+                        "bridge-node-moved",
+                        name = name,
+                        cm = decimal(mm / 10.0, 0)
                     ));
                 }
                 if !state.present {
-                    warnings.push(format!(
-                        "sensor node {name:?} lost {:.0} s ago",
-                        now.duration_since(state.since).as_secs_f32()
+                    warnings.push(said!(
+                        "bridge-node-lost",
+                        name = name,
+                        seconds = decimal(now.duration_since(state.since).as_secs_f32(), 0)
                     ));
                 }
                 NodeReport {

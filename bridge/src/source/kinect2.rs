@@ -20,6 +20,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use shared::JointId;
+use shared::said;
 use shared::source::SensorKind;
 use windows_core::{HRESULT, IUnknown, IUnknown_Vtbl, interface};
 
@@ -483,13 +484,13 @@ pub fn probe(dirs: &[PathBuf], in_use: bool, thorough: bool) -> BackendProbe {
         devices: Vec::new(),
         runnable: false,
         available: false,
-        summary: String::new(),
+        summary: said!("bridge-sensor-not-looked-for"),
     };
     let sdk = match Sdk::load(dirs) {
         Ok(sdk) => sdk,
         Err(err) => {
             probe.lines.push(err);
-            probe.summary = "the Kinect for Windows SDK 2.0 is not installed".to_owned();
+            probe.summary = said!("bridge-kinect2-not-installed");
             return probe;
         }
     };
@@ -504,12 +505,12 @@ pub fn probe(dirs: &[PathBuf], in_use: bool, thorough: bool) -> BackendProbe {
             .lines
             .push("the sensor is in use by the show".to_owned());
         probe.available = true;
-        probe.summary = "in use by the show".to_owned();
+        probe.summary = said!("bridge-sensor-in-use");
         return probe;
     }
     if !thorough {
         probe.available = true;
-        probe.summary = "the SDK is installed (choose it to open the sensor)".to_owned();
+        probe.summary = said!("bridge-kinect2-installed");
         return probe;
     }
     let plugged = sdk.sensor().ok().is_some_and(|sensor| {
@@ -527,10 +528,10 @@ pub fn probe(dirs: &[PathBuf], in_use: bool, thorough: bool) -> BackendProbe {
         probe.devices.push("Kinect v2".to_owned());
     }
     probe.summary = if plugged {
-        "a Kinect v2 is plugged in".to_owned()
+        said!("bridge-kinect2-plugged-in")
     } else {
-        "the SDK is installed, but no Kinect v2 answers (plugged in, powered, USB 3?)".to_owned()
+        said!("bridge-kinect2-not-answering")
     };
-    probe.lines.push(probe.summary.clone());
+    probe.lines.push(probe.summary.to_string());
     probe
 }

@@ -22,6 +22,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use glam::{Quat, Vec3, Vec4};
+use shared::said::Said;
 use shared::source::{SensorKind, SensorReport, Transport};
 use shared::{Hand, JointId, TrackingState};
 
@@ -211,7 +212,7 @@ pub struct BackendProbe {
     /// Whether it can be chosen now.
     pub available: bool,
     /// The one-line summary for the dashboard.
-    pub summary: String,
+    pub summary: Said,
 }
 
 impl BackendProbe {
@@ -222,7 +223,8 @@ impl BackendProbe {
             runnable: self.runnable,
             available: self.available,
             devices: self.devices.clone(),
-            detail: self.summary.clone(),
+            detail: self.summary.to_string(),
+            said: Some(self.summary.clone()),
         }
     }
 }

@@ -2,6 +2,7 @@
 //! devices found, and why a backend cannot be used. `kehastus sensors` prints it; the dashboard
 //! shows its summary.
 
+use shared::said;
 use shared::source::{SensorKind, SensorReport};
 
 use super::k4abt::ffi::{Device, K4a, K4abt, k4a_names, k4abt_names};
@@ -82,14 +83,13 @@ fn probe_k4a(options: &SensorOptions, in_use: bool) -> BackendProbe {
         devices: Vec::new(),
         runnable: false,
         available: false,
-        summary: String::new(),
+        summary: said!("bridge-sensor-not-looked-for"),
     };
     let k4a = match K4a::load(&dirs) {
         Ok(k4a) => k4a,
         Err(err) => {
             probe.lines.push(format!("sensor SDK: {err}"));
-            probe.summary =
-                "the Azure Kinect Sensor SDK (or Orbbec's K4A wrapper) is not installed".to_owned();
+            probe.summary = said!("bridge-azure-not-installed");
             return probe;
         }
     };
@@ -104,7 +104,7 @@ fn probe_k4a(options: &SensorOptions, in_use: bool) -> BackendProbe {
         )),
         Err(err) => {
             probe.lines.push(format!("body tracking SDK: {err}"));
-            probe.summary = format!("the Body Tracking SDK cannot be used: {err}");
+            probe.summary = said!("bridge-body-tracking-unusable", why = err.to_string());
             return probe;
         }
     }
@@ -131,8 +131,8 @@ fn probe_k4a(options: &SensorOptions, in_use: bool) -> BackendProbe {
     }
     probe.available = count > 0;
     probe.summary = match count {
-        0 => "the SDKs are installed, but no Azure Kinect or Femto is plugged in".to_owned(),
-        n => format!("{n} sensor(s) found"),
+        0 => said!("bridge-azure-no-device"),
+        n => said!("bridge-sensors-found", count = n),
     };
     probe
 }
@@ -144,7 +144,7 @@ fn probe_kinect2(options: &SensorOptions, in_use: bool, thorough: bool) -> Backe
 
 #[cfg(not(windows))]
 fn probe_kinect2(_options: &SensorOptions, _in_use: bool, _thorough: bool) -> BackendProbe {
-    let why = "the Kinect for Windows SDK 2.0 runs only on Windows".to_owned();
+    let why = said!("bridge-kinect2-windows-only");
     BackendProbe {
         kind: SensorKind::Kinect2,
         lines: vec![format!("not looked for: {why} (Kinect20.dll)")],

@@ -13,6 +13,28 @@ bridge-source-cameras = camera pages
 bridge-source-nodes = sensors (fused)
 bridge-source-calm-demo = calm demo
 
+## What the bridge found of a sensor
+
+bridge-sensor-not-looked-for = not looked for yet
+bridge-sensor-in-use = in use by the show
+bridge-kinect2-windows-only = the Kinect for Windows SDK 2.0 runs only on Windows
+bridge-kinect2-not-installed = the Kinect for Windows SDK 2.0 is not installed
+bridge-kinect2-installed = the SDK is installed (choose it to open the sensor)
+bridge-kinect2-plugged-in = a Kinect v2 is plugged in
+bridge-kinect2-not-answering = the SDK is installed, but no Kinect v2 answers (plugged in, powered, USB 3?)
+bridge-azure-not-installed = the Azure Kinect Sensor SDK (or Orbbec's K4A wrapper) is not installed
+bridge-body-tracking-unusable = the Body Tracking SDK cannot be used: { $why }
+bridge-azure-no-device = the SDKs are installed, but no Azure Kinect or Femto is plugged in
+bridge-sensors-found = { $count ->
+    [one] 1 sensor found
+   *[other] { $count } sensors found
+}
+
+## Sensor nodes
+
+bridge-node-lost = sensor node "{ $name }" lost { $seconds } s ago
+bridge-node-moved = sensor node "{ $name }" disagrees with the others by { $cm } cm: it may have moved, recalibrate
+
 ## What uses a library file
 
 bridge-use-slot = slot { $number }

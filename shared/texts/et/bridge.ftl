@@ -12,6 +12,28 @@ bridge-source-cameras = kaameralehed
 bridge-source-nodes = andurid (liidetud)
 bridge-source-calm-demo = rahulik näidis
 
+## Mida sild andurist leidis
+
+bridge-sensor-not-looked-for = veel otsimata
+bridge-sensor-in-use = etenduses kasutusel
+bridge-kinect2-windows-only = Kinect for Windows SDK 2.0 töötab ainult Windowsis
+bridge-kinect2-not-installed = Kinect for Windows SDK 2.0 pole paigaldatud
+bridge-kinect2-installed = SDK on paigaldatud (vali see, et andur avada)
+bridge-kinect2-plugged-in = Kinect v2 on ühendatud
+bridge-kinect2-not-answering = SDK on paigaldatud, aga ükski Kinect v2 ei vasta (ühendatud, toide sees, USB 3?)
+bridge-azure-not-installed = Azure Kinecti Sensor SDK (või Orbbeci K4A ümbris) pole paigaldatud
+bridge-body-tracking-unusable = Body Tracking SDK-d ei saa kasutada: { $why }
+bridge-azure-no-device = SDK-d on paigaldatud, aga ükski Azure Kinect ega Femto pole ühendatud
+bridge-sensors-found = { $count ->
+    [one] leitud 1 andur
+   *[other] leitud { $count } andurit
+}
+
+## Andurisõlmed
+
+bridge-node-lost = andurisõlm „{ $name }“ kadus { $seconds } s tagasi
+bridge-node-moved = andurisõlm „{ $name }“ erineb teistest { $cm } cm võrra: see võis nihkuda, kalibreeri uuesti
+
 ## Mis kasutab kogu faili
 
 bridge-use-slot = koht { $number }

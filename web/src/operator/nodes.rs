@@ -135,7 +135,7 @@ fn node_list_ui(ui: &mut egui::Ui, texts: &Texts, show: &ShowState, nodes: &Node
         });
     }
     for warning in &nodes.warnings {
-        ui.add(egui::Label::new(RichText::new(warning).color(WARNING_AMBER)).wrap());
+        ui.add(egui::Label::new(RichText::new(texts.said(warning)).color(WARNING_AMBER)).wrap());
     }
     if nodes.refused > 0 {
         ui.add(

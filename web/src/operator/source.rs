@@ -588,7 +588,14 @@ fn sensor_ui(
         // not words: the sensors' product names.
         SensorKind::AzureKinect => "Azure Kinect / Femto",
     };
-    let detail = report.map_or_else(|| tr!(texts, "sensor-not-looked-for"), |r| r.detail.clone());
+    let detail = report.map_or_else(
+        || tr!(texts, "sensor-not-looked-for"),
+        |r| {
+            r.said
+                .as_ref()
+                .map_or_else(|| r.detail.clone(), |said| texts.said(said))
+        },
+    );
     ui.label(RichText::new(format!("{title}: {detail}")).color(detail_color));
     let runnable = report.is_some_and(|r| r.runnable);
     ui.add_enabled_ui(runnable, |ui| {
@@ -672,13 +679,14 @@ pub fn duration(seconds: u64) -> String {
 #[cfg(test)]
 mod tests {
     use egui_kittest::kittest::Queryable as _;
+    use shared::said::Said;
     use shared::source::{SensorKind, SensorReport};
 
     use super::super::Panel;
     use super::super::test_support::{harness, live_view, quiet_status};
     use super::*;
 
-    fn with_kinect2(runnable: bool, detail: &str) -> OperatorView {
+    fn with_kinect2(runnable: bool, detail: &str, said: Option<Said>) -> OperatorView {
         let mut view = live_view();
         let mut status = quiet_status();
         status.sensors = vec![SensorReport {
@@ -687,6 +695,7 @@ mod tests {
             available: false,
             devices: Vec::new(),
             detail: detail.to_owned(),
+            said,
         }];
         view.status = Some(status);
         view
@@ -695,8 +704,9 @@ mod tests {
     #[test]
     fn a_sensor_that_cannot_run_here_says_why_and_cannot_be_chosen() {
         let why = "the Kinect for Windows SDK 2.0 runs only on Windows";
+        let said = Some(shared::said!("bridge-kinect2-windows-only"));
         let mut h = harness(
-            with_kinect2(false, why),
+            with_kinect2(false, why, said.clone()),
             Panel::Source,
             egui::vec2(1024.0, 768.0),
         );
@@ -704,11 +714,22 @@ mod tests {
         h.get_by_label("Use the Kinect v2").click();
         h.run();
         assert!(h.state().actions.is_empty(), "{:?}", h.state().actions);
+        // In Estonian, the bridge's reason in Estonian.
+        let mut view = with_kinect2(false, why, said);
+        view.texts = Texts::new(
+            crate::texts::Page::Dashboard,
+            crate::texts::Language::Estonian,
+        );
+        let h = harness(view, Panel::Source, egui::vec2(1024.0, 768.0));
+        assert!(
+            h.query_by_label("Kinect v2: Kinect for Windows SDK 2.0 töötab ainult Windowsis")
+                .is_some()
+        );
 
         // Installed but unplugged: chosen, the bridge takes it when it is plugged in.
         let detail = "the SDK is installed, no Kinect v2 is plugged in";
         let mut h = harness(
-            with_kinect2(true, detail),
+            with_kinect2(true, detail, None),
             Panel::Source,
             egui::vec2(1024.0, 768.0),
         );

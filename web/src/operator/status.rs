@@ -349,6 +349,7 @@ mod tests {
                 available: false,
                 devices: Vec::new(),
                 detail: detail.to_owned(),
+                said: None,
             })
             .to_vec();
         }

@@ -178,6 +178,13 @@ fn the_bridges_sentences_are_said_in_the_dashboards_language_and_english_elsewhe
         Texts::new(Page::Stage, Language::Estonian).said(&refusal),
         english
     );
+    // A plural chosen by the count, as each language chooses it.
+    let found = |n: u32| shared::said!("bridge-sensors-found", count = n);
+    let et = Texts::new(Page::Dashboard, Language::Estonian);
+    assert_eq!(found(1).to_string(), "1 sensor found");
+    assert_eq!(found(3).to_string(), "3 sensors found");
+    assert_eq!(et.said(&found(1)), "leitud 1 andur");
+    assert_eq!(et.said(&found(3)), "leitud 3 andurit");
     // A choice made by a value.
     let renamed = shared::said!("bridge-name-taken", library = "sets", name = "Mets.glb");
     assert_eq!(
