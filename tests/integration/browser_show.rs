@@ -34,6 +34,33 @@ fn pixels_of(shot: &image::RgbaImage, linear: [f32; 3]) -> usize {
     })
 }
 
+/// Gives the page's own model file input (what "Upload a model…" opens) `file`, and waits for
+/// the upload's outcome (`window.kehastusUpload`).
+async fn pick_model_file(
+    operator: &mut Chromium,
+    file: &std::path::Path,
+) -> anyhow::Result<serde_json::Value> {
+    let document = operator.call("DOM.getDocument", json!({})).await?;
+    let input = operator
+        .call(
+            "DOM.querySelector",
+            json!({"nodeId": document["root"]["nodeId"], "selector": "#model-file"}),
+        )
+        .await?;
+    operator
+        .call(
+            "DOM.setFileInputFiles",
+            json!({"nodeId": input["nodeId"], "files": [file.display().to_string()]}),
+        )
+        .await?;
+    operator
+        .wait_for(
+            "window.kehastusUpload && kehastusUpload.state !== 'uploading' && kehastusUpload",
+            Duration::from_secs(20),
+        )
+        .await
+}
+
 #[tokio::test]
 async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> {
     let Some(binary) = prerequisites()? else {
@@ -125,26 +152,7 @@ async fn the_operator_page_changes_what_the_stage_shows() -> anyhow::Result<()> 
     // with the token from the page's address.
     let file = data.join("upload-me.glb");
     std::fs::write(&file, mannequin_glb([0.3, 0.3, 0.9]))?;
-    let document = operator.call("DOM.getDocument", json!({})).await?;
-    let root = document["root"]["nodeId"].clone();
-    let input = operator
-        .call(
-            "DOM.querySelector",
-            json!({"nodeId": root, "selector": "#model-file"}),
-        )
-        .await?;
-    operator
-        .call(
-            "DOM.setFileInputFiles",
-            json!({"nodeId": input["nodeId"], "files": [file.display().to_string()]}),
-        )
-        .await?;
-    let uploaded = operator
-        .wait_for(
-            "window.kehastusUpload && kehastusUpload.state !== 'uploading' && kehastusUpload",
-            Duration::from_secs(20),
-        )
-        .await?;
+    let uploaded = pick_model_file(&mut operator, &file).await?;
     assert_eq!(uploaded["state"], "done", "{uploaded}");
     let library = api_state(addr).await?.models;
     assert!(
@@ -302,25 +310,7 @@ async fn an_upload_over_a_model_in_use_asks_first() -> anyhow::Result<()> {
                  window.confirm = (m) => {{ kehastusAsked.push(m); return {answer}; }}; true"
             ))
             .await?;
-        let document = operator.call("DOM.getDocument", json!({})).await?;
-        let input = operator
-            .call(
-                "DOM.querySelector",
-                json!({"nodeId": document["root"]["nodeId"], "selector": "#model-file"}),
-            )
-            .await?;
-        operator
-            .call(
-                "DOM.setFileInputFiles",
-                json!({"nodeId": input["nodeId"], "files": [file.display().to_string()]}),
-            )
-            .await?;
-        let outcome = operator
-            .wait_for(
-                "window.kehastusUpload && kehastusUpload.state !== 'uploading' && kehastusUpload",
-                Duration::from_secs(20),
-            )
-            .await?;
+        let outcome = pick_model_file(&mut operator, &file).await?;
         let asked = operator.eval("kehastusAsked").await?;
         assert_eq!(outcome["state"], "done", "answered {answer}: {outcome}");
         let question = asked[0].as_str().unwrap_or_default();
