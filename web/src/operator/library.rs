@@ -143,21 +143,10 @@ fn file_row_ui(
     });
 }
 
-/// Where a file is used, in the dashboard's language: "slot 3, cue 2 Forest".
+/// Where a file is used, in the dashboard's language: "slot 3, cue 2 Forest" (the bridge's
+/// own sentences for it, which its refusals say too).
 pub fn uses_words(texts: &Texts, uses: &[FileUse]) -> String {
-    let words: Vec<String> = uses
-        .iter()
-        .map(|use_| match use_ {
-            FileUse::Slot(number) => tr!(texts, "use-slot", number = *number),
-            FileUse::Cue { number, name } => {
-                tr!(texts, "use-cue", number = *number, name = name.as_str())
-            }
-            FileUse::Output(name) => tr!(texts, "use-output", name = name.as_str()),
-            FileUse::Source => tr!(texts, "use-source"),
-            FileUse::Recording => tr!(texts, "use-recording"),
-            FileUse::FusingAgain => tr!(texts, "use-fusing-again"),
-        })
-        .collect();
+    let words: Vec<String> = uses.iter().map(|use_| texts.said(&use_.said())).collect();
     words.join(", ")
 }
 

@@ -468,7 +468,7 @@ fn camera_slots_ui(
     let label = |slot: Option<usize>| {
         slot.map_or_else(
             || tr!(texts, "cameras-any-slot"),
-            |i| tr!(texts, "use-slot", number = i + 1),
+            |i| texts.said(&shared::library_files::FileUse::Slot(i + 1).said()),
         )
     };
     for name in names {

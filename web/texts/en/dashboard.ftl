@@ -108,12 +108,6 @@ library-save-name = Save the name
 cancel = Cancel
 library-rename = Rename { $name }
 library-hold-to-delete = Hold to delete { $name }
-use-slot = slot { $number }
-use-cue = cue { $number } { $name }
-use-output = output { $name }
-use-source = the source
-use-recording = the recording under way
-use-fusing-again = fusing again
 
 ## Look
 

@@ -108,12 +108,6 @@ library-save-name = Salvesta nimi
 cancel = Loobu
 library-rename = Nimeta ümber { $name }
 library-hold-to-delete = Hoia, et kustutada { $name }
-use-slot = koht { $number }
-use-cue = märk { $number } { $name }
-use-output = väljund { $name }
-use-source = allikas
-use-recording = käimasolev salvestus
-use-fusing-again = uuesti liitmine
 
 ## Pilt
 
