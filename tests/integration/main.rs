@@ -21,6 +21,7 @@ mod dist;
 mod examples;
 mod feet;
 mod film;
+mod font_subset;
 mod glb_export;
 mod handshake;
 mod k4abt;

@@ -7,9 +7,11 @@
 //! - `cargo xtask fuzz [--seconds N] [TARGET…]`: run the fuzz targets (all by default, 60 s each).
 //! - `cargo xtask dist [--windows] [--linux]`: the show PC packages in `target/dist`
 //!   (`--test-binaries`: CI's, of the tests' binaries, in `target/dist-test`).
+//! - `cargo xtask font`: make the dashboard's font (`web/fonts/`) again.
 //! - `cargo xtask setup`: only install what the build needs.
 
 mod dist;
+mod font;
 mod fuzz;
 mod npm;
 mod python;
@@ -70,6 +72,7 @@ fn run() -> anyhow::Result<()> {
             run_command(&mut cargo)
         }
         "test" => test::run_all(&root),
+        "font" => font::run(&root),
         "dist" => dist::run(&root, &rest).map(|_| ()),
         // The Windows bridge and the Wine test's files alone, to run that test by hand:
         // `KEHASTUS_WINDOWS_DIR=target/windows-test cargo test -p integration_tests kinect2_wine`.
@@ -95,7 +98,7 @@ fn run() -> anyhow::Result<()> {
         }
         _ => bail!(
             "unknown command {command:?}; one of: show [bridge args], test, \
-             fuzz [--seconds N] [target…], web [--dev], dist [--windows] [--linux], setup, windows"
+             fuzz [--seconds N] [target…], web [--dev], dist [--windows] [--linux], setup, windows, font"
         ),
     }
 }

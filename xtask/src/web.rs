@@ -73,15 +73,18 @@ pub const BUNDLES: [Bundle; 5] = [
     // The dashboard, on a tablet over the theatre's Wi-Fi. 1.0 MB until the cue list and the
     // look panels (13 kB with brotli); egui's own text stack (skrifa, harfrust, vello_cpu) is
     // most of it and not ours to cut. 1.05 MB until two languages: Fluent and both languages'
-    // words cost 49 kB brotli (1 034 856 → 1 083 919, session 22). Issue 34 brings it back
-    // (the font's subset).
+    // words cost 49 kB brotli (1 034 856 → 1 083 919, session 22). Back under 1.0 MB with its
+    // font cut to the scripts a cast's names are written in (web/fonts: 1 092 407 → 998 925,
+    // session 25). The next lever, measured: opt-level "z" for egui's crates and its text stack
+    // takes 35 kB more off with brotli (for the whole bundle 58 kB), at a cost per frame not
+    // yet measured.
     Bundle {
         name: "operator",
         features: "operator",
         simd: true,
         optimize: true,
         gzip_budget: 1_450_000,
-        brotli_budget: Some(1_100_000),
+        brotli_budget: Some(1_000_000),
         raw_budget: None,
     },
     // The dashboard for a browser without wasm SIMD (an iPad that stopped at iOS 15): not
