@@ -1,6 +1,8 @@
-// Loads the stage bundle this browser can run: WebGPU where an adapter is available, WebGL2
-// otherwise (or when the page is opened with ?backend=webgl2). The WebGL2 bundle is about
-// 1.6 MB larger, so the projector only downloads it when it needs it.
+// Loads the stage bundle that draws best here: WebGPU where the browser has a GPU adapter for
+// it, WebGL2 where it has none or only a software one (a PC without a graphics driver: WebGL2
+// draws about 1.5 times the frames on the same software renderer, docs/BENCHMARKS.md).
+// ?backend=webgpu or ?backend=webgl2 forces either. The WebGL2 bundle is about 1.6 MB larger, so
+// the projector only downloads it when it needs it.
 const params = new URLSearchParams(location.search);
 const errorBox = document.getElementById('error');
 
@@ -10,14 +12,33 @@ function showError(message) {
   console.error('[kehastus]', message);
 }
 
-async function webGpuUsable() {
-  if (params.get('backend') === 'webgl2' || !navigator.gpu) return false;
-  try {
-    return (await navigator.gpu.requestAdapter()) !== null;
-  } catch (_) {
-    return false;
-  }
+// A software adapter (SwiftShader, WARP, lavapipe): the browser says so where it can
+// (`GPUAdapterInfo.isFallbackAdapter`, Chrome 136+; `GPUAdapter.isFallbackAdapter` before), and
+// Chrome's SwiftShader names itself.
+function isSoftware(adapter) {
+  const info = adapter.info ?? {};
+  return info.isFallbackAdapter === true || adapter.isFallbackAdapter === true
+    || info.architecture === 'swiftshader';
 }
+
+// Which bundle to load and why (the M overlay says it: `backend-why-*` in stage.ftl).
+async function chooseBackend() {
+  const asked = params.get('backend');
+  if (asked === 'webgl2') return { bundle: 'stage_webgl', why: 'backend-why-asked' };
+  if (!navigator.gpu) return { bundle: 'stage_webgl', why: 'backend-why-no-webgpu' };
+  let adapter = null;
+  try {
+    adapter = await navigator.gpu.requestAdapter();
+  } catch (_) {
+    adapter = null;
+  }
+  if (adapter === null) return { bundle: 'stage_webgl', why: 'backend-why-no-adapter' };
+  if (asked === 'webgpu') return { bundle: 'stage_webgpu', why: 'backend-why-asked' };
+  if (isSoftware(adapter)) return { bundle: 'stage_webgl', why: 'backend-why-software' };
+  return { bundle: 'stage_webgpu', why: 'backend-why-gpu' };
+}
+// What was chosen, for the overlay and for tests.
+window.kehastusBackendChoice = null;
 
 // Model textures are decoded by the browser (native, fast, no decoder in the wasm): PNG or JPEG
 // bytes in, RGBA pixels out, shrunk to at most maxSide pixels a side. Colour is left as stored
@@ -77,12 +98,14 @@ async function boot(bundle) {
 }
 
 async function main() {
-  const first = (await webGpuUsable()) ? 'stage_webgpu' : 'stage_webgl';
+  const choice = await chooseBackend();
+  window.kehastusBackendChoice = choice;
   try {
-    await boot(first);
+    await boot(choice.bundle);
   } catch (err) {
-    if (first !== 'stage_webgpu') throw err;
+    if (choice.bundle !== 'stage_webgpu') throw err;
     console.warn('[kehastus] WebGPU failed, falling back to WebGL2:', err);
+    window.kehastusBackendChoice = { bundle: 'stage_webgl', why: 'backend-why-failed' };
     await boot('stage_webgl');
   }
 }
@@ -107,6 +130,7 @@ function showStatus() {
   statusBox.textContent = s
     ? t('stage-status', {
       backend: s.backend,
+      why: t(window.kehastusBackendChoice?.why ?? 'backend-why-asked'),
       link: linkWords(s.status),
       drawn: s.drawnPerS.toFixed(0),
       received: s.receivedPerS.toFixed(0),

@@ -213,21 +213,34 @@ async fn main() -> anyhow::Result<()> {
     let mut chromium = Chromium::launch(&binary).await?;
     let six = "window.kehastusStage && kehastusStage.occupiedSlots >= 6";
     let avatars = format!("{six} && kehastusStage.avatars >= 6");
+    // No backend asked: the stage picks WebGL2 where WebGPU's adapter is software (here).
+    let automatic = format!("{avatars} && kehastusStage.backend === 'WebGL2'");
     let mut samples = Vec::new();
     let mut id = 0;
     for (label, query, ready, output) in [
         (
             "six skeletons, WebGPU (baseline)",
-            "?view=skeleton",
+            "?view=skeleton&backend=webgpu",
             six.to_owned(),
             &plain,
         ),
-        ("six avatars, WebGPU", "", avatars.clone(), &plain),
+        (
+            "six avatars, WebGPU",
+            "?backend=webgpu",
+            avatars.clone(),
+            &plain,
+        ),
         (
             "six avatars, shadows, gradient, WebGPU",
-            "",
+            "?backend=webgpu",
             avatars.clone(),
             &dressed,
+        ),
+        (
+            "six avatars, no backend asked (picks WebGL2)",
+            "",
+            automatic.clone(),
+            &plain,
         ),
         (
             "six skeletons, WebGL2 (baseline)",
@@ -318,14 +331,14 @@ async fn main() -> anyhow::Result<()> {
                 ),
                 (
                     "Kehastus, WebGPU",
-                    format!("{base}/"),
+                    format!("{base}/?backend=webgpu"),
                     "kehastusStage",
                     vrms.clone(),
                     &plain,
                 ),
                 (
                     "Kehastus, set + shadows + gradient, WebGPU",
-                    format!("{base}/"),
+                    format!("{base}/?backend=webgpu"),
                     "kehastusStage",
                     with_set.clone(),
                     &dressed_set,

@@ -372,7 +372,7 @@ async fn six_avatars_at_once_on_webgpu_and_webgl2() -> anyhow::Result<()> {
     let mut chromium = Chromium::launch(&binary).await?;
     let mut figures = Vec::new();
     for (query, backend, name) in [
-        ("", "WebGPU", "webgpu"),
+        ("?backend=webgpu", "WebGPU", "webgpu"),
         ("?backend=webgl2", "WebGL2", "webgl2"),
     ] {
         let mut figure =
@@ -415,7 +415,7 @@ async fn the_stage_is_the_right_way_up_on_webgpu_and_webgl2() -> anyhow::Result<
     drop(ws);
     let mut chromium = Chromium::launch(&binary).await?;
     let mut figures = Vec::new();
-    for (query, name) in [("", "webgpu"), ("?backend=webgl2", "webgl2")] {
+    for (query, name) in [("?backend=webgpu", "webgpu"), ("?backend=webgl2", "webgl2")] {
         chromium.navigate(&format!("http://{addr}/{query}")).await?;
         chromium
             .wait_for(
@@ -462,17 +462,8 @@ async fn the_stage_is_the_right_way_up_on_webgpu_and_webgl2() -> anyhow::Result<
     bridge.shutdown().await
 }
 
-#[tokio::test]
-async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
-    let Some(binary) = prerequisites()? else {
-        return Ok(());
-    };
-    let bridge = spawn_bridge().await?;
-    let base = format!("http://{}", bridge.local_addr());
-    let mut chromium = Chromium::launch(&binary).await?;
-
-    let webgpu = check_stage(&mut chromium, &base, "", "WebGPU", View::Avatars).await?;
-    // The seed's M key shows the status overlay with live figures.
+/// The seed's M key shows the status overlay with live figures: its text.
+async fn status_overlay(chromium: &mut Chromium) -> anyhow::Result<String> {
     chromium
         .call(
             "Input.dispatchKeyEvent",
@@ -487,8 +478,38 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
             Duration::from_secs(5),
         )
         .await?;
+    Ok(overlay.as_str().unwrap_or_default().to_owned())
+}
+
+#[tokio::test]
+async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
+    let Some(binary) = prerequisites()? else {
+        return Ok(());
+    };
+    let bridge = spawn_bridge().await?;
+    let base = format!("http://{}", bridge.local_addr());
+    let mut chromium = Chromium::launch(&binary).await?;
+
+    // The address names no backend: WebGPU's only adapter here is SwiftShader, a software
+    // one, so the stage picks WebGL2 (1.5× the frames on it) and its overlay says why.
+    let automatic = check_stage(&mut chromium, &base, "", "WebGL2", View::Avatars).await?;
+    let overlay = status_overlay(&mut chromium).await?;
     assert!(
-        overlay.as_str().unwrap_or_default().contains("WebGPU"),
+        overlay.contains("WebGL2 (WebGPU here is software only, WebGL2 draws more)"),
+        "{overlay}"
+    );
+    // Asked for, WebGPU it is, on the same software adapter.
+    let webgpu = check_stage(
+        &mut chromium,
+        &base,
+        "?backend=webgpu",
+        "WebGPU",
+        View::Avatars,
+    )
+    .await?;
+    let overlay = status_overlay(&mut chromium).await?;
+    assert!(
+        overlay.contains("WebGPU (as the address asks)"),
         "{overlay}"
     );
     let webgl = check_stage(
@@ -502,7 +523,7 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
     let skeleton = check_stage(
         &mut chromium,
         &base,
-        "?view=skeleton",
+        "?view=skeleton&backend=webgpu",
         "WebGPU",
         View::Skeleton,
     )
@@ -557,8 +578,7 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
         )
         .await?;
 
-    let figures =
-        json!({"stage": [webgpu, webgl, skeleton], "operator": [operator, operator_compat]});
+    let figures = json!({"stage": [automatic, webgpu, webgl, skeleton], "operator": [operator, operator_compat]});
     let path = test_output_dir().join("browser-figures.json");
     std::fs::write(&path, serde_json::to_string_pretty(&figures)?)?;
     println!("browser figures: {figures}");
