@@ -63,7 +63,7 @@ struct OperatorApp {
 }
 
 impl eframe::App for OperatorApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         // Sharp at any pixel ratio, and egui's points are CSS pixels: when the backing store was
         // wrong this frame was laid out for the old size, so lay out again at once.
         if page::fit_backing_store(&self.canvas) {
@@ -107,7 +107,7 @@ impl eframe::App for OperatorApp {
                 }
             }
         }
-        self.export(ui.ctx());
+        self.export(ui.ctx(), frame.info().cpu_usage);
         // Repaint on every message (wake-up) and at least a few times a second, so a lost
         // bridge shows even when nothing arrives.
         ui.ctx()
@@ -144,7 +144,8 @@ impl OperatorApp {
 
     /// Publishes what the page knows as `window.kehastusOperator`, so that a test waits for an
     /// event (a frame received, a repaint) instead of a state that is also true before it.
-    fn export(&self, ctx: &egui::Context) {
+    /// `cpu_usage`: the seconds eframe spent on the last frame (its logic and its painting).
+    fn export(&self, ctx: &egui::Context, cpu_usage: Option<f32>) {
         // not words, below: figures for tests and the console, in English whatever the language.
         let repaints = ctx.cumulative_frame_nr();
         let screen = ctx.content_rect().size();
@@ -218,6 +219,10 @@ impl OperatorApp {
                     JsValue::from_str(self.view.texts.language().code()),
                 ),
                 ("panel", JsValue::from_str(&format!("{:?}", self.panel))),
+                (
+                    "frameCpuMs",
+                    JsValue::from_f64(cpu_usage.map_or(f64::NAN, |s| f64::from(s) * 1e3)),
+                ),
             ],
         );
         // words again
