@@ -53,24 +53,7 @@ fn run() -> anyhow::Result<()> {
             web::build_all(&root, &wasm, profile)?;
             Ok(())
         }
-        "show" => {
-            let wasm = toolchain::ensure_wasm(&root)?;
-            web::build_all(&root, &wasm, web::Profile::Release)?;
-            let mut cargo = Command::new(cargo());
-            cargo
-                .current_dir(&root)
-                .args([
-                    "run",
-                    "--release",
-                    "--package",
-                    "bridge",
-                    "--bin",
-                    "kehastus",
-                    "--",
-                ])
-                .args(&rest);
-            run_command(&mut cargo)
-        }
+        "show" => show(&root, &rest),
         "test" => test::run_all(&root),
         "font" => font::run(&root),
         "dist" => dist::run(&root, &rest).map(|_| ()),
@@ -103,6 +86,85 @@ fn run() -> anyhow::Result<()> {
     }
 }
 
+/// The bridge as `cargo xtask show` builds and runs it: in release, with sensor nodes, without
+/// the film renderer (wgpu and Vulkan: `kehastus render` is built with `--features film`).
+const SHOW_BRIDGE: [&str; 9] = [
+    "--release",
+    "--package",
+    "bridge",
+    "--bin",
+    "kehastus",
+    "--no-default-features",
+    "--features",
+    "nodes",
+    "--quiet",
+];
+
+/// `cargo xtask show`: only what the show needs before it starts, each step said with why and
+/// timed (a fresh machine builds for minutes), then the bridge.
+///
+/// The bridge builds beside the pages: cargo locks a build per profile folder, so the native
+/// release build and the wasm ones do not wait for each other, and each leaves a core idle for
+/// long stretches on a 2-core machine (a build's last crates, its link, wasm-opt, brotli).
+fn show(root: &Path, args: &[String]) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let log_path = root.join("target").join("show-bridge-build.log");
+    std::fs::create_dir_all(root.join("target"))?;
+    let log = std::fs::File::create(&log_path)?;
+    eprintln!(
+        "xtask: [show] building the bridge (release, sensor nodes, no film renderer) beside the \
+         pages; its log: {}",
+        log_path.display()
+    );
+    let mut build = Command::new(cargo());
+    build
+        .current_dir(root)
+        .arg("build")
+        .args(SHOW_BRIDGE)
+        .stdout(log.try_clone()?)
+        .stderr(log);
+    let mut bridge_build = build
+        .spawn()
+        .context("could not start cargo for the bridge")?;
+    let pages = (|| {
+        eprintln!("xtask: [show] the wasm toolchain, for the pages");
+        let wasm = toolchain::ensure_wasm(root)?;
+        eprintln!(
+            "xtask: [show] the pages' bundles (the dashboard for browsers without wasm SIMD \
+             comes with cargo xtask web)"
+        );
+        web::build(root, &wasm, web::Profile::Release, web::Set::Show)
+    })();
+    eprintln!(
+        "xtask: [show] pages {} after {:.1} s; waiting for the bridge's build",
+        if pages.is_ok() { "ready" } else { "failed" },
+        started.elapsed().as_secs_f64()
+    );
+    let built = bridge_build.wait()?;
+    pages?;
+    if !built.success() {
+        let log = std::fs::read_to_string(&log_path).unwrap_or_default();
+        let lines: Vec<&str> = log.lines().collect();
+        bail!(
+            "the bridge's build failed ({built}); the end of {}:\n{}",
+            log_path.display(),
+            lines[lines.len().saturating_sub(40)..].join("\n")
+        );
+    }
+    eprintln!(
+        "xtask: [show] the bridge is built; {:.1} s from the start to the show",
+        started.elapsed().as_secs_f64()
+    );
+    let mut cargo = Command::new(cargo());
+    cargo
+        .current_dir(root)
+        .arg("run")
+        .args(SHOW_BRIDGE)
+        .arg("--")
+        .args(args);
+    run_command(&mut cargo)
+}
+
 /// The workspace root: the parent of this crate's folder.
 fn workspace_root() -> anyhow::Result<PathBuf> {
     let manifest_dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -127,8 +189,12 @@ fn run_command(command: &mut Command) -> anyhow::Result<()> {
         .with_context(|| format!("could not start {line}"))?;
     // Build times are part of what CI must keep small: print them.
     eprintln!("xtask: took {:.1} s: {line}", start.elapsed().as_secs_f64());
-    // So is disk: a cold run once filled the disk, and the log should say where it went.
-    report_disk();
+    // So is disk: a cold run once filled the disk, and the log should say where it went (after
+    // the steps that did something: `du` takes most of a second over a full target folder, and
+    // a show with nothing to build must start in seconds).
+    if start.elapsed() > std::time::Duration::from_secs(5) {
+        report_disk();
+    }
     if !status.success() {
         bail!("{line} failed ({status})");
     }

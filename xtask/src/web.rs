@@ -44,6 +44,22 @@ pub struct Bundle {
     pub brotli_budget: Option<u64>,
     /// Most bytes of the `.wasm` itself (what the browser compiles).
     pub raw_budget: Option<u64>,
+    /// What a show needs it for, said while it is built (`cargo xtask show`).
+    pub purpose: &'static str,
+    /// Built by `cargo xtask show` before the show starts; the others by `cargo xtask web`,
+    /// `test` and `dist`.
+    pub for_the_show: bool,
+}
+
+/// Which bundles to build.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Set {
+    /// Every bundle (`cargo xtask web`, `test`, `dist`).
+    All,
+    /// Those a show on this machine needs before it starts (`cargo xtask show`): not the
+    /// dashboard for browsers without wasm SIMD, which `cargo xtask web` and the show PC
+    /// package have.
+    Show,
 }
 
 /// Every bundle the pages load.
@@ -59,6 +75,8 @@ pub const BUNDLES: [Bundle; 5] = [
         gzip_budget: 425_000,
         brotli_budget: None,
         raw_budget: Some(1_200_000),
+        purpose: "the stage where the browser has a GPU for WebGPU",
+        for_the_show: true,
     },
     // The stage for everything else: as old a browser as WebGL2 allows.
     Bundle {
@@ -69,6 +87,8 @@ pub const BUNDLES: [Bundle; 5] = [
         gzip_budget: 1_300_000,
         brotli_budget: None,
         raw_budget: None,
+        purpose: "the stage where WebGPU is missing or only in software",
+        for_the_show: true,
     },
     // The dashboard, on a tablet over the theatre's Wi-Fi. 1.0 MB until the cue list and the
     // look panels (13 kB with brotli); egui's own text stack (skrifa, harfrust, vello_cpu) is
@@ -86,6 +106,8 @@ pub const BUNDLES: [Bundle; 5] = [
         gzip_budget: 1_450_000,
         brotli_budget: Some(1_000_000),
         raw_budget: None,
+        purpose: "the dashboard",
+        for_the_show: true,
     },
     // The dashboard for a browser without wasm SIMD (an iPad that stopped at iOS 15): not
     // optimized, as wasm-opt takes five minutes on it for 8 % less with brotli.
@@ -97,6 +119,8 @@ pub const BUNDLES: [Bundle; 5] = [
         gzip_budget: 2_000_000,
         brotli_budget: None,
         raw_budget: None,
+        purpose: "the dashboard for a browser without wasm SIMD (an iPad left on iOS 15)",
+        for_the_show: false,
     },
     // The link and the checks only; BlazePose is @mediapipe/pose's (about 10 MB, cached).
     // 150 kB until two languages (Fluent: 90 993 → 150 999 gzip, session 22).
@@ -108,6 +132,8 @@ pub const BUNDLES: [Bundle; 5] = [
         gzip_budget: 175_000,
         brotli_budget: None,
         raw_budget: None,
+        purpose: "the camera page (webcams as a source)",
+        for_the_show: true,
     },
 ];
 
@@ -122,6 +148,246 @@ const WASM_OPT_ARGS: [&str; 7] = [
     "--enable-reference-types",
     "--enable-multivalue",
 ];
+
+/// Builds `bundle` with cargo and, unless its optimized files are in `out_dir` already, runs
+/// wasm-bindgen on it.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the build's settings, passed down once"
+)]
+fn make<'a>(
+    root: &Path,
+    wasm: &Toolchain,
+    bundle: &Bundle,
+    profile_name: &str,
+    profile_dir: &str,
+    staging: &Path,
+    out_dir: &Path,
+    wasm_opt: Option<&'a WasmOpt>,
+) -> anyhow::Result<Made<'a>> {
+    let name = bundle.name;
+    // Each feature set's build overwrites the one `web.wasm` (cargo names a cdylib without a
+    // hash), so cargo builds `web` again at every switch: 7 s a bundle with nothing changed.
+    // What went into the copy kept in the staging folder is stamped beside it instead, and a
+    // bundle whose inputs are those of its copy is not built again.
+    let input = staging.join(format!("{name}.wasm"));
+    let stamp_file = staging.join(format!("{name}.inputs"));
+    let stamp = format!("{:016x}\n", input_stamp(root, wasm, bundle, profile_name)?);
+    let unchanged =
+        input.is_file() && std::fs::read_to_string(&stamp_file).is_ok_and(|s| s == stamp);
+    if unchanged {
+        eprintln!("xtask: {name}: its sources, settings and toolchain are those of its last build");
+    } else {
+        // Gone first, so that a failed build leaves no stamp of what it did not make.
+        match std::fs::remove_file(&stamp_file) {
+            Err(err) if err.kind() != std::io::ErrorKind::NotFound => return Err(err.into()),
+            _ => {}
+        }
+        build_with_cargo(root, wasm, bundle, profile_name, profile_dir, &input)?;
+        std::fs::write(&stamp_file, &stamp)?;
+    }
+    name_and_bindgen(bundle, &input, out_dir, staging, wasm_opt)
+}
+
+/// Builds `bundle`'s wasm with cargo and copies it to `input`.
+fn build_with_cargo(
+    root: &Path,
+    wasm: &Toolchain,
+    bundle: &Bundle,
+    profile_name: &str,
+    profile_dir: &str,
+    input: &Path,
+) -> anyhow::Result<()> {
+    let mut cargo = wasm.cargo("build");
+    cargo.current_dir(root).args([
+        "--package",
+        "web",
+        "--lib",
+        "--features",
+        bundle.features,
+        "--profile",
+        profile_name,
+    ]);
+    // Cargo keeps both builds of each dependency, so switching costs a link, not a
+    // build.
+    if bundle.simd {
+        cargo.env(
+            "CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUSTFLAGS",
+            "-Ctarget-feature=+simd128",
+        );
+    }
+    crate::run_command(&mut cargo)?;
+    let built = root
+        .join("target/wasm32-unknown-unknown")
+        .join(profile_dir)
+        .join("web.wasm");
+    // Each feature set overwrites web.wasm: copy it out before the next build.
+    std::fs::copy(&built, input)
+        .with_context(|| format!("copying {} to {}", built.display(), input.display()))
+        .map(|_| ())
+}
+
+/// A hash of everything a bundle's wasm is built from: the sources of `web` and `shared` (their
+/// every file), the workspace's manifest, lock file and cargo settings, the bundle's features
+/// and profile, the toolchain, and the environment cargo and rustc read (`CARGO_…`, `RUST…`).
+fn input_stamp(
+    root: &Path,
+    wasm: &Toolchain,
+    bundle: &Bundle,
+    profile_name: &str,
+) -> anyhow::Result<u64> {
+    use std::hash::{Hash as _, Hasher as _};
+    let mut hasher = std::hash::DefaultHasher::new();
+    let mut files = Vec::new();
+    for dir in ["web", "shared"] {
+        collect_files(&root.join(dir), &mut files)?;
+    }
+    for file in ["Cargo.toml", "Cargo.lock", ".cargo/config.toml"] {
+        files.push(root.join(file));
+    }
+    files.sort();
+    for file in &files {
+        file.strip_prefix(root).unwrap_or(file).hash(&mut hasher);
+        std::fs::read(file).ok().hash(&mut hasher);
+    }
+    (bundle.features, bundle.simd, profile_name).hash(&mut hasher);
+    format!("{wasm:?}").hash(&mut hasher);
+    let rustc = Command::new("rustc").arg("-vV").output();
+    rustc.map(|out| out.stdout).ok().hash(&mut hasher);
+    let mut environment: Vec<(String, String)> = std::env::vars()
+        .filter(|(key, _)| key.starts_with("CARGO_") || key.starts_with("RUST"))
+        .collect();
+    environment.sort();
+    environment.hash(&mut hasher);
+    Ok(hasher.finish())
+}
+
+/// Every file under `dir`, but for build output (`target`) and npm's (`node_modules`).
+fn collect_files(dir: &Path, files: &mut Vec<std::path::PathBuf>) -> anyhow::Result<()> {
+    for entry in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
+        let entry = entry?;
+        let path = entry.path();
+        if entry.file_type()?.is_dir() {
+            if !matches!(entry.file_name().to_str(), Some("target" | "node_modules")) {
+                collect_files(&path, files)?;
+            }
+        } else {
+            files.push(path);
+        }
+    }
+    Ok(())
+}
+
+/// Continues [`make`] once the wasm is built: the bundle's name from its content and, unless its
+/// files are in `out_dir` already, wasm-bindgen.
+fn name_and_bindgen<'a>(
+    bundle: &Bundle,
+    input: &Path,
+    out_dir: &Path,
+    staging: &Path,
+    wasm_opt: Option<&'a WasmOpt>,
+) -> anyhow::Result<Made<'a>> {
+    let name = bundle.name;
+    // The bundle goes out under a name made from its content and from how it was optimized, so
+    // browsers may keep it for good (`bridge::files`); `{name}.js`, which the pages import, is a
+    // two-line loader of it, revalidated on every load.
+    let wasm_opt = wasm_opt.filter(|_| bundle.optimize);
+    let recipe = wasm_opt.map(|w| w.recipe(bundle)).unwrap_or_default();
+    let hashed = format!(
+        "{name}-{:016x}",
+        content_hash(&[std::fs::read(input)?.as_slice(), recipe.as_bytes()])
+    );
+    remove_old_builds(out_dir, name, &hashed)?;
+    let output = out_dir.join(format!("{hashed}_bg.wasm"));
+    let glue = out_dir.join(format!("{hashed}.js"));
+    // A build that changed nothing keeps its optimized bundle (wasm-opt takes
+    // minutes). Both files are made in the staging folder and moved in when done,
+    // the `.wasm` last, so an interrupted build is made again, never served half
+    // optimized.
+    let bindgen = if output.is_file() && glue.is_file() {
+        None
+    } else {
+        let made = staging.join("bindgen");
+        std::fs::create_dir_all(&made)?;
+        wasm_bindgen_cli_support::Bindgen::new()
+            .input_path(input)
+            .web(true)?
+            .typescript(false)
+            // The library defaults to omitting it; the pages rely on it to find
+            // their .wasm.
+            .omit_default_module_path(false)
+            .out_name(&hashed)
+            .generate(&made)
+            .with_context(|| format!("wasm-bindgen on {name}"))?;
+        Some(made)
+    };
+    Ok(Made {
+        hashed,
+        bindgen,
+        wasm_opt,
+    })
+}
+
+/// Optimizes what [`make`] made, moves it into `out_dir` with its loader, and measures it.
+/// `(nth, count)`: its place in the build, for the progress line.
+fn finish(
+    made: Made<'_>,
+    bundle: &Bundle,
+    out_dir: &Path,
+    (nth, count): (usize, usize),
+    started: std::time::Instant,
+) -> anyhow::Result<BundleSize> {
+    let name = bundle.name;
+    let Made {
+        hashed,
+        bindgen,
+        wasm_opt,
+    } = made;
+    let output = out_dir.join(format!("{hashed}_bg.wasm"));
+    if let Some(made) = bindgen {
+        let made_wasm = made.join(format!("{hashed}_bg.wasm"));
+        if let Some(wasm_opt) = wasm_opt {
+            wasm_opt.optimize(bundle, &made_wasm)?;
+        }
+        std::fs::rename(
+            made.join(format!("{hashed}.js")),
+            out_dir.join(format!("{hashed}.js")),
+        )?;
+        std::fs::rename(&made_wasm, &output)?;
+    }
+    write_if_changed(
+        &out_dir.join(format!("{name}.js")),
+        &format!(
+            "// Written by `cargo xtask web`: the {name} bundle under its content's name.\n\
+             export * from './{hashed}.js';\n\
+             export {{ default }} from './{hashed}.js';\n"
+        ),
+    )?;
+    let bytes = std::fs::read(&output).with_context(|| format!("reading {}", output.display()))?;
+    eprintln!(
+        "xtask: [bundle {}/{count}] {name} ready in {:.1} s",
+        nth,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(BundleSize {
+        bundle: *bundle,
+        wasm_file: format!("{hashed}_bg.wasm"),
+        raw_bytes: bytes.len() as u64,
+        gzip_bytes: gzip_len(&bytes)?,
+        brotli_bytes: None,
+    })
+}
+
+/// A bundle built by cargo and, unless its optimized files are already in `www/pkg`, by
+/// wasm-bindgen: what is left to do to it.
+struct Made<'a> {
+    /// Its name in `www/pkg`, made from its content.
+    hashed: String,
+    /// The folder wasm-bindgen wrote its files to, when they are not in `www/pkg` yet.
+    bindgen: Option<std::path::PathBuf>,
+    /// wasm-opt, where the bundle is optimized.
+    wasm_opt: Option<&'a WasmOpt>,
+}
 
 /// The size of one built bundle.
 #[derive(Clone, Debug)]
@@ -144,6 +410,17 @@ pub fn build_all(
     wasm: &Toolchain,
     profile: Profile,
 ) -> anyhow::Result<Vec<BundleSize>> {
+    build(root, wasm, profile, Set::All)
+}
+
+/// Builds the bundles of `set` into `www/pkg` and reports their sizes, a line per bundle with
+/// what it is for and how long it took.
+pub fn build(
+    root: &Path,
+    wasm: &Toolchain,
+    profile: Profile,
+    set: Set,
+) -> anyhow::Result<Vec<BundleSize>> {
     let (profile_name, profile_dir) = match profile {
         Profile::Dev => ("dev", "debug"),
         Profile::Release => ("web-release", "web-release"),
@@ -158,88 +435,56 @@ pub fn build_all(
     let staging = root.join("target").join("wasm-bundles");
     std::fs::create_dir_all(&out_dir)?;
     std::fs::create_dir_all(&staging)?;
-    let mut sizes = Vec::new();
-    for bundle in &BUNDLES {
-        let name = bundle.name;
-        let mut cargo = wasm.cargo("build");
-        cargo.current_dir(root).args([
-            "--package",
-            "web",
-            "--lib",
-            "--features",
-            bundle.features,
-            "--profile",
-            profile_name,
-        ]);
-        // Cargo keeps both builds of each dependency, so switching costs a link, not a build.
-        if bundle.simd {
-            cargo.env(
-                "CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUSTFLAGS",
-                "-Ctarget-feature=+simd128",
+    let bundles: Vec<&Bundle> = BUNDLES
+        .iter()
+        .filter(|b| set == Set::All || b.for_the_show)
+        .collect();
+    let count = bundles.len();
+    // Each bundle's wasm-opt runs on a thread of its own while cargo builds the next bundle: a
+    // build's last steps leave a core idle, and wasm-opt is single-threaded.
+    let finished: Vec<anyhow::Result<BundleSize>> = std::thread::scope(|scope| {
+        let mut finishing = Vec::new();
+        for (done, bundle) in bundles.iter().enumerate() {
+            let name = bundle.name;
+            let started = std::time::Instant::now();
+            eprintln!(
+                "xtask: [bundle {}/{count}] {name}: {}",
+                done + 1,
+                bundle.purpose
+            );
+            let made = make(
+                root,
+                wasm,
+                bundle,
+                profile_name,
+                profile_dir,
+                &staging,
+                &out_dir,
+                wasm_opt.as_ref(),
+            );
+            let made = match made {
+                Ok(made) => made,
+                Err(err) => {
+                    finishing.push(scope.spawn(move || Err(err)));
+                    break;
+                }
+            };
+            let out_dir = &out_dir;
+            finishing.push(
+                scope.spawn(move || finish(made, bundle, out_dir, (done + 1, count), started)),
             );
         }
-        crate::run_command(&mut cargo)?;
-        let built = root
-            .join("target/wasm32-unknown-unknown")
-            .join(profile_dir)
-            .join("web.wasm");
-        // Each feature set overwrites web.wasm: copy it out before the next build.
-        let input = staging.join(format!("{name}.wasm"));
-        std::fs::copy(&built, &input)
-            .with_context(|| format!("copying {} to {}", built.display(), input.display()))?;
-        // The bundle goes out under a name made from its content and from how it was
-        // optimized, so browsers may keep it for good (`bridge::files`); `{name}.js`, which the
-        // pages import, is a two-line loader of it, revalidated on every load.
-        let wasm_opt = wasm_opt.as_ref().filter(|_| bundle.optimize);
-        let recipe = wasm_opt.map(|w| w.recipe(bundle)).unwrap_or_default();
-        let hashed = format!(
-            "{name}-{:016x}",
-            content_hash(&[std::fs::read(&input)?.as_slice(), recipe.as_bytes()])
-        );
-        let (output, glue) = (
-            out_dir.join(format!("{hashed}_bg.wasm")),
-            out_dir.join(format!("{hashed}.js")),
-        );
-        remove_old_builds(&out_dir, name, &hashed)?;
-        // A build that changed nothing keeps its optimized bundle (wasm-opt takes minutes).
-        // Both files are made in the staging folder and moved in when done, the `.wasm` last,
-        // so an interrupted build is made again, never served half optimized.
-        if !(output.is_file() && glue.is_file()) {
-            let made = staging.join("bindgen");
-            std::fs::create_dir_all(&made)?;
-            wasm_bindgen_cli_support::Bindgen::new()
-                .input_path(&input)
-                .web(true)?
-                .typescript(false)
-                // The library defaults to omitting it; the pages rely on it to find their .wasm.
-                .omit_default_module_path(false)
-                .out_name(&hashed)
-                .generate(&made)
-                .with_context(|| format!("wasm-bindgen on {name}"))?;
-            let made_wasm = made.join(format!("{hashed}_bg.wasm"));
-            if let Some(wasm_opt) = wasm_opt {
-                wasm_opt.optimize(bundle, &made_wasm)?;
-            }
-            std::fs::rename(made.join(format!("{hashed}.js")), &glue)?;
-            std::fs::rename(&made_wasm, &output)?;
-        }
-        write_if_changed(
-            &out_dir.join(format!("{name}.js")),
-            &format!(
-                "// Written by `cargo xtask web`: the {name} bundle under its content's name.\n\
-                 export * from './{hashed}.js';\n\
-                 export {{ default }} from './{hashed}.js';\n"
-            ),
-        )?;
-        let bytes =
-            std::fs::read(&output).with_context(|| format!("reading {}", output.display()))?;
-        sizes.push(BundleSize {
-            bundle: *bundle,
-            wasm_file: format!("{hashed}_bg.wasm"),
-            raw_bytes: bytes.len() as u64,
-            gzip_bytes: gzip_len(&bytes)?,
-            brotli_bytes: None,
-        });
+        finishing
+            .into_iter()
+            .map(|f| {
+                f.join()
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("a bundle's thread panicked")))
+            })
+            .collect()
+    });
+    let mut sizes = Vec::new();
+    for size in finished {
+        sizes.push(size?);
     }
     // Served precompressed (`bridge::files`): a release build writes `.br` and `.gz` beside
     // every file of the folder; any other build removes them, so no stale variant is served.
@@ -369,13 +614,17 @@ impl WasmOpt {
 const PRECOMPRESSED: &str = "precompressed.txt";
 
 /// Writes (`write`) or removes the `.br` and `.gz` of every `.js` and `.wasm` in `dir`; the
-/// brotli size of each.
+/// brotli size of each. The files to compress are shared out over the machine's cores (brotli's
+/// best is about a megabyte a second: the two stages, the dashboard and the camera page are most
+/// of a minute on one core).
 fn precompress(dir: &Path, write: bool) -> anyhow::Result<Vec<(String, u64)>> {
     use std::hash::{Hash as _, Hasher as _};
+    let started = std::time::Instant::now();
     let record = dir.join(PRECOMPRESSED);
     let before = std::fs::read_to_string(&record).unwrap_or_default();
     let mut after = String::new();
-    let mut sizes = Vec::new();
+    let mut files = Vec::new();
+    let mut stale = Vec::new();
     for entry in std::fs::read_dir(dir)? {
         let path = entry?.path();
         let name = path
@@ -395,27 +644,59 @@ fn precompress(dir: &Path, write: bool) -> anyhow::Result<Vec<(String, u64)>> {
         let mut hasher = std::hash::DefaultHasher::new();
         bytes.hash(&mut hasher);
         let line = format!("{name} {:016x}", hasher.finish());
-        let (br, gz) = (
-            dir.join(format!("{name}.br")),
-            dir.join(format!("{name}.gz")),
-        );
-        let current = before.lines().any(|l| l == line) && br.is_file() && gz.is_file();
+        let current = before.lines().any(|l| l == line)
+            && dir.join(format!("{name}.br")).is_file()
+            && dir.join(format!("{name}.gz")).is_file();
         if !current {
-            let mut gzip = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
-            gzip.write_all(&bytes)?;
-            std::fs::write(&gz, gzip.finish()?)?;
-            let mut brotli = Vec::new();
-            let params = brotli::enc::BrotliEncoderParams {
-                quality: 11,
-                lgwin: 24,
-                ..Default::default()
-            };
-            brotli::BrotliCompress(&mut bytes.as_slice(), &mut brotli, &params)?;
-            std::fs::write(&br, &brotli)?;
+            stale.push((name.clone(), bytes));
         }
-        sizes.push((name, std::fs::metadata(&br)?.len()));
         after.push_str(&line);
         after.push('\n');
+        files.push(name);
+    }
+    // The largest first, so that no core is left with the dashboard at the end.
+    stale.sort_by_key(|(_, bytes)| std::cmp::Reverse(bytes.len()));
+    let bytes_in: usize = stale.iter().map(|(_, bytes)| bytes.len()).sum();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    let results: Vec<anyhow::Result<()>> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..cores.min(stale.len()))
+            .map(|_| {
+                scope.spawn(|| -> anyhow::Result<()> {
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some((name, bytes)) = stale.get(i) else {
+                            return Ok(());
+                        };
+                        compress_file(dir, name, bytes)?;
+                    }
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .map(|w| {
+                w.join()
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("a compressing thread panicked")))
+            })
+            .collect()
+    });
+    for result in results {
+        result?;
+    }
+    if !stale.is_empty() {
+        eprintln!(
+            "xtask: compressed {} files ({:.1} MB) with brotli and gzip in {:.1} s on {cores} \
+             cores",
+            stale.len(),
+            bytes_in as f64 / 1e6,
+            started.elapsed().as_secs_f64()
+        );
+    }
+    let mut sizes = Vec::new();
+    for name in files {
+        let br = dir.join(format!("{name}.br"));
+        sizes.push((name, std::fs::metadata(&br)?.len()));
     }
     if write {
         std::fs::write(&record, after)?;
@@ -423,6 +704,22 @@ fn precompress(dir: &Path, write: bool) -> anyhow::Result<Vec<(String, u64)>> {
         std::fs::remove_file(&record)?;
     }
     Ok(sizes)
+}
+
+/// Writes `name.gz` (gzip -9) and `name.br` (brotli's best, a 16 MiB window) of `bytes` in `dir`.
+fn compress_file(dir: &Path, name: &str, bytes: &[u8]) -> anyhow::Result<()> {
+    let mut gzip = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+    gzip.write_all(bytes)?;
+    std::fs::write(dir.join(format!("{name}.gz")), gzip.finish()?)?;
+    let mut brotli = Vec::new();
+    let params = brotli::enc::BrotliEncoderParams {
+        quality: 11,
+        lgwin: 24,
+        ..Default::default()
+    };
+    brotli::BrotliCompress(&mut &bytes[..], &mut brotli, &params)?;
+    std::fs::write(dir.join(format!("{name}.br")), &brotli)?;
+    Ok(())
 }
 
 /// A hash of `parts` for a file name: the same bytes, the same name (with this toolchain).
