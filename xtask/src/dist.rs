@@ -13,7 +13,7 @@ use std::process::Command;
 
 use anyhow::{Context as _, bail};
 
-use crate::{cargo, run_command, system, toolchain, web, windows};
+use crate::{cargo_command, run_command, system, toolchain, web, windows};
 
 /// The README in each package (`{version}` is replaced).
 const README: &str = include_str!("../dist/README.txt");
@@ -81,7 +81,7 @@ pub fn run(root: &Path, args: &[String]) -> anyhow::Result<Vec<PathBuf>> {
     web::build_all(root, &wasm, web::Profile::Release)?;
     let mut binaries = Vec::new();
     for platform in platforms {
-        let mut build = Command::new(cargo());
+        let mut build = cargo_command();
         build.current_dir(root).args([
             "build",
             "--release",

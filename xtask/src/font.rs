@@ -23,7 +23,7 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
 /// egui's Ubuntu Light in cargo's copy of the `epaint_default_fonts` that Cargo.lock names.
 fn ubuntu_light(root: &Path) -> anyhow::Result<PathBuf> {
     crate::run_command(
-        Command::new(crate::cargo())
+        crate::cargo_command()
             .current_dir(root)
             .args(["fetch", "--quiet"]),
     )?;

@@ -12,7 +12,7 @@ use std::process::Command;
 
 use anyhow::Context as _;
 
-use crate::{cargo, run_command};
+use crate::{cargo_command, run_command};
 
 /// Every target, in `tests/fuzz/Cargo.toml`.
 pub const TARGETS: [&str; 7] = [
@@ -50,7 +50,7 @@ pub fn run(root: &Path, seconds: u32, targets: &[&str], seeds_written: bool) -> 
     if !seeds_written {
         // The seeds come from the test that checks them, so they follow the formats.
         run_command(
-            Command::new(cargo())
+            cargo_command()
                 .current_dir(root)
                 .args([
                     "test",
@@ -121,7 +121,7 @@ fn ensure_cargo_fuzz(root: &Path) -> anyhow::Result<PathBuf> {
         .output()
         .is_ok_and(|out| String::from_utf8_lossy(&out.stdout).contains(CARGO_FUZZ_VERSION));
     if !installed {
-        run_command(Command::new(cargo()).args([
+        run_command(cargo_command().args([
             "install",
             "--locked",
             "--version",

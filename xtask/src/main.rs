@@ -116,7 +116,7 @@ fn show(root: &Path, args: &[String]) -> anyhow::Result<()> {
          pages; its log: {}",
         log_path.display()
     );
-    let mut build = Command::new(cargo());
+    let mut build = cargo_command();
     build
         .current_dir(root)
         .arg("build")
@@ -155,7 +155,7 @@ fn show(root: &Path, args: &[String]) -> anyhow::Result<()> {
         "xtask: [show] the bridge is built; {:.1} s from the start to the show",
         started.elapsed().as_secs_f64()
     );
-    let mut cargo = Command::new(cargo());
+    let mut cargo = cargo_command();
     cargo
         .current_dir(root)
         .arg("run")
@@ -177,6 +177,36 @@ fn workspace_root() -> anyhow::Result<PathBuf> {
 /// The cargo that runs us (so `cargo +toolchain xtask` stays on that toolchain).
 fn cargo() -> String {
     std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned())
+}
+
+/// What cargo tells the program it runs (`cargo xtask` is `cargo run -p xtask`) about that
+/// program's package. Left in the environment of the cargo we start, they reach the build
+/// scripts that watch them as if they had changed: ring's watches `CARGO_MANIFEST_DIR`, which
+/// rebuilt ring, rustls, quinn, Zenoh and the bridge (3 minutes) whenever the bridge had last
+/// been built by a cargo started from a shell.
+const XTASK_PACKAGE_VARIABLES: [&str; 7] = [
+    "CARGO_MANIFEST_DIR",
+    "CARGO_MANIFEST_PATH",
+    "CARGO_MANIFEST_LINKS",
+    "CARGO_CRATE_NAME",
+    "CARGO_BIN_NAME",
+    "CARGO_PRIMARY_PACKAGE",
+    "CARGO_RUSTC_CURRENT_DIR",
+];
+
+/// A cargo command as a person would start it from a shell: the cargo that runs us, without
+/// what it told us about our own package (see [`XTASK_PACKAGE_VARIABLES`]).
+fn cargo_command() -> Command {
+    let mut command = Command::new(cargo());
+    for variable in XTASK_PACKAGE_VARIABLES {
+        command.env_remove(variable);
+    }
+    for (key, _) in std::env::vars() {
+        if key.starts_with("CARGO_PKG_") {
+            command.env_remove(key);
+        }
+    }
+    command
 }
 
 /// Runs a command, failing with its command line if it fails.

@@ -1,11 +1,10 @@
 //! `cargo xtask test`: everything CI checks, in the order that fails fastest.
 
 use std::path::Path;
-use std::process::Command;
 
 use anyhow::bail;
 
-use crate::{cargo, fuzz, run_command, system, toolchain, web};
+use crate::{cargo_command, fuzz, run_command, system, toolchain, web};
 
 /// Crates that must never reach `shared` (it is built for both sides and stays platform-free).
 const DENIED_IN_SHARED: [&str; 5] = ["tokio", "wgpu", "egui", "axum", "web-sys"];
@@ -26,11 +25,11 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
     let wasm = toolchain::ensure_wasm(root)?;
 
     run_command(
-        Command::new(cargo())
+        cargo_command()
             .current_dir(root)
             .args(["fmt", "--all", "--", "--check"]),
     )?;
-    run_command(Command::new(cargo()).current_dir(root).args([
+    run_command(cargo_command().current_dir(root).args([
         "clippy",
         "--workspace",
         "--all-targets",
@@ -80,7 +79,7 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
     // would add minutes and test nothing the packages' own test does not):
     // tests/integration/dist.rs unpacks them and serves the stage from each.
     run_command(
-        Command::new(cargo())
+        cargo_command()
             .current_dir(root)
             .args(["test", "--workspace", "--no-run"]),
     )?;
@@ -92,7 +91,7 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
         .unwrap_or_default();
 
     run_command(
-        Command::new(cargo())
+        cargo_command()
             .current_dir(root)
             .args(["test", "--workspace"])
             .env("KEHASTUS_DIST_DIR", &dist_dir)
@@ -117,7 +116,7 @@ pub fn ensure_test_tools(root: &Path) -> anyhow::Result<()> {
 }
 
 fn check_shared_dependencies(root: &Path) -> anyhow::Result<()> {
-    let output = Command::new(cargo())
+    let output = cargo_command()
         .current_dir(root)
         .args([
             "tree",

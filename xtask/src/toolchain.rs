@@ -149,7 +149,7 @@ impl Toolchain {
     pub fn cargo(&self, subcommand: &str) -> Command {
         match self {
             Self::Rustup { target } => {
-                let mut cargo = Command::new(crate::cargo());
+                let mut cargo = crate::cargo_command();
                 cargo.args([subcommand, "--target", target]);
                 cargo
             }

@@ -256,6 +256,8 @@ fn input_stamp(
     rustc.map(|out| out.stdout).ok().hash(&mut hasher);
     let mut environment: Vec<(String, String)> = std::env::vars()
         .filter(|(key, _)| key.starts_with("CARGO_") || key.starts_with("RUST"))
+        // What cargo logs and how it prints change nothing it builds.
+        .filter(|(key, _)| !key.starts_with("CARGO_LOG") && !key.starts_with("CARGO_TERM_"))
         .collect();
     environment.sort();
     environment.hash(&mut hasher);

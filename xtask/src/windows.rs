@@ -9,7 +9,7 @@ use std::process::Command;
 
 use anyhow::Context as _;
 
-use crate::{cargo, run_command, system};
+use crate::{cargo_command, run_command, system};
 
 /// The target the Windows bridge is linked for here.
 pub const WINDOWS_GNU: &str = "x86_64-pc-windows-gnu";
@@ -21,7 +21,7 @@ pub fn build_for_wine(root: &Path) -> anyhow::Result<PathBuf> {
     crate::toolchain::ensure_target(WINDOWS_GNU)?;
     let build = |args: &[&str]| {
         run_command(
-            Command::new(cargo())
+            cargo_command()
                 .current_dir(root)
                 .args(["build", "--target", WINDOWS_GNU, "--profile", "wine"])
                 .args(args),
