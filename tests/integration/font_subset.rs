@@ -14,6 +14,7 @@ fn the_dashboards_font_is_made_by_its_recipe() -> anyhow::Result<()> {
     let root = integration_tests::repo_root();
     let fonts = root.join("web").join("fonts");
     let dir = temp_dir("font-subset");
+    std::fs::create_dir_all(&dir)?;
     let source = dir.join("Ubuntu-Light.ttf");
     std::fs::write(&source, epaint_default_fonts::UBUNTU_LIGHT)?;
     let made = dir.join("made.ttf");
