@@ -13,8 +13,7 @@
 
 use std::time::Duration;
 
-use integration_tests::chromium::{Chromium, find_chromium};
-use integration_tests::repo_root;
+use integration_tests::chromium::{Chromium, bench_prerequisites};
 use serde_json::{Value, json};
 
 struct Sample {
@@ -69,15 +68,9 @@ async fn measure(chromium: &mut Chromium, url: &str, label: String) -> anyhow::R
 
 #[tokio::main]
 async fn main() -> anyhow::Result<()> {
-    let Some(binary) = find_chromium() else {
-        println!("skipped: Chromium is not installed");
+    let Some(binary) = bench_prerequisites("operator.js") else {
         return Ok(());
     };
-    let pkg = repo_root().join("www/pkg");
-    if !pkg.join("operator.js").is_file() {
-        println!("skipped: no bundles in {} (cargo xtask web)", pkg.display());
-        return Ok(());
-    }
     let bridge = integration_tests::spawn_crowd_bridge().await?;
     let base = format!("http://{}", bridge.local_addr());
     let token = bridge.token().to_owned();

@@ -20,7 +20,7 @@
 use std::collections::BTreeMap;
 use std::time::Duration;
 
-use integration_tests::chromium::{Chromium, find_chromium};
+use integration_tests::chromium::{Chromium, bench_prerequisites};
 use integration_tests::repo_root;
 use serde_json::Value;
 use shared::look::{Background, Light, Lights, StageOutput};
@@ -175,15 +175,9 @@ fn print_threads(samples: &[Sample]) {
 
 #[tokio::main]
 async fn main() -> anyhow::Result<()> {
-    let Some(binary) = find_chromium() else {
-        println!("skipped: Chromium is not installed");
+    let Some(binary) = bench_prerequisites("stage_webgpu.js") else {
         return Ok(());
     };
-    let pkg = repo_root().join("www/pkg");
-    if !pkg.join("stage_webgpu.js").is_file() {
-        println!("skipped: no bundles in {} (cargo xtask web)", pkg.display());
-        return Ok(());
-    }
     // Six performers all the time: a take of the demo's crowd, replayed in a loop.
     let bridge = integration_tests::spawn_crowd_bridge().await?;
     let base = format!("http://{}", bridge.local_addr());
@@ -361,7 +355,7 @@ async fn main() -> anyhow::Result<()> {
     chromium.close().await;
     bridge.shutdown().await?;
 
-    let sizes = std::fs::read_to_string(pkg.join("sizes.json"))?;
+    let sizes = std::fs::read_to_string(repo_root().join("www/pkg/sizes.json"))?;
     println!("bundles (www/pkg/sizes.json; gzip budgets enforced by cargo xtask web):\n{sizes}");
     Ok(())
 }

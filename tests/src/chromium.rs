@@ -62,6 +62,21 @@ pub fn find_chromium() -> Option<PathBuf> {
     .find(|path| path.is_file())
 }
 
+/// What a bench in Chromium needs: Chromium, and the release bundles in `www/pkg` (`loader`, a
+/// bundle's `.js`, stands for them). `None`, saying what is missing, where either is.
+pub fn bench_prerequisites(loader: &str) -> Option<PathBuf> {
+    let Some(binary) = find_chromium() else {
+        println!("skipped: Chromium is not installed");
+        return None;
+    };
+    let pkg = crate::repo_root().join("www/pkg");
+    if !pkg.join(loader).is_file() {
+        println!("skipped: no bundles in {} (cargo xtask web)", pkg.display());
+        return None;
+    }
+    Some(binary)
+}
+
 impl Chromium {
     /// Starts Chromium with a fresh profile and opens a blank page.
     pub async fn launch(binary: &std::path::Path) -> anyhow::Result<Self> {
