@@ -88,7 +88,7 @@ fn run() -> anyhow::Result<()> {
 
 /// The bridge as `cargo xtask show` builds and runs it: in release, with sensor nodes, without
 /// the film renderer (wgpu and Vulkan: `kehastus render` is built with `--features film`).
-const SHOW_BRIDGE: [&str; 9] = [
+const SHOW_BRIDGE: [&str; 8] = [
     "--release",
     "--package",
     "bridge",
@@ -97,7 +97,6 @@ const SHOW_BRIDGE: [&str; 9] = [
     "--no-default-features",
     "--features",
     "nodes",
-    "--quiet",
 ];
 
 /// `cargo xtask show`: only what the show needs before it starts, each step said with why and
@@ -160,6 +159,8 @@ fn show(root: &Path, args: &[String]) -> anyhow::Result<()> {
         .current_dir(root)
         .arg("run")
         .args(SHOW_BRIDGE)
+        // Built already: cargo has nothing to say but what the build's log says.
+        .arg("--quiet")
         .arg("--")
         .args(args);
     run_command(&mut cargo)
