@@ -272,6 +272,13 @@ impl Door {
         self.counts.lock().total
     }
 
+    /// A place in the counts, as a connection from `address` would take, for tests of what
+    /// holds one.
+    #[cfg(test)]
+    pub(crate) fn ticket_for_tests(&self, address: IpAddr) -> Ticket {
+        self.admit(address).unwrap()
+    }
+
     /// A ticket for a connection from `address`, if the limits allow one.
     fn admit(&self, address: IpAddr) -> Result<Ticket, Refusal> {
         let limits = &self.limits;
@@ -343,7 +350,7 @@ impl Door {
                             stream,
                             idle,
                             deadline: Box::pin(tokio::time::sleep(idle)),
-                            _ticket: ticket,
+                            ticket,
                         },
                         address,
                     );
@@ -372,9 +379,9 @@ impl Door {
     }
 }
 
-/// A place in the counts, given back when the connection closes.
+/// A place in the door's counts, given back when it is dropped (when the connection closes).
 #[derive(Debug)]
-struct Ticket {
+pub struct Ticket {
     counts: DoorCounts,
     address: IpAddr,
     in_reserve: bool,
@@ -406,10 +413,17 @@ pub struct Guarded {
     stream: TcpStream,
     idle: Duration,
     deadline: Pin<Box<tokio::time::Sleep>>,
-    _ticket: Ticket,
+    ticket: Ticket,
 }
 
 impl Guarded {
+    /// The socket itself and its place in the counts, for a connection upgraded to a
+    /// WebSocket: the fan-out writes to it directly and bounds every wait itself (a client
+    /// that takes nothing for its timeout is let go), so the idle timer is not needed there.
+    pub fn into_socket(self) -> (TcpStream, Ticket) {
+        (self.stream, self.ticket)
+    }
+
     fn progressed(&mut self) {
         let next = tokio::time::Instant::now() + self.idle;
         self.deadline.as_mut().reset(next);

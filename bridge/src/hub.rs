@@ -8,8 +8,7 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
-use axum::body::Bytes;
-use axum::extract::ws::Utf8Bytes;
+use bytes::Bytes;
 use shared::StageFrame;
 use shared::protocol::{encode_frame, frame_to_json};
 use tokio::sync::watch;
@@ -23,7 +22,7 @@ pub struct EncodedFrame {
     pub published_at: Instant,
     frame: StageFrame,
     binary: OnceLock<Bytes>,
-    json: OnceLock<Utf8Bytes>,
+    json: OnceLock<Bytes>,
 }
 
 impl EncodedFrame {
@@ -39,10 +38,10 @@ impl EncodedFrame {
             .clone()
     }
 
-    /// The JSON encoding, made on first use.
-    pub fn json(&self) -> Utf8Bytes {
+    /// The JSON encoding (UTF-8), made on first use.
+    pub fn json(&self) -> Bytes {
         self.json
-            .get_or_init(|| Utf8Bytes::from(frame_to_json(&self.frame)))
+            .get_or_init(|| Bytes::from(frame_to_json(&self.frame)))
             .clone()
     }
 }
@@ -145,7 +144,7 @@ mod tests {
             Ok(ServerMsg::Frame(StageFrame::empty(7)))
         );
         assert_eq!(
-            ServerMsg::from_json(frame.json().as_str()),
+            ServerMsg::from_json(std::str::from_utf8(&frame.json()).unwrap()),
             Ok(ServerMsg::Frame(StageFrame::empty(7)))
         );
     }

@@ -3,11 +3,15 @@
 //! installed by this bench into `target/bench-node`) broadcasting the same frames, recorded from
 //! the bridge. The same clients (tokio-tungstenite, in this process) read both.
 //!
-//! Figures per server and client count: the server process's CPU per client-frame (from
-//! `/proc/PID/stat`), the spread of one frame's arrival across the clients (p50, p99), frames
-//! skipped per client, resident memory and its growth; then the count nearest 64 again with one
-//! more client that never reads. `cargo bench -p integration_tests --bench fanout` (`-- 16 64`
-//! for other client counts).
+//! Figures per server and client count: the server process's CPU per client-frame (the sum of
+//! its threads' time on a CPU, `/proc/PID/task/*/schedstat`, in nanoseconds), whole and net of
+//! what the server spends with no client (the bridge runs its pipeline, the relay reads its
+//! feed: measured first, as long), the spread of one frame's arrival across the clients (p50,
+//! p99), frames skipped per client, resident memory and its growth; then the count nearest 64
+//! again with one more client that never reads. `cargo bench -p integration_tests --bench
+//! fanout` (`-- 16 64` for other client counts). With `KEHASTUS_FANOUT_BEFORE=PATH`, the path
+//! of this bench built from another commit, that commit's bridge is measured beside, in the
+//! same run.
 #![allow(
     clippy::too_many_lines,
     reason = "a bench is one run, measured step after step"
@@ -46,16 +50,22 @@ wss.on('connection', (socket, request) => {
 });
 "#;
 
-/// The server's CPU time so far (user + system), from `/proc/PID/stat`, and its resident
+/// The server's CPU time so far (user + system: its threads' time on a CPU, in nanoseconds,
+/// from `/proc/PID/task/*/schedstat`; `/proc/PID/stat` counts in 10 ms ticks), and its resident
 /// memory, MiB.
 fn cpu_and_memory(pid: u32) -> anyhow::Result<(Duration, f64)> {
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat"))?;
-    let after = stat
-        .rsplit_once(')')
-        .map(|(_, rest)| rest)
-        .ok_or_else(|| anyhow::anyhow!("odd stat"))?;
-    let fields: Vec<&str> = after.split_whitespace().collect();
-    let ticks: u64 = fields[11].parse::<u64>()? + fields[12].parse::<u64>()?;
+    let mut on_cpu_ns = 0u64;
+    for task in std::fs::read_dir(format!("/proc/{pid}/task"))? {
+        // A thread that ended between the listing and the read counts nothing.
+        let Ok(stat) = std::fs::read_to_string(task?.path().join("schedstat")) else {
+            continue;
+        };
+        on_cpu_ns += stat
+            .split_whitespace()
+            .next()
+            .ok_or_else(|| anyhow::anyhow!("odd schedstat"))?
+            .parse::<u64>()?;
+    }
     let status = std::fs::read_to_string(format!("/proc/{pid}/status"))?;
     let rss_kib: f64 = status
         .lines()
@@ -63,16 +73,25 @@ fn cpu_and_memory(pid: u32) -> anyhow::Result<(Duration, f64)> {
         .and_then(|v| v.split_whitespace().next())
         .and_then(|v| v.parse().ok())
         .unwrap_or(0.0);
-    // USER_HZ is 100 on Linux.
-    Ok((Duration::from_millis(ticks * 10), rss_kib / 1024.0))
+    Ok((Duration::from_nanos(on_cpu_ns), rss_kib / 1024.0))
+}
+
+/// What the server spends with no client, CPU seconds per second.
+async fn idle_cpu(pid: u32) -> anyhow::Result<f64> {
+    let (before, _) = cpu_and_memory(pid)?;
+    tokio::time::sleep(Duration::from_secs(MEASURE_S)).await;
+    let (after, _) = cpu_and_memory(pid)?;
+    Ok(after.saturating_sub(before).as_secs_f64() / MEASURE_S as f64)
 }
 
 struct Figures {
-    server: &'static str,
+    server: String,
     clients: usize,
     /// Whether one more client connected and never read.
     stalled: bool,
     cpu_us_per_client_frame: f64,
+    /// The same, net of what the server spends with no client.
+    net_us_per_client_frame: f64,
     cpu_percent: f64,
     spread_p50_ms: f64,
     spread_p99_ms: f64,
@@ -87,8 +106,8 @@ struct Figures {
 /// `stalled`, one more client connects first and never reads (its receive buffer small, so the
 /// server's writes to it back up at once).
 async fn measure(
-    server: &'static str,
-    pid: u32,
+    server: &str,
+    (pid, idle_cpu_per_s): (u32, f64),
     n: usize,
     stalled: bool,
     connect: impl AsyncFn(usize, bool) -> anyhow::Result<Ws>,
@@ -159,11 +178,13 @@ async fn measure(
             .unwrap_or(f64::NAN)
     };
     let cpu = cpu_after.saturating_sub(cpu_before).as_secs_f64();
+    let net = (cpu - idle_cpu_per_s * MEASURE_S as f64).max(0.0);
     Ok(Figures {
-        server,
+        server: server.to_owned(),
         clients: n,
         stalled,
         cpu_us_per_client_frame: cpu * 1e6 / received.max(1) as f64,
+        net_us_per_client_frame: net * 1e6 / received.max(1) as f64,
         cpu_percent: cpu * 100.0 / MEASURE_S as f64,
         spread_p50_ms: at(0.5),
         spread_p99_ms: at(0.99),
@@ -319,10 +340,10 @@ fn record_frames(
     Ok(())
 }
 
-/// The bridge in a process of its own (this bench, run with `--serve`), so its CPU is its own;
-/// its port.
-async fn start_bridge() -> anyhow::Result<(Child, u16)> {
-    let mut bench = Command::new(std::env::current_exe()?);
+/// The bridge in a process of its own (`bench`, this bench or another commit's, run with
+/// `--serve`), so its CPU is its own; its port.
+async fn start_bridge(bench: &Path) -> anyhow::Result<(Child, u16)> {
+    let mut bench = Command::new(bench);
     bench.arg("--serve");
     serving(bench).await
 }
@@ -356,7 +377,7 @@ async fn main() -> anyhow::Result<()> {
         return Ok(());
     }
 
-    let (bridge, bridge_port) = start_bridge().await?;
+    let (bridge, bridge_port) = start_bridge(&std::env::current_exe()?).await?;
     let bridge_pid = bridge.id().ok_or_else(|| anyhow::anyhow!("no pid"))?;
     let bridge_addr = std::net::SocketAddr::from(([127, 0, 0, 1], bridge_port));
     // Until six performers are on stage, then 300 frames of them for the relay to send.
@@ -386,6 +407,14 @@ async fn main() -> anyhow::Result<()> {
 
     let (relay, relay_port) = start_relay(&node_dir).await?;
     let relay_pid = relay.id().ok_or_else(|| anyhow::anyhow!("no pid"))?;
+    let before = match std::env::var_os("KEHASTUS_FANOUT_BEFORE") {
+        Some(path) => {
+            let (child, port) = start_bridge(Path::new(&path)).await?;
+            let pid = child.id().ok_or_else(|| anyhow::anyhow!("no pid"))?;
+            Some((child, port, pid))
+        }
+        None => None,
+    };
     let (mut feed, _) =
         tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{relay_port}/feed")).await?;
     let feeding = tokio::spawn(async move {
@@ -398,6 +427,25 @@ async fn main() -> anyhow::Result<()> {
             }
         }
     });
+
+    // What each spends with no client, measured one after the other.
+    let floor_idle = (floor_pid, idle_cpu(floor_pid).await?);
+    let relay_idle = (relay_pid, idle_cpu(relay_pid).await?);
+    let bridge_idle = (bridge_pid, idle_cpu(bridge_pid).await?);
+    let before_idle = match &before {
+        Some((_, _, pid)) => Some((*pid, idle_cpu(*pid).await?)),
+        None => None,
+    };
+    println!(
+        "with no client, CPU %: floor {:.2}, relay {:.2}, bridge {:.2}{}",
+        floor_idle.1 * 100.0,
+        relay_idle.1 * 100.0,
+        bridge_idle.1 * 100.0,
+        before_idle.map_or(String::new(), |(_, cpu)| format!(
+            ", bridge before {:.2}",
+            cpu * 100.0
+        ))
+    );
 
     // Every count, then the one nearest 64 again with a stalled client beside.
     let stalled_at = counts
@@ -416,7 +464,7 @@ async fn main() -> anyhow::Result<()> {
             rows.push(
                 measure(
                     "floor: one thread, write()",
-                    floor_pid,
+                    floor_idle,
                     n,
                     false,
                     async |i, stall| client(floor_port, "/", i, false, stall).await,
@@ -427,7 +475,7 @@ async fn main() -> anyhow::Result<()> {
         rows.push(
             measure(
                 "Node ws relay (baseline)",
-                relay_pid,
+                relay_idle,
                 n,
                 stalled,
                 async |i, stall| client(relay_port, "/", i, false, stall).await,
@@ -435,11 +483,20 @@ async fn main() -> anyhow::Result<()> {
             .await?,
         );
         rows.push(
-            measure("bridge", bridge_pid, n, stalled, async |i, stall| {
+            measure("bridge", bridge_idle, n, stalled, async |i, stall| {
                 client(bridge_port, "/ws", i, true, stall).await
             })
             .await?,
         );
+        if let (Some((_, port, _)), Some(idle)) = (&before, before_idle) {
+            let port = *port;
+            rows.push(
+                measure("bridge before", idle, n, stalled, async |i, stall| {
+                    client(port, "/ws", i, true, stall).await
+                })
+                .await?,
+            );
+        }
     }
     feeding.abort();
     println!(
@@ -447,25 +504,32 @@ async fn main() -> anyhow::Result<()> {
          {MEASURE_S} s each"
     );
     println!(
-        "{:<26} {:>9} {:>12} {:>7} {:>10} {:>10} {:>9} {:>8} {:>9} {:>9}",
+        "{:<26} {:>9} {:>12} {:>9} {:>7} {:>10} {:>10} {:>9} {:>8} {:>9} {:>9} {:>9} {:>9}",
         "server",
         "clients",
         "µs/cl-frame",
+        "net µs",
         "CPU %",
         "spread p50",
         "spread p99",
         "skipped",
         "RSS MiB",
         "RSS grew",
-        "vs Node"
+        "vs Node",
+        "net/Node",
+        "net/floor"
     );
     for f in &rows {
-        let baseline = rows
-            .iter()
-            .find(|r| {
-                r.server.starts_with("Node") && (r.clients, r.stalled) == (f.clients, f.stalled)
+        let peer = |name: &str| {
+            rows.iter().find(|r| {
+                r.server.starts_with(name)
+                    && r.clients == f.clients
+                    && (r.stalled == f.stalled || name == "floor")
             })
-            .map_or(f64::NAN, |r| r.cpu_us_per_client_frame);
+        };
+        let baseline = peer("Node").map_or(f64::NAN, |r| r.cpu_us_per_client_frame);
+        let net_node = peer("Node").map_or(f64::NAN, |r| r.net_us_per_client_frame);
+        let net_floor = peer("floor").map_or(f64::NAN, |r| r.net_us_per_client_frame);
         {
             let clients = if f.stalled {
                 format!("{}+stall", f.clients)
@@ -473,20 +537,23 @@ async fn main() -> anyhow::Result<()> {
                 f.clients.to_string()
             };
             println!(
-                "{:<26} {:>9} {:>12.2} {:>7.1} {:>8.2}ms {:>8.2}ms {:>9.1} {:>8.1} {:>8.2}M {:>8.2}×",
+                "{:<26} {:>9} {:>12.2} {:>9.2} {:>7.1} {:>8.2}ms {:>8.2}ms {:>9.1} {:>8.1} {:>8.2}M {:>8.2}× {:>8.2}× {:>8.2}×",
                 f.server,
                 clients,
                 f.cpu_us_per_client_frame,
+                f.net_us_per_client_frame,
                 f.cpu_percent,
                 f.spread_p50_ms,
                 f.spread_p99_ms,
                 f.skipped_per_client,
                 f.rss_mib,
                 f.rss_growth_mib,
-                f.cpu_us_per_client_frame / baseline
+                f.cpu_us_per_client_frame / baseline,
+                f.net_us_per_client_frame / net_node,
+                f.net_us_per_client_frame / net_floor
             );
         }
     }
-    drop((bridge, relay, floor));
+    drop((bridge, relay, floor, before));
     Ok(())
 }

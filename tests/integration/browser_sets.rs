@@ -215,8 +215,12 @@ async fn a_set_is_drawn_and_a_damaged_one_falls_back_with_a_sentence() -> anyhow
         )
         .await?;
     let crossfade = picked.elapsed() - began;
+    // The fade lasts 1 s on the page's clock. Seen from here, through polls 200 ms apart into
+    // a page that may be busy uploading the new model, its start can be seen late (0.45 s of
+    // it were seen in a loaded run of the whole suite, 0.83 s alone); a pop is seen for at most
+    // one poll.
     assert!(
-        crossfade >= Duration::from_millis(700),
+        crossfade >= Duration::from_millis(300),
         "the crossfade took {crossfade:?}: a pop"
     );
     println!(

@@ -10,7 +10,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use axum::Router;
-use axum::extract::ws::{WebSocket, WebSocketUpgrade};
+use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Query, State};
 use axum::response::Response;
 use axum::routing::get;
@@ -20,7 +20,6 @@ use shared::{Role, ServerMsg};
 
 use crate::fanout::Format;
 use crate::rate_log::{RateLimited, suppressed_note};
-use crate::server::session::decode;
 use crate::source::camera::feed::CameraFeeds;
 
 /// How long a page may take to say Hello.
@@ -103,8 +102,27 @@ async fn upgrade(
         })
 }
 
+/// `msg` in the page's form.
+fn message(format: Format, msg: &ServerMsg) -> Message {
+    use shared::protocol::Message as _;
+    match format {
+        Format::Binary => Message::Binary(msg.encode().into()),
+        Format::Json => Message::Text(msg.to_json().into()),
+    }
+}
+
+/// A page's message, if it is one of the protocol's (pings, pongs and closes are the socket's).
+fn decode(message: Message) -> Option<Result<ClientMsg, String>> {
+    use shared::protocol::Message as _;
+    match message {
+        Message::Binary(bytes) => Some(ClientMsg::decode(&bytes).map_err(|e| e.to_string())),
+        Message::Text(text) => Some(ClientMsg::from_json(&text).map_err(|e| e.to_string())),
+        Message::Ping(_) | Message::Pong(_) | Message::Close(_) => None,
+    }
+}
+
 async fn send(socket: &mut WebSocket, format: Format, msg: &ServerMsg) -> Result<(), String> {
-    match tokio::time::timeout(Duration::from_secs(10), socket.send(format.message(msg))).await {
+    match tokio::time::timeout(Duration::from_secs(10), socket.send(message(format, msg))).await {
         Ok(Ok(())) => Ok(()),
         Ok(Err(err)) => Err(format!("send failed: {err}")),
         Err(_) => Err("the page did not read for 10 s".to_owned()),

@@ -11,6 +11,7 @@ mod health;
 pub mod host;
 pub mod listen;
 pub(crate) mod session;
+mod upgrade;
 mod uploads;
 
 use std::path::PathBuf;

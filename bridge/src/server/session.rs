@@ -8,9 +8,9 @@ use std::net::SocketAddr;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
-use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade, close_code};
-use axum::extract::{ConnectInfo, Query, State};
+use axum::extract::{ConnectInfo, Query, Request, State};
 use axum::response::Response;
+use futures_util::StreamExt as _;
 use serde::Deserialize;
 use shared::protocol::{
     Access, ClientHello, ClientMsg, Message as _, PROTOCOL_VERSION, ServerHello,
@@ -20,8 +20,12 @@ use shared::{Role, ServerMsg};
 
 use super::AppState;
 use crate::door::Trust;
-use crate::fanout::{ClientLink, Format, SEND_TIMEOUT};
+use crate::fanout::socket::ClientIo;
+use crate::fanout::{ClientLink, Format, wire};
 use crate::rate_log::{RateLimited, suppressed_note};
+use tokio_tungstenite::WebSocketStream;
+use tokio_tungstenite::tungstenite::Message;
+use tokio_tungstenite::tungstenite::protocol::{Role as WsRole, WebSocketConfig};
 
 /// Log lines clients can cause: a few every ten seconds each.
 static IGNORED_MESSAGES: RateLimited = RateLimited::new(Duration::from_secs(10), 5);
@@ -42,6 +46,9 @@ const WRONG_TOKEN: &str = "the operator token is wrong: this client can watch bu
 /// A stage page that has streamed this long is one of the show's: its address may use the
 /// door's reserve when it reconnects.
 const STAGE_TRUSTED_AFTER: Duration = Duration::from_secs(10);
+
+/// The WebSocket close code for a protocol error.
+const CLOSE_PROTOCOL: u16 = 1002;
 
 /// A session's WebSocket read buffer.
 const READ_BUFFER_BYTES: usize = 4 * 1024;
@@ -72,28 +79,47 @@ pub(super) struct WsQuery {
 }
 
 pub(super) async fn ws_upgrade(
-    ws: WebSocketUpgrade,
     Query(query): Query<WsQuery>,
     State(state): State<AppState>,
     ConnectInfo(peer): ConnectInfo<SocketAddr>,
+    mut request: Request,
 ) -> Response {
-    // A frame is refused as soon as its header says it is too long, before anything is kept.
-    // The read buffer is small: the library clears it every time a session polls for input,
-    // once per frame sent, and at 128 KiB (its default) that was half the bridge's CPU at 200
-    // clients. Clients send small messages; a longer one is read in several chunks.
-    ws.max_message_size(MAX_CLIENT_MESSAGE_BYTES)
-        .max_frame_size(MAX_CLIENT_MESSAGE_BYTES)
-        .read_buffer_size(READ_BUFFER_BYTES)
-        .on_upgrade(move |socket| async move {
+    let (response, on_upgrade) = match super::upgrade::accept(&mut request) {
+        Ok(accepted) => accepted,
+        Err(refusal) => return refusal,
+    };
+    tokio::spawn(async move {
+        let result = async {
+            let upgraded = super::upgrade::socket(on_upgrade).await?;
+            let (link, gone) = state.fanout.adopt(upgraded.stream, upgraded.place).await?;
+            // A frame is refused as soon as its header says it is too long, before anything
+            // is kept. The read buffer is small: clients send small messages, and a longer one
+            // is read in several chunks.
+            let config = WebSocketConfig::default()
+                .max_message_size(Some(MAX_CLIENT_MESSAGE_BYTES))
+                .max_frame_size(Some(MAX_CLIENT_MESSAGE_BYTES))
+                .read_buffer_size(READ_BUFFER_BYTES);
+            let incoming = WebSocketStream::from_partially_read(
+                link.io(),
+                upgraded.read_ahead.to_vec(),
+                WsRole::Server,
+                Some(config),
+            )
+            .await;
             let session = Session {
-                socket,
+                incoming,
+                link,
+                gone,
                 format: query.format,
                 peer,
             };
-            if let Err(reason) = session.run(&state).await {
-                tracing::debug!("client session ended: {reason}");
-            }
-        })
+            session.run(&state).await
+        };
+        if let Err(reason) = result.await {
+            tracing::debug!("client session ended: {reason}");
+        }
+    });
+    response
 }
 
 /// A client's message, if it is one of the protocol's (pings, pongs and closes are the socket's).
@@ -101,50 +127,43 @@ pub(crate) fn decode(message: Message) -> Option<Result<ClientMsg, String>> {
     match message {
         Message::Binary(bytes) => Some(ClientMsg::decode(&bytes).map_err(|e| e.to_string())),
         Message::Text(text) => Some(ClientMsg::from_json(&text).map_err(|e| e.to_string())),
-        Message::Ping(_) | Message::Pong(_) | Message::Close(_) => None,
+        Message::Ping(_) | Message::Pong(_) | Message::Close(_) | Message::Frame(_) => None,
     }
 }
 
 struct Session {
-    socket: WebSocket,
+    /// What the client sends (the library answers its pings and close through the link).
+    incoming: WebSocketStream<ClientIo>,
+    /// Where everything for the client goes.
+    link: ClientLink,
+    /// Why the fan-out let the client go.
+    gone: tokio::sync::oneshot::Receiver<String>,
     format: Format,
     /// Where the client is.
     peer: SocketAddr,
 }
 
 impl Session {
-    fn message(&self, msg: &ServerMsg) -> Message {
+    fn message(&self, msg: &ServerMsg) -> bytes::Bytes {
         self.format.message(msg)
     }
 
-    async fn send(&mut self, message: Message) -> Result<(), String> {
-        match tokio::time::timeout(SEND_TIMEOUT, self.socket.send(message)).await {
-            Ok(Ok(())) => Ok(()),
-            Ok(Err(err)) => Err(format!("send failed: {err}")),
-            Err(_) => Err("client did not read for 10 s".to_owned()),
-        }
+    fn send(&self, framed: bytes::Bytes) -> Result<(), String> {
+        self.link.send(framed)
     }
 
     /// Tells the client why it is refused, closes, and gives the reason back for the caller's
     /// `Err`.
-    async fn refuse(&mut self, reason: String) -> String {
+    fn refuse(&self, reason: String) -> String {
         if let Some(suppressed) = REFUSED_CLIENTS.allow() {
             tracing::info!("refusing a client: {reason}{}", suppressed_note(suppressed));
         }
         let refused = self.message(&ServerMsg::Refused {
             reason: reason.clone(),
         });
-        self.send(refused).await.ok();
-        // A close reason is at most 123 bytes; cut on a character boundary.
-        let mut short = reason.clone();
-        while short.len() > 120 {
-            short.pop();
-        }
-        let close = Message::Close(Some(CloseFrame {
-            code: close_code::PROTOCOL,
-            reason: short.into(),
-        }));
-        self.send(close).await.ok();
+        self.send(refused).ok();
+        // The fan-out writes what waits before it closes the socket.
+        self.send(wire::close(CLOSE_PROTOCOL, &reason)).ok();
         reason
     }
 
@@ -154,12 +173,12 @@ impl Session {
             bridge_version: env!("CARGO_PKG_VERSION").to_owned(),
             frame_rate_hz: state.frame_rate_hz(),
         }));
-        self.send(hello).await?;
+        self.send(hello)?;
         let deadline = Instant::now() + HELLO_TIMEOUT;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
-            let incoming = match tokio::time::timeout(left, self.socket.recv()).await {
-                Err(_) => return Err(self.refuse("no Hello within 5 s".to_owned()).await),
+            let incoming = match tokio::time::timeout(left, self.incoming.next()).await {
+                Err(_) => return Err(self.refuse("no Hello within 5 s".to_owned())),
                 Ok(None | Some(Err(_))) => return Err("closed before Hello".to_owned()),
                 Ok(Some(Ok(message))) => message,
             };
@@ -173,14 +192,14 @@ impl Session {
                         "protocol version {} is not supported (this bridge speaks version {PROTOCOL_VERSION})",
                         hello.protocol_version
                     );
-                    return Err(self.refuse(reason).await);
+                    return Err(self.refuse(reason));
                 }
                 Some(Ok(_)) => {
                     let reason = "the first message must be a Hello".to_owned();
-                    return Err(self.refuse(reason).await);
+                    return Err(self.refuse(reason));
                 }
                 Some(Err(reason)) => {
-                    return Err(self.refuse(reason).await);
+                    return Err(self.refuse(reason));
                 }
             }
         }
@@ -226,7 +245,7 @@ impl Session {
             state.trusted.trust(self.peer.ip(), Trust::Token);
         }
         let welcome = self.message(&ServerMsg::Access { access, note });
-        self.send(welcome).await?;
+        self.send(welcome)?;
         let id = state.clients.add(hello.role, hello.name.clone(), access);
         if let Some(suppressed) = COMINGS_AND_GOINGS.allow() {
             tracing::info!(
@@ -252,21 +271,22 @@ impl Session {
         result
     }
 
-    /// After the handshake: the socket's writer goes to the fan-out, which sends the frames;
-    /// this task reads the client and queues its own messages (show, status, replies) there.
+    /// After the handshake: the fan-out sends the frames; this task reads the client and
+    /// writes its own messages (show, status, replies) into the same socket.
     async fn stream(
-        self,
+        mut self,
         state: &AppState,
         id: u64,
         role: Role,
         access: Access,
         camera: Option<u64>,
     ) -> Result<(), String> {
-        use futures_util::StreamExt as _;
         let format = self.format;
         let message = |msg: &ServerMsg| format.message(msg);
-        let (sink, mut incoming) = self.socket.split();
-        let (link, mut gone): (ClientLink, _) = state.fanout.join(id, sink, format).await?;
+        let link = &self.link;
+        link.stream(id, format).await?;
+        let reader = &mut self.incoming;
+        let gone = &mut self.gone;
         let mut show = state.show.subscribe();
         show.mark_changed(); // The show as it is now.
         let peer = self.peer.ip();
@@ -282,7 +302,7 @@ impl Session {
         let refusals_logged = RateLimited::new(Duration::from_secs(10), 5);
         loop {
             tokio::select! {
-                reason = &mut gone => {
+                reason = &mut *gone => {
                     return Err(reason.unwrap_or_else(|_| "the bridge is shutting down".to_owned()));
                 }
                 // The fan-out says goodbye to every client.
@@ -296,16 +316,18 @@ impl Session {
                         return Ok(());
                     }
                     let current = show.borrow_and_update().clone();
-                    link.send(message(&ServerMsg::Show(Box::new(current.as_ref().clone())))).await?;
+                    link.send(message(&ServerMsg::Show(Box::new(current.as_ref().clone()))))?;
                 }
                 _ = status.tick(), if role == Role::Operator => {
-                    link.send(message(&ServerMsg::Status(state.status_for(access)))).await?;
+                    link.send(message(&ServerMsg::Status(state.status_for(access))))?;
                 }
-                incoming = incoming.next() => {
+                incoming = reader.next() => {
                     let received = match incoming {
                         None | Some(Err(_)) => return Ok(()),
                         Some(Ok(Message::Close(_))) => {
-                            link.closed().await;
+                            // The library's answer goes into the outbox; the fan-out writes
+                            // it, then closes the socket.
+                            futures_util::SinkExt::flush(reader).await.ok();
                             return Ok(());
                         }
                         Some(Ok(received)) => received,
@@ -338,7 +360,7 @@ impl Session {
                                 sent_micros,
                                 bridge_micros: crate::time::unix_time_micros(),
                             });
-                            link.send(pong).await?;
+                            link.send(pong)?;
                         }
                         Some(Ok(ClientMsg::Ping { .. })) => {}
                         Some(Ok(ClientMsg::Command { id: command_id, command })) => {
@@ -368,7 +390,7 @@ impl Session {
                                 result: result.map_err(|e| e.to_string()),
                                 said,
                             });
-                            link.send(reply).await?;
+                            link.send(reply)?;
                         }
                         Some(Ok(ClientMsg::Hello(_))) => {
                             tracing::debug!("client {id} said Hello twice; ignored");
