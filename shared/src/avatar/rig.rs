@@ -130,7 +130,9 @@ impl Rig {
                 node.is_joint = true;
                 if let Some(inverse_bind) = inverse_binds.as_ref().and_then(|m| m.get(i)) {
                     let bind = Mat4::from_cols_array_2d(inverse_bind).inverse();
-                    if bind.is_finite() {
+                    // A matrix that is nearly singular inverts to a finite but absurd pose
+                    // (an axis 1e38 long), which overflows once posed: the node's own is kept.
+                    if plausible_bind(&bind) {
                         node.bind_world = bind;
                     }
                 }
@@ -189,4 +191,19 @@ impl Rig {
             }),
         }
     }
+}
+
+/// The farthest a bind pose may place a joint, and the longest and shortest its axes may be: a
+/// model in centimetres is a few hundred units tall, one in metres a few.
+const MAX_BIND_EXTENT: f32 = 1.0e6;
+const MIN_BIND_AXIS: f32 = 1.0e-6;
+
+/// Whether `bind` is a pose a model could have: finite, within [`MAX_BIND_EXTENT`], no axis
+/// collapsed or exploded.
+fn plausible_bind(bind: &Mat4) -> bool {
+    bind.is_finite()
+        && bind.w_axis.truncate().length() <= MAX_BIND_EXTENT
+        && [bind.x_axis, bind.y_axis, bind.z_axis]
+            .iter()
+            .all(|axis| (MIN_BIND_AXIS..=MAX_BIND_EXTENT).contains(&axis.truncate().length()))
 }
