@@ -70,7 +70,10 @@ async fn run() -> anyhow::Result<()> {
         }
         #[cfg(not(feature = "nodes"))]
         Some(bridge::config::SourceCommand::Node { .. }) => {
-            anyhow::bail!("this kehastus was built without sensor nodes (the `nodes` feature)");
+            anyhow::bail!(
+                "this kehastus was built without sensor nodes: `cargo xtask show -- node …` \
+                 builds them (or use a package of `cargo xtask dist`)"
+            );
         }
         #[cfg(feature = "nodes")]
         Some(bridge::config::SourceCommand::Node { .. }) => return run_node(&cli).await,

@@ -71,7 +71,8 @@ impl Feeds {
             #[cfg(not(feature = "nodes"))]
             SourceChoice::Nodes => Box::new(source::choose::Unsupported {
                 name: "sensors (fused)",
-                why: "this bridge was built without sensor nodes (the `nodes` feature)",
+                why: "this bridge was built without sensor nodes: start it with `cargo xtask show \
+                      -- nodes` (or from a package of `cargo xtask dist`)",
             }),
             _ => source::choose::backend_for(choice, &self.takes_dir, &self.sensors, &self.cameras),
         };

@@ -86,18 +86,30 @@ fn run() -> anyhow::Result<()> {
     }
 }
 
-/// The bridge as `cargo xtask show` builds and runs it: in release, with sensor nodes, without
-/// the film renderer (wgpu and Vulkan: `kehastus render` is built with `--features film`).
-const SHOW_BRIDGE: [&str; 8] = [
-    "--release",
-    "--package",
-    "bridge",
-    "--bin",
-    "kehastus",
-    "--no-default-features",
-    "--features",
-    "nodes",
-];
+/// The bridge as `cargo xtask show` builds and runs it: in release, without the film renderer
+/// (wgpu and Vulkan: `kehastus render` is built with `--features film`), and with sensor nodes
+/// only when the show uses them (Zenoh is 241 of the bridge's 430 crates and most of its build:
+/// `--timings` put 800 of 2 200 crate-seconds in it, its ABI crate alone 346 s).
+fn show_bridge(with_nodes: bool) -> Vec<&'static str> {
+    let mut args = vec![
+        "--release",
+        "--package",
+        "bridge",
+        "--bin",
+        "kehastus",
+        "--no-default-features",
+    ];
+    if with_nodes {
+        args.extend(["--features", "nodes"]);
+    }
+    args
+}
+
+/// Whether the bridge's arguments ask for sensor nodes: the fused nodes as the source
+/// (`nodes`), or this PC as a node (`node`).
+fn uses_nodes(args: &[String]) -> bool {
+    args.iter().any(|arg| arg == "nodes" || arg == "node")
+}
 
 /// `cargo xtask show`: only what the show needs before it starts, each step said with why and
 /// timed (a fresh machine builds for minutes), then the bridge.
@@ -110,16 +122,22 @@ fn show(root: &Path, args: &[String]) -> anyhow::Result<()> {
     let log_path = root.join("target").join("show-bridge-build.log");
     std::fs::create_dir_all(root.join("target"))?;
     let log = std::fs::File::create(&log_path)?;
+    let with_nodes = uses_nodes(args);
     eprintln!(
-        "xtask: [show] building the bridge (release, sensor nodes, no film renderer) beside the \
-         pages; its log: {}",
+        "xtask: [show] building the bridge (release, no film renderer, {}) beside the pages; its \
+         log: {}",
+        if with_nodes {
+            "with sensor nodes"
+        } else {
+            "no sensor nodes: `cargo xtask show -- nodes` builds them"
+        },
         log_path.display()
     );
     let mut build = cargo_command();
     build
         .current_dir(root)
         .arg("build")
-        .args(SHOW_BRIDGE)
+        .args(show_bridge(with_nodes))
         .stdout(log.try_clone()?)
         .stderr(log);
     let mut bridge_build = build
@@ -158,7 +176,7 @@ fn show(root: &Path, args: &[String]) -> anyhow::Result<()> {
     cargo
         .current_dir(root)
         .arg("run")
-        .args(SHOW_BRIDGE)
+        .args(show_bridge(with_nodes))
         // Built already: cargo has nothing to say but what the build's log says.
         .arg("--quiet")
         .arg("--")
