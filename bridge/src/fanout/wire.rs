@@ -75,24 +75,13 @@ mod tests {
     fn frames_match_tungstenites_at_every_length_boundary() {
         for len in [0, 1, 125, 126, 127, 65_535, 65_536, 200_000] {
             let payload: Vec<u8> = (0..len).map(|i| (i % 251) as u8).collect();
-            assert_eq!(
-                frame(Opcode::Binary, &payload).as_ref(),
-                theirs(Frame::message(
-                    payload.clone(),
-                    OpCode::Data(Data::Binary),
-                    true
-                )),
-                "binary, {len} bytes"
-            );
-            assert_eq!(
-                frame(Opcode::Text, &payload).as_ref(),
-                theirs(Frame::message(
-                    payload.clone(),
-                    OpCode::Data(Data::Text),
-                    true
-                )),
-                "text, {len} bytes"
-            );
+            for (ours, data) in [(Opcode::Binary, Data::Binary), (Opcode::Text, Data::Text)] {
+                assert_eq!(
+                    frame(ours, &payload).as_ref(),
+                    theirs(Frame::message(payload.clone(), OpCode::Data(data), true)),
+                    "{ours:?}, {len} bytes"
+                );
+            }
         }
     }
 
