@@ -53,12 +53,29 @@ pub enum Format {
     Json,
 }
 
+/// A protocol message's data in a client's form, before any WebSocket framing.
+#[derive(Debug)]
+pub enum Encoded {
+    /// The binary form.
+    Binary(Vec<u8>),
+    /// The JSON form.
+    Text(String),
+}
+
 impl Format {
+    /// `msg`'s data in this client's form.
+    pub fn encode(self, msg: &ServerMsg) -> Encoded {
+        match self {
+            Self::Binary => Encoded::Binary(msg.encode()),
+            Self::Json => Encoded::Text(msg.to_json()),
+        }
+    }
+
     /// `msg` as this client reads it: one whole WebSocket frame.
     pub fn message(self, msg: &ServerMsg) -> Bytes {
-        match self {
-            Self::Binary => wire::frame(Opcode::Binary, &msg.encode()),
-            Self::Json => wire::frame(Opcode::Text, msg.to_json().as_bytes()),
+        match self.encode(msg) {
+            Encoded::Binary(data) => wire::frame(Opcode::Binary, &data),
+            Encoded::Text(text) => wire::frame(Opcode::Text, text.as_bytes()),
         }
     }
 

@@ -18,8 +18,9 @@ use serde::Deserialize;
 use shared::protocol::{Access, ClientMsg, PROTOCOL_VERSION, ServerHello};
 use shared::{Role, ServerMsg};
 
-use crate::fanout::Format;
+use crate::fanout::{Encoded, Format};
 use crate::rate_log::{RateLimited, suppressed_note};
+use crate::server::session::{Data, decode_data};
 use crate::source::camera::feed::CameraFeeds;
 
 /// How long a page may take to say Hello.
@@ -104,19 +105,17 @@ async fn upgrade(
 
 /// `msg` in the page's form.
 fn message(format: Format, msg: &ServerMsg) -> Message {
-    use shared::protocol::Message as _;
-    match format {
-        Format::Binary => Message::Binary(msg.encode().into()),
-        Format::Json => Message::Text(msg.to_json().into()),
+    match format.encode(msg) {
+        Encoded::Binary(data) => Message::Binary(data.into()),
+        Encoded::Text(text) => Message::Text(text.into()),
     }
 }
 
 /// A page's message, if it is one of the protocol's (pings, pongs and closes are the socket's).
-fn decode(message: Message) -> Option<Result<ClientMsg, String>> {
-    use shared::protocol::Message as _;
+fn decode(message: &Message) -> Option<Result<ClientMsg, String>> {
     match message {
-        Message::Binary(bytes) => Some(ClientMsg::decode(&bytes).map_err(|e| e.to_string())),
-        Message::Text(text) => Some(ClientMsg::from_json(&text).map_err(|e| e.to_string())),
+        Message::Binary(bytes) => Some(decode_data(Data::Binary(bytes))),
+        Message::Text(text) => Some(decode_data(Data::Text(text))),
         Message::Ping(_) | Message::Pong(_) | Message::Close(_) => None,
     }
 }
@@ -156,7 +155,7 @@ async fn session(mut socket: WebSocket, format: Format, state: &PageState) -> Re
             Ok(None | Some(Err(_))) => return Err("closed before Hello".to_owned()),
             Ok(Some(Ok(message))) => message,
         };
-        match decode(incoming) {
+        match decode(&incoming) {
             None => {}
             Some(Ok(ClientMsg::Hello(hello))) if hello.protocol_version != PROTOCOL_VERSION => {
                 let reason = format!(
@@ -209,7 +208,7 @@ async fn session(mut socket: WebSocket, format: Format, state: &PageState) -> Re
                 return Ok(());
             };
             let incoming = incoming.map_err(|err| format!("read failed: {err}"))?;
-            match decode(incoming) {
+            match decode(&incoming) {
                 Some(Ok(ClientMsg::Camera(pose))) => state.feeds.publish(camera, pose),
                 Some(Ok(ClientMsg::Ping { sent_micros }))
                     if last_pong.is_none_or(|at| at.elapsed() >= PONG_EVERY) =>

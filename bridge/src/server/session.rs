@@ -122,11 +122,26 @@ pub(super) async fn ws_upgrade(
     response
 }
 
+/// A client's data message: the binary form or JSON text.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Data<'a> {
+    Binary(&'a [u8]),
+    Text(&'a str),
+}
+
+/// The protocol message in a client's data message.
+pub(crate) fn decode_data(data: Data<'_>) -> Result<ClientMsg, String> {
+    match data {
+        Data::Binary(bytes) => ClientMsg::decode(bytes).map_err(|e| e.to_string()),
+        Data::Text(text) => ClientMsg::from_json(text).map_err(|e| e.to_string()),
+    }
+}
+
 /// A client's message, if it is one of the protocol's (pings, pongs and closes are the socket's).
-pub(crate) fn decode(message: Message) -> Option<Result<ClientMsg, String>> {
+fn decode(message: &Message) -> Option<Result<ClientMsg, String>> {
     match message {
-        Message::Binary(bytes) => Some(ClientMsg::decode(&bytes).map_err(|e| e.to_string())),
-        Message::Text(text) => Some(ClientMsg::from_json(&text).map_err(|e| e.to_string())),
+        Message::Binary(bytes) => Some(decode_data(Data::Binary(bytes))),
+        Message::Text(text) => Some(decode_data(Data::Text(text))),
         Message::Ping(_) | Message::Pong(_) | Message::Close(_) | Message::Frame(_) => None,
     }
 }
@@ -182,7 +197,7 @@ impl Session {
                 Ok(None | Some(Err(_))) => return Err("closed before Hello".to_owned()),
                 Ok(Some(Ok(message))) => message,
             };
-            match decode(incoming) {
+            match decode(&incoming) {
                 None => continue,
                 Some(Ok(ClientMsg::Hello(hello))) if hello.protocol_version == PROTOCOL_VERSION => {
                     return Ok(hello);
@@ -332,7 +347,7 @@ impl Session {
                         }
                         Some(Ok(received)) => received,
                     };
-                    match decode(received) {
+                    match decode(&received) {
                         Some(Ok(ClientMsg::Stats(mut stats))) => {
                             // A camera's "newest frame age" is how old its newest picture was
                             // when it reached the bridge (the bridge's clock says; the page
