@@ -2,9 +2,16 @@
 // JavaScript-only package) are the browser's; the link to the bridge and the checks of each
 // result are Rust (pkg/camera.js, `web::wasm::camera_page`). window.kehastusCameraPage says what
 // happens, for tests and the curious.
-import init, {
-  start_camera, camera_pose, camera_status, text, translate_page,
-} from './pkg/camera.js';
+import { wantsCompat, isMissing } from './bundle.js';
+
+// The bundle with wasm SIMD, or the one without where the browser lacks it (bundle.js); its
+// functions once main() has loaded it.
+const BUNDLE = wantsCompat() ? 'camera_compat' : 'camera';
+let start_camera;
+let camera_pose;
+let camera_status;
+let text;
+let translate_page;
 
 // The page's words (web/texts/*/camera.ftl), in the device's language once the bundle is in.
 let ready = false;
@@ -64,6 +71,8 @@ const state = {
   error: null,
   // What the page is doing, until pictures come: for the person at the camera, and for tests.
   phase: 'starting',
+  // Which build of the bundle runs (bundle.js).
+  bundle: BUNDLE,
 };
 window.kehastusCameraPage = state;
 modelChoice.value = String(MODELS.indexOf(state.model));
@@ -177,8 +186,21 @@ function showStatus() {
   ].filter(Boolean).join(' · ');
 }
 
+async function load() {
+  let module;
+  try {
+    module = await import(`./pkg/${BUNDLE}.js`);
+  } catch (err) {
+    // not words: before the bundle loads there are none; both languages, then.
+    if (await isMissing(BUNDLE)) throw new Error('see brauser vajab ühilduvat kaameralehte (ilma wasm SIMD-ita): ehita see käsuga cargo xtask web / this browser needs the camera page built without wasm SIMD: build it with cargo xtask web');
+    throw err;
+  }
+  await module.default();
+  ({ start_camera, camera_pose, camera_status, text, translate_page } = module);
+}
+
 async function main() {
-  await init();
+  await load();
   ready = true;
   translate_page();
   start_camera();

@@ -1,8 +1,10 @@
-// Loads the stage bundle that draws best here: WebGPU where the browser has a GPU adapter for
-// it, WebGL2 where it has none or only a software one (a PC without a graphics driver: WebGL2
-// draws about 1.5 times the frames on the same software renderer, docs/BENCHMARKS.md).
-// ?backend=webgpu or ?backend=webgl2 forces either. The WebGL2 bundle is about 1.6 MB larger, so
-// the projector only downloads it when it needs it.
+// Starts the stage with the backend that draws best here: WebGPU where the browser has a GPU
+// adapter for it, WebGL2 where it has none or only a software one (a PC without a graphics
+// driver: WebGL2 draws about 1.5 times the frames on the same software renderer,
+// docs/BENCHMARKS.md). ?backend=webgpu or ?backend=webgl2 forces either. One bundle has both
+// (`stage`, with wasm SIMD); a browser without SIMD gets `stage_compat`, WebGL2 only (bundle.js).
+import { wantsCompat, isMissing } from './bundle.js';
+
 const params = new URLSearchParams(location.search);
 const errorBox = document.getElementById('error');
 
@@ -21,21 +23,21 @@ function isSoftware(adapter) {
     || info.architecture === 'swiftshader';
 }
 
-// Which bundle to load and why (the M overlay says it: `backend-why-*` in stage.ftl).
+// Which backend to start and why (the M overlay says it: `backend-why-*` in stage.ftl).
 async function chooseBackend() {
   const asked = params.get('backend');
-  if (asked === 'webgl2') return { bundle: 'stage_webgl', why: 'backend-why-asked' };
-  if (!navigator.gpu) return { bundle: 'stage_webgl', why: 'backend-why-no-webgpu' };
+  if (asked === 'webgl2') return { backend: 'webgl2', why: 'backend-why-asked' };
+  if (!navigator.gpu) return { backend: 'webgl2', why: 'backend-why-no-webgpu' };
   let adapter = null;
   try {
     adapter = await navigator.gpu.requestAdapter();
   } catch (_) {
     adapter = null;
   }
-  if (adapter === null) return { bundle: 'stage_webgl', why: 'backend-why-no-adapter' };
-  if (asked === 'webgpu') return { bundle: 'stage_webgpu', why: 'backend-why-asked' };
-  if (isSoftware(adapter)) return { bundle: 'stage_webgl', why: 'backend-why-software' };
-  return { bundle: 'stage_webgpu', why: 'backend-why-gpu' };
+  if (adapter === null) return { backend: 'webgl2', why: 'backend-why-no-adapter' };
+  if (asked === 'webgpu') return { backend: 'webgpu', why: 'backend-why-asked' };
+  if (isSoftware(adapter)) return { backend: 'webgl2', why: 'backend-why-software' };
+  return { backend: 'webgpu', why: 'backend-why-gpu' };
 }
 // What was chosen, for the overlay and for tests.
 window.kehastusBackendChoice = null;
@@ -89,24 +91,47 @@ const linkWords = (status) => {
   return [t(LINK_WORDS[state] ?? state), ...why].join(': ');
 };
 
-async function boot(bundle) {
+async function load(bundle) {
   const module = await import(`./pkg/${bundle}.js`);
   await module.default();
   text = module.text;
   module.translate_page();
-  await module.start_stage('stage', 'labels');
+  return module;
+}
+
+// A canvas keeps the first kind of context it gave out: a WebGL2 start after a failed WebGPU one
+// draws into a fresh canvas in its place.
+function freshCanvas() {
+  const old = document.getElementById('stage');
+  old.replaceWith(old.cloneNode(false));
 }
 
 async function main() {
-  const choice = await chooseBackend();
+  if (wantsCompat()) {
+    const choice = { bundle: 'stage_compat', backend: 'webgl2', why: 'backend-why-no-simd' };
+    window.kehastusBackendChoice = choice;
+    let module;
+    try {
+      module = await load(choice.bundle);
+    } catch (err) {
+      // not words: before the bundle loads there are none; both languages, then.
+      if (await isMissing(choice.bundle)) throw new Error('see brauser vajab ühilduvat lava (ilma wasm SIMD-ita): ehita see käsuga cargo xtask web / this browser needs the stage built without wasm SIMD: build it with cargo xtask web');
+      throw err;
+    }
+    await module.start_stage('stage', 'labels', choice.backend);
+    return;
+  }
+  const choice = { bundle: 'stage', ...(await chooseBackend()) };
   window.kehastusBackendChoice = choice;
+  const module = await load(choice.bundle);
   try {
-    await boot(choice.bundle);
+    await module.start_stage('stage', 'labels', choice.backend);
   } catch (err) {
-    if (choice.bundle !== 'stage_webgpu') throw err;
+    if (choice.backend !== 'webgpu') throw err;
     console.warn('[kehastus] WebGPU failed, falling back to WebGL2:', err);
-    window.kehastusBackendChoice = { bundle: 'stage_webgl', why: 'backend-why-failed' };
-    await boot('stage_webgl');
+    window.kehastusBackendChoice = { bundle: 'stage', backend: 'webgl2', why: 'backend-why-failed' };
+    freshCanvas();
+    await module.start_stage('stage', 'labels', 'webgl2');
   }
 }
 

@@ -175,7 +175,7 @@ fn print_threads(samples: &[Sample]) {
 
 #[tokio::main]
 async fn main() -> anyhow::Result<()> {
-    let Some(binary) = bench_prerequisites("stage_webgpu.js") else {
+    let Some(binary) = bench_prerequisites("stage.js") else {
         return Ok(());
     };
     // Six performers all the time: a take of the demo's crowd, replayed in a loop.

@@ -18,9 +18,16 @@ pub(crate) fn prerequisites() -> anyhow::Result<Option<std::path::PathBuf>> {
     let missing = match find_chromium() {
         None => Some("Chromium is not installed (apt-get install chromium)".to_owned()),
         Some(_)
-            if ["stage_webgpu", "stage_webgl", "operator", "operator_compat"]
-                .iter()
-                .any(|bundle| !pkg.join(format!("{bundle}.js")).is_file()) =>
+            if [
+                "stage",
+                "stage_compat",
+                "operator",
+                "operator_compat",
+                "camera",
+                "camera_compat",
+            ]
+            .iter()
+            .any(|bundle| !pkg.join(format!("{bundle}.js")).is_file()) =>
         {
             Some(format!(
                 "{} has no bundles (cargo xtask web)",
@@ -528,7 +535,25 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
         View::Skeleton,
     )
     .await?;
-    // The build without wasm SIMD (for browsers that lack it) works as the one with it.
+    // The builds without wasm SIMD (for browsers that lack it) work as those with it: the
+    // stage's draws WebGL2 whatever the adapter, and its overlay says why.
+    let stage_compat = check_stage(
+        &mut chromium,
+        &base,
+        "?bundle=compat",
+        "WebGL2",
+        View::Avatars,
+    )
+    .await?;
+    assert_eq!(
+        chromium.eval("kehastusBackendChoice.bundle").await?,
+        json!("stage_compat")
+    );
+    let overlay = status_overlay(&mut chromium).await?;
+    assert!(
+        overlay.contains("WebGL2 (this browser has no wasm SIMD: the compatibility build)"),
+        "{overlay}"
+    );
     let operator_compat =
         check_operator(&mut chromium, &base, "?bundle=compat", "operator_compat").await?;
     let operator = check_operator(&mut chromium, &base, "", "operator").await?;
@@ -578,7 +603,7 @@ async fn the_pages_draw_the_demo_in_headless_chromium() -> anyhow::Result<()> {
         )
         .await?;
 
-    let figures = json!({"stage": [automatic, webgpu, webgl, skeleton], "operator": [operator, operator_compat]});
+    let figures = json!({"stage": [automatic, webgpu, webgl, skeleton, stage_compat], "operator": [operator, operator_compat]});
     let path = test_output_dir().join("browser-figures.json");
     std::fs::write(&path, serde_json::to_string_pretty(&figures)?)?;
     println!("browser figures: {figures}");

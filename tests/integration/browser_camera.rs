@@ -38,11 +38,16 @@ async fn a_person_in_front_of_a_webcam_is_a_performer_whose_knees_bend() -> anyh
     let video = repo_root().join("../shared/data/videos/tfjs-squats/pose_squats_640x480.mjpeg");
     let pose_js = repo_root().join("www/node_modules/@mediapipe/pose/pose.js");
     let camera_js = repo_root().join("www/pkg/camera.js");
+    let camera_compat_js = repo_root().join("www/pkg/camera_compat.js");
     let Ok(video) = video.canonicalize() else {
         eprintln!("skipping the camera test: {} is missing", video.display());
         return Ok(());
     };
-    for (file, how) in [(&pose_js, "npm ci in www"), (&camera_js, "cargo xtask web")] {
+    for (file, how) in [
+        (&pose_js, "npm ci in www"),
+        (&camera_js, "cargo xtask web"),
+        (&camera_compat_js, "cargo xtask web"),
+    ] {
         anyhow::ensure!(file.is_file(), "{} is missing ({how})", file.display());
     }
     let bridge = spawn_bridge().await?;
@@ -148,6 +153,32 @@ async fn a_person_in_front_of_a_webcam_is_a_performer_whose_knees_bend() -> anyh
             break age;
         }
     };
+    // The build without wasm SIMD (for browsers that lack it) finds the person as well.
+    page.navigate(&format!(
+        "http://localhost:{}/camera?token={token}&name=squats&model=lite&bundle=compat",
+        addr.port()
+    ))
+    .await?;
+    let compat_ready = "window.kehastusCameraPage && kehastusCameraPage.bundle === 'camera_compat' \
+                        && (kehastusCameraPage.error !== null \
+                            || (kehastusCameraPage.sent >= 3 && kehastusCameraPage.withBody >= 3))";
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while page.eval(compat_ready).await? != Value::Bool(true) {
+        anyhow::ensure!(
+            Instant::now() < deadline,
+            "no results from the compatibility camera page within 120 s: {}\nconsole:\n{}",
+            page.eval("JSON.stringify(window.kehastusCameraPage)")
+                .await?,
+            page.console()
+        );
+        tokio::time::sleep(Duration::from_millis(500)).await;
+    }
+    let error = page.eval("kehastusCameraPage.error").await?;
+    anyhow::ensure!(
+        error.is_null(),
+        "the compatibility camera page failed: {error}\n{}",
+        page.console()
+    );
     page.close().await;
     let min = angles.iter().copied().fold(f32::MAX, f32::min);
     let max = angles.iter().copied().fold(f32::MIN, f32::max);

@@ -65,7 +65,7 @@ async fn serves_the_pages(folder: &Path, port: u16, within: Duration) -> anyhow:
         "PACKAGE",
         "www/stage.html",
         "www/operator.html",
-        "www/pkg/stage_webgpu.js",
+        "www/pkg/stage.js",
         "www/pkg/operator.js",
     ] {
         anyhow::ensure!(folder.join(file).is_file(), "the package has no {file}");
@@ -91,8 +91,8 @@ async fn serves_the_pages(folder: &Path, port: u16, within: Duration) -> anyhow:
     let (status, _) = http("GET", &format!("{base}/operator"), &[], &[]).await?;
     anyhow::ensure!(status == 200, "the dashboard page: {status}");
     // The stage's loader and its bundle, byte for byte what was packaged.
-    let loader = http_bytes(&format!("{base}/pkg/stage_webgpu.js"), &[]).await?;
-    anyhow::ensure!(loader == std::fs::read(folder.join("www/pkg/stage_webgpu.js"))?);
+    let loader = http_bytes(&format!("{base}/pkg/stage.js"), &[]).await?;
+    anyhow::ensure!(loader == std::fs::read(folder.join("www/pkg/stage.js"))?);
     Ok(())
 }
 

@@ -86,10 +86,10 @@ async fn bundles_are_served_precompressed_and_revalidated_with_a_304() -> anyhow
         return Ok(());
     }
     let pkg = repo_root().join("www/pkg");
-    let (Some(operator_wasm), Some(stage_wasm), Some(webgl_module)) = (
+    let (Some(operator_wasm), Some(stage_wasm), Some(compat_module)) = (
         precompressed_wasm("operator"),
-        precompressed_wasm("stage_webgpu"),
-        hashed_module("stage_webgl"),
+        precompressed_wasm("stage"),
+        hashed_module("stage_compat"),
     ) else {
         // A dev build of the bundles (`cargo xtask web --dev`) writes no compressed variants.
         anyhow::ensure!(
@@ -108,7 +108,7 @@ async fn bundles_are_served_precompressed_and_revalidated_with_a_304() -> anyhow
     for (file, cache_control) in [
         (operator_wasm.as_str(), forever),
         (stage_wasm.as_str(), forever),
-        (webgl_module.as_str(), forever),
+        (compat_module.as_str(), forever),
         ("operator.js", "no-cache"),
     ] {
         let path = format!("/pkg/{file}");

@@ -141,7 +141,7 @@ pub fn package(
 ) -> anyhow::Result<Vec<PathBuf>> {
     let version = env!("CARGO_PKG_VERSION");
     let www = root.join("www");
-    if !www.join("pkg").join("stage_webgpu.js").is_file() {
+    if !www.join("pkg").join("stage.js").is_file() {
         bail!(
             "{} has no built pages: `cargo xtask web` first",
             www.display()

@@ -37,7 +37,10 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
         "-D",
         "warnings",
     ]))?;
-    let mut all_web_features: Vec<&str> = web::BUNDLES.iter().map(|b| b.features).collect();
+    let mut all_web_features: Vec<&str> = web::BUNDLES
+        .iter()
+        .flat_map(|b| b.features.split(','))
+        .collect();
     all_web_features.sort_unstable();
     all_web_features.dedup();
     let all_web_features = all_web_features.join(",");

@@ -57,37 +57,29 @@ pub enum Set {
     /// Every bundle (`cargo xtask web`, `test`, `dist`).
     All,
     /// Those a show on this machine needs before it starts (`cargo xtask show`): not the
-    /// dashboard for browsers without wasm SIMD, which `cargo xtask web` and the show PC
-    /// package have.
+    /// builds for browsers without wasm SIMD, which `cargo xtask web` and the show PC package
+    /// have.
     Show,
 }
 
-/// Every bundle the pages load.
-pub const BUNDLES: [Bundle; 5] = [
-    // Every browser with WebGPU has wasm SIMD. 400 kB until the pages spoke two languages:
-    // Fluent (its parser, resolver and CLDR plural rules) costs every bundle about 130 kB raw,
-    // 57 kB gzip (353 446 → 410 835 in session 22, measured in one run).
+/// Every bundle the pages load, in the order they are built: those of the show first, then
+/// the compatibility builds (which share their own dependencies' build, without SIMD).
+pub const BUNDLES: [Bundle; 6] = [
+    // Both backends in one bundle, the page choosing at run time (www/stage.js): one build of
+    // wgpu and of everything under it for the first show, not two (a WebGPU-only and a WebGL2-only
+    // bundle shared no build: different wgpu features, and the WebGL2 one without SIMD). A GPU
+    // projector downloads the GL backend too (about 0.6 MB more with brotli, once: the bundle is
+    // named after its content and kept for good). WebGPU alone was 400 kB until two languages:
+    // Fluent costs every bundle about 130 kB raw, 57 kB gzip (session 22).
     Bundle {
-        name: "stage_webgpu",
-        features: "stage-webgpu",
+        name: "stage",
+        features: "stage-webgpu,stage-webgl",
         simd: true,
-        optimize: true,
-        gzip_budget: 425_000,
-        brotli_budget: None,
-        raw_budget: Some(1_200_000),
-        purpose: "the stage where the browser has a GPU for WebGPU",
-        for_the_show: true,
-    },
-    // The stage for everything else: as old a browser as WebGL2 allows.
-    Bundle {
-        name: "stage_webgl",
-        features: "stage-webgl",
-        simd: false,
         optimize: true,
         gzip_budget: 1_300_000,
         brotli_budget: None,
-        raw_budget: None,
-        purpose: "the stage where WebGPU is missing or only in software",
+        raw_budget: Some(3_200_000),
+        purpose: "the stage (WebGPU, or WebGL2 where WebGPU is missing or only in software)",
         for_the_show: true,
     },
     // The dashboard, on a tablet over the theatre's Wi-Fi. 1.0 MB until the cue list and the
@@ -109,6 +101,32 @@ pub const BUNDLES: [Bundle; 5] = [
         purpose: "the dashboard",
         for_the_show: true,
     },
+    // The link and the checks only; BlazePose is @mediapipe/pose's (about 10 MB, cached).
+    // 150 kB until two languages (Fluent: 90 993 → 150 999 gzip, session 22). With SIMD like
+    // the stage and the dashboard, so that it shares their dependencies' build.
+    Bundle {
+        name: "camera",
+        features: "camera",
+        simd: true,
+        optimize: true,
+        gzip_budget: 175_000,
+        brotli_budget: None,
+        raw_budget: None,
+        purpose: "the camera page (webcams as a source)",
+        for_the_show: true,
+    },
+    // The stage for a browser without wasm SIMD: WebGL2 only, as old a browser as it allows.
+    Bundle {
+        name: "stage_compat",
+        features: "stage-webgl",
+        simd: false,
+        optimize: true,
+        gzip_budget: 1_300_000,
+        brotli_budget: None,
+        raw_budget: None,
+        purpose: "the stage for a browser without wasm SIMD",
+        for_the_show: false,
+    },
     // The dashboard for a browser without wasm SIMD (an iPad that stopped at iOS 15): not
     // optimized, as wasm-opt takes five minutes on it for 8 % less with brotli.
     Bundle {
@@ -122,18 +140,17 @@ pub const BUNDLES: [Bundle; 5] = [
         purpose: "the dashboard for a browser without wasm SIMD (an iPad left on iOS 15)",
         for_the_show: false,
     },
-    // The link and the checks only; BlazePose is @mediapipe/pose's (about 10 MB, cached).
-    // 150 kB until two languages (Fluent: 90 993 → 150 999 gzip, session 22).
+    // The camera page for a browser without wasm SIMD (BlazePose has a build without it too).
     Bundle {
-        name: "camera",
+        name: "camera_compat",
         features: "camera",
         simd: false,
         optimize: true,
         gzip_budget: 175_000,
         brotli_budget: None,
         raw_budget: None,
-        purpose: "the camera page (webcams as a source)",
-        for_the_show: true,
+        purpose: "the camera page for a browser without wasm SIMD",
+        for_the_show: false,
     },
 ];
 

@@ -1,6 +1,6 @@
-//! The stage's canvas: WebGPU or WebGL2, whichever the bundle has, around the
-//! [`StageRenderer`] that does the drawing. Each backend has its own way into the canvas
-//! (`webgpu_target`, `webgl_target`); everything else is the same.
+//! The stage's canvas: WebGPU or WebGL2, whichever the page chose of those the bundle has,
+//! around the [`StageRenderer`] that does the drawing. Each backend has its own way into the
+//! canvas (`webgpu_target`, `webgl_target`); everything else is the same.
 
 use shared::avatar::mesh::SkinnedMesh;
 use shared::avatar::texture::Texture;
@@ -8,44 +8,217 @@ use shared::avatar::texture::Texture;
 use crate::render::{AvatarDraw, MeshId, StageRenderer, StageView, TextureId};
 use crate::scene::SceneDraw;
 
-// Module-level choice of backend: each bundle is built with one (see the crate's features).
+// Each backend's way into the canvas, built where the bundle has that backend: the stage
+// bundle has both and the page chooses (www/stage.js), the compatibility bundle WebGL2 only.
+#[cfg(feature = "stage-webgl")]
+mod webgl_target;
 #[cfg(feature = "stage-webgpu")]
 mod webgpu_target;
-#[cfg(feature = "stage-webgpu")]
-use webgpu_target::CanvasTarget;
-#[cfg(feature = "stage-webgpu")]
-const BACKENDS: wgpu::Backends = wgpu::Backends::BROWSER_WEBGPU;
-#[cfg(feature = "stage-webgpu")]
-pub const BACKEND_NAME: &str = "WebGPU";
 
-#[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
-mod webgl_target;
-#[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
-use webgl_target::CanvasTarget;
-#[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
-const BACKENDS: wgpu::Backends = wgpu::Backends::GL;
-#[cfg(all(feature = "stage-webgl", not(feature = "stage-webgpu")))]
-pub const BACKEND_NAME: &str = "WebGL2";
+/// The browser's drawing interface the stage draws with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    /// WebGPU (`navigator.gpu`).
+    WebGpu,
+    /// WebGL2, through wgpu's GL backend.
+    WebGl2,
+}
+
+impl Backend {
+    /// The backend the page asks for by name (`webgpu`, `webgl2`); the error says which this
+    /// bundle has.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        let backend = match name {
+            "webgpu" => Self::WebGpu,
+            "webgl2" => Self::WebGl2,
+            _ => {
+                return Err(format!(
+                    "no stage backend called {name:?}: \"webgpu\" or \"webgl2\""
+                ));
+            }
+        };
+        if backend.in_bundle() {
+            Ok(backend)
+        } else {
+            Err(format!(
+                "this stage bundle was built without {}",
+                backend.name()
+            ))
+        }
+    }
+
+    /// Its name, as the overlay, the dashboard and the tests say it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::WebGpu => "WebGPU",
+            Self::WebGl2 => "WebGL2",
+        }
+    }
+
+    /// Whether this bundle was built with it.
+    const fn in_bundle(self) -> bool {
+        match self {
+            Self::WebGpu => cfg!(feature = "stage-webgpu"),
+            Self::WebGl2 => cfg!(feature = "stage-webgl"),
+        }
+    }
+
+    /// wgpu's name for it.
+    const fn wgpu_backends(self) -> wgpu::Backends {
+        match self {
+            Self::WebGpu => wgpu::Backends::BROWSER_WEBGPU,
+            Self::WebGl2 => wgpu::Backends::GL,
+        }
+    }
+}
+
+/// The canvas as the chosen backend draws into it.
+enum CanvasTarget {
+    #[cfg(feature = "stage-webgpu")]
+    WebGpu(webgpu_target::CanvasTarget),
+    #[cfg(feature = "stage-webgl")]
+    WebGl2(webgl_target::CanvasTarget),
+}
+
+/// One frame's target, of either backend.
+enum Frame {
+    #[cfg(feature = "stage-webgpu")]
+    WebGpu(webgpu_target::Frame),
+    #[cfg(feature = "stage-webgl")]
+    WebGl2(webgl_target::Frame),
+}
+
+impl Frame {
+    fn view(&self) -> &wgpu::TextureView {
+        match self {
+            #[cfg(feature = "stage-webgpu")]
+            Self::WebGpu(frame) => frame.view(),
+            #[cfg(feature = "stage-webgl")]
+            Self::WebGl2(frame) => frame.view(),
+        }
+    }
+
+    fn present(self, queue: &wgpu::Queue) {
+        match self {
+            #[cfg(feature = "stage-webgpu")]
+            Self::WebGpu(frame) => frame.present(queue),
+            #[cfg(feature = "stage-webgl")]
+            Self::WebGl2(frame) => frame.present(queue),
+        }
+    }
+}
+
+impl CanvasTarget {
+    /// What `backend` needs of the canvas before wgpu takes it.
+    fn prepare(backend: Backend, canvas: &web_sys::HtmlCanvasElement) -> Result<(), String> {
+        match backend {
+            #[cfg(feature = "stage-webgpu")]
+            Backend::WebGpu => webgpu_target::CanvasTarget::prepare(canvas),
+            #[cfg(feature = "stage-webgl")]
+            Backend::WebGl2 => webgl_target::CanvasTarget::prepare(canvas),
+            #[cfg(not(all(feature = "stage-webgpu", feature = "stage-webgl")))]
+            other => Err(format!(
+                "this stage bundle was built without {}",
+                other.name()
+            )),
+        }
+    }
+
+    fn new(
+        backend: Backend,
+        canvas: web_sys::HtmlCanvasElement,
+        surface: wgpu::Surface<'static>,
+        adapter: &wgpu::Adapter,
+        device: &wgpu::Device,
+        size: (u32, u32),
+    ) -> Result<Self, String> {
+        match backend {
+            #[cfg(feature = "stage-webgpu")]
+            Backend::WebGpu => {
+                webgpu_target::CanvasTarget::new(canvas, surface, adapter, device, size)
+                    .map(Self::WebGpu)
+            }
+            #[cfg(feature = "stage-webgl")]
+            Backend::WebGl2 => {
+                webgl_target::CanvasTarget::new(canvas, surface, adapter, device, size)
+                    .map(Self::WebGl2)
+            }
+            #[cfg(not(all(feature = "stage-webgpu", feature = "stage-webgl")))]
+            other => Err(format!(
+                "this stage bundle was built without {}",
+                other.name()
+            )),
+        }
+    }
+
+    fn format(&self) -> wgpu::TextureFormat {
+        match self {
+            #[cfg(feature = "stage-webgpu")]
+            Self::WebGpu(target) => target.format(),
+            #[cfg(feature = "stage-webgl")]
+            Self::WebGl2(target) => target.format(),
+        }
+    }
+
+    fn row_order(&self) -> crate::render::RowOrder {
+        match self {
+            #[cfg(feature = "stage-webgpu")]
+            Self::WebGpu(target) => target.row_order(),
+            #[cfg(feature = "stage-webgl")]
+            Self::WebGl2(target) => target.row_order(),
+        }
+    }
+
+    fn size(&self) -> (u32, u32) {
+        match self {
+            #[cfg(feature = "stage-webgpu")]
+            Self::WebGpu(target) => target.size(),
+            #[cfg(feature = "stage-webgl")]
+            Self::WebGl2(target) => target.size(),
+        }
+    }
+
+    fn resize(&mut self, device: &wgpu::Device, size: (u32, u32)) {
+        match self {
+            #[cfg(feature = "stage-webgpu")]
+            Self::WebGpu(target) => target.resize(device, size),
+            #[cfg(feature = "stage-webgl")]
+            Self::WebGl2(target) => target.resize(device, size),
+        }
+    }
+
+    fn frame(&mut self, device: &wgpu::Device) -> Option<Frame> {
+        match self {
+            #[cfg(feature = "stage-webgpu")]
+            Self::WebGpu(target) => target.frame(device).map(Frame::WebGpu),
+            #[cfg(feature = "stage-webgl")]
+            Self::WebGl2(target) => target.frame(device).map(Frame::WebGl2),
+        }
+    }
+}
 
 /// The canvas and the stage drawn into it.
 pub struct Renderer {
+    backend: Backend,
     target: CanvasTarget,
     stage: StageRenderer,
 }
 
 impl Renderer {
-    /// Sets up the GPU for `canvas`; the error says in words what the browser refused.
-    pub async fn new(canvas: web_sys::HtmlCanvasElement) -> Result<Self, String> {
+    /// Sets up the GPU for `canvas` with `backend`; the error says in words what the browser
+    /// refused.
+    pub async fn new(canvas: web_sys::HtmlCanvasElement, backend: Backend) -> Result<Self, String> {
         let width = canvas.width().max(1);
         let height = canvas.height().max(1);
-        CanvasTarget::prepare(&canvas)?;
+        let backend_name = backend.name();
+        CanvasTarget::prepare(backend, &canvas)?;
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends: BACKENDS,
+            backends: backend.wgpu_backends(),
             ..wgpu::InstanceDescriptor::new_without_display_handle()
         });
         let surface = instance
             .create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone()))
-            .map_err(|err| format!("cannot draw into the canvas with {BACKEND_NAME}: {err}"))?;
+            .map_err(|err| format!("cannot draw into the canvas with {backend_name}: {err}"))?;
         let adapter = instance
             .request_adapter(&wgpu::RequestAdapterOptions {
                 power_preference: wgpu::PowerPreference::HighPerformance,
@@ -53,7 +226,7 @@ impl Renderer {
                 ..Default::default()
             })
             .await
-            .map_err(|err| format!("no {BACKEND_NAME} adapter: {err}"))?;
+            .map_err(|err| format!("no {backend_name} adapter: {err}"))?;
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("stage"),
@@ -64,11 +237,21 @@ impl Renderer {
                 ..Default::default()
             })
             .await
-            .map_err(|err| format!("the {BACKEND_NAME} device was refused: {err}"))?;
-        let target = CanvasTarget::new(canvas, surface, &adapter, &device, (width, height))?;
+            .map_err(|err| format!("the {backend_name} device was refused: {err}"))?;
+        let target =
+            CanvasTarget::new(backend, canvas, surface, &adapter, &device, (width, height))?;
         let mut stage = StageRenderer::new(device, queue, target.format(), (width, height));
         stage.set_row_order(target.row_order());
-        Ok(Self { target, stage })
+        Ok(Self {
+            backend,
+            target,
+            stage,
+        })
+    }
+
+    /// What it draws with.
+    pub fn backend(&self) -> Backend {
+        self.backend
     }
 
     /// The size the canvas is drawn at, pixels.

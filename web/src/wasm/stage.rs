@@ -28,17 +28,23 @@ use crate::stage_models::{self, SlotModel};
 use shared::look::MAIN_OUTPUT;
 use shared::names::validate_output_name;
 
-use super::gpu::{BACKEND_NAME, Renderer};
+use super::gpu::{Backend, Renderer};
 use super::link::Link;
 use super::page;
 use super::stage_files::{Decoded, Followed, Loaded as _, LoadedModel, LoadedSet};
 use crate::model_fade::{Dissolve, ModelFade};
 use crate::render::{AvatarDraw, PosedMesh, StageView, scenery_draws};
 
-/// Starts the stage in the canvas with id `canvas_id`; labels go into the element `labels_id`.
+/// Starts the stage in the canvas with id `canvas_id`, drawn with `backend` (`webgpu` or
+/// `webgl2`, which the page chose: www/stage.js); labels go into the element `labels_id`.
 #[wasm_bindgen]
-pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsValue> {
+pub async fn start_stage(
+    canvas_id: String,
+    labels_id: String,
+    backend: String,
+) -> Result<(), JsValue> {
     page::init_logging();
+    let backend = Backend::parse(&backend)?;
     let (document, canvas) = page::canvas(&canvas_id)?;
     let labels_root = document
         .get_element_by_id(&labels_id)
@@ -46,12 +52,12 @@ pub async fn start_stage(canvas_id: String, labels_id: String) -> Result<(), JsV
     let (width, height) = page::backing_store_size(&canvas);
     canvas.set_width(width);
     canvas.set_height(height);
-    let mut renderer = Renderer::new(canvas.clone()).await?;
+    let mut renderer = Renderer::new(canvas.clone(), backend).await?;
     // The default avatar, generated and read back through the same loader as any model.
     let decoded = Rc::default();
     let default_model =
         LoadedModel::load(&mut renderer, &mannequin_glb([0.5; 3]), ("", 0), &decoded)?;
-    log::info!("stage drawing with {BACKEND_NAME}");
+    log::info!("stage drawing with {}", backend.name());
     let problems_box = document.create_element("div")?;
     problems_box.set_id("stage-problems");
     labels_root.append_child(&problems_box)?;
@@ -472,7 +478,7 @@ impl StageApp {
                 frames_received_per_s: c.received_per_s,
                 newest_frame_age_ms: c.newest_frame_age_ms.max(0.0),
                 reconnects: self.link.reconnects,
-                backend: Some(BACKEND_NAME.to_owned()),
+                backend: Some(self.renderer.backend().name().to_owned()),
                 problems: self.problems.clone(),
                 sensor_to_screen_ms: c.sensor_to_screen_ms,
                 timing: Some(self.timing),
@@ -504,7 +510,7 @@ impl StageApp {
     fn figures(&self, draw: &scene::SceneDraw, now_ms: f64) -> StageFigures {
         let c = &self.counters;
         let mut figures = StageFigures {
-            backend: BACKEND_NAME,
+            backend: self.renderer.backend().name(),
             status: StageFigures::status_of(&self.link.status),
             frames_drawn: c.frames_drawn,
             frames_received: self.link.frames_received,

@@ -12,6 +12,7 @@ backend-why-no-webgpu = this browser has no WebGPU
 backend-why-no-adapter = WebGPU has no adapter here
 backend-why-failed = WebGPU failed to start
 backend-why-asked = as the address asks
+backend-why-no-simd = this browser has no wasm SIMD: the compatibility build
 link-connecting = connecting to the bridge
 link-connected = connected
 link-lost = bridge unreachable, retrying

@@ -12,6 +12,7 @@ backend-why-no-webgpu = selles brauseris pole WebGPU-d
 backend-why-no-adapter = WebGPU-l pole siin adapterit
 backend-why-failed = WebGPU ei käivitunud
 backend-why-asked = nagu aadress palub
+backend-why-no-simd = selles brauseris pole wasm SIMD-i: ühilduv versioon
 link-connecting = ühendan sillaga
 link-connected = ühendatud
 link-lost = sild ei vasta, proovin uuesti
