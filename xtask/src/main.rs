@@ -8,8 +8,11 @@
 //! - `cargo xtask dist [--windows] [--linux]`: the show PC packages in `target/dist`
 //!   (`--test-binaries`: CI's, of the tests' binaries, in `target/dist-test`).
 //! - `cargo xtask font`: make the dashboard's font (`web/fonts/`) again.
+//! - `cargo xtask bundle-deps`: check that the web bundles share one build of their common
+//!   dependencies (also part of `test`).
 //! - `cargo xtask setup`: only install what the build needs.
 
+mod bundle_deps;
 mod dist;
 mod font;
 mod fuzz;
@@ -56,6 +59,7 @@ fn run() -> anyhow::Result<()> {
         "show" => show(&root, &rest),
         "test" => test::run_all(&root),
         "font" => font::run(&root),
+        "bundle-deps" => bundle_deps::check(&root),
         "dist" => dist::run(&root, &rest).map(|_| ()),
         // The Windows bridge and the Wine test's files alone, to run that test by hand:
         // `KEHASTUS_WINDOWS_DIR=target/windows-test cargo test -p integration_tests kinect2_wine`.
@@ -81,7 +85,7 @@ fn run() -> anyhow::Result<()> {
         }
         _ => bail!(
             "unknown command {command:?}; one of: show [bridge args], test, \
-             fuzz [--seconds N] [target…], web [--dev], dist [--windows] [--linux], setup, windows, font"
+             fuzz [--seconds N] [target…], web [--dev], dist [--windows] [--linux], setup, windows, font, bundle-deps"
         ),
     }
 }
@@ -147,8 +151,8 @@ fn show(root: &Path, args: &[String]) -> anyhow::Result<()> {
         eprintln!("xtask: [show] the wasm toolchain, for the pages");
         let wasm = toolchain::ensure_wasm(root)?;
         eprintln!(
-            "xtask: [show] the pages' bundles (the dashboard for browsers without wasm SIMD \
-             comes with cargo xtask web)"
+            "xtask: [show] the pages' bundles (those for browsers without wasm SIMD come with \
+             cargo xtask web)"
         );
         web::build(root, &wasm, web::Profile::Release, web::Set::Show)
     })();

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use anyhow::bail;
 
-use crate::{cargo_command, fuzz, run_command, system, toolchain, web};
+use crate::{bundle_deps, cargo_command, fuzz, run_command, system, toolchain, web};
 
 /// Crates that must never reach `shared` (it is built for both sides and stays platform-free).
 const DENIED_IN_SHARED: [&str; 5] = ["tokio", "wgpu", "egui", "axum", "web-sys"];
@@ -53,6 +53,7 @@ pub fn run_all(root: &Path) -> anyhow::Result<()> {
         wasm_lint.args(["--", "-D", "warnings"]);
     }
     run_command(&mut wasm_lint)?;
+    bundle_deps::check(root)?;
     // The Kinect v2 source is Windows only: linted for Windows, so it cannot rot (a check
     // needs no Windows linker or SDK).
     let windows = toolchain::ensure_windows(root)?;
