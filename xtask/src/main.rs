@@ -152,9 +152,15 @@ fn show(root: &Path, args: &[String]) -> anyhow::Result<()> {
         let wasm = toolchain::ensure_wasm(root)?;
         eprintln!(
             "xtask: [show] the pages' bundles (those for browsers without wasm SIMD come with \
-             cargo xtask web)"
+             cargo xtask web; wasm-opt, where it has not run yet, once the show serves)"
         );
-        web::build(root, &wasm, web::Profile::Release, web::Set::Show)
+        let sizes = web::build(
+            root,
+            &wasm,
+            web::Profile::ReleaseOptimizedLater,
+            web::Set::Show,
+        )?;
+        anyhow::Ok((wasm, sizes))
     })();
     eprintln!(
         "xtask: [show] pages {} after {:.1} s; waiting for the bridge's build",
@@ -162,7 +168,7 @@ fn show(root: &Path, args: &[String]) -> anyhow::Result<()> {
         started.elapsed().as_secs_f64()
     );
     let built = bridge_build.wait()?;
-    pages?;
+    let (wasm, sizes) = pages?;
     if !built.success() {
         let log = std::fs::read_to_string(&log_path).unwrap_or_default();
         let lines: Vec<&str> = log.lines().collect();
@@ -185,7 +191,75 @@ fn show(root: &Path, args: &[String]) -> anyhow::Result<()> {
         .arg("--quiet")
         .arg("--")
         .args(args);
-    run_command(&mut cargo)
+    eprintln!("xtask: running {cargo:?}");
+    let mut bridge = cargo.spawn().context("could not start the bridge")?;
+    if web::optimizing_left(&sizes) {
+        optimize_beside_the_show(root, &wasm, &mut bridge);
+    }
+    let status = bridge.wait()?;
+    if !status.success() {
+        bail!("the bridge stopped ({status})");
+    }
+    Ok(())
+}
+
+/// wasm-opt on the bundles the show serves without it (the first show on a machine), while the
+/// show runs: at the lowest priority, so the bridge and the pages keep the CPU; each page gets
+/// the smaller bundle at its next load. A failure is said and the show goes on unoptimized.
+fn optimize_beside_the_show(
+    root: &Path,
+    wasm: &toolchain::Toolchain,
+    bridge: &mut std::process::Child,
+) {
+    // A moment for the bridge to fail at its start (a port in use), which ends the show.
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    if !matches!(bridge.try_wait(), Ok(None)) {
+        return;
+    }
+    let started = std::time::Instant::now();
+    eprintln!(
+        "xtask: [show] serving; now wasm-opt on the pages' bundles at low priority (smaller \
+         downloads; a page gets them when it next loads)"
+    );
+    lower_own_priority();
+    match web::build(root, wasm, web::Profile::Release, web::Set::Show) {
+        Ok(sizes) => {
+            let sizes: Vec<String> = sizes
+                .iter()
+                .map(|s| {
+                    format!(
+                        "{} {} B",
+                        s.bundle.name,
+                        s.brotli_bytes.unwrap_or(s.raw_bytes)
+                    )
+                })
+                .collect();
+            eprintln!(
+                "xtask: [show] the pages' bundles are optimized ({:.1} s; with brotli: {})",
+                started.elapsed().as_secs_f64(),
+                sizes.join(", ")
+            );
+        }
+        Err(err) => eprintln!(
+            "xtask: [show] wasm-opt failed, the pages stay as they are (larger downloads): {err:#}"
+        ),
+    }
+}
+
+/// Lowers this process's scheduling priority (and so that of what it starts from now on) to
+/// the lowest, where the system has `renice`.
+fn lower_own_priority() {
+    #[cfg(unix)]
+    {
+        let pid = std::process::id().to_string();
+        let lowered = Command::new("renice")
+            .args(["-n", "19", "-p", &pid])
+            .stdout(std::process::Stdio::null())
+            .status();
+        if !lowered.is_ok_and(|s| s.success()) {
+            eprintln!("xtask: could not lower wasm-opt's priority; it runs at the show's");
+        }
+    }
 }
 
 /// The workspace root: the parent of this crate's folder.

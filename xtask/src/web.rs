@@ -23,6 +23,11 @@ pub enum Profile {
     Dev,
     /// `web-release`, then wasm-opt: small and fast, what a show runs.
     Release,
+    /// `web-release`, served before wasm-opt has run where it has not yet (the first show on a
+    /// machine: `cargo xtask show` runs wasm-opt once the show serves, a build with
+    /// [`Profile::Release`] that then has only wasm-opt left to do). A bundle whose optimized
+    /// build is there already is that one.
+    ReleaseOptimizedLater,
 }
 
 /// A bundle: its file name in `www/pkg`, the features it is built with, and what a release
@@ -168,19 +173,15 @@ const WASM_OPT_ARGS: [&str; 7] = [
 
 /// Builds `bundle` with cargo and, unless its optimized files are in `out_dir` already, runs
 /// wasm-bindgen on it.
-#[expect(
-    clippy::too_many_arguments,
-    reason = "the build's settings, passed down once"
-)]
+/// `(wasm_opt, later)`: wasm-opt, and whether a bundle not yet optimized goes out without it.
 fn make<'a>(
     root: &Path,
     wasm: &Toolchain,
     bundle: &Bundle,
-    profile_name: &str,
-    profile_dir: &str,
+    (profile_name, profile_dir): (&str, &str),
     staging: &Path,
     out_dir: &Path,
-    wasm_opt: Option<&'a WasmOpt>,
+    wasm_opt: (Option<&'a WasmOpt>, bool),
 ) -> anyhow::Result<Made<'a>> {
     let name = bundle.name;
     // Each feature set's build overwrites the one `web.wasm` (cargo names a cdylib without a
@@ -304,26 +305,37 @@ fn name_and_bindgen<'a>(
     input: &Path,
     out_dir: &Path,
     staging: &Path,
-    wasm_opt: Option<&'a WasmOpt>,
+    (wasm_opt, later): (Option<&'a WasmOpt>, bool),
 ) -> anyhow::Result<Made<'a>> {
     let name = bundle.name;
     // The bundle goes out under a name made from its content and from how it was optimized, so
     // browsers may keep it for good (`bridge::files`); `{name}.js`, which the pages import, is a
     // two-line loader of it, revalidated on every load.
-    let wasm_opt = wasm_opt.filter(|_| bundle.optimize);
-    let recipe = wasm_opt.map(|w| w.recipe(bundle)).unwrap_or_default();
-    let hashed = format!(
-        "{name}-{:016x}",
-        content_hash(&[std::fs::read(input)?.as_slice(), recipe.as_bytes()])
-    );
-    remove_old_builds(out_dir, name, &hashed)?;
-    let output = out_dir.join(format!("{hashed}_bg.wasm"));
-    let glue = out_dir.join(format!("{hashed}.js"));
+    let wasm = std::fs::read(input)?;
+    let named = |recipe: &str| {
+        format!(
+            "{name}-{:016x}",
+            content_hash(&[wasm.as_slice(), recipe.as_bytes()])
+        )
+    };
+    let built = |hashed: &str| {
+        out_dir.join(format!("{hashed}_bg.wasm")).is_file()
+            && out_dir.join(format!("{hashed}.js")).is_file()
+    };
+    let mut wasm_opt = wasm_opt.filter(|_| bundle.optimize);
+    let mut optimize_later = false;
+    let mut hashed = named(&wasm_opt.map(|w| w.recipe(bundle)).unwrap_or_default());
+    if later && wasm_opt.is_some() && !built(&hashed) {
+        // Not optimized yet: out without wasm-opt now, optimized once the show serves.
+        wasm_opt = None;
+        optimize_later = true;
+        hashed = named("");
+    }
     // A build that changed nothing keeps its optimized bundle (wasm-opt takes
     // minutes). Both files are made in the staging folder and moved in when done,
     // the `.wasm` last, so an interrupted build is made again, never served half
     // optimized.
-    let bindgen = if output.is_file() && glue.is_file() {
+    let bindgen = if built(&hashed) {
         None
     } else {
         let made = staging.join("bindgen");
@@ -344,6 +356,7 @@ fn name_and_bindgen<'a>(
         hashed,
         bindgen,
         wasm_opt,
+        optimize_later,
     })
 }
 
@@ -361,6 +374,7 @@ fn finish(
         hashed,
         bindgen,
         wasm_opt,
+        optimize_later,
     } = made;
     let output = out_dir.join(format!("{hashed}_bg.wasm"));
     if let Some(made) = bindgen {
@@ -394,6 +408,7 @@ fn finish(
         raw_bytes: bytes.len() as u64,
         gzip_bytes: gzip_len(&bytes)?,
         brotli_bytes: None,
+        optimize_later,
     })
 }
 
@@ -406,6 +421,8 @@ struct Made<'a> {
     bindgen: Option<std::path::PathBuf>,
     /// wasm-opt, where the bundle is optimized.
     wasm_opt: Option<&'a WasmOpt>,
+    /// Out without wasm-opt for now ([`Profile::ReleaseOptimizedLater`]).
+    optimize_later: bool,
 }
 
 /// The size of one built bundle.
@@ -421,6 +438,8 @@ pub struct BundleSize {
     pub gzip_bytes: u64,
     /// Bytes of its `.br` (release builds), what the bridge sends a browser that takes brotli.
     pub brotli_bytes: Option<u64>,
+    /// Served without wasm-opt for now ([`Profile::ReleaseOptimizedLater`]).
+    pub optimize_later: bool,
 }
 
 /// Builds every bundle into `www/pkg` and reports their sizes.
@@ -442,14 +461,15 @@ pub fn build(
 ) -> anyhow::Result<Vec<BundleSize>> {
     let (profile_name, profile_dir) = match profile {
         Profile::Dev => ("dev", "debug"),
-        Profile::Release => ("web-release", "web-release"),
+        Profile::Release | Profile::ReleaseOptimizedLater => ("web-release", "web-release"),
     };
     // The camera page serves BlazePose from www/node_modules.
     crate::npm::ensure_packages(&root.join("www"))?;
     let wasm_opt = match profile {
-        Profile::Release => Some(WasmOpt::install(root)?),
+        Profile::Release | Profile::ReleaseOptimizedLater => Some(WasmOpt::install(root)?),
         Profile::Dev => None,
     };
+    let later = profile == Profile::ReleaseOptimizedLater;
     let out_dir = root.join("www").join("pkg");
     let staging = root.join("target").join("wasm-bundles");
     std::fs::create_dir_all(&out_dir)?;
@@ -475,11 +495,10 @@ pub fn build(
                 root,
                 wasm,
                 bundle,
-                profile_name,
-                profile_dir,
+                (profile_name, profile_dir),
                 &staging,
                 &out_dir,
-                wasm_opt.as_ref(),
+                (wasm_opt.as_ref(), later),
             );
             let made = match made {
                 Ok(made) => made,
@@ -507,7 +526,22 @@ pub fn build(
     }
     // Served precompressed (`bridge::files`): a release build writes `.br` and `.gz` beside
     // every file of the folder; any other build removes them, so no stale variant is served.
-    let compressed = precompress(&out_dir, profile == Profile::Release)?;
+    let uncompressed: Vec<String> = sizes
+        .iter()
+        .filter(|s| s.optimize_later)
+        .flat_map(|s| {
+            let stem = s.wasm_file.trim_end_matches("_bg.wasm");
+            [s.wasm_file.clone(), format!("{stem}.js")]
+        })
+        .collect();
+    let compressed = precompress(&out_dir, profile != Profile::Dev, &uncompressed)?;
+    // Only now, with the new builds, their loaders and their compressed forms in place, are the
+    // old builds removed: a page loading meanwhile finds the build its loader names.
+    for size in &sizes {
+        let keep = size.wasm_file.trim_end_matches("_bg.wasm");
+        remove_old_builds(&out_dir, size.bundle.name, keep)?;
+    }
+    remove_orphaned_variants(&out_dir)?;
     for size in &mut sizes {
         size.brotli_bytes = compressed
             .iter()
@@ -547,6 +581,12 @@ pub fn build(
         eprintln!("xtask: every bundle is within its size budget");
     }
     Ok(sizes)
+}
+
+/// Whether any of `sizes` is a bundle served before wasm-opt that wasm-opt would make smaller
+/// (see [`Profile::ReleaseOptimizedLater`]).
+pub fn optimizing_left(sizes: &[BundleSize]) -> bool {
+    sizes.iter().any(|s| s.optimize_later)
 }
 
 impl BundleSize {
@@ -636,7 +676,13 @@ const PRECOMPRESSED: &str = "precompressed.txt";
 /// brotli size of each. The files to compress are shared out over the machine's cores (brotli's
 /// best is about a megabyte a second: the two stages, the dashboard and the camera page are most
 /// of a minute on one core).
-fn precompress(dir: &Path, write: bool) -> anyhow::Result<Vec<(String, u64)>> {
+/// `uncompressed`: files left as they are (bundles served before wasm-opt, which replaces them in
+/// minutes: brotli would spend half a minute on them first).
+fn precompress(
+    dir: &Path,
+    write: bool,
+    uncompressed: &[String],
+) -> anyhow::Result<Vec<(String, u64)>> {
     use std::hash::{Hash as _, Hasher as _};
     let started = std::time::Instant::now();
     let record = dir.join(PRECOMPRESSED);
@@ -656,7 +702,10 @@ fn precompress(dir: &Path, write: bool) -> anyhow::Result<Vec<(String, u64)>> {
             }
             continue;
         }
-        if !write || !(name.ends_with(".js") || name.ends_with(".wasm")) {
+        if !write
+            || !(name.ends_with(".js") || name.ends_with(".wasm"))
+            || uncompressed.contains(&name)
+        {
             continue;
         }
         let bytes = std::fs::read(&path)?;
@@ -769,6 +818,18 @@ fn remove_old_builds(dir: &Path, name: &str, keep: &str) -> anyhow::Result<()> {
             stem != keep && hash.len() == 16 && hash.bytes().all(|b| b.is_ascii_hexdigit())
         });
         if other_build || file == format!("{name}_bg.wasm") {
+            std::fs::remove_file(&path)?;
+        }
+    }
+    Ok(())
+}
+
+/// Removes the `.br` and `.gz` of files no longer in `dir`.
+fn remove_orphaned_variants(dir: &Path) -> anyhow::Result<()> {
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        let variant = path.extension().is_some_and(|e| e == "br" || e == "gz");
+        if variant && !path.with_extension("").is_file() {
             std::fs::remove_file(&path)?;
         }
     }
