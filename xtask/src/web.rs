@@ -526,7 +526,8 @@ pub fn build(
     }
     // Served precompressed (`bridge::files`): a release build writes `.br` and `.gz` beside
     // every file of the folder; any other build removes them, so no stale variant is served.
-    let uncompressed: Vec<String> = sizes
+    // Not compressed: bundles served before wasm-opt, and the old builds removed below.
+    let mut uncompressed: Vec<String> = sizes
         .iter()
         .filter(|s| s.optimize_later)
         .flat_map(|s| {
@@ -534,12 +535,17 @@ pub fn build(
             [s.wasm_file.clone(), format!("{stem}.js")]
         })
         .collect();
+    let mut old = Vec::new();
+    for size in &sizes {
+        let keep = size.wasm_file.trim_end_matches("_bg.wasm");
+        old.extend(old_builds(&out_dir, size.bundle.name, keep)?);
+    }
+    uncompressed.extend(old.iter().cloned());
     let compressed = precompress(&out_dir, profile != Profile::Dev, &uncompressed)?;
     // Only now, with the new builds, their loaders and their compressed forms in place, are the
     // old builds removed: a page loading meanwhile finds the build its loader names.
-    for size in &sizes {
-        let keep = size.wasm_file.trim_end_matches("_bg.wasm");
-        remove_old_builds(&out_dir, size.bundle.name, keep)?;
+    for file in &old {
+        std::fs::remove_file(out_dir.join(file))?;
     }
     remove_orphaned_variants(&out_dir)?;
     for size in &mut sizes {
@@ -798,10 +804,11 @@ fn content_hash(parts: &[&[u8]]) -> u64 {
     hasher.finish()
 }
 
-/// Removes `name`'s bundles of other builds from `dir` (their `.br` and `.gz` go with them in
-/// [`precompress`]), and the unhashed files of the layout before hashed names.
-fn remove_old_builds(dir: &Path, name: &str, keep: &str) -> anyhow::Result<()> {
+/// The files of `name`'s other builds in `dir` than `keep` (`{name}-{hash}.js` and
+/// `_bg.wasm`), and the unhashed `{name}_bg.wasm` of old releases.
+fn old_builds(dir: &Path, name: &str, keep: &str) -> anyhow::Result<Vec<String>> {
     let prefix = format!("{name}-");
+    let mut old = Vec::new();
     for entry in std::fs::read_dir(dir)? {
         let path = entry?.path();
         let file = path
@@ -818,10 +825,10 @@ fn remove_old_builds(dir: &Path, name: &str, keep: &str) -> anyhow::Result<()> {
             stem != keep && hash.len() == 16 && hash.bytes().all(|b| b.is_ascii_hexdigit())
         });
         if other_build || file == format!("{name}_bg.wasm") {
-            std::fs::remove_file(&path)?;
+            old.push(file);
         }
     }
-    Ok(())
+    Ok(old)
 }
 
 /// Removes the `.br` and `.gz` of files no longer in `dir`.
