@@ -30,6 +30,36 @@ fn knee_angle(joints: &[shared::frame::StageJoint; JointId::COUNT], left: bool) 
     thigh.angle_between(shin).to_degrees()
 }
 
+/// Waits until the camera page running `bundle` has sent three results with a body, failing
+/// with the page's state and console if it reports an error or takes over 120 s. The page
+/// answers throughout (it yields between pictures): loading BlazePose and the first picture
+/// take seconds, not minutes.
+async fn first_results(page: &mut Chromium, bundle: &str) -> anyhow::Result<()> {
+    let ready = format!(
+        "window.kehastusCameraPage && kehastusCameraPage.bundle === '{bundle}' \
+         && (kehastusCameraPage.error !== null \
+             || (kehastusCameraPage.sent >= 3 && kehastusCameraPage.withBody >= 3))"
+    );
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while page.eval(&ready).await? != Value::Bool(true) {
+        anyhow::ensure!(
+            Instant::now() < deadline,
+            "no results from the {bundle} page within 120 s: {}\nconsole:\n{}",
+            page.eval("JSON.stringify(window.kehastusCameraPage)")
+                .await?,
+            page.console()
+        );
+        tokio::time::sleep(Duration::from_millis(500)).await;
+    }
+    let error = page.eval("kehastusCameraPage.error").await?;
+    anyhow::ensure!(
+        error.is_null(),
+        "the {bundle} page failed: {error}\n{}",
+        page.console()
+    );
+    Ok(())
+}
+
 #[tokio::test]
 async fn a_person_in_front_of_a_webcam_is_a_performer_whose_knees_bend() -> anyhow::Result<()> {
     let Some(binary) = prerequisites()? else {
@@ -83,27 +113,7 @@ async fn a_person_in_front_of_a_webcam_is_a_performer_whose_knees_bend() -> anyh
     ))
     .await?;
     let started = Instant::now();
-    // The page answers throughout (it yields between pictures): loading BlazePose and the
-    // first picture take seconds, not minutes.
-    let ready = "window.kehastusCameraPage && (kehastusCameraPage.error !== null \
-                 || (kehastusCameraPage.sent >= 3 && kehastusCameraPage.withBody >= 3))";
-    let deadline = Instant::now() + Duration::from_secs(120);
-    while page.eval(ready).await? != Value::Bool(true) {
-        anyhow::ensure!(
-            Instant::now() < deadline,
-            "no results from the camera page within 120 s: {}\nconsole:\n{}",
-            page.eval("JSON.stringify(window.kehastusCameraPage)")
-                .await?,
-            page.console()
-        );
-        tokio::time::sleep(Duration::from_millis(500)).await;
-    }
-    let error = page.eval("kehastusCameraPage.error").await?;
-    anyhow::ensure!(
-        error.is_null(),
-        "the camera page failed: {error}\n{}",
-        page.console()
-    );
+    first_results(&mut page, "camera").await?;
     let first_results_s = started.elapsed().as_secs_f64();
     // A preview from now on (one connected earlier would hold the frames from before the page).
     let (mut stage, _, _) = connect_with_token(addr, Role::Preview, None).await?;
@@ -159,26 +169,7 @@ async fn a_person_in_front_of_a_webcam_is_a_performer_whose_knees_bend() -> anyh
         addr.port()
     ))
     .await?;
-    let compat_ready = "window.kehastusCameraPage && kehastusCameraPage.bundle === 'camera_compat' \
-                        && (kehastusCameraPage.error !== null \
-                            || (kehastusCameraPage.sent >= 3 && kehastusCameraPage.withBody >= 3))";
-    let deadline = Instant::now() + Duration::from_secs(120);
-    while page.eval(compat_ready).await? != Value::Bool(true) {
-        anyhow::ensure!(
-            Instant::now() < deadline,
-            "no results from the compatibility camera page within 120 s: {}\nconsole:\n{}",
-            page.eval("JSON.stringify(window.kehastusCameraPage)")
-                .await?,
-            page.console()
-        );
-        tokio::time::sleep(Duration::from_millis(500)).await;
-    }
-    let error = page.eval("kehastusCameraPage.error").await?;
-    anyhow::ensure!(
-        error.is_null(),
-        "the compatibility camera page failed: {error}\n{}",
-        page.console()
-    );
+    first_results(&mut page, "camera_compat").await?;
     page.close().await;
     let min = angles.iter().copied().fold(f32::MAX, f32::min);
     let max = angles.iter().copied().fold(f32::MIN, f32::max);
