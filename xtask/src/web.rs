@@ -159,6 +159,10 @@ pub const BUNDLES: [Bundle; 6] = [
     },
 ];
 
+/// Bundles no page loads any more, whose files a checkout built before may still hold in
+/// `www/pkg`: removed by every build (the two stage bundles became one in session 27).
+const RETIRED_BUNDLES: [&str; 2] = ["stage_webgpu", "stage_webgl"];
+
 /// What wasm-opt is asked for: the smallest code, with the features rustc's wasm32 target
 /// uses (named, so that it introduces no others: a bundle for older browsers stays runnable).
 const WASM_OPT_ARGS: [&str; 7] = [
@@ -539,6 +543,12 @@ pub fn build(
     for size in &sizes {
         let keep = size.wasm_file.trim_end_matches("_bg.wasm");
         old.extend(old_builds(&out_dir, size.bundle.name, keep)?);
+    }
+    for name in RETIRED_BUNDLES {
+        old.extend(old_builds(&out_dir, name, "")?);
+        if out_dir.join(format!("{name}.js")).is_file() {
+            old.push(format!("{name}.js"));
+        }
     }
     uncompressed.extend(old.iter().cloned());
     let compressed = precompress(&out_dir, profile != Profile::Dev, &uncompressed)?;
