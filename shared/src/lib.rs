@@ -37,6 +37,7 @@ pub mod look;
 pub mod names;
 pub mod nodes;
 pub mod output;
+pub mod projection;
 pub mod protocol;
 pub mod said;
 pub mod show;
