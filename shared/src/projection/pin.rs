@@ -177,7 +177,10 @@ mod tests {
         let h = sheared.raster_from_picture();
         // Affine up to the corners' f32 rounding: no perspective term to speak of.
         let last_row = h.0.row(2);
-        assert!(last_row.x.abs() < 1e-6 && last_row.y.abs() < 1e-6, "{last_row}");
+        assert!(
+            last_row.x.abs() < 1e-6 && last_row.y.abs() < 1e-6,
+            "{last_row}"
+        );
         assert!((h.map(DVec2::splat(0.5)) - DVec2::new(0.5, 0.5)).length() < 1e-6);
     }
 
