@@ -6,7 +6,7 @@
 //! - [`frame_times`]: the stage's frame times as percentiles, for the bench;
 //! - [`scene`]: a [`shared::StageFrame`] turned into what the GPU draws (cubes, lines, labels);
 //! - [`reconnect`]: when to try the bridge again after a lost connection;
-//! - `render` (feature `render`, in both stage bundles): the wgpu drawing into any colour target;
+//! - `render` (feature `render`, in the stage bundles): the wgpu drawing into any colour target;
 //! - [`operator`]: the dashboard's panels as `_ui` functions on plain state;
 //! - [`picture`]: the camera page's MediaPipe results as the bridge's `CameraPose`;
 //! - [`stage_models`]: which model each stage slot draws, and why the default stands in;
