@@ -205,6 +205,15 @@ pub async fn render(
     // Drawn as the stage's main output shows the show: its framing, background, light,
     // shadows and set, each slot's look.
     let (output, _) = show.stage_outputs.for_page(shared::look::MAIN_OUTPUT);
+    // A film is the picture, not one projector's share of it: the output's projection
+    // (pin, warp, soft edges, masks, trim) is left out, and said to be.
+    if !output.projection.is_identity() {
+        tracing::info!(
+            "the film shows output {}'s picture before its projection: the pin, warp, soft \
+             edges, masks and trim are its projector's, not the film's",
+            output.name
+        );
+    }
     let look = Look::reached(&TargetLook::of(show, &output));
     let set = look
         .set

@@ -44,6 +44,11 @@ pub struct Cue {
     pub slots: [CueSlot; SLOT_COUNT],
     /// The outputs it sets, by name (outputs it does not name are left as they are).
     pub outputs: Vec<StageOutput>,
+    /// Whether it also sets its outputs' projection (pin, warp, edges, masks, trim): off, a
+    /// cue changes the look and leaves the projectors as they are set up; a locked
+    /// projection stays even so (cues stored before projection mapping leave it).
+    #[serde(default)]
+    pub moves_projection: bool,
 }
 
 impl Cue {
@@ -228,7 +233,16 @@ impl CueList {
         let cue = self.cues[index].clone();
         let mut outputs = outputs.clone();
         for output in &cue.outputs {
-            outputs.set(output.clone()).map_err(|why| {
+            let left = match outputs.get(&output.name) {
+                Some(current) => output.as_cue_leaves(current, cue.moves_projection),
+                None if cue.moves_projection => output.clone(),
+                None => StageOutput {
+                    projection: crate::projection::Projection::default(),
+                    test_pattern: None,
+                    ..output.clone()
+                },
+            };
+            outputs.set(left).map_err(|why| {
                 CueError::NotNow(said!(
                     "bridge-cue-cannot-run",
                     number = index + 1,
@@ -257,6 +271,7 @@ mod tests {
                 look: SlotLook::default(),
             }),
             outputs: Vec::new(),
+            moves_projection: false,
         }
     }
 

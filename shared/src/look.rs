@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::frame::SLOT_COUNT;
 use crate::names::validate_output_name;
+use crate::projection::{self, TestPattern};
 
 /// The most stage outputs a show has (projectors, monitors, a preview).
 pub const MAX_OUTPUTS: usize = 8;
@@ -320,6 +321,14 @@ pub struct StageOutput {
     /// saved before there were sets have none).
     #[serde(default)]
     pub set: Option<String>,
+    /// How its picture lands on its projector's raster: pin, warp, soft edges, masks, trim
+    /// (outputs saved before projection mapping fill the raster as they did).
+    #[serde(default)]
+    pub projection: projection::Projection,
+    /// A pattern shown instead of the stage while the projector is set up (a show file always
+    /// opens with none: [`StageOutputs::without_test_patterns`]).
+    #[serde(default)]
+    pub test_pattern: Option<TestPattern>,
 }
 
 impl StageOutput {
@@ -335,6 +344,8 @@ impl StageOutput {
             shadows: true,
             slots: [true; SLOT_COUNT],
             set: None,
+            projection: projection::Projection::default(),
+            test_pattern: None,
         }
     }
 
@@ -348,9 +359,28 @@ impl StageOutput {
         self.framing
             .validate()
             .map_err(|e| format!("output {name}: {e}"))?;
+        self.projection
+            .validate()
+            .map_err(|e| format!("output {name}: {e}"))?;
         self.lights
             .validate()
             .map_err(|e| format!("output {name}: {e}"))
+    }
+
+    /// This output as a cue leaves it when the output was `current` before: the cue's look,
+    /// but the projection it has now unless the cue `moves_projection` (and never a locked
+    /// one), and its test pattern as it is (a cue changes the look, not the set-up).
+    pub fn as_cue_leaves(&self, current: &Self, moves_projection: bool) -> Self {
+        let projection = if moves_projection && !current.projection.locked {
+            self.projection.clone()
+        } else {
+            current.projection.clone()
+        };
+        Self {
+            projection,
+            test_pattern: current.test_pattern,
+            ..self.clone()
+        }
     }
 }
 
@@ -408,6 +438,15 @@ impl StageOutputs {
             None => self.0.push(output),
         }
         Ok(())
+    }
+
+    /// The outputs with every test pattern off: how a show opens, so that no audience sees a
+    /// grid left on at the last set-up.
+    pub fn without_test_patterns(mut self) -> Self {
+        for output in &mut self.0 {
+            output.test_pattern = None;
+        }
+        self
     }
 
     /// Removes the output of this name (never `main`).

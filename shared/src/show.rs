@@ -634,6 +634,17 @@ impl ShowState {
             }
             Command::SetStageOutput(output) => {
                 self.usable_sets(std::slice::from_ref(output))?;
+                // A locked projection moves only once unlocked: the unlock is a change of its
+                // own, and nothing else changes with it.
+                if let Some(current) = self.stage_outputs.get(&output.name)
+                    && current.projection.locked
+                    && output.projection.with_lock_of(&current.projection) != current.projection
+                {
+                    return Err(CommandError::NotNow(said!(
+                        "bridge-projection-locked",
+                        name = output.name.as_str()
+                    )));
+                }
                 self.stage_outputs
                     .set(StageOutput::clone(output))
                     .map_err(CommandError::out_of_range)?;
@@ -1104,7 +1115,16 @@ impl ShowState {
                     look: slot.look,
                 }
             }),
-            outputs: self.stage_outputs.all().to_vec(),
+            outputs: self
+                .stage_outputs
+                .all()
+                .iter()
+                .map(|output| StageOutput {
+                    test_pattern: None,
+                    ..output.clone()
+                })
+                .collect(),
+            moves_projection: false,
         }
     }
 
@@ -1507,6 +1527,132 @@ mod tests {
             Ok(Effect::None)
         );
         assert_eq!(state.validate(), Ok(()));
+    }
+
+    /// A projection pinned for `main`: its top-left corner moved in.
+    fn pinned(locked: bool) -> StageOutput {
+        let mut output = StageOutput::named(crate::look::MAIN_OUTPUT);
+        output.projection.pin.corners[0] = [0.1, 0.05];
+        output.projection.locked = locked;
+        output
+    }
+
+    #[test]
+    fn a_cue_leaves_the_projection_unless_asked_and_never_moves_a_locked_one() {
+        let mut state = ShowState::default();
+        // A cue stored before the projector was set up: its main output at rest.
+        let mut cue = state.cue_of_now("Open", 0.0);
+        cue.outputs[0].background.top = [10, 20, 30];
+        state
+            .apply(&Command::StoreCue {
+                number: 1,
+                cue: Box::new(cue.clone()),
+            })
+            .expect("stored");
+        let mut set_up = pinned(false);
+        set_up.test_pattern = Some(crate::projection::TestPattern::Grid);
+        state
+            .apply(&Command::SetStageOutput(Box::new(set_up.clone())))
+            .expect("pinned");
+        state.apply(&Command::Go(CueTarget::Number(1))).expect("go");
+        let main = &state.stage_outputs.all()[0];
+        assert_eq!(main.background.top, [10, 20, 30], "the cue's look");
+        assert_eq!(main.projection, set_up.projection, "the warp stays");
+        assert_eq!(main.test_pattern, set_up.test_pattern, "the pattern stays");
+
+        // A cue that asks moves it, unless it is locked.
+        cue.moves_projection = true;
+        state
+            .apply(&Command::StoreCue {
+                number: 1,
+                cue: Box::new(cue),
+            })
+            .expect("stored again");
+        state.apply(&Command::Go(CueTarget::Number(1))).expect("go");
+        assert!(state.stage_outputs.all()[0].projection.is_identity());
+        state
+            .apply(&Command::SetStageOutput(Box::new(pinned(true))))
+            .expect("pinned and locked");
+        state.apply(&Command::Go(CueTarget::Number(1))).expect("go");
+        assert_eq!(
+            state.stage_outputs.all()[0].projection,
+            pinned(true).projection
+        );
+        // A stored cue holds no test pattern.
+        assert_eq!(state.cue_of_now("Now", 0.0).outputs[0].test_pattern, None);
+    }
+
+    #[test]
+    fn a_locked_projection_moves_only_after_its_own_unlock() {
+        let mut state = ShowState::default();
+        state
+            .apply(&Command::SetStageOutput(Box::new(pinned(true))))
+            .expect("locked");
+        let mut moved = pinned(true);
+        moved.projection.pin.corners[1] = [0.9, 0.0];
+        let error = refused(&mut state, Command::SetStageOutput(Box::new(moved.clone())));
+        assert!(error.to_string().contains("locked"), "{error}");
+        let mut moved_and_unlocked = moved.clone();
+        moved_and_unlocked.projection.locked = false;
+        refused(
+            &mut state,
+            Command::SetStageOutput(Box::new(moved_and_unlocked.clone())),
+        );
+        // The rest of a locked output's look still changes.
+        let mut darker = pinned(true);
+        darker.background.top = [1, 2, 3];
+        state
+            .apply(&Command::SetStageOutput(Box::new(darker)))
+            .expect("the look is not locked");
+        state
+            .apply(&Command::SetStageOutput(Box::new(pinned(false))))
+            .expect("the unlock alone");
+        state
+            .apply(&Command::SetStageOutput(Box::new(moved_and_unlocked)))
+            .expect("moved once unlocked");
+    }
+
+    #[test]
+    fn hostile_projections_are_refused_with_a_sentence() {
+        use crate::projection::{GridWarp, Mask};
+        let mut state = ShowState::default();
+        let with = |change: &dyn Fn(&mut crate::projection::Projection)| {
+            let mut output = StageOutput::named("side");
+            change(&mut output.projection);
+            Command::SetStageOutput(Box::new(output))
+        };
+        let cases: [(Command, &str); 5] = [
+            (
+                with(&|p| p.pin.corners[2] = [f32::NAN, 1.0]),
+                "not a number",
+            ),
+            (with(&|p| p.pin.corners.swap(0, 1)), "fold or cross"),
+            (
+                with(&|p| {
+                    p.grid = Some(GridWarp {
+                        columns: 1000,
+                        rows: 1000,
+                        points: Vec::new(),
+                    });
+                }),
+                "2 to 16 points",
+            ),
+            (
+                with(&|p| {
+                    p.masks = vec![Mask {
+                        points: vec![[0.5, 0.5]; 100_000],
+                        feather: 0.0,
+                    }];
+                }),
+                "3 to 256 points",
+            ),
+            (with(&|p| p.trim.black_lift = 0.5), "black level"),
+        ];
+        for (command, words) in cases {
+            let error = refused(&mut state, command).to_string();
+            assert!(error.contains(words), "{error} should say {words:?}");
+            assert!(error.contains("output side"), "{error} names the output");
+        }
     }
 
     #[test]

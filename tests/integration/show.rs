@@ -288,10 +288,21 @@ async fn a_restarted_bridge_brings_the_show_back() -> anyhow::Result<()> {
     for (id, c) in commands.into_iter().enumerate() {
         assert_eq!(command(&mut ws, id as u32, c).await?, Ok(()));
     }
-    // The stagecraft too: a second output, a slot's look, two cues, the second run.
+    // The stagecraft too: a second output (pinned, blended, masked and locked onto its
+    // projector, a test pattern up), a slot's look, two cues, the second run.
+    let mut projection = shared::projection::Projection::default();
+    projection.pin.corners = [[0.05, 0.02], [0.97, 0.0], [1.0, 0.96], [0.0, 1.0]];
+    projection.edges[3].width = 0.2;
+    projection.masks.push(shared::projection::Mask {
+        points: vec![[0.0, 0.9], [0.3, 0.9], [0.3, 1.0], [0.0, 1.0]],
+        feather: 0.03,
+    });
+    projection.locked = true;
     let side = shared::look::StageOutput {
         framing: shared::look::FramingPreset::Flat.framing(),
         grid: true,
+        projection: projection.clone(),
+        test_pattern: Some(shared::projection::TestPattern::Grid),
         ..shared::look::StageOutput::named("side")
     };
     let look = shared::look::SlotLook {
@@ -332,7 +343,14 @@ async fn a_restarted_bridge_brings_the_show_back() -> anyhow::Result<()> {
     assert_eq!(after.slots, before.slots);
     assert_eq!(after.filter, before.filter);
     assert_eq!(after.models, before.models);
-    assert_eq!(after.stage_outputs, before.stage_outputs);
+    // The projection is kept; the test pattern is not: a show opens on the stage.
+    let kept = after.stage_outputs.get("side").expect("the side output");
+    assert_eq!(kept.projection, projection);
+    assert_eq!(kept.test_pattern, None);
+    assert_eq!(
+        after.stage_outputs,
+        before.stage_outputs.clone().without_test_patterns()
+    );
     assert_eq!(after.cues, before.cues);
     bridge.shutdown().await
 }

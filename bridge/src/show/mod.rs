@@ -176,6 +176,8 @@ impl ShowService {
         if let Some(source) = source {
             show.source = source;
         }
+        // A show opens on the stage, never on a test pattern left on at the last set-up.
+        show.stage_outputs = show.stage_outputs.without_test_patterns();
         // A full disk or a show file in the way never stops a start: the show runs, every
         // dashboard says it is not saved, and the service keeps trying.
         if let Err(err) = file.save(&SavedShow::new(token.clone(), show.clone())) {

@@ -9,11 +9,13 @@
 mod edge;
 mod grid;
 mod mask;
+mod pattern;
 mod pin;
 
 pub use edge::SoftEdge;
 pub use grid::{GRID_POINTS, GridWarp};
 pub use mask::{MAX_FEATHER, MAX_MASK_POINTS, Mask};
+pub use pattern::TestPattern;
 pub use pin::{CornerPin, Homography, MIN_PIN_AREA};
 
 use glam::DVec2;
@@ -104,6 +106,24 @@ impl Projection {
     pub fn raster_from_picture(&self, uv: DVec2) -> DVec2 {
         let pinned = self.grid.as_ref().map_or(uv, |grid| grid.map(uv));
         self.pin.raster_from_picture().map(pinned)
+    }
+
+    /// Whether it leaves the picture exactly as it is (the stage then skips its pass): corners
+    /// at the raster's, no grid, no soft edge, no mask, no trim.
+    pub fn is_identity(&self) -> bool {
+        self.pin == CornerPin::default()
+            && self.grid.is_none()
+            && self.edges.iter().all(|e| e.width == 0.0)
+            && self.masks.is_empty()
+            && self.trim == Trim::default()
+    }
+
+    /// The same mapping with its lock as `other` has it: what an unlock or a lock changes.
+    pub fn with_lock_of(&self, other: &Self) -> Self {
+        Self {
+            locked: other.locked,
+            ..self.clone()
+        }
     }
 }
 
@@ -283,5 +303,25 @@ mod tests {
         projection.trim.black_lift = 0.0;
         projection.masks = vec![projection.masks[0].clone(); MAX_MASKS + 1];
         assert!(projection.validate().is_err());
+    }
+
+    /// The example in docs/PROTOCOL.md reads, is valid, and says what the text says of it.
+    #[test]
+    fn the_documented_json_reads_and_is_valid() {
+        let doc = include_str!("../../../docs/PROTOCOL.md");
+        let section = doc
+            .split("## An output's projection")
+            .nth(1)
+            .expect("the section");
+        let json = section
+            .split("```json")
+            .nth(1)
+            .and_then(|rest| rest.split("```").next())
+            .expect("its example");
+        let projection: Projection = serde_json::from_str(json).expect("the example reads");
+        assert_eq!(projection.validate(), Ok(()));
+        assert_eq!(projection.edges[1].width, 0.25);
+        assert!(!projection.is_identity());
+        assert!(Projection::default().is_identity());
     }
 }

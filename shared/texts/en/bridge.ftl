@@ -61,6 +61,7 @@ bridge-slot-invalid = slot { $number }: { $why }
 bridge-output-invalid = output { $output }: { $why }
 bridge-output-refused = output { $output }: { $why }
 bridge-cannot-remove-output = { $why }
+bridge-projection-locked = the projection of output { $name } is locked: unlock it first (on its Projection tab)
 bridge-swap-itself = slot { $number } cannot swap with itself
 
 ## Refused: models, takes, sets

@@ -60,6 +60,7 @@ bridge-slot-invalid = koht { $number }: { $why }
 bridge-output-invalid = väljund { $output }: { $why }
 bridge-output-refused = väljund { $output }: { $why }
 bridge-cannot-remove-output = { $why }
+bridge-projection-locked = väljundi { $name } projektsioon on lukus: ava see enne (selle Projektsiooni vahekaardil)
 bridge-swap-itself = koht { $number } ei saa iseendaga vahetuda
 
 ## Tagasi lükatud: mudelid, salvestised, dekoratsioonid
