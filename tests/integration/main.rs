@@ -35,6 +35,7 @@ mod outputs_stall;
 mod render;
 mod render_crossfade;
 mod render_looks;
+mod render_projection;
 mod replay;
 mod retarget;
 mod served;

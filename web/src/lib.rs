@@ -14,6 +14,8 @@
 //! - [`slot_pose`]: a slot's model posed for one picture (the stage's and the film's);
 //! - [`texts`]: the pages' words in Estonian and English (Fluent bundles in `web/texts`);
 //! - [`stage_figures`]: what a stage page reports of itself (`window.kehastusStage`);
+//! - [`warp_mesh`], [`mask_raster`], [`test_pattern`]: an output's projection (pin and grid
+//!   warp, masks) and test patterns as the stage's projection pass draws them;
 //! - [`stage_look`]: an output's look at a moment (framing, background, light, slot looks),
 //!   faded over a cue's time; [`draw_plan`]: what each slot draws this refresh.
 //!
@@ -25,6 +27,7 @@ pub mod camera;
 pub mod draw_plan;
 pub mod frame_times;
 pub mod interpolate;
+pub mod mask_raster;
 pub mod model_fade;
 pub mod operator;
 pub mod picture;
@@ -36,7 +39,9 @@ pub mod slot_pose;
 pub mod stage_figures;
 pub mod stage_look;
 pub mod stage_models;
+pub mod test_pattern;
 pub mod texts;
+pub mod warp_mesh;
 
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;

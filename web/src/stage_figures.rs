@@ -67,6 +67,11 @@ pub struct StageFigures {
     pub crossfades: usize,
     /// The set drawn.
     pub set: Option<String>,
+    /// Whether the last frame went through the output's projection (pin, warp, edges, masks,
+    /// trim, or a test pattern).
+    pub mapped: bool,
+    /// The test pattern shown instead of the stage (`grid`, `circles`, `ramps`, `blend`).
+    pub test_pattern: Option<&'static str>,
     /// Whether the look is fading (a GO under way).
     pub fading: bool,
     /// The background drawn, linear RGB top and bottom.
@@ -172,6 +177,11 @@ impl StageFigures {
             ),
             ("crossfades", count(self.crossfades)),
             ("set", Text(self.set.clone().unwrap_or_default())),
+            ("mapped", Flag(self.mapped)),
+            (
+                "testPattern",
+                self.test_pattern.map_or(Unknown, |p| Text(p.to_owned())),
+            ),
             ("fading", Flag(self.fading)),
             (
                 "background",

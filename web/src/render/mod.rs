@@ -7,6 +7,7 @@ mod draw_uniforms;
 mod material;
 mod mipmaps;
 mod pipelines;
+pub mod projection;
 mod shadows;
 mod skeleton;
 mod skinned;
@@ -454,57 +455,7 @@ impl StageRenderer {
     /// `COPY_SRC`) as tightly packed rows, top first: for offscreen renders (films, tests).
     /// Waits for the GPU.
     pub fn read_pixels(&self, target: &wgpu::Texture) -> Result<Vec<u8>, String> {
-        let (width, height) = (target.width(), target.height());
-        let row = width * 4;
-        // Rows of a copy are padded to 256 bytes.
-        let padded = row.div_ceil(256) * 256;
-        let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: u64::from(padded * height),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
-        encoder.copy_texture_to_buffer(
-            target.as_image_copy(),
-            wgpu::TexelCopyBufferInfo {
-                buffer: &readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded),
-                    rows_per_image: Some(height),
-                },
-            },
-            target.size(),
-        );
-        self.queue.submit([encoder.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        readback
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, move |result| {
-                tx.send(result).ok();
-            });
-        self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: None,
-            })
-            .map_err(|err| format!("the GPU did not finish: {err}"))?;
-        rx.recv()
-            .map_err(|_| "the frame was never read back".to_owned())?
-            .map_err(|err| format!("cannot read the frame back: {err}"))?;
-        let data = readback
-            .slice(..)
-            .get_mapped_range()
-            .map_err(|err| format!("cannot read the frame back: {err:?}"))?;
-        let mut pixels = Vec::with_capacity((row * height) as usize);
-        for y in 0..height as usize {
-            let start = y * padded as usize;
-            pixels.extend_from_slice(&data[start..start + row as usize]);
-        }
-        Ok(pixels)
+        read_texture(&self.device, &self.queue, target)
     }
 
     /// Draws into targets whose rows run `rows` from now on (every texture is
@@ -654,6 +605,64 @@ impl StageRenderer {
             pass.draw_indexed(0..mesh.index_count, 0, 0..1);
         }
     }
+}
+
+/// The pixels of `target` (an RGBA8 texture made with `COPY_SRC`) as tightly packed rows, top
+/// first. Waits for the GPU.
+pub fn read_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    target: &wgpu::Texture,
+) -> Result<Vec<u8>, String> {
+    let (width, height) = (target.width(), target.height());
+    let row = width * 4;
+    // Rows of a copy are padded to 256 bytes.
+    let padded = row.div_ceil(256) * 256;
+    let readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: u64::from(padded * height),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    encoder.copy_texture_to_buffer(
+        target.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &readback,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(height),
+            },
+        },
+        target.size(),
+    );
+    queue.submit([encoder.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    readback
+        .slice(..)
+        .map_async(wgpu::MapMode::Read, move |result| {
+            tx.send(result).ok();
+        });
+    device
+        .poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: None,
+        })
+        .map_err(|err| format!("the GPU did not finish: {err}"))?;
+    rx.recv()
+        .map_err(|_| "the frame was never read back".to_owned())?
+        .map_err(|err| format!("cannot read the frame back: {err}"))?;
+    let data = readback
+        .slice(..)
+        .get_mapped_range()
+        .map_err(|err| format!("cannot read the frame back: {err:?}"))?;
+    let mut pixels = Vec::with_capacity((row * height) as usize);
+    for y in 0..height as usize {
+        let start = y * padded as usize;
+        pixels.extend_from_slice(&data[start..start + row as usize]);
+    }
+    Ok(pixels)
 }
 
 /// The clear value that shows linear `rgb` on a target (encoded here when the target is not

@@ -4,8 +4,10 @@
 
 use shared::avatar::mesh::SkinnedMesh;
 use shared::avatar::texture::Texture;
+use shared::projection::{Projection, TestPattern};
 
-use crate::render::{AvatarDraw, MeshId, StageRenderer, StageView, TextureId};
+use crate::render::projection::ProjectionPass;
+use crate::render::{AvatarDraw, MeshId, RowOrder, StageRenderer, StageView, TextureId};
 use crate::scene::SceneDraw;
 
 // Each backend's way into the canvas, built where the bundle has that backend: the stage
@@ -202,6 +204,8 @@ pub struct Renderer {
     backend: Backend,
     target: CanvasTarget,
     stage: StageRenderer,
+    /// Made the first time the output's projection maps anything (or shows a pattern).
+    projection: Option<ProjectionPass>,
 }
 
 impl Renderer {
@@ -246,6 +250,7 @@ impl Renderer {
             backend,
             target,
             stage,
+            projection: None,
         })
     }
 
@@ -299,19 +304,48 @@ impl Renderer {
         self.stage.release_mesh(id);
     }
 
-    /// Draws one frame and presents it; returns whether anything was presented.
+    /// Draws one frame and presents it; returns whether anything was presented. An output
+    /// whose `projection` maps nothing is drawn straight into the canvas; otherwise offscreen,
+    /// then through the projection pass (`pattern`, with the output's name, instead of the
+    /// stage while the projector is set up).
     pub fn render(
         &mut self,
         stage_view: &StageView,
         draw: &SceneDraw,
         scenery: &[AvatarDraw<'_>],
         avatars: &[AvatarDraw<'_>],
+        projection: &Projection,
+        pattern: Option<(TestPattern, &str)>,
     ) -> bool {
         let Some(frame) = self.target.frame(self.stage.device()) else {
             return false;
         };
-        self.stage
-            .draw(frame.view(), stage_view, draw, scenery, avatars);
+        if projection.is_identity() && pattern.is_none() {
+            self.stage.set_row_order(self.target.row_order());
+            self.stage
+                .draw(frame.view(), stage_view, draw, scenery, avatars);
+        } else {
+            let (device, queue) = (self.stage.device(), self.stage.queue());
+            let format = self.target.format();
+            let size = self.target.size();
+            let pass = self
+                .projection
+                .get_or_insert_with(|| ProjectionPass::new(device, queue, format, format, size));
+            pass.resize(device, size);
+            pass.set(device, queue, projection, pattern);
+            // A pattern stands in for the stage: the stage is not drawn under it.
+            if pattern.is_none() {
+                self.stage.set_row_order(RowOrder::TopDown);
+                self.stage
+                    .draw(pass.picture_view(), stage_view, draw, scenery, avatars);
+            }
+            pass.draw(
+                self.stage.device(),
+                self.stage.queue(),
+                frame.view(),
+                self.target.row_order(),
+            );
+        }
         frame.present(self.stage.queue());
         true
     }

@@ -209,6 +209,9 @@ struct Counters {
     background: [[f32; 3]; 2],
     /// The set drawn in the last frame.
     set_drawn: Option<String>,
+    /// Whether the last frame went through the output's projection, and its test pattern.
+    mapped: bool,
+    test_pattern: Option<&'static str>,
 }
 
 impl StageApp {
@@ -324,10 +327,17 @@ impl StageApp {
         };
         self.counters.set_drawn = (!scenery.is_empty()).then(|| look.set.clone()).flatten();
         let stage_view = StageView::from_look(&look, (width, height), shadows);
-        if self
-            .renderer
-            .render(&stage_view, &skeleton, &scenery, &avatars)
-        {
+        let pattern = output.test_pattern.map(|p| (p, output.name.as_str()));
+        self.counters.mapped = pattern.is_some() || !output.projection.is_identity();
+        self.counters.test_pattern = output.test_pattern.map(|p| p.name());
+        if self.renderer.render(
+            &stage_view,
+            &skeleton,
+            &scenery,
+            &avatars,
+            &output.projection,
+            pattern,
+        ) {
             self.counters.avatars_drawn = slots_drawn;
             self.counters.drawn_slots = drawn_slots;
             self.counters.avatar_meshes_drawn = avatars.len();
@@ -346,7 +356,7 @@ impl StageApp {
         self.counters.fading = self.look_fade.fading(now_ms);
         self.counters.background = look.background;
         self.look = Some(look);
-        self.place_labels(&draw);
+        self.place_labels(&draw, &output);
         self.counters
             .frame_times
             .push((page::now_ms() - work_started_ms) as f32);
@@ -414,7 +424,9 @@ impl StageApp {
         }
     }
 
-    fn place_labels(&self, draw: &scene::SceneDraw) {
+    /// Puts each drawn slot's label over its avatar: where the camera puts its anchor, then
+    /// where the output's projection moves that point of the picture (none over a pattern).
+    fn place_labels(&self, draw: &scene::SceneDraw, output: &shared::look::StageOutput) {
         let css_size = Vec2::new(
             self.canvas.client_width() as f32,
             self.canvas.client_height() as f32,
@@ -433,7 +445,15 @@ impl StageApp {
                     .viewport(css_size.x.max(1.0) as u32, css_size.y.max(1.0) as u32);
                 let inside = look.camera.project(at.anchor_m, Vec2::new(w, h))?;
                 let inside_x = if look.mirror { w - inside.x } else { inside.x };
-                Some((Vec2::new(x + inside_x, y + inside.y), at.opacity))
+                if output.test_pattern.is_some() {
+                    return None;
+                }
+                let picture = Vec2::new(x + inside_x, y + inside.y) / css_size.max(Vec2::ONE);
+                let raster = output
+                    .projection
+                    .raster_from_picture(picture.as_dvec2())
+                    .as_vec2();
+                Some((raster * css_size, at.opacity))
             });
             match placed {
                 Some((at, opacity)) => {
@@ -530,6 +550,8 @@ impl StageApp {
                 .filter(|f| f.drawn(now_ms).len() > 1)
                 .count(),
             set: c.set_drawn.clone(),
+            mapped: c.mapped,
+            test_pattern: c.test_pattern,
             fading: c.fading,
             background: c.background,
             labels_shown: self.labels_shown.get(),
