@@ -126,14 +126,21 @@ async fn serve_peer() -> anyhow::Result<std::net::SocketAddr> {
     Ok(addr)
 }
 
-fn print_table(title: &str, baseline_label: &str, samples: &[Sample], groups: usize) {
+/// The table of `samples`, in groups of `group_sizes` rows, each row's p50 against its
+/// group's first.
+fn print_table(title: &str, baseline_label: &str, samples: &[Sample], group_sizes: &[usize]) {
     println!("{title}");
     println!(
         "{:<44} {:>7} {:>7} {:>8} {:>7} {:>9} {:>9}",
         "page", "p50 ms", "p95 ms", "drawn/s", "avatars", "CPU ms/fr", "p50 ratio"
     );
-    for group in samples.chunks(groups) {
-        let baseline = group[0].p50_ms;
+    let mut rest = samples;
+    for size in group_sizes {
+        let (group, after) = rest.split_at((*size).min(rest.len()));
+        rest = after;
+        let Some(baseline) = group.first().map(|s| s.p50_ms) else {
+            continue;
+        };
         for s in group {
             println!(
                 "{:<44} {:>7.2} {:>7.2} {:>8.1} {:>7.0} {:>9.1} {:>8.2}×",
@@ -204,6 +211,23 @@ async fn main() -> anyhow::Result<()> {
         shadows: true,
         ..StageOutput::named("main")
     };
+    // The plain output through a projection: pinned off-square, a 5 × 5 grid warp with its
+    // middle moved, a soft edge on the right, a feathered mask in a corner (what a warped,
+    // blended output costs over the plain one).
+    let mut projection = shared::projection::Projection::default();
+    projection.pin.corners = [[0.04, 0.03], [0.97, 0.0], [0.93, 0.98], [0.0, 1.0]];
+    let mut grid = shared::projection::GridWarp::at_rest(5, 5)?;
+    grid.points[12] = [0.52, 0.47];
+    projection.grid = Some(grid);
+    projection.edges[1].width = 0.2;
+    projection.masks.push(shared::projection::Mask {
+        points: vec![[0.0, 0.75], [0.25, 0.75], [0.25, 1.0], [0.0, 1.0]],
+        feather: 0.05,
+    });
+    let warped = StageOutput {
+        projection,
+        ..plain.clone()
+    };
     let mut chromium = Chromium::launch(&binary).await?;
     let six = "window.kehastusStage && kehastusStage.occupiedSlots >= 6";
     let avatars = format!("{six} && kehastusStage.avatars >= 6");
@@ -211,6 +235,7 @@ async fn main() -> anyhow::Result<()> {
     let automatic = format!("{avatars} && kehastusStage.backend === 'WebGL2'");
     let mut samples = Vec::new();
     let mut id = 0;
+    // Two groups, each against its backend's skeleton view: WebGPU (rows 0-3), WebGL2 (4-8).
     for (label, query, ready, output) in [
         (
             "six skeletons, WebGPU (baseline)",
@@ -231,10 +256,10 @@ async fn main() -> anyhow::Result<()> {
             &dressed,
         ),
         (
-            "six avatars, no backend asked (picks WebGL2)",
-            "",
-            automatic.clone(),
-            &plain,
+            "six avatars, warp + blend + mask, WebGPU",
+            "?backend=webgpu",
+            avatars.clone(),
+            &warped,
         ),
         (
             "six skeletons, WebGL2 (baseline)",
@@ -254,6 +279,18 @@ async fn main() -> anyhow::Result<()> {
             avatars.clone(),
             &dressed,
         ),
+        (
+            "six avatars, no backend asked (picks WebGL2)",
+            "",
+            automatic.clone(),
+            &plain,
+        ),
+        (
+            "six avatars, warp + blend + mask, WebGL2",
+            "?backend=webgl2",
+            avatars.clone(),
+            &warped,
+        ),
     ] {
         id += 1;
         let set = Command::SetStageOutput(Box::new(output.clone()));
@@ -265,8 +302,20 @@ async fn main() -> anyhow::Result<()> {
         "stage frame time, headless Chromium (SwiftShader), 1280×720, medians of 8 one-second windows",
         "the skeleton view on the same backend",
         &samples,
-        3,
+        &[4, 5],
     );
+    // What the projection pass costs: the warped rows against the plain avatars beside them.
+    for (warped_row, plain_row, backend) in [(3, 1, "WebGPU"), (8, 5, "WebGL2")] {
+        if let (Some(w), Some(p)) = (samples.get(warped_row), samples.get(plain_row)) {
+            println!(
+                "projection (pin, 5 × 5 grid warp, soft edge, feathered mask), {backend}: p50 \
+                 {:.2}× the plain avatars', {:.2} ms more; CPU per drawn frame {:.2}×",
+                w.p50_ms / p.p50_ms,
+                w.p50_ms - p.p50_ms,
+                w.cpu_ms_per_frame / p.cpu_ms_per_frame
+            );
+        }
+    }
     print_threads(&samples);
 
     // Six real VRMs against three.js + three-vrm drawing the same from the same stream.
@@ -347,7 +396,7 @@ async fn main() -> anyhow::Result<()> {
                 "six cryptovoxels.vrm from the same stream, same Chromium run",
                 "three.js 0.187 + three-vrm 3.5.5",
                 &compared,
-                compared.len(),
+                &[compared.len()],
             );
             print_threads(&compared);
         }

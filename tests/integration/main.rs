@@ -10,6 +10,7 @@ mod browser_camera;
 mod browser_cues;
 mod browser_estonian_show;
 mod browser_five_cues;
+mod browser_projection;
 mod browser_sets;
 mod browser_show;
 mod browser_source;

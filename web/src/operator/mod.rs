@@ -11,6 +11,7 @@ mod library;
 mod looks;
 mod nodes;
 mod outputs;
+mod projection;
 mod settings;
 mod slots;
 mod source;
@@ -30,6 +31,7 @@ use crate::texts::{Language, Texts, tr};
 
 pub use self::cues::cues_ui;
 pub use self::looks::looks_ui;
+pub use self::projection::projection_ui;
 pub use self::settings::{calibration_ui, filters_ui};
 pub use self::slots::{slot_card_ui, slots_ui, state_name};
 pub use self::stage_map::stage_map_ui;
@@ -169,6 +171,8 @@ pub enum Panel {
     Cues,
     /// The outputs' framing, background, light; each slot's look.
     Looks,
+    /// Each output onto its projector: pin, warp, soft edges, masks, trim, test patterns.
+    Projection,
     /// The top-down map.
     StageMap,
     /// Filter and tracking settings.
@@ -183,10 +187,11 @@ pub enum Panel {
 
 impl Panel {
     /// Every panel, in tab order.
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::Slots,
         Self::Cues,
         Self::Looks,
+        Self::Projection,
         Self::StageMap,
         Self::Filters,
         Self::Calibration,
@@ -198,7 +203,7 @@ impl Panel {
     pub fn is_setup(self) -> bool {
         matches!(
             self,
-            Self::Looks | Self::Filters | Self::Calibration | Self::Source
+            Self::Looks | Self::Projection | Self::Filters | Self::Calibration | Self::Source
         )
     }
 
@@ -208,6 +213,7 @@ impl Panel {
             Self::Slots => tr!(texts, "tab-slots"),
             Self::Cues => tr!(texts, "tab-cues"),
             Self::Looks => tr!(texts, "tab-look"),
+            Self::Projection => tr!(texts, "tab-projection"),
             Self::StageMap => tr!(texts, "tab-stage-map"),
             Self::Filters => tr!(texts, "tab-filters"),
             Self::Calibration => tr!(texts, "tab-calibration"),
@@ -284,6 +290,7 @@ fn panel_ui(ui: &mut egui::Ui, view: &OperatorView, panel: Panel, actions: &mut 
         Panel::Slots => slots_ui(ui, view, actions),
         Panel::Cues => cues_ui(ui, view, actions),
         Panel::Looks => looks_ui(ui, view, actions),
+        Panel::Projection => projection_ui(ui, view, actions),
         Panel::StageMap => stage_map_ui(ui, view),
         Panel::Filters => filters_ui(ui, view, actions),
         Panel::Calibration => calibration_ui(ui, view, actions),
