@@ -18,7 +18,6 @@ use shared::Role;
 use shared::look::{MAIN_OUTPUT, StageOutput};
 use shared::projection::TestPattern;
 use shared::show::Command;
-use web::operator::Panel;
 
 use crate::browser::{decode, prerequisites};
 use crate::dashboard_page;
