@@ -212,6 +212,18 @@ impl ProjectionPass {
         }
     }
 
+    /// The pass's binding drawing from `picture`, with the current mask.
+    fn binding(&self, device: &wgpu::Device, picture: &wgpu::TextureView) -> wgpu::BindGroup {
+        bind_group(
+            device,
+            &self.layout,
+            &self.uniforms,
+            picture,
+            &self.sampler,
+            &self.mask,
+        )
+    }
+
     /// Where the stage's picture is drawn (top-down rows, the pass's size).
     pub fn picture_view(&self) -> &wgpu::TextureView {
         &self.picture_view
@@ -232,14 +244,7 @@ impl ProjectionPass {
         self.picture_view = self
             .picture
             .create_view(&wgpu::TextureViewDescriptor::default());
-        self.stage_bind_group = bind_group(
-            device,
-            &self.layout,
-            &self.uniforms,
-            &self.picture_view,
-            &self.sampler,
-            &self.mask,
-        );
+        self.stage_bind_group = self.binding(device, &self.picture_view);
         // The mask follows the raster's aspect and the pattern its size: both are made again.
         self.mapped = None;
         self.pattern = None;
@@ -271,24 +276,13 @@ impl ProjectionPass {
             self.indices = indices;
             self.index_count = index_count;
             self.mapped = Some((projection.clone(), self.size));
-            self.stage_bind_group = bind_group(
-                device,
-                &self.layout,
-                &self.uniforms,
-                &self.picture_view,
-                &self.sampler,
-                &self.mask,
-            );
+            self.stage_bind_group = self.binding(device, &self.picture_view);
             // A pattern up keeps its pixels; only its binding takes the new mask.
-            if let Some(shown) = &mut self.pattern {
-                shown.bind_group = bind_group(
-                    device,
-                    &self.layout,
-                    &self.uniforms,
-                    &shown.view,
-                    &self.sampler,
-                    &self.mask,
-                );
+            if let Some(view) = self.pattern.as_ref().map(|p| p.view.clone()) {
+                let binding = self.binding(device, &view);
+                if let Some(shown) = &mut self.pattern {
+                    shown.bind_group = binding;
+                }
             }
         }
         self.source = match pattern {
@@ -338,14 +332,7 @@ impl ProjectionPass {
             &rgba,
         );
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let bind_group = bind_group(
-            device,
-            &self.layout,
-            &self.uniforms,
-            &view,
-            &self.sampler,
-            &self.mask,
-        );
+        let bind_group = self.binding(device, &view);
         self.pattern = Some(PatternTexture {
             pattern,
             name: name.to_owned(),
