@@ -162,7 +162,7 @@ impl CanvasTarget {
         }
     }
 
-    fn row_order(&self) -> crate::render::RowOrder {
+    fn row_order(&self) -> RowOrder {
         match self {
             #[cfg(feature = "stage-webgpu")]
             Self::WebGpu(target) => target.row_order(),
