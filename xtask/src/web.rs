@@ -92,9 +92,10 @@ pub const BUNDLES: [Bundle; 6] = [
     // most of it and not ours to cut. 1.05 MB until two languages: Fluent and both languages'
     // words cost 49 kB brotli (1 034 856 → 1 083 919, session 22). Back under 1.0 MB with its
     // font cut to the scripts a cast's names are written in (web/fonts: 1 092 407 → 998 925,
-    // session 25). The next lever, measured: opt-level "z" for egui's crates and its text stack
-    // takes 35 kB more off with brotli (for the whole bundle 58 kB), at a cost per frame not
-    // yet measured.
+    // session 25). The Projection tab took it to 1 029 997; opt-level "z" for egui's crates
+    // and its text stack (Cargo.toml's web-release profile) brought it to 996 461 (session 28).
+    // The next lever: "z" for the whole bundle (58 kB more on the code section, measured in
+    // session 25).
     Bundle {
         name: "operator",
         features: "operator",
