@@ -70,8 +70,8 @@ try {
 let latest = null;
 const socket = new WebSocket(`ws://${bridge}/ws?format=json`);
 socket.onopen = () => {
-  socket.send(JSON.stringify({ magic: 'KHST', version: 22, msg: { Hello: {
-    protocol_version: 22, role: 'Preview', name: 'three.js peer', token: null } } }));
+  socket.send(JSON.stringify({ magic: 'KHST', version: 23, msg: { Hello: {
+    protocol_version: 23, role: 'Preview', name: 'three.js peer', token: null } } }));
   state.status = 'connected';
 };
 socket.onmessage = (event) => {
