@@ -6,7 +6,7 @@
 use shared::projection::{Projection, TestPattern};
 use wgpu::util::DeviceExt as _;
 
-use super::pipelines::{stage_shader, uniform_entry};
+use super::pipelines::{sampler_entry, stage_shader, texture_entry, uniform_entry};
 use super::{RowOrder, target_descriptor};
 use crate::mask_raster::{MaskLight, mask_light};
 use crate::test_pattern::pattern_rgba;
@@ -117,27 +117,12 @@ impl ProjectionPass {
             "projection.wgsl",
             include_str!("../shaders/projection.wgsl"),
         );
-        let texture_entry = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("projection"),
             entries: &[
                 uniform_entry(1),
                 texture_entry(2),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
+                sampler_entry(3),
                 texture_entry(4),
             ],
         });

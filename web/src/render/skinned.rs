@@ -5,7 +5,10 @@
 use shared::avatar::mesh::SkinnedVertex;
 
 use super::draw_uniforms::{MATERIAL_BINDING_BYTES, PALETTE_BINDING_BYTES};
-use super::pipelines::{PipelineSpec, create_pipeline, dynamic_uniform_entry, stage_shader};
+use super::pipelines::{
+    PipelineSpec, create_pipeline, dynamic_uniform_entry, sampler_entry, stage_shader,
+    texture_entry,
+};
 
 /// The skinned shader's fragment entries: whole opaque draws, and those that may discard
 /// fragments (an alpha mask, a crossfade's dither).
@@ -47,24 +50,7 @@ impl SkinnedPipelines {
         });
         let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("base colour texture"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
+            entries: &[texture_entry(0), sampler_entry(1)],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("skinned"),
